@@ -1,0 +1,90 @@
+//! Compiles every GLSL shader in `shaders/` to SPIR-V in `OUT_DIR` with glslang (through shaderc).
+//!
+//! Stages are picked by extension (`.vert`, `.frag`, `.comp`); `#include "x.glsl"` resolves against the
+//! including file's folder and then `shaders/include/`. A GLSL error fails the build with glslang's
+//! `file:line: error` text. Every shader and include is a `rerun-if-changed` input.
+
+use std::path::{Path, PathBuf};
+
+fn stage_of(path: &Path) -> Option<shaderc::ShaderKind> {
+    match path.extension()?.to_str()? {
+        "vert" => Some(shaderc::ShaderKind::Vertex),
+        "frag" => Some(shaderc::ShaderKind::Fragment),
+        "comp" => Some(shaderc::ShaderKind::Compute),
+        _ => None,
+    }
+}
+
+fn files_under(dir: &Path, found: &mut Vec<PathBuf>) {
+    let entries = std::fs::read_dir(dir).unwrap_or_else(|e| fail(&format!("{}: {e}", dir.display())));
+    for entry in entries {
+        let path = entry
+            .unwrap_or_else(|e| fail(&format!("{}: {e}", dir.display())))
+            .path();
+        if path.is_dir() {
+            files_under(&path, found);
+        } else {
+            found.push(path);
+        }
+    }
+}
+
+fn fail(message: &str) -> ! {
+    eprintln!("{message}");
+    std::process::exit(1);
+}
+
+fn main() {
+    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
+    let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
+    let shader_dir = root.join("shaders");
+    let include_dir = shader_dir.join("include");
+
+    let mut files = Vec::new();
+    files_under(&shader_dir, &mut files);
+    files.sort();
+    // New files in a folder change its listing, which cargo sees through the folder's own entry.
+    println!("cargo:rerun-if-changed={}", shader_dir.display());
+    println!("cargo:rerun-if-changed={}", include_dir.display());
+    for file in &files {
+        println!("cargo:rerun-if-changed={}", file.display());
+    }
+
+    let compiler = shaderc::Compiler::new().unwrap_or_else(|| fail("shaderc: cannot create a compiler"));
+    for file in files.iter().filter(|f| stage_of(f).is_some()) {
+        let kind = stage_of(file).expect("filtered above");
+        let source = std::fs::read_to_string(file)
+            .unwrap_or_else(|e| fail(&format!("{}: {e}", file.display())));
+        let mut options =
+            shaderc::CompileOptions::new().unwrap_or_else(|| fail("shaderc: cannot create options"));
+        options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
+        options.set_source_language(shaderc::SourceLanguage::GLSL);
+        options.set_optimization_level(shaderc::OptimizationLevel::Performance);
+        options.set_warnings_as_errors();
+        let include_dir = include_dir.clone();
+        options.set_include_callback(move |requested, _kind, requester, _depth| {
+            let beside = Path::new(requester).parent().map(|p| p.join(requested));
+            let candidates = beside.into_iter().chain([include_dir.join(requested)]);
+            for candidate in candidates {
+                if let Ok(content) = std::fs::read_to_string(&candidate) {
+                    return Ok(shaderc::ResolvedInclude {
+                        resolved_name: candidate.display().to_string(),
+                        content,
+                    });
+                }
+            }
+            Err(format!("cannot find include \"{requested}\" (from {requester})"))
+        });
+        let name = file.display().to_string();
+        let artifact = compiler
+            .compile_into_spirv(&source, kind, &name, "main", Some(&options))
+            .unwrap_or_else(|e| fail(&format!("shader compilation failed:\n{e}")));
+        if artifact.get_num_warnings() > 0 {
+            println!("cargo:warning={}", artifact.get_warning_messages());
+        }
+        let file_name = file.file_name().expect("a file has a name").to_string_lossy();
+        let target = out_dir.join(format!("{file_name}.spv"));
+        std::fs::write(&target, artifact.as_binary_u8())
+            .unwrap_or_else(|e| fail(&format!("{}: {e}", target.display())));
+    }
+}

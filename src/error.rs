@@ -1,0 +1,67 @@
+//! The library's error type. Every variant carries the context a user needs to act: the file, the key
+//! or line, the Vulkan call, or the limit that was exceeded.
+
+use std::path::PathBuf;
+
+use ash::vk;
+
+/// Everything that can go wrong in illum.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The scene file is not valid TOML/JSON or does not match the schema. `message` comes from the
+    /// parser and names the line and column.
+    #[error("{}: {message}", path.display())]
+    SceneSyntax { path: PathBuf, message: String },
+
+    /// A value in the scene file is out of range or inconsistent. `key` is a path such as
+    /// `lights[1].cutoff`.
+    #[error("{}: {key}: {message}", path.display())]
+    SceneValue { path: PathBuf, key: String, message: String },
+
+    /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io { path: PathBuf, source: std::io::Error },
+
+    /// The output image could not be encoded or written.
+    #[error("{}: {message}", path.display())]
+    Output { path: PathBuf, message: String },
+
+    /// The Vulkan loader (libvulkan.so.1) could not be opened.
+    #[error("cannot load the Vulkan library: {0}")]
+    Loader(#[from] ash::LoadingError),
+
+    /// A Vulkan call failed.
+    #[error("{call} failed: {result}")]
+    Vulkan { call: &'static str, result: vk::Result },
+
+    /// GPU memory could not be allocated.
+    #[error("cannot allocate GPU memory for {what}: {source}")]
+    Allocation { what: String, source: gpu_allocator::AllocationError },
+
+    /// The validation layer was requested but is not installed.
+    #[error("VK_LAYER_KHRONOS_validation was requested but is not installed (Debian: vulkan-validationlayers)")]
+    ValidationLayerMissing,
+
+    /// No usable Vulkan device, or none matching the user's choice.
+    #[error("no suitable Vulkan device: {0}")]
+    NoDevice(String),
+
+    /// The scene needs more than the device offers.
+    #[error("{}: {key}: {value} exceeds the device limit {limit} ({limit_name} on {device})", path.display())]
+    DeviceLimit {
+        path: PathBuf,
+        key: String,
+        value: String,
+        limit: String,
+        limit_name: &'static str,
+        device: String,
+    },
+}
+
+/// The library's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Maps a failed Vulkan call to [`Error::Vulkan`] with the call's name, for `map_err`.
+pub(crate) fn vk_err(call: &'static str) -> impl FnOnce(vk::Result) -> Error {
+    move |result| Error::Vulkan { call, result }
+}

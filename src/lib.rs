@@ -1,0 +1,19 @@
+//! illum: the OpenGL local illumination model (emission, global ambient, Lambert diffuse, Blinn-Phong or
+//! Phong specular; directional, point and spot lights) rendered with Vulkan in a depth-tested raster
+//! pass, with an f64 reference evaluation of the same equation.
+//!
+//! - [`scene`]: what the user describes (TOML/JSON scene files, meshes, OBJ/MTL), validated.
+//! - [`gpu`]: Vulkan plumbing: instance and validation, device, buffers, images, pipelines, commands.
+//! - [`render`]: the lit pass and the headless renderer that reads images back.
+//! - [`reference`]: the contract's equation in f64 and a ray-cast reference image, the truth for tests.
+//! - [`output`]: 8-bit/sRGB/float conversion and atomic PNG/EXR writing.
+#![warn(unsafe_op_in_unsafe_fn)]
+
+mod error;
+pub mod gpu;
+pub mod output;
+pub mod reference;
+pub mod render;
+pub mod scene;
+
+pub use error::{Error, Result};

@@ -1,0 +1,1 @@
+//! Output conversion and writing (skeleton).

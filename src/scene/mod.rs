@@ -1,0 +1,217 @@
+//! What the user describes: a scene file (TOML or JSON, schema in `docs/scene-format.md`) parsed with
+//! serde (`schema`), checked value by value (`validate`), with its meshes built in (`mesh`) or loaded from
+//! OBJ/MTL (`obj`). The types here are the validated scene: every number is finite and in range, every
+//! reference resolved, every transform invertible.
+
+mod camera;
+mod mesh;
+mod obj;
+mod schema;
+mod validate;
+
+use std::path::{Path, PathBuf};
+
+use glam::{DMat4, DVec3};
+
+pub use mesh::{Mesh, MeshPart};
+
+use crate::Result;
+
+/// A validated scene, ready to render.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The file it was read from (used in messages).
+    pub source: PathBuf,
+    pub image: ImageSettings,
+    pub camera: Camera,
+    pub shading: Shading,
+    /// Every material objects refer to: the scene's `[materials]`, then those of OBJ/MTL files, then
+    /// the default material if anything uses it.
+    pub materials: Vec<Material>,
+    /// Distinct meshes; objects refer to them by index.
+    pub meshes: Vec<Mesh>,
+    pub objects: Vec<Object>,
+    pub lights: Vec<Light>,
+}
+
+impl Scene {
+    /// Reads, parses and validates a scene file (`.toml` or `.json`).
+    pub fn load(path: &Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path).map_err(|source| crate::Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Scene::from_str(&text, path)
+    }
+
+    /// Parses and validates scene text. `path` names the file in messages, picks the syntax by its
+    /// extension (`.json` is JSON, anything else TOML), and is the base for relative mesh paths.
+    pub fn from_str(text: &str, path: &Path) -> Result<Scene> {
+        let raw = schema::parse(text, path)?;
+        validate::validate(raw, path)
+    }
+
+    /// Width / height.
+    pub fn aspect(&self) -> f64 {
+        f64::from(self.image.width) / f64::from(self.image.height)
+    }
+}
+
+/// `[image]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImageSettings {
+    pub width: u32,
+    pub height: u32,
+    /// `None` when the file leaves it out: the output file's extension decides (`.exr` is rgba32f,
+    /// otherwise rgba8).
+    pub format: Option<OutputFormat>,
+    pub samples: u32,
+    /// Linear RGB; alpha is 1.
+    pub background: DVec3,
+}
+
+/// How the rendered values are stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputFormat {
+    /// PNG, clamped to [0,1], no gamma.
+    Rgba8,
+    /// PNG, clamped, then sRGB-encoded.
+    Srgb8,
+    /// OpenEXR, linear, unclamped.
+    Rgba32f,
+}
+
+impl OutputFormat {
+    /// True for the 8-bit formats, which clamp (and, per vertex, clamp at the vertices).
+    pub fn is_8bit(self) -> bool {
+        !matches!(self, OutputFormat::Rgba32f)
+    }
+}
+
+/// `[camera]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Camera {
+    pub eye: DVec3,
+    pub target: DVec3,
+    pub up: DVec3,
+    /// Full vertical angle, degrees, in (0, 180).
+    pub fov_y_deg: f64,
+    pub near: f64,
+    /// `None`: infinite far plane.
+    pub far: Option<f64>,
+    pub depth: DepthMode,
+}
+
+/// Depth convention of the raster pass.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DepthMode {
+    /// 1 at near, clear 0, compare GREATER.
+    Reversed,
+    /// 0 at near, clear 1, compare LESS.
+    Standard,
+}
+
+/// `[shading]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shading {
+    pub model: ShadingModel,
+    pub rate: ShadingRate,
+    /// Global ambient light c_a.
+    pub ambient: DVec3,
+    /// false: e = (0,0,1) in eye space.
+    pub local_viewer: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ShadingModel {
+    BlinnPhong,
+    Phong,
+    Lambert,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ShadingRate {
+    Fragment,
+    Vertex,
+}
+
+/// A material (OpenGL's `glMaterial` parameters).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Material {
+    pub name: String,
+    pub ambient: DVec3,
+    pub diffuse: DVec3,
+    pub specular: DVec3,
+    pub shininess: f64,
+    pub emission: DVec3,
+}
+
+impl Material {
+    /// OpenGL's default material.
+    pub fn opengl_default(name: &str) -> Material {
+        Material {
+            name: name.to_string(),
+            ambient: DVec3::splat(0.2),
+            diffuse: DVec3::splat(0.8),
+            specular: DVec3::ZERO,
+            shininess: 0.0,
+            emission: DVec3::ZERO,
+        }
+    }
+}
+
+/// One `[[objects]]` entry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Object {
+    /// Index into [`Scene::meshes`].
+    pub mesh: usize,
+    /// Model matrix M = T * Rz * Ry * Rx * S, invertible.
+    pub transform: DMat4,
+    pub cull: Cull,
+    /// One material index (into [`Scene::materials`]) per part of the mesh.
+    pub part_materials: Vec<usize>,
+}
+
+/// Face culling, resolved from `cull = "auto"` with the mesh's closedness.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cull {
+    Back,
+    /// Both sides drawn; back faces are lit with the flipped normal.
+    None,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LightKind {
+    Directional,
+    Point,
+    Spot,
+}
+
+/// One `[[lights]]` entry, world space.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Light {
+    pub kind: LightKind,
+    pub color: DVec3,
+    /// Unit vector, the way the light travels (directional and spot).
+    pub direction: DVec3,
+    pub position: DVec3,
+    /// k_c, k_l, k_q: non-negative, not all zero.
+    pub attenuation: DVec3,
+    /// Spot cone half-angle in degrees: 0..=90, or 180 for no cone.
+    pub cutoff_deg: f64,
+    pub exponent: f64,
+}
+
+impl Light {
+    /// The spot cone's cosine, exact at 90 degrees (so the boundary t = 0 is inside), or `None` when
+    /// there is no cone (cutoff 180, or not a spot light).
+    pub fn cos_cutoff(&self) -> Option<f64> {
+        if self.kind != LightKind::Spot || self.cutoff_deg == 180.0 {
+            None
+        } else if self.cutoff_deg == 90.0 {
+            Some(0.0)
+        } else {
+            Some(self.cutoff_deg.to_radians().cos())
+        }
+    }
+}
