@@ -33,3 +33,21 @@ impl Camera {
         DVec3::new(ndc_x * tan_half * aspect, ndc_y * tan_half, -1.0).normalize()
     }
 }
+
+impl super::Scene {
+    /// Object to eye space for object `index`, composed in f64 (camera-relative).
+    pub fn model_view(&self, index: usize) -> DMat4 {
+        self.camera.view() * self.objects[index].transform
+    }
+}
+
+/// The normal matrix: inverse transpose of the model-view's upper 3x3 (invertible for validated scenes).
+pub fn normal_matrix(model_view: &DMat4) -> glam::DMat3 {
+    glam::DMat3::from_mat4(*model_view).inverse().transpose()
+}
+
+/// True when a transform mirrors (negative determinant): its triangles wind the other way on screen,
+/// so the front face is clockwise for it.
+pub fn mirrors(model_view: &DMat4) -> bool {
+    glam::DMat3::from_mat4(*model_view).determinant() < 0.0
+}

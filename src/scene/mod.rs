@@ -3,7 +3,7 @@
 //! OBJ/MTL (`obj`). The types here are the validated scene: every number is finite and in range, every
 //! reference resolved, every transform invertible.
 
-mod camera;
+pub mod camera;
 mod mesh;
 mod obj;
 mod schema;
