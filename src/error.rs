@@ -16,11 +16,18 @@ pub enum Error {
     /// A value in the scene file is out of range or inconsistent. `key` is a path such as
     /// `lights[1].cutoff`.
     #[error("{}: {key}: {message}", path.display())]
-    SceneValue { path: PathBuf, key: String, message: String },
+    SceneValue {
+        path: PathBuf,
+        key: String,
+        message: String,
+    },
 
     /// A file could not be read or written.
     #[error("{}: {source}", path.display())]
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
 
     /// The output image could not be encoded or written.
     #[error("{}: {message}", path.display())]
@@ -32,11 +39,17 @@ pub enum Error {
 
     /// A Vulkan call failed.
     #[error("{call} failed: {result}")]
-    Vulkan { call: &'static str, result: vk::Result },
+    Vulkan {
+        call: &'static str,
+        result: vk::Result,
+    },
 
     /// GPU memory could not be allocated.
     #[error("cannot allocate GPU memory for {what}: {source}")]
-    Allocation { what: String, source: gpu_allocator::AllocationError },
+    Allocation {
+        what: String,
+        source: gpu_allocator::AllocationError,
+    },
 
     /// The validation layer was requested but is not installed.
     #[error("VK_LAYER_KHRONOS_validation was requested but is not installed (Debian: vulkan-validationlayers)")]

@@ -1,1 +1,89 @@
-//! Vulkan plumbing (skeleton).
+//! Vulkan plumbing, one file per concept: `instance` (loader, validation layer, messenger), `debug`
+//! (the validation counter), `device` (choice, logical device, queue, allocator), `buffer` and `image`
+//! (objects with memory), `handle` (RAII for memory-less objects), `command` (pools, fences), `shader`
+//! (embedded SPIR-V).
+//!
+//! **Lifetime.** Every object has exactly one owner whose `Drop` destroys it, and holds an
+//! `Arc<Device>`; the device holds the instance. Destruction therefore runs objects → allocator →
+//! device → messenger → instance, and the validation layer's leak report at `vkDestroyDevice` is seen
+//! by the messenger.
+//!
+//! **Synchronisation.** Work is submitted with a fence per submission and the fence is waited before
+//! the host reads results or frees what the work used; there is no device-wide `wait_idle` except in
+//! the device's own teardown. Host writes to host-coherent mapped memory happen before the submit that
+//! reads them, which makes them visible without barriers.
+
+pub(crate) mod buffer;
+pub(crate) mod command;
+mod debug;
+pub(crate) mod device;
+pub(crate) mod handle;
+pub(crate) mod image;
+mod instance;
+pub mod shader;
+
+use std::sync::Arc;
+
+pub use debug::ValidationMessages;
+pub use device::DeviceInfo;
+
+use crate::Result;
+
+/// How to create a [`Context`].
+#[derive(Debug, Clone, Default)]
+pub struct ContextOptions {
+    /// Enable `VK_LAYER_KHRONOS_validation` with synchronisation validation and count its messages.
+    pub validation: bool,
+    /// A device index or a case-insensitive part of its name; `None` prefers a real GPU, then lavapipe.
+    pub device: Option<String>,
+}
+
+impl ContextOptions {
+    /// Options from the environment: `ILLUM_VALIDATION=1` turns validation on, `ILLUM_DEVICE` picks
+    /// the device.
+    pub fn from_env() -> ContextOptions {
+        let validation = std::env::var("ILLUM_VALIDATION").is_ok_and(|v| !v.is_empty() && v != "0");
+        let device = std::env::var("ILLUM_DEVICE")
+            .ok()
+            .filter(|d| !d.trim().is_empty());
+        ContextOptions { validation, device }
+    }
+}
+
+/// An instance plus the device illum renders with (headless: illum owns both).
+#[derive(Debug, Clone)]
+pub struct Context {
+    pub(crate) device: Arc<device::Device>,
+    messages: Arc<ValidationMessages>,
+}
+
+impl Context {
+    /// Creates the instance (with validation if asked) and the chosen device.
+    pub fn new(options: &ContextOptions) -> Result<Context> {
+        let instance = instance::Instance::new(options.validation)?;
+        let messages = instance.messages();
+        let device = device::Device::new(instance, options.device.as_deref())?;
+        Ok(Context { device, messages })
+    }
+
+    /// The chosen device.
+    pub fn device_info(&self) -> &DeviceInfo {
+        &self.device.info
+    }
+
+    /// Every usable device on this machine.
+    pub fn devices(&self) -> Result<Vec<DeviceInfo>> {
+        device::list(&self.device.instance)
+    }
+
+    /// Whether the validation layer is on.
+    pub fn validation(&self) -> bool {
+        self.device.instance.validation
+    }
+
+    /// The validation messages counted so far. The handle stays valid after the context is dropped,
+    /// so leak reports from device destruction can be checked too.
+    pub fn validation_messages(&self) -> Arc<ValidationMessages> {
+        Arc::clone(&self.messages)
+    }
+}

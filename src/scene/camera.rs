@@ -15,7 +15,9 @@ impl Camera {
         use glam::dcamera::rh::proj::vulkan;
         let fov = self.fov_y_deg.to_radians();
         match (self.depth, self.far) {
-            (DepthMode::Reversed, None) => vulkan::perspective_infinite_reverse(fov, aspect, self.near),
+            (DepthMode::Reversed, None) => {
+                vulkan::perspective_infinite_reverse(fov, aspect, self.near)
+            }
             // Swapping near and far maps near to 1 and far to 0.
             (DepthMode::Reversed, Some(far)) => vulkan::perspective(fov, aspect, far, self.near),
             (DepthMode::Standard, None) => vulkan::perspective_infinite(fov, aspect, self.near),

@@ -6,5 +6,8 @@ use crate::Result;
 pub(super) struct RawScene;
 
 pub(super) fn parse(_text: &str, path: &Path) -> Result<RawScene> {
-    Err(crate::Error::SceneSyntax { path: path.to_path_buf(), message: "not implemented yet".into() })
+    Err(crate::Error::SceneSyntax {
+        path: path.to_path_buf(),
+        message: "not implemented yet".into(),
+    })
 }

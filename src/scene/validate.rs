@@ -5,5 +5,8 @@ use super::{schema::RawScene, Scene};
 use crate::Result;
 
 pub(super) fn validate(_raw: RawScene, path: &Path) -> Result<Scene> {
-    Err(crate::Error::SceneSyntax { path: path.to_path_buf(), message: "not implemented yet".into() })
+    Err(crate::Error::SceneSyntax {
+        path: path.to_path_buf(),
+        message: "not implemented yet".into(),
+    })
 }

@@ -1,0 +1,110 @@
+//! Command pools, command buffers and fences. Work is recorded into a command buffer from a pool,
+//! submitted with a fence, and the fence is waited before anything the work touched is read on the
+//! host or destroyed. Nothing waits on the whole device.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::device::Device;
+use super::handle::{destroy_command_pool, destroy_fence, Owned};
+use crate::error::vk_err;
+use crate::Result;
+
+/// A resettable command pool on the graphics queue family. Its command buffers are freed with it.
+pub(crate) struct CommandPool {
+    pool: Owned<vk::CommandPool>,
+    device: Arc<Device>,
+}
+
+impl CommandPool {
+    pub(crate) fn new(device: &Arc<Device>, name: &str) -> Result<CommandPool> {
+        let info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(device.queue_family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: valid create info for this device.
+        let raw = unsafe { device.raw.create_command_pool(&info, None) }
+            .map_err(vk_err("vkCreateCommandPool"))?;
+        Ok(CommandPool {
+            pool: Owned::new(device, raw, name, destroy_command_pool),
+            device: Arc::clone(device),
+        })
+    }
+
+    /// A primary command buffer, freed when the pool is dropped.
+    pub(crate) fn allocate(&self, name: &str) -> Result<vk::CommandBuffer> {
+        let info = vk::CommandBufferAllocateInfo::default()
+            .command_pool(self.pool.raw())
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: the pool is live; access to it is single-threaded (&self of a non-Sync use).
+        let buffers = unsafe { self.device.raw.allocate_command_buffers(&info) }
+            .map_err(vk_err("vkAllocateCommandBuffers"))?;
+        let cmd = buffers[0];
+        self.device.set_name(cmd, name);
+        Ok(cmd)
+    }
+}
+
+/// A fence guarding one submission.
+pub(crate) struct Fence {
+    fence: Owned<vk::Fence>,
+    device: Arc<Device>,
+}
+
+impl Fence {
+    pub(crate) fn new(device: &Arc<Device>, name: &str) -> Result<Fence> {
+        let info = vk::FenceCreateInfo::default();
+        // SAFETY: valid create info.
+        let raw =
+            unsafe { device.raw.create_fence(&info, None) }.map_err(vk_err("vkCreateFence"))?;
+        Ok(Fence {
+            fence: Owned::new(device, raw, name, destroy_fence),
+            device: Arc::clone(device),
+        })
+    }
+
+    /// Submits `cmd` (fully recorded) to the graphics queue, signalling this fence.
+    pub(crate) fn submit(&self, cmd: vk::CommandBuffer) -> Result<()> {
+        let cmds = [cmd];
+        let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+        let queue = self.device.queue();
+        // SAFETY: the queue is locked; cmd is executable; the fence is unsignalled and unused.
+        unsafe {
+            self.device
+                .raw
+                .queue_submit(*queue, &submit, self.fence.raw())
+        }
+        .map_err(vk_err("vkQueueSubmit"))
+    }
+
+    /// Blocks until the submission completes, then resets the fence for reuse.
+    pub(crate) fn wait_and_reset(&self) -> Result<()> {
+        let fences = [self.fence.raw()];
+        // SAFETY: the fence belongs to this device.
+        unsafe {
+            self.device
+                .raw
+                .wait_for_fences(&fences, true, u64::MAX)
+                .map_err(vk_err("vkWaitForFences"))?;
+            self.device
+                .raw
+                .reset_fences(&fences)
+                .map_err(vk_err("vkResetFences"))
+        }
+    }
+}
+
+/// Begins one-time recording of `cmd`.
+pub(crate) fn begin(device: &Device, cmd: vk::CommandBuffer) -> Result<()> {
+    let info =
+        vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+    // SAFETY: cmd is not pending (its previous submission's fence was waited).
+    unsafe { device.raw.begin_command_buffer(cmd, &info) }.map_err(vk_err("vkBeginCommandBuffer"))
+}
+
+/// Ends recording of `cmd`.
+pub(crate) fn end(device: &Device, cmd: vk::CommandBuffer) -> Result<()> {
+    // SAFETY: cmd is recording.
+    unsafe { device.raw.end_command_buffer(cmd) }.map_err(vk_err("vkEndCommandBuffer"))
+}

@@ -1,0 +1,303 @@
+//! Physical-device choice, the logical device, its graphics queue and the memory allocator.
+//!
+//! Lifetime: every GPU object holds an `Arc<Device>`, so the device is destroyed only after the last
+//! of them; the allocator is dropped just before `vkDestroyDevice`, and the device holds the instance
+//! alive. Queue submission is serialised by a mutex (Vulkan requires external queue synchronisation).
+
+use std::ffi::CStr;
+use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+
+use super::instance::Instance;
+use crate::error::vk_err;
+use crate::{Error, Result};
+
+/// Colour target format of the lit pass (linear float, quantised on the host per the contract).
+pub(crate) const COLOR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// Depth format of the lit pass.
+pub(crate) const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// What a device is and the limits that matter to illum.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DeviceInfo {
+    /// Index among the instance's physical devices (what `--device` accepts).
+    pub index: usize,
+    pub name: String,
+    /// "discrete GPU", "integrated GPU", "CPU", ...
+    pub kind: String,
+    pub api_version: String,
+    pub driver_name: String,
+    pub driver_info: String,
+    pub max_image_dimension_2d: u32,
+    pub max_framebuffer_width: u32,
+    pub max_framebuffer_height: u32,
+    pub max_uniform_buffer_range: u32,
+    pub max_push_constants_size: u32,
+    /// Sample counts usable for both the colour and the depth target.
+    pub sample_counts: Vec<u32>,
+}
+
+/// The logical device and what it owns.
+pub(crate) struct Device {
+    pub(crate) raw: ash::Device,
+    pub(crate) instance: Arc<Instance>,
+    queue: Mutex<vk::Queue>,
+    pub(crate) queue_family: u32,
+    allocator: ManuallyDrop<Mutex<Allocator>>,
+    debug_utils: Option<ash::ext::debug_utils::Device>,
+    pub(crate) info: DeviceInfo,
+}
+
+impl std::fmt::Debug for Device {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Device")
+            .field("info", &self.info)
+            .finish_non_exhaustive()
+    }
+}
+
+fn kind_name(kind: vk::PhysicalDeviceType) -> &'static str {
+    match kind {
+        vk::PhysicalDeviceType::DISCRETE_GPU => "discrete GPU",
+        vk::PhysicalDeviceType::INTEGRATED_GPU => "integrated GPU",
+        vk::PhysicalDeviceType::VIRTUAL_GPU => "virtual GPU",
+        vk::PhysicalDeviceType::CPU => "CPU",
+        _ => "other",
+    }
+}
+
+/// Lower is preferred: a real GPU first, the CPU driver (lavapipe) last.
+fn preference(kind: vk::PhysicalDeviceType) -> u32 {
+    match kind {
+        vk::PhysicalDeviceType::DISCRETE_GPU => 0,
+        vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
+        vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+        vk::PhysicalDeviceType::CPU => 4,
+        _ => 3,
+    }
+}
+
+fn version_string(v: u32) -> String {
+    format!(
+        "{}.{}.{}",
+        vk::api_version_major(v),
+        vk::api_version_minor(v),
+        vk::api_version_patch(v)
+    )
+}
+
+fn sample_counts(flags: vk::SampleCountFlags) -> Vec<u32> {
+    [1u32, 2, 4, 8, 16, 32, 64]
+        .into_iter()
+        .filter(|&n| flags.contains(vk::SampleCountFlags::from_raw(n)))
+        .collect()
+}
+
+struct Candidate {
+    physical: vk::PhysicalDevice,
+    queue_family: u32,
+    info: DeviceInfo,
+    kind: vk::PhysicalDeviceType,
+}
+
+fn describe(instance: &Instance, index: usize, physical: vk::PhysicalDevice) -> Option<Candidate> {
+    let raw = &instance.raw;
+    let mut driver = vk::PhysicalDeviceDriverProperties::default();
+    let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+    // SAFETY: `physical` was enumerated from this instance; the chain points at locals.
+    unsafe { raw.get_physical_device_properties2(physical, &mut props2) };
+    let props = props2.properties;
+    if props.api_version < vk::API_VERSION_1_3 {
+        return None;
+    }
+    // SAFETY: as above.
+    let families = unsafe { raw.get_physical_device_queue_family_properties(physical) };
+    let queue_family = families
+        .iter()
+        .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))
+        .and_then(|i| u32::try_from(i).ok())?;
+    let limits = props.limits;
+    let c_str = |chars: &[std::ffi::c_char]| {
+        // SAFETY: Vulkan fills these fixed arrays with NUL-terminated strings.
+        unsafe { CStr::from_ptr(chars.as_ptr()) }
+            .to_string_lossy()
+            .into_owned()
+    };
+    let info = DeviceInfo {
+        index,
+        name: c_str(&props.device_name),
+        kind: kind_name(props.device_type).to_string(),
+        api_version: version_string(props.api_version),
+        driver_name: c_str(&driver.driver_name),
+        driver_info: c_str(&driver.driver_info),
+        max_image_dimension_2d: limits.max_image_dimension2_d,
+        max_framebuffer_width: limits.max_framebuffer_width,
+        max_framebuffer_height: limits.max_framebuffer_height,
+        max_uniform_buffer_range: limits.max_uniform_buffer_range,
+        max_push_constants_size: limits.max_push_constants_size,
+        sample_counts: sample_counts(
+            limits.framebuffer_color_sample_counts & limits.framebuffer_depth_sample_counts,
+        ),
+    };
+    Some(Candidate {
+        physical,
+        queue_family,
+        info,
+        kind: props.device_type,
+    })
+}
+
+/// Every usable device (Vulkan 1.3 with a graphics queue), in enumeration order.
+pub(crate) fn list(instance: &Instance) -> Result<Vec<DeviceInfo>> {
+    Ok(candidates(instance)?.into_iter().map(|c| c.info).collect())
+}
+
+fn candidates(instance: &Instance) -> Result<Vec<Candidate>> {
+    // SAFETY: plain query on a live instance.
+    let physicals = unsafe { instance.raw.enumerate_physical_devices() }
+        .map_err(vk_err("vkEnumeratePhysicalDevices"))?;
+    Ok(physicals
+        .into_iter()
+        .enumerate()
+        .filter_map(|(i, p)| describe(instance, i, p))
+        .collect())
+}
+
+/// Picks by `choice` (an index, or a case-insensitive part of the name), else the most preferred.
+fn choose(mut all: Vec<Candidate>, choice: Option<&str>) -> Result<Candidate> {
+    let names = || all_names(&all);
+    if let Some(choice) = choice {
+        let wanted = choice.trim();
+        let position = match wanted.parse::<usize>() {
+            Ok(index) => all.iter().position(|c| c.info.index == index),
+            Err(_) => {
+                let lower = wanted.to_lowercase();
+                all.iter()
+                    .position(|c| c.info.name.to_lowercase().contains(&lower))
+            }
+        };
+        return match position {
+            Some(p) => Ok(all.swap_remove(p)),
+            None => Err(Error::NoDevice(format!(
+                "no device matches \"{wanted}\"; available: {}",
+                names()
+            ))),
+        };
+    }
+    all.sort_by_key(|c| (preference(c.kind), c.info.index));
+    all.into_iter()
+        .next()
+        .ok_or_else(|| Error::NoDevice("no Vulkan 1.3 device with a graphics queue".to_string()))
+}
+
+fn all_names(all: &[Candidate]) -> String {
+    if all.is_empty() {
+        return "none".to_string();
+    }
+    all.iter()
+        .map(|c| format!("{}: {}", c.info.index, c.info.name))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+impl Device {
+    pub(crate) fn new(instance: Arc<Instance>, choice: Option<&str>) -> Result<Arc<Device>> {
+        let chosen = choose(candidates(&instance)?, choice)?;
+        let priorities = [1.0f32];
+        let queue_info = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(chosen.queue_family)
+            .queue_priorities(&priorities)];
+        let create_info = vk::DeviceCreateInfo::default().queue_create_infos(&queue_info);
+        // SAFETY: the physical device comes from this instance; create_info points at locals.
+        let raw = unsafe {
+            instance
+                .raw
+                .create_device(chosen.physical, &create_info, None)
+        }
+        .map_err(vk_err("vkCreateDevice"))?;
+        // SAFETY: the family was created with one queue.
+        let queue = unsafe { raw.get_device_queue(chosen.queue_family, 0) };
+
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: instance.raw.clone(),
+            device: raw.clone(),
+            physical_device: chosen.physical,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        });
+        let allocator = match allocator {
+            Ok(a) => a,
+            Err(source) => {
+                // SAFETY: nothing was created from the device yet.
+                unsafe { raw.destroy_device(None) };
+                return Err(Error::Allocation {
+                    what: "the allocator".to_string(),
+                    source,
+                });
+            }
+        };
+        let debug_utils = instance
+            .debug_utils
+            .as_ref()
+            .map(|_| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
+        let device = Device {
+            raw,
+            instance,
+            queue: Mutex::new(queue),
+            queue_family: chosen.queue_family,
+            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            debug_utils,
+            info: chosen.info,
+        };
+        device.set_name(queue, "illum graphics queue");
+        Ok(Arc::new(device))
+    }
+
+    /// The allocator, locked. A poisoned lock only means another thread panicked mid-call; the
+    /// allocator's state is still consistent, so carry on.
+    pub(crate) fn allocator(&self) -> MutexGuard<'_, Allocator> {
+        self.allocator
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
+    /// The graphics queue, locked for submission.
+    pub(crate) fn queue(&self) -> MutexGuard<'_, vk::Queue> {
+        self.queue
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
+    /// Gives `handle` a debug-utils name so validation messages point at it. No-op without the
+    /// extension.
+    pub(crate) fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
+        let Some(debug_utils) = &self.debug_utils else {
+            return;
+        };
+        let Ok(name) = std::ffi::CString::new(name) else {
+            return;
+        };
+        let info = vk::DebugUtilsObjectNameInfoEXT::default()
+            .object_handle(handle)
+            .object_name(&name);
+        // SAFETY: `handle` is a live object of this device; naming has no other effect. A failure to
+        // name is harmless, so the result is ignored.
+        let _ = unsafe { debug_utils.set_debug_utils_object_name(&info) };
+    }
+}
+
+impl Drop for Device {
+    fn drop(&mut self) {
+        // SAFETY: the last Arc is gone, so no object created from this device remains except the
+        // allocator's memory blocks, which it frees on drop, before the device goes.
+        unsafe {
+            let _ = self.raw.device_wait_idle();
+            ManuallyDrop::drop(&mut self.allocator);
+            self.raw.destroy_device(None);
+        }
+    }
+}

@@ -1,0 +1,35 @@
+//! The SPIR-V that build.rs compiled from `shaders/`, and shader modules made from it.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::device::Device;
+use super::handle::{destroy_shader_module, Owned};
+use crate::error::vk_err;
+use crate::Result;
+
+/// SPIR-V of the lit pass's vertex stage (`shaders/lit.vert`).
+pub const LIT_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit.vert.spv"));
+/// SPIR-V of the lit pass's fragment stage (`shaders/lit.frag`).
+pub const LIT_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit.frag.spv"));
+
+/// A shader module from SPIR-V bytes. Only needed until the pipelines using it are created.
+pub(crate) fn module(
+    device: &Arc<Device>,
+    spirv: &[u8],
+    name: &str,
+) -> Result<Owned<vk::ShaderModule>> {
+    // read_spv copies into u32 words, so the byte slice's alignment does not matter.
+    let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|_| {
+        crate::Error::Vulkan {
+            call: "read SPIR-V",
+            result: vk::Result::ERROR_INVALID_SHADER_NV,
+        }
+    })?;
+    let info = vk::ShaderModuleCreateInfo::default().code(&words);
+    // SAFETY: `words` is SPIR-V produced by glslang at build time.
+    let raw = unsafe { device.raw.create_shader_module(&info, None) }
+        .map_err(vk_err("vkCreateShaderModule"))?;
+    Ok(Owned::new(device, raw, name, destroy_shader_module))
+}

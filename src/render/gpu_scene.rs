@@ -1,0 +1,164 @@
+//! A scene's GPU data: one vertex and index buffer per mesh, the three uniform blocks, and the
+//! descriptor set that binds them. Written from the host before the submission that reads it; kept
+//! alive by the renderer until that submission's fence has signalled.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::lit_pass::{LitLayout, Vertex};
+use super::uniforms::{
+    pack_frame, pack_light, pack_material, LightStd140, MaterialStd140, MAX_LIGHTS, MAX_MATERIALS,
+};
+use crate::error::vk_err;
+use crate::gpu::buffer::{Buffer, BufferDesc};
+use crate::gpu::device::Device;
+use crate::gpu::handle::{destroy_descriptor_pool, Owned};
+use crate::reference::eye_lights;
+use crate::scene::{Mesh, Scene};
+use crate::Result;
+
+pub(crate) struct GpuMesh {
+    pub(crate) vertices: Buffer,
+    pub(crate) indices: Buffer,
+}
+
+impl GpuMesh {
+    fn new(device: &Arc<Device>, mesh: &Mesh) -> Result<GpuMesh> {
+        let vertices: Vec<Vertex> = mesh
+            .positions
+            .iter()
+            .zip(&mesh.normals)
+            .map(|(&position, &normal)| Vertex { position, normal })
+            .collect();
+        let mut vertex_buffer = Buffer::new(
+            device,
+            &BufferDesc::upload(
+                &format!("{} vertices", mesh.name),
+                std::mem::size_of_val(vertices.as_slice()) as u64,
+                vk::BufferUsageFlags::VERTEX_BUFFER,
+            ),
+        )?;
+        vertex_buffer.write(&vertices)?;
+        let mut index_buffer = Buffer::new(
+            device,
+            &BufferDesc::upload(
+                &format!("{} indices", mesh.name),
+                std::mem::size_of_val(mesh.indices.as_slice()) as u64,
+                vk::BufferUsageFlags::INDEX_BUFFER,
+            ),
+        )?;
+        index_buffer.write(&mesh.indices)?;
+        Ok(GpuMesh {
+            vertices: vertex_buffer,
+            indices: index_buffer,
+        })
+    }
+}
+
+pub(crate) struct GpuScene {
+    pub(crate) meshes: Vec<GpuMesh>,
+    // The pool (and with it the set) goes before the buffers it points at.
+    _pool: Owned<vk::DescriptorPool>,
+    pub(crate) set: vk::DescriptorSet,
+    _frame: Buffer,
+    _lights: Buffer,
+    _materials: Buffer,
+}
+
+impl GpuScene {
+    pub(crate) fn new(device: &Arc<Device>, layout: &LitLayout, scene: &Scene) -> Result<GpuScene> {
+        let meshes = scene
+            .meshes
+            .iter()
+            .map(|m| GpuMesh::new(device, m))
+            .collect::<Result<Vec<_>>>()?;
+
+        let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
+        let frame_data = [pack_frame(scene)];
+        let mut frame = Buffer::new(
+            device,
+            &BufferDesc::upload("frame block", size_of_val(&frame_data) as u64, uniform),
+        )?;
+        frame.write(&frame_data)?;
+
+        // Full-size arrays: the shader declares MAX_LIGHTS / MAX_MATERIALS elements.
+        let mut light_data = vec![LightStd140::default(); MAX_LIGHTS];
+        for (slot, light) in light_data.iter_mut().zip(eye_lights(scene)) {
+            *slot = pack_light(&light);
+        }
+        let mut lights = Buffer::new(
+            device,
+            &BufferDesc::upload(
+                "light block",
+                size_of_val(light_data.as_slice()) as u64,
+                uniform,
+            ),
+        )?;
+        lights.write(&light_data)?;
+
+        let mut material_data = vec![MaterialStd140::default(); MAX_MATERIALS];
+        for (slot, material) in material_data.iter_mut().zip(&scene.materials) {
+            *slot = pack_material(material);
+        }
+        let mut materials = Buffer::new(
+            device,
+            &BufferDesc::upload(
+                "material block",
+                size_of_val(material_data.as_slice()) as u64,
+                uniform,
+            ),
+        )?;
+        materials.write(&material_data)?;
+
+        let sizes = [vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::UNIFORM_BUFFER,
+            descriptor_count: 3,
+        }];
+        let info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(1)
+            .pool_sizes(&sizes);
+        // SAFETY: valid create info.
+        let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }
+            .map_err(vk_err("vkCreateDescriptorPool"))?;
+        let pool = Owned::new(device, raw, "lit descriptor pool", destroy_descriptor_pool);
+        let set_layouts = [layout.set_layout.raw()];
+        let info = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(pool.raw())
+            .set_layouts(&set_layouts);
+        // SAFETY: the pool has room for exactly this set.
+        let set = unsafe { device.raw.allocate_descriptor_sets(&info) }
+            .map_err(vk_err("vkAllocateDescriptorSets"))?[0];
+        device.set_name(set, "lit descriptor set");
+
+        let buffer_infos = [&frame, &lights, &materials].map(|b| {
+            [vk::DescriptorBufferInfo {
+                buffer: b.raw(),
+                offset: 0,
+                range: b.size(),
+            }]
+        });
+        let writes: Vec<_> = buffer_infos
+            .iter()
+            .enumerate()
+            .map(|(binding, info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(binding as u32)
+                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                    .buffer_info(info)
+            })
+            .collect();
+        // SAFETY: the set is not in use by any command buffer yet.
+        unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
+
+        Ok(GpuScene {
+            meshes,
+            _pool: pool,
+            set,
+            _frame: frame,
+            _lights: lights,
+            _materials: materials,
+        })
+    }
+}

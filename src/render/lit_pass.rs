@@ -1,0 +1,228 @@
+//! The lit pass's pipeline: descriptor layout (three uniform blocks), push constants for per-draw
+//! transforms, specialisation constants for what is fixed per scene (model, viewer, rate, vertex
+//! clamping), depth compare for the depth mode, and dynamic viewport, scissor, cull mode and front face
+//! (mirrored objects flip the front face; culling is per object).
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::target::RenderTarget;
+use super::uniforms::DrawPush;
+use crate::error::vk_err;
+use crate::gpu::device::Device;
+use crate::gpu::handle::{
+    destroy_descriptor_set_layout, destroy_pipeline, destroy_pipeline_layout, Owned,
+};
+use crate::gpu::shader;
+use crate::scene::{DepthMode, Scene, ShadingModel, ShadingRate};
+use crate::Result;
+
+/// Interleaved vertex: object-space position and normal.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct Vertex {
+    pub(crate) position: [f32; 3],
+    pub(crate) normal: [f32; 3],
+}
+
+/// What the pipeline is specialised on; equal keys can share a pipeline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct PipelineKey {
+    pub(crate) model: ShadingModel,
+    pub(crate) local_viewer: bool,
+    pub(crate) vertex_rate: bool,
+    pub(crate) clamp_vertex_color: bool,
+    pub(crate) depth: DepthMode,
+    pub(crate) samples: u32,
+}
+
+impl PipelineKey {
+    pub(crate) fn for_scene(scene: &Scene, eight_bit: bool) -> PipelineKey {
+        let vertex_rate = scene.shading.rate == ShadingRate::Vertex;
+        PipelineKey {
+            model: scene.shading.model,
+            local_viewer: scene.shading.local_viewer,
+            vertex_rate,
+            clamp_vertex_color: vertex_rate && eight_bit,
+            depth: scene.camera.depth,
+            samples: scene.image.samples,
+        }
+    }
+}
+
+/// `SHADING_MODEL` values (`MODEL_*` in blocks.glsl).
+fn model_constant(model: ShadingModel) -> u32 {
+    match model {
+        ShadingModel::BlinnPhong => 0,
+        ShadingModel::Phong => 1,
+        ShadingModel::Lambert => 2,
+    }
+}
+
+/// Depth clear value and compare op: reversed-Z clears to 0 and keeps the greater depth.
+pub(crate) fn depth_convention(depth: DepthMode) -> (f32, vk::CompareOp) {
+    match depth {
+        DepthMode::Reversed => (0.0, vk::CompareOp::GREATER),
+        DepthMode::Standard => (1.0, vk::CompareOp::LESS),
+    }
+}
+
+/// Descriptor-set and pipeline layouts, shared by every specialisation.
+pub(crate) struct LitLayout {
+    pub(crate) pipeline_layout: Owned<vk::PipelineLayout>,
+    pub(crate) set_layout: Owned<vk::DescriptorSetLayout>,
+}
+
+impl LitLayout {
+    pub(crate) fn new(device: &Arc<Device>) -> Result<LitLayout> {
+        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let bindings: Vec<_> = (0..3)
+            .map(|binding| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(binding)
+                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                    .descriptor_count(1)
+                    .stage_flags(stages)
+            })
+            .collect();
+        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
+        // SAFETY: valid create info.
+        let raw = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
+            .map_err(vk_err("vkCreateDescriptorSetLayout"))?;
+        let set_layout = Owned::new(device, raw, "lit set layout", destroy_descriptor_set_layout);
+        let set_layouts = [set_layout.raw()];
+        let push = [vk::PushConstantRange {
+            stage_flags: stages,
+            offset: 0,
+            size: size_of::<DrawPush>() as u32,
+        }];
+        let info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(&set_layouts)
+            .push_constant_ranges(&push);
+        // SAFETY: valid create info referencing a live set layout.
+        let raw = unsafe { device.raw.create_pipeline_layout(&info, None) }
+            .map_err(vk_err("vkCreatePipelineLayout"))?;
+        let pipeline_layout =
+            Owned::new(device, raw, "lit pipeline layout", destroy_pipeline_layout);
+        Ok(LitLayout {
+            pipeline_layout,
+            set_layout,
+        })
+    }
+}
+
+/// Builds the lit pipeline for `key` against `target`'s render pass.
+pub(crate) fn create_pipeline(
+    device: &Arc<Device>,
+    layout: &LitLayout,
+    target: &RenderTarget,
+    key: &PipelineKey,
+) -> Result<Owned<vk::Pipeline>> {
+    let vert = shader::module(device, shader::LIT_VERT, "lit.vert")?;
+    let frag = shader::module(device, shader::LIT_FRAG, "lit.frag")?;
+    let constants: [u32; 4] = [
+        model_constant(key.model),
+        u32::from(key.local_viewer),
+        u32::from(key.vertex_rate),
+        u32::from(key.clamp_vertex_color),
+    ];
+    let entries: Vec<_> = (0..constants.len() as u32)
+        .map(|id| vk::SpecializationMapEntry {
+            constant_id: id,
+            offset: id * 4,
+            size: 4,
+        })
+        .collect();
+    let specialization = vk::SpecializationInfo::default()
+        .map_entries(&entries)
+        .data(bytemuck::cast_slice(&constants));
+    let stages = [
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::VERTEX)
+            .module(vert.raw())
+            .name(c"main")
+            .specialization_info(&specialization),
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::FRAGMENT)
+            .module(frag.raw())
+            .name(c"main")
+            .specialization_info(&specialization),
+    ];
+    let bindings = [vk::VertexInputBindingDescription {
+        binding: 0,
+        stride: size_of::<Vertex>() as u32,
+        input_rate: vk::VertexInputRate::VERTEX,
+    }];
+    let attributes = [
+        vk::VertexInputAttributeDescription {
+            location: 0,
+            binding: 0,
+            format: vk::Format::R32G32B32_SFLOAT,
+            offset: 0,
+        },
+        vk::VertexInputAttributeDescription {
+            location: 1,
+            binding: 0,
+            format: vk::Format::R32G32B32_SFLOAT,
+            offset: 12,
+        },
+    ];
+    let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+        .vertex_binding_descriptions(&bindings)
+        .vertex_attribute_descriptions(&attributes);
+    let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let viewport = vk::PipelineViewportStateCreateInfo::default()
+        .viewport_count(1)
+        .scissor_count(1);
+    let raster = vk::PipelineRasterizationStateCreateInfo::default()
+        .polygon_mode(vk::PolygonMode::FILL)
+        .line_width(1.0);
+    let multisample =
+        vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(target.samples);
+    let (_, compare) = depth_convention(key.depth);
+    let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+        .depth_test_enable(true)
+        .depth_write_enable(true)
+        .depth_compare_op(compare);
+    let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
+        .color_write_mask(vk::ColorComponentFlags::RGBA)];
+    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
+    let dynamic_states = [
+        vk::DynamicState::VIEWPORT,
+        vk::DynamicState::SCISSOR,
+        vk::DynamicState::CULL_MODE,
+        vk::DynamicState::FRONT_FACE,
+    ];
+    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+    let info = vk::GraphicsPipelineCreateInfo::default()
+        .stages(&stages)
+        .vertex_input_state(&vertex_input)
+        .input_assembly_state(&input_assembly)
+        .viewport_state(&viewport)
+        .rasterization_state(&raster)
+        .multisample_state(&multisample)
+        .depth_stencil_state(&depth)
+        .color_blend_state(&blend)
+        .dynamic_state(&dynamic)
+        .layout(layout.pipeline_layout.raw())
+        .render_pass(target.render_pass.raw())
+        .subpass(0);
+    // SAFETY: every referenced object is live and the create info points at locals.
+    let pipelines = unsafe {
+        device
+            .raw
+            .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+    }
+    .map_err(|(_, result)| crate::Error::Vulkan {
+        call: "vkCreateGraphicsPipelines",
+        result,
+    })?;
+    Ok(Owned::new(
+        device,
+        pipelines[0],
+        &format!("lit pipeline {key:?}"),
+        destroy_pipeline,
+    ))
+}

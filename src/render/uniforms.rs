@@ -1,0 +1,162 @@
+//! std140/std430 mirrors of the interface blocks in `shaders/include/blocks.glsl`, and their packing
+//! from a scene (pure functions). Layouts are pinned by `const` asserts here and checked against the
+//! compiled SPIR-V by `tests/std140_layout.rs`.
+
+use std::mem::{offset_of, size_of};
+
+use bytemuck::{Pod, Zeroable};
+use glam::{DMat3, DMat4, DVec3};
+
+use crate::reference::EyeLight;
+use crate::scene::{LightKind, Material, Scene};
+
+/// Array size of `LightBlock.lights` (`MAX_LIGHTS` in blocks.glsl).
+pub const MAX_LIGHTS: usize = 256;
+/// Array size of `MaterialBlock.materials` (`MAX_MATERIALS` in blocks.glsl).
+pub const MAX_MATERIALS: usize = 256;
+
+/// `Light.kind` values (`LIGHT_*` in blocks.glsl).
+pub(crate) const LIGHT_DIRECTIONAL: u32 = 0;
+pub(crate) const LIGHT_POINT: u32 = 1;
+pub(crate) const LIGHT_SPOT: u32 = 2;
+
+/// `FrameBlock` (std140, set 0 binding 0).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct FrameStd140 {
+    pub projection: [[f32; 4]; 4],
+    pub global_ambient: [f32; 3],
+    pub light_count: u32,
+}
+
+/// `Light` (std140 array element of `LightBlock`, set 0 binding 1).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct LightStd140 {
+    pub position: [f32; 3],
+    pub kind: u32,
+    pub direction: [f32; 3],
+    pub spot_cos_cutoff: f32,
+    pub color: [f32; 3],
+    pub spot_exponent: f32,
+    pub attenuation: [f32; 3],
+    pub _pad0: f32,
+}
+
+/// `Material` (std140 array element of `MaterialBlock`, set 0 binding 2).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct MaterialStd140 {
+    pub ambient: [f32; 3],
+    pub shininess: f32,
+    pub diffuse: [f32; 3],
+    pub _pad0: f32,
+    pub specular: [f32; 3],
+    pub _pad1: f32,
+    pub emission: [f32; 3],
+    pub _pad2: f32,
+}
+
+/// `DrawBlock` push constants (std430).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct DrawPush {
+    pub model_view: [[f32; 4]; 4],
+    /// mat3: three columns, each padded to 16 bytes.
+    pub normal_matrix: [[f32; 4]; 3],
+    pub material: u32,
+    pub two_sided: u32,
+}
+
+const _: () = {
+    assert!(size_of::<FrameStd140>() == 80);
+    assert!(offset_of!(FrameStd140, global_ambient) == 64);
+    assert!(offset_of!(FrameStd140, light_count) == 76);
+    assert!(size_of::<LightStd140>() == 64);
+    assert!(offset_of!(LightStd140, kind) == 12);
+    assert!(offset_of!(LightStd140, direction) == 16);
+    assert!(offset_of!(LightStd140, spot_cos_cutoff) == 28);
+    assert!(offset_of!(LightStd140, color) == 32);
+    assert!(offset_of!(LightStd140, spot_exponent) == 44);
+    assert!(offset_of!(LightStd140, attenuation) == 48);
+    assert!(size_of::<MaterialStd140>() == 64);
+    assert!(offset_of!(MaterialStd140, shininess) == 12);
+    assert!(offset_of!(MaterialStd140, diffuse) == 16);
+    assert!(offset_of!(MaterialStd140, specular) == 32);
+    assert!(offset_of!(MaterialStd140, emission) == 48);
+    assert!(size_of::<DrawPush>() == 120);
+    assert!(offset_of!(DrawPush, normal_matrix) == 64);
+    assert!(offset_of!(DrawPush, material) == 112);
+    assert!(offset_of!(DrawPush, two_sided) == 116);
+    // The minimum maxPushConstantsSize every Vulkan device offers.
+    assert!(size_of::<DrawPush>() <= 128);
+};
+
+fn vec3(v: DVec3) -> [f32; 3] {
+    v.as_vec3().to_array()
+}
+
+fn mat4(m: &DMat4) -> [[f32; 4]; 4] {
+    m.as_mat4().to_cols_array_2d()
+}
+
+fn mat3_padded(m: &DMat3) -> [[f32; 4]; 3] {
+    let c = m.as_mat3().to_cols_array_2d();
+    [
+        [c[0][0], c[0][1], c[0][2], 0.0],
+        [c[1][0], c[1][1], c[1][2], 0.0],
+        [c[2][0], c[2][1], c[2][2], 0.0],
+    ]
+}
+
+/// The frame block: projection and global ambient.
+pub fn pack_frame(scene: &Scene) -> FrameStd140 {
+    FrameStd140 {
+        projection: mat4(&scene.camera.projection(scene.aspect())),
+        global_ambient: vec3(scene.shading.ambient),
+        light_count: scene.lights.len().min(MAX_LIGHTS) as u32,
+    }
+}
+
+/// One light, already in eye space (see [`crate::reference::eye_lights`], the single source of the
+/// world-to-eye transform for lights). A spot without a cone is a point light to the shader.
+pub fn pack_light(light: &EyeLight) -> LightStd140 {
+    let (kind, cos_cutoff) = match (light.kind, light.cos_cutoff) {
+        (LightKind::Directional, _) => (LIGHT_DIRECTIONAL, 0.0),
+        (LightKind::Spot, Some(cos)) => (LIGHT_SPOT, cos as f32),
+        _ => (LIGHT_POINT, 0.0),
+    };
+    LightStd140 {
+        position: vec3(light.position),
+        kind,
+        direction: vec3(light.direction),
+        spot_cos_cutoff: cos_cutoff,
+        color: vec3(light.color),
+        spot_exponent: light.exponent as f32,
+        attenuation: vec3(light.attenuation),
+        _pad0: 0.0,
+    }
+}
+
+pub fn pack_material(material: &Material) -> MaterialStd140 {
+    MaterialStd140 {
+        ambient: vec3(material.ambient),
+        shininess: material.shininess as f32,
+        diffuse: vec3(material.diffuse),
+        specular: vec3(material.specular),
+        emission: vec3(material.emission),
+        ..Default::default()
+    }
+}
+
+/// Push constants for one part of object `index`: the camera-relative model-view composed in f64,
+/// then rounded to f32, so a scene far from the origin loses no precision.
+pub fn pack_draw(scene: &Scene, index: usize, material: usize, two_sided: bool) -> DrawPush {
+    let model_view = scene.model_view(index);
+    DrawPush {
+        model_view: mat4(&model_view),
+        normal_matrix: mat3_padded(&crate::scene::camera::normal_matrix(&model_view)),
+        material: material as u32,
+        two_sided: u32::from(two_sided),
+    }
+}
