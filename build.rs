@@ -16,7 +16,8 @@ fn stage_of(path: &Path) -> Option<shaderc::ShaderKind> {
 }
 
 fn files_under(dir: &Path, found: &mut Vec<PathBuf>) {
-    let entries = std::fs::read_dir(dir).unwrap_or_else(|e| fail(&format!("{}: {e}", dir.display())));
+    let entries =
+        std::fs::read_dir(dir).unwrap_or_else(|e| fail(&format!("{}: {e}", dir.display())));
     for entry in entries {
         let path = entry
             .unwrap_or_else(|e| fail(&format!("{}: {e}", dir.display())))
@@ -35,7 +36,8 @@ fn fail(message: &str) -> ! {
 }
 
 fn main() {
-    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
+    let root =
+        PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
     let shader_dir = root.join("shaders");
     let include_dir = shader_dir.join("include");
@@ -50,17 +52,24 @@ fn main() {
         println!("cargo:rerun-if-changed={}", file.display());
     }
 
-    let compiler = shaderc::Compiler::new().unwrap_or_else(|| fail("shaderc: cannot create a compiler"));
+    let compiler =
+        shaderc::Compiler::new().unwrap_or_else(|| fail("shaderc: cannot create a compiler"));
     for file in files.iter().filter(|f| stage_of(f).is_some()) {
         let kind = stage_of(file).expect("filtered above");
         let source = std::fs::read_to_string(file)
             .unwrap_or_else(|e| fail(&format!("{}: {e}", file.display())));
-        let mut options =
-            shaderc::CompileOptions::new().unwrap_or_else(|| fail("shaderc: cannot create options"));
-        options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
+        let mut options = shaderc::CompileOptions::new()
+            .unwrap_or_else(|| fail("shaderc: cannot create options"));
+        options.set_target_env(
+            shaderc::TargetEnv::Vulkan,
+            shaderc::EnvVersion::Vulkan1_3 as u32,
+        );
         options.set_source_language(shaderc::SourceLanguage::GLSL);
         options.set_optimization_level(shaderc::OptimizationLevel::Performance);
         options.set_warnings_as_errors();
+        // Keeps OpName/OpMemberName, so reflection (tests/std140_layout.rs) checks names too and
+        // validation messages can name shader variables.
+        options.set_generate_debug_info();
         let include_dir = include_dir.clone();
         options.set_include_callback(move |requested, _kind, requester, _depth| {
             let beside = Path::new(requester).parent().map(|p| p.join(requested));
@@ -73,7 +82,9 @@ fn main() {
                     });
                 }
             }
-            Err(format!("cannot find include \"{requested}\" (from {requester})"))
+            Err(format!(
+                "cannot find include \"{requested}\" (from {requester})"
+            ))
         });
         let name = file.display().to_string();
         let artifact = compiler
@@ -82,7 +93,10 @@ fn main() {
         if artifact.get_num_warnings() > 0 {
             println!("cargo:warning={}", artifact.get_warning_messages());
         }
-        let file_name = file.file_name().expect("a file has a name").to_string_lossy();
+        let file_name = file
+            .file_name()
+            .expect("a file has a name")
+            .to_string_lossy();
         let target = out_dir.join(format!("{file_name}.spv"));
         std::fs::write(&target, artifact.as_binary_u8())
             .unwrap_or_else(|e| fail(&format!("{}: {e}", target.display())));
