@@ -1,10 +1,395 @@
-//! serde types mirroring the scene file (skeleton; filled in by the scene work).
+//! serde types mirroring the scene file (`docs/scene-format.md`) key for key, and the parser that picks
+//! TOML or JSON by the file's extension.
+//!
+//! These types only give the file its shape: every table rejects unknown keys (so a typo is an error
+//! naming the key and its line rather than a silently ignored setting), every key but `objects[].mesh`
+//! and `lights[].type` is optional and defaults to the contract's value, and enums are the contract's
+//! lowercase strings. Numbers are taken as written; ranges, finiteness and references are checked by
+//! `validate`, which can name the key and the allowed range. Integers that have a range (`width`,
+//! `height`, `samples`) are read as `i64` for the same reason: `width = -1` then reports the range
+//! instead of a type mismatch.
+
+use std::collections::BTreeMap;
+use std::fmt;
 use std::path::Path;
 
-use crate::Result;
+use serde::de::{self, Deserializer, IgnoredAny, SeqAccess, Visitor};
+use serde::Deserialize;
 
-pub(super) struct RawScene;
+use crate::{Error, Result};
 
-pub(super) fn parse(_text: &str, path: &Path) -> Result<RawScene> {
-    Err(crate::Error::SceneSyntax { path: path.to_path_buf(), message: "not implemented yet".into() })
+/// A whole scene file.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawScene {
+    #[serde(default)]
+    pub image: RawImage,
+    #[serde(default)]
+    pub camera: RawCamera,
+    #[serde(default)]
+    pub shading: RawShading,
+    /// Keyed by name. A `BTreeMap` gives a deterministic order (sorted by name) that is the same for TOML
+    /// and JSON, whatever order either parser reports keys in.
+    #[serde(default)]
+    pub materials: BTreeMap<String, RawMaterial>,
+    #[serde(default)]
+    pub objects: Vec<RawObject>,
+    #[serde(default)]
+    pub lights: Vec<RawLight>,
+}
+
+/// `[image]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(super) struct RawImage {
+    pub width: i64,
+    pub height: i64,
+    /// Omitted: the output file's extension decides.
+    pub format: Option<RawFormat>,
+    pub samples: i64,
+    pub background: [f64; 3],
+}
+
+impl Default for RawImage {
+    fn default() -> Self {
+        RawImage {
+            width: 640,
+            height: 480,
+            format: None,
+            samples: 1,
+            background: [0.0; 3],
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub(super) enum RawFormat {
+    Rgba8,
+    Srgb8,
+    Rgba32f,
+}
+
+/// `[camera]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(super) struct RawCamera {
+    pub eye: [f64; 3],
+    pub target: [f64; 3],
+    pub up: [f64; 3],
+    pub fov_y: f64,
+    pub near: f64,
+    /// Omitted: an infinite far plane.
+    pub far: Option<f64>,
+    pub depth: RawDepth,
+}
+
+impl Default for RawCamera {
+    fn default() -> Self {
+        RawCamera {
+            eye: [0.0, 0.0, 5.0],
+            target: [0.0; 3],
+            up: [0.0, 1.0, 0.0],
+            fov_y: 45.0,
+            near: 0.1,
+            far: None,
+            depth: RawDepth::Reversed,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub(super) enum RawDepth {
+    Reversed,
+    Standard,
+}
+
+/// `[shading]`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(super) struct RawShading {
+    pub model: RawModel,
+    pub rate: RawRate,
+    pub ambient: [f64; 3],
+    pub local_viewer: bool,
+}
+
+impl Default for RawShading {
+    fn default() -> Self {
+        RawShading {
+            model: RawModel::BlinnPhong,
+            rate: RawRate::Fragment,
+            ambient: [0.2; 3],
+            local_viewer: true,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(super) enum RawModel {
+    BlinnPhong,
+    Phong,
+    Lambert,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub(super) enum RawRate {
+    Fragment,
+    Vertex,
+}
+
+/// `[materials.NAME]`; the defaults are OpenGL's default material.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(super) struct RawMaterial {
+    pub ambient: [f64; 3],
+    pub diffuse: [f64; 3],
+    pub specular: [f64; 3],
+    pub shininess: f64,
+    pub emission: [f64; 3],
+}
+
+impl Default for RawMaterial {
+    fn default() -> Self {
+        RawMaterial {
+            ambient: [0.2; 3],
+            diffuse: [0.8; 3],
+            specular: [0.0; 3],
+            shininess: 0.0,
+            emission: [0.0; 3],
+        }
+    }
+}
+
+/// One `[[objects]]` entry. `mesh` is required, so the defaults are per field rather than a struct
+/// `Default` (which would make a missing `mesh` an empty string instead of an error).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawObject {
+    pub mesh: String,
+    #[serde(default)]
+    pub material: Option<String>,
+    #[serde(default)]
+    pub translate: [f64; 3],
+    #[serde(default)]
+    pub rotate: [f64; 3],
+    #[serde(default)]
+    pub scale: RawScale,
+    #[serde(default)]
+    pub cull: RawCull,
+}
+
+/// `scale`: a number or `[sx, sy, sz]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum RawScale {
+    Uniform(f64),
+    PerAxis([f64; 3]),
+}
+
+impl Default for RawScale {
+    fn default() -> Self {
+        RawScale::Uniform(1.0)
+    }
+}
+
+impl RawScale {
+    pub fn per_axis(self) -> [f64; 3] {
+        match self {
+            RawScale::Uniform(s) => [s; 3],
+            RawScale::PerAxis(xyz) => xyz,
+        }
+    }
+}
+
+/// Hand-written rather than `#[serde(untagged)]`: an untagged enum reports every mismatch as "data did
+/// not match any variant", while this visitor says what was expected and what was found.
+impl<'de> Deserialize<'de> for RawScale {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct ScaleVisitor;
+
+        impl<'de> Visitor<'de> for ScaleVisitor {
+            type Value = RawScale;
+
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number or an array of three numbers [sx, sy, sz]")
+            }
+
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<RawScale, E> {
+                Ok(RawScale::Uniform(v))
+            }
+
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<RawScale, E> {
+                Ok(RawScale::Uniform(v as f64))
+            }
+
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<RawScale, E> {
+                Ok(RawScale::Uniform(v as f64))
+            }
+
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<RawScale, A::Error> {
+                let mut xyz = [0.0; 3];
+                for (i, slot) in xyz.iter_mut().enumerate() {
+                    *slot = seq
+                        .next_element::<f64>()?
+                        .ok_or_else(|| de::Error::invalid_length(i, &self))?;
+                }
+                let mut extra = 0;
+                while seq.next_element::<IgnoredAny>()?.is_some() {
+                    extra += 1;
+                }
+                if extra > 0 {
+                    return Err(de::Error::invalid_length(3 + extra, &self));
+                }
+                Ok(RawScale::PerAxis(xyz))
+            }
+        }
+
+        deserializer.deserialize_any(ScaleVisitor)
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub(super) enum RawCull {
+    #[default]
+    Auto,
+    Back,
+    None,
+}
+
+/// One `[[lights]]` entry; `type` is required, the rest default per field.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawLight {
+    #[serde(rename = "type")]
+    pub kind: RawLightKind,
+    #[serde(default = "white")]
+    pub color: [f64; 3],
+    #[serde(default = "down_negative_z")]
+    pub direction: [f64; 3],
+    #[serde(default)]
+    pub position: [f64; 3],
+    #[serde(default = "constant_attenuation")]
+    pub attenuation: [f64; 3],
+    #[serde(default = "no_cone")]
+    pub cutoff: f64,
+    #[serde(default)]
+    pub exponent: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub(super) enum RawLightKind {
+    Directional,
+    Point,
+    Spot,
+}
+
+fn white() -> [f64; 3] {
+    [1.0; 3]
+}
+
+fn down_negative_z() -> [f64; 3] {
+    [0.0, 0.0, -1.0]
+}
+
+fn constant_attenuation() -> [f64; 3] {
+    [1.0, 0.0, 0.0]
+}
+
+fn no_cone() -> f64 {
+    180.0
+}
+
+/// Parses scene text: JSON when `path` ends in `.json` (any case), TOML otherwise. Syntax and schema
+/// errors become [`Error::SceneSyntax`] with the parser's message, which names the line and column (and,
+/// for an unknown key, the key and the keys allowed there).
+pub(super) fn parse(text: &str, path: &Path) -> Result<RawScene> {
+    let is_json = path
+        .extension()
+        .is_some_and(|ext| ext.eq_ignore_ascii_case("json"));
+    let parsed = if is_json {
+        serde_json::from_str(text).map_err(|e| e.to_string())
+    } else {
+        toml::from_str(text).map_err(|e| e.to_string())
+    };
+    parsed.map_err(|message| Error::SceneSyntax {
+        path: path.to_path_buf(),
+        // toml's report ends with a newline; the error is printed as one message.
+        message: message.trim_end().to_string(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn toml(text: &str) -> Result<RawScene> {
+        parse(text, Path::new("t.toml"))
+    }
+
+    #[test]
+    fn empty_file_is_all_defaults() {
+        assert_eq!(toml("").ok(), Some(RawScene::default()));
+        assert_eq!(
+            parse("{}", Path::new("t.JSON")).ok(),
+            Some(RawScene::default())
+        );
+    }
+
+    #[test]
+    fn scale_takes_a_number_or_three() {
+        let scale = |s: &str| {
+            toml(&format!("[[objects]]\nmesh = \"cube\"\nscale = {s}\n"))
+                .map(|r| r.objects[0].scale)
+        };
+        assert_eq!(scale("2").ok(), Some(RawScale::Uniform(2.0)));
+        assert_eq!(scale("0.5").ok(), Some(RawScale::Uniform(0.5)));
+        assert_eq!(
+            scale("[1, 2.5, 3]").ok(),
+            Some(RawScale::PerAxis([1.0, 2.5, 3.0]))
+        );
+        for bad in ["[1, 2]", "[1, 2, 3, 4]", "\"big\""] {
+            let message = scale(bad).err().map(|e| e.to_string()).unwrap_or_default();
+            assert!(
+                message.contains("a number or an array of three numbers"),
+                "{bad}: {message}"
+            );
+            assert!(message.contains("line 3"), "{bad}: {message}");
+        }
+    }
+
+    #[test]
+    fn enums_are_lowercase_strings() {
+        let raw = toml(
+            "[image]\nformat = \"srgb8\"\n[camera]\ndepth = \"standard\"\n\
+             [shading]\nmodel = \"blinn-phong\"\nrate = \"vertex\"\n\
+             [[objects]]\nmesh = \"plane\"\ncull = \"none\"\n[[lights]]\ntype = \"spot\"\n",
+        );
+        let raw = raw.ok().unwrap_or_default();
+        assert_eq!(raw.image.format, Some(RawFormat::Srgb8));
+        assert_eq!(raw.camera.depth, RawDepth::Standard);
+        assert_eq!(
+            (raw.shading.model, raw.shading.rate),
+            (RawModel::BlinnPhong, RawRate::Vertex)
+        );
+        assert_eq!(raw.objects.first().map(|o| o.cull), Some(RawCull::None));
+        assert_eq!(raw.lights.first().map(|l| l.kind), Some(RawLightKind::Spot));
+        assert!(toml("[shading]\nmodel = \"BlinnPhong\"\n").is_err());
+    }
+
+    #[test]
+    fn required_keys_are_required() {
+        let missing_mesh = toml("[[objects]]\nscale = 2\n")
+            .err()
+            .map(|e| e.to_string());
+        assert!(missing_mesh.is_some_and(|m| m.contains("missing field `mesh`")));
+        let missing_type = toml("[[lights]]\ncolor = [1, 1, 1]\n")
+            .err()
+            .map(|e| e.to_string());
+        assert!(missing_type.is_some_and(|m| m.contains("missing field `type`")));
+    }
 }
