@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 use glam::{DMat4, DVec3};
 
 pub use mesh::{Mesh, MeshPart};
+pub use validate::{MAX_IMAGE_SIZE, MAX_LIGHTS, MAX_MATERIALS};
 
 use crate::Result;
 

@@ -1,9 +1,575 @@
-//! Validation of the raw scene (skeleton; filled in by the scene work).
-use std::path::Path;
+//! Turns the raw scene file into a validated [`Scene`]: every number finite and in the contract's range,
+//! vectors that must be directions non-zero (and normalised), camera and object transforms usable, every
+//! material and mesh reference resolved, and the scene within illum's fixed limits.
+//!
+//! Every failure is an [`Error::SceneValue`] naming the key as a path (`lights[2].cutoff`,
+//! `materials.gold.shininess`) and stating the value and what is allowed, so the user can fix the file
+//! without reading the documentation first. Validation stops at the first error, in file order.
+//!
+//! Meshes are resolved here too: the built-ins are created at most once per scene and shared, an OBJ
+//! path is loaded once however many objects use it, and the OBJ's MTL materials are appended after the
+//! scene's own, followed by the default material when anything falls back to it.
 
-use super::{schema::RawScene, Scene};
-use crate::Result;
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
 
-pub(super) fn validate(_raw: RawScene, path: &Path) -> Result<Scene> {
-    Err(crate::Error::SceneSyntax { path: path.to_path_buf(), message: "not implemented yet".into() })
+use glam::{DMat4, DVec3};
+
+use super::mesh::BUILTINS;
+use super::schema::{
+    RawCamera, RawCull, RawDepth, RawFormat, RawImage, RawLight, RawLightKind, RawMaterial,
+    RawModel, RawObject, RawRate, RawScale, RawScene, RawShading,
+};
+use super::{
+    obj, Camera, Cull, DepthMode, ImageSettings, Light, LightKind, Material, Mesh, Object,
+    OutputFormat, Scene, Shading, ShadingModel, ShadingRate,
+};
+use crate::{Error, Result};
+
+/// Largest `image.width` / `image.height`. A hard cap that keeps sizes sane before any device is
+/// involved; the device's own image limit is checked when rendering.
+pub const MAX_IMAGE_SIZE: u32 = 16384;
+/// Most lights a scene may have (the lit pass keeps them in one fixed-size uniform array).
+pub const MAX_LIGHTS: usize = 256;
+/// Most materials a scene may have in total: its own, its OBJ files', and the default.
+pub const MAX_MATERIALS: usize = 256;
+
+/// Below this sine of the angle between `camera.up` and the view direction, the camera's orientation
+/// is numerically meaningless (the look-at basis would be built from a near-zero cross product).
+const MIN_UP_SINE: f64 = 1e-6;
+
+pub(super) fn validate(raw: RawScene, path: &Path) -> Result<Scene> {
+    let check = Check { path };
+    let image = image(&check, &raw.image)?;
+    let camera = camera(&check, &raw.camera)?;
+    let shading = shading(&check, &raw.shading)?;
+    let mut materials = raw
+        .materials
+        .iter()
+        .map(|(name, m)| material(&check, name, m))
+        .collect::<Result<Vec<_>>>()?;
+    if raw.lights.len() > MAX_LIGHTS {
+        return Err(check.error(
+            "lights",
+            format!(
+                "{} lights exceed the limit: a scene may have at most {MAX_LIGHTS}",
+                raw.lights.len()
+            ),
+        ));
+    }
+    let lights = raw
+        .lights
+        .iter()
+        .enumerate()
+        .map(|(i, l)| light(&check, i, l))
+        .collect::<Result<Vec<_>>>()?;
+    let (meshes, objects) = objects(&check, &raw.objects, &raw.materials, &mut materials)?;
+    Ok(Scene {
+        source: path.to_path_buf(),
+        image,
+        camera,
+        shading,
+        materials,
+        meshes,
+        objects,
+        lights,
+    })
+}
+
+/// The error context: the scene file, and the checks that every section shares.
+struct Check<'a> {
+    path: &'a Path,
+}
+
+impl Check<'_> {
+    fn error(&self, key: impl Into<String>, message: impl Into<String>) -> Error {
+        Error::SceneValue {
+            path: self.path.to_path_buf(),
+            key: key.into(),
+            message: message.into(),
+        }
+    }
+
+    fn finite(&self, key: &str, v: f64) -> Result<f64> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.error(key, format!("{} is not a finite number", num(v))))
+        }
+    }
+
+    fn finite3(&self, key: &str, v: [f64; 3]) -> Result<DVec3> {
+        let v = DVec3::from_array(v);
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.error(
+                key,
+                format!(
+                    "{} is not finite: every component must be a finite number",
+                    vec3(v)
+                ),
+            ))
+        }
+    }
+
+    fn non_negative(&self, key: &str, v: f64) -> Result<f64> {
+        if self.finite(key, v)? >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.error(key, format!("{} is out of range: must be >= 0", num(v))))
+        }
+    }
+
+    /// Colours and attenuation factors: finite, every component >= 0.
+    fn non_negative3(&self, key: &str, v: [f64; 3]) -> Result<DVec3> {
+        let v = self.finite3(key, v)?;
+        if v.min_element() >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.error(
+                key,
+                format!("{} is out of range: every component must be >= 0", vec3(v)),
+            ))
+        }
+    }
+
+    /// A direction: finite and non-zero, returned as a unit vector.
+    fn direction(&self, key: &str, v: [f64; 3]) -> Result<DVec3> {
+        let v = self.finite3(key, v)?;
+        unit(v).ok_or_else(|| {
+            self.error(
+                key,
+                format!("{} is out of range: must be a non-zero vector", vec3(v)),
+            )
+        })
+    }
+
+    /// An integer in `1..=MAX_IMAGE_SIZE`.
+    fn image_size(&self, key: &str, v: i64) -> Result<u32> {
+        u32::try_from(v)
+            .ok()
+            .filter(|s| (1..=MAX_IMAGE_SIZE).contains(s))
+            .ok_or_else(|| {
+                self.error(
+                    key,
+                    format!("{v} is out of range: must be in 1..={MAX_IMAGE_SIZE}"),
+                )
+            })
+    }
+}
+
+/// The unit vector along a finite `v`, normalised in f64 after dividing by the largest component so that
+/// neither huge nor tiny (subnormal) vectors overflow or underflow; `None` for the zero vector.
+fn unit(v: DVec3) -> Option<DVec3> {
+    let largest = v.abs().max_element();
+    (largest > 0.0).then(|| (v / largest).normalize())
+}
+
+/// A number as a user would write it: `120`, `0.1`, `1e300`, `NaN`.
+fn num(v: f64) -> String {
+    if v.is_finite() && v != 0.0 && !(1e-5..1e16).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+fn vec3(v: DVec3) -> String {
+    format!("[{}, {}, {}]", num(v.x), num(v.y), num(v.z))
+}
+
+fn image(check: &Check, raw: &RawImage) -> Result<ImageSettings> {
+    let samples = match raw.samples {
+        s @ (1 | 2 | 4 | 8) => s as u32,
+        s => {
+            return Err(check.error(
+                "image.samples",
+                format!("{s} is not a supported sample count: must be 1, 2, 4 or 8"),
+            ))
+        }
+    };
+    Ok(ImageSettings {
+        width: check.image_size("image.width", raw.width)?,
+        height: check.image_size("image.height", raw.height)?,
+        format: raw.format.map(|f| match f {
+            RawFormat::Rgba8 => OutputFormat::Rgba8,
+            RawFormat::Srgb8 => OutputFormat::Srgb8,
+            RawFormat::Rgba32f => OutputFormat::Rgba32f,
+        }),
+        samples,
+        background: check.non_negative3("image.background", raw.background)?,
+    })
+}
+
+fn camera(check: &Check, raw: &RawCamera) -> Result<Camera> {
+    let eye = check.finite3("camera.eye", raw.eye)?;
+    let target = check.finite3("camera.target", raw.target)?;
+    let up = check.finite3("camera.up", raw.up)?;
+    let fov_y_deg = check.finite("camera.fov_y", raw.fov_y)?;
+    if !(fov_y_deg > 0.0 && fov_y_deg < 180.0) {
+        return Err(check.error(
+            "camera.fov_y",
+            format!(
+                "{} is out of range: must be in 0 < fov_y < 180 (degrees)",
+                num(fov_y_deg)
+            ),
+        ));
+    }
+    let near = check.finite("camera.near", raw.near)?;
+    if near <= 0.0 {
+        return Err(check.error(
+            "camera.near",
+            format!("{} is out of range: must be > 0", num(near)),
+        ));
+    }
+    let far = match raw.far {
+        None => None,
+        Some(far) if check.finite("camera.far", far)? > near => Some(far),
+        Some(far) => {
+            return Err(check.error(
+                "camera.far",
+                format!(
+                    "{} is out of range: must be > camera.near ({})",
+                    num(far),
+                    num(near)
+                ),
+            ))
+        }
+    };
+
+    let view = target - eye;
+    if !view.is_finite() {
+        return Err(check.error(
+            "camera.target",
+            format!(
+                "{} is too far from camera.eye {} to form a view direction",
+                vec3(target),
+                vec3(eye)
+            ),
+        ));
+    }
+    let Some(forward) = unit(view) else {
+        return Err(check.error(
+            "camera.target",
+            format!(
+                "{} equals camera.eye: the camera needs a view direction (target - eye != 0)",
+                vec3(target)
+            ),
+        ));
+    };
+    let Some(up_unit) = unit(up) else {
+        return Err(check.error(
+            "camera.up",
+            format!("{} is out of range: must be a non-zero vector", vec3(up)),
+        ));
+    };
+    if forward.cross(up_unit).length() < MIN_UP_SINE {
+        return Err(check.error(
+            "camera.up",
+            format!(
+                "{} is parallel to the view direction target - eye = {}: up must not be parallel to it",
+                vec3(up),
+                vec3(view)
+            ),
+        ));
+    }
+    let depth = match raw.depth {
+        RawDepth::Reversed => DepthMode::Reversed,
+        RawDepth::Standard => DepthMode::Standard,
+    };
+    Ok(Camera {
+        eye,
+        target,
+        up: up_unit,
+        fov_y_deg,
+        near,
+        far,
+        depth,
+    })
+}
+
+fn shading(check: &Check, raw: &RawShading) -> Result<Shading> {
+    Ok(Shading {
+        model: match raw.model {
+            RawModel::BlinnPhong => ShadingModel::BlinnPhong,
+            RawModel::Phong => ShadingModel::Phong,
+            RawModel::Lambert => ShadingModel::Lambert,
+        },
+        rate: match raw.rate {
+            RawRate::Fragment => ShadingRate::Fragment,
+            RawRate::Vertex => ShadingRate::Vertex,
+        },
+        ambient: check.non_negative3("shading.ambient", raw.ambient)?,
+        local_viewer: raw.local_viewer,
+    })
+}
+
+/// `materials.NAME`, quoted as TOML would need it when the name is not a bare key.
+fn material_key(name: &str) -> String {
+    let bare = !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    if bare {
+        format!("materials.{name}")
+    } else {
+        format!("materials.{name:?}")
+    }
+}
+
+fn material(check: &Check, name: &str, raw: &RawMaterial) -> Result<Material> {
+    let key = |field: &str| format!("{}.{field}", material_key(name));
+    Ok(Material {
+        name: name.to_string(),
+        ambient: check.non_negative3(&key("ambient"), raw.ambient)?,
+        diffuse: check.non_negative3(&key("diffuse"), raw.diffuse)?,
+        specular: check.non_negative3(&key("specular"), raw.specular)?,
+        shininess: check.non_negative(&key("shininess"), raw.shininess)?,
+        emission: check.non_negative3(&key("emission"), raw.emission)?,
+    })
+}
+
+fn light(check: &Check, i: usize, raw: &RawLight) -> Result<Light> {
+    let key = |field: &str| format!("lights[{i}].{field}");
+    // Every key is checked whatever the type, so a value that is wrong stays an error even where this
+    // light type ignores it.
+    let attenuation = check.non_negative3(&key("attenuation"), raw.attenuation)?;
+    if attenuation == DVec3::ZERO {
+        return Err(check.error(
+            key("attenuation"),
+            "[0, 0, 0] is out of range: at least one of k_c, k_l, k_q must be > 0",
+        ));
+    }
+    let cutoff_deg = check.finite(&key("cutoff"), raw.cutoff)?;
+    if !((0.0..=90.0).contains(&cutoff_deg) || cutoff_deg == 180.0) {
+        return Err(check.error(
+            key("cutoff"),
+            format!(
+                "{} is out of range: must be in 0..=90 or exactly 180",
+                num(cutoff_deg)
+            ),
+        ));
+    }
+    Ok(Light {
+        kind: match raw.kind {
+            RawLightKind::Directional => LightKind::Directional,
+            RawLightKind::Point => LightKind::Point,
+            RawLightKind::Spot => LightKind::Spot,
+        },
+        color: check.non_negative3(&key("color"), raw.color)?,
+        direction: check.direction(&key("direction"), raw.direction)?,
+        position: check.finite3(&key("position"), raw.position)?,
+        attenuation,
+        cutoff_deg,
+        exponent: check.non_negative(&key("exponent"), raw.exponent)?,
+    })
+}
+
+/// M = T * Rz * Ry * Rx * S (angles in degrees), composed in f64, and checked to be invertible.
+fn transform(check: &Check, i: usize, raw: &RawObject) -> Result<DMat4> {
+    let translate = check.finite3(&format!("objects[{i}].translate"), raw.translate)?;
+    let rotate = check.finite3(&format!("objects[{i}].rotate"), raw.rotate)?;
+    let scale_key = format!("objects[{i}].scale");
+    let written = match raw.scale {
+        RawScale::Uniform(s) => num(s),
+        RawScale::PerAxis(xyz) => vec3(DVec3::from_array(xyz)),
+    };
+    let scale = DVec3::from_array(raw.scale.per_axis());
+    if !scale.is_finite() {
+        return Err(check.error(
+            &scale_key,
+            format!("{written} is not finite: the scale must be finite"),
+        ));
+    }
+    if scale.cmpeq(DVec3::ZERO).any() {
+        return Err(check.error(
+            &scale_key,
+            format!("{written} is out of range: a zero scale makes the transform singular (not invertible)"),
+        ));
+    }
+    let r = rotate * (std::f64::consts::PI / 180.0);
+    let m = DMat4::from_translation(translate)
+        * DMat4::from_rotation_z(r.z)
+        * DMat4::from_rotation_y(r.y)
+        * DMat4::from_rotation_x(r.x)
+        * DMat4::from_scale(scale);
+    // Non-zero scales can still be too small or large for the matrix (or its inverse, the normal
+    // matrix) to be represented: 1e-120 cubed is subnormal, 1e120 cubed overflows.
+    let det = m.determinant();
+    if !det.is_normal() || !m.inverse().is_finite() {
+        return Err(check.error(
+            &scale_key,
+            format!(
+                "{written} is out of range: the transform's determinant {} cannot be inverted in f64",
+                num(det)
+            ),
+        ));
+    }
+    Ok(m)
+}
+
+/// How an object names its mesh, as the key of the per-scene mesh cache.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+enum MeshKey {
+    /// Index into [`BUILTINS`].
+    Builtin(usize),
+    Obj(PathBuf),
+}
+
+/// A mesh of the scene with, for each part, its material from the mesh itself (an index into the
+/// scene's materials), if any.
+struct ResolvedMesh {
+    mesh: Mesh,
+    part_materials: Vec<Option<usize>>,
+}
+
+/// Resolves `objects[i].mesh`: a built-in name, or an OBJ path relative to the scene file's folder.
+/// Returns the index into `meshes`, loading at most once per key and appending the OBJ's MTL materials.
+fn resolve_mesh(
+    check: &Check,
+    i: usize,
+    name: &str,
+    cache: &mut HashMap<MeshKey, usize>,
+    meshes: &mut Vec<ResolvedMesh>,
+    materials: &mut Vec<Material>,
+) -> Result<usize> {
+    let key = format!("objects[{i}].mesh");
+    if name.is_empty() {
+        return Err(check.error(
+            key,
+            "must not be empty: use sphere, cube, plane or the path of an .obj file",
+        ));
+    }
+    let cache_key = match BUILTINS.iter().position(|(n, _)| *n == name) {
+        Some(builtin) => MeshKey::Builtin(builtin),
+        None => {
+            let base = check.path.parent().unwrap_or(Path::new(""));
+            let joined = base.join(name);
+            // The same file named two ways ("a.obj", "./a.obj") is still loaded once.
+            MeshKey::Obj(std::fs::canonicalize(&joined).unwrap_or(joined))
+        }
+    };
+    if let Some(&index) = cache.get(&cache_key) {
+        return Ok(index);
+    }
+    let resolved = match &cache_key {
+        MeshKey::Builtin(builtin) => {
+            let mesh = (BUILTINS[*builtin].1)();
+            ResolvedMesh {
+                part_materials: vec![None; mesh.parts.len()],
+                mesh,
+            }
+        }
+        MeshKey::Obj(path) => {
+            let loaded = obj::load(path).map_err(|message| check.error(&key, message))?;
+            let offset = materials.len();
+            materials.extend(loaded.materials);
+            let part_materials = loaded
+                .part_materials
+                .iter()
+                .map(|m| m.map(|m| m + offset))
+                .collect();
+            ResolvedMesh {
+                mesh: loaded.mesh,
+                part_materials,
+            }
+        }
+    };
+    meshes.push(resolved);
+    cache.insert(cache_key, meshes.len() - 1);
+    Ok(meshes.len() - 1)
+}
+
+/// Resolves the objects' meshes and materials. `materials` holds the scene's materials on entry and
+/// every material of the scene on return (MTL materials, then the default if used).
+fn objects(
+    check: &Check,
+    raw: &[RawObject],
+    named: &BTreeMap<String, RawMaterial>,
+    materials: &mut Vec<Material>,
+) -> Result<(Vec<Mesh>, Vec<Object>)> {
+    let mut cache = HashMap::new();
+    let mut meshes: Vec<ResolvedMesh> = Vec::new();
+    // (object, mesh index, per-part material with None = the default material)
+    let mut pending = Vec::with_capacity(raw.len());
+    // Scene materials come first in `materials`, in the map's order.
+    let index_of: HashMap<&str, usize> = named
+        .keys()
+        .enumerate()
+        .map(|(i, n)| (n.as_str(), i))
+        .collect();
+    for (i, o) in raw.iter().enumerate() {
+        let transform = transform(check, i, o)?;
+        let mesh = resolve_mesh(check, i, &o.mesh, &mut cache, &mut meshes, materials)?;
+        let parts: Vec<Option<usize>> = match &o.material {
+            Some(name) => match index_of.get(name.as_str()) {
+                Some(&index) => vec![Some(index); meshes[mesh].mesh.parts.len()],
+                None => return Err(unknown_material(check, i, name, named)),
+            },
+            None => meshes[mesh].part_materials.clone(),
+        };
+        let cull = match o.cull {
+            RawCull::Auto if meshes[mesh].mesh.closed => Cull::Back,
+            RawCull::Auto | RawCull::None => Cull::None,
+            RawCull::Back => Cull::Back,
+        };
+        pending.push((
+            Object {
+                mesh,
+                transform,
+                cull,
+                part_materials: Vec::new(),
+            },
+            parts,
+        ));
+    }
+
+    let from_scene = named.len();
+    let from_mtl = materials.len() - from_scene;
+    let uses_default = pending.iter().any(|(_, parts)| parts.contains(&None));
+    let default_index = materials.len();
+    if uses_default {
+        materials.push(Material::opengl_default("default"));
+    }
+    if materials.len() > MAX_MATERIALS {
+        return Err(check.error(
+            "materials",
+            format!(
+                "{} materials in total ({from_scene} in [materials], {from_mtl} from MTL files{}) exceed \
+                 the limit: a scene may have at most {MAX_MATERIALS}",
+                materials.len(),
+                if uses_default { ", 1 default" } else { "" }
+            ),
+        ));
+    }
+    let objects = pending
+        .into_iter()
+        .map(|(object, parts)| Object {
+            part_materials: parts
+                .into_iter()
+                .map(|m| m.unwrap_or(default_index))
+                .collect(),
+            ..object
+        })
+        .collect();
+    Ok((meshes.into_iter().map(|m| m.mesh).collect(), objects))
+}
+
+fn unknown_material(
+    check: &Check,
+    i: usize,
+    name: &str,
+    named: &BTreeMap<String, RawMaterial>,
+) -> Error {
+    let defined = if named.is_empty() {
+        "the scene defines no [materials]".to_string()
+    } else {
+        let names: Vec<&str> = named.keys().map(String::as_str).collect();
+        format!("the scene defines {}", names.join(", "))
+    };
+    check.error(
+        format!("objects[{i}].material"),
+        format!("{name:?} is not a material of this scene ({defined})"),
+    )
 }
