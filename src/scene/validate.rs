@@ -268,7 +268,7 @@ fn camera(check: &Check, raw: &RawCamera) -> Result<Camera> {
         return Err(check.error(
             "camera.up",
             format!(
-                "{} is parallel to the view direction target - eye = {}: up must not be parallel to it",
+                "{} is parallel to the view direction (target - eye = {}): the camera's roll would be undefined",
                 vec3(up),
                 vec3(view)
             ),
