@@ -108,7 +108,7 @@ fn convert_material(m: &tobj::Material, file_name: &str) -> Result<Material, Str
     let defaults = Material::opengl_default("");
     let colour = |key: &str, value: Option<[f32; 3]>, default: DVec3| {
         let Some(v) = value else { return Ok(default) };
-        let v = glam::Vec3::from_array(v).as_dvec3();
+        let v = DVec3::from_array(v.map(widen));
         if v.is_finite() && v.min_element() >= 0.0 {
             Ok(v)
         } else {
@@ -118,7 +118,7 @@ fn convert_material(m: &tobj::Material, file_name: &str) -> Result<Material, Str
             ))
         }
     };
-    let shininess = match m.shininess.map(f64::from) {
+    let shininess = match m.shininess.map(widen) {
         None => defaults.shininess,
         Some(s) if s.is_finite() && s >= 0.0 => s,
         Some(s) => {
@@ -136,6 +136,13 @@ fn convert_material(m: &tobj::Material, file_name: &str) -> Result<Material, Str
         shininess,
         emission: colour("Ke", m.emissive, defaults.emission)?,
     })
+}
+
+/// tobj reads MTL values as f32. Widening through the shortest decimal that round-trips the f32 gives
+/// back what the file says in most cases (`Kd 0.1` becomes 0.1, not 0.100000001490116), so a material
+/// is the same whether written in an MTL file or in the scene. Positions stay f32, as meshes store them.
+fn widen(x: f32) -> f64 {
+    x.to_string().parse().unwrap_or(f64::from(x))
 }
 
 /// Concatenates the models into one mesh (one part per non-empty model), checks the data, fills in
