@@ -579,14 +579,8 @@ fn a_degenerate_camera_is_an_error() {
         &["parallel"],
     );
     // Nearly but not quite parallel is allowed.
-    assert_eq!(
-        scene("[camera]\neye = [0, 5, 0]\nup = [0, 1, 0.01]\n")
-            .camera
-            .up
-            .z
-            > 0.0,
-        true
-    );
+    let s = scene("[camera]\neye = [0, 5, 0]\nup = [0, 1, 0.01]\n");
+    assert!(s.camera.up.z > 0.0 && (s.camera.up.length() - 1.0).abs() < 1e-15);
 }
 
 #[test]

@@ -34,8 +34,11 @@ pub struct MeshPart {
     pub index_count: u32,
 }
 
+/// Builds a built-in mesh.
+pub(crate) type MakeMesh = fn() -> Mesh;
+
 /// The built-in meshes by name, as `objects[].mesh` spells them.
-pub(crate) const BUILTINS: [(&str, fn() -> Mesh); 3] = [
+pub(crate) const BUILTINS: [(&str, MakeMesh); 3] = [
     ("sphere", Mesh::sphere),
     ("cube", Mesh::cube),
     ("plane", Mesh::plane),

@@ -48,7 +48,6 @@ pub(super) fn load(path: &Path) -> Result<LoadedObj, String> {
         single_index: true,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     let loaded = tobj::load_obj_buf(&mut BufReader::new(file), &options, |mtl: &Path| {
         let full = dir.join(mtl);
