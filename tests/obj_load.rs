@@ -317,6 +317,7 @@ fn load_errors_name_the_file_and_the_reason() {
             "mtllib bad.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n",
         ),
         ("bad.mtl", "newmtl m\nKd 0.5 -0.5 0.5\n"),
+        ("folder/readme.txt", "not a mesh"),
     ]);
     mesh_error(
         &f,
@@ -332,6 +333,11 @@ fn load_errors_name_the_file_and_the_reason() {
             "nomtl.obj",
             "No such file",
         ],
+    );
+    mesh_error(
+        &f,
+        &object("folder"),
+        &["cannot read OBJ file", "folder", "Is a directory"],
     );
     mesh_error(&f, &object("nan.obj"), &["nan.obj", "non-finite position"]);
     mesh_error(&f, &object("empty.obj"), &["empty.obj", "no faces"]);

@@ -17,8 +17,7 @@
 //! Errors are returned as messages that name the file; `validate` attaches the scene key.
 
 use std::cell::RefCell;
-use std::fs::File;
-use std::io::BufReader;
+use std::fs;
 use std::path::Path;
 
 use glam::DVec3;
@@ -39,7 +38,10 @@ pub(super) struct LoadedObj {
 /// Loads `path` (and its MTL libraries, relative to its folder).
 pub(super) fn load(path: &Path) -> Result<LoadedObj, String> {
     let shown = path.display();
-    let file = File::open(path).map_err(|e| format!("cannot read OBJ file {shown}: {e}"))?;
+    // Read whole, so that a folder or a file that is not UTF-8 text fails with the OS's reason here
+    // rather than as tobj's bare "read error".
+    let text =
+        fs::read_to_string(path).map_err(|e| format!("cannot read OBJ file {shown}: {e}"))?;
     let dir = path.parent().unwrap_or(Path::new(""));
     // tobj reports a failed MTL as a bare `LoadError`; the loader records which file and why.
     let mtl_errors = RefCell::new(Vec::new());
@@ -49,17 +51,17 @@ pub(super) fn load(path: &Path) -> Result<LoadedObj, String> {
         ignore_points: true,
         ignore_lines: true,
     };
-    let loaded = tobj::load_obj_buf(&mut BufReader::new(file), &options, |mtl: &Path| {
+    let loaded = tobj::load_obj_buf(&mut text.as_bytes(), &options, |mtl: &Path| {
         let full = dir.join(mtl);
-        let result = File::open(&full)
+        let result = fs::read_to_string(&full)
             .map_err(|e| {
                 format!(
                     "cannot read MTL file {} (mtllib of {shown}): {e}",
                     full.display()
                 )
             })
-            .and_then(|f| {
-                tobj::load_mtl_buf(&mut BufReader::new(f))
+            .and_then(|mtl_text| {
+                tobj::load_mtl_buf(&mut mtl_text.as_bytes())
                     .map_err(|e| format!("cannot parse MTL file {}: {e}", full.display()))
             });
         result.map_err(|message| {
