@@ -595,6 +595,13 @@ fn an_unknown_material_is_named_with_the_defined_ones() {
         "objects[0].material",
         &["\"copper\"", "no [materials]"],
     );
+    // A long list is cut short.
+    let many: String = (0..12).map(|i| format!("[materials.m{i:02}]\n")).collect();
+    value_error(
+        &(many + "[[objects]]\nmesh = \"cube\"\nmaterial = \"x\"\n"),
+        "objects[0].material",
+        &["m00, m01", "m09 and 2 more)"],
+    );
 }
 
 #[test]

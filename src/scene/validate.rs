@@ -491,7 +491,8 @@ fn objects(
 ) -> Result<(Vec<Mesh>, Vec<Object>)> {
     let mut cache = HashMap::new();
     let mut meshes: Vec<ResolvedMesh> = Vec::new();
-    // (object, mesh index, per-part material with None = the default material)
+    // Each object with its per-part materials, None standing for the default material, whose index is
+    // known only once every OBJ has added its MTL materials.
     let mut pending = Vec::with_capacity(raw.len());
     // Scene materials come first in `materials`, in the map's order.
     let index_of: HashMap<&str, usize> = named
@@ -565,8 +566,16 @@ fn unknown_material(
     let defined = if named.is_empty() {
         "the scene defines no [materials]".to_string()
     } else {
-        let names: Vec<&str> = named.keys().map(String::as_str).collect();
-        format!("the scene defines {}", names.join(", "))
+        // A long list would bury the message; the first few names show what is there.
+        const SHOWN: usize = 10;
+        let names: Vec<&str> = named.keys().take(SHOWN).map(String::as_str).collect();
+        let more = named.len().saturating_sub(SHOWN);
+        let rest = if more > 0 {
+            format!(" and {more} more")
+        } else {
+            String::new()
+        };
+        format!("the scene defines {}{rest}", names.join(", "))
     };
     check.error(
         format!("objects[{i}].material"),
