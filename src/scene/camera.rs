@@ -10,7 +10,7 @@ impl Camera {
         glam::dcamera::rh::view::look_at_mat4(self.eye, self.target, self.up.normalize())
     }
 
-    /// Eye space to Vulkan clip space (Y down, depth in [0,1]) for the camera's depth mode.
+    /// Eye space to Vulkan clip space (Y down, depth in 0..=1) for the camera's depth mode.
     pub fn projection(&self, aspect: f64) -> DMat4 {
         use glam::dcamera::rh::proj::vulkan;
         let fov = self.fov_y_deg.to_radians();

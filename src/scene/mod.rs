@@ -74,7 +74,7 @@ pub struct ImageSettings {
 /// How the rendered values are stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OutputFormat {
-    /// PNG, clamped to [0,1], no gamma.
+    /// PNG, clamped to 0..=1, no gamma.
     Rgba8,
     /// PNG, clamped, then sRGB-encoded.
     Srgb8,
