@@ -579,14 +579,8 @@ fn a_degenerate_camera_is_an_error() {
         &["parallel"],
     );
     // Nearly but not quite parallel is allowed.
-    assert_eq!(
-        scene("[camera]\neye = [0, 5, 0]\nup = [0, 1, 0.01]\n")
-            .camera
-            .up
-            .z
-            > 0.0,
-        true
-    );
+    let s = scene("[camera]\neye = [0, 5, 0]\nup = [0, 1, 0.01]\n");
+    assert!(s.camera.up.z > 0.0 && (s.camera.up.length() - 1.0).abs() < 1e-15);
 }
 
 #[test]
@@ -600,6 +594,13 @@ fn an_unknown_material_is_named_with_the_defined_ones() {
         "[[objects]]\nmesh = \"cube\"\nmaterial = \"copper\"\n",
         "objects[0].material",
         &["\"copper\"", "no [materials]"],
+    );
+    // A long list is cut short.
+    let many: String = (0..12).map(|i| format!("[materials.m{i:02}]\n")).collect();
+    value_error(
+        &(many + "[[objects]]\nmesh = \"cube\"\nmaterial = \"x\"\n"),
+        "objects[0].material",
+        &["m00, m01", "m09 and 2 more)"],
     );
 }
 

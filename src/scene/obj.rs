@@ -17,8 +17,7 @@
 //! Errors are returned as messages that name the file; `validate` attaches the scene key.
 
 use std::cell::RefCell;
-use std::fs::File;
-use std::io::BufReader;
+use std::fs;
 use std::path::Path;
 
 use glam::DVec3;
@@ -39,7 +38,10 @@ pub(super) struct LoadedObj {
 /// Loads `path` (and its MTL libraries, relative to its folder).
 pub(super) fn load(path: &Path) -> Result<LoadedObj, String> {
     let shown = path.display();
-    let file = File::open(path).map_err(|e| format!("cannot read OBJ file {shown}: {e}"))?;
+    // Read whole, so that a folder or a file that is not UTF-8 text fails with the OS's reason here
+    // rather than as tobj's bare "read error".
+    let text =
+        fs::read_to_string(path).map_err(|e| format!("cannot read OBJ file {shown}: {e}"))?;
     let dir = path.parent().unwrap_or(Path::new(""));
     // tobj reports a failed MTL as a bare `LoadError`; the loader records which file and why.
     let mtl_errors = RefCell::new(Vec::new());
@@ -48,19 +50,18 @@ pub(super) fn load(path: &Path) -> Result<LoadedObj, String> {
         single_index: true,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
-    let loaded = tobj::load_obj_buf(&mut BufReader::new(file), &options, |mtl: &Path| {
+    let loaded = tobj::load_obj_buf(&mut text.as_bytes(), &options, |mtl: &Path| {
         let full = dir.join(mtl);
-        let result = File::open(&full)
+        let result = fs::read_to_string(&full)
             .map_err(|e| {
                 format!(
                     "cannot read MTL file {} (mtllib of {shown}): {e}",
                     full.display()
                 )
             })
-            .and_then(|f| {
-                tobj::load_mtl_buf(&mut BufReader::new(f))
+            .and_then(|mtl_text| {
+                tobj::load_mtl_buf(&mut mtl_text.as_bytes())
                     .map_err(|e| format!("cannot parse MTL file {}: {e}", full.display()))
             });
         result.map_err(|message| {
@@ -108,7 +109,7 @@ fn convert_material(m: &tobj::Material, file_name: &str) -> Result<Material, Str
     let defaults = Material::opengl_default("");
     let colour = |key: &str, value: Option<[f32; 3]>, default: DVec3| {
         let Some(v) = value else { return Ok(default) };
-        let v = glam::Vec3::from_array(v).as_dvec3();
+        let v = DVec3::from_array(v.map(widen));
         if v.is_finite() && v.min_element() >= 0.0 {
             Ok(v)
         } else {
@@ -118,7 +119,7 @@ fn convert_material(m: &tobj::Material, file_name: &str) -> Result<Material, Str
             ))
         }
     };
-    let shininess = match m.shininess.map(f64::from) {
+    let shininess = match m.shininess.map(widen) {
         None => defaults.shininess,
         Some(s) if s.is_finite() && s >= 0.0 => s,
         Some(s) => {
@@ -136,6 +137,13 @@ fn convert_material(m: &tobj::Material, file_name: &str) -> Result<Material, Str
         shininess,
         emission: colour("Ke", m.emissive, defaults.emission)?,
     })
+}
+
+/// tobj reads MTL values as f32. Widening through the shortest decimal that round-trips the f32 gives
+/// back what the file says in most cases (`Kd 0.1` becomes 0.1, not 0.100000001490116), so a material
+/// is the same whether written in an MTL file or in the scene. Positions stay f32, as meshes store them.
+fn widen(x: f32) -> f64 {
+    x.to_string().parse().unwrap_or(f64::from(x))
 }
 
 /// Concatenates the models into one mesh (one part per non-empty model), checks the data, fills in
