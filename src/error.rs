@@ -59,15 +59,13 @@ pub enum Error {
     #[error("no suitable Vulkan device: {0}")]
     NoDevice(String),
 
-    /// The scene needs more than the device offers.
-    #[error("{}: {key}: {value} exceeds the device limit {limit} ({limit_name} on {device})", path.display())]
+    /// The scene needs more than the device offers. `message` gives the value, the limit, the
+    /// limit's Vulkan name and the device.
+    #[error("{}: {key}: {message}", path.display())]
     DeviceLimit {
         path: PathBuf,
         key: String,
-        value: String,
-        limit: String,
-        limit_name: &'static str,
-        device: String,
+        message: String,
     },
 }
 

@@ -24,7 +24,7 @@ use crate::{Error, Result};
 use gpu_scene::GpuScene;
 use lit_pass::{create_pipeline, depth_convention, LitLayout, PipelineKey};
 use target::RenderTarget;
-use uniforms::{pack_draw, MAX_LIGHTS, MAX_MATERIALS};
+use uniforms::pack_draw;
 
 /// A rendered frame: linear RGBA, f32, row 0 at the top, unclamped.
 #[derive(Debug, Clone, PartialEq)]
@@ -261,64 +261,47 @@ fn record_readback(
     }
 }
 
-/// Refuses scenes the device cannot render, naming the key, the value and the limit.
+/// Refuses scenes the device cannot render, naming the key, the value, the limit and its Vulkan name.
 fn check_limits(device: &Device, scene: &Scene) -> Result<()> {
     let info = &device.info;
-    let limit =
-        |key: &str, value: String, limit: String, limit_name: &'static str| Error::DeviceLimit {
-            path: scene.source.clone(),
-            key: key.to_string(),
-            value,
-            limit,
-            limit_name,
-            device: info.name.clone(),
-        };
+    let refuse = |key: &str, message: String| Error::DeviceLimit {
+        path: scene.source.clone(),
+        key: key.to_string(),
+        message: format!("{message} on {}", info.name),
+    };
     let max_width = info.max_image_dimension_2d.min(info.max_framebuffer_width);
     let max_height = info.max_image_dimension_2d.min(info.max_framebuffer_height);
-    if scene.image.width > max_width {
-        return Err(limit(
+    let image = &scene.image;
+    if image.width > max_width {
+        let limits = "maxImageDimension2D, maxFramebufferWidth";
+        return Err(refuse(
             "image.width",
-            scene.image.width.to_string(),
-            max_width.to_string(),
-            "maxImageDimension2D/maxFramebufferWidth",
+            format!(
+                "{} exceeds the device limit {max_width} ({limits})",
+                image.width
+            ),
         ));
     }
-    if scene.image.height > max_height {
-        return Err(limit(
+    if image.height > max_height {
+        let limits = "maxImageDimension2D, maxFramebufferHeight";
+        return Err(refuse(
             "image.height",
-            scene.image.height.to_string(),
-            max_height.to_string(),
-            "maxImageDimension2D/maxFramebufferHeight",
+            format!(
+                "{} exceeds the device limit {max_height} ({limits})",
+                image.height
+            ),
         ));
     }
-    if !info.sample_counts.contains(&scene.image.samples) {
-        let supported = info
-            .sample_counts
-            .iter()
-            .map(u32::to_string)
-            .collect::<Vec<_>>()
-            .join(", ");
-        return Err(limit(
+    if !info.sample_counts.contains(&image.samples) {
+        let offered: Vec<String> = info.sample_counts.iter().map(u32::to_string).collect();
+        let limits = "framebufferColorSampleCounts & framebufferDepthSampleCounts";
+        return Err(refuse(
             "image.samples",
-            scene.image.samples.to_string(),
-            format!("one of {supported}"),
-            "framebufferColorSampleCounts & framebufferDepthSampleCounts",
-        ));
-    }
-    if scene.lights.len() > MAX_LIGHTS {
-        return Err(limit(
-            "lights",
-            scene.lights.len().to_string(),
-            MAX_LIGHTS.to_string(),
-            "MAX_LIGHTS of the light block",
-        ));
-    }
-    if scene.materials.len() > MAX_MATERIALS {
-        return Err(limit(
-            "materials",
-            scene.materials.len().to_string(),
-            MAX_MATERIALS.to_string(),
-            "MAX_MATERIALS of the material block",
+            format!(
+                "{} samples are not offered by the device, which has {} ({limits})",
+                image.samples,
+                offered.join(", ")
+            ),
         ));
     }
     Ok(())

@@ -10,10 +10,9 @@ use glam::{DMat3, DMat4, DVec3};
 use crate::reference::EyeLight;
 use crate::scene::{LightKind, Material, Scene};
 
-/// Array size of `LightBlock.lights` (`MAX_LIGHTS` in blocks.glsl).
-pub const MAX_LIGHTS: usize = 256;
-/// Array size of `MaterialBlock.materials` (`MAX_MATERIALS` in blocks.glsl).
-pub const MAX_MATERIALS: usize = 256;
+/// Array sizes of `LightBlock.lights` and `MaterialBlock.materials` (`MAX_LIGHTS`, `MAX_MATERIALS` in
+/// blocks.glsl); scene validation enforces them, the reflection test pins them to the shader.
+pub use crate::scene::{MAX_LIGHTS, MAX_MATERIALS};
 
 /// `Light.kind` values (`LIGHT_*` in blocks.glsl).
 pub(crate) const LIGHT_DIRECTIONAL: u32 = 0;

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs what illum needs on Debian 12: lavapipe (Mesa's CPU Vulkan driver), the Vulkan loader and
+# validation layer, and the static glslang/SPIRV-Tools/shaderc libraries that build.rs links (see
+# .cargo/config.toml). Idempotent; uses sudo when not root.
+set -euo pipefail
+
+packages=(
+  mesa-vulkan-drivers     # lavapipe
+  libvulkan1 libvulkan-dev
+  vulkan-validationlayers # VK_LAYER_KHRONOS_validation, the test oracle
+  vulkan-tools            # vulkaninfo, for diagnosis
+  libshaderc-dev glslang-dev spirv-tools glslang-tools
+  pkg-config
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -gt 0 ]; then
+  sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  echo "setup: installing ${missing[*]}" >&2
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
+fi
+
+if ! command -v cargo >/dev/null 2>&1; then
+  echo "setup: cargo not found: install Rust (stable, 1.80 or newer) with rustup first" >&2
+  exit 1
+fi
