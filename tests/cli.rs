@@ -1,0 +1,295 @@
+//! The command line as a user meets it: exit codes, one clear message naming the file and the key (or
+//! line and limit), no output file on failure, and every bundled example rendering under validation.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn illum(args: &[&std::ffi::OsStr]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_illum"))
+        .args(args)
+        .env_remove("ILLUM_DEVICE")
+        .output()
+        .expect("the illum binary runs")
+}
+
+fn render(scene: &Path, out: &Path) -> Output {
+    illum(&[
+        "render".as_ref(),
+        scene.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--validate".as_ref(),
+    ])
+}
+
+fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+/// Writes `text` as `name` in a fresh temp dir and renders it to `out_name` there; returns the
+/// process output, the output path and the dir (kept alive by the caller).
+fn render_text(name: &str, text: &str, out_name: &str) -> (Output, PathBuf, tempfile::TempDir) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scene = dir.path().join(name);
+    std::fs::write(&scene, text).expect("write scene");
+    let out = dir.path().join(out_name);
+    let output = render(&scene, &out);
+    (output, out, dir)
+}
+
+/// Asserts failure with one message containing every `needle`, and no output file.
+fn assert_refused(output: &Output, out: &Path, needles: &[&str]) {
+    let message = stderr(output);
+    assert!(
+        !output.status.success(),
+        "expected failure, got success; stderr: {message}"
+    );
+    assert_eq!(
+        output.status.code(),
+        Some(1),
+        "exit code; stderr: {message}"
+    );
+    for needle in needles {
+        assert!(
+            message.contains(needle),
+            "message lacks {needle:?}: {message}"
+        );
+    }
+    assert!(!message.contains("panicked"), "panic: {message}");
+    assert_eq!(
+        message.lines().filter(|l| l.starts_with("error:")).count(),
+        1,
+        "one error line: {message}"
+    );
+    assert!(!out.exists(), "{} must not be created", out.display());
+    let leftovers: Vec<_> = std::fs::read_dir(out.parent().expect("has a parent"))
+        .expect("list dir")
+        .filter_map(|e| e.ok())
+        .filter(|e| {
+            e.path()
+                .extension()
+                .is_some_and(|x| x != "toml" && x != "json" && x != "obj")
+        })
+        .collect();
+    assert!(
+        leftovers.is_empty(),
+        "temporary files left behind: {leftovers:?}"
+    );
+}
+
+const GOOD: &str = r#"
+[image]
+width = 48
+height = 32
+[[objects]]
+mesh = "sphere"
+[[lights]]
+type = "directional"
+"#;
+
+#[test]
+fn renders_a_png_with_exit_zero() {
+    let (output, out, _dir) = render_text("good.toml", GOOD, "good.png");
+    assert!(output.status.success(), "stderr: {}", stderr(&output));
+    let image = image::open(&out).expect("a readable PNG").to_rgba8();
+    assert_eq!(image.dimensions(), (48, 32));
+    // The sphere is in the middle and lit: not the black background.
+    assert!(
+        image.get_pixel(24, 16)[0] > 50,
+        "centre pixel {:?}",
+        image.get_pixel(24, 16)
+    );
+    assert_eq!(image.get_pixel(0, 0).0, [0, 0, 0, 255]);
+}
+
+#[test]
+fn renders_an_exr_when_asked() {
+    let (output, out, _dir) = render_text("good.toml", GOOD, "good.exr");
+    assert!(output.status.success(), "stderr: {}", stderr(&output));
+    let image = image::open(&out).expect("a readable EXR").to_rgba32f();
+    assert_eq!(image.dimensions(), (48, 32));
+}
+
+#[test]
+fn every_bundled_example_renders_under_validation() {
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mut rendered = 0;
+    for entry in std::fs::read_dir(&examples).expect("examples/") {
+        let path = entry.expect("entry").path();
+        let Some(ext) = path.extension().and_then(|e| e.to_str()) else {
+            continue;
+        };
+        if ext != "toml" && ext != "json" {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).expect("read example");
+        let out_ext = if text.contains("rgba32f") {
+            "exr"
+        } else {
+            "png"
+        };
+        let stem = path
+            .file_stem()
+            .expect("stem")
+            .to_string_lossy()
+            .into_owned();
+        let out = dir.path().join(format!("{stem}.{out_ext}"));
+        let output = render(&path, &out);
+        assert!(
+            output.status.success(),
+            "{}: {}",
+            path.display(),
+            stderr(&output)
+        );
+        assert!(image::open(&out).is_ok(), "{} decodes", out.display());
+        rendered += 1;
+    }
+    assert!(rendered >= 8, "only {rendered} examples found");
+}
+
+#[test]
+fn unknown_key_names_file_key_and_line() {
+    let text = "[image]\nwidth = 10\nheigth = 10\n[[objects]]\nmesh = \"sphere\"\n";
+    let (output, out, _dir) = render_text("typo.toml", text, "typo.png");
+    assert_refused(&output, &out, &["typo.toml", "heigth", "line 3"]);
+}
+
+#[test]
+fn malformed_json_names_line_and_column() {
+    let text = "{ \"image\": { \"width\": 10, }\n";
+    let (output, out, _dir) = render_text("bad.json", text, "bad.png");
+    assert_refused(&output, &out, &["bad.json", "line 1", "column"]);
+}
+
+#[test]
+fn nan_parameter_is_refused() {
+    let text = format!("{GOOD}\n[[lights]]\ntype = \"point\"\ncolor = [nan, 1, 1]\n");
+    let (output, out, _dir) = render_text("nan.toml", &text, "nan.png");
+    assert_refused(&output, &out, &["nan.toml", "lights[1].color"]);
+}
+
+#[test]
+fn negative_parameter_is_refused() {
+    let text = format!("{GOOD}\n[materials.m]\nshininess = -3\n");
+    let (output, out, _dir) = render_text("neg.toml", &text, "neg.png");
+    assert_refused(&output, &out, &["neg.toml", "materials.m.shininess", "-3"]);
+}
+
+#[test]
+fn missing_mesh_names_the_obj_path() {
+    let text = "[[objects]]\nmesh = \"meshes/nowhere.obj\"\n";
+    let (output, out, _dir) = render_text("missing.toml", text, "missing.png");
+    assert_refused(
+        &output,
+        &out,
+        &["missing.toml", "objects[0].mesh", "nowhere.obj"],
+    );
+}
+
+#[test]
+fn oversized_image_is_refused_with_the_limit() {
+    let text = "[image]\nwidth = 100000\nheight = 10\n[[objects]]\nmesh = \"sphere\"\n";
+    let (output, out, _dir) = render_text("huge.toml", text, "huge.png");
+    assert_refused(
+        &output,
+        &out,
+        &["huge.toml", "image.width", "100000", "16384"],
+    );
+}
+
+#[test]
+fn unsupported_sample_count_names_the_device_limit() {
+    // lavapipe offers 1 and 4 samples; 8 is valid in the schema but not on this device.
+    let info = illum(&["info".as_ref()]);
+    let info_text = String::from_utf8_lossy(&info.stdout).into_owned();
+    let counts_line = info_text
+        .lines()
+        .find(|l| l.contains("MSAA sample counts"))
+        .expect("info lists MSAA counts");
+    let unsupported = [2, 8].into_iter().find(|n| {
+        !counts_line
+            .split([':', ','])
+            .any(|c| c.trim() == n.to_string())
+    });
+    let Some(samples) = unsupported else {
+        // A device with every count: the schema bound is then the only limit, checked elsewhere.
+        assert!(counts_line.contains('2') && counts_line.contains('8'));
+        return;
+    };
+    let text = format!(
+        "[image]\nwidth = 16\nheight = 16\nsamples = {samples}\n[[objects]]\nmesh = \"sphere\"\n"
+    );
+    let (output, out, _dir) = render_text("msaa.toml", &text, "msaa.png");
+    assert_refused(
+        &output,
+        &out,
+        &[
+            "msaa.toml",
+            "image.samples",
+            &samples.to_string(),
+            "framebufferColorSampleCounts",
+        ],
+    );
+}
+
+#[test]
+fn format_and_extension_must_agree() {
+    let text = "[image]\nformat = \"rgba32f\"\n[[objects]]\nmesh = \"sphere\"\n";
+    let (output, out, _dir) = render_text("fmt.toml", text, "fmt.png");
+    assert_refused(&output, &out, &["fmt.png", "rgba32f"]);
+}
+
+#[test]
+fn unwritable_output_leaves_nothing() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scene = dir.path().join("good.toml");
+    std::fs::write(&scene, GOOD).expect("write scene");
+    let out = dir.path().join("no-such-dir").join("out.png");
+    let output = render(&scene, &out);
+    let message = stderr(&output);
+    assert_eq!(output.status.code(), Some(1), "{message}");
+    assert!(message.contains("no-such-dir"), "{message}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn missing_scene_file_is_a_clear_error() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("out.png");
+    let output = render(&dir.path().join("absent.toml"), &out);
+    assert_refused(&output, &out, &["absent.toml"]);
+}
+
+#[test]
+fn info_names_the_device_and_limits() {
+    let output = illum(&["info".as_ref(), "--validate".as_ref()]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = String::from_utf8_lossy(&output.stdout);
+    for needle in [
+        "chosen:",
+        "driver:",
+        "maxImageDimension2D",
+        "MSAA sample counts",
+        "validation:           on",
+    ] {
+        assert!(text.contains(needle), "info lacks {needle}: {text}");
+    }
+}
+
+#[test]
+fn unknown_device_choice_is_refused() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scene = dir.path().join("good.toml");
+    std::fs::write(&scene, GOOD).expect("write scene");
+    let out = dir.path().join("out.png");
+    let output = illum(&[
+        "render".as_ref(),
+        scene.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--device".as_ref(),
+        "no-such-gpu".as_ref(),
+    ]);
+    assert_refused(&output, &out, &["no-such-gpu", "available"]);
+}
