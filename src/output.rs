@@ -17,8 +17,8 @@ use image::{ImageEncoder, ImageError};
 use crate::scene::OutputFormat;
 use crate::{Error, Result};
 
-/// Clamps to [0,1] and rounds to the nearest 8-bit value (UNORM conversion); the one exact tie,
-/// 0.5 (127.5 LSB), rounds up. NaN becomes 0, like a value below range, so that a NaN shows as black
+/// Clamps to [0,1] and rounds to the nearest 8-bit value (UNORM conversion); the one exact tie, 0.5
+/// (127.5 LSB), rounds up. NaN becomes 0, like a value below range, so that a NaN shows as black
 /// rather than as an arbitrary value.
 pub fn quantize_unorm8(v: f32) -> u8 {
     if v.is_nan() {
@@ -81,8 +81,8 @@ pub fn format_for_path(path: &Path, requested: Option<OutputFormat>) -> Result<O
     }
 }
 
-/// Writes `rgba` (row-major, row 0 at the top, 4 values per pixel) to `path` in `format`, atomically.
-/// The format must suit the extension ([`format_for_path`]).
+/// Writes `rgba` (row-major, row 0 at the top, 4 values per pixel) to `path` in `format`,
+/// atomically. The format must suit the extension ([`format_for_path`]).
 pub fn write_image(
     path: &Path,
     rgba: &[f32],
@@ -147,8 +147,8 @@ fn format_name(format: OutputFormat) -> &'static str {
     }
 }
 
-/// Encodes into a temporary file next to `path`, syncs it, and renames it over `path`. On failure the
-/// temporary file is dropped, which deletes it.
+/// Encodes into a temporary file next to `path`, syncs it, and renames it over `path`. On failure
+/// the temporary file is dropped, which deletes it.
 fn write_atomically(
     path: &Path,
     encode: impl FnOnce(&mut BufWriter<&mut File>) -> Result<(), ImageError>,
@@ -165,7 +165,7 @@ fn write_atomically(
     builder.prefix(".illum-").suffix(".tmp");
     #[cfg(unix)]
     {
-        // The file becomes the output: give it the usual mode (less the umask), not tempfile's 0600.
+        // The file becomes the output: the usual mode less the umask, not tempfile's 0600.
         use std::os::unix::fs::PermissionsExt;
         builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
@@ -245,7 +245,7 @@ mod tests {
         assert!((srgb_encode(0.003_130_8) - 0.040_449_936).abs() < 1e-7);
         // Mid grey: linear 0.214041 encodes to 0.5; 0.5 encodes to 0.735357.
         assert!((srgb_encode(0.214_041_14) - 0.5).abs() < 1e-6);
-        assert!((srgb_encode(0.5) - 0.735_356_98).abs() < 1e-6);
+        assert!((srgb_encode(0.5) - 0.735_357).abs() < 1e-6);
         assert!(srgb_encode(f32::NAN).is_nan());
     }
 
