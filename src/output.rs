@@ -1,6 +1,6 @@
 //! Output: how rendered linear RGBA f32 values become file contents, and how files are written.
 //!
-//! - rgba8: clamp to [0,1], round to the nearest 8-bit value (PNG).
+//! - rgba8: clamp to [0, 1], round to the nearest 8-bit value (PNG).
 //! - srgb8: clamp, sRGB-encode the colour channels (alpha stays linear), round (PNG).
 //! - rgba32f: the values unchanged (OpenEXR).
 //!
@@ -17,7 +17,7 @@ use image::{ImageEncoder, ImageError};
 use crate::scene::OutputFormat;
 use crate::{Error, Result};
 
-/// Clamps to [0,1] and rounds to the nearest 8-bit value (UNORM conversion); the one exact tie, 0.5
+/// Clamps to [0, 1] and rounds to the nearest 8-bit value (UNORM conversion); the one exact tie, 0.5
 /// (127.5 LSB), rounds up. NaN becomes 0, like a value below range, so that a NaN shows as black
 /// rather than as an arbitrary value.
 pub fn quantize_unorm8(v: f32) -> u8 {
@@ -28,7 +28,7 @@ pub fn quantize_unorm8(v: f32) -> u8 {
     (f64::from(v.clamp(0.0, 1.0)) * 255.0).round() as u8
 }
 
-/// The sRGB OETF (IEC 61966-2-1), linear to encoded, evaluated in f64. Meant for [0,1]; below 0 it
+/// The sRGB OETF (IEC 61966-2-1), linear to encoded, evaluated in f64. Meant for [0, 1]; below 0 it
 /// continues the linear segment, above 1 the power curve; NaN stays NaN.
 pub fn srgb_encode(linear: f32) -> f32 {
     let x = f64::from(linear);

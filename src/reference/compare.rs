@@ -29,7 +29,7 @@ pub struct ErrorStats {
     /// Mean over compared pixels of their largest channel difference, in LSB.
     pub mean_lsb: f64,
     /// The largest |actual - expected| of the raw (unclamped, unquantised) values. For the 8-bit
-    /// formats this includes values out of [0,1] that the file clamps away, so judge those by LSB.
+    /// formats this includes values out of [0, 1] that the file clamps away, so judge those by LSB.
     pub max_abs: f64,
     /// The largest |actual - expected| / max(|expected|, 1e-3) of the raw values.
     pub max_relative: f64,

@@ -2,7 +2,7 @@
 //! ([`shade`]), and a ray-cast renderer that applies it at every pixel centre
 //! ([`render_reference`]). Tests hold the GPU's f32 images to these, away from the pixels where a
 //! tiny f32/f64 difference may legitimately flip the outcome ([`ReferenceImage::edge_mask`]), with
-//! [`compare`].
+//! [`compare()`].
 //!
 //! Everything happens in eye space, as on the GPU: lights go through the camera's view matrix once
 //! ([`eye_lights`], which the GPU upload uses too), geometry through each object's f64 model-view.

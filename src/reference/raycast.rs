@@ -1,5 +1,6 @@
 //! The ray-cast reference renderer: for every pixel centre, the eye ray against every triangle in
-//! f64 (Möller–Trumbore), nearest accepted hit wins, shaded with [`shade`] as the lit pass would.
+//! f64 (Möller–Trumbore), nearest accepted hit wins, shaded with [`shade`](super::shade) as the lit
+//! pass would.
 //!
 //! It rasterises in spirit: each triangle visits only the pixels of its projected bounding box
 //! (after clipping it to the near plane), and the image is split into row bands rendered on scoped
@@ -21,7 +22,7 @@ pub fn render_reference(scene: &Scene) -> ReferenceImage {
 }
 
 /// Renders `scene` in f64 as it will be written in `format`. The format matters only for per-vertex
-/// shading, whose vertex colours are clamped to [0,1] for the 8-bit formats, as on the GPU.
+/// shading, whose vertex colours are clamped to [0, 1] for the 8-bit formats, as on the GPU.
 pub fn render_reference_as(scene: &Scene, format: OutputFormat) -> ReferenceImage {
     let (width, height) = (scene.image.width, scene.image.height);
     let background = ReferencePixel {
