@@ -99,12 +99,16 @@ fn render(scene_path: &Path, output: &Path, gpu: &GpuArgs) -> Result<()> {
         let context = Context::new(&options).context("cannot set up Vulkan")?;
         messages = context.validation_messages();
         let mut renderer = Renderer::new(&context)?;
-        let image = renderer.render(&scene, format.is_8bit())?;
+        let image = renderer.render(&scene, format)?;
         check_validation(&messages, "while rendering; no image was written")?;
         illum::output::write_image(output, &image.rgba, image.width, image.height, format)?;
     }
     // The device is gone now, so leaked objects have been reported too.
-    check_validation(&messages, "at shutdown")
+    check_validation(&messages, "at shutdown")?;
+    if !messages.instance_destroyed() {
+        bail!("internal error: a Vulkan object outlived the renderer");
+    }
+    Ok(())
 }
 
 fn info(gpu: &GpuArgs) -> Result<()> {

@@ -8,6 +8,8 @@ fn illum(args: &[&std::ffi::OsStr]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_illum"))
         .args(args)
         .env_remove("ILLUM_DEVICE")
+        // Every GPU run is under the validation layer; any message makes illum fail.
+        .env("ILLUM_VALIDATION", "1")
         .output()
         .expect("the illum binary runs")
 }

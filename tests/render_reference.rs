@@ -120,7 +120,9 @@ attenuation = [0.2, 0.5, 1.5]
     );
     // The fall-off is visible: the brightest and darkest compared pixels differ a lot.
     let lum: Vec<f32> = result.image.rgba.chunks(4).map(|p| p[1]).collect();
-    let (lo, hi) = lum.iter().fold((f32::MAX, f32::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let (lo, hi) = lum
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
     assert!(hi - lo > 0.5, "attenuation range {lo}..{hi}");
 }
 
@@ -149,11 +151,23 @@ color = [1.5, 1.5, 1.5]
     );
     // Both sides of the cone are compared: some pixels are lit by it and some are only ambient.
     let ambient_only = 0.2 * 0.2;
-    let (inside, outside) = result.reference.pixels.iter().zip(&result.mask).filter(|(_, &m)| !m).fold(
-        (0, 0),
-        |(i, o), (p, _)| if (p.color.x - ambient_only).abs() < 1e-9 { (i, o + 1) } else { (i + 1, o) },
+    let (inside, outside) = result
+        .reference
+        .pixels
+        .iter()
+        .zip(&result.mask)
+        .filter(|(_, &m)| !m)
+        .fold((0, 0), |(i, o), (p, _)| {
+            if (p.color.x - ambient_only).abs() < 1e-9 {
+                (i, o + 1)
+            } else {
+                (i + 1, o)
+            }
+        });
+    assert!(
+        inside > 1000 && outside > 1000,
+        "inside {inside}, outside {outside}"
     );
-    assert!(inside > 1000 && outside > 1000, "inside {inside}, outside {outside}");
 }
 
 #[test]
@@ -253,7 +267,10 @@ color = [3, 3, 3]
         ),
     );
     let brightest = result.image.rgba.iter().cloned().fold(0.0f32, f32::max);
-    assert!(brightest > 1.5, "float output is unclamped: brightest {brightest}");
+    assert!(
+        brightest > 1.5,
+        "float output is unclamped: brightest {brightest}"
+    );
     // f32 arithmetic against f64, relative to max(|expected|, 1e-3).
     assert!(result.stats.max_relative < 1e-4, "{}", result.stats);
 }
@@ -282,7 +299,10 @@ color = [3, 3, 3]
     assert_within_1_lsb("gouraud", &toml);
     // The same scene per fragment differs: the reference really models per-vertex shading.
     let per_fragment = toml.replace("rate = \"vertex\"", "rate = \"fragment\"");
-    let fragment = compare_with_reference("gouraud_vs_fragment", &scene("gouraud_fragment", &per_fragment));
+    let fragment = compare_with_reference(
+        "gouraud_vs_fragment",
+        &scene("gouraud_fragment", &per_fragment),
+    );
     let vertex_scene = scene("gouraud", &toml);
     let vertex = render_validated(&vertex_scene, OutputFormat::Rgba8);
     let differing = vertex
@@ -291,7 +311,10 @@ color = [3, 3, 3]
         .zip(fragment.image.rgba.chunks(4))
         .filter(|(a, b)| (a[0].clamp(0.0, 1.0) - b[0].clamp(0.0, 1.0)).abs() > 2.0 / 255.0)
         .count();
-    assert!(differing > 100, "Gouraud and per-fragment differ on {differing} pixels only");
+    assert!(
+        differing > 100,
+        "Gouraud and per-fragment differ on {differing} pixels only"
+    );
 }
 
 #[test]
@@ -320,7 +343,10 @@ color = [3, 3, 3]
         ),
     );
     let brightest = result.image.rgba.iter().cloned().fold(0.0f32, f32::max);
-    assert!(brightest > 1.5, "Gouraud float output is unclamped: brightest {brightest}");
+    assert!(
+        brightest > 1.5,
+        "Gouraud float output is unclamped: brightest {brightest}"
+    );
 }
 
 /// Two spheres, the far one drawn last: only the depth test keeps the near one in front.
@@ -385,7 +411,11 @@ position = [0, -1, 0]
 "#,
     );
     let centre = ((48 * 128 + 64) * 4) as usize;
-    assert!(result.image.rgba[centre] > 0.5, "the underside is lit: {}", result.image.rgba[centre]);
+    assert!(
+        result.image.rgba[centre] > 0.5,
+        "the underside is lit: {}",
+        result.image.rgba[centre]
+    );
 }
 
 #[test]
@@ -498,7 +528,11 @@ direction = [0, 0, -1]
     );
     let centre = ((48 * 96 + 48) * 4) as usize;
     // ambient 0.04 + diffuse 0.2 * n.L (about 1) + specular 0.5.
-    assert!((result.image.rgba[centre] - 0.74).abs() < 0.01, "centre {}", result.image.rgba[centre]);
+    assert!(
+        (result.image.rgba[centre] - 0.74).abs() < 0.01,
+        "centre {}",
+        result.image.rgba[centre]
+    );
 }
 
 #[test]
@@ -538,5 +572,8 @@ position = [{l}, {l}, {f}]
         .filter(|(_, edge)| !edge)
         .map(|((a, b), _)| (a.clamp(0.0, 1.0) - b.clamp(0.0, 1.0)).abs() * 255.0)
         .fold(0.0f32, f32::max);
-    assert!(worst <= 1.0, "1e6 from the origin differs by {worst} LSB from the same scene at the origin");
+    assert!(
+        worst <= 1.0,
+        "1e6 from the origin differs by {worst} LSB from the same scene at the origin"
+    );
 }

@@ -3,7 +3,7 @@
 //! destroyed, so leaked objects (reported at `vkDestroyDevice`) fail them too.
 
 use std::ffi::{c_void, CStr};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use ash::vk;
@@ -17,6 +17,7 @@ pub struct ValidationMessages {
     errors: AtomicUsize,
     warnings: AtomicUsize,
     texts: Mutex<Vec<String>>,
+    instance_destroyed: AtomicBool,
 }
 
 impl ValidationMessages {
@@ -33,6 +34,17 @@ impl ValidationMessages {
     /// Errors plus warnings.
     pub fn count(&self) -> usize {
         self.errors() + self.warnings()
+    }
+
+    /// True once the instance (and so every device and object, which keep it alive) is destroyed.
+    /// Tests check it: an object leaked together with its `Arc<Device>` would keep the device
+    /// alive, and the layer's leak report at `vkDestroyDevice` would never run.
+    pub fn instance_destroyed(&self) -> bool {
+        self.instance_destroyed.load(Ordering::SeqCst)
+    }
+
+    pub(crate) fn mark_instance_destroyed(&self) {
+        self.instance_destroyed.store(true, Ordering::SeqCst);
     }
 
     /// The first messages' text, for reports.

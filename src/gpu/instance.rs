@@ -144,5 +144,6 @@ impl Drop for Instance {
         }
         // SAFETY: every child object is gone: devices keep the instance alive until they are destroyed.
         unsafe { self.raw.destroy_instance(None) };
+        self.messages.mark_instance_destroyed();
     }
 }

@@ -19,7 +19,7 @@ use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::command::{self, CommandPool, Fence};
 use crate::gpu::device::Device;
 use crate::gpu::Context;
-use crate::scene::{Cull, Scene};
+use crate::scene::{Cull, OutputFormat, Scene};
 use crate::{Error, Result};
 use gpu_scene::GpuScene;
 use lit_pass::{create_pipeline, depth_convention, LitLayout, PipelineKey};
@@ -71,9 +71,9 @@ impl Renderer {
         })
     }
 
-    /// Renders `scene`. `eight_bit` says the result goes to an 8-bit format, which clamps Gouraud
-    /// colours at the vertices (as OpenGL does); pass false for float output.
-    pub fn render(&mut self, scene: &Scene, eight_bit: bool) -> Result<RenderedImage> {
+    /// Renders `scene` for output in `format`: the 8-bit formats clamp Gouraud colours at the
+    /// vertices (as OpenGL does); rgba32f keeps them unclamped. The pixels are not quantised here.
+    pub fn render(&mut self, scene: &Scene, format: OutputFormat) -> Result<RenderedImage> {
         check_limits(&self.device, scene)?;
         let device = &self.device;
         let extent = vk::Extent2D {
@@ -82,7 +82,7 @@ impl Renderer {
         };
         let gpu_scene = GpuScene::new(device, &self.layout, scene)?;
         let target = RenderTarget::new(device, extent, scene.image.samples)?;
-        let key = PipelineKey::for_scene(scene, eight_bit);
+        let key = PipelineKey::for_scene(scene, format.is_8bit());
         let pipeline = create_pipeline(device, &self.layout, &target, &key)?;
         let pixel_count = u64::from(extent.width) * u64::from(extent.height);
         let readback = Buffer::new(

@@ -8,29 +8,45 @@
 use std::path::{Path, PathBuf};
 
 use illum::gpu::{Context, ContextOptions};
-use illum::reference::{compare, render_reference_as, save_failure_artifacts, ErrorStats, ReferenceImage};
+use illum::reference::{
+    compare, render_reference_as, save_failure_artifacts, ErrorStats, ReferenceImage,
+};
 use illum::render::{RenderedImage, Renderer};
 use illum::scene::{OutputFormat, Scene};
 
 /// Parses `toml` as if it were the file `tests/<name>.toml` (relative mesh paths resolve from
 /// `tests/`; `../examples/meshes/...` reaches the bundled OBJ).
 pub fn scene(name: &str, toml: &str) -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests").join(format!("{name}.toml"));
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests")
+        .join(format!("{name}.toml"));
     Scene::from_str(toml, &path).unwrap_or_else(|e| panic!("test scene {name} is invalid: {e}"))
 }
 
 /// Renders on a fresh validated context and asserts that the layer reported nothing, device
 /// destruction (leak reports) included.
 pub fn render_validated(scene: &Scene, format: OutputFormat) -> RenderedImage {
-    let context = Context::new(&ContextOptions { validation: true, device: None })
-        .expect("a Vulkan device with the validation layer");
+    let context = Context::new(&ContextOptions {
+        validation: true,
+        device: None,
+    })
+    .expect("a Vulkan device with the validation layer");
     let messages = context.validation_messages();
     let image = {
         let mut renderer = Renderer::new(&context).expect("renderer");
-        renderer.render(scene, format.is_8bit()).expect("render")
+        renderer.render(scene, format).expect("render")
     };
     drop(context);
-    assert_eq!(messages.count(), 0, "validation messages: {:#?}", messages.texts());
+    assert!(
+        messages.instance_destroyed(),
+        "a GPU object outlived its context (leaked)"
+    );
+    assert_eq!(
+        messages.count(),
+        0,
+        "validation messages: {:#?}",
+        messages.texts()
+    );
     image
 }
 
@@ -59,11 +75,20 @@ pub fn compare_with_reference(name: &str, scene: &Scene) -> Comparison {
         .filter(|(p, &edge)| !edge && p.surface.is_some())
         .count();
     println!("{name}: {stats}; {surface_pixels} surface pixels compared");
-    Comparison { stats, surface_pixels, total_pixels: reference.pixels.len(), image, reference, mask }
+    Comparison {
+        stats,
+        surface_pixels,
+        total_pixels: reference.pixels.len(),
+        image,
+        reference,
+        mask,
+    }
 }
 
 fn artifact_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("target").join("test-artifacts")
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("target")
+        .join("test-artifacts")
 }
 
 /// The contract's bar for per-fragment renders: every compared pixel within 1 LSB (8-bit), no
@@ -74,9 +99,21 @@ pub fn assert_within_1_lsb(name: &str, toml: &str) -> Comparison {
     let format = scene.image.format.unwrap_or(OutputFormat::Rgba8);
     let ok = result.stats.max_lsb <= 1 && result.stats.non_finite == 0;
     if !ok {
-        let _ = save_failure_artifacts(&artifact_dir(), name, &result.image.rgba, &result.reference, &result.mask, format);
+        let _ = save_failure_artifacts(
+            &artifact_dir(),
+            name,
+            &result.image.rgba,
+            &result.reference,
+            &result.mask,
+            format,
+        );
     }
-    assert!(ok, "{name}: {} (artifacts in {})", result.stats, artifact_dir().display());
+    assert!(
+        ok,
+        "{name}: {} (artifacts in {})",
+        result.stats,
+        artifact_dir().display()
+    );
     // At least a quarter of the image is compared surface: the mask cannot hide the test's subject.
     assert!(
         result.surface_pixels * 4 >= result.total_pixels,
