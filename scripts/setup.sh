@@ -10,7 +10,6 @@ packages=(
   vulkan-validationlayers # VK_LAYER_KHRONOS_validation, the test oracle
   vulkan-tools            # vulkaninfo, for diagnosis
   libshaderc-dev glslang-dev spirv-tools glslang-tools
-  pkg-config
 )
 
 missing=()

@@ -59,6 +59,10 @@ pub enum Error {
     #[error("no suitable Vulkan device: {0}")]
     NoDevice(String),
 
+    /// An invariant of illum itself was broken (a bug, not bad input).
+    #[error("internal error: {0}")]
+    Internal(&'static str),
+
     /// The scene needs more than the device offers. `message` gives the value, the limit, the
     /// limit's Vulkan name and the device.
     #[error("{}: {key}: {message}", path.display())]

@@ -5,7 +5,7 @@
 //! - [`scene`]: what the user describes (TOML/JSON scene files, meshes, OBJ/MTL), validated.
 //! - [`gpu`]: Vulkan plumbing: instance and validation, device, buffers, images, pipelines, commands.
 //! - [`render`]: the lit pass and the headless renderer that reads images back.
-//! - [`reference`]: the contract's equation in f64 and a ray-cast reference image, the truth for tests.
+//! - [`reference`](mod@reference): the contract's equation in f64 and a ray-cast reference image, the truth for tests.
 //! - [`output`]: 8-bit/sRGB/float conversion and atomic PNG/EXR writing.
 #![warn(unsafe_op_in_unsafe_fn)]
 

@@ -107,14 +107,12 @@ impl Buffer {
             .allocation
             .as_mut()
             .and_then(|a| a.mapped_slice_mut())
-            .ok_or(Error::Vulkan {
-                call: "map buffer (not host-visible)",
-                result: vk::Result::ERROR_MEMORY_MAP_FAILED,
-            })?;
-        let target = slice.get_mut(..bytes.len()).ok_or(Error::Vulkan {
-            call: "write buffer (data larger than buffer)",
-            result: vk::Result::ERROR_OUT_OF_DEVICE_MEMORY,
-        })?;
+            .ok_or(Error::Internal(
+                "write to a buffer that is not host-visible",
+            ))?;
+        let target = slice
+            .get_mut(..bytes.len())
+            .ok_or(Error::Internal("write of more data than the buffer holds"))?;
         target.copy_from_slice(bytes);
         Ok(())
     }
@@ -126,10 +124,7 @@ impl Buffer {
             .as_ref()
             .and_then(|a| a.mapped_slice())
             .map(|s| &s[..(self.size as usize).min(s.len())])
-            .ok_or(Error::Vulkan {
-                call: "map buffer (not host-visible)",
-                result: vk::Result::ERROR_MEMORY_MAP_FAILED,
-            })
+            .ok_or(Error::Internal("read of a buffer that is not host-visible"))
     }
 }
 

@@ -21,12 +21,8 @@ pub(crate) fn module(
     name: &str,
 ) -> Result<Owned<vk::ShaderModule>> {
     // read_spv copies into u32 words, so the byte slice's alignment does not matter.
-    let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|_| {
-        crate::Error::Vulkan {
-            call: "read SPIR-V",
-            result: vk::Result::ERROR_INVALID_SHADER_NV,
-        }
-    })?;
+    let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
+        .map_err(|_| crate::Error::Internal("embedded SPIR-V is not a whole number of words"))?;
     let info = vk::ShaderModuleCreateInfo::default().code(&words);
     // SAFETY: `words` is SPIR-V produced by glslang at build time.
     let raw = unsafe { device.raw.create_shader_module(&info, None) }
