@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{assert_within_1_lsb, compare_with_reference, render_validated, scene};
+use common::{assert_within_1_lsb, render_validated, scene};
 use illum::scene::OutputFormat;
 
 const SHINY: &str = r#"
@@ -16,52 +16,28 @@ specular = [0.9, 0.9, 0.9]
 shininess = 32
 "#;
 
+/// A directional light from the upper left, in front.
+const SUN: &str = "[[lights]]\ntype = \"directional\"\ndirection = [-1, -1, -2]\n";
+/// A point light of colour 3: values far above 1 on the highlight.
+const BRIGHT_POINT: &str =
+    "[[lights]]\ntype = \"point\"\nposition = [1, 1, 2]\ncolor = [3, 3, 3]\n";
+
+/// The shiny sphere filling a 128x128 image; `image` and `shading` add keys to those tables.
+fn shiny_sphere(image: &str, shading: &str, lights: &str) -> String {
+    format!(
+        "[image]\nwidth = 128\nheight = 128\n{image}\n[camera]\neye = [0, 0, 3]\n[shading]\n{shading}\n\
+         {SHINY}\n[[objects]]\nmesh = \"sphere\"\nmaterial = \"shiny\"\n{lights}"
+    )
+}
+
 #[test]
 fn directional_light_blinn_phong() {
-    assert_within_1_lsb(
-        "directional_blinn_phong",
-        &format!(
-            r#"
-[image]
-width = 128
-height = 128
-[camera]
-eye = [0, 0, 3]
-{SHINY}
-[[objects]]
-mesh = "sphere"
-material = "shiny"
-[[lights]]
-type = "directional"
-direction = [-1, -1, -2]
-"#
-        ),
-    );
+    assert_within_1_lsb("directional_blinn_phong", &shiny_sphere("", "", SUN));
 }
 
 #[test]
 fn phong_reflection_model() {
-    assert_within_1_lsb(
-        "phong",
-        &format!(
-            r#"
-[image]
-width = 128
-height = 128
-[camera]
-eye = [0, 0, 3]
-[shading]
-model = "phong"
-{SHINY}
-[[objects]]
-mesh = "sphere"
-material = "shiny"
-[[lights]]
-type = "directional"
-direction = [-1, -1, -2]
-"#
-        ),
-    );
+    assert_within_1_lsb("phong", &shiny_sphere("", "model = \"phong\"", SUN));
 }
 
 #[test]
@@ -172,99 +148,28 @@ color = [1.5, 1.5, 1.5]
 
 #[test]
 fn infinite_viewer() {
+    let light = "[[lights]]\ntype = \"point\"\nposition = [2, 2, 3]\n";
     assert_within_1_lsb(
         "infinite_viewer",
-        &format!(
-            r#"
-[image]
-width = 128
-height = 128
-[camera]
-eye = [0, 0, 3]
-[shading]
-local_viewer = false
-{SHINY}
-[[objects]]
-mesh = "sphere"
-material = "shiny"
-[[lights]]
-type = "point"
-position = [2, 2, 3]
-"#
-        ),
+        &shiny_sphere("", "local_viewer = false", light),
     );
 }
 
 #[test]
 fn msaa_4x_resolved() {
-    assert_within_1_lsb(
-        "msaa4",
-        &format!(
-            r#"
-[image]
-width = 128
-height = 128
-samples = 4
-[camera]
-eye = [0, 0, 3]
-{SHINY}
-[[objects]]
-mesh = "sphere"
-material = "shiny"
-[[lights]]
-type = "directional"
-direction = [-1, -1, -2]
-"#
-        ),
-    );
+    assert_within_1_lsb("msaa4", &shiny_sphere("samples = 4", "", SUN));
 }
 
 #[test]
 fn srgb8_output() {
-    assert_within_1_lsb(
-        "srgb8",
-        &format!(
-            r#"
-[image]
-width = 128
-height = 128
-format = "srgb8"
-[camera]
-eye = [0, 0, 3]
-{SHINY}
-[[objects]]
-mesh = "sphere"
-material = "shiny"
-[[lights]]
-type = "directional"
-direction = [-1, -1, -2]
-"#
-        ),
-    );
+    assert_within_1_lsb("srgb8", &shiny_sphere("format = \"srgb8\"", "", SUN));
 }
 
 #[test]
 fn rgba32f_output_keeps_values_above_one() {
     let result = assert_within_1_lsb(
         "rgba32f",
-        &format!(
-            r#"
-[image]
-width = 128
-height = 128
-format = "rgba32f"
-[camera]
-eye = [0, 0, 3]
-{SHINY}
-[[objects]]
-mesh = "sphere"
-material = "shiny"
-[[lights]]
-type = "point"
-position = [1, 1, 2]
-color = [3, 3, 3]
-"#
-        ),
+        &shiny_sphere("format = \"rgba32f\"", "", BRIGHT_POINT),
     );
     let brightest = result.image.rgba.iter().cloned().fold(0.0f32, f32::max);
     assert!(
@@ -277,38 +182,18 @@ color = [3, 3, 3]
 
 #[test]
 fn gouraud_vertex_rate_clamps_at_vertices() {
-    let toml = format!(
-        r#"
-[image]
-width = 128
-height = 128
-[camera]
-eye = [0, 0, 3]
-[shading]
-rate = "vertex"
-{SHINY}
-[[objects]]
-mesh = "sphere"
-material = "shiny"
-[[lights]]
-type = "point"
-position = [1, 1, 2]
-color = [3, 3, 3]
-"#
-    );
-    assert_within_1_lsb("gouraud", &toml);
+    let toml = shiny_sphere("", "rate = \"vertex\"", BRIGHT_POINT);
+    let vertex = assert_within_1_lsb("gouraud", &toml);
     // The same scene per fragment differs: the reference really models per-vertex shading.
-    let per_fragment = toml.replace("rate = \"vertex\"", "rate = \"fragment\"");
-    let fragment = compare_with_reference(
-        "gouraud_vs_fragment",
-        &scene("gouraud_fragment", &per_fragment),
+    let fragment = render_validated(
+        &scene("gouraud_fragment", &shiny_sphere("", "", BRIGHT_POINT)),
+        OutputFormat::Rgba8,
     );
-    let vertex_scene = scene("gouraud", &toml);
-    let vertex = render_validated(&vertex_scene, OutputFormat::Rgba8);
     let differing = vertex
+        .image
         .rgba
         .chunks(4)
-        .zip(fragment.image.rgba.chunks(4))
+        .zip(fragment.rgba.chunks(4))
         .filter(|(a, b)| (a[0].clamp(0.0, 1.0) - b[0].clamp(0.0, 1.0)).abs() > 2.0 / 255.0)
         .count();
     assert!(
@@ -319,29 +204,8 @@ color = [3, 3, 3]
 
 #[test]
 fn gouraud_rgba32f_is_not_clamped() {
-    let result = assert_within_1_lsb(
-        "gouraud_rgba32f",
-        &format!(
-            r#"
-[image]
-width = 96
-height = 96
-format = "rgba32f"
-[camera]
-eye = [0, 0, 3]
-[shading]
-rate = "vertex"
-{SHINY}
-[[objects]]
-mesh = "sphere"
-material = "shiny"
-[[lights]]
-type = "point"
-position = [1, 1, 2]
-color = [3, 3, 3]
-"#
-        ),
-    );
+    let toml = shiny_sphere("format = \"rgba32f\"", "rate = \"vertex\"", BRIGHT_POINT);
+    let result = assert_within_1_lsb("gouraud_rgba32f", &toml);
     let brightest = result.image.rgba.iter().cloned().fold(0.0f32, f32::max);
     assert!(
         brightest > 1.5,

@@ -175,9 +175,7 @@ fn differs(a: &Option<Surface>, b: &Option<Surface>) -> bool {
 mod tests {
     use glam::{DMat4, DVec3};
 
-    use super::test_scenes::{
-        cube, directional, item, material, quad, scene, shading, spot, uv_sphere,
-    };
+    use super::test_scenes::{directional, item, material, quad, scene, shading, spot};
     use super::*;
     use crate::scene::{Cull, MeshPart, ShadingModel};
 
@@ -221,7 +219,7 @@ mod tests {
     #[test]
     fn silhouettes_are_edges_and_interiors_are_not() {
         let sphere = item(
-            uv_sphere(16, 32),
+            crate::scene::Mesh::sphere(),
             DMat4::IDENTITY,
             Cull::Back,
             material(0.2, 0.8, 0.0, 0.0),
@@ -246,7 +244,12 @@ mod tests {
     #[test]
     fn creases_are_edges_and_faces_are_not() {
         let turned = DMat4::from_rotation_x(0.45) * DMat4::from_rotation_y(0.6);
-        let cube = item(cube(), turned, Cull::Back, material(0.2, 0.8, 0.0, 0.0));
+        let cube = item(
+            crate::scene::Mesh::cube(),
+            turned,
+            Cull::Back,
+            material(0.2, 0.8, 0.0, 0.0),
+        );
         let image = render(
             vec![cube],
             vec![directional(DVec3::new(-1.0, -2.0, -3.0), 1.0)],

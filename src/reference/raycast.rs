@@ -242,9 +242,7 @@ mod tests {
 
     use super::*;
     use crate::reference::shade;
-    use crate::reference::test_scenes::{
-        directional, item, material, quad, scene, shading, uv_sphere, Item,
-    };
+    use crate::reference::test_scenes::{directional, item, material, quad, scene, shading, Item};
     use crate::scene::{Cull, ShadingModel, ShadingRate};
 
     /// A 65x65 image: the centre pixel's ray is the optical axis exactly.
@@ -493,7 +491,7 @@ mod tests {
 
     #[test]
     fn sphere_of_4k_triangles_at_256_pixels_is_smooth() {
-        let sphere = uv_sphere(32, 64);
+        let sphere = crate::scene::Mesh::sphere();
         assert!(sphere.indices.len() / 3 >= 3968);
         let items = vec![item(
             sphere,

@@ -1,7 +1,7 @@
-//! Scenes built in Rust for the reference's tests: simple meshes (quad, cube, UV sphere) and a
-//! default camera at (0, 0, 5) looking at the origin, so that world z = 0 is eye z = -5.
+//! Scenes built in Rust for the reference's tests: a quad (the sphere and cube are the built-in
+//! `Mesh`es) and a default camera at (0, 0, 5) looking at the origin, so that world z = 0 is eye
+//! z = -5.
 
-use std::f64::consts::PI;
 use std::path::PathBuf;
 
 use glam::{DMat4, DVec3};
@@ -22,56 +22,6 @@ pub fn quad(half: f32) -> Mesh {
         vec![0, 1, 2, 0, 2, 3],
         false,
     )
-}
-
-/// The unit cube (edge 2, centre 0), flat face normals, counter-clockwise seen from outside.
-pub fn cube() -> Mesh {
-    let axes = [
-        (DVec3::X, DVec3::Y, DVec3::Z),
-        (DVec3::NEG_X, DVec3::Z, DVec3::Y),
-        (DVec3::Y, DVec3::Z, DVec3::X),
-        (DVec3::NEG_Y, DVec3::X, DVec3::Z),
-        (DVec3::Z, DVec3::X, DVec3::Y),
-        (DVec3::NEG_Z, DVec3::Y, DVec3::X),
-    ];
-    let (mut positions, mut normals, mut indices) = (Vec::new(), Vec::new(), Vec::new());
-    for (n, u, v) in axes {
-        debug_assert_eq!(u.cross(v), n);
-        let base = positions.len() as u32;
-        for (su, sv) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-            positions.push((n + su * u + sv * v).as_vec3().to_array());
-            normals.push(n.as_vec3().to_array());
-        }
-        indices.extend([0, 1, 2, 0, 2, 3].map(|i| base + i));
-    }
-    mesh("cube", positions, normals, indices, true)
-}
-
-/// A UV sphere of radius 1 with smooth normals: `stacks` rings from +Y to -Y, `slices` segments.
-pub fn uv_sphere(stacks: u32, slices: u32) -> Mesh {
-    let (mut positions, mut normals, mut indices) = (Vec::new(), Vec::new(), Vec::new());
-    for i in 0..=stacks {
-        let phi = PI * f64::from(i) / f64::from(stacks);
-        for j in 0..=slices {
-            let theta = 2.0 * PI * f64::from(j) / f64::from(slices);
-            let p = DVec3::new(phi.sin() * theta.sin(), phi.cos(), phi.sin() * theta.cos());
-            positions.push(p.as_vec3().to_array());
-            normals.push(p.as_vec3().to_array());
-        }
-    }
-    let at = |i: u32, j: u32| i * (slices + 1) + j;
-    for i in 0..stacks {
-        for j in 0..slices {
-            let (tl, bl, br, tr) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
-            if i + 1 < stacks {
-                indices.extend([tl, bl, br]);
-            }
-            if i > 0 {
-                indices.extend([tl, br, tr]);
-            }
-        }
-    }
-    mesh("sphere", positions, normals, indices, true)
 }
 
 fn mesh(
