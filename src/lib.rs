@@ -7,8 +7,10 @@
 //! - [`render`]: the lit pass and the headless renderer that reads images back.
 //! - [`reference`](mod@reference): the contract's equation in f64 and a ray-cast reference image, the truth for tests.
 //! - [`output`]: 8-bit/sRGB/float conversion and atomic PNG/EXR writing.
+//! - [`bench`]: speed against error, per variant, against the f64 reference.
 #![warn(unsafe_op_in_unsafe_fn)]
 
+pub mod bench;
 mod error;
 pub mod gpu;
 pub mod output;

@@ -33,6 +33,28 @@ enum Command {
         #[command(flatten)]
         gpu: GpuArgs,
     },
+    /// Time a scene in several variants and measure each one's error against the f64 reference.
+    Bench {
+        /// The scene file.
+        scene: PathBuf,
+        /// Timed frames per variant (a frame: record, submit, wait for the fence).
+        #[arg(long, default_value_t = 100)]
+        frames: usize,
+        /// Untimed frames before the timed ones.
+        #[arg(long, default_value_t = 10)]
+        warmup: usize,
+        /// Include the copy of the image to the host in every frame.
+        #[arg(long)]
+        readback: bool,
+        /// Print JSON instead of a markdown table.
+        #[arg(long)]
+        json: bool,
+        /// Write a per-variant error heat map (PNG) into this folder.
+        #[arg(long)]
+        heatmaps: Option<PathBuf>,
+        #[command(flatten)]
+        gpu: GpuArgs,
+    },
     /// Show the Vulkan devices, the chosen one, its driver and the limits that matter.
     Info {
         #[command(flatten)]
@@ -66,6 +88,23 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Render { scene, output, gpu } => render(scene, output, gpu),
+        Command::Bench {
+            scene,
+            frames,
+            warmup,
+            readback,
+            json,
+            heatmaps,
+            gpu,
+        } => {
+            let options = illum::bench::BenchOptions {
+                frames: *frames,
+                warmup: *warmup,
+                readback: *readback,
+                heatmaps: heatmaps.clone(),
+            };
+            bench(scene, &options, *json, gpu)
+        }
         Command::Info { gpu } => info(gpu),
     };
     match result {
@@ -107,6 +146,28 @@ fn render(scene_path: &Path, output: &Path, gpu: &GpuArgs) -> Result<()> {
     check_validation(&messages, "at shutdown")?;
     if !messages.instance_destroyed() {
         bail!("internal error: a Vulkan object outlived the renderer");
+    }
+    Ok(())
+}
+
+fn bench(
+    scene_path: &Path,
+    options: &illum::bench::BenchOptions,
+    json: bool,
+    gpu: &GpuArgs,
+) -> Result<()> {
+    let scene = Scene::load(scene_path)?;
+    let messages;
+    let report = {
+        let context = Context::new(&gpu.options()).context("cannot set up Vulkan")?;
+        messages = context.validation_messages();
+        illum::bench::run(&context, &scene, options)?
+    };
+    check_validation(&messages, "while benchmarking")?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", report.to_markdown());
     }
     Ok(())
 }

@@ -98,6 +98,7 @@ fn sample_counts(flags: vk::SampleCountFlags) -> Vec<u32> {
 
 struct Candidate {
     physical: vk::PhysicalDevice,
+    maintenance4: bool,
     queue_family: u32,
     info: DeviceInfo,
     kind: vk::PhysicalDeviceType,
@@ -142,8 +143,13 @@ fn describe(instance: &Instance, index: usize, physical: vk::PhysicalDevice) -> 
             limits.framebuffer_color_sample_counts & limits.framebuffer_depth_sample_counts,
         ),
     };
+    let mut features13 = vk::PhysicalDeviceVulkan13Features::default();
+    let mut features2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut features13);
+    // SAFETY: as above.
+    unsafe { raw.get_physical_device_features2(physical, &mut features2) };
     Some(Candidate {
         physical,
+        maintenance4: features13.maintenance4 == vk::TRUE,
         queue_family,
         info,
         kind: props.device_type,
@@ -210,7 +216,13 @@ impl Device {
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(chosen.queue_family)
             .queue_priorities(&priorities)];
-        let create_info = vk::DeviceCreateInfo::default().queue_create_infos(&queue_info);
+        // maintenance4 (core in 1.3) relaxes interface matching: the G-buffer pass reuses lit.vert,
+        // whose Gouraud colour outputs its fragment stage does not read.
+        let mut features13 =
+            vk::PhysicalDeviceVulkan13Features::default().maintenance4(chosen.maintenance4);
+        let create_info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .push_next(&mut features13);
         // SAFETY: the physical device comes from this instance; create_info points at locals.
         let raw = unsafe {
             instance

@@ -14,6 +14,9 @@ pub const LIT_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit.vert.s
 /// SPIR-V of the lit pass's fragment stage (`shaders/lit.frag`).
 pub const LIT_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit.frag.spv"));
 
+/// SPIR-V of the G-buffer pass's fragment stage (`shaders/gbuffer.frag`).
+pub const GBUFFER_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/gbuffer.frag.spv"));
+
 /// A shader module from SPIR-V bytes. Only needed until the pipelines using it are created.
 pub(crate) fn module(
     device: &Arc<Device>,

@@ -28,6 +28,11 @@ pub struct ErrorStats {
     pub over_1_lsb: usize,
     /// Mean over compared pixels of their largest channel difference, in LSB.
     pub mean_lsb: f64,
+    /// The 99th percentile over compared pixels of their largest channel difference, in LSB.
+    pub p99_lsb: u8,
+    /// Peak signal-to-noise ratio of the 8-bit RGB values over compared pixels, in dB
+    /// (`f64::INFINITY` when identical).
+    pub psnr_db: f64,
     /// The largest |actual - expected| of the raw (unclamped, unquantised) values. For the 8-bit
     /// formats this includes values out of [0, 1] that the file clamps away, so judge those by LSB.
     pub max_abs: f64,
@@ -98,12 +103,16 @@ pub fn compare(
         max_lsb: 0,
         over_1_lsb: 0,
         mean_lsb: 0.0,
+        p99_lsb: 0,
+        psnr_db: f64::INFINITY,
         max_abs: 0.0,
         max_relative: 0.0,
         non_finite: 0,
         worst: None,
     };
     let mut lsb_sum = 0u64;
+    let mut histogram = [0usize; 256];
+    let mut squared_sum = 0u64;
     let mut worst_abs = -1.0;
     for (i, pixel) in reference.pixels.iter().enumerate() {
         let a = rgba_at(actual_rgba32f, i);
@@ -113,6 +122,14 @@ pub fn compare(
         }
         let e = [pixel.color.x, pixel.color.y, pixel.color.z, 1.0];
         let lsb = lsb_difference(a, e, format);
+        histogram[usize::from(lsb)] += 1;
+        let (qa, qe) = (
+            quantize_pixel(a, format),
+            quantize_pixel(e.map(|v| v as f32), format),
+        );
+        squared_sum += (0..3)
+            .map(|c| u64::from(qa[c].abs_diff(qe[c])).pow(2))
+            .sum::<u64>();
         let mut pixel_abs = 0.0f64;
         for (&a, &e) in a.iter().zip(&e) {
             if a.is_finite() {
@@ -141,8 +158,43 @@ pub fn compare(
     }
     if stats.compared > 0 {
         stats.mean_lsb = lsb_sum as f64 / stats.compared as f64;
+        let rank = (stats.compared * 99).div_ceil(100);
+        let mut seen = 0;
+        for (lsb, &count) in histogram.iter().enumerate() {
+            seen += count;
+            if seen >= rank {
+                stats.p99_lsb = lsb as u8;
+                break;
+            }
+        }
+        let mse = squared_sum as f64 / (3 * stats.compared) as f64;
+        if mse > 0.0 {
+            stats.psnr_db = 10.0 * (255.0f64 * 255.0 / mse).log10();
+        }
     }
     stats
+}
+
+/// Writes a heat map of the per-pixel error (largest channel difference in 8-bit LSB after `format`'s
+/// quantisation) as a PNG: black 0, green 1, red turning yellow from 2 up; masked (edge) pixels blue.
+pub fn write_error_heatmap(
+    path: &Path,
+    actual: &[f32],
+    reference: &ReferenceImage,
+    mask: &[bool],
+    format: OutputFormat,
+) -> Result<()> {
+    check_sizes(actual, reference, mask);
+    let bytes: Vec<u8> = reference
+        .pixels
+        .iter()
+        .enumerate()
+        .flat_map(|(i, pixel)| {
+            let e = [pixel.color.x, pixel.color.y, pixel.color.z, 1.0];
+            heat(lsb_difference(rgba_at(actual, i), e, format), mask[i])
+        })
+        .collect();
+    write_rgba8(path, &bytes, reference.width, reference.height)
 }
 
 /// Writes `NAME-actual.png`, `NAME-expected.png` and `NAME-diff.png` into `dir` (created if

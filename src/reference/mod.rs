@@ -8,6 +8,7 @@
 //! ([`eye_lights`], which the GPU upload uses too), geometry through each object's f64 model-view.
 
 mod compare;
+mod gbuffer;
 mod raycast;
 mod shading;
 #[cfg(test)]
@@ -16,7 +17,8 @@ mod triangles;
 
 use glam::DVec3;
 
-pub use compare::{compare, save_failure_artifacts, ErrorStats, WorstPixel};
+pub use compare::{compare, save_failure_artifacts, write_error_heatmap, ErrorStats, WorstPixel};
+pub use gbuffer::shade_gbuffer;
 pub use raycast::{render_reference, render_reference_as};
 pub use shading::{shade, LightState};
 

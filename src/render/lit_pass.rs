@@ -26,9 +26,19 @@ pub(crate) struct Vertex {
     pub(crate) normal: [f32; 3],
 }
 
+/// Which fragment stage a pipeline runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum FragmentStage {
+    /// The lit pass (`lit.frag`).
+    Lit,
+    /// The G-buffer pass (`gbuffer.frag`), two colour attachments.
+    GBuffer,
+}
+
 /// What the pipeline is specialised on; equal keys can share a pipeline.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct PipelineKey {
+    pub(crate) fragment: FragmentStage,
     pub(crate) model: ShadingModel,
     pub(crate) local_viewer: bool,
     pub(crate) vertex_rate: bool,
@@ -38,9 +48,15 @@ pub(crate) struct PipelineKey {
 }
 
 impl PipelineKey {
-    pub(crate) fn for_scene(scene: &Scene, eight_bit: bool) -> PipelineKey {
-        let vertex_rate = scene.shading.rate == ShadingRate::Vertex;
+    pub(crate) fn for_scene(
+        scene: &Scene,
+        fragment: FragmentStage,
+        eight_bit: bool,
+    ) -> PipelineKey {
+        let vertex_rate =
+            fragment == FragmentStage::Lit && scene.shading.rate == ShadingRate::Vertex;
         PipelineKey {
+            fragment,
             model: scene.shading.model,
             local_viewer: scene.shading.local_viewer,
             vertex_rate,
@@ -120,7 +136,10 @@ pub(crate) fn create_pipeline(
     key: &PipelineKey,
 ) -> Result<Owned<vk::Pipeline>> {
     let vert = shader::module(device, shader::LIT_VERT, "lit.vert")?;
-    let frag = shader::module(device, shader::LIT_FRAG, "lit.frag")?;
+    let frag = match key.fragment {
+        FragmentStage::Lit => shader::module(device, shader::LIT_FRAG, "lit.frag")?,
+        FragmentStage::GBuffer => shader::module(device, shader::GBUFFER_FRAG, "gbuffer.frag")?,
+    };
     let constants: [u32; 4] = [
         model_constant(key.model),
         u32::from(key.local_viewer),
@@ -186,8 +205,11 @@ pub(crate) fn create_pipeline(
         .depth_test_enable(true)
         .depth_write_enable(true)
         .depth_compare_op(compare);
-    let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
-        .color_write_mask(vk::ColorComponentFlags::RGBA)];
+    let blend_attachments = vec![
+        vk::PipelineColorBlendAttachmentState::default()
+            .color_write_mask(vk::ColorComponentFlags::RGBA);
+        target.color_count
+    ];
     let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
     let dynamic_states = [
         vk::DynamicState::VIEWPORT,

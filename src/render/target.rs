@@ -1,12 +1,13 @@
-//! The offscreen target of the lit pass: a multisampled (or single-sampled) RGBA32F colour
-//! attachment, a D32_SFLOAT depth attachment, a single-sampled resolve attachment when MSAA is on, the
-//! classic render pass over them and its framebuffer.
+//! Offscreen targets: one or more RGBA32F colour attachments (multisampled or not), a D32_SFLOAT
+//! depth attachment, a single-sampled resolve attachment per colour attachment under MSAA, the classic
+//! render pass over them and its framebuffer. The lit pass uses one colour attachment; the G-buffer
+//! pass uses two (eye-space position, shading normal and material).
 //!
 //! A classic render pass (not dynamic rendering) because validation layer 1.3.239 applies
-//! synchronisation validation only to render-pass attachments. The pass leaves the image to read back
-//! in `TRANSFER_SRC_OPTIMAL`; its external dependencies order (a) the previous use's transfer read and
+//! synchronisation validation only to render-pass attachments. The pass leaves the images to read back
+//! in `TRANSFER_SRC_OPTIMAL`; its external dependencies order (a) the previous use's transfer reads and
 //! attachment writes before this use's clears, and (b) this pass's colour/resolve writes before the
-//! transfer read that follows.
+//! transfer reads that follow.
 
 use std::sync::Arc;
 
@@ -21,72 +22,90 @@ use crate::Result;
 pub(crate) struct RenderTarget {
     pub(crate) extent: vk::Extent2D,
     pub(crate) samples: vk::SampleCountFlags,
+    pub(crate) color_count: usize,
     // Field order is drop order: framebuffer and pass before the images they reference.
     pub(crate) framebuffer: Owned<vk::Framebuffer>,
     pub(crate) render_pass: Owned<vk::RenderPass>,
-    /// The image that holds the final single-sampled colour (the resolve target under MSAA).
-    resolve: Option<Image>,
-    color: Image,
+    /// Single-sampled images holding the results (the resolve targets under MSAA).
+    resolves: Vec<Image>,
+    colors: Vec<Image>,
     _depth: Image,
 }
 
 impl RenderTarget {
+    /// `names` names the colour attachments (one per attachment, for debug names).
     pub(crate) fn new(
         device: &Arc<Device>,
         extent: vk::Extent2D,
         sample_count: u32,
+        names: &[&str],
     ) -> Result<RenderTarget> {
         let samples = vk::SampleCountFlags::from_raw(sample_count);
         let msaa = sample_count > 1;
-        let color = Image::new(
-            device,
-            &ImageDesc {
-                name: "lit pass colour",
-                extent,
-                format: COLOR_FORMAT,
-                samples,
-                usage: if msaa {
-                    vk::ImageUsageFlags::COLOR_ATTACHMENT
-                        | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT
-                } else {
-                    vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC
-                },
-                aspect: vk::ImageAspectFlags::COLOR,
-            },
-        )?;
-        let depth = Image::new(
-            device,
-            &ImageDesc {
-                name: "lit pass depth",
-                extent,
-                format: DEPTH_FORMAT,
-                samples,
-                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
-                    | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
-                aspect: vk::ImageAspectFlags::DEPTH,
-            },
-        )?;
-        let resolve = if msaa {
-            Some(Image::new(
+        let color_usage = if msaa {
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT
+        } else {
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC
+        };
+        let image = |name: &str, samples, usage, format, aspect| {
+            Image::new(
                 device,
                 &ImageDesc {
-                    name: "lit pass resolve",
+                    name,
                     extent,
-                    format: COLOR_FORMAT,
-                    samples: vk::SampleCountFlags::TYPE_1,
-                    usage: vk::ImageUsageFlags::COLOR_ATTACHMENT
-                        | vk::ImageUsageFlags::TRANSFER_SRC,
-                    aspect: vk::ImageAspectFlags::COLOR,
+                    format,
+                    samples,
+                    usage,
+                    aspect,
                 },
-            )?)
-        } else {
-            None
+            )
         };
-        let render_pass = create_render_pass(device, samples, msaa)?;
-        let mut views = vec![color.view(), depth.view()];
-        if let Some(resolve) = &resolve {
-            views.push(resolve.view());
-        }
+        let colors = names
+            .iter()
+            .map(|name| {
+                image(
+                    name,
+                    samples,
+                    color_usage,
+                    COLOR_FORMAT,
+                    vk::ImageAspectFlags::COLOR,
+                )
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let depth = image(
+            "depth",
+            samples,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+                | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+            DEPTH_FORMAT,
+            vk::ImageAspectFlags::DEPTH,
+        )?;
+        let resolves = if msaa {
+            let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+            names
+                .iter()
+                .map(|name| {
+                    let name = format!("{name} resolve");
+                    image(
+                        &name,
+                        vk::SampleCountFlags::TYPE_1,
+                        usage,
+                        COLOR_FORMAT,
+                        vk::ImageAspectFlags::COLOR,
+                    )
+                })
+                .collect::<Result<Vec<_>>>()?
+        } else {
+            Vec::new()
+        };
+        let render_pass = create_render_pass(device, samples, names.len(), msaa)?;
+        // Attachment order: colours, depth, resolves (matching create_render_pass).
+        let views: Vec<vk::ImageView> = colors
+            .iter()
+            .map(Image::view)
+            .chain([depth.view()])
+            .chain(resolves.iter().map(Image::view))
+            .collect();
         let info = vk::FramebufferCreateInfo::default()
             .render_pass(render_pass.raw())
             .attachments(&views)
@@ -96,80 +115,98 @@ impl RenderTarget {
         // SAFETY: the views match the render pass's attachments in format and sample count.
         let raw = unsafe { device.raw.create_framebuffer(&info, None) }
             .map_err(vk_err("vkCreateFramebuffer"))?;
-        let framebuffer = Owned::new(device, raw, "lit pass framebuffer", destroy_framebuffer);
+        let framebuffer = Owned::new(device, raw, "framebuffer", destroy_framebuffer);
         Ok(RenderTarget {
             extent,
             samples,
+            color_count: names.len(),
             framebuffer,
             render_pass,
-            resolve,
-            color,
+            resolves,
+            colors,
             _depth: depth,
         })
     }
 
-    /// The single-sampled image holding the result, in `TRANSFER_SRC_OPTIMAL` after the pass.
-    pub(crate) fn output_image(&self) -> vk::Image {
-        self.resolve.as_ref().unwrap_or(&self.color).raw()
+    /// The single-sampled image holding colour attachment `index`, in `TRANSFER_SRC_OPTIMAL` after
+    /// the pass.
+    pub(crate) fn output_image(&self, index: usize) -> vk::Image {
+        self.resolves
+            .get(index)
+            .unwrap_or(&self.colors[index])
+            .raw()
     }
 }
 
 fn create_render_pass(
     device: &Arc<Device>,
     samples: vk::SampleCountFlags,
+    color_count: usize,
     msaa: bool,
 ) -> Result<Owned<vk::RenderPass>> {
-    let color = vk::AttachmentDescription::default()
-        .format(COLOR_FORMAT)
-        .samples(samples)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
-        .store_op(if msaa {
-            vk::AttachmentStoreOp::DONT_CARE
-        } else {
-            vk::AttachmentStoreOp::STORE
-        })
-        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-        .initial_layout(vk::ImageLayout::UNDEFINED)
-        .final_layout(if msaa {
-            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL
-        } else {
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL
-        });
-    let depth = vk::AttachmentDescription::default()
-        .format(DEPTH_FORMAT)
-        .samples(samples)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
-        .store_op(vk::AttachmentStoreOp::DONT_CARE)
-        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-        .initial_layout(vk::ImageLayout::UNDEFINED)
-        .final_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL);
-    let resolve = vk::AttachmentDescription::default()
-        .format(COLOR_FORMAT)
-        .samples(vk::SampleCountFlags::TYPE_1)
-        .load_op(vk::AttachmentLoadOp::DONT_CARE)
-        .store_op(vk::AttachmentStoreOp::STORE)
-        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-        .initial_layout(vk::ImageLayout::UNDEFINED)
-        .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL);
-    let mut attachments = vec![color, depth];
-    if msaa {
-        attachments.push(resolve);
-    }
-    let color_refs = [vk::AttachmentReference {
-        attachment: 0,
-        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-    }];
-    let depth_ref = vk::AttachmentReference {
-        attachment: 1,
-        layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    let attachment = |format, samples, load, store, final_layout| {
+        vk::AttachmentDescription::default()
+            .format(format)
+            .samples(samples)
+            .load_op(load)
+            .store_op(store)
+            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .initial_layout(vk::ImageLayout::UNDEFINED)
+            .final_layout(final_layout)
     };
-    let resolve_refs = [vk::AttachmentReference {
-        attachment: 2,
-        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-    }];
+    let (color_store, color_final) = if msaa {
+        (
+            vk::AttachmentStoreOp::DONT_CARE,
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        )
+    } else {
+        (
+            vk::AttachmentStoreOp::STORE,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        )
+    };
+    let color = attachment(
+        COLOR_FORMAT,
+        samples,
+        vk::AttachmentLoadOp::CLEAR,
+        color_store,
+        color_final,
+    );
+    let depth = attachment(
+        DEPTH_FORMAT,
+        samples,
+        vk::AttachmentLoadOp::CLEAR,
+        vk::AttachmentStoreOp::DONT_CARE,
+        vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    );
+    let resolve = attachment(
+        COLOR_FORMAT,
+        vk::SampleCountFlags::TYPE_1,
+        vk::AttachmentLoadOp::DONT_CARE,
+        vk::AttachmentStoreOp::STORE,
+        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+    );
+    let mut attachments = vec![color; color_count];
+    attachments.push(depth);
+    if msaa {
+        attachments.extend(std::iter::repeat(resolve).take(color_count));
+    }
+    let reference = |attachment: usize, layout| vk::AttachmentReference {
+        attachment: attachment as u32,
+        layout,
+    };
+    let color_layout = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
+    let color_refs: Vec<_> = (0..color_count)
+        .map(|i| reference(i, color_layout))
+        .collect();
+    let depth_ref = reference(
+        color_count,
+        vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    );
+    let resolve_refs: Vec<_> = (0..color_count)
+        .map(|i| reference(color_count + 1 + i, color_layout))
+        .collect();
     let mut subpass = vk::SubpassDescription::default()
         .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
         .color_attachments(&color_refs)
@@ -212,10 +249,5 @@ fn create_render_pass(
     // SAFETY: the create info points at locals that outlive the call.
     let raw = unsafe { device.raw.create_render_pass(&info, None) }
         .map_err(vk_err("vkCreateRenderPass"))?;
-    Ok(Owned::new(
-        device,
-        raw,
-        "lit render pass",
-        destroy_render_pass,
-    ))
+    Ok(Owned::new(device, raw, "render pass", destroy_render_pass))
 }

@@ -1,0 +1,331 @@
+//! `illum bench`: speed against error. Renders a scene in several variants (the scene as given, the
+//! per-fragment Blinn-Phong baseline, Phong, per-vertex, MSAA 4x, standard-Z, reversed-Z), times N
+//! frames of each after K warm-up frames, and measures each variant's error against the f64
+//! reference evaluated at the G-buffer points of the scene (see [`crate::reference::shade_gbuffer`]).
+//!
+//! A frame is: record the pass, submit it, wait for its fence; with `readback` the copy of the image
+//! to the host is part of it. Errors are counted away from geometric and cone edges (the ray-cast
+//! edge mask) in 8-bit LSB of the scene's output format.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::gpu::Context;
+use crate::reference::{
+    compare, render_reference_as, shade_gbuffer, write_error_heatmap, ErrorStats,
+};
+use crate::render::Renderer;
+use crate::scene::{DepthMode, OutputFormat, Scene, ShadingModel, ShadingRate};
+use crate::Result;
+
+/// How to run a benchmark.
+#[derive(Debug, Clone)]
+pub struct BenchOptions {
+    /// Timed frames per variant.
+    pub frames: usize,
+    /// Untimed frames before them.
+    pub warmup: usize,
+    /// Include the copy of the image to the host in each frame.
+    pub readback: bool,
+    /// Write an error heat map per variant into this folder.
+    pub heatmaps: Option<PathBuf>,
+}
+
+/// The result for one scene.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchReport {
+    pub scene: String,
+    pub device: String,
+    pub driver: String,
+    pub width: u32,
+    pub height: u32,
+    pub frames: usize,
+    pub warmup: usize,
+    pub readback: bool,
+    /// Median frame time of the scene as given, ms.
+    pub median_ms: f64,
+    /// 1000 / `median_ms`.
+    pub fps: f64,
+    pub variants: Vec<VariantReport>,
+}
+
+/// One row of the table.
+#[derive(Debug, Clone, Serialize)]
+pub struct VariantReport {
+    pub name: String,
+    pub median_ms: f64,
+    pub min_ms: f64,
+    pub max_ms: f64,
+    pub fps: f64,
+    pub error: ErrorSummary,
+    /// Where the heat map went, if one was written.
+    pub heatmap: Option<PathBuf>,
+}
+
+/// Error against the f64 reference, away from edges.
+#[derive(Debug, Clone, Serialize)]
+pub struct ErrorSummary {
+    pub compared_pixels: usize,
+    pub max_lsb: u8,
+    pub p99_lsb: u8,
+    pub mean_lsb: f64,
+    /// Largest |f32 - f64| / max(|f64|, 1e-3) of the unquantised values.
+    pub max_relative: f64,
+    /// `None` when the images are identical (infinite PSNR).
+    pub psnr_db: Option<f64>,
+    pub non_finite: usize,
+}
+
+impl From<&ErrorStats> for ErrorSummary {
+    fn from(s: &ErrorStats) -> Self {
+        ErrorSummary {
+            compared_pixels: s.compared,
+            max_lsb: s.max_lsb,
+            p99_lsb: s.p99_lsb,
+            mean_lsb: s.mean_lsb,
+            max_relative: s.max_relative,
+            psnr_db: s.psnr_db.is_finite().then_some(s.psnr_db),
+            non_finite: s.non_finite,
+        }
+    }
+}
+
+/// A variant: a name and how it changes the scene.
+struct Variant {
+    name: &'static str,
+    apply: fn(&mut Scene),
+}
+
+fn baseline(scene: &mut Scene) {
+    scene.shading.model = ShadingModel::BlinnPhong;
+    scene.shading.rate = ShadingRate::Fragment;
+    scene.image.samples = 1;
+    scene.camera.depth = DepthMode::Reversed;
+}
+
+const VARIANTS: &[Variant] = &[
+    Variant {
+        name: "as given",
+        apply: |_| {},
+    },
+    Variant {
+        name: "blinn-phong per fragment (baseline)",
+        apply: baseline,
+    },
+    Variant {
+        name: "phong",
+        apply: |s| {
+            baseline(s);
+            s.shading.model = ShadingModel::Phong;
+        },
+    },
+    Variant {
+        name: "per vertex (Gouraud)",
+        apply: |s| {
+            baseline(s);
+            s.shading.rate = ShadingRate::Vertex;
+        },
+    },
+    Variant {
+        name: "msaa 4x",
+        apply: |s| {
+            baseline(s);
+            s.image.samples = 4;
+        },
+    },
+    Variant {
+        name: "standard-z",
+        apply: |s| {
+            baseline(s);
+            s.camera.depth = DepthMode::Standard;
+        },
+    },
+    Variant {
+        name: "reversed-z",
+        apply: |s| {
+            baseline(s);
+            s.camera.depth = DepthMode::Reversed;
+        },
+    },
+];
+
+fn median(sorted: &[f64]) -> f64 {
+    match sorted.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => sorted[n / 2],
+        n => 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]),
+    }
+}
+
+fn slug(name: &str) -> String {
+    let mut slug: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    while slug.contains("--") {
+        slug = slug.replace("--", "-");
+    }
+    slug.trim_matches('-').to_string()
+}
+
+/// Runs every variant the device supports (MSAA 4x is left out where 4 samples are not offered).
+pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<BenchReport> {
+    let format = scene.image.format.unwrap_or(OutputFormat::Rgba8);
+    let mut renderer = Renderer::new(context)?;
+    let gbuffer = renderer.gbuffer(scene)?;
+    let reference = render_reference_as(scene, format);
+    let mask = reference.edge_mask();
+    let stem = scene
+        .source
+        .file_stem()
+        .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+    if let Some(dir) = &options.heatmaps {
+        std::fs::create_dir_all(dir).map_err(|source| crate::Error::Io {
+            path: dir.clone(),
+            source,
+        })?;
+    }
+
+    let mut variants = Vec::new();
+    for variant in VARIANTS {
+        let mut varied = scene.clone();
+        (variant.apply)(&mut varied);
+        if !context
+            .device_info()
+            .sample_counts
+            .contains(&varied.image.samples)
+        {
+            continue;
+        }
+        let prepared = renderer.prepare(&varied, format)?;
+        for _ in 0..options.warmup {
+            renderer.draw(&prepared, options.readback)?;
+        }
+        let mut times = Vec::with_capacity(options.frames);
+        for _ in 0..options.frames.max(1) {
+            let start = Instant::now();
+            renderer.draw(&prepared, options.readback)?;
+            times.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+        times.sort_by(f64::total_cmp);
+        if !options.readback {
+            renderer.draw(&prepared, true)?;
+        }
+        let image = renderer.read(&prepared)?;
+        // Truth: the variant's model and viewer per fragment, at the points the GPU rasterised.
+        let mut truth_scene = varied.clone();
+        truth_scene.shading.rate = ShadingRate::Fragment;
+        let truth = reference.with_colors(&shade_gbuffer(
+            &truth_scene,
+            &gbuffer.position,
+            &gbuffer.normal_material,
+        ));
+        let stats = compare(&image.rgba, &truth, format, &mask);
+        let heatmap = match &options.heatmaps {
+            Some(dir) => {
+                let path = dir.join(format!("{stem}-{}.png", slug(variant.name)));
+                write_error_heatmap(&path, &image.rgba, &truth, &mask, format)?;
+                Some(path)
+            }
+            None => None,
+        };
+        let median_ms = median(&times);
+        variants.push(VariantReport {
+            name: variant.name.to_string(),
+            median_ms,
+            min_ms: times.first().copied().unwrap_or(f64::NAN),
+            max_ms: times.last().copied().unwrap_or(f64::NAN),
+            fps: 1e3 / median_ms,
+            error: ErrorSummary::from(&stats),
+            heatmap,
+        });
+    }
+    let info = context.device_info();
+    let as_given = variants.first().map_or(f64::NAN, |v| v.median_ms);
+    Ok(BenchReport {
+        scene: scene.source.display().to_string(),
+        device: info.name.clone(),
+        driver: format!("{} {}", info.driver_name, info.driver_info),
+        width: scene.image.width,
+        height: scene.image.height,
+        frames: options.frames.max(1),
+        warmup: options.warmup,
+        readback: options.readback,
+        median_ms: as_given,
+        fps: 1e3 / as_given,
+        variants,
+    })
+}
+
+impl BenchReport {
+    /// The table for people (markdown).
+    pub fn to_markdown(&self) -> String {
+        let mut out = format!(
+            "{} ({}x{}) on {} ({}); {} frames after {} warm-up, {}\n\n",
+            self.scene,
+            self.width,
+            self.height,
+            self.device,
+            self.driver,
+            self.frames,
+            self.warmup,
+            if self.readback {
+                "with readback"
+            } else {
+                "no readback"
+            }
+        );
+        out.push_str(
+            "| variant | median ms | min ms | max ms | FPS | max LSB | p99 LSB | mean LSB | max rel. err. | PSNR dB | NaN/Inf |\n",
+        );
+        out.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+        for v in &self.variants {
+            let e = &v.error;
+            let psnr = e.psnr_db.map_or("∞".to_string(), |p| format!("{p:.1}"));
+            out.push_str(&format!(
+                "| {} | {:.3} | {:.3} | {:.3} | {:.1} | {} | {} | {:.4} | {:.2e} | {} | {} |\n",
+                v.name,
+                v.median_ms,
+                v.min_ms,
+                v.max_ms,
+                v.fps,
+                e.max_lsb,
+                e.p99_lsb,
+                e.mean_lsb,
+                e.max_relative,
+                psnr,
+                e.non_finite
+            ));
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_of_odd_and_even_counts() {
+        assert_eq!(median(&[1.0, 2.0, 9.0]), 2.0);
+        assert_eq!(median(&[1.0, 2.0, 4.0, 9.0]), 3.0);
+        assert!(median(&[]).is_nan());
+    }
+
+    #[test]
+    fn variant_slugs_are_file_names() {
+        assert_eq!(
+            slug("blinn-phong per fragment (baseline)"),
+            "blinn-phong-per-fragment-baseline"
+        );
+        assert_eq!(slug("msaa 4x"), "msaa-4x");
+    }
+}

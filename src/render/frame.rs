@@ -1,0 +1,284 @@
+//! A scene prepared for drawing: its GPU data, render target, pipeline, per-draw push constants and
+//! host-visible readback buffers, all created once so a frame is only record, submit and wait.
+//! Owned by the caller; the renderer waits for each submission's fence before returning, so a
+//! `PreparedScene` can be dropped (or drawn again) as soon as `Renderer::draw` returns.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::gpu_scene::GpuScene;
+use super::lit_pass::{create_pipeline, depth_convention, LitLayout, PipelineKey};
+use super::target::RenderTarget;
+use super::uniforms::{pack_draw, DrawPush};
+use crate::gpu::buffer::{Buffer, BufferDesc};
+use crate::gpu::device::Device;
+use crate::gpu::handle::Owned;
+use crate::scene::{camera::mirrors, Cull, Scene};
+use crate::Result;
+
+/// One indexed draw: a mesh part of an object.
+struct Draw {
+    mesh: usize,
+    cull: vk::CullModeFlags,
+    front: vk::FrontFace,
+    push: DrawPush,
+    first_index: u32,
+    index_count: u32,
+}
+
+/// Everything needed to draw one scene again and again.
+pub struct PreparedScene {
+    // Drop order: readbacks, pipeline, target, then the scene data the draws reference.
+    readbacks: Vec<Buffer>,
+    pipeline: Owned<vk::Pipeline>,
+    target: RenderTarget,
+    gpu_scene: GpuScene,
+    draws: Vec<Draw>,
+    clear_colors: Vec<[f32; 4]>,
+    clear_depth: f32,
+}
+
+impl std::fmt::Debug for PreparedScene {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PreparedScene")
+            .field("extent", &self.target.extent)
+            .field("draws", &self.draws.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl PreparedScene {
+    /// `attachments` names the colour attachments and gives each its clear colour.
+    pub(crate) fn new(
+        device: &Arc<Device>,
+        layout: &LitLayout,
+        scene: &Scene,
+        key: &PipelineKey,
+        attachments: &[(&str, [f32; 4])],
+    ) -> Result<PreparedScene> {
+        let extent = vk::Extent2D {
+            width: scene.image.width,
+            height: scene.image.height,
+        };
+        let gpu_scene = GpuScene::new(device, layout, scene)?;
+        let names: Vec<&str> = attachments.iter().map(|(name, _)| *name).collect();
+        let target = RenderTarget::new(device, extent, key.samples, &names)?;
+        let pipeline = create_pipeline(device, layout, &target, key)?;
+        let pixel_bytes = u64::from(extent.width) * u64::from(extent.height) * 16;
+        let readbacks = names
+            .iter()
+            .map(|name| {
+                Buffer::new(
+                    device,
+                    &BufferDesc::readback(&format!("{name} readback"), pixel_bytes),
+                )
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let (clear_depth, _) = depth_convention(key.depth);
+        Ok(PreparedScene {
+            readbacks,
+            pipeline,
+            target,
+            gpu_scene,
+            draws: draws(scene),
+            clear_colors: attachments.iter().map(|(_, c)| *c).collect(),
+            clear_depth,
+        })
+    }
+
+    /// Width and height in pixels.
+    pub fn extent(&self) -> (u32, u32) {
+        (self.target.extent.width, self.target.extent.height)
+    }
+
+    /// Records the pass (and, with `readback`, the copies to the host) into `cmd`.
+    pub(crate) fn record(
+        &self,
+        device: &Device,
+        layout: &LitLayout,
+        cmd: vk::CommandBuffer,
+        readback: bool,
+    ) {
+        self.record_pass(device, layout, cmd);
+        if readback {
+            for (index, buffer) in self.readbacks.iter().enumerate() {
+                record_copy(device, cmd, &self.target, index, buffer);
+            }
+            record_host_barrier(device, cmd);
+        }
+    }
+
+    /// Colour attachment `index` as last read back: linear RGBA f32, row 0 at the top.
+    pub(crate) fn read(&self, index: usize) -> Result<Vec<f32>> {
+        let bytes = self.readbacks[index].mapped()?;
+        Ok(bytes
+            .chunks_exact(4)
+            .map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]]))
+            .collect())
+    }
+
+    fn record_pass(&self, device: &Device, layout: &LitLayout, cmd: vk::CommandBuffer) {
+        let raw = &device.raw;
+        let mut clear_values: Vec<vk::ClearValue> = self
+            .clear_colors
+            .iter()
+            .map(|&float32| vk::ClearValue {
+                color: vk::ClearColorValue { float32 },
+            })
+            .collect();
+        clear_values.push(vk::ClearValue {
+            depth_stencil: vk::ClearDepthStencilValue {
+                depth: self.clear_depth,
+                stencil: 0,
+            },
+        });
+        let extent = self.target.extent;
+        let area = vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent,
+        };
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(self.target.render_pass.raw())
+            .framebuffer(self.target.framebuffer.raw())
+            .render_area(area)
+            .clear_values(&clear_values);
+        let viewport = vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: extent.width as f32,
+            height: extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        let pipeline_layout = layout.pipeline_layout.raw();
+        // SAFETY: cmd is recording; every handle is owned by `self` or the renderer and outlives the
+        // submission, whose fence the renderer waits before returning.
+        unsafe {
+            raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+            raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw());
+            raw.cmd_set_viewport(cmd, 0, &[viewport]);
+            raw.cmd_set_scissor(cmd, 0, &[area]);
+            raw.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                pipeline_layout,
+                0,
+                &[self.gpu_scene.set],
+                &[],
+            );
+        }
+        let mut bound_mesh = None;
+        for draw in &self.draws {
+            let buffers = &self.gpu_scene.meshes[draw.mesh];
+            // SAFETY: as above; the push range matches the pipeline layout.
+            unsafe {
+                if bound_mesh != Some(draw.mesh) {
+                    raw.cmd_bind_vertex_buffers(cmd, 0, &[buffers.vertices.raw()], &[0]);
+                    raw.cmd_bind_index_buffer(cmd, buffers.indices.raw(), 0, vk::IndexType::UINT32);
+                    bound_mesh = Some(draw.mesh);
+                }
+                raw.cmd_set_cull_mode(cmd, draw.cull);
+                raw.cmd_set_front_face(cmd, draw.front);
+                raw.cmd_push_constants(
+                    cmd,
+                    pipeline_layout,
+                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    bytemuck::bytes_of(&draw.push),
+                );
+                raw.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, 0, 0);
+            }
+        }
+        // SAFETY: as above.
+        unsafe { raw.cmd_end_render_pass(cmd) };
+    }
+}
+
+/// The draw list: per object, its cull mode and front face, and one push-constant block per part.
+fn draws(scene: &Scene) -> Vec<Draw> {
+    let mut draws = Vec::new();
+    for (index, object) in scene.objects.iter().enumerate() {
+        let (cull, two_sided) = match object.cull {
+            Cull::Back => (vk::CullModeFlags::BACK, false),
+            Cull::None => (vk::CullModeFlags::NONE, true),
+        };
+        // The projection flips Y, which keeps counter-clockwise front faces counter-clockwise in
+        // framebuffer space; a mirroring transform reverses them.
+        let front = if mirrors(&scene.model_view(index)) {
+            vk::FrontFace::CLOCKWISE
+        } else {
+            vk::FrontFace::COUNTER_CLOCKWISE
+        };
+        let mesh = &scene.meshes[object.mesh];
+        for (part, &material) in mesh.parts.iter().zip(&object.part_materials) {
+            draws.push(Draw {
+                mesh: object.mesh,
+                cull,
+                front,
+                push: pack_draw(scene, index, material, two_sided),
+                first_index: part.first_index,
+                index_count: part.index_count,
+            });
+        }
+    }
+    draws
+}
+
+/// Copies colour attachment `index`'s output image into `buffer` (the render pass's external
+/// dependency orders the attachment writes before this transfer read).
+fn record_copy(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    target: &RenderTarget,
+    index: usize,
+    buffer: &Buffer,
+) {
+    let region = vk::BufferImageCopy {
+        buffer_offset: 0,
+        buffer_row_length: 0,
+        buffer_image_height: 0,
+        image_subresource: vk::ImageSubresourceLayers {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        },
+        image_offset: vk::Offset3D::default(),
+        image_extent: vk::Extent3D {
+            width: target.extent.width,
+            height: target.extent.height,
+            depth: 1,
+        },
+    };
+    // SAFETY: cmd is recording outside a render pass; the image is in TRANSFER_SRC_OPTIMAL (the
+    // render pass's final layout).
+    unsafe {
+        device.raw.cmd_copy_image_to_buffer(
+            cmd,
+            target.output_image(index),
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            buffer.raw(),
+            &[region],
+        );
+    }
+}
+
+/// Makes the copies' writes visible to host reads after the fence.
+fn record_host_barrier(device: &Device, cmd: vk::CommandBuffer) {
+    let to_host = vk::MemoryBarrier::default()
+        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+        .dst_access_mask(vk::AccessFlags::HOST_READ);
+    // SAFETY: cmd is recording outside a render pass.
+    unsafe {
+        device.raw.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::PipelineStageFlags::HOST,
+            vk::DependencyFlags::empty(),
+            &[to_host],
+            &[],
+            &[],
+        );
+    }
+}

@@ -1,0 +1,203 @@
+//! The G-buffer reference and `illum bench`: the G-buffer holds what the lit pass shaded (checked
+//! against the ray cast), per-fragment shading is within 1 LSB and 5e-5 relative of the f64
+//! evaluation at those points, and the bench reports every variant with its time and error.
+
+mod common;
+
+use common::scene;
+use illum::bench::{run, BenchOptions};
+use illum::gpu::{Context, ContextOptions};
+use illum::reference::{compare, render_reference_as, shade_gbuffer};
+use illum::render::Renderer;
+use illum::scene::OutputFormat;
+
+const SCENE: &str = r#"
+[image]
+width = 96
+height = 72
+[camera]
+eye = [0.5, 1, 3]
+[materials.shiny]
+diffuse = [0.7, 0.3, 0.2]
+specular = [0.9, 0.9, 0.9]
+shininess = 40
+[[objects]]
+mesh = "sphere"
+material = "shiny"
+scale = 0.9
+[[objects]]
+mesh = "plane"
+translate = [0, -0.9, 0]
+scale = 3
+[[lights]]
+type = "point"
+position = [1, 2, 2]
+attenuation = [1, 0.1, 0.05]
+[[lights]]
+type = "spot"
+position = [-1, 2, 1]
+direction = [0.4, -1, -0.4]
+cutoff = 30
+exponent = 6
+"#;
+
+fn validated() -> Context {
+    Context::new(&ContextOptions {
+        validation: true,
+        device: None,
+    })
+    .expect("validated context")
+}
+
+#[test]
+fn gbuffer_holds_the_ray_cast_surface_points() {
+    let scene = scene("bench_gbuffer", SCENE);
+    let context = validated();
+    let messages = context.validation_messages();
+    let gbuffer = Renderer::new(&context)
+        .expect("renderer")
+        .gbuffer(&scene)
+        .expect("g-buffer");
+    drop(context);
+    assert!(messages.instance_destroyed());
+    assert_eq!(messages.count(), 0, "{:#?}", messages.texts());
+
+    let reference = render_reference_as(&scene, OutputFormat::Rgba8);
+    let mask = reference.edge_mask();
+    let mut checked = 0;
+    for (i, pixel) in reference.pixels.iter().enumerate() {
+        let covered = gbuffer.position[i * 4 + 3] == 1.0;
+        if mask[i] {
+            continue;
+        }
+        assert_eq!(covered, pixel.surface.is_some(), "coverage at pixel {i}");
+        let Some(surface) = &pixel.surface else {
+            continue;
+        };
+        let p = glam::DVec3::new(
+            gbuffer.position[i * 4].into(),
+            gbuffer.position[i * 4 + 1].into(),
+            gbuffer.position[i * 4 + 2].into(),
+        );
+        let n = glam::DVec3::new(
+            gbuffer.normal_material[i * 4].into(),
+            gbuffer.normal_material[i * 4 + 1].into(),
+            gbuffer.normal_material[i * 4 + 2].into(),
+        );
+        // f32 interpolation against an f64 ray cast: 1e-5 of the distance, 1e-4 on unit normals.
+        assert!(
+            (p - surface.position).length() <= 1e-5 * surface.position.length(),
+            "position at {i}"
+        );
+        assert!(
+            (n - surface.normal).length() <= 1e-4,
+            "normal at {i}: {n} vs {}",
+            surface.normal
+        );
+        assert_eq!(
+            gbuffer.normal_material[i * 4 + 3] as usize,
+            surface.material
+        );
+        checked += 1;
+    }
+    assert!(checked > 2000, "only {checked} surface pixels checked");
+}
+
+#[test]
+fn per_fragment_arithmetic_error_is_within_1_lsb_and_5e_5_relative() {
+    let scene = scene("bench_arithmetic", SCENE);
+    let context = validated();
+    let messages = context.validation_messages();
+    let (gbuffer, image) = {
+        let mut renderer = Renderer::new(&context).expect("renderer");
+        (
+            renderer.gbuffer(&scene).expect("g-buffer"),
+            renderer
+                .render(&scene, OutputFormat::Rgba8)
+                .expect("render"),
+        )
+    };
+    drop(context);
+    assert_eq!(messages.count(), 0, "{:#?}", messages.texts());
+    let reference = render_reference_as(&scene, OutputFormat::Rgba8);
+    let mask = reference.edge_mask();
+    let truth = reference.with_colors(&shade_gbuffer(
+        &scene,
+        &gbuffer.position,
+        &gbuffer.normal_material,
+    ));
+    let stats = compare(&image.rgba, &truth, OutputFormat::Rgba8, &mask);
+    println!("{stats}");
+    assert!(stats.compared > 4000, "{stats}");
+    assert!(stats.max_lsb <= 1 && stats.non_finite == 0, "{stats}");
+    assert!(stats.max_relative <= 5e-5, "{stats}");
+}
+
+#[test]
+fn bench_reports_every_variant_with_time_and_error() {
+    let scene = scene("bench_report", SCENE);
+    let context = validated();
+    let messages = context.validation_messages();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let options = BenchOptions {
+        frames: 3,
+        warmup: 1,
+        readback: false,
+        heatmaps: Some(dir.path().to_path_buf()),
+    };
+    let report = run(&context, &scene, &options).expect("bench");
+    drop(context);
+    assert!(messages.instance_destroyed());
+    assert_eq!(messages.count(), 0, "{:#?}", messages.texts());
+
+    let names: Vec<&str> = report.variants.iter().map(|v| v.name.as_str()).collect();
+    for expected in [
+        "as given",
+        "blinn-phong per fragment (baseline)",
+        "phong",
+        "per vertex (Gouraud)",
+        "standard-z",
+        "reversed-z",
+    ] {
+        assert!(
+            names.contains(&expected),
+            "missing variant {expected}: {names:?}"
+        );
+    }
+    for v in &report.variants {
+        assert!(
+            v.min_ms > 0.0 && v.min_ms <= v.median_ms && v.median_ms <= v.max_ms,
+            "{v:?}"
+        );
+        assert_eq!(v.error.non_finite, 0, "{v:?}");
+        let heatmap = v.heatmap.as_ref().expect("heat map written");
+        assert_eq!(
+            image::image_dimensions(heatmap).expect("heat map PNG"),
+            (96, 72)
+        );
+    }
+    let row = |name: &str| {
+        report
+            .variants
+            .iter()
+            .find(|v| v.name == name)
+            .expect("row")
+    };
+    assert!(row("blinn-phong per fragment (baseline)").error.max_lsb <= 1);
+    assert!(
+        row("phong").error.max_lsb <= 1,
+        "phong is measured against phong truth"
+    );
+    // Gouraud misses the spot cone and highlights between vertices: a real model error.
+    assert!(
+        row("per vertex (Gouraud)").error.mean_lsb > 10.0 * row("phong").error.mean_lsb.max(0.001)
+    );
+    assert_eq!(report.frames, 3);
+    assert!((report.fps - 1e3 / report.median_ms).abs() < 1e-9);
+
+    let json: serde_json::Value = serde_json::to_value(&report).expect("serialises");
+    for key in ["frames", "median_ms", "fps", "variants"] {
+        assert!(json.get(key).is_some(), "JSON lacks {key}");
+    }
+    assert!(report.to_markdown().lines().count() >= 2 + report.variants.len());
+}
