@@ -169,6 +169,10 @@ fn check_stage(stage: &str, spirv: &[u8]) {
         size_of::<MaterialStd140>(),
     );
 
+    check_push_block(stage, &entry);
+}
+
+fn check_push_block(stage: &str, entry: &EntryPoint) {
     let push = entry
         .vars
         .iter()
@@ -195,4 +199,11 @@ fn vertex_stage_blocks_match_rust() {
 #[test]
 fn fragment_stage_blocks_match_rust() {
     check_stage("lit.frag", LIT_FRAG);
+}
+
+#[test]
+fn gbuffer_stage_blocks_match_rust() {
+    // The G-buffer stage reads only the draw block; the optimiser drops the unused uniform blocks.
+    let entry = reflect(illum::gpu::shader::GBUFFER_FRAG);
+    check_push_block("gbuffer.frag", &entry);
 }
