@@ -6,6 +6,12 @@
 
 use std::path::{Path, PathBuf};
 
+/// Extra builds of a shader with macros defined: (source file name, output name, macros).
+const VARIANTS: &[(&str, &str, &[(&str, &str)])] = &[
+    // The bench's fp16 variant: the equation in float16_t arithmetic.
+    ("lit.frag", "lit_fp16.frag", &[("ILLUM_FP16", "1")]),
+];
+
 fn stage_of(path: &Path) -> Option<shaderc::ShaderKind> {
     match path.extension()?.to_str()? {
         "vert" => Some(shaderc::ShaderKind::Vertex),
@@ -54,12 +60,27 @@ fn main() {
 
     let compiler =
         shaderc::Compiler::new().unwrap_or_else(|| fail("shaderc: cannot create a compiler"));
+    let mut builds: Vec<(&PathBuf, String, &[(&str, &str)])> = Vec::new();
     for file in files.iter().filter(|f| stage_of(f).is_some()) {
+        let file_name = file
+            .file_name()
+            .expect("a file has a name")
+            .to_string_lossy()
+            .into_owned();
+        for (_, output, macros) in VARIANTS.iter().filter(|v| v.0 == file_name) {
+            builds.push((file, output.to_string(), macros));
+        }
+        builds.push((file, file_name, &[]));
+    }
+    for (file, output, macros) in builds {
         let kind = stage_of(file).expect("filtered above");
         let source = std::fs::read_to_string(file)
             .unwrap_or_else(|e| fail(&format!("{}: {e}", file.display())));
         let mut options = shaderc::CompileOptions::new()
             .unwrap_or_else(|| fail("shaderc: cannot create options"));
+        for (name, value) in macros {
+            options.add_macro_definition(name, Some(value));
+        }
         options.set_target_env(
             shaderc::TargetEnv::Vulkan,
             shaderc::EnvVersion::Vulkan1_3 as u32,
@@ -93,11 +114,7 @@ fn main() {
         if artifact.get_num_warnings() > 0 {
             println!("cargo:warning={}", artifact.get_warning_messages());
         }
-        let file_name = file
-            .file_name()
-            .expect("a file has a name")
-            .to_string_lossy();
-        let target = out_dir.join(format!("{file_name}.spv"));
+        let target = out_dir.join(format!("{output}.spv"));
         std::fs::write(&target, artifact.as_binary_u8())
             .unwrap_or_else(|e| fail(&format!("{}: {e}", target.display())));
     }

@@ -1,5 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#ifdef ILLUM_FP16
+#extension GL_EXT_shader_explicit_arithmetic_types_float16 : require
+#endif
 // Lit pass, fragment stage: the contract's equation per pixel, or the interpolated Gouraud colour.
 #include "lighting.glsl"
 

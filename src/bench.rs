@@ -1,5 +1,6 @@
 //! `illum bench`: speed against error. Renders a scene in several variants (the scene as given, the
-//! per-fragment Blinn-Phong baseline, Phong, per-vertex, MSAA 4x, standard-Z, reversed-Z), times N
+//! per-fragment Blinn-Phong baseline, Phong, per-vertex, MSAA 4x, standard-Z, reversed-Z, and fp16
+//! arithmetic where the device offers `shaderFloat16`), times N
 //! frames of each after K warm-up frames, and measures each variant's error against the f64
 //! reference evaluated at the G-buffer points of the scene (see [`crate::reference::shade_gbuffer`]).
 //!
@@ -16,7 +17,7 @@ use crate::gpu::Context;
 use crate::reference::{
     compare, render_reference_as, shade_gbuffer, write_error_heatmap, ErrorStats,
 };
-use crate::render::Renderer;
+use crate::render::{Precision, Renderer};
 use crate::scene::{DepthMode, OutputFormat, Scene, ShadingModel, ShadingRate};
 use crate::Result;
 
@@ -92,10 +93,11 @@ impl From<&ErrorStats> for ErrorSummary {
     }
 }
 
-/// A variant: a name and how it changes the scene.
+/// A variant: a name, how it changes the scene, and the fragment arithmetic.
 struct Variant {
     name: &'static str,
     apply: fn(&mut Scene),
+    precision: Precision,
 }
 
 fn baseline(scene: &mut Scene) {
@@ -108,14 +110,17 @@ fn baseline(scene: &mut Scene) {
 const VARIANTS: &[Variant] = &[
     Variant {
         name: "as given",
+        precision: Precision::F32,
         apply: |_| {},
     },
     Variant {
         name: "blinn-phong per fragment (baseline)",
+        precision: Precision::F32,
         apply: baseline,
     },
     Variant {
         name: "phong",
+        precision: Precision::F32,
         apply: |s| {
             baseline(s);
             s.shading.model = ShadingModel::Phong;
@@ -123,6 +128,7 @@ const VARIANTS: &[Variant] = &[
     },
     Variant {
         name: "per vertex (Gouraud)",
+        precision: Precision::F32,
         apply: |s| {
             baseline(s);
             s.shading.rate = ShadingRate::Vertex;
@@ -130,6 +136,7 @@ const VARIANTS: &[Variant] = &[
     },
     Variant {
         name: "msaa 4x",
+        precision: Precision::F32,
         apply: |s| {
             baseline(s);
             s.image.samples = 4;
@@ -137,6 +144,7 @@ const VARIANTS: &[Variant] = &[
     },
     Variant {
         name: "standard-z",
+        precision: Precision::F32,
         apply: |s| {
             baseline(s);
             s.camera.depth = DepthMode::Standard;
@@ -144,10 +152,16 @@ const VARIANTS: &[Variant] = &[
     },
     Variant {
         name: "reversed-z",
+        precision: Precision::F32,
         apply: |s| {
             baseline(s);
             s.camera.depth = DepthMode::Reversed;
         },
+    },
+    Variant {
+        name: "fp16",
+        precision: Precision::F16,
+        apply: baseline,
     },
 ];
 
@@ -176,7 +190,8 @@ fn slug(name: &str) -> String {
     slug.trim_matches('-').to_string()
 }
 
-/// Runs every variant the device supports (MSAA 4x is left out where 4 samples are not offered).
+/// Runs every variant the device supports (MSAA 4x is left out where 4 samples are not offered,
+/// fp16 where `shaderFloat16` is not).
 pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<BenchReport> {
     let format = scene.image.format.unwrap_or(OutputFormat::Rgba8);
     let mut renderer = Renderer::new(context)?;
@@ -198,14 +213,12 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
     for variant in VARIANTS {
         let mut varied = scene.clone();
         (variant.apply)(&mut varied);
-        if !context
-            .device_info()
-            .sample_counts
-            .contains(&varied.image.samples)
-        {
+        let info = context.device_info();
+        let fp16_missing = variant.precision == Precision::F16 && !info.shader_float16;
+        if fp16_missing || !info.sample_counts.contains(&varied.image.samples) {
             continue;
         }
-        let prepared = renderer.prepare(&varied, format)?;
+        let prepared = renderer.prepare_with(&varied, format, variant.precision)?;
         for _ in 0..options.warmup {
             renderer.draw(&prepared, options.readback)?;
         }

@@ -146,6 +146,7 @@ fn bench_reports_every_variant_with_time_and_error() {
         heatmaps: Some(dir.path().to_path_buf()),
     };
     let report = run(&context, &scene, &options).expect("bench");
+    let fp16 = context.device_info().shader_float16;
     drop(context);
     assert!(messages.instance_destroyed());
     assert_eq!(messages.count(), 0, "{:#?}", messages.texts());
@@ -192,6 +193,15 @@ fn bench_reports_every_variant_with_time_and_error() {
     assert!(
         row("per vertex (Gouraud)").error.mean_lsb > 10.0 * row("phong").error.mean_lsb.max(0.001)
     );
+    if fp16 {
+        // Half precision (11-bit significand) cannot reach the f32 rows' accuracy on highlights.
+        let half = row("fp16");
+        assert!(
+            half.error.max_lsb >= row("blinn-phong per fragment (baseline)").error.max_lsb,
+            "{half:?}"
+        );
+        assert!(half.error.max_relative > 1e-4, "{half:?}");
+    }
     assert_eq!(report.frames, 3);
     assert!((report.fps - 1e3 / report.median_ms).abs() < 1e-9);
 

@@ -207,3 +207,8 @@ fn gbuffer_stage_blocks_match_rust() {
     let entry = reflect(illum::gpu::shader::GBUFFER_FRAG);
     check_push_block("gbuffer.frag", &entry);
 }
+
+#[test]
+fn fp16_fragment_stage_blocks_match_rust() {
+    check_stage("lit_fp16.frag", illum::gpu::shader::LIT_FP16_FRAG);
+}

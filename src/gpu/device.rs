@@ -38,6 +38,8 @@ pub struct DeviceInfo {
     pub max_push_constants_size: u32,
     /// Sample counts usable for both the colour and the depth target.
     pub sample_counts: Vec<u32>,
+    /// float16 shader arithmetic (`shaderFloat16`), enabled when offered.
+    pub shader_float16: bool,
 }
 
 /// The logical device and what it owns.
@@ -127,6 +129,13 @@ fn describe(instance: &Instance, index: usize, physical: vk::PhysicalDevice) -> 
             .to_string_lossy()
             .into_owned()
     };
+    let mut features12 = vk::PhysicalDeviceVulkan12Features::default();
+    let mut features13 = vk::PhysicalDeviceVulkan13Features::default();
+    let mut features2 = vk::PhysicalDeviceFeatures2::default()
+        .push_next(&mut features12)
+        .push_next(&mut features13);
+    // SAFETY: as above.
+    unsafe { raw.get_physical_device_features2(physical, &mut features2) };
     let info = DeviceInfo {
         index,
         name: c_str(&props.device_name),
@@ -142,11 +151,8 @@ fn describe(instance: &Instance, index: usize, physical: vk::PhysicalDevice) -> 
         sample_counts: sample_counts(
             limits.framebuffer_color_sample_counts & limits.framebuffer_depth_sample_counts,
         ),
+        shader_float16: features12.shader_float16 == vk::TRUE,
     };
-    let mut features13 = vk::PhysicalDeviceVulkan13Features::default();
-    let mut features2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut features13);
-    // SAFETY: as above.
-    unsafe { raw.get_physical_device_features2(physical, &mut features2) };
     Some(Candidate {
         physical,
         maintenance4: features13.maintenance4 == vk::TRUE,
@@ -218,10 +224,13 @@ impl Device {
             .queue_priorities(&priorities)];
         // maintenance4 (core in 1.3) relaxes interface matching: the G-buffer pass reuses lit.vert,
         // whose Gouraud colour outputs its fragment stage does not read.
+        let mut features12 = vk::PhysicalDeviceVulkan12Features::default()
+            .shader_float16(chosen.info.shader_float16);
         let mut features13 =
             vk::PhysicalDeviceVulkan13Features::default().maintenance4(chosen.maintenance4);
         let create_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
+            .push_next(&mut features12)
             .push_next(&mut features13);
         // SAFETY: the physical device comes from this instance; create_info points at locals.
         let raw = unsafe {

@@ -14,6 +14,9 @@ pub const LIT_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit.vert.s
 /// SPIR-V of the lit pass's fragment stage (`shaders/lit.frag`).
 pub const LIT_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit.frag.spv"));
 
+/// SPIR-V of the lit pass's fragment stage with the equation in float16 arithmetic (`lit.frag`
+/// built with `ILLUM_FP16`), for devices with `shaderFloat16`.
+pub const LIT_FP16_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit_fp16.frag.spv"));
 /// SPIR-V of the G-buffer pass's fragment stage (`shaders/gbuffer.frag`).
 pub const GBUFFER_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/gbuffer.frag.spv"));
 

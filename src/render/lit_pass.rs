@@ -31,6 +31,8 @@ pub(crate) struct Vertex {
 pub(crate) enum FragmentStage {
     /// The lit pass (`lit.frag`).
     Lit,
+    /// The lit pass with the equation in float16 arithmetic (`lit.frag` built with `ILLUM_FP16`).
+    LitFp16,
     /// The G-buffer pass (`gbuffer.frag`), two colour attachments.
     GBuffer,
 }
@@ -54,7 +56,7 @@ impl PipelineKey {
         eight_bit: bool,
     ) -> PipelineKey {
         let vertex_rate =
-            fragment == FragmentStage::Lit && scene.shading.rate == ShadingRate::Vertex;
+            fragment != FragmentStage::GBuffer && scene.shading.rate == ShadingRate::Vertex;
         PipelineKey {
             fragment,
             model: scene.shading.model,
@@ -138,6 +140,7 @@ pub(crate) fn create_pipeline(
     let vert = shader::module(device, shader::LIT_VERT, "lit.vert")?;
     let frag = match key.fragment {
         FragmentStage::Lit => shader::module(device, shader::LIT_FRAG, "lit.frag")?,
+        FragmentStage::LitFp16 => shader::module(device, shader::LIT_FP16_FRAG, "lit_fp16.frag")?,
         FragmentStage::GBuffer => shader::module(device, shader::GBUFFER_FRAG, "gbuffer.frag")?,
     };
     let constants: [u32; 4] = [

@@ -85,8 +85,30 @@ impl Renderer {
     /// Uploads `scene` and builds its target and pipeline for output in `format`, so that
     /// [`Renderer::draw`] is only record, submit and wait.
     pub fn prepare(&mut self, scene: &Scene, format: OutputFormat) -> Result<PreparedScene> {
+        self.prepare_with(scene, format, Precision::F32)
+    }
+
+    /// [`Renderer::prepare`] with the fragment stage's arithmetic chosen (`F16` needs the device's
+    /// `shaderFloat16`, see [`crate::gpu::DeviceInfo::shader_float16`]).
+    pub fn prepare_with(
+        &mut self,
+        scene: &Scene,
+        format: OutputFormat,
+        precision: Precision,
+    ) -> Result<PreparedScene> {
         check_limits(&self.device, scene)?;
-        let key = PipelineKey::for_scene(scene, FragmentStage::Lit, format.is_8bit());
+        let fragment = match precision {
+            Precision::F32 => FragmentStage::Lit,
+            Precision::F16 if self.device.info.shader_float16 => FragmentStage::LitFp16,
+            Precision::F16 => {
+                return Err(crate::Error::DeviceLimit {
+                    path: scene.source.clone(),
+                    key: "fp16 variant".to_string(),
+                    message: format!("{} does not offer shaderFloat16", self.device.info.name),
+                })
+            }
+        };
+        let key = PipelineKey::for_scene(scene, fragment, format.is_8bit());
         let background = scene.image.background.as_vec3();
         let clear = [background.x, background.y, background.z, 1.0];
         PreparedScene::new(
@@ -137,6 +159,15 @@ impl Renderer {
             normal_material: prepared.read(1)?,
         })
     }
+}
+
+/// The arithmetic of the lit pass's fragment stage.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Precision {
+    /// f32, the renderer's arithmetic.
+    F32,
+    /// float16 (the bench's fp16 variant): the equation in half precision.
+    F16,
 }
 
 /// What the lit pass rasterised at each pixel, in f32, read back from the G-buffer pass.
