@@ -295,3 +295,48 @@ fn unknown_device_choice_is_refused() {
     ]);
     assert_refused(&output, &out, &["no-such-gpu", "available"]);
 }
+
+#[test]
+fn bench_prints_json_with_frames_median_fps_and_variants() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scene = dir.path().join("bench.toml");
+    std::fs::write(&scene, GOOD).expect("write scene");
+    let output = illum(&[
+        "bench".as_ref(),
+        scene.as_os_str(),
+        "--frames".as_ref(),
+        "2".as_ref(),
+        "--warmup".as_ref(),
+        "1".as_ref(),
+        "--json".as_ref(),
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let json: serde_json::Value =
+        serde_json::from_slice(&output.stdout).expect("bench --json prints JSON");
+    assert_eq!(json["frames"], 2);
+    assert!(
+        json["median_ms"].as_f64().is_some_and(|ms| ms > 0.0),
+        "{json}"
+    );
+    assert!(json["fps"].as_f64().is_some_and(|fps| fps > 0.0), "{json}");
+    let variants = json["variants"].as_array().expect("variants array");
+    assert!(variants.len() >= 6, "{json}");
+    assert!(variants.iter().all(|v| v["error"]["max_lsb"].is_u64()));
+}
+
+#[test]
+fn bench_prints_a_markdown_table() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scene = dir.path().join("bench.toml");
+    std::fs::write(&scene, GOOD).expect("write scene");
+    let output = illum(&[
+        "bench".as_ref(),
+        scene.as_os_str(),
+        "--frames".as_ref(),
+        "2".as_ref(),
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let table = String::from_utf8_lossy(&output.stdout);
+    assert!(table.contains("| variant | median ms |"), "{table}");
+    assert!(table.contains("| per vertex (Gouraud) |"), "{table}");
+}
