@@ -65,7 +65,13 @@ fn scene_with_lights(count: usize) -> Scene {
 }
 
 fn main() {
-    let (width, height, lights) = (1024usize, 1024usize, 1024usize);
+    // `cargo bench` passes --bench; `cargo test --all-targets` runs this too, as a quick smoke run.
+    let full = std::env::args().any(|a| a == "--bench");
+    let (width, height, lights) = if full {
+        (1024usize, 1024usize, 1024usize)
+    } else {
+        (64, 64, 16)
+    };
     let scene = scene_with_lights(lights);
     // A camera-facing plane at eye z = -5 filling the image.
     let mut position = Vec::with_capacity(width * height * 4);
