@@ -48,13 +48,48 @@ impl Scene {
     /// Parses and validates scene text. `path` names the file in messages, picks the syntax by its
     /// extension (`.json` is JSON, anything else TOML), and is the base for relative mesh paths.
     pub fn from_str(text: &str, path: &Path) -> Result<Scene> {
-        let raw = schema::parse(text, path)?;
-        validate::validate(raw, path)
+        SceneLoader::new().from_str(text, path)
     }
 
     /// Width / height.
     pub fn aspect(&self) -> f64 {
         f64::from(self.image.width) / f64::from(self.image.height)
+    }
+}
+
+/// Loads many scenes, reading each OBJ file once (a batch, a sweep). Holds the loaded meshes; a
+/// changed OBJ file is not reread.
+#[derive(Debug, Default)]
+pub struct SceneLoader {
+    objs: validate::ObjCache,
+}
+
+impl SceneLoader {
+    pub fn new() -> SceneLoader {
+        SceneLoader::default()
+    }
+
+    /// Reads, parses and validates a scene file, like [`Scene::load`].
+    pub fn load(&mut self, path: &Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path).map_err(|source| crate::Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        self.from_str(&text, path)
+    }
+
+    /// Parses and validates scene text, like [`Scene::from_str`].
+    pub fn from_str(&mut self, text: &str, path: &Path) -> Result<Scene> {
+        let raw = schema::parse(text, path)?;
+        validate::validate(raw, path, &mut self.objs)
+    }
+
+    /// Validates a scene document given as a value with the file schema (for example a TOML or
+    /// JSON file read with serde and then edited). `path` names it in messages and is the base for
+    /// relative mesh paths.
+    pub fn from_value(&mut self, value: serde_json::Value, path: &Path) -> Result<Scene> {
+        let raw = schema::from_value(value, path)?;
+        validate::validate(raw, path, &mut self.objs)
     }
 }
 

@@ -323,6 +323,15 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<RawScene> {
     })
 }
 
+/// Reads a scene document that is already a value (a sweep's base with overrides applied). Errors
+/// name the file; a value has no lines, so the message names the key instead.
+pub(super) fn from_value(value: serde_json::Value, path: &Path) -> Result<RawScene> {
+    serde_json::from_value(value).map_err(|e| Error::SceneSyntax {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 use glam::{DMat4, DVec3};
 
 use super::mesh::BUILTINS;
+use super::obj::LoadedObj;
 use super::schema::{
     RawCamera, RawCull, RawDepth, RawFormat, RawImage, RawLight, RawLightKind, RawMaterial,
     RawModel, RawObject, RawRate, RawScale, RawScene, RawShading,
@@ -38,7 +39,11 @@ pub const MAX_MATERIALS: usize = 256;
 /// is numerically meaningless (the look-at basis would be built from a near-zero cross product).
 const MIN_UP_SINE: f64 = 1e-6;
 
-pub(super) fn validate(raw: RawScene, path: &Path) -> Result<Scene> {
+/// Loaded OBJ files by canonical path, kept across scenes by a [`super::SceneLoader`] so a batch
+/// of scenes sharing a mesh reads and checks it once.
+pub(super) type ObjCache = HashMap<PathBuf, LoadedObj>;
+
+pub(super) fn validate(raw: RawScene, path: &Path, objs: &mut ObjCache) -> Result<Scene> {
     let check = Check { path };
     let image = image(&check, &raw.image)?;
     let camera = camera(&check, &raw.camera)?;
@@ -63,7 +68,7 @@ pub(super) fn validate(raw: RawScene, path: &Path) -> Result<Scene> {
         .enumerate()
         .map(|(i, l)| light(&check, i, l))
         .collect::<Result<Vec<_>>>()?;
-    let (meshes, objects) = objects(&check, &raw.objects, &raw.materials, &mut materials)?;
+    let (meshes, objects) = objects(&check, &raw.objects, &raw.materials, &mut materials, objs)?;
     Ok(Scene {
         source: path.to_path_buf(),
         image,
@@ -433,6 +438,7 @@ fn resolve_mesh(
     cache: &mut HashMap<MeshKey, usize>,
     meshes: &mut Vec<ResolvedMesh>,
     materials: &mut Vec<Material>,
+    objs: &mut ObjCache,
 ) -> Result<usize> {
     let key = format!("objects[{i}].mesh");
     if name.is_empty() {
@@ -462,7 +468,14 @@ fn resolve_mesh(
             }
         }
         MeshKey::Obj(path) => {
-            let loaded = obj::load(path).map_err(|message| check.error(&key, message))?;
+            let loaded = match objs.get(path) {
+                Some(loaded) => loaded.clone(),
+                None => {
+                    let loaded = obj::load(path).map_err(|message| check.error(&key, message))?;
+                    objs.insert(path.clone(), loaded.clone());
+                    loaded
+                }
+            };
             let offset = materials.len();
             materials.extend(loaded.materials);
             let part_materials = loaded
@@ -488,6 +501,7 @@ fn objects(
     raw: &[RawObject],
     named: &BTreeMap<String, RawMaterial>,
     materials: &mut Vec<Material>,
+    objs: &mut ObjCache,
 ) -> Result<(Vec<Mesh>, Vec<Object>)> {
     let mut cache = HashMap::new();
     let mut meshes: Vec<ResolvedMesh> = Vec::new();
@@ -502,7 +516,7 @@ fn objects(
         .collect();
     for (i, o) in raw.iter().enumerate() {
         let transform = transform(check, i, o)?;
-        let mesh = resolve_mesh(check, i, &o.mesh, &mut cache, &mut meshes, materials)?;
+        let mesh = resolve_mesh(check, i, &o.mesh, &mut cache, &mut meshes, materials, objs)?;
         let parts: Vec<Option<usize>> = match &o.material {
             Some(name) => match index_of.get(name.as_str()) {
                 Some(&index) => vec![Some(index); meshes[mesh].mesh.parts.len()],
