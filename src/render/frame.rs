@@ -1,19 +1,19 @@
-//! A scene prepared for drawing: its GPU data, render target, pipeline, per-draw push constants and
-//! host-visible readback buffers, all created once so a frame is only record, submit and wait.
-//! Owned by the caller; the renderer waits for each submission's fence before returning, so a
-//! `PreparedScene` can be dropped (or drawn again) as soon as `Renderer::draw` returns.
+//! A scene prepared for drawing: its GPU data, its (possibly shared) pass — render target and
+//! pipeline — per-draw push constants and host-visible readback buffers, all created up front so a
+//! frame is only record, submit and wait. Its owner keeps it until the fence of the submission that
+//! used it has signalled (`Renderer::draw` waits before returning; `FrameQueue` keeps it in its slot).
 
 use std::sync::Arc;
 
 use ash::vk;
 
-use super::gpu_scene::GpuScene;
-use super::lit_pass::{create_pipeline, depth_convention, LitLayout, PipelineKey};
+use super::gpu_scene::{GpuMesh, GpuScene};
+use super::lit_pass::{depth_convention, LitLayout};
+use super::pass::Pass;
 use super::target::RenderTarget;
 use super::uniforms::{pack_draw, DrawPush};
 use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::device::Device;
-use crate::gpu::handle::Owned;
 use crate::scene::{camera::mirrors, Cull, Scene};
 use crate::Result;
 
@@ -29,10 +29,8 @@ struct Draw {
 
 /// Everything needed to draw one scene again and again.
 pub struct PreparedScene {
-    // Drop order: readbacks, pipeline, target, then the scene data the draws reference.
     readbacks: Vec<Buffer>,
-    pipeline: Owned<vk::Pipeline>,
-    target: RenderTarget,
+    pass: Arc<Pass>,
     gpu_scene: GpuScene,
     draws: Vec<Draw>,
     clear_colors: Vec<[f32; 4]>,
@@ -42,54 +40,51 @@ pub struct PreparedScene {
 impl std::fmt::Debug for PreparedScene {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("PreparedScene")
-            .field("extent", &self.target.extent)
+            .field("extent", &self.pass.target.extent)
             .field("draws", &self.draws.len())
             .finish_non_exhaustive()
     }
 }
 
 impl PreparedScene {
-    /// `attachments` names the colour attachments and gives each its clear colour.
+    /// `meshes` are the GPU copies of `scene.meshes`; `clear_colors` has one colour per attachment
+    /// of `pass`.
     pub(crate) fn new(
         device: &Arc<Device>,
         layout: &LitLayout,
         scene: &Scene,
-        key: &PipelineKey,
-        attachments: &[(&str, [f32; 4])],
+        pass: Arc<Pass>,
+        meshes: Vec<Arc<GpuMesh>>,
+        clear_colors: Vec<[f32; 4]>,
     ) -> Result<PreparedScene> {
-        let extent = vk::Extent2D {
-            width: scene.image.width,
-            height: scene.image.height,
-        };
-        let gpu_scene = GpuScene::new(device, layout, scene)?;
-        let names: Vec<&str> = attachments.iter().map(|(name, _)| *name).collect();
-        let target = RenderTarget::new(device, extent, key.samples, &names)?;
-        let pipeline = create_pipeline(device, layout, &target, key)?;
+        let extent = pass.target.extent;
+        let gpu_scene = GpuScene::new(device, layout, scene, meshes)?;
         let pixel_bytes = u64::from(extent.width) * u64::from(extent.height) * 16;
-        let readbacks = names
-            .iter()
-            .map(|name| {
+        let readbacks = (0..pass.target.color_count)
+            .map(|i| {
                 Buffer::new(
                     device,
-                    &BufferDesc::readback(&format!("{name} readback"), pixel_bytes),
+                    &BufferDesc::readback(&format!("attachment {i} readback"), pixel_bytes),
                 )
             })
             .collect::<Result<Vec<_>>>()?;
-        let (clear_depth, _) = depth_convention(key.depth);
+        let (clear_depth, _) = depth_convention(pass.key.depth);
         Ok(PreparedScene {
             readbacks,
-            pipeline,
-            target,
+            pass,
             gpu_scene,
             draws: draws(scene),
-            clear_colors: attachments.iter().map(|(_, c)| *c).collect(),
+            clear_colors,
             clear_depth,
         })
     }
 
     /// Width and height in pixels.
     pub fn extent(&self) -> (u32, u32) {
-        (self.target.extent.width, self.target.extent.height)
+        (
+            self.pass.target.extent.width,
+            self.pass.target.extent.height,
+        )
     }
 
     /// Records the pass (and, with `readback`, the copies to the host) into `cmd`.
@@ -103,7 +98,7 @@ impl PreparedScene {
         self.record_pass(device, layout, cmd);
         if readback {
             for (index, buffer) in self.readbacks.iter().enumerate() {
-                record_copy(device, cmd, &self.target, index, buffer);
+                record_copy(device, cmd, &self.pass.target, index, buffer);
             }
             record_host_barrier(device, cmd);
         }
@@ -133,14 +128,15 @@ impl PreparedScene {
                 stencil: 0,
             },
         });
-        let extent = self.target.extent;
+        let target = &self.pass.target;
+        let extent = target.extent;
         let area = vk::Rect2D {
             offset: vk::Offset2D::default(),
             extent,
         };
         let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.target.render_pass.raw())
-            .framebuffer(self.target.framebuffer.raw())
+            .render_pass(target.render_pass.raw())
+            .framebuffer(target.framebuffer.raw())
             .render_area(area)
             .clear_values(&clear_values);
         let viewport = vk::Viewport {
@@ -156,7 +152,11 @@ impl PreparedScene {
         // submission, whose fence the renderer waits before returning.
         unsafe {
             raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
-            raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw());
+            raw.cmd_bind_pipeline(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.pass.pipeline.raw(),
+            );
             raw.cmd_set_viewport(cmd, 0, &[viewport]);
             raw.cmd_set_scissor(cmd, 0, &[area]);
             raw.cmd_bind_descriptor_sets(

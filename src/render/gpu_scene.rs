@@ -1,7 +1,10 @@
-//! A scene's GPU data: one vertex and index buffer per mesh, the three uniform blocks, and the
+//! A scene's GPU data: one vertex and index buffer per mesh (shared through `Arc`, and cached by
+//! content in [`MeshCache`] so a batch uploads a mesh once), the three uniform blocks, and the
 //! descriptor set that binds them. Written from the host before the submission that reads it; kept
-//! alive by the renderer until that submission's fence has signalled.
+//! alive by its owner until that submission's fence has signalled.
 
+use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
 use std::sync::Arc;
 
 use ash::vk;
@@ -24,7 +27,7 @@ pub(crate) struct GpuMesh {
 }
 
 impl GpuMesh {
-    fn new(device: &Arc<Device>, mesh: &Mesh) -> Result<GpuMesh> {
+    pub(crate) fn new(device: &Arc<Device>, mesh: &Mesh) -> Result<GpuMesh> {
         let vertices: Vec<Vertex> = mesh
             .positions
             .iter()
@@ -56,8 +59,42 @@ impl GpuMesh {
     }
 }
 
+/// GPU meshes by content (name, sizes and a hash of the data), kept while some frame may use them.
+#[derive(Default)]
+pub(crate) struct MeshCache {
+    meshes: HashMap<(String, usize, usize, u64), Arc<GpuMesh>>,
+}
+
+/// Past this many cached meshes, those no frame holds any more are dropped, so a long batch of
+/// different meshes does not grow memory.
+const MESH_CACHE_LIMIT: usize = 32;
+
+impl MeshCache {
+    pub(crate) fn get(&mut self, device: &Arc<Device>, mesh: &Mesh) -> Result<Arc<GpuMesh>> {
+        let mut hasher = std::collections::hash_map::DefaultHasher::new();
+        bytemuck::cast_slice::<_, u8>(&mesh.positions).hash(&mut hasher);
+        bytemuck::cast_slice::<_, u8>(&mesh.normals).hash(&mut hasher);
+        mesh.indices.hash(&mut hasher);
+        let key = (
+            mesh.name.clone(),
+            mesh.positions.len(),
+            mesh.indices.len(),
+            hasher.finish(),
+        );
+        if let Some(cached) = self.meshes.get(&key) {
+            return Ok(Arc::clone(cached));
+        }
+        if self.meshes.len() >= MESH_CACHE_LIMIT {
+            self.meshes.retain(|_, m| Arc::strong_count(m) > 1);
+        }
+        let uploaded = Arc::new(GpuMesh::new(device, mesh)?);
+        self.meshes.insert(key, Arc::clone(&uploaded));
+        Ok(uploaded)
+    }
+}
+
 pub(crate) struct GpuScene {
-    pub(crate) meshes: Vec<GpuMesh>,
+    pub(crate) meshes: Vec<Arc<GpuMesh>>,
     // The pool (and with it the set) goes before the buffers it points at.
     _pool: Owned<vk::DescriptorPool>,
     pub(crate) set: vk::DescriptorSet,
@@ -67,13 +104,13 @@ pub(crate) struct GpuScene {
 }
 
 impl GpuScene {
-    pub(crate) fn new(device: &Arc<Device>, layout: &LitLayout, scene: &Scene) -> Result<GpuScene> {
-        let meshes = scene
-            .meshes
-            .iter()
-            .map(|m| GpuMesh::new(device, m))
-            .collect::<Result<Vec<_>>>()?;
-
+    /// `meshes` holds the GPU copy of each of `scene.meshes`, in order.
+    pub(crate) fn new(
+        device: &Arc<Device>,
+        layout: &LitLayout,
+        scene: &Scene,
+        meshes: Vec<Arc<GpuMesh>>,
+    ) -> Result<GpuScene> {
         let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
         let frame_data = [pack_frame(scene)];
         let mut frame = Buffer::new(

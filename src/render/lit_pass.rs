@@ -27,7 +27,7 @@ pub(crate) struct Vertex {
 }
 
 /// Which fragment stage a pipeline runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(crate) enum FragmentStage {
     /// The lit pass (`lit.frag`).
     Lit,
@@ -38,7 +38,7 @@ pub(crate) enum FragmentStage {
 }
 
 /// What the pipeline is specialised on; equal keys can share a pipeline.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(crate) struct PipelineKey {
     pub(crate) fragment: FragmentStage,
     pub(crate) model: ShadingModel,

@@ -12,22 +12,32 @@ mod frame;
 mod gpu_scene;
 mod limits;
 mod lit_pass;
+mod pass;
+mod queue;
 mod target;
 pub mod uniforms;
 
+use std::collections::HashMap;
 use std::sync::Arc;
 
 use ash::vk;
 
 pub use frame::PreparedScene;
+pub use queue::FrameQueue;
 
 use crate::gpu::command::{self, CommandPool, Fence};
 use crate::gpu::device::Device;
 use crate::gpu::Context;
 use crate::scene::{OutputFormat, Scene};
 use crate::Result;
+use gpu_scene::MeshCache;
 use limits::check_limits;
 use lit_pass::{FragmentStage, LitLayout, PipelineKey};
+use pass::Pass;
+
+/// Past this many cached passes (pipeline + target per key and size), those no frame holds are
+/// dropped, so a batch of many sizes does not grow memory.
+const PASS_CACHE_LIMIT: usize = 16;
 
 /// A rendered frame: linear RGBA, f32, row 0 at the top, unclamped.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,13 +48,16 @@ pub struct RenderedImage {
     pub rgba: Vec<f32>,
 }
 
-/// Renders scenes headless on a [`Context`]'s device.
+/// Renders scenes headless on a [`Context`]'s device. Pipelines (with their targets) and GPU meshes
+/// are cached across scenes: a pipeline is rebuilt only for a new specialisation or image size.
 pub struct Renderer {
-    // Drop order: command state, then layouts, then the device reference.
+    // Drop order: command state, caches, then layouts, then the device reference.
     fence: Fence,
     // Owns `cmd`'s memory.
     _commands: CommandPool,
     cmd: vk::CommandBuffer,
+    passes: HashMap<(PipelineKey, u32, u32), Arc<Pass>>,
+    meshes: MeshCache,
     layout: LitLayout,
     device: Arc<Device>,
 }
@@ -69,6 +82,8 @@ impl Renderer {
             fence,
             _commands: commands,
             cmd,
+            passes: HashMap::new(),
+            meshes: MeshCache::default(),
             layout,
             device,
         })
@@ -111,13 +126,40 @@ impl Renderer {
         let key = PipelineKey::for_scene(scene, fragment, format.is_8bit());
         let background = scene.image.background.as_vec3();
         let clear = [background.x, background.y, background.z, 1.0];
-        PreparedScene::new(
-            &self.device,
-            &self.layout,
-            scene,
-            &key,
-            &[("lit colour", clear)],
-        )
+        self.prepare_pass(scene, &key, &[("lit colour", clear)])
+    }
+
+    /// A prepared scene on the cached pass for `key` and the scene's size, with cached meshes.
+    fn prepare_pass(
+        &mut self,
+        scene: &Scene,
+        key: &PipelineKey,
+        attachments: &[(&str, [f32; 4])],
+    ) -> Result<PreparedScene> {
+        let extent = vk::Extent2D {
+            width: scene.image.width,
+            height: scene.image.height,
+        };
+        let pass_key = (*key, extent.width, extent.height);
+        let pass = match self.passes.get(&pass_key) {
+            Some(pass) => Arc::clone(pass),
+            None => {
+                if self.passes.len() >= PASS_CACHE_LIMIT {
+                    self.passes.retain(|_, p| Arc::strong_count(p) > 1);
+                }
+                let names: Vec<&str> = attachments.iter().map(|(name, _)| *name).collect();
+                let pass = Arc::new(Pass::new(&self.device, &self.layout, key, extent, &names)?);
+                self.passes.insert(pass_key, Arc::clone(&pass));
+                pass
+            }
+        };
+        let meshes = scene
+            .meshes
+            .iter()
+            .map(|m| self.meshes.get(&self.device, m))
+            .collect::<Result<Vec<_>>>()?;
+        let clears = attachments.iter().map(|(_, c)| *c).collect();
+        PreparedScene::new(&self.device, &self.layout, scene, pass, meshes, clears)
     }
 
     /// One frame: records the pass into the renderer's command buffer (and, with `readback`, the
@@ -149,7 +191,7 @@ impl Renderer {
             ("g-buffer position", [0.0; 4]),
             ("g-buffer normal", [0.0; 4]),
         ];
-        let prepared = PreparedScene::new(&self.device, &self.layout, scene, &key, &attachments)?;
+        let prepared = self.prepare_pass(scene, &key, &attachments)?;
         self.draw(&prepared, true)?;
         let (width, height) = prepared.extent();
         Ok(GBuffer {

@@ -139,7 +139,7 @@ pub struct Camera {
 }
 
 /// Depth convention of the raster pass.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum DepthMode {
     /// 1 at near, clear 0, compare GREATER.
     Reversed,
@@ -158,7 +158,7 @@ pub struct Shading {
     pub local_viewer: bool,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ShadingModel {
     BlinnPhong,
     Phong,
