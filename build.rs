@@ -6,8 +6,11 @@
 
 use std::path::{Path, PathBuf};
 
+/// Preprocessor definitions: (name, value).
+type Macros = &'static [(&'static str, &'static str)];
+
 /// Extra builds of a shader with macros defined: (source file name, output name, macros).
-const VARIANTS: &[(&str, &str, &[(&str, &str)])] = &[
+const VARIANTS: &[(&str, &str, Macros)] = &[
     // The bench's fp16 variant: the equation in float16_t arithmetic.
     ("lit.frag", "lit_fp16.frag", &[("ILLUM_FP16", "1")]),
 ];
@@ -60,7 +63,7 @@ fn main() {
 
     let compiler =
         shaderc::Compiler::new().unwrap_or_else(|| fail("shaderc: cannot create a compiler"));
-    let mut builds: Vec<(&PathBuf, String, &[(&str, &str)])> = Vec::new();
+    let mut builds: Vec<(&PathBuf, String, Macros)> = Vec::new();
     for file in files.iter().filter(|f| stage_of(f).is_some()) {
         let file_name = file
             .file_name()
