@@ -1228,13 +1228,21 @@ fn non_uniform_scale_transforms_normals_by_the_inverse_transpose() {
             OutputFormat::Rgba8,
         )
     };
+    // Independently of `normal_matrix` (which the renderer and the reference share): the ellipsoid
+    // is F(p) = |MV^-1 p|^2 - 1 = 0, whose gradient at p is 2 MV^-T q with q = MV^-1 p, the object
+    // point; the mesh's interpolated normal must follow it up to the tessellation error.
+    let mv4 = s.model_view(0);
+    let (to_object, gradient) = (mv4.inverse(), mv.inverse().transpose());
     let (mut surface, mut far_off, mut worst) = (0, 0, 0u8);
+    let (mut worst_angle, mut naive_angle) = (0.0f64, 0.0f64);
     for (p, &edge) in checked.reference.pixels.iter().zip(&checked.mask) {
         let Some(hit) = &p.surface else { continue };
         if edge {
             continue;
         }
         surface += 1;
+        let exact = (gradient * to_object.transform_point3(hit.position)).normalize();
+        worst_angle = worst_angle.max(exact.dot(hit.normal).min(1.0).acos().to_degrees());
         let naive = (mv * mv.transpose() * hit.normal).normalize();
         let c = shade(hit.position, naive, m, &lights, &s.shading);
         let d = q(c)
@@ -1244,12 +1252,26 @@ fn non_uniform_scale_transforms_normals_by_the_inverse_transpose() {
             .max()
             .unwrap();
         worst = worst.max(d);
+        naive_angle = naive_angle.max(exact.dot(naive).min(1.0).acos().to_degrees());
         if d > 8 {
             far_off += 1;
         }
     }
     println!(
-        "{name}: naive normals: {far_off} of {surface} pixels more than 8 LSB off, max {worst} LSB"
+        "{name}: normals within {worst_angle:.3} degrees of the ellipsoid's (naive: up to \
+         {naive_angle:.1}); naive normals: {far_off} of {surface} pixels more than 8 LSB off, max \
+         {worst} LSB"
+    );
+    // 64 x 32 segments: an interpolated normal is within about (5.6 degrees)^2 / 8 of the true one
+    // on the unit sphere, a few times more after the 4:1 squash; 1 degree is far below the naive
+    // normal's error.
+    assert!(
+        worst_angle < 1.0,
+        "normals {worst_angle} degrees off the ellipsoid's"
+    );
+    assert!(
+        naive_angle > 20.0,
+        "naive normals only {naive_angle} degrees off"
     );
     assert!(surface > 2000, "{surface} surface pixels compared");
     assert!(
