@@ -45,13 +45,14 @@ use illum::scene::{LightKind, Material, OutputFormat, Scene};
 const ULP: f64 = f32::EPSILON as f64;
 
 /// Relative tolerance for a colour the GPU computes in f32 along a path without cancellation and with
-/// shininess 0 or 1. Per light, `illuminate` takes at most about 40 f32 operations from the uploaded
-/// inputs to the colour; Vulkan allows at most 2.5 ULP for any of them (division 2.5, inversesqrt 2,
-/// add/mul/fma correctly rounded, i.e. 0.5; length and normalize inherit from sqrt and
-/// inversesqrt). Without cancellation relative errors add, so the bound is 40 x 2.5 ULP = 100 ULP
-/// = 1.2e-5. Interpolation of varyings is not covered by the spec's ULP rules; the remaining
-/// 0.3e-5 leaves room for a few ULP there. For shininess 1, pow adds 2^-21 ln 2 = 3.3e-7 (see
-/// [`pow_relative_bound`]), which the margin absorbs.
+/// shininess 0 or 1. Per light, `illuminate` takes about 40 f32 operations from the uploaded inputs
+/// to the colour. Vulkan allows 0.5 ULP for add, sub and mul (correctly rounded) and fma, 2.5 ULP
+/// for division, 2 for inversesqrt (normalize) and 4.5 for sqrt (inherited from 1/inversesqrt;
+/// length uses it). Without cancellation relative errors add: even at 2.5 ULP for every operation
+/// and 4.5 for the square roots the bound is about 105 ULP = 1.25e-5. Interpolation of varyings is
+/// not covered by the spec's ULP rules; the remaining 0.25e-5 leaves room for a few ULP there. For
+/// shininess 1, pow adds 2^-21 ln 2 = 3.3e-7 (see [`pow_relative_bound`]), which the margin
+/// absorbs. Measured: at most 1.3e-6.
 const REL_TOL: f64 = 1.5e-5;
 
 /// 8-bit comparisons: rounding two values that differ by far less than a step may still land on
