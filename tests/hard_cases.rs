@@ -1091,7 +1091,7 @@ fn depth_case(
 
 /// Depth precision with near = 0.01: two squares 0.01 apart at distance 1000.
 ///
-/// Reversed-Z (D32_SFLOAT, infinite far: depth = near / d) gives 1.0e-5 and 0.99999e-5, about 170
+/// Reversed-Z (D32_SFLOAT, infinite far: depth = near / d) gives 1.0e-5 and 0.99999e-5, about 110
 /// f32 steps apart: the nearer square wins whatever the draw order. Standard-Z with far = 2000
 /// gives (far/(far - near))(1 - near/d), 0.999995 for both, differing by 1e-10 where f32 steps are
 /// 6e-8: the f32 depths are equal (under every evaluation order, computed here from the projection),
