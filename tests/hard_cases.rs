@@ -456,7 +456,8 @@ fn zero_halfway_vector_contributes_nothing() {
 /// square, in its plane, so at that corner d = 0 and at the other three n.L = 0 exactly; a second,
 /// directional light lights every vertex the same. A NaN at the corner would spread over both
 /// triangles, a light taken as fully lit would make a bright corner. Per fragment, the light sits at
-/// the square's centre: every pixel must still be finite and match the reference away from it.
+/// the square's centre, the reference's centre pixel (d = 0 in f64): every pixel must be finite and,
+/// the centre and its neighbours included, get nothing from the point light.
 #[test]
 fn light_at_the_surface_point_contributes_nothing() {
     let dir = temp_dir();
@@ -508,12 +509,18 @@ fn light_at_the_surface_point_contributes_nothing() {
         illum::reference::LightState::AtSurface
     );
     // On the GPU the centre fragment gets nothing from the point light either: its interpolated z is
-    // exactly -4 (module doc), so v lies in the plane and n.L = 0 even if its x, y are not exactly 0.
+    // exactly -4 (module doc), so v lies in the plane and n.L = 0 even if its x, y are not exactly 0
+    // (and d = 0 if they are). The same holds at every other pixel of the square; the mask only
+    // leaves out the coverage edges and the centre's neighbourhood, which are checked here too.
     let m = material_named(&s, "m");
     let expected = base(&s, m) + 0.3 * (m.diffuse + m.specular);
-    assert_pixels(name, &image, REL_TOL, |x, y| {
-        ((x, y) == (SIZE / 2, SIZE / 2)).then_some(expected)
+    let (_, covered) = assert_pixels(name, &image, REL_TOL, |x, y| {
+        let near_centre = x.abs_diff(SIZE / 2) <= 1 && y.abs_diff(SIZE / 2) <= 1;
+        let i = (y * SIZE + x) as usize;
+        let p = &checked.reference.pixels[i];
+        (near_centre || (!checked.mask[i] && p.surface.is_some())).then_some(expected)
     });
+    assert!(covered > 200, "{covered} pixels of the square checked");
 }
 
 /// A zero-length normal (`vn 0 0 0`) leaves emission + k_a c_a only, per fragment and per vertex,
