@@ -109,7 +109,10 @@ fn section(
     context: &Context,
 ) -> String {
     let info = context.device_info();
-    let mut out = String::from("## Measured: speed against error\n\n");
+    let mut out = String::from(
+        "## Measured: speed against error\n\nEverything in this section is regenerated on the machine at hand by \
+         `bash scripts/accuracy-report.sh` (about a minute and a half on 2 cores).\n\n",
+    );
     out.push_str(&format!(
         "Machine: {}; device {} ({}), driver {} {}. Frame = record + submit + fence wait, no readback. \
          Errors are against the f64 evaluation at the G-buffer points, away from edges, in 8-bit LSB \
@@ -121,6 +124,22 @@ fn section(
         info.driver_info
     ));
     out.push_str("![speed against error: median frame time against mean error, per variant](images/accuracy/speed-vs-error.svg)\n\n");
+    out.push_str("Per-fragment f32 shading (the baseline row) against f64, per scene:\n\n| scene | max LSB | max relative error |\n|---|---:|---:|\n");
+    for report in reports {
+        if let Some(v) = report
+            .variants
+            .iter()
+            .find(|v| v.name.starts_with("blinn-phong per fragment"))
+        {
+            out.push_str(&format!(
+                "| {} | {} | {:.2e} |\n",
+                stem(&report.scene),
+                v.error.max_lsb,
+                v.error.max_relative
+            ));
+        }
+    }
+    out.push('\n');
     for report in reports {
         out.push_str(&format!("### {}\n\n", stem(&report.scene)));
         out.push_str(&report.to_markdown());
@@ -142,11 +161,11 @@ fn write_section(path: &Path, section: &str) -> Result<()> {
     let generated = format!("{BEGIN}\n\n{section}\n{END}\n");
     let text = match (existing.find(BEGIN), existing.find(END)) {
         (Some(a), Some(b)) if b > a => format!(
-            "{}{generated}{}",
-            &existing[..a],
+            "{}\n\n{generated}{}",
+            existing[..a].trim_end(),
             &existing[b + END.len()..].trim_start_matches('\n')
         ),
-        _ => format!("{}\n{generated}", existing.trim_end()),
+        _ => format!("{}\n\n{generated}", existing.trim_end()),
     };
     std::fs::write(path, text).with_context(|| path.display().to_string())
 }
