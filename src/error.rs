@@ -63,6 +63,11 @@ pub enum Error {
     #[error("internal error: {0}")]
     Internal(&'static str),
 
+    /// A batch input or option cannot be used. `what` names it: a file pattern, an output path,
+    /// `--shard`, an environment variable.
+    #[error("{what}: {message}")]
+    Batch { what: String, message: String },
+
     /// The scene needs more than the device offers. `message` gives the value, the limit, the
     /// limit's Vulkan name and the device.
     #[error("{}: {key}: {message}", path.display())]
