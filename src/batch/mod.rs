@@ -4,6 +4,8 @@
 //! `document`.
 
 mod document;
+mod jobs;
 mod sweep;
 
+pub use jobs::{default_ext, expand, plan, Batch, Job, JobSource};
 pub use sweep::{Sweep, MAX_FRAMES};
