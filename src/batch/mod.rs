@@ -1,11 +1,22 @@
-//! Planning for `illum batch` (`docs/batch.md`).
+//! Planning for `illum batch` (`docs/batch.md`): which images a batch renders, what each is called,
+//! and which of them this process renders. Nothing here touches the GPU.
+//!
+//! - [`sweep`](Sweep): sweep files, one base scene and per-frame overrides (a camera orbit, a light's
+//!   path, a material parameter's range), each frame's scene built and validated on demand.
+//! - [`jobs`](plan): command-line inputs (scenes, sweeps, globs) expanded into [`Job`]s with
+//!   predictable output names, and the [`JobSource`] that gives a job its scene.
+//! - [`shard`](Shard): a deterministic, disjoint split of the jobs across N processes, taken from
+//!   `--shard K/N`, a Slurm job array, or a Kubernetes Indexed Job.
 //!
 //! Scene documents are edited as `serde_json::Value`s with key paths (`lights[1].position`) in
-//! `document`.
+//! `document`, then validated by [`SceneLoader::from_value`](crate::scene::SceneLoader::from_value),
+//! which also keeps each OBJ file loaded once across the whole batch.
 
 mod document;
 mod jobs;
+mod shard;
 mod sweep;
 
 pub use jobs::{default_ext, expand, plan, Batch, Job, JobSource};
+pub use shard::Shard;
 pub use sweep::{Sweep, MAX_FRAMES};
