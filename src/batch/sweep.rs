@@ -89,8 +89,8 @@ impl Point {
 
     fn shape(&self) -> String {
         match self {
-            Point::Scalar(_) => "a number".to_string(),
-            Point::Vector(v) => format!("{} numbers", v.len()),
+            Point::Scalar(_) => "is a number".to_string(),
+            Point::Vector(v) => format!("has {} numbers", v.len()),
         }
     }
 }
@@ -436,24 +436,26 @@ fn parse_vary(table: toml::Table, name: &str, path: &Path, line: usize) -> Resul
 /// Every point finite and of the first point's shape (all numbers, or vectors of one length).
 fn check_points(points: Vec<Point>, name: &str, path: &Path) -> Result<Vec<Point>> {
     for (j, p) in points.iter().enumerate() {
+        let err = |message: String| value_err(path, format!("{name}[{j}]"), message);
+        if p.components().is_empty() {
+            return Err(err(
+                "is empty: a point is a number or an array of numbers".into()
+            ));
+        }
         let same = match (p, &points[0]) {
             (Point::Scalar(_), Point::Scalar(_)) => true,
-            (Point::Vector(a), Point::Vector(b)) => a.len() == b.len() && !a.is_empty(),
+            (Point::Vector(a), Point::Vector(b)) => a.len() == b.len(),
             _ => false,
         };
         if !same {
-            return Err(value_err(
-                path,
-                format!("{name}[{j}]"),
-                format!(
-                    "is {} but {name}[0] is {}: every point needs the same shape (and at least one number)",
-                    p.shape(),
-                    points[0].shape()
-                ),
-            ));
+            return Err(err(format!(
+                "{} but {name}[0] {}: every point needs the same shape",
+                p.shape(),
+                points[0].shape()
+            )));
         }
         if let Some(x) = p.components().iter().find(|x| !x.is_finite()) {
-            return Err(value_err(path, format!("{name}[{j}]"), not_finite(*x)));
+            return Err(err(not_finite(*x)));
         }
     }
     Ok(points)

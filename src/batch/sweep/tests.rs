@@ -327,7 +327,7 @@ fn lengths_must_fit_the_generator() {
         (
             "range = [[1, 2], 3]",
             "sweep.vary[0].range[1]",
-            "is a number but sweep.vary[0].range[0] is 2 numbers",
+            "is a number but sweep.vary[0].range[0] has 2 numbers",
         ),
         (
             "path = [[1, 2, 3]]",
@@ -337,9 +337,9 @@ fn lengths_must_fit_the_generator() {
         (
             "path = [[1, 2, 3], [1, 2]]",
             "sweep.vary[0].path[1]",
-            "is 2 numbers but sweep.vary[0].path[0] is 3 numbers",
+            "has 2 numbers but sweep.vary[0].path[0] has 3 numbers: every point needs the same shape",
         ),
-        ("path = [[], []]", "sweep.vary[0].path[0]", "is 0 numbers"),
+        ("path = [[], []]", "sweep.vary[0].path[0]", "is empty: a point is a number or an array of numbers"),
         (
             "values = []",
             "sweep.vary[0].values",
@@ -484,4 +484,28 @@ fn frames_build_validated_scenes_with_meshes_relative_to_the_base() {
             path.display()
         )
     );
+}
+
+#[test]
+fn the_bundled_example_sweeps_load_and_every_frame_validates() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/sweeps");
+    let mut loader = SceneLoader::new();
+    for (file, frames) in [("orbit.toml", 24), ("tour.toml", 48)] {
+        let s = Sweep::load(&dir.join(file)).unwrap();
+        assert_eq!(s.frames(), frames, "{file}");
+        for frame in 0..frames {
+            let scene = s.scene(frame, &mut loader).unwrap();
+            let eye = scene.camera.eye;
+            assert!(
+                ((eye - glam::DVec3::new(0.0, 0.6, 0.0)).length() - 7.5f64.hypot(1.6)).abs() < 1e-9
+            );
+            if frame == 0 {
+                assert_eq!(
+                    eye,
+                    glam::DVec3::new(0.0, 2.2, 7.5),
+                    "{file}: the showcase's own eye"
+                );
+            }
+        }
+    }
 }
