@@ -6,7 +6,7 @@
 //! towards a heavy mesh, a light sweeps in): blocks would hand one shard all the expensive frames,
 //! while every N-th job gives each shard a sample of the whole range, and the shards' sizes differ by
 //! at most one job. It is also stable: appending inputs to a batch moves no existing job to another
-//! shard, so `--resume` keeps finding its images where the same shard left them.
+//! shard.
 //!
 //! Every shard plans the whole batch the same way (sorted globs, inputs in order), so the shards
 //! agree on the indices without talking to each other.
@@ -74,8 +74,9 @@ impl Shard {
     /// [`Shard::from_env`] with the environment given as a lookup (an empty value counts as unset):
     ///
     /// 1. `explicit` (`--shard K/N`) wins.
-    /// 2. `SLURM_ARRAY_TASK_ID` with `SLURM_ARRAY_TASK_COUNT`: K is the ID less
-    ///    `SLURM_ARRAY_TASK_MIN` when that is set (an array `--array=1-8` starts at 1).
+    /// 2. `SLURM_ARRAY_TASK_ID` with `SLURM_ARRAY_TASK_COUNT`: K is `(ID - MIN) / STEP` with
+    ///    `SLURM_ARRAY_TASK_MIN` (default 0) and `SLURM_ARRAY_TASK_STEP` (default 1), so
+    ///    `--array=0-7`, `--array=1-8` and `--array=0-14:2` all give shards 0 to 7 of 8.
     /// 3. `JOB_COMPLETION_INDEX` (Kubernetes Indexed Jobs), with N from `count_flag`
     ///    (`--shard-count`) or else `ILLUM_SHARD_COUNT`, since the pod is not told its Job's
     ///    completions.
@@ -111,31 +112,7 @@ impl Shard {
             return agree(shard, "--shard");
         }
         if let Some(id) = number("SLURM_ARRAY_TASK_ID")? {
-            let count = number("SLURM_ARRAY_TASK_COUNT")?.ok_or_else(|| {
-                batch_err(
-                    "SLURM_ARRAY_TASK_ID",
-                    "is set but SLURM_ARRAY_TASK_COUNT is not".into(),
-                )
-            })?;
-            let min = number("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
-            let index = id.checked_sub(min).ok_or_else(|| {
-                batch_err(
-                    "SLURM_ARRAY_TASK_ID",
-                    format!("{id} is below SLURM_ARRAY_TASK_MIN {min}"),
-                )
-            })?;
-            let shard = Shard::checked(index, count, "SLURM_ARRAY_TASK_ID").map_err(|_| {
-                batch_err(
-                    "SLURM_ARRAY_TASK_ID",
-                    format!(
-                        "task {id} (shard {index} counted from SLURM_ARRAY_TASK_MIN {min}) is not below \
-                         SLURM_ARRAY_TASK_COUNT {count}: use a contiguous array such as --array=0-{} \
-                         (no steps like 0-15:2)",
-                        count.saturating_sub(1)
-                    ),
-                )
-            })?;
-            return agree(shard, "SLURM_ARRAY_TASK_COUNT");
+            return agree(slurm_shard(id, &number)?, "SLURM_ARRAY_TASK_COUNT");
         }
         if let Some(index) = number("JOB_COMPLETION_INDEX")? {
             let count = match count_flag {
@@ -187,6 +164,42 @@ impl fmt::Display for Shard {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
         write!(f, "{}/{}", self.index, self.count)
     }
+}
+
+/// The shard of Slurm array task `id`, given the lookup of the other `SLURM_ARRAY_TASK_*` numbers.
+/// Only evenly spaced arrays (`MIN`, `MIN + STEP`, ..., `MAX`) can be numbered from their IDs; a
+/// list such as `--array=1,2,9` is refused in every task, rather than rendering some shards twice
+/// and others never.
+fn slurm_shard(id: usize, number: &dyn Fn(&str) -> Result<Option<usize>>) -> Result<Shard> {
+    let err = |message: String| batch_err("SLURM_ARRAY_TASK_ID", message);
+    let count = number("SLURM_ARRAY_TASK_COUNT")?
+        .ok_or_else(|| err("is set but SLURM_ARRAY_TASK_COUNT is not".into()))?;
+    let min = number("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+    let step = number("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1);
+    let max = number("SLURM_ARRAY_TASK_MAX")?;
+    let offset = id
+        .checked_sub(min)
+        .ok_or_else(|| err(format!("{id} is below SLURM_ARRAY_TASK_MIN {min}")))?;
+    let spanned = count
+        .checked_sub(1)
+        .and_then(|n| n.checked_mul(step))
+        .and_then(|n| n.checked_add(min));
+    let even = step > 0 && offset % step == 0 && max.map_or(true, |max| Some(max) == spanned);
+    if !even {
+        let max = max.map_or("unset".to_string(), |m| m.to_string());
+        return Err(err(format!(
+            "task {id} of an array that is not evenly spaced (SLURM_ARRAY_TASK_MIN {min}, MAX {max}, \
+             STEP {step}, COUNT {count}): use a range such as --array=0-{}",
+            count.saturating_sub(1)
+        )));
+    }
+    let index = offset / step;
+    Shard::checked(index, count, "SLURM_ARRAY_TASK_ID").map_err(|_| {
+        err(format!(
+            "task {id} is shard {index} ((ID - MIN) / STEP), which is not below \
+             SLURM_ARRAY_TASK_COUNT {count}"
+        ))
+    })
 }
 
 fn batch_err(what: &str, message: String) -> Error {
@@ -309,6 +322,21 @@ mod tests {
             ("SLURM_ARRAY_TASK_COUNT", "8"),
         ];
         assert_eq!(resolve(None, None, &from_one).unwrap(), shard(7, 8));
+        // --array=4-18:2 is 8 tasks: 4, 6, ..., 18.
+        let stepped = |id: &'static str| {
+            let env = [
+                ("SLURM_ARRAY_TASK_ID", id),
+                ("SLURM_ARRAY_TASK_MIN", "4"),
+                ("SLURM_ARRAY_TASK_MAX", "18"),
+                ("SLURM_ARRAY_TASK_STEP", "2"),
+                ("SLURM_ARRAY_TASK_COUNT", "8"),
+            ];
+            resolve(None, None, &env).unwrap()
+        };
+        assert_eq!(
+            (stepped("4"), stepped("10"), stepped("18")),
+            (shard(0, 8), shard(3, 8), shard(7, 8))
+        );
         assert_eq!(resolve(None, None, &k8s).unwrap(), shard(5, 8));
         assert_eq!(
             resolve(None, Some(6), &k8s).unwrap(),
@@ -334,11 +362,14 @@ mod tests {
     #[test]
     fn bad_environments_are_clear_errors() {
         type Env<'a> = &'a [(&'a str, &'a str)];
-        let cases: [(Option<usize>, Env, &str); 8] = [
+        let cases: [(Option<usize>, Env, &str); 11] = [
             (None, &[("SLURM_ARRAY_TASK_ID", "3")], "SLURM_ARRAY_TASK_ID: is set but SLURM_ARRAY_TASK_COUNT is not"),
             (None, &[("SLURM_ARRAY_TASK_ID", "x"), ("SLURM_ARRAY_TASK_COUNT", "8")], "SLURM_ARRAY_TASK_ID: `x` is not a non-negative integer"),
             (None, &[("SLURM_ARRAY_TASK_ID", "0"), ("SLURM_ARRAY_TASK_MIN", "1"), ("SLURM_ARRAY_TASK_COUNT", "8")], "SLURM_ARRAY_TASK_ID: 0 is below SLURM_ARRAY_TASK_MIN 1"),
-            (None, &[("SLURM_ARRAY_TASK_ID", "14"), ("SLURM_ARRAY_TASK_COUNT", "8")], "SLURM_ARRAY_TASK_ID: task 14 (shard 14 counted from SLURM_ARRAY_TASK_MIN 0) is not below SLURM_ARRAY_TASK_COUNT 8: use a contiguous array such as --array=0-7 (no steps like 0-15:2)"),
+            (None, &[("SLURM_ARRAY_TASK_ID", "14"), ("SLURM_ARRAY_TASK_COUNT", "8")], "SLURM_ARRAY_TASK_ID: task 14 is shard 14 ((ID - MIN) / STEP), which is not below SLURM_ARRAY_TASK_COUNT 8"),
+            (None, &[("SLURM_ARRAY_TASK_ID", "2"), ("SLURM_ARRAY_TASK_COUNT", "3"), ("SLURM_ARRAY_TASK_MIN", "1"), ("SLURM_ARRAY_TASK_MAX", "9"), ("SLURM_ARRAY_TASK_STEP", "1")], "SLURM_ARRAY_TASK_ID: task 2 of an array that is not evenly spaced (SLURM_ARRAY_TASK_MIN 1, MAX 9, STEP 1, COUNT 3): use a range such as --array=0-2"),
+            (None, &[("SLURM_ARRAY_TASK_ID", "3"), ("SLURM_ARRAY_TASK_COUNT", "8"), ("SLURM_ARRAY_TASK_STEP", "2")], "SLURM_ARRAY_TASK_ID: task 3 of an array that is not evenly spaced (SLURM_ARRAY_TASK_MIN 0, MAX unset, STEP 2, COUNT 8): use a range such as --array=0-7"),
+            (None, &[("SLURM_ARRAY_TASK_ID", "3"), ("SLURM_ARRAY_TASK_COUNT", "8"), ("SLURM_ARRAY_TASK_STEP", "0")], "SLURM_ARRAY_TASK_ID: task 3 of an array that is not evenly spaced (SLURM_ARRAY_TASK_MIN 0, MAX unset, STEP 0, COUNT 8): use a range such as --array=0-7"),
             (Some(4), &[("SLURM_ARRAY_TASK_ID", "1"), ("SLURM_ARRAY_TASK_COUNT", "8")], "--shard-count: 4 contradicts SLURM_ARRAY_TASK_COUNT, which gives 8 shards"),
             (None, &[("JOB_COMPLETION_INDEX", "2")], "JOB_COMPLETION_INDEX: is set but neither --shard-count nor ILLUM_SHARD_COUNT gives the number of shards (the Job's completions)"),
             (None, &[("JOB_COMPLETION_INDEX", "8"), ("ILLUM_SHARD_COUNT", "8")], "JOB_COMPLETION_INDEX with ILLUM_SHARD_COUNT: shard 8 of 8 does not exist: shards are numbered 0 to 7"),
