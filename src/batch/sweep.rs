@@ -246,7 +246,8 @@ impl Sweep {
                 .filter(|&&b| b == b'\n')
                 .count()
                 + 1;
-            let entry = parse_vary(table.into_inner(), &format!("sweep.vary[{i}]"), path, line)?;
+            let name = format!("sweep.vary[{i}]");
+            let entry = parse_vary(table.into_inner(), &name, frames, path, line)?;
             if let Some(j) = vary.iter().position(|v| v.key == entry.key) {
                 return Err(value_err(
                     path,
@@ -350,8 +351,15 @@ fn value_err(path: &Path, key: String, message: String) -> Error {
     }
 }
 
-/// Reads one `[[sweep.vary]]` table (`name` is `sweep.vary[i]`, at `line` of the file).
-fn parse_vary(table: toml::Table, name: &str, path: &Path, line: usize) -> Result<Vary> {
+/// Reads one `[[sweep.vary]]` table (`name` is `sweep.vary[i]`, at `line` of the file) of a sweep
+/// of `frames` frames.
+fn parse_vary(
+    table: toml::Table,
+    name: &str,
+    frames: usize,
+    path: &Path,
+    line: usize,
+) -> Result<Vary> {
     let err = |key: String, message: String| value_err(path, key, message);
     let raw: RawVary = table
         .try_into()
@@ -417,10 +425,13 @@ fn parse_vary(table: toml::Table, name: &str, path: &Path, line: usize) -> Resul
         Generator::Path(check_points(points, &format!("{name}.path"), path)?)
     } else {
         let values = raw.values.unwrap_or_default();
-        if values.is_empty() {
+        if values.is_empty() || values.len() > frames {
             return Err(err(
                 format!("{name}.values"),
-                "needs at least one value".into(),
+                format!(
+                    "has {} values: needs 1 to {frames}, one per frame or a cycle of fewer",
+                    values.len()
+                ),
             ));
         }
         let mut out = Vec::with_capacity(values.len());

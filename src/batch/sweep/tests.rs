@@ -343,8 +343,9 @@ fn lengths_must_fit_the_generator() {
         (
             "values = []",
             "sweep.vary[0].values",
-            "needs at least one value",
+            "has 0 values: needs 1 to 3, one per frame or a cycle of fewer",
         ),
+        ("values = [1, 2, 3, 4]", "sweep.vary[0].values", "has 4 values: needs 1 to 3"),
     ];
     for (generator, key, message) in cases {
         let vary = format!("[[sweep.vary]]\nkey = \"camera.eye\"\n{generator}\n");
