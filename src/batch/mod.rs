@@ -20,3 +20,26 @@ mod sweep;
 pub use jobs::{default_ext, expand, plan, Batch, Job, JobSource};
 pub use shard::Shard;
 pub use sweep::{Sweep, MAX_FRAMES};
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    /// `docs/batch.md` shows these files in full; they must not drift apart.
+    #[test]
+    fn the_docs_embed_the_example_sweep_and_deployment_files_verbatim() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let read = |rel: &str| std::fs::read_to_string(root.join(rel)).unwrap();
+        let doc = read("docs/batch.md");
+        for file in [
+            "examples/sweeps/tour.toml",
+            "docs/batch/slurm-array.sh",
+            "docs/batch/k8s-indexed-job.yaml",
+        ] {
+            assert!(
+                doc.contains(&read(file)),
+                "docs/batch.md does not show {file} as it is"
+            );
+        }
+    }
+}
