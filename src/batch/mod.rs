@@ -1,5 +1,5 @@
-//! Planning for `illum batch` (`docs/batch.md`): which images a batch renders, what each is called,
-//! and which of them this process renders. Nothing here touches the GPU.
+//! `illum batch` (`docs/batch.md`): planning which images a batch renders, what each is called and
+//! which of them this process renders, then rendering them.
 //!
 //! - [`sweep`](Sweep): sweep files, one base scene and per-frame overrides (a camera orbit, a light's
 //!   path, a material parameter's range), each frame's scene built and validated on demand.
@@ -8,16 +8,23 @@
 //! - [`shard`](Shard): a deterministic, disjoint split of the jobs across N processes, taken from
 //!   `--shard K/N`, a Slurm job array, or a Kubernetes Indexed Job.
 //!
+//! - [`run`]: the render loop — one device, reused pipelines, frames in flight, an encoder pool
+//!   with backpressure, atomic outputs, resume, and a stop flag for Ctrl-C.
+//!
 //! Scene documents are edited as `serde_json::Value`s with key paths (`lights[1].position`) in
 //! `document`, then validated by [`SceneLoader::from_value`](crate::scene::SceneLoader::from_value),
 //! which also keeps each OBJ file loaded once across the whole batch.
 
 mod document;
+mod encode;
 mod jobs;
+mod run;
 mod shard;
 mod sweep;
 
+pub use encode::{EncodePool, EncodeResult, EncodeTask};
 pub use jobs::{default_ext, expand, plan, Batch, Job, JobSource};
+pub use run::{peak_rss_kib, run, BatchOptions, BatchSummary, FrameRecord, FrameStatus};
 pub use shard::Shard;
 pub use sweep::{Sweep, MAX_FRAMES};
 

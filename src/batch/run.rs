@@ -1,0 +1,209 @@
+//! The batch loop: one device, one renderer whose pipelines and meshes are reused, several frames in
+//! flight (`FrameQueue`), and an encoder pool writing finished frames while later ones render. A bad
+//! scene or mesh fails its own frame and the batch goes on; only a device failure stops it. With
+//! `resume`, outputs that already exist (always complete: every write is a rename) are skipped. A
+//! stop request (Ctrl-C) ends the batch after the frames already in flight.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::encode::{EncodePool, EncodeResult, EncodeTask};
+use super::jobs::Job;
+use crate::gpu::Context;
+use crate::output::format_for_path;
+use crate::render::FrameQueue;
+use crate::scene::Scene;
+use crate::Result;
+
+/// How to run a batch.
+#[derive(Debug, Clone)]
+pub struct BatchOptions {
+    /// Frames submitted before the oldest is waited for (at least 1).
+    pub frames_in_flight: usize,
+    /// Encoder threads (at least 1).
+    pub encoders: usize,
+    /// Skip jobs whose output already exists.
+    pub resume: bool,
+}
+
+/// What happened to one job.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FrameStatus {
+    Written,
+    /// Its output existed (`resume`).
+    Skipped,
+    Failed,
+    /// Not started: the batch was stopped first.
+    Cancelled,
+}
+
+/// One record of the manifest.
+#[derive(Debug, Clone, Serialize)]
+pub struct FrameRecord {
+    pub index: usize,
+    pub input: PathBuf,
+    pub frame: Option<usize>,
+    pub output: PathBuf,
+    pub status: FrameStatus,
+    /// From the start of the job to its file being written.
+    pub ms: Option<f64>,
+    pub error: Option<String>,
+}
+
+/// The batch's outcome.
+#[derive(Debug, Clone, Serialize)]
+pub struct BatchSummary {
+    pub jobs: usize,
+    pub written: usize,
+    pub skipped: usize,
+    pub failed: usize,
+    pub cancelled: usize,
+    pub seconds: f64,
+    /// Written frames per second of wall time.
+    pub fps: f64,
+    /// Peak resident set size of the process (VmHWM), KiB, where the OS reports it.
+    pub peak_rss_kib: Option<u64>,
+    pub frames: Vec<FrameRecord>,
+}
+
+/// The process's peak resident set size in KiB (Linux `VmHWM`).
+pub fn peak_rss_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// True when `path` holds a complete image (a readable header; writes are atomic, so an existing
+/// output is never partial).
+fn is_complete(path: &Path) -> bool {
+    image::image_dimensions(path).is_ok()
+}
+
+struct InFlight {
+    pos: usize,
+    format: crate::scene::OutputFormat,
+}
+
+/// The records, and when each job started, reported to `on_record` as each is decided.
+struct Ledger<'a> {
+    records: Vec<FrameRecord>,
+    starts: Vec<Option<Instant>>,
+    on_record: &'a mut dyn FnMut(&FrameRecord),
+}
+
+impl Ledger<'_> {
+    fn decide(&mut self, pos: usize, status: FrameStatus, error: Option<String>) {
+        let record = &mut self.records[pos];
+        record.status = status;
+        record.ms = self.starts[pos].map(|s| s.elapsed().as_secs_f64() * 1e3);
+        record.error = error;
+        (self.on_record)(record);
+    }
+
+    fn encoded(&mut self, result: EncodeResult) {
+        match result.result {
+            Ok(()) => self.decide(result.id, FrameStatus::Written, None),
+            Err(message) => self.decide(result.id, FrameStatus::Failed, Some(message)),
+        }
+    }
+}
+
+/// Runs `jobs` in order. `scene_for` builds each job's scene (a scene file, or a sweep frame);
+/// `on_record` sees every record as it is decided (for progress). Returns the summary; `Err` only
+/// when the device itself fails.
+pub fn run(
+    context: &Context,
+    jobs: &[Job],
+    scene_for: &mut dyn FnMut(&Job) -> Result<Scene>,
+    options: &BatchOptions,
+    stop: &AtomicBool,
+    on_record: &mut dyn FnMut(&FrameRecord),
+) -> Result<BatchSummary> {
+    let started = Instant::now();
+    let records = jobs
+        .iter()
+        .map(|job| FrameRecord {
+            index: job.index,
+            input: job.input.clone(),
+            frame: job.frame,
+            output: job.output.clone(),
+            status: FrameStatus::Cancelled,
+            ms: None,
+            error: None,
+        })
+        .collect();
+    let mut ledger = Ledger {
+        records,
+        starts: vec![None; jobs.len()],
+        on_record,
+    };
+    let pool = EncodePool::new(options.encoders, options.encoders.max(1) * 2)?;
+    let mut queue: FrameQueue<InFlight> = FrameQueue::new(context, options.frames_in_flight)?;
+    let send = |pool: &EncodePool, done: InFlight, image| {
+        let task = EncodeTask {
+            id: done.pos,
+            output: jobs[done.pos].output.clone(),
+            image,
+            format: done.format,
+        };
+        // Blocks while the encoders are behind: backpressure on the render loop.
+        pool.send(task)
+            .map_err(|_| crate::Error::Internal("the encoder pool stopped"))
+    };
+
+    for (pos, job) in jobs.iter().enumerate() {
+        if stop.load(Ordering::SeqCst) {
+            break;
+        }
+        if options.resume && is_complete(&job.output) {
+            ledger.decide(pos, FrameStatus::Skipped, None);
+            continue;
+        }
+        ledger.starts[pos] = Some(Instant::now());
+        let prepared = scene_for(job).and_then(|scene| {
+            let format = format_for_path(&job.output, scene.image.format)?;
+            Ok((queue.renderer().prepare(&scene, format)?, format))
+        });
+        let (prepared, format) = match prepared {
+            Ok(p) => p,
+            Err(error) => {
+                ledger.decide(pos, FrameStatus::Failed, Some(error.to_string()));
+                continue;
+            }
+        };
+        if let Some((done, image)) = queue.reclaim()? {
+            send(&pool, done, image)?;
+        }
+        queue.submit(prepared, InFlight { pos, format })?;
+        for result in pool.ready() {
+            ledger.encoded(result);
+        }
+    }
+    for (done, image) in queue.drain()? {
+        send(&pool, done, image)?;
+    }
+    drop(queue);
+    for result in pool.finish() {
+        ledger.encoded(result);
+    }
+
+    let records = ledger.records;
+    let count = |status| records.iter().filter(|r| r.status == status).count();
+    let seconds = started.elapsed().as_secs_f64();
+    let written = count(FrameStatus::Written);
+    Ok(BatchSummary {
+        jobs: jobs.len(),
+        written,
+        skipped: count(FrameStatus::Skipped),
+        failed: count(FrameStatus::Failed),
+        cancelled: count(FrameStatus::Cancelled),
+        seconds,
+        fps: written as f64 / seconds.max(1e-9),
+        peak_rss_kib: peak_rss_kib(),
+        frames: records,
+    })
+}
