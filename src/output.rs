@@ -21,11 +21,10 @@ use crate::{Error, Result};
 /// (127.5 LSB), rounds up. NaN becomes 0, like a value below range, so that a NaN shows as black
 /// rather than as an arbitrary value.
 pub fn quantize_unorm8(v: f32) -> u8 {
-    if v.is_nan() {
-        return 0;
-    }
-    // The product is exact in f64, so the rounding decision is exact too.
-    (f64::from(v.clamp(0.0, 1.0)) * 255.0).round() as u8
+    // v * 255 is exact in f64 (24 + 8 bits), and so is adding 0.5 for every v whose result can
+    // reach 1 (v >= 2^-9: both terms are multiples of 2^-32), so truncating is exact round-half-up,
+    // without a libm call. `as` maps NaN to 0.
+    (f64::from(v.clamp(0.0, 1.0)) * 255.0 + 0.5) as u8
 }
 
 /// The sRGB OETF (IEC 61966-2-1), linear to encoded, evaluated in f64. Meant for [0, 1]; below 0 it
@@ -94,11 +93,7 @@ pub fn write_image(
     check_len(path, rgba.len(), width, height, "values")?;
     match format {
         OutputFormat::Rgba8 | OutputFormat::Srgb8 => {
-            let bytes: Vec<u8> = rgba
-                .chunks_exact(4)
-                .flat_map(|p| quantize_pixel([p[0], p[1], p[2], p[3]], format))
-                .collect();
-            write_rgba8(path, &bytes, width, height)
+            write_rgba8(path, &quantize_image(rgba, format), width, height)
         }
         OutputFormat::Rgba32f => write_atomically(path, |file| {
             let encoder = image::codecs::openexr::OpenExrEncoder::new(file);
@@ -112,16 +107,31 @@ pub fn write_image(
     }
 }
 
+/// Linear RGBA f32 pixels as `format` stores them in 8 bits ([`quantize_pixel`] for each pixel).
+pub fn quantize_image(rgba: &[f32], format: OutputFormat) -> Vec<u8> {
+    match format {
+        // Every channel alike: a plain loop the compiler vectorises.
+        OutputFormat::Rgba8 | OutputFormat::Rgba32f => {
+            rgba.iter().map(|&v| quantize_unorm8(v)).collect()
+        }
+        OutputFormat::Srgb8 => rgba
+            .chunks_exact(4)
+            .flat_map(|p| quantize_pixel([p[0], p[1], p[2], p[3]], format))
+            .collect(),
+    }
+}
+
 /// Writes 8-bit RGBA bytes as a PNG, atomically.
-pub(crate) fn write_rgba8(path: &Path, bytes: &[u8], width: u32, height: u32) -> Result<()> {
+pub fn write_rgba8(path: &Path, bytes: &[u8], width: u32, height: u32) -> Result<()> {
     check_len(path, bytes.len(), width, height, "bytes")?;
     write_atomically(path, |file| {
-        image::codecs::png::PngEncoder::new(file).write_image(
-            bytes,
-            width,
-            height,
-            image::ExtendedColorType::Rgba8,
+        // Fast deflate: a batch's encoders keep up with the renderer at a modest size cost.
+        image::codecs::png::PngEncoder::new_with_quality(
+            file,
+            image::codecs::png::CompressionType::Fast,
+            image::codecs::png::FilterType::Sub,
         )
+        .write_image(bytes, width, height, image::ExtendedColorType::Rgba8)
     })
 }
 

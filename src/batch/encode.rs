@@ -9,9 +9,17 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Instant;
 
-use crate::output::write_image;
-use crate::render::RenderedImage;
+use crate::output::{write_image, write_rgba8};
 use crate::scene::OutputFormat;
+
+/// A frame's pixels, row 0 at the top, RGBA.
+#[derive(Debug, Clone)]
+pub enum Pixels {
+    /// Already quantised for the (8-bit) format: written as they are.
+    Bytes(Vec<u8>),
+    /// Linear f32: quantised here for an 8-bit format, or written as they are for rgba32f.
+    Floats(Vec<f32>),
+}
 
 /// A frame to write.
 #[derive(Debug)]
@@ -19,7 +27,9 @@ pub struct EncodeTask {
     /// The caller's identifier, handed back in the result.
     pub id: usize,
     pub output: PathBuf,
-    pub image: RenderedImage,
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Pixels,
     pub format: OutputFormat,
 }
 
@@ -61,13 +71,13 @@ impl EncodePool {
                         };
                         let Ok(task) = task else { return };
                         let start = Instant::now();
-                        let result = write_image(
-                            &task.output,
-                            &task.image.rgba,
-                            task.image.width,
-                            task.image.height,
-                            task.format,
-                        )
+                        let (w, h) = (task.width, task.height);
+                        let result = match &task.pixels {
+                            Pixels::Bytes(bytes) => write_rgba8(&task.output, bytes, w, h),
+                            Pixels::Floats(rgba) => {
+                                write_image(&task.output, rgba, w, h, task.format)
+                            }
+                        }
                         .map_err(|e| e.to_string());
                         let encode_ms = start.elapsed().as_secs_f64() * 1e3;
                         if done

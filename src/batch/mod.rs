@@ -22,7 +22,7 @@ mod run;
 mod shard;
 mod sweep;
 
-pub use encode::{EncodePool, EncodeResult, EncodeTask};
+pub use encode::{EncodePool, EncodeResult, EncodeTask, Pixels};
 pub use jobs::{default_ext, expand, plan, Batch, Job, JobSource};
 pub use run::{peak_rss_kib, run, BatchOptions, BatchSummary, FrameRecord, FrameStatus};
 pub use shard::Shard;

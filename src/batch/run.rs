@@ -10,12 +10,12 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::encode::{EncodePool, EncodeResult, EncodeTask};
+use super::encode::{EncodePool, EncodeResult, EncodeTask, Pixels};
 use super::jobs::Job;
 use crate::gpu::Context;
-use crate::output::format_for_path;
+use crate::output::{format_for_path, quantize_image};
 use crate::render::FrameQueue;
-use crate::scene::Scene;
+use crate::scene::{OutputFormat, Scene};
 use crate::Result;
 
 /// How to run a batch.
@@ -85,7 +85,18 @@ fn is_complete(path: &Path) -> bool {
 
 struct InFlight {
     pos: usize,
-    format: crate::scene::OutputFormat,
+    format: OutputFormat,
+}
+
+/// A finished frame's pixels as the encoders take them. 8-bit formats are quantised straight from
+/// the mapped readback memory on the render thread: a quarter of the bytes to move, no f32 copy.
+fn take_pixels(done: &InFlight, width: u32, height: u32, rgba: &[f32]) -> (u32, u32, Pixels) {
+    let pixels = if done.format.is_8bit() {
+        Pixels::Bytes(quantize_image(rgba, done.format))
+    } else {
+        Pixels::Floats(rgba.to_vec())
+    };
+    (width, height, pixels)
 }
 
 /// The records, and when each job started, reported to `on_record` as each is decided.
@@ -143,11 +154,14 @@ pub fn run(
     };
     let pool = EncodePool::new(options.encoders, options.encoders.max(1) * 2)?;
     let mut queue: FrameQueue<InFlight> = FrameQueue::new(context, options.frames_in_flight)?;
-    let send = |pool: &EncodePool, done: InFlight, image| {
+    let send = |pool: &EncodePool, done: InFlight, (width, height, pixels): (u32, u32, Pixels)| {
+        let output = jobs[done.pos].output.clone();
         let task = EncodeTask {
             id: done.pos,
-            output: jobs[done.pos].output.clone(),
-            image,
+            output,
+            width,
+            height,
+            pixels,
             format: done.format,
         };
         // Blocks while the encoders are behind: backpressure on the render loop.
@@ -175,16 +189,16 @@ pub fn run(
                 continue;
             }
         };
-        if let Some((done, image)) = queue.reclaim()? {
-            send(&pool, done, image)?;
+        if let Some((done, pixels)) = queue.reclaim_with(take_pixels)? {
+            send(&pool, done, pixels)?;
         }
         queue.submit(prepared, InFlight { pos, format })?;
         for result in pool.ready() {
             ledger.encoded(result);
         }
     }
-    for (done, image) in queue.drain()? {
-        send(&pool, done, image)?;
+    for (done, pixels) in queue.drain_with(take_pixels)? {
+        send(&pool, done, pixels)?;
     }
     drop(queue);
     for result in pool.finish() {

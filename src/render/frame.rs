@@ -106,11 +106,23 @@ impl PreparedScene {
 
     /// Colour attachment `index` as last read back: linear RGBA f32, row 0 at the top.
     pub(crate) fn read(&self, index: usize) -> Result<Vec<f32>> {
+        self.with_pixels(index, <[f32]>::to_vec)
+    }
+
+    /// Calls `f` on colour attachment `index` as last read back, in place in the mapped memory.
+    pub(crate) fn with_pixels<R>(&self, index: usize, f: impl FnOnce(&[f32]) -> R) -> Result<R> {
         let bytes = self.readbacks[index].mapped()?;
-        Ok(bytes
-            .chunks_exact(4)
-            .map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]]))
-            .collect())
+        // Mapped allocations are at least 4-byte aligned; a copy covers any other case.
+        Ok(match bytemuck::try_cast_slice::<u8, f32>(bytes) {
+            Ok(pixels) => f(pixels),
+            Err(_) => {
+                let pixels: Vec<f32> = bytes
+                    .chunks_exact(4)
+                    .map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]]))
+                    .collect();
+                f(&pixels)
+            }
+        })
     }
 
     fn record_pass(&self, device: &Device, layout: &LitLayout, cmd: vk::CommandBuffer) {

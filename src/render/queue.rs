@@ -74,21 +74,27 @@ impl<T> FrameQueue<T> {
 
     /// If the next slot is busy (every slot is), waits for its frame and returns it; else `None`.
     pub fn reclaim(&mut self) -> Result<Option<(T, RenderedImage)>> {
+        self.reclaim_with(|_, width, height, rgba| RenderedImage {
+            width,
+            height,
+            rgba: rgba.to_vec(),
+        })
+    }
+
+    /// [`FrameQueue::reclaim`], handing the frame's tag, size and linear RGBA f32 pixels to `f` where
+    /// they lie in mapped memory (for example to quantise them without an intermediate copy).
+    pub fn reclaim_with<R>(
+        &mut self,
+        f: impl FnOnce(&T, u32, u32, &[f32]) -> R,
+    ) -> Result<Option<(T, R)>> {
         let slot = &mut self.slots[self.next];
         let Some((tag, prepared)) = slot.pending.take() else {
             return Ok(None);
         };
         slot.fence.wait_and_reset()?;
         let (width, height) = prepared.extent();
-        let rgba = prepared.read(0)?;
-        Ok(Some((
-            tag,
-            RenderedImage {
-                width,
-                height,
-                rgba,
-            },
-        )))
+        let result = prepared.with_pixels(0, |rgba| f(&tag, width, height, rgba))?;
+        Ok(Some((tag, result)))
     }
 
     /// Records and submits `prepared` (with readback) in the next slot, which must be free (call
@@ -111,9 +117,21 @@ impl<T> FrameQueue<T> {
 
     /// Waits for every frame in flight and returns them in submission order.
     pub fn drain(&mut self) -> Result<Vec<(T, RenderedImage)>> {
+        self.drain_with(|_, width, height, rgba| RenderedImage {
+            width,
+            height,
+            rgba: rgba.to_vec(),
+        })
+    }
+
+    /// [`FrameQueue::drain`] through `f`, as [`FrameQueue::reclaim_with`].
+    pub fn drain_with<R>(
+        &mut self,
+        mut f: impl FnMut(&T, u32, u32, &[f32]) -> R,
+    ) -> Result<Vec<(T, R)>> {
         let mut done = Vec::new();
         for _ in 0..self.slots.len() {
-            if let Some(frame) = self.reclaim()? {
+            if let Some(frame) = self.reclaim_with(&mut f)? {
                 done.push(frame);
             }
             self.next = (self.next + 1) % self.slots.len();
