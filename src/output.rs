@@ -21,12 +21,14 @@ use crate::{Error, Result};
 /// (127.5 LSB), rounds up. NaN becomes 0, like a value below range, so that a NaN shows as black
 /// rather than as an arbitrary value.
 pub fn quantize_unorm8(v: f32) -> u8 {
-    // v * 255 is exact in f64 (24 + 8 bits), and so is adding 0.5 for every v whose result can
-    // reach 1 (v >= 2^-9: both terms are multiples of 2^-32), so truncating is exact round-half-up,
-    // without a libm call. `as` maps NaN to 0.
-    (f64::from(v.clamp(0.0, 1.0)) * 255.0 + 0.5) as u8
+    // max/min ignore a NaN operand, so NaN becomes 0. v * 255 is exact in f64 (24 + 8 bits), and
+    // so is adding 0.5 for every v whose result can reach 1 (v >= 2^-9: both terms are multiples of
+    // 2^-32), so truncating is exact round-half-up.
+    let x = f64::from(v.max(0.0).min(1.0)) * 255.0 + 0.5;
+    // SAFETY: x is finite and in [0.5, 255.5], so its truncation fits in a u8. The unchecked
+    // conversion lets the image-wide loop vectorise (a saturating `as` does not).
+    unsafe { x.to_int_unchecked::<u8>() }
 }
-
 /// The sRGB OETF (IEC 61966-2-1), linear to encoded, evaluated in f64. Meant for [0, 1]; below 0 it
 /// continues the linear segment, above 1 the power curve; NaN stays NaN.
 pub fn srgb_encode(linear: f32) -> f32 {
