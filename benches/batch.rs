@@ -103,7 +103,7 @@ fn main() {
         .join(format!("orbit{frames}.toml"))
         .display()
         .to_string();
-    let rounds = if full { 3 } else { 1 };
+    let rounds = if full { 5 } else { 1 };
     let (mut render, mut encode, mut batch, mut ratios) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     // Alternate the three measurements, so that a noisy spell on the shared machine hits all alike.

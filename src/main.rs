@@ -1,4 +1,4 @@
-//! The `illum` command line: `illum render SCENE -o OUT` and `illum info`.
+//! The `illum` command line: `illum render`, `illum bench`, `illum batch` and `illum info`.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
