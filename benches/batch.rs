@@ -76,7 +76,8 @@ fn batch_rate(dir: &Path, frames: usize) -> (f64, u64) {
         .arg(&out)
         .arg("--json")
         .arg(&json)
-        .env_remove("ILLUM_VALIDATION")
+        // The smoke run under `cargo test` is validated like every GPU test; timed runs are not.
+        .env("ILLUM_VALIDATION", if validate() { "1" } else { "0" })
         .status()
         .expect("illum batch runs");
     assert!(status.success(), "illum batch failed");
@@ -88,6 +89,12 @@ fn batch_rate(dir: &Path, frames: usize) -> (f64, u64) {
         manifest["fps"].as_f64().unwrap_or(0.0),
         manifest["peak_rss_kib"].as_u64().unwrap_or(0),
     )
+}
+
+/// Timed runs (`cargo bench` passes --bench) measure without the validation layer; the smoke run
+/// that `cargo test --all-targets` makes of this file runs under it.
+fn validate() -> bool {
+    !std::env::args().any(|a| a == "--bench")
 }
 
 fn main() {
@@ -153,7 +160,12 @@ fn median(values: &mut [f64]) -> f64 {
 /// The same frames through the frame queue (3 in flight), read back, not encoded: frames/s and the
 /// last frame.
 fn render_only(dir: &Path, sweep: &str, frames: usize) -> (f64, RenderedImage) {
-    let context = Context::new(&ContextOptions::default()).expect("Vulkan");
+    let context = Context::new(&ContextOptions {
+        validation: validate(),
+        device: None,
+    })
+    .expect("Vulkan");
+    let messages = context.validation_messages();
     let batch = plan(&[sweep.to_string()], dir, default_ext).expect("plan");
     let mut loader = SceneLoader::new();
     let mut queue: FrameQueue<usize> = FrameQueue::new(&context, 3).expect("queue");
