@@ -37,29 +37,44 @@ pub struct BenchOptions {
 /// The result for one scene.
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchReport {
+    /// The scene file's path.
     pub scene: String,
+    /// The device's name.
     pub device: String,
+    /// The driver's name and info.
     pub driver: String,
+    /// Image width in pixels.
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
+    /// Timed frames per variant (at least 1).
     pub frames: usize,
+    /// Untimed warm-up frames per variant.
     pub warmup: usize,
+    /// Whether each frame included the copy to the host.
     pub readback: bool,
     /// Median frame time of the scene as given, ms.
     pub median_ms: f64,
     /// 1000 / `median_ms`.
     pub fps: f64,
+    /// One per variant the device supports, the scene as given first.
     pub variants: Vec<VariantReport>,
 }
 
 /// One row of the table.
 #[derive(Debug, Clone, Serialize)]
 pub struct VariantReport {
+    /// The variant's name.
     pub name: String,
+    /// Median frame time, ms.
     pub median_ms: f64,
+    /// Fastest frame time, ms.
     pub min_ms: f64,
+    /// Slowest frame time, ms.
     pub max_ms: f64,
+    /// 1000 / `median_ms`.
     pub fps: f64,
+    /// Error against the f64 reference.
     pub error: ErrorSummary,
     /// Where the heat map went, if one was written.
     pub heatmap: Option<PathBuf>,
@@ -68,14 +83,19 @@ pub struct VariantReport {
 /// Error against the f64 reference, away from edges.
 #[derive(Debug, Clone, Serialize)]
 pub struct ErrorSummary {
+    /// Pixels compared (outside the edge mask).
     pub compared_pixels: usize,
+    /// Largest channel difference, 8-bit LSB.
     pub max_lsb: u8,
+    /// 99th percentile of each pixel's largest channel difference, LSB.
     pub p99_lsb: u8,
+    /// Mean of each pixel's largest channel difference, LSB.
     pub mean_lsb: f64,
     /// Largest |f32 - f64| / max(|f64|, 1e-3) of the unquantised values.
     pub max_relative: f64,
     /// `None` when the images are identical (infinite PSNR).
     pub psnr_db: Option<f64>,
+    /// Non-finite values in the rendered image.
     pub non_finite: usize,
 }
 

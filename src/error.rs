@@ -11,27 +11,42 @@ pub enum Error {
     /// The scene file is not valid TOML/JSON or does not match the schema. `message` comes from the
     /// parser and names the line and column.
     #[error("{}: {message}", path.display())]
-    SceneSyntax { path: PathBuf, message: String },
+    SceneSyntax {
+        /// The scene file.
+        path: PathBuf,
+        /// The parser's message, with line and column.
+        message: String,
+    },
 
     /// A value in the scene file is out of range or inconsistent. `key` is a path such as
     /// `lights[1].cutoff`.
     #[error("{}: {key}: {message}", path.display())]
     SceneValue {
+        /// The scene file.
         path: PathBuf,
+        /// The offending key, e.g. `lights[1].cutoff`.
         key: String,
+        /// The value and what is allowed.
         message: String,
     },
 
     /// A file could not be read or written.
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file.
         path: PathBuf,
+        /// The I/O error.
         source: std::io::Error,
     },
 
     /// The output image could not be encoded or written.
     #[error("{}: {message}", path.display())]
-    Output { path: PathBuf, message: String },
+    Output {
+        /// The output file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
 
     /// The Vulkan loader (libvulkan.so.1) could not be opened.
     #[error("cannot load the Vulkan library: {0}")]
@@ -40,14 +55,18 @@ pub enum Error {
     /// A Vulkan call failed.
     #[error("{call} failed: {result}")]
     Vulkan {
+        /// The Vulkan function's name.
         call: &'static str,
+        /// The result it returned.
         result: vk::Result,
     },
 
     /// GPU memory could not be allocated.
     #[error("cannot allocate GPU memory for {what}: {source}")]
     Allocation {
+        /// The resource the memory was for.
         what: String,
+        /// The allocator's error.
         source: gpu_allocator::AllocationError,
     },
 
@@ -66,14 +85,22 @@ pub enum Error {
     /// A batch input or option cannot be used. `what` names it: a file pattern, an output path,
     /// `--shard`, an environment variable.
     #[error("{what}: {message}")]
-    Batch { what: String, message: String },
+    Batch {
+        /// The input or option.
+        what: String,
+        /// What is wrong with it.
+        message: String,
+    },
 
     /// The scene needs more than the device offers. `message` gives the value, the limit, the
     /// limit's Vulkan name and the device.
     #[error("{}: {key}: {message}", path.display())]
     DeviceLimit {
+        /// The scene file.
         path: PathBuf,
+        /// What exceeds the device: a scene key such as `image.width`, or a feature.
         key: String,
+        /// The value, the limit, its Vulkan name and the device.
         message: String,
     },
 }

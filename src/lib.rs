@@ -7,8 +7,9 @@
 //! - [`render`]: the lit pass and the headless renderer that reads images back.
 //! - [`reference`](mod@reference): the contract's equation in f64 and a ray-cast reference image, the truth for tests.
 //! - [`output`]: 8-bit/sRGB/float conversion and atomic PNG/EXR writing.
-//! - [`bench`]: speed against error, per variant, against the f64 reference.
+//! - [`bench`](mod@bench): speed against error, per variant, against the f64 reference.
 //! - [`batch`]: planning `illum batch`: sweep files, jobs and their output names, shards.
+#![warn(missing_docs)]
 #![warn(unsafe_op_in_unsafe_fn)]
 
 pub mod batch;

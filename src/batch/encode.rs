@@ -26,20 +26,28 @@ pub enum Pixels {
 pub struct EncodeTask {
     /// The caller's identifier, handed back in the result.
     pub id: usize,
+    /// Path to write, atomically.
     pub output: PathBuf,
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// The frame's pixels.
     pub pixels: Pixels,
+    /// The output format.
     pub format: OutputFormat,
 }
 
 /// A written (or failed) frame.
 #[derive(Debug)]
 pub struct EncodeResult {
+    /// The task's `id`.
     pub id: usize,
+    /// The task's output path.
     pub output: PathBuf,
     /// The error's message, naming the file.
     pub result: Result<(), String>,
+    /// Time spent encoding and writing, ms.
     pub encode_ms: f64,
 }
 

@@ -44,7 +44,9 @@ impl Job {
 /// A planned batch: every job, and what produces their scenes.
 #[derive(Debug)]
 pub struct Batch {
+    /// Every job, in batch order.
     pub jobs: Vec<Job>,
+    /// Builds each job's scene.
     pub source: JobSource,
 }
 

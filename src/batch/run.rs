@@ -33,9 +33,11 @@ pub struct BatchOptions {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum FrameStatus {
+    /// Its output was written.
     Written,
     /// Its output existed (`resume`).
     Skipped,
+    /// Its scene, mesh or output failed; see `error`.
     Failed,
     /// Not started: the batch was stopped first.
     Cancelled,
@@ -44,29 +46,42 @@ pub enum FrameStatus {
 /// One record of the manifest.
 #[derive(Debug, Clone, Serialize)]
 pub struct FrameRecord {
+    /// The job's position in the whole batch, 0-based.
     pub index: usize,
+    /// The scene or sweep file.
     pub input: PathBuf,
+    /// The sweep frame, 0-based; `None` for a scene file.
     pub frame: Option<usize>,
+    /// The output path.
     pub output: PathBuf,
+    /// What happened.
     pub status: FrameStatus,
     /// From the start of the job to its file being written.
     pub ms: Option<f64>,
+    /// The failure's message, for a failed job.
     pub error: Option<String>,
 }
 
 /// The batch's outcome.
 #[derive(Debug, Clone, Serialize)]
 pub struct BatchSummary {
+    /// Jobs in this run.
     pub jobs: usize,
+    /// Jobs written.
     pub written: usize,
+    /// Jobs skipped (`resume`).
     pub skipped: usize,
+    /// Jobs failed.
     pub failed: usize,
+    /// Jobs cancelled.
     pub cancelled: usize,
+    /// Wall time of the batch, seconds.
     pub seconds: f64,
     /// Written frames per second of wall time.
     pub fps: f64,
     /// Peak resident set size of the process (VmHWM), KiB, where the OS reports it.
     pub peak_rss_kib: Option<u64>,
+    /// One record per job, in order.
     pub frames: Vec<FrameRecord>,
 }
 

@@ -20,7 +20,9 @@ use crate::{Error, Result};
 /// Shard `index` of `count` (0-based: `0 <= index < count`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Shard {
+    /// This shard, 0-based.
     pub index: usize,
+    /// Number of shards, at least 1.
     pub count: usize,
 }
 

@@ -25,16 +25,25 @@ pub(crate) const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 pub struct DeviceInfo {
     /// Index among the instance's physical devices (what `--device` accepts).
     pub index: usize,
+    /// The device's name (`deviceName`).
     pub name: String,
     /// "discrete GPU", "integrated GPU", "CPU", ...
     pub kind: String,
+    /// Vulkan API version the device supports, `MAJOR.MINOR.PATCH`.
     pub api_version: String,
+    /// Driver name (`driverName`).
     pub driver_name: String,
+    /// Driver version details (`driverInfo`).
     pub driver_info: String,
+    /// `maxImageDimension2D`, pixels.
     pub max_image_dimension_2d: u32,
+    /// `maxFramebufferWidth`, pixels.
     pub max_framebuffer_width: u32,
+    /// `maxFramebufferHeight`, pixels.
     pub max_framebuffer_height: u32,
+    /// `maxUniformBufferRange`, bytes.
     pub max_uniform_buffer_range: u32,
+    /// `maxPushConstantsSize`, bytes.
     pub max_push_constants_size: u32,
     /// Sample counts usable for both the colour and the depth target.
     pub sample_counts: Vec<u32>,

@@ -48,12 +48,15 @@ pub struct ErrorStats {
 /// Where the largest difference is.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WorstPixel {
+    /// Column, 0-based from the left.
     pub x: u32,
+    /// Row, 0-based from the top.
     pub y: u32,
     /// Its largest channel difference, in LSB.
     pub lsb: u8,
     /// Raw RGBA values.
     pub actual: [f32; 4],
+    /// Reference RGBA values.
     pub expected: [f64; 4],
 }
 

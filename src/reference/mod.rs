@@ -29,7 +29,9 @@ use crate::scene::{LightKind, Scene};
 pub struct EyeLight {
     /// A spot light without a cone (cutoff 180) is [`LightKind::Point`] here: its spot factor is 1.
     pub kind: LightKind,
+    /// c_l, linear RGB.
     pub color: DVec3,
+    /// Eye-space position.
     pub position: DVec3,
     /// Unit vector, the way the light travels.
     pub direction: DVec3,
@@ -37,6 +39,7 @@ pub struct EyeLight {
     pub attenuation: DVec3,
     /// The spot cone's cosine; `None` unless `kind` is [`LightKind::Spot`].
     pub cos_cutoff: Option<f64>,
+    /// Spot cosine exponent.
     pub exponent: f64,
 }
 
@@ -70,7 +73,9 @@ pub fn eye_lights(scene: &Scene) -> Vec<EyeLight> {
 /// edge can be told apart from those where f32 and f64 must agree.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReferenceImage {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
     /// Row-major, row 0 at the top.
     pub pixels: Vec<ReferencePixel>,

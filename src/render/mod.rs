@@ -42,7 +42,9 @@ const PASS_CACHE_LIMIT: usize = 16;
 /// A rendered frame: linear RGBA, f32, row 0 at the top, unclamped.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderedImage {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
     /// `width * height * 4` values.
     pub rgba: Vec<f32>,
@@ -215,7 +217,9 @@ pub enum Precision {
 /// What the lit pass rasterised at each pixel, in f32, read back from the G-buffer pass.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GBuffer {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
     /// Per pixel: eye-space position xyz, and w = 1 where a surface covers the pixel centre, else 0.
     pub position: Vec<f32>,

@@ -23,8 +23,11 @@ pub(crate) const LIGHT_SPOT: u32 = 2;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct FrameStd140 {
+    /// Projection matrix, column-major (eye space to clip space).
     pub projection: [[f32; 4]; 4],
+    /// Global ambient light c_a, linear RGB.
     pub global_ambient: [f32; 3],
+    /// Number of valid entries in `LightBlock.lights`.
     pub light_count: u32,
 }
 
@@ -32,13 +35,21 @@ pub struct FrameStd140 {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct LightStd140 {
+    /// Eye-space position (point and spot).
     pub position: [f32; 3],
+    /// `LIGHT_DIRECTIONAL`, `LIGHT_POINT` or `LIGHT_SPOT`.
     pub kind: u32,
+    /// Eye-space unit vector, the way the light travels.
     pub direction: [f32; 3],
+    /// Cosine of the cone half-angle (spot only, else 0).
     pub spot_cos_cutoff: f32,
+    /// c_l, linear RGB.
     pub color: [f32; 3],
+    /// Spot cosine exponent.
     pub spot_exponent: f32,
+    /// k_c, k_l, k_q.
     pub attenuation: [f32; 3],
+    /// std140 padding.
     pub _pad0: f32,
 }
 
@@ -46,13 +57,21 @@ pub struct LightStd140 {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct MaterialStd140 {
+    /// k_a, linear RGB.
     pub ambient: [f32; 3],
+    /// Specular exponent s.
     pub shininess: f32,
+    /// k_d, linear RGB.
     pub diffuse: [f32; 3],
+    /// std140 padding.
     pub _pad0: f32,
+    /// k_s, linear RGB.
     pub specular: [f32; 3],
+    /// std140 padding.
     pub _pad1: f32,
+    /// Emission, linear RGB.
     pub emission: [f32; 3],
+    /// std140 padding.
     pub _pad2: f32,
 }
 
@@ -60,10 +79,13 @@ pub struct MaterialStd140 {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct DrawPush {
+    /// Camera-relative model-view matrix, column-major (object space to eye space).
     pub model_view: [[f32; 4]; 4],
     /// mat3: three columns, each padded to 16 bytes.
     pub normal_matrix: [[f32; 4]; 3],
+    /// Index into `MaterialBlock.materials`.
     pub material: u32,
+    /// 1 when back faces are drawn and lit two-sided, else 0.
     pub two_sided: u32,
 }
 
@@ -137,6 +159,7 @@ pub fn pack_light(light: &EyeLight) -> LightStd140 {
     }
 }
 
+/// One material, as a `MaterialBlock` element.
 pub fn pack_material(material: &Material) -> MaterialStd140 {
     MaterialStd140 {
         ambient: vec3(material.ambient),

@@ -16,6 +16,7 @@ use glam::DVec3;
 pub struct Mesh {
     /// "sphere", "cube", "plane", or the OBJ file's path.
     pub name: String,
+    /// Object-space vertex positions.
     pub positions: Vec<[f32; 3]>,
     /// One per position; may be zero-length for vertices of degenerate triangles only.
     pub normals: Vec<[f32; 3]>,
@@ -30,7 +31,9 @@ pub struct Mesh {
 /// A range of [`Mesh::indices`] drawn with one material.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct MeshPart {
+    /// First index into [`Mesh::indices`].
     pub first_index: u32,
+    /// Number of indices (three per triangle).
     pub index_count: u32,
 }
 

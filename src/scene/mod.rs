@@ -23,15 +23,20 @@ use crate::Result;
 pub struct Scene {
     /// The file it was read from (used in messages).
     pub source: PathBuf,
+    /// The `[image]` settings.
     pub image: ImageSettings,
+    /// The `[camera]` settings (world space).
     pub camera: Camera,
+    /// The `[shading]` settings.
     pub shading: Shading,
     /// Every material objects refer to: the scene's `[materials]`, then those of OBJ/MTL files, then
     /// the default material if anything uses it.
     pub materials: Vec<Material>,
     /// Distinct meshes; objects refer to them by index.
     pub meshes: Vec<Mesh>,
+    /// The `[[objects]]` entries, in file order.
     pub objects: Vec<Object>,
+    /// The `[[lights]]` entries, in file order (world space).
     pub lights: Vec<Light>,
 }
 
@@ -65,6 +70,7 @@ pub struct SceneLoader {
 }
 
 impl SceneLoader {
+    /// A loader with an empty OBJ cache.
     pub fn new() -> SceneLoader {
         SceneLoader::default()
     }
@@ -96,11 +102,14 @@ impl SceneLoader {
 /// `[image]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ImageSettings {
+    /// Image width in pixels.
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
     /// `None` when the file leaves it out: the output file's extension decides (`.exr` is rgba32f,
     /// otherwise rgba8).
     pub format: Option<OutputFormat>,
+    /// MSAA sample count: 1, 2, 4 or 8.
     pub samples: u32,
     /// Linear RGB; alpha is 1.
     pub background: DVec3,
@@ -127,14 +136,19 @@ impl OutputFormat {
 /// `[camera]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Camera {
+    /// Camera position, world space.
     pub eye: DVec3,
+    /// The point looked at, world space (distinct from `eye`).
     pub target: DVec3,
+    /// Up direction, world space, unit length, not parallel to the view direction.
     pub up: DVec3,
     /// Full vertical angle, degrees, in (0, 180).
     pub fov_y_deg: f64,
+    /// Near plane distance, > 0.
     pub near: f64,
     /// `None`: infinite far plane.
     pub far: Option<f64>,
+    /// Depth convention.
     pub depth: DepthMode,
 }
 
@@ -150,7 +164,9 @@ pub enum DepthMode {
 /// `[shading]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Shading {
+    /// Specular model.
     pub model: ShadingModel,
+    /// Where the equation is evaluated.
     pub rate: ShadingRate,
     /// Global ambient light c_a.
     pub ambient: DVec3,
@@ -158,27 +174,40 @@ pub struct Shading {
     pub local_viewer: bool,
 }
 
+/// `shading.model`: the specular term.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ShadingModel {
+    /// Specular max(n.h, 0)^s with the halfway vector h = normalize(L + e).
     BlinnPhong,
+    /// Specular max(R.e, 0)^s with R = 2(n.L)n - L.
     Phong,
+    /// Diffuse only: no specular term.
     Lambert,
 }
 
+/// `shading.rate`: where the lighting equation is evaluated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ShadingRate {
+    /// Per pixel.
     Fragment,
+    /// Per vertex, colours interpolated (Gouraud).
     Vertex,
 }
 
 /// A material (OpenGL's `glMaterial` parameters).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Material {
+    /// The `[materials]` key, `OBJFILE:NAME` for an MTL material (OBJ file name, no folder), or `default`.
     pub name: String,
+    /// k_a, linear RGB, >= 0.
     pub ambient: DVec3,
+    /// k_d, linear RGB, >= 0.
     pub diffuse: DVec3,
+    /// k_s, linear RGB, >= 0.
     pub specular: DVec3,
+    /// Specular exponent s, >= 0.
     pub shininess: f64,
+    /// Emitted colour, linear RGB, >= 0.
     pub emission: DVec3,
 }
 
@@ -203,6 +232,7 @@ pub struct Object {
     pub mesh: usize,
     /// Model matrix M = T * Rz * Ry * Rx * S, invertible.
     pub transform: DMat4,
+    /// Face culling, resolved.
     pub cull: Cull,
     /// One material index (into [`Scene::materials`]) per part of the mesh.
     pub part_materials: Vec<usize>,
@@ -211,30 +241,39 @@ pub struct Object {
 /// Face culling, resolved from `cull = "auto"` with the mesh's closedness.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Cull {
+    /// Back faces culled.
     Back,
     /// Both sides drawn; back faces are lit with the flipped normal.
     None,
 }
 
+/// `lights[].type`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LightKind {
+    /// Parallel light from a direction; no attenuation.
     Directional,
+    /// Light from a position in every direction.
     Point,
+    /// Light from a position within a cone about `direction`.
     Spot,
 }
 
 /// One `[[lights]]` entry, world space.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Light {
+    /// Directional, point or spot.
     pub kind: LightKind,
+    /// c_l, linear RGB, >= 0 (may exceed 1).
     pub color: DVec3,
     /// Unit vector, the way the light travels (directional and spot).
     pub direction: DVec3,
+    /// World-space position (point and spot).
     pub position: DVec3,
     /// k_c, k_l, k_q: non-negative, not all zero.
     pub attenuation: DVec3,
     /// Spot cone half-angle in degrees: 0..=90, or 180 for no cone.
     pub cutoff_deg: f64,
+    /// Spot cosine exponent, >= 0.
     pub exponent: f64,
 }
 
