@@ -24,6 +24,8 @@ pub fn quantize_unorm8(v: f32) -> u8 {
     // max/min ignore a NaN operand, so NaN becomes 0. v * 255 is exact in f64 (24 + 8 bits), and
     // so is adding 0.5 for every v whose result can reach 1 (v >= 2^-9: both terms are multiples of
     // 2^-32), so truncating is exact round-half-up.
+    // Not `clamp`: it keeps a NaN, which `to_int_unchecked` must not see.
+    #[allow(clippy::manual_clamp)]
     let x = f64::from(v.max(0.0).min(1.0)) * 255.0 + 0.5;
     // SAFETY: x is finite and in [0.5, 255.5], so its truncation fits in a u8. The unchecked
     // conversion lets the image-wide loop vectorise (a saturating `as` does not).
