@@ -185,10 +185,17 @@ fn render_only(dir: &Path, sweep: &str, frames: usize) -> (f64, RenderedImage) {
     for done in queue.drain().expect("drain") {
         last = Some(done.1);
     }
-    (
-        frames as f64 / start.elapsed().as_secs_f64(),
-        last.expect("a frame"),
-    )
+    let fps = frames as f64 / start.elapsed().as_secs_f64();
+    drop(queue);
+    drop(context);
+    assert!(messages.instance_destroyed());
+    assert_eq!(
+        messages.count(),
+        0,
+        "validation messages: {:?}",
+        messages.texts()
+    );
+    (fps, last.expect("a frame"))
 }
 
 /// A rendered frame written `frames` times by the pool the batch uses: frames/s.
