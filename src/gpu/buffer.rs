@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use ash::vk;
-use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::vulkan::Allocation;
 use gpu_allocator::MemoryLocation;
 
 use super::device::Device;
@@ -66,19 +66,7 @@ impl Buffer {
         };
         // SAFETY: `raw` is a live buffer of this device.
         let requirements = unsafe { device.raw.get_buffer_memory_requirements(raw) };
-        let allocation = device
-            .allocator()
-            .allocate(&AllocationCreateDesc {
-                name: desc.name,
-                requirements,
-                location: desc.location,
-                linear: true,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            })
-            .map_err(|source| Error::Allocation {
-                what: desc.name.to_string(),
-                source,
-            })?;
+        let allocation = device.allocate(desc.name, requirements, desc.location, true)?;
         // SAFETY: the allocation satisfies the buffer's requirements and is not bound elsewhere.
         unsafe {
             device

@@ -295,6 +295,28 @@ impl Device {
             .unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
+    /// Memory for a buffer (`linear`) or an optimally tiled image with `requirements`, named `name`.
+    pub(crate) fn allocate(
+        &self,
+        name: &str,
+        requirements: vk::MemoryRequirements,
+        location: gpu_allocator::MemoryLocation,
+        linear: bool,
+    ) -> Result<gpu_allocator::vulkan::Allocation> {
+        self.allocator()
+            .allocate(&gpu_allocator::vulkan::AllocationCreateDesc {
+                name,
+                requirements,
+                location,
+                linear,
+                allocation_scheme: gpu_allocator::vulkan::AllocationScheme::GpuAllocatorManaged,
+            })
+            .map_err(|source| Error::Allocation {
+                what: name.to_string(),
+                source,
+            })
+    }
+
     /// The graphics queue, locked for submission.
     pub(crate) fn queue(&self) -> MutexGuard<'_, vk::Queue> {
         self.queue

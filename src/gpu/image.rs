@@ -3,12 +3,12 @@
 use std::sync::Arc;
 
 use ash::vk;
-use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::vulkan::Allocation;
 use gpu_allocator::MemoryLocation;
 
 use super::device::Device;
 use crate::error::vk_err;
-use crate::{Error, Result};
+use crate::Result;
 
 /// A GPU-only 2D render-target image.
 #[derive(Debug, Clone)]
@@ -56,19 +56,8 @@ impl Image {
         };
         // SAFETY: `raw` is a live image of this device.
         let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
-        let allocation = device
-            .allocator()
-            .allocate(&AllocationCreateDesc {
-                name: desc.name,
-                requirements,
-                location: MemoryLocation::GpuOnly,
-                linear: false,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            })
-            .map_err(|source| Error::Allocation {
-                what: desc.name.to_string(),
-                source,
-            })?;
+        let allocation =
+            device.allocate(desc.name, requirements, MemoryLocation::GpuOnly, false)?;
         // SAFETY: the allocation satisfies the image's requirements and is bound once.
         unsafe {
             device
