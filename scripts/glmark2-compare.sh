@@ -25,19 +25,8 @@ case "$rounds" in ''|*[!0-9]*|0) echo "glmark2-compare: ROUNDS must be a positiv
 die() { echo "glmark2-compare: $*" >&2; exit 1; }
 
 # --- packages: illum's (scripts/setup.sh), then glmark2, its data, assimp and Xvfb -------------------
-bash scripts/setup.sh
 packages=(glmark2-x11 glmark2-data assimp-utils xvfb xauth)
-missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  sudo=""
-  [ "$(id -u)" -eq 0 ] || sudo="sudo"
-  echo "glmark2-compare: installing ${missing[*]}" >&2
-  $sudo apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
-fi
+bash scripts/setup.sh "${packages[@]}"
 for c in glmark2 assimp xvfb-run python3; do
   command -v "$c" >/dev/null 2>&1 || die "'$c' not found after installing ${packages[*]}"
 done

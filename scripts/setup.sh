@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what illum needs on Debian 12: lavapipe (Mesa's CPU Vulkan driver), the Vulkan loader and
 # validation layer, and the static glslang/SPIRV-Tools/shaderc libraries that build.rs links (see
-# .cargo/config.toml). Idempotent; uses sudo when not root.
+# .cargo/config.toml), plus any extra Debian packages named as arguments (for the benchmark scripts).
+# Idempotent; uses sudo when not root.
 set -euo pipefail
 
 packages=(
@@ -10,6 +11,7 @@ packages=(
   vulkan-validationlayers # VK_LAYER_KHRONOS_validation, the test oracle
   vulkan-tools            # vulkaninfo, for diagnosis
   libshaderc-dev glslang-dev spirv-tools glslang-tools
+  "$@"
 )
 
 missing=()
