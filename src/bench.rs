@@ -230,6 +230,7 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
     }
 
     let mut variants = Vec::new();
+    let mut truths: Vec<(ShadingModel, crate::reference::ReferenceImage)> = Vec::new();
     for variant in VARIANTS {
         let mut varied = scene.clone();
         (variant.apply)(&mut varied);
@@ -253,19 +254,25 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
             renderer.draw(&prepared, true)?;
         }
         let image = renderer.read(&prepared)?;
-        // Truth: the variant's model and viewer per fragment, at the points the GPU rasterised.
-        let mut truth_scene = varied.clone();
-        truth_scene.shading.rate = ShadingRate::Fragment;
-        let truth = reference.with_colors(&shade_gbuffer(
-            &truth_scene,
-            &gbuffer.position,
-            &gbuffer.normal_material,
-        ));
-        let stats = compare(&image.rgba, &truth, format, &mask);
+        // Truth: the variant's model per fragment, at the points the GPU rasterised. Only the model
+        // differs between variants' truths, so each model's is evaluated once.
+        let model = varied.shading.model;
+        let truth = match truths.iter().position(|(m, _)| *m == model) {
+            Some(i) => &truths[i].1,
+            None => {
+                let mut truth_scene = varied.clone();
+                truth_scene.shading.rate = ShadingRate::Fragment;
+                let colors =
+                    shade_gbuffer(&truth_scene, &gbuffer.position, &gbuffer.normal_material);
+                truths.push((model, reference.with_colors(&colors)));
+                &truths[truths.len() - 1].1
+            }
+        };
+        let stats = compare(&image.rgba, truth, format, &mask);
         let heatmap = match &options.heatmaps {
             Some(dir) => {
                 let path = dir.join(format!("{stem}-{}.png", slug(variant.name)));
-                write_error_heatmap(&path, &image.rgba, &truth, &mask, format)?;
+                write_error_heatmap(&path, &image.rgba, truth, &mask, format)?;
                 Some(path)
             }
             None => None,
