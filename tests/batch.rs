@@ -63,6 +63,18 @@ fn outputs(dir: &Path) -> BTreeSet<String> {
         .unwrap_or_default()
 }
 
+/// `illum batch SWEEP --out OUT --resume --json JSON`.
+fn resume(sweep: &Path, out: &Path, json: &Path) -> Output {
+    run(illum()
+        .arg("batch")
+        .arg(sweep)
+        .arg("--out")
+        .arg(out)
+        .arg("--resume")
+        .arg("--json")
+        .arg(json))
+}
+
 fn manifest(path: &Path) -> serde_json::Value {
     serde_json::from_slice(&std::fs::read(path).expect("manifest written"))
         .expect("manifest is JSON")
@@ -190,14 +202,7 @@ fn resume_renders_only_what_is_missing() {
         std::fs::remove_file(out.join(format!("orbit_{frame:05}.png"))).expect("remove");
     }
     let json = dir.path().join("manifest.json");
-    let output = run(illum()
-        .arg("batch")
-        .arg(&sweep)
-        .arg("--out")
-        .arg(&out)
-        .arg("--resume")
-        .arg("--json")
-        .arg(&json));
+    let output = resume(&sweep, &out, &json);
     assert!(output.status.success(), "{}", stderr(&output));
     let manifest = manifest(&json);
     assert_eq!(
@@ -264,14 +269,7 @@ fn sigkill_mid_batch_leaves_no_partial_image_and_resume_finishes_exactly_the_res
     assert_all_complete_ignoring_hidden(&out);
 
     let json = dir.path().join("manifest.json");
-    let output = run(illum()
-        .arg("batch")
-        .arg(&sweep)
-        .arg("--out")
-        .arg(&out)
-        .arg("--resume")
-        .arg("--json")
-        .arg(&json));
+    let output = resume(&sweep, &out, &json);
     assert!(output.status.success(), "{}", stderr(&output));
     let manifest = manifest(&json);
     let written = statuses(&manifest, "written");
