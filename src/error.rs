@@ -92,6 +92,17 @@ pub enum Error {
         message: String,
     },
 
+    /// The embedding API was used against its documented contract. `what` names the argument, such
+    /// as `TargetDesc.color.initial_layout` or `frame`; `message` says what is wrong and what is
+    /// allowed.
+    #[error("{what}: {message}")]
+    InvalidUse {
+        /// The argument or call.
+        what: String,
+        /// What is wrong with it.
+        message: String,
+    },
+
     /// The scene needs more than the device offers. `message` gives the value, the limit, the
     /// limit's Vulkan name and the device.
     #[error("{}: {key}: {message}", path.display())]

@@ -68,7 +68,7 @@ impl Fence {
     pub(crate) fn submit(&self, cmd: vk::CommandBuffer) -> Result<()> {
         let cmds = [cmd];
         let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
-        let queue = self.device.queue();
+        let queue = self.device.queue()?;
         // SAFETY: the queue is locked; cmd is executable; the fence is unsignalled and unused.
         unsafe {
             self.device

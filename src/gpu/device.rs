@@ -3,6 +3,9 @@
 //! Lifetime: every GPU object holds an `Arc<Device>`, so the device is destroyed only after the last
 //! of them; the allocator is dropped just before `vkDestroyDevice`, and the device holds the instance
 //! alive. Queue submission is serialised by a mutex (Vulkan requires external queue synchronisation).
+//!
+//! An engine's device ([`Device::external`]) is borrowed: illum uses the engine's allocator and queue
+//! mutex, and its Drop neither waits for the device nor destroys it.
 
 use std::ffi::CStr;
 use std::mem::ManuallyDrop;
@@ -11,6 +14,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
+use super::external::ExternalContext;
 use super::instance::Instance;
 use crate::error::vk_err;
 use crate::{Error, Result};
@@ -55,11 +59,14 @@ pub struct DeviceInfo {
 pub(crate) struct Device {
     pub(crate) raw: ash::Device,
     pub(crate) instance: Arc<Instance>,
-    queue: Mutex<vk::Queue>,
+    // None: an engine's device whose queue illum was not given; illum then never submits.
+    queue: Option<Arc<Mutex<vk::Queue>>>,
     pub(crate) queue_family: u32,
-    allocator: ManuallyDrop<Mutex<Allocator>>,
+    allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
     debug_utils: Option<ash::ext::debug_utils::Device>,
     pub(crate) info: DeviceInfo,
+    // False for an engine's device: Drop leaves it alone.
+    owned: bool,
 }
 
 impl std::fmt::Debug for Device {
@@ -277,14 +284,80 @@ impl Device {
         let device = Device {
             raw,
             instance,
-            queue: Mutex::new(queue),
+            queue: Some(Arc::new(Mutex::new(queue))),
             queue_family: chosen.queue_family,
-            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
             debug_utils,
             info: chosen.info,
+            owned: true,
         };
         device.set_name(queue, "illum graphics queue");
         Ok(Arc::new(device))
+    }
+
+    /// Borrows an engine's device (see [`ExternalContext`] for the contract), checking what can be
+    /// checked: Vulkan 1.3 and a graphics-capable queue family.
+    pub(crate) fn external(external: ExternalContext) -> Result<Arc<Device>> {
+        let ExternalContext {
+            entry,
+            instance,
+            physical_device,
+            device,
+            queue_family,
+            queue,
+            allocator,
+            debug_utils,
+            shader_float16,
+        } = external;
+        let instance = Instance::external(entry, instance, debug_utils);
+        // SAFETY: plain query on the engine's live instance.
+        let physicals = unsafe { instance.raw.enumerate_physical_devices() }
+            .map_err(vk_err("vkEnumeratePhysicalDevices"))?;
+        let index = physicals
+            .iter()
+            .position(|&p| p == physical_device)
+            .ok_or_else(|| {
+                Error::NoDevice(
+                    "ExternalContext.physical_device is not a device of its instance".to_string(),
+                )
+            })?;
+        let mut candidate = describe(&instance, index, physical_device).ok_or_else(|| {
+            Error::NoDevice(
+                "ExternalContext.physical_device: illum needs Vulkan 1.3 and a graphics queue"
+                    .to_string(),
+            )
+        })?;
+        // SAFETY: as above.
+        let families = unsafe {
+            instance
+                .raw
+                .get_physical_device_queue_family_properties(physical_device)
+        };
+        let graphics = families
+            .get(queue_family as usize)
+            .is_some_and(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS));
+        if !graphics {
+            return Err(Error::InvalidUse {
+                what: "ExternalContext.queue_family".to_string(),
+                message: format!("family {queue_family} does not exist or has no graphics queue"),
+            });
+        }
+        // What the device offers is not what the engine enabled, which cannot be queried.
+        candidate.info.shader_float16 &= shader_float16;
+        let debug_utils = instance
+            .debug_utils
+            .as_ref()
+            .map(|_| ash::ext::debug_utils::Device::new(&instance.raw, &device));
+        Ok(Arc::new(Device {
+            raw: device,
+            instance,
+            queue,
+            queue_family,
+            allocator: ManuallyDrop::new(allocator),
+            debug_utils,
+            info: candidate.info,
+            owned: false,
+        }))
     }
 
     /// The allocator, locked. A poisoned lock only means another thread panicked mid-call; the
@@ -317,11 +390,17 @@ impl Device {
             })
     }
 
-    /// The graphics queue, locked for submission.
-    pub(crate) fn queue(&self) -> MutexGuard<'_, vk::Queue> {
-        self.queue
+    /// The graphics queue, locked for submission; an error for an engine's device given without one.
+    pub(crate) fn queue(&self) -> Result<MutexGuard<'_, vk::Queue>> {
+        let queue = self.queue.as_ref().ok_or_else(|| Error::InvalidUse {
+            what: "ExternalContext.queue".to_string(),
+            message: "illum was given no queue, so it cannot submit; record into your own command \
+                      buffer with Renderer::record instead"
+                .to_string(),
+        })?;
+        Ok(queue
             .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner())
+            .unwrap_or_else(|poisoned| poisoned.into_inner()))
     }
 
     /// Gives `handle` a debug-utils name so validation messages point at it. No-op without the
@@ -344,6 +423,13 @@ impl Device {
 
 impl Drop for Device {
     fn drop(&mut self) {
+        if !self.owned {
+            // The engine's device: only illum's reference to the allocator goes. The engine keeps
+            // the device and waits for it as it sees fit.
+            // SAFETY: the allocator is not used after this.
+            unsafe { ManuallyDrop::drop(&mut self.allocator) };
+            return;
+        }
         // SAFETY: the last Arc is gone, so no object created from this device remains except the
         // allocator's memory blocks, which it frees on drop, before the device goes.
         unsafe {

@@ -1,6 +1,8 @@
 //! The Vulkan instance: loader, optional `VK_LAYER_KHRONOS_validation` with synchronisation validation,
 //! and the debug-utils messenger that feeds [`ValidationMessages`]. Destroyed after every device
-//! (devices hold an `Arc` to it); the messenger is destroyed just before the instance.
+//! (devices hold an `Arc` to it); the messenger is destroyed just before the instance. An engine's
+//! instance ([`Instance::external`]) is only borrowed: illum creates no messenger on it and never
+//! destroys it.
 
 use std::ffi::{c_char, CStr};
 use std::sync::Arc;
@@ -23,6 +25,8 @@ pub(crate) struct Instance {
     // Boxed behind an Arc so its address is stable for the callback's user-data pointer.
     messages: Arc<ValidationMessages>,
     pub(crate) validation: bool,
+    // False for an engine's instance: Drop leaves it alone.
+    owned: bool,
 }
 
 impl std::fmt::Debug for Instance {
@@ -101,6 +105,7 @@ impl Instance {
             messenger: vk::DebugUtilsMessengerEXT::null(),
             messages,
             validation,
+            owned: true,
         };
         if validation {
             if let Some(debug_utils) = &instance.debug_utils {
@@ -113,6 +118,26 @@ impl Instance {
             }
         }
         Ok(Arc::new(instance))
+    }
+
+    /// Wraps an engine's instance without taking ownership. `debug_utils` says whether the engine
+    /// enabled `VK_EXT_debug_utils` (illum then names its objects); the engine's own messenger sees
+    /// every validation message, so the counter here stays at zero.
+    pub(crate) fn external(
+        entry: ash::Entry,
+        raw: ash::Instance,
+        debug_utils: bool,
+    ) -> Arc<Instance> {
+        let debug_utils = debug_utils.then(|| ash::ext::debug_utils::Instance::new(&entry, &raw));
+        Arc::new(Instance {
+            _entry: entry,
+            raw,
+            debug_utils,
+            messenger: vk::DebugUtilsMessengerEXT::null(),
+            messages: Arc::new(ValidationMessages::default()),
+            validation: false,
+            owned: false,
+        })
     }
 
     pub(crate) fn messages(&self) -> Arc<ValidationMessages> {
@@ -136,6 +161,11 @@ fn messenger_create_info(
 
 impl Drop for Instance {
     fn drop(&mut self) {
+        if !self.owned {
+            // The engine's instance: illum's last object on it is gone, nothing else to do.
+            self.messages.mark_instance_destroyed();
+            return;
+        }
         if let Some(debug_utils) = &self.debug_utils {
             if self.messenger != vk::DebugUtilsMessengerEXT::null() {
                 // SAFETY: created from this instance; no device is left (devices hold an Arc to us).

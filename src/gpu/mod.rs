@@ -1,7 +1,7 @@
 //! Vulkan plumbing, one file per concept: `instance` (loader, validation layer, messenger), `debug`
 //! (the validation counter), `device` (choice, logical device, queue, allocator), `buffer` and `image`
 //! (objects with memory), `handle` (RAII for memory-less objects), `command` (pools, fences), `shader`
-//! (embedded SPIR-V).
+//! (embedded SPIR-V), `external` (an engine's objects lent to illum).
 //!
 //! **Lifetime.** Every object has exactly one owner whose `Drop` destroys it, and holds an
 //! `Arc<Device>`; the device holds the instance. Destruction therefore runs objects → allocator →
@@ -12,11 +12,16 @@
 //! the host reads results or frees what the work used; there is no device-wide `wait_idle` except in
 //! the device's own teardown. Host writes to host-coherent mapped memory happen before the submit that
 //! reads them, which makes them visible without barriers.
+//!
+//! **Embedding.** [`Context::from_external`] borrows an engine's instance, device, queue and
+//! allocator instead of creating them; see [`ExternalContext`] for what illum then does and does not
+//! do with them.
 
 pub(crate) mod buffer;
 pub(crate) mod command;
 mod debug;
 pub(crate) mod device;
+mod external;
 pub(crate) mod handle;
 pub(crate) mod image;
 mod instance;
@@ -26,6 +31,7 @@ use std::sync::Arc;
 
 pub use debug::ValidationMessages;
 pub use device::DeviceInfo;
+pub use external::ExternalContext;
 
 use crate::Result;
 
@@ -50,7 +56,8 @@ impl ContextOptions {
     }
 }
 
-/// An instance plus the device illum renders with (headless: illum owns both).
+/// An instance plus the device illum renders with: illum's own ([`Context::new`], headless), or an
+/// engine's, borrowed ([`Context::from_external`]). Cloning shares it.
 #[derive(Debug, Clone)]
 pub struct Context {
     pub(crate) device: Arc<device::Device>,
@@ -66,6 +73,23 @@ impl Context {
         Ok(Context { device, messages })
     }
 
+    /// A context on an engine's instance, device, queue and allocator, which illum borrows and
+    /// never destroys (see [`ExternalContext`]). Fails if the physical device is not one of the
+    /// instance's, offers less than Vulkan 1.3, or `queue_family` has no graphics support.
+    ///
+    /// # Safety
+    /// Every handle in `external` is valid, belongs together (the device was created from
+    /// `physical_device` of `instance`, the allocator on that device, the queue from
+    /// `queue_family`), and was created for Vulkan 1.3. They stay valid until the last illum object
+    /// made from this context is dropped, and the engine drops those only after the GPU has
+    /// finished the work illum recorded. The engine locks `external.queue`'s mutex around its own
+    /// submissions to that queue.
+    pub unsafe fn from_external(external: ExternalContext) -> Result<Context> {
+        let device = device::Device::external(external)?;
+        let messages = device.instance.messages();
+        Ok(Context { device, messages })
+    }
+
     /// The chosen device.
     pub fn device_info(&self) -> &DeviceInfo {
         &self.device.info
@@ -76,13 +100,17 @@ impl Context {
         device::list(&self.device.instance)
     }
 
-    /// Whether the validation layer is on.
+    /// Whether illum turned the validation layer on (always false for an engine's context: the
+    /// engine decides, and its own messenger receives the messages).
     pub fn validation(&self) -> bool {
         self.device.instance.validation
     }
 
     /// The validation messages counted so far. The handle stays valid after the context is dropped,
-    /// so leak reports from device destruction can be checked too.
+    /// so leak reports from device destruction can be checked too. For an engine's context nothing
+    /// is counted here (the engine's messenger sees the messages), and
+    /// [`ValidationMessages::instance_destroyed`] turns true once illum has let go of the last
+    /// object it made on the engine's device.
     pub fn validation_messages(&self) -> Arc<ValidationMessages> {
         Arc::clone(&self.messages)
     }
