@@ -59,6 +59,7 @@ pub struct DeviceInfo {
 pub(crate) struct Device {
     pub(crate) raw: ash::Device,
     pub(crate) instance: Arc<Instance>,
+    pub(crate) physical: vk::PhysicalDevice,
     // None: an engine's device whose queue illum was not given; illum then never submits.
     queue: Option<Arc<Mutex<vk::Queue>>>,
     pub(crate) queue_family: u32,
@@ -284,6 +285,7 @@ impl Device {
         let device = Device {
             raw,
             instance,
+            physical: chosen.physical,
             queue: Some(Arc::new(Mutex::new(queue))),
             queue_family: chosen.queue_family,
             allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
@@ -351,6 +353,7 @@ impl Device {
         Ok(Arc::new(Device {
             raw: device,
             instance,
+            physical: physical_device,
             queue,
             queue_family,
             allocator: ManuallyDrop::new(allocator),

@@ -18,7 +18,7 @@ use crate::scene::{camera::mirrors, Cull, Scene};
 use crate::Result;
 
 /// One indexed draw: a mesh part of an object.
-struct Draw {
+pub(crate) struct Draw {
     mesh: usize,
     cull: vk::CullModeFlags,
     front: vk::FrontFace,
@@ -151,6 +151,44 @@ impl PreparedScene {
             .framebuffer(target.framebuffer.raw())
             .render_area(area)
             .clear_values(&clear_values);
+        // SAFETY: cmd is recording; every handle is owned by `self` or the renderer and outlives the
+        // submission, whose fence the renderer waits before returning.
+        unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
+        let lit = LitDraws {
+            pipeline: self.pass.pipeline.raw(),
+            set: self.gpu_scene.set,
+            meshes: &self.gpu_scene.meshes,
+            draws: &self.draws,
+        };
+        lit.record(device, layout, cmd, extent);
+        // SAFETY: as above.
+        unsafe { raw.cmd_end_render_pass(cmd) };
+    }
+}
+
+/// The lit pass's commands inside a begun render pass: pipeline, full-extent viewport and scissor,
+/// descriptor set, then per draw its mesh, cull mode, front face and push constants. Shared by the
+/// headless pass and [`Renderer::record`](super::Renderer::record).
+pub(crate) struct LitDraws<'a> {
+    pub(crate) pipeline: vk::Pipeline,
+    pub(crate) set: vk::DescriptorSet,
+    pub(crate) meshes: &'a [Arc<GpuMesh>],
+    pub(crate) draws: &'a [Draw],
+}
+
+impl LitDraws<'_> {
+    pub(crate) fn record(
+        &self,
+        device: &Device,
+        layout: &LitLayout,
+        cmd: vk::CommandBuffer,
+        extent: vk::Extent2D,
+    ) {
+        let raw = &device.raw;
+        let area = vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent,
+        };
         let viewport = vk::Viewport {
             x: 0.0,
             y: 0.0,
@@ -160,15 +198,10 @@ impl PreparedScene {
             max_depth: 1.0,
         };
         let pipeline_layout = layout.pipeline_layout.raw();
-        // SAFETY: cmd is recording; every handle is owned by `self` or the renderer and outlives the
-        // submission, whose fence the renderer waits before returning.
+        // SAFETY: cmd is recording inside a render pass compatible with the pipeline; the caller
+        // keeps every handle alive until the submission has completed.
         unsafe {
-            raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
-            raw.cmd_bind_pipeline(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.pass.pipeline.raw(),
-            );
+            raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline);
             raw.cmd_set_viewport(cmd, 0, &[viewport]);
             raw.cmd_set_scissor(cmd, 0, &[area]);
             raw.cmd_bind_descriptor_sets(
@@ -176,13 +209,13 @@ impl PreparedScene {
                 vk::PipelineBindPoint::GRAPHICS,
                 pipeline_layout,
                 0,
-                &[self.gpu_scene.set],
+                &[self.set],
                 &[],
             );
         }
         let mut bound_mesh = None;
-        for draw in &self.draws {
-            let buffers = &self.gpu_scene.meshes[draw.mesh];
+        for draw in self.draws {
+            let buffers = &self.meshes[draw.mesh];
             // SAFETY: as above; the push range matches the pipeline layout.
             unsafe {
                 if bound_mesh != Some(draw.mesh) {
@@ -202,13 +235,11 @@ impl PreparedScene {
                 raw.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, 0, 0);
             }
         }
-        // SAFETY: as above.
-        unsafe { raw.cmd_end_render_pass(cmd) };
     }
 }
 
 /// The draw list: per object, its cull mode and front face, and one push-constant block per part.
-fn draws(scene: &Scene) -> Vec<Draw> {
+pub(crate) fn draws(scene: &Scene) -> Vec<Draw> {
     let mut draws = Vec::new();
     for (index, object) in scene.objects.iter().enumerate() {
         let (cull, two_sided) = match object.cull {

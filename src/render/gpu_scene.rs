@@ -98,9 +98,9 @@ pub(crate) struct GpuScene {
     // The pool (and with it the set) goes before the buffers it points at.
     _pool: Owned<vk::DescriptorPool>,
     pub(crate) set: vk::DescriptorSet,
-    _frame: Buffer,
-    _lights: Buffer,
-    _materials: Buffer,
+    frame: Buffer,
+    lights: Buffer,
+    materials: Buffer,
 }
 
 impl GpuScene {
@@ -193,9 +193,30 @@ impl GpuScene {
             meshes,
             _pool: pool,
             set,
-            _frame: frame,
-            _lights: lights,
-            _materials: materials,
+            frame,
+            lights,
+            materials,
         })
+    }
+
+    /// Rewrites the uniform blocks from `scene` (same meshes; at most `MAX_LIGHTS` lights and
+    /// `MAX_MATERIALS` materials, as validated). Only the used entries are written: the shader reads
+    /// `light_count` lights and the materials the draws index. The caller makes sure no submission
+    /// still reading these buffers is pending (the per-frame slot rule of `live`).
+    pub(crate) fn update(&mut self, scene: &Scene) -> Result<()> {
+        self.frame.write(&[pack_frame(scene)])?;
+        let lights: Vec<LightStd140> = eye_lights(scene)
+            .iter()
+            .take(MAX_LIGHTS)
+            .map(pack_light)
+            .collect();
+        self.lights.write(&lights)?;
+        let materials: Vec<MaterialStd140> = scene
+            .materials
+            .iter()
+            .take(MAX_MATERIALS)
+            .map(pack_material)
+            .collect();
+        self.materials.write(&materials)
     }
 }

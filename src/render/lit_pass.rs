@@ -137,6 +137,29 @@ pub(crate) fn create_pipeline(
     target: &RenderTarget,
     key: &PipelineKey,
 ) -> Result<Owned<vk::Pipeline>> {
+    let pass = PassShape {
+        render_pass: target.render_pass.raw(),
+        samples: target.samples,
+        color_count: target.color_count,
+    };
+    create_pipeline_for(device, layout, &pass, key)
+}
+
+/// What a pipeline is built against: a render pass (or one compatible with it), its sample count
+/// and number of colour attachments.
+pub(crate) struct PassShape {
+    pub(crate) render_pass: vk::RenderPass,
+    pub(crate) samples: vk::SampleCountFlags,
+    pub(crate) color_count: usize,
+}
+
+/// Builds the lit pipeline for `key` against the render pass `pass` describes.
+pub(crate) fn create_pipeline_for(
+    device: &Arc<Device>,
+    layout: &LitLayout,
+    target: &PassShape,
+    key: &PipelineKey,
+) -> Result<Owned<vk::Pipeline>> {
     let vert = shader::module(device, shader::LIT_VERT, "lit.vert")?;
     let frag = match key.fragment {
         FragmentStage::Lit => shader::module(device, shader::LIT_FRAG, "lit.frag")?,
@@ -232,7 +255,7 @@ pub(crate) fn create_pipeline(
         .color_blend_state(&blend)
         .dynamic_state(&dynamic)
         .layout(layout.pipeline_layout.raw())
-        .render_pass(target.render_pass.raw())
+        .render_pass(target.render_pass)
         .subpass(0);
     // SAFETY: every referenced object is live and the create info points at locals.
     let pipelines = unsafe {

@@ -1,4 +1,4 @@
-//! The lit pass and the headless renderer.
+//! The lit pass: the headless renderer, and recording into an engine's command buffer.
 //!
 //! `Renderer::prepare` checks the scene against the device's limits (`limits`), uploads it
 //! (`gpu_scene`), and builds its render target (`target`), specialised pipeline (`lit_pass`) and draw
@@ -7,14 +7,24 @@
 //! with a fence, wait for that fence. `Renderer::render` does both and reads the linear RGBA32F
 //! pixels back. `Renderer::gbuffer` runs the same geometry through `gbuffer.frag` to read back what
 //! was shaded at each pixel. Nothing is freed before the fence of the work that used it.
+//!
+//! **Embedding** (`embed`, `live`, `target_desc`). `Renderer::prepare_live` uploads a scene with a
+//! set of uniform buffers per frame in flight ([`LiveScene`]); `Renderer::record` records the lit
+//! pass into the caller's command buffer and views, described by a [`TargetDesc`] (formats,
+//! samples, load/store ops, initial and final layouts), and writes the frame's uniform slot. The
+//! caller numbers its frames and promises that frame `F − N` is complete when frame `F` is recorded;
+//! that rule, not a wait, makes slot writes and deferred destruction safe (see `embed`).
 
+mod embed;
 mod frame;
 mod gpu_scene;
 mod limits;
 mod lit_pass;
+mod live;
 mod pass;
 mod queue;
 mod target;
+mod target_desc;
 pub mod uniforms;
 
 use std::collections::HashMap;
@@ -22,8 +32,11 @@ use std::sync::Arc;
 
 use ash::vk;
 
+pub use embed::RendererStats;
 pub use frame::PreparedScene;
+pub use live::LiveScene;
 pub use queue::FrameQueue;
+pub use target_desc::{AttachmentDesc, TargetDesc, TargetViews};
 
 use crate::gpu::command::{self, CommandPool, Fence};
 use crate::gpu::device::Device;
@@ -50,8 +63,12 @@ pub struct RenderedImage {
     pub rgba: Vec<f32>,
 }
 
-/// Renders scenes headless on a [`Context`]'s device. Pipelines (with their targets) and GPU meshes
-/// are cached across scenes: a pipeline is rebuilt only for a new specialisation or image size.
+/// Renders scenes on a [`Context`]'s device: headless into its own targets ([`Renderer::render`],
+/// [`Renderer::draw`]), or into an engine's command buffer and images ([`Renderer::record`]).
+/// Pipelines (with their targets) and GPU meshes are cached across scenes: a pipeline is rebuilt
+/// only for a new specialisation or image size.
+///
+/// Drop it only after the GPU has finished every command buffer it recorded into.
 pub struct Renderer {
     // Drop order: command state, caches, then layouts, then the device reference.
     fence: Fence,
@@ -59,6 +76,8 @@ pub struct Renderer {
     _commands: CommandPool,
     cmd: vk::CommandBuffer,
     passes: HashMap<(PipelineKey, u32, u32), Arc<Pass>>,
+    // Render passes, pipelines and framebuffers for the caller's targets (`record`).
+    embedded: embed::EmbedState,
     meshes: MeshCache,
     layout: LitLayout,
     device: Arc<Device>,
@@ -85,6 +104,7 @@ impl Renderer {
             _commands: commands,
             cmd,
             passes: HashMap::new(),
+            embedded: embed::EmbedState::new(embed::DEFAULT_FRAMES_IN_FLIGHT),
             meshes: MeshCache::default(),
             layout,
             device,
@@ -151,6 +171,7 @@ impl Renderer {
                 }
                 let names: Vec<&str> = attachments.iter().map(|(name, _)| *name).collect();
                 let pass = Arc::new(Pass::new(&self.device, &self.layout, key, extent, &names)?);
+                self.embedded.stats.pipelines_created += 1;
                 self.passes.insert(pass_key, Arc::clone(&pass));
                 pass
             }

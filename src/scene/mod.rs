@@ -4,6 +4,7 @@
 //! reference resolved, every transform invertible.
 
 pub mod camera;
+pub(crate) mod edit;
 mod mesh;
 mod obj;
 mod schema;

@@ -1,0 +1,379 @@
+//! Recording the lit pass into the caller's command buffer: [`Renderer::record`] and the caches
+//! behind it.
+//!
+//! **Frames.** The caller numbers its frames (any increasing `u64`) and promises that when it
+//! records frame `F`, the GPU has finished every frame up to `F − N`, `N` being
+//! [`Renderer::frames_in_flight`] (the usual "wait for the fence of the frame that last used this
+//! slot" of a frame loop). That one rule is what makes every host write and every destruction here
+//! safe without a wait: a live scene's uniform slot `F % N` is free, and a cached object last used
+//! in frame `L` may be destroyed once `L + N <= F`.
+//!
+//! **Caches.** Render passes: one per distinct [`TargetDesc`], kept until the renderer is dropped.
+//! Pipelines: one per specialisation and render-pass compatibility (formats, samples); past
+//! `PIPELINE_LIMIT`, those not used in a frame still in flight are destroyed. Framebuffers: one per
+//! render pass and [`TargetViews`]; past `FRAMEBUFFER_LIMIT`, likewise. [`Renderer::forget_view`]
+//! retires the framebuffers of a view the caller is about to destroy (a later view could get the
+//! same handle), and [`Renderer::retire`] a live scene; both are destroyed once their last frame is
+//! complete. Nothing ever waits on the device or a fence.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::frame::{draws, LitDraws};
+use super::lit_pass::{
+    create_pipeline_for, depth_convention, FragmentStage, PassShape, PipelineKey,
+};
+use super::live::LiveScene;
+use super::target_desc::{
+    create_framebuffer, create_render_pass, ShapeKey, TargetDesc, TargetViews,
+};
+use super::Renderer;
+use crate::gpu::device::Device;
+use crate::gpu::handle::Owned;
+use crate::scene::Scene;
+use crate::{Error, Result};
+
+/// Past this many cached pipelines, those no frame in flight uses are destroyed.
+const PIPELINE_LIMIT: usize = 32;
+/// Past this many cached framebuffers, those no frame in flight uses are destroyed.
+const FRAMEBUFFER_LIMIT: usize = 16;
+/// Frames in flight of [`Renderer::new`].
+pub(crate) const DEFAULT_FRAMES_IN_FLIGHT: usize = 2;
+
+/// What a renderer has built so far, for an engine's debug overlay or a test that a per-frame
+/// update rebuilt nothing.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RendererStats {
+    /// Graphics pipelines created (headless passes and [`Renderer::record`] together).
+    pub pipelines_created: u64,
+    /// Render passes created for [`TargetDesc`]s.
+    pub render_passes_created: u64,
+    /// Framebuffers created for [`TargetViews`].
+    pub framebuffers_created: u64,
+    /// Framebuffers alive now (cached or waiting for their last frame to complete).
+    pub framebuffers_alive: usize,
+}
+
+/// An object kept until the frame that last used it is complete.
+struct Used<T> {
+    value: T,
+    last_frame: u64,
+}
+
+/// Whether work recorded in `last_frame` may still be pending while `frame` is recorded: by the
+/// frame rule, frames up to `frame - frames_in_flight` are complete.
+fn pending(last_frame: u64, frame: u64, frames_in_flight: usize) -> bool {
+    last_frame.saturating_add(frames_in_flight as u64) > frame
+}
+
+/// Objects the caller let go of, destroyed once their last frame is complete.
+// The values are held only to be dropped.
+#[allow(dead_code)]
+enum Retired {
+    Framebuffer(Owned<vk::Framebuffer>),
+    Scene(Box<LiveScene>),
+}
+
+/// The renderer's state for [`Renderer::record`].
+pub(crate) struct EmbedState {
+    frames_in_flight: usize,
+    frame: Option<u64>,
+    // Drop order: retired objects and framebuffers, pipelines, then the render passes.
+    retired: Vec<Used<Retired>>,
+    framebuffers: HashMap<(vk::RenderPass, TargetViews), Used<Owned<vk::Framebuffer>>>,
+    pipelines: HashMap<(PipelineKey, ShapeKey), Used<Owned<vk::Pipeline>>>,
+    render_passes: HashMap<TargetDesc, Owned<vk::RenderPass>>,
+    pub(crate) stats: RendererStats,
+}
+
+impl EmbedState {
+    pub(crate) fn new(frames_in_flight: usize) -> EmbedState {
+        EmbedState {
+            frames_in_flight,
+            frame: None,
+            retired: Vec::new(),
+            framebuffers: HashMap::new(),
+            pipelines: HashMap::new(),
+            render_passes: HashMap::new(),
+            stats: RendererStats::default(),
+        }
+    }
+
+    /// Starts recording `frame`: checks the numbering and destroys what is now known complete.
+    fn begin(&mut self, frame: u64) -> Result<()> {
+        if let Some(last) = self.frame {
+            if frame < last {
+                return Err(Error::InvalidUse {
+                    what: "frame".to_string(),
+                    message: format!("{frame} is before the last recorded frame {last}: frame numbers must not decrease"),
+                });
+            }
+        }
+        self.frame = Some(frame);
+        let n = self.frames_in_flight;
+        self.retired.retain(|r| pending(r.last_frame, frame, n));
+        Ok(())
+    }
+
+    fn render_pass(&mut self, device: &Arc<Device>, desc: &TargetDesc) -> Result<vk::RenderPass> {
+        if let Some(pass) = self.render_passes.get(desc) {
+            return Ok(pass.raw());
+        }
+        let pass = create_render_pass(device, desc)?;
+        self.stats.render_passes_created += 1;
+        let raw = pass.raw();
+        self.render_passes.insert(*desc, pass);
+        Ok(raw)
+    }
+
+    fn framebuffer(
+        &mut self,
+        device: &Arc<Device>,
+        render_pass: vk::RenderPass,
+        desc: &TargetDesc,
+        views: &TargetViews,
+        frame: u64,
+    ) -> Result<vk::Framebuffer> {
+        let key = (render_pass, *views);
+        if !self.framebuffers.contains_key(&key) {
+            if self.framebuffers.len() >= FRAMEBUFFER_LIMIT {
+                let n = self.frames_in_flight;
+                self.framebuffers
+                    .retain(|_, f| pending(f.last_frame, frame, n));
+            }
+            let value = create_framebuffer(device, render_pass, desc, views)?;
+            self.stats.framebuffers_created += 1;
+            self.framebuffers.insert(
+                key,
+                Used {
+                    value,
+                    last_frame: frame,
+                },
+            );
+        }
+        let entry = self
+            .framebuffers
+            .get_mut(&key)
+            .ok_or(Error::Internal("framebuffer missing from its cache"))?;
+        entry.last_frame = frame;
+        Ok(entry.value.raw())
+    }
+
+    fn pipeline(
+        &mut self,
+        device: &Arc<Device>,
+        layout: &super::lit_pass::LitLayout,
+        key: PipelineKey,
+        desc: &TargetDesc,
+        render_pass: vk::RenderPass,
+        frame: u64,
+    ) -> Result<vk::Pipeline> {
+        let cache_key = (key, desc.shape());
+        if !self.pipelines.contains_key(&cache_key) {
+            if self.pipelines.len() >= PIPELINE_LIMIT {
+                let n = self.frames_in_flight;
+                self.pipelines
+                    .retain(|_, p| pending(p.last_frame, frame, n));
+            }
+            let shape = PassShape {
+                render_pass,
+                samples: vk::SampleCountFlags::from_raw(desc.samples),
+                color_count: 1,
+            };
+            let value = create_pipeline_for(device, layout, &shape, &key)?;
+            self.stats.pipelines_created += 1;
+            self.pipelines.insert(
+                cache_key,
+                Used {
+                    value,
+                    last_frame: frame,
+                },
+            );
+        }
+        let entry = self
+            .pipelines
+            .get_mut(&cache_key)
+            .ok_or(Error::Internal("pipeline missing from its cache"))?;
+        entry.last_frame = frame;
+        Ok(entry.value.raw())
+    }
+
+    fn framebuffers_alive(&self) -> usize {
+        self.framebuffers.len()
+            + self
+                .retired
+                .iter()
+                .filter(|r| matches!(r.value, Retired::Framebuffer(_)))
+                .count()
+    }
+}
+
+impl Renderer {
+    /// A renderer whose [`Renderer::record`] lets `frames_in_flight` frames (at least 1) be
+    /// pending on the GPU at once. [`Renderer::new`] uses 2.
+    pub fn with_frames_in_flight(
+        context: &crate::gpu::Context,
+        frames_in_flight: usize,
+    ) -> Result<Renderer> {
+        let mut renderer = Renderer::new(context)?;
+        renderer.embedded = EmbedState::new(frames_in_flight.max(1));
+        Ok(renderer)
+    }
+
+    /// How many frames recorded with [`Renderer::record`] may be pending on the GPU at once.
+    pub fn frames_in_flight(&self) -> usize {
+        self.embedded.frames_in_flight
+    }
+
+    /// What this renderer has built so far.
+    pub fn stats(&self) -> RendererStats {
+        RendererStats {
+            framebuffers_alive: self.embedded.framebuffers_alive(),
+            ..self.embedded.stats
+        }
+    }
+
+    /// Uploads `scene` (its meshes, cached with those of headless scenes; one set of uniform
+    /// buffers per frame in flight) for [`Renderer::record`]. The scene's `[image]` size and
+    /// samples are ignored there: the target decides them.
+    pub fn prepare_live(&mut self, scene: &Scene) -> Result<LiveScene> {
+        let meshes = scene
+            .meshes
+            .iter()
+            .map(|m| self.meshes.get(&self.device, m))
+            .collect::<Result<Vec<_>>>()?;
+        LiveScene::new(
+            &self.device,
+            &self.layout,
+            scene,
+            meshes,
+            self.embedded.frames_in_flight,
+        )
+    }
+
+    /// Records the lit pass of `scene`, as it is now, into the caller's `cmd`, rendering to
+    /// `views`, described by `target`, as frame `frame`.
+    ///
+    /// What is recorded: one render pass instance (built for `target`, with
+    /// [`TargetDesc::subpass_dependencies`]; render area, viewport and scissor are the whole
+    /// `views.extent`), the pipeline, the descriptor set of the scene's slot for this frame, and
+    /// the draws. No barrier, query or submission; nothing waits. The attachments arrive in
+    /// their `initial_layout`s and are left in their `final_layout`s.
+    ///
+    /// The caller's contract:
+    /// - `cmd` is a primary command buffer in the recording state, outside a render pass, from a
+    ///   pool of the context's queue family; it is submitted to a queue of that family.
+    /// - `frame` never decreases from one call to the next; and when frame `F` is recorded, the
+    ///   GPU has finished all work recorded for frames up to `F − N` (N =
+    ///   [`Renderer::frames_in_flight`]). Recording the same scene twice in one frame binds the
+    ///   same slot, holding the state of the later call.
+    /// - The views stay alive until that work completes; call [`Renderer::forget_view`] before
+    ///   destroying one.
+    /// - The caller synchronises any other use of the images with the pass (see
+    ///   [`TargetDesc::subpass_dependencies`]).
+    ///
+    /// A change of value (light, material, transform, camera position) writes the slot's buffers
+    /// and creates nothing; a new specialisation (shading model, rate, viewer, depth convention,
+    /// colour clamping) builds one pipeline, once.
+    pub fn record(
+        &mut self,
+        cmd: vk::CommandBuffer,
+        scene: &mut LiveScene,
+        target: &TargetDesc,
+        views: &TargetViews,
+        frame: u64,
+    ) -> Result<()> {
+        let n = self.embedded.frames_in_flight;
+        if scene.slots.len() != n {
+            return Err(Error::InvalidUse {
+                what: "scene".to_string(),
+                message: format!(
+                    "prepared for {} frames in flight; this renderer has {n}",
+                    scene.slots.len()
+                ),
+            });
+        }
+        self.embedded.begin(frame)?;
+        let render_pass = self.embedded.render_pass(&self.device, target)?;
+        let framebuffer =
+            self.embedded
+                .framebuffer(&self.device, render_pass, target, views, frame)?;
+        let (now, slot) = scene.write_slot(frame, views.extent, target.samples)?;
+        let key = PipelineKey::for_scene(now, FragmentStage::Lit, target.clamps());
+        let pipeline =
+            self.embedded
+                .pipeline(&self.device, &self.layout, key, target, render_pass, frame)?;
+        let background = now.image.background.as_vec3();
+        let (depth, _) = depth_convention(key.depth);
+        let mut clear_values = vec![
+            vk::ClearValue {
+                color: vk::ClearColorValue {
+                    float32: [background.x, background.y, background.z, 1.0],
+                },
+            },
+            vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue { depth, stencil: 0 },
+            },
+        ];
+        if target.resolve.is_some() {
+            clear_values.push(vk::ClearValue::default());
+        }
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(render_pass)
+            .framebuffer(framebuffer)
+            .render_area(vk::Rect2D {
+                offset: vk::Offset2D::default(),
+                extent: views.extent,
+            })
+            .clear_values(&clear_values);
+        let draw_list = draws(now);
+        let raw = &self.device.raw;
+        // SAFETY: by the caller's contract cmd is recording outside a render pass; the render pass
+        // and framebuffer are cached here and outlive the frame by the frame rule.
+        unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
+        LitDraws {
+            pipeline,
+            set: slot.set,
+            meshes: &slot.meshes,
+            draws: &draw_list,
+        }
+        .record(&self.device, &self.layout, cmd, views.extent);
+        // SAFETY: as above; the render pass was begun just before.
+        unsafe { raw.cmd_end_render_pass(cmd) };
+        Ok(())
+    }
+
+    /// Retires the framebuffers that use `view`, which the caller is about to destroy (after the
+    /// GPU has finished with it, as Vulkan requires). They are destroyed once the frames that used
+    /// them are complete; a later view with the same handle gets a new framebuffer.
+    pub fn forget_view(&mut self, view: vk::ImageView) {
+        let forgotten: Vec<_> = self
+            .embedded
+            .framebuffers
+            .keys()
+            .filter(|(_, views)| views.uses(view))
+            .copied()
+            .collect();
+        for key in forgotten {
+            if let Some(used) = self.embedded.framebuffers.remove(&key) {
+                self.embedded.retired.push(Used {
+                    value: Retired::Framebuffer(used.value),
+                    last_frame: used.last_frame,
+                });
+            }
+        }
+    }
+
+    /// Takes `scene` and destroys it once the last frame it was recorded in is complete, so the
+    /// caller need not wait for that frame before letting go of it.
+    pub fn retire(&mut self, scene: LiveScene) {
+        if let Some(last_frame) = scene.last_frame {
+            self.embedded.retired.push(Used {
+                value: Retired::Scene(Box::new(scene)),
+                last_frame,
+            });
+        }
+    }
+}

@@ -1,0 +1,176 @@
+//! [`LiveScene`]: a scene an engine changes from frame to frame and records with
+//! [`Renderer::record`](super::Renderer::record).
+//!
+//! **Per-frame data.** The scene keeps one set of uniform buffers (frame, light and material blocks
+//! and their descriptor set) per frame in flight. Setters change only the host-side scene; `record`
+//! for frame `F` writes slot `F % N` from it and binds that slot. The caller's contract (see
+//! `Renderer::record`) is that frame `F − N` has completed when frame `F` is recorded, so the slot
+//! being written is not read by any pending work, while frames `F − N + 1 ..= F − 1` keep reading
+//! their own slots. Object transforms and material choices are push constants recorded into the
+//! command buffer, so they need no buffer at all.
+//!
+//! **Specialisation.** Values (positions, colours, transforms, materials) never touch a pipeline.
+//! What the pipeline is specialised on (the shading model, viewer, rate, depth convention, and what
+//! else `PipelineKey::for_scene` takes from the scene) is looked up in the renderer's pipeline cache
+//! at every `record`; a new combination builds one pipeline, a seen one reuses it.
+
+use std::sync::Arc;
+
+use glam::DMat4;
+
+use super::gpu_scene::{GpuMesh, GpuScene};
+use super::lit_pass::LitLayout;
+use crate::gpu::device::Device;
+use crate::scene::{edit, Camera, Light, Material, Scene, Shading, MAX_LIGHTS};
+use crate::{Error, Result};
+
+/// A scene prepared for [`Renderer::record`](super::Renderer::record), with per-frame-in-flight
+/// uniform buffers and setters for what changes per frame. Made by
+/// [`Renderer::prepare_live`](super::Renderer::prepare_live).
+///
+/// Drop it only once the GPU has finished the last frame it was recorded in, or hand it to
+/// [`Renderer::retire`](super::Renderer::retire), which keeps it until that frame is known to be
+/// complete.
+pub struct LiveScene {
+    scene: Scene,
+    // One per frame in flight; each holds its meshes.
+    pub(crate) slots: Vec<GpuScene>,
+    pub(crate) last_frame: Option<u64>,
+}
+
+impl std::fmt::Debug for LiveScene {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LiveScene")
+            .field("source", &self.scene.source)
+            .field("objects", &self.scene.objects.len())
+            .field("lights", &self.scene.lights.len())
+            .field("frames_in_flight", &self.slots.len())
+            .field("last_frame", &self.last_frame)
+            .finish_non_exhaustive()
+    }
+}
+
+fn invalid(what: String, message: String) -> Error {
+    Error::InvalidUse { what, message }
+}
+
+fn index_in(what: &str, index: usize, len: usize) -> Result<()> {
+    if index < len {
+        Ok(())
+    } else {
+        Err(invalid(
+            format!("{what}[{index}]"),
+            format!("out of range: the scene has {len}"),
+        ))
+    }
+}
+
+impl LiveScene {
+    pub(crate) fn new(
+        device: &Arc<Device>,
+        layout: &LitLayout,
+        scene: &Scene,
+        meshes: Vec<Arc<GpuMesh>>,
+        frames_in_flight: usize,
+    ) -> Result<LiveScene> {
+        let slots = (0..frames_in_flight)
+            .map(|_| GpuScene::new(device, layout, scene, meshes.clone()))
+            .collect::<Result<Vec<_>>>()?;
+        Ok(LiveScene {
+            scene: scene.clone(),
+            slots,
+            last_frame: None,
+        })
+    }
+
+    /// The scene as it will be recorded next (lights, materials, transforms as last set).
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// Replaces light `index` (a move, a new colour, even a new type). Checked as the scene file
+    /// would be (finite, in range); the direction is normalised.
+    pub fn set_light(&mut self, index: usize, light: Light) -> Result<()> {
+        index_in("lights", index, self.scene.lights.len())?;
+        self.scene.lights[index] = edit::light(&self.scene.source, index, &light)?;
+        Ok(())
+    }
+
+    /// Replaces every light (lights appear and go; at most
+    /// [`MAX_LIGHTS`](crate::scene::MAX_LIGHTS)).
+    pub fn set_lights(&mut self, lights: &[Light]) -> Result<()> {
+        if lights.len() > MAX_LIGHTS {
+            return Err(invalid(
+                "lights".to_string(),
+                format!("{} lights exceed the limit of {MAX_LIGHTS}", lights.len()),
+            ));
+        }
+        let checked = lights
+            .iter()
+            .enumerate()
+            .map(|(i, light)| edit::light(&self.scene.source, i, light))
+            .collect::<Result<Vec<_>>>()?;
+        self.scene.lights = checked;
+        Ok(())
+    }
+
+    /// Replaces material `index` of [`Scene::materials`] (its colours, shininess, emission).
+    pub fn set_material(&mut self, index: usize, material: Material) -> Result<()> {
+        index_in("materials", index, self.scene.materials.len())?;
+        edit::material(&self.scene.source, index, &material)?;
+        self.scene.materials[index] = material;
+        Ok(())
+    }
+
+    /// Gives object `index` a new model matrix (object to world space, finite and invertible).
+    pub fn set_transform(&mut self, index: usize, transform: DMat4) -> Result<()> {
+        index_in("objects", index, self.scene.objects.len())?;
+        edit::transform(&self.scene.source, index, &transform)?;
+        self.scene.objects[index].transform = transform;
+        Ok(())
+    }
+
+    /// Draws every part of object `index` with material `material` (an index into
+    /// [`Scene::materials`]).
+    pub fn set_object_material(&mut self, index: usize, material: usize) -> Result<()> {
+        index_in("objects", index, self.scene.objects.len())?;
+        index_in("materials", material, self.scene.materials.len())?;
+        for part in &mut self.scene.objects[index].part_materials {
+            *part = material;
+        }
+        Ok(())
+    }
+
+    /// Moves the camera (checked as `[camera]` would be). A changed depth convention selects
+    /// another pipeline.
+    pub fn set_camera(&mut self, camera: Camera) -> Result<()> {
+        self.scene.camera = edit::camera(&self.scene.source, &camera)?;
+        Ok(())
+    }
+
+    /// Changes the `[shading]` settings. The global ambient light is a value; the model, rate and
+    /// viewer are specialisations and select another pipeline.
+    pub fn set_shading(&mut self, shading: Shading) -> Result<()> {
+        edit::shading(&self.scene.source, &shading)?;
+        self.scene.shading = shading;
+        Ok(())
+    }
+
+    /// Writes the slot of `frame` from the current scene, sized for the target (the target, not
+    /// the file, decides the size, and with it the projection's aspect, and the sample count), and
+    /// returns the scene and the slot to bind.
+    pub(crate) fn write_slot(
+        &mut self,
+        frame: u64,
+        extent: ash::vk::Extent2D,
+        samples: u32,
+    ) -> Result<(&Scene, &GpuScene)> {
+        self.scene.image.width = extent.width;
+        self.scene.image.height = extent.height;
+        self.scene.image.samples = samples;
+        let slot = (frame % self.slots.len() as u64) as usize;
+        self.slots[slot].update(&self.scene)?;
+        self.last_frame = Some(frame);
+        Ok((&self.scene, &self.slots[slot]))
+    }
+}

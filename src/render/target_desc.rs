@@ -1,0 +1,436 @@
+//! The caller's attachments, for [`Renderer::record`](super::Renderer::record): what they are
+//! ([`TargetDesc`]: formats, samples, load/store ops, the layouts they arrive in and are left in),
+//! which views this frame uses ([`TargetViews`]), and the classic render pass built from a
+//! description, with the two external subpass dependencies that are the whole of the pass's
+//! synchronisation with the caller's work ([`TargetDesc::subpass_dependencies`]).
+//!
+//! A classic render pass, as in the headless path: validation layer 1.3.239 applies
+//! synchronisation validation to render-pass attachments, not to dynamic rendering.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::error::vk_err;
+use crate::gpu::device::Device;
+use crate::gpu::handle::{destroy_framebuffer, destroy_render_pass, Owned};
+use crate::{Error, Result};
+
+/// One attachment of the caller's target: its format, what the pass does with its contents on
+/// entry and exit, and its layouts.
+///
+/// The pass transitions the image from `initial_layout` to the subpass layout
+/// (`COLOR_ATTACHMENT_OPTIMAL`, or `DEPTH_STENCIL_ATTACHMENT_OPTIMAL` for depth) and, at its end,
+/// to `final_layout`, within the render pass, ordered by its subpass dependencies. The image must
+/// be in `initial_layout` when the pass begins (or `initial_layout` is `UNDEFINED`, and its
+/// contents are discarded).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct AttachmentDesc {
+    /// The view's format.
+    pub format: vk::Format,
+    /// `CLEAR`: to the scene's background (colour; alpha 1) or to the far value of the scene's
+    /// depth convention (depth: 0 for reversed-Z, 1 for standard; stencil, if any, to 0). `LOAD`:
+    /// keep what is there (an engine's depth pre-pass must then use the scene's depth convention).
+    /// `DONT_CARE`: for a resolve attachment, which is fully written.
+    pub load_op: vk::AttachmentLoadOp,
+    /// `STORE` keeps the result; `DONT_CARE` lets the driver discard it (a multisampled colour that
+    /// is resolved, a depth buffer nobody reads afterwards).
+    pub store_op: vk::AttachmentStoreOp,
+    /// The layout the image is in when the pass begins; `UNDEFINED` discards the contents (not
+    /// allowed with `LOAD`).
+    pub initial_layout: vk::ImageLayout,
+    /// The layout the pass leaves the image in; not `UNDEFINED` or `PREINITIALIZED`.
+    pub final_layout: vk::ImageLayout,
+}
+
+impl AttachmentDesc {
+    /// Cleared on entry (contents discarded: `UNDEFINED` initial layout), stored, left in
+    /// `final_layout`.
+    pub fn cleared(format: vk::Format, final_layout: vk::ImageLayout) -> AttachmentDesc {
+        AttachmentDesc {
+            format,
+            load_op: vk::AttachmentLoadOp::CLEAR,
+            store_op: vk::AttachmentStoreOp::STORE,
+            initial_layout: vk::ImageLayout::UNDEFINED,
+            final_layout,
+        }
+    }
+}
+
+/// What the caller's colour, depth and (optional) resolve attachments are. Render passes are cached
+/// per distinct description, pipelines per specialisation and render-pass compatibility (formats
+/// and samples), so a description can be built anew every frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct TargetDesc {
+    /// Samples of the colour and depth attachments: 1, 2, 4 or 8, offered by the device for both
+    /// (see [`DeviceInfo::sample_counts`](crate::gpu::DeviceInfo::sample_counts)). This, not the
+    /// scene's `image.samples`, decides.
+    pub samples: u32,
+    /// The colour attachment (a float format keeps per-vertex colours unclamped; any other clamps
+    /// them at the vertices, as the 8-bit outputs do).
+    pub color: AttachmentDesc,
+    /// The depth (or depth/stencil) attachment. Stencil load and store follow the depth ops.
+    pub depth: AttachmentDesc,
+    /// A single-sampled attachment the colour is resolved into at the end of the subpass (only
+    /// with `samples > 1`; same format as `color`).
+    pub resolve: Option<AttachmentDesc>,
+}
+
+impl TargetDesc {
+    /// Single-sampled: colour cleared and stored, left in `COLOR_ATTACHMENT_OPTIMAL`; depth cleared
+    /// and discarded, left in `DEPTH_STENCIL_ATTACHMENT_OPTIMAL`. Adjust the fields to taste.
+    pub fn new(color_format: vk::Format, depth_format: vk::Format) -> TargetDesc {
+        TargetDesc {
+            samples: 1,
+            color: AttachmentDesc::cleared(color_format, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL),
+            depth: AttachmentDesc {
+                store_op: vk::AttachmentStoreOp::DONT_CARE,
+                ..AttachmentDesc::cleared(
+                    depth_format,
+                    vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+                )
+            },
+            resolve: None,
+        }
+    }
+
+    /// The render pass's two external subpass dependencies, which are all the synchronisation
+    /// illum records. Everything else between the caller's work and the pass is the caller's to
+    /// synchronise (a barrier, or a semaphore between submissions).
+    ///
+    /// 1. `EXTERNAL → 0`: source stages `COLOR_ATTACHMENT_OUTPUT | EARLY_FRAGMENT_TESTS |
+    ///    LATE_FRAGMENT_TESTS | FRAGMENT_SHADER | TRANSFER`, source access
+    ///    `COLOR_ATTACHMENT_WRITE | DEPTH_STENCIL_ATTACHMENT_WRITE | TRANSFER_WRITE`; destination
+    ///    stages `COLOR_ATTACHMENT_OUTPUT | EARLY_FRAGMENT_TESTS | LATE_FRAGMENT_TESTS`, destination
+    ///    access attachment reads and writes. Earlier commands in the same queue that wrote the
+    ///    images as attachments or by transfer (a clear, a copy), or read them in a fragment shader
+    ///    or by transfer (the previous frame sampling or copying them), are ordered before the
+    ///    layout transition and the pass's loads. Other earlier uses (compute, vertex shaders) need
+    ///    the caller's barrier.
+    /// 2. `0 → EXTERNAL`: source stages `COLOR_ATTACHMENT_OUTPUT | EARLY_FRAGMENT_TESTS |
+    ///    LATE_FRAGMENT_TESTS`, source access `COLOR_ATTACHMENT_WRITE |
+    ///    DEPTH_STENCIL_ATTACHMENT_WRITE`; destination stages `FRAGMENT_SHADER | TRANSFER |
+    ///    COLOR_ATTACHMENT_OUTPUT | EARLY_FRAGMENT_TESTS | LATE_FRAGMENT_TESTS`, destination access
+    ///    `SHADER_READ | TRANSFER_READ | TRANSFER_WRITE` and attachment reads and writes. Later
+    ///    commands that sample the images in a fragment shader, copy or blit them, or use them as
+    ///    attachments see the pass's results in `final_layout`. Compute, presentation (wait on a
+    ///    semaphore signalled after the pass) and host reads need the caller's synchronisation.
+    pub fn subpass_dependencies() -> [vk::SubpassDependency; 2] {
+        let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
+            | vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
+            | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+        let attachment_writes = vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+            | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE;
+        let attachment_access = attachment_writes
+            | vk::AccessFlags::COLOR_ATTACHMENT_READ
+            | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ;
+        [
+            vk::SubpassDependency::default()
+                .src_subpass(vk::SUBPASS_EXTERNAL)
+                .dst_subpass(0)
+                .src_stage_mask(
+                    attachment_stages
+                        | vk::PipelineStageFlags::FRAGMENT_SHADER
+                        | vk::PipelineStageFlags::TRANSFER,
+                )
+                .src_access_mask(attachment_writes | vk::AccessFlags::TRANSFER_WRITE)
+                .dst_stage_mask(attachment_stages)
+                .dst_access_mask(attachment_access),
+            vk::SubpassDependency::default()
+                .src_subpass(0)
+                .dst_subpass(vk::SUBPASS_EXTERNAL)
+                .src_stage_mask(attachment_stages)
+                .src_access_mask(attachment_writes)
+                .dst_stage_mask(
+                    attachment_stages
+                        | vk::PipelineStageFlags::FRAGMENT_SHADER
+                        | vk::PipelineStageFlags::TRANSFER,
+                )
+                .dst_access_mask(
+                    attachment_access
+                        | vk::AccessFlags::SHADER_READ
+                        | vk::AccessFlags::TRANSFER_READ
+                        | vk::AccessFlags::TRANSFER_WRITE,
+                ),
+        ]
+    }
+
+    /// What makes pipelines compatible across descriptions: formats and sample counts.
+    pub(crate) fn shape(&self) -> ShapeKey {
+        ShapeKey {
+            color: self.color.format,
+            depth: self.depth.format,
+            resolve: self.resolve.map(|r| r.format),
+            samples: self.samples,
+        }
+    }
+
+    /// Whether per-vertex colours are clamped at the vertices (any non-float colour format).
+    pub(crate) fn clamps(&self) -> bool {
+        !is_float(self.color.format)
+    }
+}
+
+/// The image views the pass renders to this frame, and their size. Framebuffers are cached per
+/// views and extent; tell the renderer before destroying a view
+/// ([`Renderer::forget_view`](super::Renderer::forget_view)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct TargetViews {
+    /// Size of every view, pixels; also the render area, viewport and the projection's aspect.
+    pub extent: vk::Extent2D,
+    /// A 2D single-layer view of the colour image (usage `COLOR_ATTACHMENT`).
+    pub color: vk::ImageView,
+    /// A 2D single-layer view of the depth image (usage `DEPTH_STENCIL_ATTACHMENT`).
+    pub depth: vk::ImageView,
+    /// The resolve image's view, exactly when [`TargetDesc::resolve`] is set.
+    pub resolve: Option<vk::ImageView>,
+}
+
+impl TargetViews {
+    pub(crate) fn uses(&self, view: vk::ImageView) -> bool {
+        self.color == view || self.depth == view || self.resolve == Some(view)
+    }
+}
+
+/// Render-pass compatibility, as far as pipelines care.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(crate) struct ShapeKey {
+    color: vk::Format,
+    depth: vk::Format,
+    resolve: Option<vk::Format>,
+    samples: u32,
+}
+
+fn is_float(format: vk::Format) -> bool {
+    matches!(
+        format,
+        vk::Format::R16G16B16A16_SFLOAT
+            | vk::Format::R32G32B32A32_SFLOAT
+            | vk::Format::R16G16B16_SFLOAT
+            | vk::Format::R32G32B32_SFLOAT
+            | vk::Format::B10G11R11_UFLOAT_PACK32
+            | vk::Format::E5B9G9R9_UFLOAT_PACK32
+            | vk::Format::R64G64B64A64_SFLOAT
+    )
+}
+
+fn has_stencil(format: vk::Format) -> bool {
+    matches!(
+        format,
+        vk::Format::D16_UNORM_S8_UINT
+            | vk::Format::D24_UNORM_S8_UINT
+            | vk::Format::D32_SFLOAT_S8_UINT
+    )
+}
+
+fn invalid(what: &str, message: String) -> Error {
+    Error::InvalidUse {
+        what: what.to_string(),
+        message,
+    }
+}
+
+/// Refuses descriptions Vulkan would reject, naming the field, before anything is created.
+fn check(device: &Device, desc: &TargetDesc) -> Result<()> {
+    if !device.info.sample_counts.contains(&desc.samples) {
+        return Err(invalid(
+            "TargetDesc.samples",
+            format!(
+                "{} samples are not offered by {} for colour and depth (it has {:?})",
+                desc.samples, device.info.name, device.info.sample_counts
+            ),
+        ));
+    }
+    let features = |format| {
+        // SAFETY: plain query on the device's physical device.
+        unsafe {
+            device
+                .instance
+                .raw
+                .get_physical_device_format_properties(device.physical, format)
+        }
+        .optimal_tiling_features
+    };
+    let attachments = [
+        (
+            "color",
+            Some(desc.color),
+            vk::FormatFeatureFlags::COLOR_ATTACHMENT,
+        ),
+        (
+            "depth",
+            Some(desc.depth),
+            vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT,
+        ),
+        (
+            "resolve",
+            desc.resolve,
+            vk::FormatFeatureFlags::COLOR_ATTACHMENT,
+        ),
+    ];
+    for (name, attachment, needed) in attachments {
+        let Some(a) = attachment else { continue };
+        let what = |field: &str| format!("TargetDesc.{name}.{field}");
+        if !features(a.format).contains(needed) {
+            return Err(invalid(
+                &what("format"),
+                format!(
+                    "{:?} is not usable as a {needed:?} on {}",
+                    a.format, device.info.name
+                ),
+            ));
+        }
+        if a.load_op == vk::AttachmentLoadOp::LOAD && a.initial_layout == vk::ImageLayout::UNDEFINED
+        {
+            return Err(invalid(
+                &what("initial_layout"),
+                "UNDEFINED discards the contents, so LOAD has nothing to load".to_string(),
+            ));
+        }
+        if matches!(
+            a.final_layout,
+            vk::ImageLayout::UNDEFINED | vk::ImageLayout::PREINITIALIZED
+        ) {
+            return Err(invalid(
+                &what("final_layout"),
+                format!("{:?} cannot be a final layout", a.final_layout),
+            ));
+        }
+    }
+    if let Some(resolve) = desc.resolve {
+        if desc.samples == 1 {
+            return Err(invalid(
+                "TargetDesc.resolve",
+                "a resolve attachment needs a multisampled colour (samples > 1)".to_string(),
+            ));
+        }
+        if resolve.format != desc.color.format {
+            return Err(invalid(
+                "TargetDesc.resolve.format",
+                format!(
+                    "{:?} differs from the colour format {:?}",
+                    resolve.format, desc.color.format
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The render pass for `desc`: colour (0), depth (1) and resolve (2) attachments, one subpass,
+/// [`TargetDesc::subpass_dependencies`].
+pub(crate) fn create_render_pass(
+    device: &Arc<Device>,
+    desc: &TargetDesc,
+) -> Result<Owned<vk::RenderPass>> {
+    check(device, desc)?;
+    let samples = vk::SampleCountFlags::from_raw(desc.samples);
+    let describe = |a: &AttachmentDesc, samples, stencil: bool| {
+        let (stencil_load, stencil_store) = if stencil {
+            (a.load_op, a.store_op)
+        } else {
+            (
+                vk::AttachmentLoadOp::DONT_CARE,
+                vk::AttachmentStoreOp::DONT_CARE,
+            )
+        };
+        vk::AttachmentDescription::default()
+            .format(a.format)
+            .samples(samples)
+            .load_op(a.load_op)
+            .store_op(a.store_op)
+            .stencil_load_op(stencil_load)
+            .stencil_store_op(stencil_store)
+            .initial_layout(a.initial_layout)
+            .final_layout(a.final_layout)
+    };
+    let mut attachments = vec![
+        describe(&desc.color, samples, false),
+        describe(&desc.depth, samples, has_stencil(desc.depth.format)),
+    ];
+    if let Some(resolve) = &desc.resolve {
+        attachments.push(describe(resolve, vk::SampleCountFlags::TYPE_1, false));
+    }
+    let color_refs = [vk::AttachmentReference {
+        attachment: 0,
+        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let depth_ref = vk::AttachmentReference {
+        attachment: 1,
+        layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    };
+    let resolve_refs = [vk::AttachmentReference {
+        attachment: 2,
+        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let mut subpass = vk::SubpassDescription::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .color_attachments(&color_refs)
+        .depth_stencil_attachment(&depth_ref);
+    if desc.resolve.is_some() {
+        subpass = subpass.resolve_attachments(&resolve_refs);
+    }
+    let subpasses = [subpass];
+    let dependencies = TargetDesc::subpass_dependencies();
+    let info = vk::RenderPassCreateInfo::default()
+        .attachments(&attachments)
+        .subpasses(&subpasses)
+        .dependencies(&dependencies);
+    // SAFETY: the create info points at locals that outlive the call; `check` ruled out what the
+    // valid usage forbids and can be checked here.
+    let raw = unsafe { device.raw.create_render_pass(&info, None) }
+        .map_err(vk_err("vkCreateRenderPass"))?;
+    Ok(Owned::new(
+        device,
+        raw,
+        "embedded render pass",
+        destroy_render_pass,
+    ))
+}
+
+/// A framebuffer over `views` for a render pass made from `desc`.
+pub(crate) fn create_framebuffer(
+    device: &Arc<Device>,
+    render_pass: vk::RenderPass,
+    desc: &TargetDesc,
+    views: &TargetViews,
+) -> Result<Owned<vk::Framebuffer>> {
+    if desc.resolve.is_some() != views.resolve.is_some() {
+        return Err(invalid(
+            "TargetViews.resolve",
+            "must be given exactly when TargetDesc.resolve is".to_string(),
+        ));
+    }
+    let vk::Extent2D { width, height } = views.extent;
+    let info = &device.info;
+    let (max_width, max_height) = (info.max_framebuffer_width, info.max_framebuffer_height);
+    if width == 0 || height == 0 || width > max_width || height > max_height {
+        return Err(invalid(
+            "TargetViews.extent",
+            format!(
+                "{width}x{height} is out of range: must be 1..={max_width} x 1..={max_height} \
+                 (maxFramebufferWidth, maxFramebufferHeight of {})",
+                info.name
+            ),
+        ));
+    }
+    let attachments: Vec<vk::ImageView> = [views.color, views.depth]
+        .into_iter()
+        .chain(views.resolve)
+        .collect();
+    let create = vk::FramebufferCreateInfo::default()
+        .render_pass(render_pass)
+        .attachments(&attachments)
+        .width(width)
+        .height(height)
+        .layers(1);
+    // SAFETY: the views are the caller's live views, as the render pass's attachments describe.
+    let raw = unsafe { device.raw.create_framebuffer(&create, None) }
+        .map_err(vk_err("vkCreateFramebuffer"))?;
+    Ok(Owned::new(
+        device,
+        raw,
+        "embedded framebuffer",
+        destroy_framebuffer,
+    ))
+}
