@@ -22,3 +22,9 @@ pub mod render;
 pub mod scene;
 
 pub use error::{Error, Result};
+
+/// The `ash` illum is built with: an engine embedding illum passes handles of this version.
+pub use ash;
+/// The `gpu-allocator` illum is built with: an engine embedding illum shares an allocator of this
+/// version.
+pub use gpu_allocator;

@@ -1,0 +1,666 @@
+//! A tiny host "engine" on raw ash that embeds illum.
+//!
+//! The engine owns everything Vulkan: the instance (with the validation layer, synchronisation
+//! validation and its own messenger), the device and queue, a gpu-allocator `Allocator`, its colour
+//! (multisampled when the scene asks), resolve and depth images, command buffers and a fence per
+//! frame in flight. illum is created on those handles, records its lit pass into the engine's
+//! command buffer every frame while a point light moves, and the engine copies the result to the
+//! host. The process exits non-zero if the validation layer said anything.
+//!
+//! ```text
+//! cargo run --example embed [SCENE] [FRAMES] [OUT.png]
+//! ```
+//! (defaults: `examples/showcase.toml`, 4 frames, no image written). `tests/embed.rs` runs the
+//! same code and compares the frames with illum's headless renders.
+
+use std::ffi::{c_void, CStr};
+use std::mem::ManuallyDrop;
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+
+use anyhow::{anyhow, Context as _};
+use illum::ash::vk;
+use illum::gpu::{Context, ExternalContext};
+use illum::gpu_allocator::vulkan::{
+    Allocation, AllocationCreateDesc, AllocationScheme, Allocator, AllocatorCreateDesc,
+};
+use illum::gpu_allocator::MemoryLocation;
+use illum::render::{AttachmentDesc, LiveScene, Renderer, RendererStats, TargetDesc, TargetViews};
+use illum::scene::{Light, LightKind, Scene};
+
+/// Frames the engine lets run ahead of the host.
+pub const FRAMES_IN_FLIGHT: usize = 2;
+/// The engine's colour format: 8-bit UNORM, as a typical engine's.
+pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
+const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// What a run produced.
+pub struct Run {
+    pub width: u32,
+    pub height: u32,
+    /// Per frame, RGBA8 rows top to bottom.
+    pub frames: Vec<Vec<u8>>,
+    /// The renderer's counters after each frame was recorded.
+    pub stats: Vec<RendererStats>,
+    /// Everything the engine's messenger received, device and instance destruction included.
+    pub validation_messages: Vec<String>,
+}
+
+/// The demo's moving light for `frame`: the scene's first point light, moved along x. `None` if
+/// the scene has no point light.
+pub fn light_at(scene: &Scene, frame: u64) -> Option<(usize, Light)> {
+    let index = scene
+        .lights
+        .iter()
+        .position(|l| l.kind == LightKind::Point)?;
+    let mut light = scene.lights[index].clone();
+    light.position.x = 3.0 - 2.0 * frame as f64;
+    Some((index, light))
+}
+
+/// The per-frame update of the demo: a buffer write, no pipeline rebuild.
+pub fn move_light(scene: &mut LiveScene, frame: u64) -> illum::Result<()> {
+    match light_at(scene.scene(), frame) {
+        Some((index, light)) => scene.set_light(index, light),
+        None => Ok(()),
+    }
+}
+
+/// Renders `frames` frames of `scene` in the host engine, calling `update` before each.
+pub fn run(
+    scene: &Scene,
+    frames: u64,
+    mut update: impl FnMut(&mut LiveScene, u64) -> illum::Result<()>,
+) -> anyhow::Result<Run> {
+    let messages = Box::new(Mutex::new(Vec::new()));
+    let (frames_out, stats) = {
+        let host = Host::new(&messages)?;
+        let result = render(&host, scene, frames, &mut update);
+        // Whatever happened, the GPU is idle before anything is destroyed.
+        // SAFETY: the engine's own device; its teardown.
+        unsafe { host.device.device_wait_idle() }?;
+        result?
+    };
+    let width = scene.image.width;
+    let height = scene.image.height;
+    let validation_messages = messages.lock().map(|m| m.clone()).unwrap_or_default();
+    Ok(Run {
+        width,
+        height,
+        frames: frames_out,
+        stats,
+        validation_messages,
+    })
+}
+
+fn render(
+    host: &Host,
+    scene: &Scene,
+    frames: u64,
+    update: &mut dyn FnMut(&mut LiveScene, u64) -> illum::Result<()>,
+) -> anyhow::Result<(Vec<Vec<u8>>, Vec<RendererStats>)> {
+    let extent = vk::Extent2D {
+        width: scene.image.width,
+        height: scene.image.height,
+    };
+    let samples = scene.image.samples;
+    let targets = Targets::new(host, extent, samples)?;
+
+    // illum on the engine's handles. The engine keeps them alive until illum's objects are gone
+    // (they are dropped at the end of this function, after the last fence).
+    // SAFETY: the handles are live, belong together and were created for Vulkan 1.3; `host`
+    // outlives `context`, `renderer` and `live`; the engine locks `host.queue` to submit.
+    let context = unsafe {
+        Context::from_external(ExternalContext {
+            entry: host.entry.clone(),
+            instance: host.instance.clone(),
+            physical_device: host.physical,
+            device: host.device.clone(),
+            queue_family: host.queue_family,
+            queue: Some(Arc::clone(&host.queue)),
+            allocator: Arc::clone(&*host.allocator),
+            debug_utils: true,
+            shader_float16: false,
+        })
+    }?;
+    let mut renderer = Renderer::with_frames_in_flight(&context, FRAMES_IN_FLIGHT)?;
+    let mut live = renderer.prepare_live(scene)?;
+
+    // The engine's choice of layouts: the multisampled colour is resolved and discarded; the
+    // single-sampled result is left ready for the engine's copy.
+    let msaa = samples > 1;
+    let output_layout = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
+    let mut desc = TargetDesc::new(COLOR_FORMAT, DEPTH_FORMAT);
+    desc.samples = samples;
+    if msaa {
+        desc.color.store_op = vk::AttachmentStoreOp::DONT_CARE;
+        desc.resolve = Some(AttachmentDesc {
+            load_op: vk::AttachmentLoadOp::DONT_CARE,
+            ..AttachmentDesc::cleared(COLOR_FORMAT, output_layout)
+        });
+    } else {
+        desc.color.final_layout = output_layout;
+    }
+    let views = TargetViews {
+        extent,
+        color: targets.color.view,
+        depth: targets.depth.view,
+        resolve: targets.resolve.as_ref().map(|r| r.view),
+    };
+
+    let mut images = Vec::new();
+    let mut stats = Vec::new();
+    let mut pending: Vec<Option<u64>> = vec![None; FRAMES_IN_FLIGHT];
+    for frame in 0..frames {
+        let slot = (frame % FRAMES_IN_FLIGHT as u64) as usize;
+        // The frame rule illum relies on: frame F - N is complete before frame F is recorded.
+        if let Some(done) = pending[slot].take() {
+            targets.wait(host, slot)?;
+            images.push((done, targets.read(slot)?));
+        }
+        update(&mut live, frame)?;
+        let cmd = targets.begin(host, slot)?;
+        renderer.record(cmd, &mut live, &desc, &views, frame)?;
+        stats.push(renderer.stats());
+        targets.copy_out(host, slot, cmd);
+        targets.submit(host, slot, cmd)?;
+        pending[slot] = Some(frame);
+    }
+    for slot in (0..FRAMES_IN_FLIGHT).map(|i| (frames as usize + i) % FRAMES_IN_FLIGHT) {
+        if let Some(done) = pending[slot].take() {
+            targets.wait(host, slot)?;
+            images.push((done, targets.read(slot)?));
+        }
+    }
+    images.sort_by_key(|(frame, _)| *frame);
+    // Every fence has been waited: illum's objects can go, then the engine's targets.
+    drop(live);
+    drop(renderer);
+    drop(context);
+    targets.destroy(host);
+    Ok((images.into_iter().map(|(_, image)| image).collect(), stats))
+}
+
+/// The engine's Vulkan objects.
+pub struct Host {
+    entry: illum::ash::Entry,
+    instance: illum::ash::Instance,
+    debug_utils: illum::ash::ext::debug_utils::Instance,
+    messenger: vk::DebugUtilsMessengerEXT,
+    physical: vk::PhysicalDevice,
+    device: illum::ash::Device,
+    queue_family: u32,
+    queue: Arc<Mutex<vk::Queue>>,
+    // Dropped by hand, before the device.
+    allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
+}
+
+unsafe extern "system" fn on_message(
+    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+    _types: vk::DebugUtilsMessageTypeFlagsEXT,
+    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
+    user_data: *mut c_void,
+) -> vk::Bool32 {
+    // SAFETY: the layer passes valid callback data for the call; user_data is the host's message
+    // list, alive until after the messenger is destroyed.
+    unsafe {
+        let text = match data.as_ref() {
+            Some(d) if !d.p_message.is_null() => {
+                CStr::from_ptr(d.p_message).to_string_lossy().into_owned()
+            }
+            _ => "(no text)".to_string(),
+        };
+        eprintln!("[engine validation {severity:?}] {text}");
+        if let Some(list) = (user_data as *const Mutex<Vec<String>>).as_ref() {
+            if let Ok(mut list) = list.lock() {
+                list.push(text);
+            }
+        }
+    }
+    vk::FALSE
+}
+
+impl Host {
+    fn new(messages: &Mutex<Vec<String>>) -> anyhow::Result<Host> {
+        // SAFETY: loading the Vulkan library.
+        let entry = unsafe { illum::ash::Entry::load() }?;
+        let app = vk::ApplicationInfo::default()
+            .application_name(c"illum embed example")
+            .api_version(vk::API_VERSION_1_3);
+        let layers = [c"VK_LAYER_KHRONOS_validation".as_ptr()];
+        let extensions = [illum::ash::ext::debug_utils::NAME.as_ptr()];
+        let enables = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut features =
+            vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
+        let messenger_info = || {
+            vk::DebugUtilsMessengerCreateInfoEXT::default()
+                .message_severity(
+                    vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
+                        | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
+                )
+                .message_type(
+                    vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                        | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                        | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+                )
+                .pfn_user_callback(Some(on_message))
+                .user_data(messages as *const Mutex<Vec<String>> as *mut c_void)
+        };
+        // Also sees vkCreateInstance and vkDestroyInstance.
+        let mut instance_messenger = messenger_info();
+        let info = vk::InstanceCreateInfo::default()
+            .application_info(&app)
+            .enabled_layer_names(&layers)
+            .enabled_extension_names(&extensions)
+            .push_next(&mut features)
+            .push_next(&mut instance_messenger);
+        // SAFETY: the create info points at locals.
+        let instance = unsafe { entry.create_instance(&info, None) }.context(
+            "vkCreateInstance with VK_LAYER_KHRONOS_validation (Debian: vulkan-validationlayers)",
+        )?;
+        let debug_utils = illum::ash::ext::debug_utils::Instance::new(&entry, &instance);
+        // SAFETY: as above; `messages` outlives the host (the caller drops it after the host).
+        let messenger =
+            unsafe { debug_utils.create_debug_utils_messenger(&messenger_info(), None) }?;
+
+        // The first Vulkan 1.3 device with a graphics queue (lavapipe in CI).
+        // SAFETY: plain queries on the live instance.
+        let (physical, queue_family) = unsafe { instance.enumerate_physical_devices() }?
+            .into_iter()
+            .find_map(|p| {
+                // SAFETY: as above.
+                let props = unsafe { instance.get_physical_device_properties(p) };
+                let families = unsafe { instance.get_physical_device_queue_family_properties(p) };
+                let family = families
+                    .iter()
+                    .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))?;
+                (props.api_version >= vk::API_VERSION_1_3).then_some((p, family as u32))
+            })
+            .ok_or_else(|| anyhow!("no Vulkan 1.3 device with a graphics queue"))?;
+        let priorities = [1.0];
+        let queues = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(queue_family)
+            .queue_priorities(&priorities)];
+        let info = vk::DeviceCreateInfo::default().queue_create_infos(&queues);
+        // SAFETY: the physical device is the instance's; the create info points at locals.
+        let device = unsafe { instance.create_device(physical, &info, None) }?;
+        // SAFETY: one queue was created in the family.
+        let queue = unsafe { device.get_device_queue(queue_family, 0) };
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: instance.clone(),
+            device: device.clone(),
+            physical_device: physical,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        })?;
+        Ok(Host {
+            entry,
+            instance,
+            debug_utils,
+            messenger,
+            physical,
+            device,
+            queue_family,
+            queue: Arc::new(Mutex::new(queue)),
+            allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
+        })
+    }
+
+    fn allocate(
+        &self,
+        name: &str,
+        requirements: vk::MemoryRequirements,
+        location: MemoryLocation,
+        linear: bool,
+    ) -> anyhow::Result<Allocation> {
+        let mut allocator = self
+            .allocator
+            .lock()
+            .map_err(|_| anyhow!("allocator lock poisoned"))?;
+        Ok(allocator.allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location,
+            linear,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        })?)
+    }
+
+    fn free(&self, allocation: Allocation) {
+        if let Ok(mut allocator) = self.allocator.lock() {
+            let _ = allocator.free(allocation);
+        }
+    }
+}
+
+impl Drop for Host {
+    fn drop(&mut self) {
+        // SAFETY: the engine's teardown, in reverse order of creation, with the GPU idle; illum's
+        // objects and its clone of the allocator are gone (its context was dropped first).
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            ManuallyDrop::drop(&mut self.allocator);
+            self.device.destroy_device(None);
+            self.debug_utils
+                .destroy_debug_utils_messenger(self.messenger, None);
+            self.instance.destroy_instance(None);
+        }
+    }
+}
+
+/// An image with its memory and view.
+struct Image {
+    image: vk::Image,
+    view: vk::ImageView,
+    allocation: Allocation,
+}
+
+impl Image {
+    fn new(
+        host: &Host,
+        name: &str,
+        extent: vk::Extent2D,
+        format: vk::Format,
+        samples: u32,
+        usage: vk::ImageUsageFlags,
+        aspect: vk::ImageAspectFlags,
+    ) -> anyhow::Result<Image> {
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(format)
+            .extent(vk::Extent3D {
+                width: extent.width,
+                height: extent.height,
+                depth: 1,
+            })
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::from_raw(samples))
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(usage)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid create info; destroyed in `destroy`.
+        let image = unsafe { host.device.create_image(&info, None) }?;
+        // SAFETY: a live image of this device.
+        let requirements = unsafe { host.device.get_image_memory_requirements(image) };
+        let allocation = host.allocate(name, requirements, MemoryLocation::GpuOnly, false)?;
+        // SAFETY: fresh memory that satisfies the requirements.
+        unsafe {
+            host.device
+                .bind_image_memory(image, allocation.memory(), allocation.offset())
+        }?;
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(image)
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(format)
+            .subresource_range(range(aspect));
+        // SAFETY: the image is bound to memory.
+        let view = unsafe { host.device.create_image_view(&view_info, None) }?;
+        Ok(Image {
+            image,
+            view,
+            allocation,
+        })
+    }
+
+    fn destroy(self, host: &Host) {
+        // SAFETY: the GPU is done with the image (every fence waited).
+        unsafe {
+            host.device.destroy_image_view(self.view, None);
+            host.device.destroy_image(self.image, None);
+        }
+        host.free(self.allocation);
+    }
+}
+
+fn range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange {
+        aspect_mask: aspect,
+        base_mip_level: 0,
+        level_count: 1,
+        base_array_layer: 0,
+        layer_count: 1,
+    }
+}
+
+/// The engine's render targets and per-frame-in-flight command buffers, fences and readbacks.
+struct Targets {
+    extent: vk::Extent2D,
+    color: Image,
+    depth: Image,
+    resolve: Option<Image>,
+    readbacks: Vec<(vk::Buffer, Allocation)>,
+    pool: vk::CommandPool,
+    cmds: Vec<vk::CommandBuffer>,
+    fences: Vec<vk::Fence>,
+}
+
+impl Targets {
+    fn new(host: &Host, extent: vk::Extent2D, samples: u32) -> anyhow::Result<Targets> {
+        let attachment = vk::ImageUsageFlags::COLOR_ATTACHMENT;
+        let copy = vk::ImageUsageFlags::TRANSFER_SRC;
+        let color_usage = if samples > 1 {
+            attachment
+        } else {
+            attachment | copy
+        };
+        let color = Image::new(
+            host,
+            "engine colour",
+            extent,
+            COLOR_FORMAT,
+            samples,
+            color_usage,
+            vk::ImageAspectFlags::COLOR,
+        )?;
+        let depth = Image::new(
+            host,
+            "engine depth",
+            extent,
+            DEPTH_FORMAT,
+            samples,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+            vk::ImageAspectFlags::DEPTH,
+        )?;
+        let resolve = if samples > 1 {
+            Some(Image::new(
+                host,
+                "engine resolve",
+                extent,
+                COLOR_FORMAT,
+                1,
+                attachment | copy,
+                vk::ImageAspectFlags::COLOR,
+            )?)
+        } else {
+            None
+        };
+        let bytes = u64::from(extent.width) * u64::from(extent.height) * 4;
+        let mut readbacks = Vec::new();
+        for i in 0..FRAMES_IN_FLIGHT {
+            let info = vk::BufferCreateInfo::default()
+                .size(bytes)
+                .usage(vk::BufferUsageFlags::TRANSFER_DST);
+            // SAFETY: valid create info; destroyed in `destroy`.
+            let buffer = unsafe { host.device.create_buffer(&info, None) }?;
+            // SAFETY: a live buffer.
+            let requirements = unsafe { host.device.get_buffer_memory_requirements(buffer) };
+            let allocation = host.allocate(
+                &format!("engine readback {i}"),
+                requirements,
+                MemoryLocation::GpuToCpu,
+                true,
+            )?;
+            // SAFETY: fresh memory that satisfies the requirements.
+            unsafe {
+                host.device
+                    .bind_buffer_memory(buffer, allocation.memory(), allocation.offset())
+            }?;
+            readbacks.push((buffer, allocation));
+        }
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(host.queue_family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: valid create info.
+        let pool = unsafe { host.device.create_command_pool(&pool_info, None) }?;
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(FRAMES_IN_FLIGHT as u32);
+        // SAFETY: the pool is live.
+        let cmds = unsafe { host.device.allocate_command_buffers(&alloc) }?;
+        let fences = (0..FRAMES_IN_FLIGHT)
+            // SAFETY: valid create info.
+            .map(|_| unsafe {
+                host.device
+                    .create_fence(&vk::FenceCreateInfo::default(), None)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Targets {
+            extent,
+            color,
+            depth,
+            resolve,
+            readbacks,
+            pool,
+            cmds,
+            fences,
+        })
+    }
+
+    fn begin(&self, host: &Host, slot: usize) -> anyhow::Result<vk::CommandBuffer> {
+        let cmd = self.cmds[slot];
+        let info = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: the slot's previous submission has completed (its fence was waited).
+        unsafe { host.device.begin_command_buffer(cmd, &info) }?;
+        Ok(cmd)
+    }
+
+    /// Copies the rendered image (left in TRANSFER_SRC_OPTIMAL by illum's pass, whose outgoing
+    /// dependency covers this transfer read) into the slot's readback buffer, visible to the host
+    /// after the fence.
+    fn copy_out(&self, host: &Host, slot: usize, cmd: vk::CommandBuffer) {
+        let image = self.resolve.as_ref().unwrap_or(&self.color).image;
+        let region = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D {
+                width: self.extent.width,
+                height: self.extent.height,
+                depth: 1,
+            });
+        let to_host = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(vk::AccessFlags::HOST_READ);
+        // SAFETY: cmd is recording outside a render pass; the image is in TRANSFER_SRC_OPTIMAL.
+        unsafe {
+            host.device.cmd_copy_image_to_buffer(
+                cmd,
+                image,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                self.readbacks[slot].0,
+                &[region],
+            );
+            host.device.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &[to_host],
+                &[],
+                &[],
+            );
+        }
+    }
+
+    fn submit(&self, host: &Host, slot: usize, cmd: vk::CommandBuffer) -> anyhow::Result<()> {
+        // SAFETY: cmd is recording.
+        unsafe { host.device.end_command_buffer(cmd) }?;
+        let cmds = [cmd];
+        let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+        let queue = host
+            .queue
+            .lock()
+            .map_err(|_| anyhow!("queue lock poisoned"))?;
+        // SAFETY: the queue is locked (shared with illum); the fence is unsignalled.
+        unsafe { host.device.queue_submit(*queue, &submit, self.fences[slot]) }?;
+        Ok(())
+    }
+
+    fn wait(&self, host: &Host, slot: usize) -> anyhow::Result<()> {
+        let fences = [self.fences[slot]];
+        // SAFETY: the fence was submitted.
+        unsafe {
+            host.device.wait_for_fences(&fences, true, u64::MAX)?;
+            host.device.reset_fences(&fences)?;
+        }
+        Ok(())
+    }
+
+    fn read(&self, slot: usize) -> anyhow::Result<Vec<u8>> {
+        let bytes = (self.extent.width * self.extent.height * 4) as usize;
+        let mapped = self.readbacks[slot]
+            .1
+            .mapped_slice()
+            .ok_or_else(|| anyhow!("readback buffer is not mapped"))?;
+        Ok(mapped[..bytes].to_vec())
+    }
+
+    fn destroy(self, host: &Host) {
+        // SAFETY: every fence has been waited, so nothing here is in use.
+        unsafe {
+            for fence in &self.fences {
+                host.device.destroy_fence(*fence, None);
+            }
+            host.device.destroy_command_pool(self.pool, None);
+            for (buffer, _) in &self.readbacks {
+                host.device.destroy_buffer(*buffer, None);
+            }
+        }
+        for (_, allocation) in self.readbacks {
+            host.free(allocation);
+        }
+        self.color.destroy(host);
+        self.depth.destroy(host);
+        if let Some(resolve) = self.resolve {
+            resolve.destroy(host);
+        }
+    }
+}
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let scene_path = args
+        .first()
+        .map_or("examples/showcase.toml", String::as_str);
+    let frames: u64 = match args.get(1) {
+        Some(n) => n.parse().context("FRAMES must be a number")?,
+        None => 4,
+    };
+    let scene = Scene::load(Path::new(scene_path))?;
+    let run = run(&scene, frames, move_light)?;
+    if let (Some(out), Some(last)) = (args.get(2), run.frames.last()) {
+        illum::output::write_rgba8(Path::new(out), last, run.width, run.height)?;
+    }
+    let last = run.stats.last().copied().unwrap_or_default();
+    println!(
+        "{} frames of {}x{} rendered by illum inside the host engine; {} pipeline(s), {} render pass(es), {} framebuffer(s) created",
+        run.frames.len(),
+        run.width,
+        run.height,
+        last.pipelines_created,
+        last.render_passes_created,
+        last.framebuffers_created
+    );
+    if !run.validation_messages.is_empty() {
+        eprintln!("{} validation message(s)", run.validation_messages.len());
+        std::process::exit(1);
+    }
+    Ok(())
+}

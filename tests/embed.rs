@@ -1,0 +1,158 @@
+//! illum embedded in a host engine on raw ash (`examples/embed.rs`, compiled into this test), with
+//! the validation layer and synchronisation validation on in the engine's own instance: no message
+//! at all, device and instance destruction included; every frame within 1 LSB (8-bit) of illum's
+//! headless render of the same scene away from edges; a moved light changes the image; value
+//! updates rebuild nothing, a new shading model builds one pipeline, once.
+
+mod common;
+
+#[path = "../examples/embed.rs"]
+#[allow(dead_code)] // the example's `main` is not called here
+mod embed;
+
+use std::path::Path;
+
+use glam::{DMat4, DVec3};
+use illum::output::quantize_image;
+use illum::reference::render_reference_as;
+use illum::scene::{OutputFormat, Scene, ShadingModel};
+
+fn showcase() -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/showcase.toml");
+    Scene::load(&path).expect("examples/showcase.toml")
+}
+
+fn assert_no_messages(run: &embed::Run) {
+    assert!(
+        run.validation_messages.is_empty(),
+        "validation messages: {:#?}",
+        run.validation_messages
+    );
+}
+
+/// The largest channel difference of each pixel, in 8-bit LSB.
+fn pixel_lsb(a: &[u8], b: &[u8]) -> Vec<u8> {
+    a.chunks_exact(4)
+        .zip(b.chunks_exact(4))
+        .map(|(p, q)| (0..4).map(|c| p[c].abs_diff(q[c])).max().unwrap_or(0))
+        .collect()
+}
+
+#[test]
+fn embedded_frames_match_headless_renders_and_the_moving_light_changes_them() {
+    let base = showcase();
+    let frames = 3;
+    let run = embed::run(&base, frames, embed::move_light).expect("embedded run");
+    assert_no_messages(&run);
+    assert_eq!(run.frames.len(), frames as usize);
+    // The engine's target is R8G8B8A8_UNORM: the GPU quantises, the headless path quantises on
+    // the host, and both resolve 4x MSAA (in 8 bits vs in f32), so edges are left out.
+    assert_eq!(embed::COLOR_FORMAT, illum::ash::vk::Format::R8G8B8A8_UNORM);
+    for (frame, image) in run.frames.iter().enumerate() {
+        let mut scene = base.clone();
+        let (index, light) = embed::light_at(&scene, frame as u64).expect("a point light");
+        scene.lights[index] = light;
+        let headless = common::render_validated(&scene, OutputFormat::Rgba8);
+        let expected = quantize_image(&headless.rgba, OutputFormat::Rgba8);
+        let reference = render_reference_as(&scene, OutputFormat::Rgba8);
+        let mask = reference.edge_mask();
+        let lsb = pixel_lsb(image, &expected);
+        let compared: Vec<u8> = lsb
+            .iter()
+            .zip(&mask)
+            .filter(|(_, &edge)| !edge)
+            .map(|(&d, _)| d)
+            .collect();
+        let worst = compared.iter().copied().max().unwrap_or(0);
+        println!(
+            "frame {frame}: {} pixels compared, max {worst} LSB",
+            compared.len()
+        );
+        assert!(
+            worst <= 1,
+            "frame {frame}: {worst} LSB from the headless render"
+        );
+        assert!(
+            compared.len() * 2 >= lsb.len(),
+            "frame {frame}: only {} of {} pixels compared",
+            compared.len(),
+            lsb.len()
+        );
+    }
+    // The light moved 4 units between frame 0 and frame 2: a visible part of the image changed.
+    let changed = pixel_lsb(&run.frames[0], &run.frames[2])
+        .iter()
+        .filter(|&&d| d > 8)
+        .count();
+    let pixels = run.frames[0].len() / 4;
+    assert!(
+        changed * 50 >= pixels,
+        "only {changed} of {pixels} pixels changed by more than 8 LSB"
+    );
+}
+
+#[test]
+fn value_updates_rebuild_nothing_and_a_new_shading_model_builds_one_pipeline() {
+    let base = showcase();
+    let run = embed::run(&base, 6, |live, frame| {
+        let mut shading = live.scene().shading.clone();
+        match frame {
+            0 => {
+                // Bad updates are refused by key and change nothing.
+                let light = live.scene().lights[0].clone();
+                let error = live.set_light(9, light).unwrap_err().to_string();
+                assert!(error.contains("lights[9]"), "{error}");
+                let flat = DMat4::from_scale(DVec3::new(1.0, 0.0, 1.0));
+                let error = live.set_transform(1, flat).unwrap_err().to_string();
+                assert!(error.contains("objects[1].transform"), "{error}");
+                assert_eq!(live.scene().objects[1].transform, base.objects[1].transform);
+            }
+            1 => {
+                embed::move_light(live, frame)?;
+                let mut gold = live.scene().materials[1].clone();
+                gold.diffuse = DVec3::new(0.2, 0.3, 0.9);
+                live.set_material(1, gold)?;
+                live.set_transform(1, DMat4::from_translation(DVec3::new(-2.0, 0.5, 0.0)))?;
+            }
+            2 => {
+                let mut sun = live.scene().lights[0].clone();
+                sun.color = DVec3::new(1.0, 0.2, 0.2);
+                live.set_light(0, sun)?;
+                live.set_object_material(3, 0)?;
+            }
+            3 => {
+                shading.model = ShadingModel::Phong;
+                live.set_shading(shading)?;
+            }
+            4 => embed::move_light(live, frame)?,
+            _ => {
+                shading.model = ShadingModel::BlinnPhong;
+                live.set_shading(shading)?;
+            }
+        }
+        Ok(())
+    })
+    .expect("embedded run");
+    assert_no_messages(&run);
+    let pipelines: Vec<u64> = run.stats.iter().map(|s| s.pipelines_created).collect();
+    assert_eq!(
+        pipelines,
+        [1, 1, 1, 2, 2, 2],
+        "pipelines created after each frame"
+    );
+    for stats in &run.stats {
+        assert_eq!(stats.render_passes_created, 1, "{stats:?}");
+        assert_eq!(stats.framebuffers_created, 1, "{stats:?}");
+    }
+    // Each update is visible in the frame it was made for.
+    for frame in 1..run.frames.len() {
+        let changed = pixel_lsb(&run.frames[frame - 1], &run.frames[frame])
+            .iter()
+            .filter(|&&d| d > 1)
+            .count();
+        assert!(
+            changed > 100,
+            "frame {frame}: only {changed} pixels changed"
+        );
+    }
+}
