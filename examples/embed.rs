@@ -66,16 +66,29 @@ pub fn move_light(scene: &mut LiveScene, frame: u64) -> illum::Result<()> {
     }
 }
 
-/// Renders `frames` frames of `scene` in the host engine, calling `update` before each.
+/// Renders `frames` frames of `scene` in the host engine, calling `update` before each; one
+/// frame per submission.
 pub fn run(
     scene: &Scene,
     frames: u64,
+    update: impl FnMut(&mut LiveScene, u64) -> illum::Result<()>,
+) -> anyhow::Result<Run> {
+    run_batched(scene, frames, 1, update)
+}
+
+/// [`run`] with `frames_per_submit` consecutive frames recorded into each command buffer, so that
+/// the validation layer (whose synchronisation checks in 1.3.239 stay within a command buffer)
+/// also checks one frame's pass against the previous frame's use of the same images.
+pub fn run_batched(
+    scene: &Scene,
+    frames: u64,
+    frames_per_submit: usize,
     mut update: impl FnMut(&mut LiveScene, u64) -> illum::Result<()>,
 ) -> anyhow::Result<Run> {
     let messages = Box::new(Mutex::new(Vec::new()));
     let (frames_out, stats) = {
         let host = Host::new(&messages)?;
-        let result = render(&host, scene, frames, &mut update);
+        let result = render(&host, scene, frames, frames_per_submit.max(1), &mut update);
         // Whatever happened, the GPU is idle before anything is destroyed.
         // SAFETY: the engine's own device; its teardown.
         unsafe { host.device.device_wait_idle() }?;
@@ -97,6 +110,7 @@ fn render(
     host: &Host,
     scene: &Scene,
     frames: u64,
+    per_submit: usize,
     update: &mut dyn FnMut(&mut LiveScene, u64) -> illum::Result<()>,
 ) -> anyhow::Result<(Vec<Vec<u8>>, Vec<RendererStats>)> {
     let extent = vk::Extent2D {
@@ -104,7 +118,7 @@ fn render(
         height: scene.image.height,
     };
     let samples = scene.image.samples;
-    let targets = Targets::new(host, extent, samples)?;
+    let targets = Targets::new(host, extent, samples, FRAMES_IN_FLIGHT * per_submit)?;
 
     // illum on the engine's handles. The engine keeps them alive until illum's objects are gone
     // (they are dropped at the end of this function, after the last fence).
@@ -123,7 +137,9 @@ fn render(
             shader_float16: false,
         })
     }?;
-    let mut renderer = Renderer::with_frames_in_flight(&context, FRAMES_IN_FLIGHT)?;
+    // Submission q is recorded after waiting for submission q - N, so frames up to
+    // (q - N + 1) * per_submit - 1 are complete: illum may count N * per_submit frames in flight.
+    let mut renderer = Renderer::with_frames_in_flight(&context, FRAMES_IN_FLIGHT * per_submit)?;
     let mut live = renderer.prepare_live(scene)?;
 
     // The engine's choice of layouts: the multisampled colour is resolved and discarded; the
@@ -150,26 +166,38 @@ fn render(
 
     let mut images = Vec::new();
     let mut stats = Vec::new();
-    let mut pending: Vec<Option<u64>> = vec![None; FRAMES_IN_FLIGHT];
-    for frame in 0..frames {
-        let slot = (frame % FRAMES_IN_FLIGHT as u64) as usize;
+    let readbacks = (FRAMES_IN_FLIGHT * per_submit) as u64;
+    let readback = |frame: u64| (frame % readbacks) as usize;
+    let mut pending: Vec<Vec<u64>> = vec![Vec::new(); FRAMES_IN_FLIGHT];
+    let mut frame = 0;
+    let mut submission = 0;
+    while frame < frames {
+        let slot = submission % FRAMES_IN_FLIGHT;
         // The frame rule illum relies on: frame F - N is complete before frame F is recorded.
-        if let Some(done) = pending[slot].take() {
+        if !pending[slot].is_empty() {
             targets.wait(host, slot)?;
-            images.push((done, targets.read(slot)?));
+            for done in pending[slot].drain(..) {
+                images.push((done, targets.read(readback(done))?));
+            }
         }
-        update(&mut live, frame)?;
         let cmd = targets.begin(host, slot)?;
-        renderer.record(cmd, &mut live, &desc, &views, frame)?;
-        stats.push(renderer.stats());
-        targets.copy_out(host, slot, cmd);
+        while frame < frames && pending[slot].len() < per_submit {
+            update(&mut live, frame)?;
+            renderer.record(cmd, &mut live, &desc, &views, frame)?;
+            stats.push(renderer.stats());
+            targets.copy_out(host, readback(frame), cmd);
+            pending[slot].push(frame);
+            frame += 1;
+        }
         targets.submit(host, slot, cmd)?;
-        pending[slot] = Some(frame);
+        submission += 1;
     }
-    for slot in (0..FRAMES_IN_FLIGHT).map(|i| (frames as usize + i) % FRAMES_IN_FLIGHT) {
-        if let Some(done) = pending[slot].take() {
+    for slot in (0..FRAMES_IN_FLIGHT).map(|i| (submission + i) % FRAMES_IN_FLIGHT) {
+        if !pending[slot].is_empty() {
             targets.wait(host, slot)?;
-            images.push((done, targets.read(slot)?));
+            for done in pending[slot].drain(..) {
+                images.push((done, targets.read(readback(done))?));
+            }
         }
     }
     images.sort_by_key(|(frame, _)| *frame);
@@ -437,7 +465,12 @@ struct Targets {
 }
 
 impl Targets {
-    fn new(host: &Host, extent: vk::Extent2D, samples: u32) -> anyhow::Result<Targets> {
+    fn new(
+        host: &Host,
+        extent: vk::Extent2D,
+        samples: u32,
+        readback_count: usize,
+    ) -> anyhow::Result<Targets> {
         let attachment = vk::ImageUsageFlags::COLOR_ATTACHMENT;
         let copy = vk::ImageUsageFlags::TRANSFER_SRC;
         let color_usage = if samples > 1 {
@@ -478,7 +511,7 @@ impl Targets {
         };
         let bytes = u64::from(extent.width) * u64::from(extent.height) * 4;
         let mut readbacks = Vec::new();
-        for i in 0..FRAMES_IN_FLIGHT {
+        for i in 0..readback_count {
             let info = vk::BufferCreateInfo::default()
                 .size(bytes)
                 .usage(vk::BufferUsageFlags::TRANSFER_DST);
@@ -539,9 +572,9 @@ impl Targets {
     }
 
     /// Copies the rendered image (left in TRANSFER_SRC_OPTIMAL by illum's pass, whose outgoing
-    /// dependency covers this transfer read) into the slot's readback buffer, visible to the host
+    /// dependency covers this transfer read) into readback buffer `index`, visible to the host
     /// after the fence.
-    fn copy_out(&self, host: &Host, slot: usize, cmd: vk::CommandBuffer) {
+    fn copy_out(&self, host: &Host, index: usize, cmd: vk::CommandBuffer) {
         let image = self.resolve.as_ref().unwrap_or(&self.color).image;
         let region = vk::BufferImageCopy::default()
             .image_subresource(vk::ImageSubresourceLayers {
@@ -564,7 +597,7 @@ impl Targets {
                 cmd,
                 image,
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                self.readbacks[slot].0,
+                self.readbacks[index].0,
                 &[region],
             );
             host.device.cmd_pipeline_barrier(
@@ -603,9 +636,9 @@ impl Targets {
         Ok(())
     }
 
-    fn read(&self, slot: usize) -> anyhow::Result<Vec<u8>> {
+    fn read(&self, index: usize) -> anyhow::Result<Vec<u8>> {
         let bytes = (self.extent.width * self.extent.height * 4) as usize;
-        let mapped = self.readbacks[slot]
+        let mapped = self.readbacks[index]
             .1
             .mapped_slice()
             .ok_or_else(|| anyhow!("readback buffer is not mapped"))?;

@@ -2,7 +2,8 @@
 //! the validation layer and synchronisation validation on in the engine's own instance: no message
 //! at all, device and instance destruction included; every frame within 1 LSB (8-bit) of illum's
 //! headless render of the same scene away from edges; a moved light changes the image; value
-//! updates rebuild nothing, a new shading model builds one pipeline, once.
+//! updates rebuild nothing, a new shading model builds one pipeline, once; two frames recorded into
+//! one command buffer (where layer 1.3.239's synchronisation validation sees both) are hazard-free.
 
 mod common;
 
@@ -155,4 +156,17 @@ fn value_updates_rebuild_nothing_and_a_new_shading_model_builds_one_pipeline() {
             "frame {frame}: only {changed} pixels changed"
         );
     }
+}
+
+#[test]
+fn two_frames_in_one_command_buffer_are_hazard_free_and_render_the_same() {
+    // Validation layer 1.3.239 checks synchronisation within a command buffer only, so this is
+    // where the pass's incoming dependency is checked against the previous frame's resolve
+    // writes and the engine's copy of them.
+    let base = showcase();
+    let batched = embed::run_batched(&base, 4, 2, embed::move_light).expect("batched run");
+    assert_no_messages(&batched);
+    let single = embed::run(&base, 4, embed::move_light).expect("run");
+    assert_no_messages(&single);
+    assert_eq!(batched.frames, single.frames);
 }
