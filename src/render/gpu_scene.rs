@@ -51,7 +51,7 @@ impl GpuMesh {
                 vk::BufferUsageFlags::INDEX_BUFFER,
             ),
         )?;
-        index_buffer.write(&mesh.indices)?;
+        index_buffer.write(&super::mesh_order::gpu_indices(mesh))?;
         Ok(GpuMesh {
             vertices: vertex_buffer,
             indices: index_buffer,

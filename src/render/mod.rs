@@ -12,6 +12,7 @@ mod frame;
 mod gpu_scene;
 mod limits;
 mod lit_pass;
+mod mesh_order;
 mod pass;
 mod queue;
 mod target;
