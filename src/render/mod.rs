@@ -21,6 +21,7 @@ mod gpu_scene;
 mod limits;
 mod lit_pass;
 mod live;
+mod mesh_order;
 mod pass;
 mod queue;
 mod target;
