@@ -30,6 +30,10 @@ pub struct BenchOptions {
     pub warmup: usize,
     /// Include the copy of the image to the host in each frame.
     pub readback: bool,
+    /// Submissions outstanding at once. 1 (the default) times each frame alone: record, submit,
+    /// wait. More times the pipelined rate: the interval between consecutive completed frames, with
+    /// recording and submission overlapping the previous frames' execution. Needs `readback` off.
+    pub frames_in_flight: usize,
     /// Write an error heat map per variant into this folder.
     pub heatmaps: Option<PathBuf>,
 }
@@ -53,6 +57,8 @@ pub struct BenchReport {
     pub warmup: usize,
     /// Whether each frame included the copy to the host.
     pub readback: bool,
+    /// Submissions outstanding at once (1: each frame timed alone).
+    pub frames_in_flight: usize,
     /// Median frame time of the scene as given, ms.
     pub median_ms: f64,
     /// 1000 / `median_ms`.
@@ -244,10 +250,21 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
             renderer.draw(&prepared, options.readback)?;
         }
         let mut times = Vec::with_capacity(options.frames);
-        for _ in 0..options.frames.max(1) {
-            let start = Instant::now();
-            renderer.draw(&prepared, options.readback)?;
-            times.push(start.elapsed().as_secs_f64() * 1e3);
+        if options.frames_in_flight > 1 && !options.readback {
+            let in_flight = options.frames_in_flight;
+            // The first `in_flight` submissions fill the pipeline and the first wait starts the clock,
+            // so `frames` intervals need `frames + in_flight + 1` submissions.
+            times = renderer.draw_pipelined(
+                &prepared,
+                options.frames.max(1) + in_flight + 1,
+                in_flight,
+            )?;
+        } else {
+            for _ in 0..options.frames.max(1) {
+                let start = Instant::now();
+                renderer.draw(&prepared, options.readback)?;
+                times.push(start.elapsed().as_secs_f64() * 1e3);
+            }
         }
         times.sort_by(f64::total_cmp);
         if !options.readback {
@@ -299,6 +316,7 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
         frames: options.frames.max(1),
         warmup: options.warmup,
         readback: options.readback,
+        frames_in_flight: options.frames_in_flight.max(1),
         median_ms: as_given,
         fps: 1e3 / as_given,
         variants,
@@ -318,9 +336,14 @@ impl BenchReport {
             self.frames,
             self.warmup,
             if self.readback {
-                "with readback"
+                "with readback".to_string()
+            } else if self.frames_in_flight > 1 {
+                format!(
+                    "no readback, {} frames in flight (pipelined interval)",
+                    self.frames_in_flight
+                )
             } else {
-                "no readback"
+                "no readback".to_string()
             }
         );
         out.push_str(

@@ -46,6 +46,10 @@ enum Command {
         /// Include the copy of the image to the host in every frame.
         #[arg(long)]
         readback: bool,
+        /// Submissions outstanding at once; above 1 the frame time is the pipelined interval
+        /// between completed frames (not with --readback).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=8), conflicts_with = "readback")]
+        frames_in_flight: u32,
         /// Print JSON instead of a markdown table.
         #[arg(long)]
         json: bool,
@@ -126,6 +130,7 @@ fn main() -> ExitCode {
             frames,
             warmup,
             readback,
+            frames_in_flight,
             json,
             heatmaps,
             gpu,
@@ -134,6 +139,7 @@ fn main() -> ExitCode {
                 frames: *frames,
                 warmup: *warmup,
                 readback: *readback,
+                frames_in_flight: *frames_in_flight as usize,
                 heatmaps: heatmaps.clone(),
             };
             bench(scene, &options, *json, gpu)

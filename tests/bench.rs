@@ -143,6 +143,7 @@ fn bench_reports_every_variant_with_time_and_error() {
         frames: 3,
         warmup: 1,
         readback: false,
+        frames_in_flight: 1,
         heatmaps: Some(dir.path().to_path_buf()),
     };
     let report = run(&context, &scene, &options).expect("bench");
@@ -210,4 +211,39 @@ fn bench_reports_every_variant_with_time_and_error() {
         assert!(json.get(key).is_some(), "JSON lacks {key}");
     }
     assert!(report.to_markdown().lines().count() >= 2 + report.variants.len());
+}
+
+#[test]
+fn pipelined_frames_are_timed_and_leave_the_same_image() {
+    let scene = scene("bench_pipelined", SCENE);
+    let context = validated();
+    let messages = context.validation_messages();
+    {
+        let mut renderer = Renderer::new(&context).expect("renderer");
+        let alone = renderer
+            .render(&scene, OutputFormat::Rgba8)
+            .expect("render");
+        let prepared = renderer
+            .prepare(&scene, OutputFormat::Rgba8)
+            .expect("prepare");
+        // 9 frames, 3 in flight: the 4th..9th submissions wait for a fence, the first wait starts
+        // the clock, so 5 intervals.
+        let intervals = renderer
+            .draw_pipelined(&prepared, 9, 3)
+            .expect("pipelined frames");
+        assert_eq!(intervals.len(), 5, "{intervals:?}");
+        assert!(
+            intervals.iter().all(|t| t.is_finite() && *t >= 0.0),
+            "{intervals:?}"
+        );
+        renderer.draw(&prepared, true).expect("frame with readback");
+        let after = renderer.read(&prepared).expect("read");
+        assert!(
+            alone.rgba == after.rgba,
+            "pipelined frames changed the image"
+        );
+    }
+    drop(context);
+    assert!(messages.instance_destroyed());
+    assert_eq!(messages.count(), 0, "{:#?}", messages.texts());
 }

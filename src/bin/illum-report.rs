@@ -50,6 +50,7 @@ fn main() -> Result<()> {
             frames: args.frames,
             warmup: args.warmup,
             readback: false,
+            frames_in_flight: 1,
             heatmaps: Some(scratch.path().to_path_buf()),
         };
         eprintln!("measuring {}", path.display());

@@ -196,6 +196,71 @@ impl Renderer {
         self.fence.wait_and_reset()
     }
 
+    /// `frames` frames of `prepared` (no readback) with up to `in_flight` submissions outstanding,
+    /// each in its own command buffer with its own fence. Returns, per frame after the first
+    /// `in_flight`, the time between two consecutive fence waits, in ms: in steady state, the
+    /// pipelined frame time. Frames share the target; the render pass's incoming dependency orders
+    /// each frame's attachment writes after the previous frame's.
+    pub fn draw_pipelined(
+        &mut self,
+        prepared: &PreparedScene,
+        frames: usize,
+        in_flight: usize,
+    ) -> Result<Vec<f64>> {
+        let in_flight = in_flight.max(1);
+        let pool = CommandPool::new(&self.device, "pipelined command pool")?;
+        let slots = (0..in_flight)
+            .map(|i| {
+                Ok((
+                    pool.allocate(&format!("pipelined frame {i}"))?,
+                    Fence::new(&self.device, &format!("pipelined fence {i}"))?,
+                    false,
+                ))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let mut slots = slots;
+        let mut intervals = Vec::with_capacity(frames);
+        let mut last = None;
+        let mut outcome = Ok(());
+        for frame in 0..frames {
+            let (cmd, fence, pending) = &mut slots[frame % in_flight];
+            if *pending {
+                if let Err(e) = fence.wait_and_reset() {
+                    outcome = Err(e);
+                    *pending = false;
+                    break;
+                }
+                *pending = false;
+                let now = std::time::Instant::now();
+                if let Some(previous) = last.replace(now) {
+                    intervals.push((now - previous).as_secs_f64() * 1e3);
+                }
+            }
+            let step = command::begin(&self.device, *cmd)
+                .map(|()| prepared.record(&self.device, &self.layout, *cmd, false))
+                .and_then(|()| command::end(&self.device, *cmd))
+                .and_then(|()| fence.submit(*cmd));
+            match step {
+                Ok(()) => *pending = true,
+                Err(e) => {
+                    outcome = Err(e);
+                    break;
+                }
+            }
+        }
+        // Every submission is waited for before the command buffers and fences are dropped, error
+        // or not.
+        for (_, fence, pending) in &mut slots {
+            if *pending {
+                let waited = fence.wait_and_reset();
+                if outcome.is_ok() {
+                    outcome = waited;
+                }
+            }
+        }
+        outcome.map(|()| intervals)
+    }
+
     /// The image of the last [`Renderer::draw`] with readback.
     pub fn read(&self, prepared: &PreparedScene) -> Result<RenderedImage> {
         let (width, height) = prepared.extent();
