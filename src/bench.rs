@@ -34,6 +34,9 @@ pub struct BenchOptions {
     /// wait. More times the pipelined rate: the interval between consecutive completed frames, with
     /// recording and submission overlapping the previous frames' execution. Needs `readback` off.
     pub frames_in_flight: usize,
+    /// Run only the variants with these names or slugs ("as-given", "per-vertex-gouraud", ...);
+    /// empty runs them all.
+    pub only: Vec<String>,
     /// Write an error heat map per variant into this folder.
     pub heatmaps: Option<PathBuf>,
 }
@@ -237,7 +240,21 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
 
     let mut variants = Vec::new();
     let mut truths: Vec<(ShadingModel, crate::reference::ReferenceImage)> = Vec::new();
-    for variant in VARIANTS {
+    if let Some(unknown) = options.only.iter().find(|o| {
+        !VARIANTS
+            .iter()
+            .any(|v| v.name == o.as_str() || slug(v.name) == **o)
+    }) {
+        let known: Vec<String> = VARIANTS.iter().map(|v| slug(v.name)).collect();
+        return Err(crate::Error::InvalidUse {
+            what: format!("--variant {unknown}"),
+            message: format!("no such variant; the variants are {}", known.join(", ")),
+        });
+    }
+    let wanted = |name: &str| {
+        options.only.is_empty() || options.only.iter().any(|o| o == name || *o == slug(name))
+    };
+    for variant in VARIANTS.iter().filter(|v| wanted(v.name)) {
         let mut varied = scene.clone();
         (variant.apply)(&mut varied);
         let info = context.device_info();

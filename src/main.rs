@@ -50,6 +50,10 @@ enum Command {
         /// between completed frames (not with --readback).
         #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=8), conflicts_with = "readback")]
         frames_in_flight: u32,
+        /// Run only this variant (its name or slug, e.g. `as-given`, `per-vertex-gouraud`);
+        /// repeat for several. Default: all.
+        #[arg(long = "variant")]
+        variants: Vec<String>,
         /// Print JSON instead of a markdown table.
         #[arg(long)]
         json: bool,
@@ -131,6 +135,7 @@ fn main() -> ExitCode {
             warmup,
             readback,
             frames_in_flight,
+            variants,
             json,
             heatmaps,
             gpu,
@@ -140,6 +145,7 @@ fn main() -> ExitCode {
                 warmup: *warmup,
                 readback: *readback,
                 frames_in_flight: *frames_in_flight as usize,
+                only: variants.clone(),
                 heatmaps: heatmaps.clone(),
             };
             bench(scene, &options, *json, gpu)

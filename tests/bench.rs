@@ -144,6 +144,7 @@ fn bench_reports_every_variant_with_time_and_error() {
         warmup: 1,
         readback: false,
         frames_in_flight: 1,
+        only: Vec::new(),
         heatmaps: Some(dir.path().to_path_buf()),
     };
     let report = run(&context, &scene, &options).expect("bench");

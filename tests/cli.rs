@@ -340,3 +340,65 @@ fn bench_prints_a_markdown_table() {
     assert!(table.contains("| variant | median ms |"), "{table}");
     assert!(table.contains("| per vertex (Gouraud) |"), "{table}");
 }
+
+#[test]
+fn bench_runs_only_the_chosen_variants_pipelined() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scene = dir.path().join("bench.toml");
+    std::fs::write(&scene, GOOD).expect("write scene");
+    let output = illum(&[
+        "bench".as_ref(),
+        scene.as_os_str(),
+        "--frames".as_ref(),
+        "3".as_ref(),
+        "--variant".as_ref(),
+        "as-given".as_ref(),
+        "--variant".as_ref(),
+        "per vertex (Gouraud)".as_ref(),
+        "--frames-in-flight".as_ref(),
+        "2".as_ref(),
+        "--json".as_ref(),
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let json: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON");
+    let names: Vec<&str> = json["variants"]
+        .as_array()
+        .expect("variants")
+        .iter()
+        .filter_map(|v| v["name"].as_str())
+        .collect();
+    assert_eq!(names, ["as given", "per vertex (Gouraud)"], "{json}");
+    assert_eq!(json["frames_in_flight"], 2);
+}
+
+#[test]
+fn bench_refuses_an_unknown_variant_and_readback_with_frames_in_flight() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scene = dir.path().join("bench.toml");
+    std::fs::write(&scene, GOOD).expect("write scene");
+    let output = illum(&[
+        "bench".as_ref(),
+        scene.as_os_str(),
+        "--variant".as_ref(),
+        "warp-speed".as_ref(),
+    ]);
+    assert!(!output.status.success());
+    let message = stderr(&output);
+    assert!(
+        message.contains("warp-speed") && message.contains("as-given"),
+        "{message}"
+    );
+    let output = illum(&[
+        "bench".as_ref(),
+        scene.as_os_str(),
+        "--readback".as_ref(),
+        "--frames-in-flight".as_ref(),
+        "2".as_ref(),
+    ]);
+    assert!(!output.status.success());
+    assert!(
+        stderr(&output).contains("--frames-in-flight"),
+        "{}",
+        stderr(&output)
+    );
+}

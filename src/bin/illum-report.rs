@@ -51,6 +51,7 @@ fn main() -> Result<()> {
             warmup: args.warmup,
             readback: false,
             frames_in_flight: 1,
+            only: Vec::new(),
             heatmaps: Some(scratch.path().to_path_buf()),
         };
         eprintln!("measuring {}", path.display());
