@@ -623,15 +623,15 @@ fn a_missing_mesh_file_names_the_path_and_the_os_error() {
 }
 
 #[test]
-fn at_most_256_lights() {
+fn at_most_65536_lights() {
     let lights = |n: usize| "[[lights]]\ntype = \"point\"\n".repeat(n);
-    assert_eq!(scene(&lights(256)).lights.len(), 256);
+    assert_eq!(scene(&lights(65536)).lights.len(), 65536);
     value_error(
-        &lights(257),
+        &lights(65537),
         "lights",
-        &["257 lights exceed the limit", "at most 256"],
+        &["65537 lights exceed the limit", "at most 65536"],
     );
-    assert_eq!(illum::scene::MAX_LIGHTS, 256);
+    assert_eq!(illum::scene::MAX_LIGHTS, 65536);
 }
 
 #[test]

@@ -1,14 +1,15 @@
 //! Reflects the compiled SPIR-V of every lit-pass stage and checks each interface block (member
 //! names, offsets, array strides and lengths, matrix strides, block sizes) against the Rust mirrors in
-//! `illum::render::uniforms`. A GLSL edit that is not mirrored in Rust (or the reverse) fails here.
+//! `illum::render::uniforms`, and the descriptor type of each binding (uniform blocks, the read-only
+//! light storage buffer, which keeps std140 rules). A GLSL edit that is not mirrored in Rust (or the
+//! reverse) fails here.
 
 use std::mem::{offset_of, size_of};
 
 use illum::gpu::shader::{LIT_FRAG, LIT_VERT};
-use illum::render::uniforms::{
-    DrawPush, FrameStd140, LightStd140, MaterialStd140, MAX_LIGHTS, MAX_MATERIALS,
-};
+use illum::render::uniforms::{DrawPush, FrameStd140, LightStd140, MaterialStd140, MAX_MATERIALS};
 use spirq::prelude::*;
+use spirq::ty::{AccessType, DescriptorType};
 use spirq::ty::{StructType, Type};
 
 /// Expected members of a Rust mirror: (GLSL name, offset).
@@ -17,7 +18,12 @@ type Members = &'static [(&'static str, usize)];
 const FRAME: Members = &[
     ("projection", offset_of!(FrameStd140, projection)),
     ("global_ambient", offset_of!(FrameStd140, global_ambient)),
-    ("light_count", offset_of!(FrameStd140, light_count)),
+    (
+        "directional_count",
+        offset_of!(FrameStd140, directional_count),
+    ),
+    ("point_count", offset_of!(FrameStd140, point_count)),
+    ("spot_count", offset_of!(FrameStd140, spot_count)),
 ];
 const LIGHT: Members = &[
     ("position", offset_of!(LightStd140, position)),
@@ -104,11 +110,16 @@ fn check_matrices(what: &str, ty: &StructType) {
     }
 }
 
-fn descriptor(entry: &EntryPoint, binding: u32) -> Option<Type> {
+/// The block type at set 0, `binding`, checked to have descriptor type `want`.
+fn descriptor(entry: &EntryPoint, binding: u32, want: &DescriptorType) -> Option<Type> {
     entry.vars.iter().find_map(|var| match var {
-        Variable::Descriptor { desc_bind, ty, .. }
-            if desc_bind.set() == 0 && desc_bind.bind() == binding =>
-        {
+        Variable::Descriptor {
+            desc_bind,
+            desc_ty,
+            ty,
+            ..
+        } if desc_bind.set() == 0 && desc_bind.bind() == binding => {
+            assert_eq!(desc_ty, want, "binding {binding}: descriptor type");
             Some(ty.clone())
         }
         _ => None,
@@ -127,7 +138,9 @@ fn array_member(ty: &StructType) -> (StructType, Option<u32>, Option<usize>) {
 fn check_stage(stage: &str, spirv: &[u8]) {
     let entry = reflect(spirv);
 
-    let frame = descriptor(&entry, 0).unwrap_or_else(|| panic!("{stage}: FrameBlock at binding 0"));
+    let uniform = DescriptorType::UniformBuffer();
+    let frame = descriptor(&entry, 0, &uniform)
+        .unwrap_or_else(|| panic!("{stage}: FrameBlock at binding 0"));
     let frame = as_struct(&frame);
     check_struct(
         &format!("{stage} FrameBlock"),
@@ -137,10 +150,12 @@ fn check_stage(stage: &str, spirv: &[u8]) {
     );
     check_matrices(&format!("{stage} FrameBlock"), frame);
 
-    let lights =
-        descriptor(&entry, 1).unwrap_or_else(|| panic!("{stage}: LightBlock at binding 1"));
+    // Read-only, so the vertex stage may bind it without vertexPipelineStoresAndAtomics.
+    let storage = DescriptorType::StorageBuffer(AccessType::ReadOnly);
+    let lights = descriptor(&entry, 1, &storage)
+        .unwrap_or_else(|| panic!("{stage}: LightBuffer at binding 1"));
     let (light, count, stride) = array_member(as_struct(&lights));
-    assert_eq!(count, Some(MAX_LIGHTS as u32), "{stage}: MAX_LIGHTS");
+    assert_eq!(count, None, "{stage}: LightBuffer.lights is runtime-sized");
     assert_eq!(
         stride,
         Some(size_of::<LightStd140>()),
@@ -153,8 +168,8 @@ fn check_stage(stage: &str, spirv: &[u8]) {
         size_of::<LightStd140>(),
     );
 
-    let materials =
-        descriptor(&entry, 2).unwrap_or_else(|| panic!("{stage}: MaterialBlock at binding 2"));
+    let materials = descriptor(&entry, 2, &uniform)
+        .unwrap_or_else(|| panic!("{stage}: MaterialBlock at binding 2"));
     let (material, count, stride) = array_member(as_struct(&materials));
     assert_eq!(count, Some(MAX_MATERIALS as u32), "{stage}: MAX_MATERIALS");
     assert_eq!(

@@ -1,30 +1,41 @@
-// Interface blocks shared by every stage of the lit pass. The Rust mirror is src/render/uniforms.rs;
-// tests/std140_layout.rs reflects the compiled SPIR-V and checks both agree member by member.
+// Interface blocks and specialisation constants shared by every stage of the lit pass. The Rust
+// mirrors are src/render/uniforms.rs (blocks) and src/render/specialization.rs (constants);
+// tests/std140_layout.rs reflects the compiled SPIR-V and checks the blocks member by member.
 #ifndef ILLUM_BLOCKS_GLSL
 #define ILLUM_BLOCKS_GLSL
 
-#define MAX_LIGHTS 256
 #define MAX_MATERIALS 256
-
-#define LIGHT_DIRECTIONAL 0u
-#define LIGHT_POINT 1u
-#define LIGHT_SPOT 2u
 
 #define MODEL_BLINN_PHONG 0u
 #define MODEL_PHONG 1u
 #define MODEL_LAMBERT 2u
 
-// Fixed per pipeline: the scene's shading model, viewer and rate.
+// A light count of DYNAMIC_COUNT reads the count from FrameBlock at run time (the generic pipeline);
+// any other value is the exact count, so loops have a constant trip count and an absent type vanishes.
+#define DYNAMIC_COUNT 0xFFFFFFFFu
+
+// Fixed per pipeline. The defaults are the generic pipeline: every path present, counts dynamic.
 layout(constant_id = 0) const uint SHADING_MODEL = MODEL_BLINN_PHONG;
 layout(constant_id = 1) const bool LOCAL_VIEWER = true;
 layout(constant_id = 2) const bool VERTEX_RATE = false;
 // Gouraud colours are clamped at the vertices for 8-bit targets, as OpenGL does.
 layout(constant_id = 3) const bool CLAMP_VERTEX_COLOR = false;
+layout(constant_id = 4) const uint DIRECTIONAL_COUNT = DYNAMIC_COUNT;
+layout(constant_id = 5) const uint POINT_COUNT = DYNAMIC_COUNT;
+layout(constant_id = 6) const uint SPOT_COUNT = DYNAMIC_COUNT;
+// Some point or spot light has attenuation other than (1, 0, 0); without, the factor is exactly 1.
+layout(constant_id = 7) const bool HAS_ATTENUATION = true;
+// Some spot light has a non-zero exponent; without, t^0 = 1 for every t in the cone.
+layout(constant_id = 8) const bool HAS_SPOT_EXPONENT = true;
+// Some material has non-zero emission.
+layout(constant_id = 9) const bool HAS_EMISSION = true;
+// Some material has non-zero k_s (Lambert has no specular term whatever this says).
+layout(constant_id = 10) const bool HAS_SPECULAR = true;
 
 // Eye-space light. A spot light whose cutoff is 180 is uploaded as a point light.
 struct Light {
     vec3 position;
-    uint kind;
+    uint kind; // LIGHT_* of src/render/uniforms.rs; the shaders use the buffer's order instead
     vec3 direction; // unit, the way the light travels
     float spot_cos_cutoff;
     vec3 color;
@@ -47,12 +58,20 @@ struct Material {
 layout(std140, set = 0, binding = 0) uniform FrameBlock {
     mat4 projection;
     vec3 global_ambient;
-    uint light_count;
+    // Lights of each type in LightBuffer; read only where the pipeline's count is DYNAMIC_COUNT.
+    uint directional_count;
+    uint point_count;
+    uint spot_count;
 } frame;
 
-layout(std140, set = 0, binding = 1) uniform LightBlock {
-    Light lights[MAX_LIGHTS];
-} light_block;
+// The scene's lights sorted by type: directional, then point, then spot. A storage buffer rather than
+// uniform blocks: maxUniformBufferRange is 64 KiB on lavapipe and many GPUs (1024 lights at 64 bytes
+// each), while maxStorageBufferRange is at least 128 MiB everywhere, so one runtime-sized array sized
+// to the scene holds any light count without splitting it across bindings. std140 keeps the 64-byte
+// stride of the Rust mirror, which the reflection test checks like the uniform blocks.
+layout(std140, set = 0, binding = 1) readonly buffer LightBuffer {
+    Light lights[];
+} light_buffer;
 
 layout(std140, set = 0, binding = 2) uniform MaterialBlock {
     Material materials[MAX_MATERIALS];

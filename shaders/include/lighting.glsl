@@ -1,6 +1,13 @@
 // The contract's lighting equation (shared/scene-format.md), evaluated in eye space. Every stage that
 // shades includes this file; src/reference/shading.rs is the f64 mirror that tests hold it to.
 //
+// The light loop is split by type, one function per type (`shade_directional`, `shade_point`,
+// `shade_spot`), each taking the light's index in LightBuffer. `illuminate` loops each type's range
+// of the sorted buffer with the pipeline's counts; a culled loop (a per-tile index list of point and
+// spot lights) calls the same functions with the indices it holds. What a scene does not use is
+// removed by the specialisation constants of blocks.glsl: a zero count drops its loop, and a false
+// HAS_* flag drops its term (each flag is false only where dropping the term changes no value).
+//
 // `real`/`real3` are the arithmetic type: f32, or f16 when the including stage defines ILLUM_FP16
 // (the bench's fp16 variant; it also enables GL_EXT_shader_explicit_arithmetic_types_float16).
 #ifndef ILLUM_LIGHTING_GLSL
@@ -37,55 +44,131 @@ real power_gl(real x, real s) {
     return x > real(0.0) ? pow(x, s) : real(0.0);
 }
 
-// n: unit normal, or zero (then only emission and ambient remain). p: eye-space point.
-vec3 illuminate(vec3 eye_point, vec3 unit_normal, Material m) {
-    real3 p = real3(eye_point);
-    real3 n = real3(unit_normal);
-    real3 color = real3(m.emission) + real3(m.ambient) * real3(frame.global_ambient);
-    if (dot(n, n) == real(0.0)) {
-        return vec3(color);
+// What every light sees of the surface point: eye-space position, unit (or zero) normal, view vector.
+struct Surface {
+    real3 p;
+    real3 n;
+    real3 e;
+};
+
+// The per-light terms once the light's direction and factor are known: diffuse and specular.
+real3 shade_lit(Surface s, Material m, real3 to_light, real factor, uint i) {
+    real3 halfway = to_light + s.e;
+    if (dot(halfway, halfway) == real(0.0)) {
+        return real3(0.0); // L = -e: no halfway vector
     }
-    real3 e = LOCAL_VIEWER ? safe_normalize(-p) : real3(0.0, 0.0, 1.0);
-    for (uint i = 0u; i < frame.light_count; ++i) {
-        Light light = light_block.lights[i];
-        real3 to_light;
-        real factor = real(1.0);
-        if (light.kind == LIGHT_DIRECTIONAL) {
-            to_light = -real3(light.direction);
-        } else {
-            real3 v = real3(light.position) - p;
-            real d = length(v);
-            if (d == real(0.0)) {
-                continue; // light at the surface point: no direction
-            }
-            to_light = v / d;
-            real3 k = real3(light.attenuation);
-            factor = real(1.0) / (k.x + k.y * d + k.z * d * d);
-            if (light.kind == LIGHT_SPOT) {
-                real t = dot(-to_light, real3(light.direction));
-                if (t < real(light.spot_cos_cutoff)) {
-                    continue; // outside the cone; the boundary is inside
-                }
-                factor *= power_gl(t, real(light.spot_exponent));
-            }
-        }
-        real3 halfway = to_light + e;
-        if (dot(halfway, halfway) == real(0.0)) {
-            continue; // L = -e: no halfway vector
-        }
-        real n_dot_l = dot(n, to_light);
-        if (n_dot_l <= real(0.0)) {
-            continue; // no diffuse, and [n.L > 0] removes the specular term
-        }
-        real3 term = real3(m.diffuse) * n_dot_l;
+    real n_dot_l = dot(s.n, to_light);
+    if (n_dot_l <= real(0.0)) {
+        return real3(0.0); // no diffuse, and [n.L > 0] removes the specular term
+    }
+    real3 term = real3(m.diffuse) * n_dot_l;
+    // Nested rather than `&&`: spirq (the reflection test) cannot evaluate a LogicalAnd of constants.
+    if (HAS_SPECULAR) {
         if (SHADING_MODEL == MODEL_BLINN_PHONG) {
-            real n_dot_h = max(dot(n, normalize(halfway)), real(0.0));
+            real n_dot_h = max(dot(s.n, normalize(halfway)), real(0.0));
             term += real3(m.specular) * power_gl(n_dot_h, real(m.shininess));
         } else if (SHADING_MODEL == MODEL_PHONG) {
-            real3 r = real(2.0) * n_dot_l * n - to_light;
-            term += real3(m.specular) * power_gl(max(dot(r, e), real(0.0)), real(m.shininess));
+            real3 r = real(2.0) * n_dot_l * s.n - to_light;
+            term += real3(m.specular) * power_gl(max(dot(r, s.e), real(0.0)), real(m.shininess));
         }
-        color += factor * real3(light.color) * term;
+    }
+    return factor * real3(light_buffer.lights[i].color) * term;
+}
+
+// Direction to a positional light and its distance, or d = 0 when it sits on the surface point.
+real3 to_positional(Surface s, uint i, out real d) {
+    real3 v = real3(light_buffer.lights[i].position) - s.p;
+    d = length(v);
+    return d == real(0.0) ? real3(0.0) : v / d;
+}
+
+// 1 / (k_c + k_l d + k_q d^2); exactly 1 for the default (1, 0, 0), which HAS_ATTENUATION compiles out.
+real attenuation(uint i, real d) {
+    if (HAS_ATTENUATION) {
+        real3 k = real3(light_buffer.lights[i].attenuation);
+        return real(1.0) / (k.x + k.y * d + k.z * d * d);
+    }
+    return real(1.0);
+}
+
+// Light `i` of LightBuffer, a directional light.
+real3 shade_directional(Surface s, Material m, uint i) {
+    return shade_lit(s, m, -real3(light_buffer.lights[i].direction), real(1.0), i);
+}
+
+// Light `i` of LightBuffer, a point light (or a spot light without a cone).
+real3 shade_point(Surface s, Material m, uint i) {
+    real d;
+    real3 to_light = to_positional(s, i, d);
+    if (d == real(0.0)) {
+        return real3(0.0); // light at the surface point: no direction
+    }
+    return shade_lit(s, m, to_light, attenuation(i, d), i);
+}
+
+// Light `i` of LightBuffer, a spot light with a cone.
+real3 shade_spot(Surface s, Material m, uint i) {
+    real d;
+    real3 to_light = to_positional(s, i, d);
+    if (d == real(0.0)) {
+        return real3(0.0); // light at the surface point: no direction
+    }
+    real factor = attenuation(i, d);
+    real t = dot(-to_light, real3(light_buffer.lights[i].direction));
+    if (t < real(light_buffer.lights[i].spot_cos_cutoff)) {
+        return real3(0.0); // outside the cone; the boundary is inside
+    }
+    if (HAS_SPOT_EXPONENT) {
+        factor *= power_gl(t, real(light_buffer.lights[i].spot_exponent));
+    }
+    return shade_lit(s, m, to_light, factor, i);
+}
+
+// The pipeline's count of a light type: the specialised constant, or FrameBlock's for DYNAMIC_COUNT.
+uint light_count(uint constant, uint dynamic) {
+    return constant == DYNAMIC_COUNT ? dynamic : constant;
+}
+
+// n: unit normal, or zero (then only emission and ambient remain). p: eye-space point.
+vec3 illuminate(vec3 eye_point, vec3 unit_normal, Material m) {
+    Surface s;
+    s.p = real3(eye_point);
+    s.n = real3(unit_normal);
+    real3 color = real3(m.ambient) * real3(frame.global_ambient);
+    if (HAS_EMISSION) {
+        color += real3(m.emission);
+    }
+    if (dot(s.n, s.n) == real(0.0)) {
+        return vec3(color);
+    }
+    s.e = LOCAL_VIEWER ? safe_normalize(-s.p) : real3(0.0, 0.0, 1.0);
+    uint directional = light_count(DIRECTIONAL_COUNT, frame.directional_count);
+    uint point = light_count(POINT_COUNT, frame.point_count);
+    uint spot = light_count(SPOT_COUNT, frame.spot_count);
+    // Per type: a count of one is straight-line code and a count of zero is nothing, so neither
+    // leaves a loop behind (a constant trip count alone does not remove the loop from the SPIR-V).
+    if (DIRECTIONAL_COUNT == 1u) {
+        color += shade_directional(s, m, 0u);
+    } else if (DIRECTIONAL_COUNT != 0u) {
+        for (uint i = 0u; i < directional; ++i) {
+            color += shade_directional(s, m, i);
+        }
+    }
+    uint first_point = directional;
+    if (POINT_COUNT == 1u) {
+        color += shade_point(s, m, first_point);
+    } else if (POINT_COUNT != 0u) {
+        for (uint i = first_point; i < first_point + point; ++i) {
+            color += shade_point(s, m, i);
+        }
+    }
+    uint first_spot = directional + point;
+    if (SPOT_COUNT == 1u) {
+        color += shade_spot(s, m, first_spot);
+    } else if (SPOT_COUNT != 0u) {
+        for (uint i = first_spot; i < first_spot + spot; ++i) {
+            color += shade_spot(s, m, i);
+        }
     }
     return vec3(color);
 }

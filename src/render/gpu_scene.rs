@@ -1,6 +1,7 @@
 //! A scene's GPU data: one vertex and index buffer per mesh (shared through `Arc`, and cached by
-//! content in [`MeshCache`] so a batch uploads a mesh once), the three uniform blocks, and the
-//! descriptor set that binds them. Written from the host before the submission that reads it; kept
+//! content in [`MeshCache`] so a batch uploads a mesh once), the frame and material uniform blocks,
+//! the light storage buffer (sized to the scene, sorted by type), and the descriptor set that binds
+//! them. Written from the host before the submission that reads it; kept
 //! alive by its owner until that submission's fence has signalled.
 
 use std::collections::HashMap;
@@ -9,10 +10,9 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use super::lit_pass::BINDINGS;
 use super::lit_pass::{LitLayout, Vertex};
-use super::uniforms::{
-    pack_frame, pack_light, pack_material, LightStd140, MaterialStd140, MAX_LIGHTS, MAX_MATERIALS,
-};
+use super::uniforms::{pack_frame, pack_lights, pack_material, MaterialStd140, MAX_MATERIALS};
 use crate::error::vk_err;
 use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::device::Device;
@@ -119,21 +119,18 @@ impl GpuScene {
         )?;
         frame.write(&frame_data)?;
 
-        // Full-size arrays: the shader declares MAX_LIGHTS / MAX_MATERIALS elements.
-        let mut light_data = vec![LightStd140::default(); MAX_LIGHTS];
-        for (slot, light) in light_data.iter_mut().zip(eye_lights(scene)) {
-            *slot = pack_light(&light);
-        }
+        let light_data = pack_lights(&eye_lights(scene));
         let mut lights = Buffer::new(
             device,
             &BufferDesc::upload(
-                "light block",
+                "light buffer",
                 size_of_val(light_data.as_slice()) as u64,
-                uniform,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
             ),
         )?;
         lights.write(&light_data)?;
 
+        // Full-size array: the shader declares MAX_MATERIALS elements.
         let mut material_data = vec![MaterialStd140::default(); MAX_MATERIALS];
         for (slot, material) in material_data.iter_mut().zip(&scene.materials) {
             *slot = pack_material(material);
@@ -148,10 +145,16 @@ impl GpuScene {
         )?;
         materials.write(&material_data)?;
 
-        let sizes = [vk::DescriptorPoolSize {
-            ty: vk::DescriptorType::UNIFORM_BUFFER,
-            descriptor_count: 3,
-        }];
+        let sizes = [
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::UNIFORM_BUFFER,
+                descriptor_count: 2,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_BUFFER,
+                descriptor_count: 1,
+            },
+        ];
         let info = vk::DescriptorPoolCreateInfo::default()
             .max_sets(1)
             .pool_sizes(&sizes);
@@ -182,7 +185,7 @@ impl GpuScene {
                 vk::WriteDescriptorSet::default()
                     .dst_set(set)
                     .dst_binding(binding as u32)
-                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                    .descriptor_type(BINDINGS[binding])
                     .buffer_info(info)
             })
             .collect();

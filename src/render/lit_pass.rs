@@ -1,12 +1,13 @@
-//! The lit pass's pipeline: descriptor layout (three uniform blocks), push constants for per-draw
-//! transforms, specialisation constants for what is fixed per scene (model, viewer, rate, vertex
-//! clamping), depth compare for the depth mode, and dynamic viewport, scissor, cull mode and front face
-//! (mirrored objects flip the front face; culling is per object).
+//! The lit pass's pipeline: descriptor layout (frame and material uniform blocks, the light storage
+//! buffer), push constants for per-draw transforms, specialisation constants for what is fixed per
+//! scene (see [`super::specialization`]), depth compare for the depth mode, and dynamic viewport,
+//! scissor, cull mode and front face (mirrored objects flip the front face; culling is per object).
 
 use std::sync::Arc;
 
 use ash::vk;
 
+use super::specialization::{LightFeatures, Specialization};
 use super::target::RenderTarget;
 use super::uniforms::DrawPush;
 use crate::error::vk_err;
@@ -15,7 +16,7 @@ use crate::gpu::handle::{
     destroy_descriptor_set_layout, destroy_pipeline, destroy_pipeline_layout, Owned,
 };
 use crate::gpu::shader;
-use crate::scene::{DepthMode, Scene, ShadingModel, ShadingRate};
+use crate::scene::{DepthMode, Scene, ShadingRate};
 use crate::Result;
 
 /// Interleaved vertex: object-space position and normal.
@@ -41,15 +42,13 @@ pub(crate) enum FragmentStage {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(crate) struct PipelineKey {
     pub(crate) fragment: FragmentStage,
-    pub(crate) model: ShadingModel,
-    pub(crate) local_viewer: bool,
-    pub(crate) vertex_rate: bool,
-    pub(crate) clamp_vertex_color: bool,
+    pub(crate) specialization: Specialization,
     pub(crate) depth: DepthMode,
     pub(crate) samples: u32,
 }
 
 impl PipelineKey {
+    /// The pipeline that runs exactly what `scene` uses (see [`LightFeatures::of_scene`]).
     pub(crate) fn for_scene(
         scene: &Scene,
         fragment: FragmentStage,
@@ -57,24 +56,26 @@ impl PipelineKey {
     ) -> PipelineKey {
         let vertex_rate =
             fragment != FragmentStage::GBuffer && scene.shading.rate == ShadingRate::Vertex;
+        let mut specialization =
+            Specialization::for_scene(scene, vertex_rate, vertex_rate && eight_bit);
+        if fragment == FragmentStage::GBuffer {
+            // Its vertex stage runs per fragment and its fragment stage lights nothing.
+            specialization.lights = LightFeatures::NONE;
+        }
         PipelineKey {
             fragment,
-            model: scene.shading.model,
-            local_viewer: scene.shading.local_viewer,
-            vertex_rate,
-            clamp_vertex_color: vertex_rate && eight_bit,
+            specialization,
             depth: scene.camera.depth,
             samples: scene.image.samples,
         }
     }
-}
 
-/// `SHADING_MODEL` values (`MODEL_*` in blocks.glsl).
-fn model_constant(model: ShadingModel) -> u32 {
-    match model {
-        ShadingModel::BlinnPhong => 0,
-        ShadingModel::Phong => 1,
-        ShadingModel::Lambert => 2,
+    /// The same key with every light path present and the counts read at run time.
+    pub(crate) fn generic(mut self) -> PipelineKey {
+        if self.fragment != FragmentStage::GBuffer {
+            self.specialization.lights = LightFeatures::GENERIC;
+        }
+        self
     }
 }
 
@@ -86,6 +87,13 @@ pub(crate) fn depth_convention(depth: DepthMode) -> (f32, vk::CompareOp) {
     }
 }
 
+/// Descriptor types of set 0's bindings, by binding: `FrameBlock`, `LightBuffer`, `MaterialBlock`.
+pub(crate) const BINDINGS: [vk::DescriptorType; 3] = [
+    vk::DescriptorType::UNIFORM_BUFFER,
+    vk::DescriptorType::STORAGE_BUFFER,
+    vk::DescriptorType::UNIFORM_BUFFER,
+];
+
 /// Descriptor-set and pipeline layouts, shared by every specialisation.
 pub(crate) struct LitLayout {
     pub(crate) pipeline_layout: Owned<vk::PipelineLayout>,
@@ -95,11 +103,12 @@ pub(crate) struct LitLayout {
 impl LitLayout {
     pub(crate) fn new(device: &Arc<Device>) -> Result<LitLayout> {
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        let bindings: Vec<_> = (0..3)
-            .map(|binding| {
+        let bindings: Vec<_> = (0u32..)
+            .zip(BINDINGS)
+            .map(|(binding, ty)| {
                 vk::DescriptorSetLayoutBinding::default()
                     .binding(binding)
-                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                    .descriptor_type(ty)
                     .descriptor_count(1)
                     .stage_flags(stages)
             })
@@ -143,22 +152,20 @@ pub(crate) fn create_pipeline(
         FragmentStage::LitFp16 => shader::module(device, shader::LIT_FP16_FRAG, "lit_fp16.frag")?,
         FragmentStage::GBuffer => shader::module(device, shader::GBUFFER_FRAG, "gbuffer.frag")?,
     };
-    let constants: [u32; 4] = [
-        model_constant(key.model),
-        u32::from(key.local_viewer),
-        u32::from(key.vertex_rate),
-        u32::from(key.clamp_vertex_color),
-    ];
-    let entries: Vec<_> = (0..constants.len() as u32)
-        .map(|id| vk::SpecializationMapEntry {
+    let constants = key.specialization.constants();
+    let values: Vec<u32> = constants.iter().map(|&(_, value)| value).collect();
+    // Every constant is 4 bytes (uint, or bool as VkBool32).
+    let entries: Vec<_> = (0u32..)
+        .zip(constants)
+        .map(|(slot, (id, _))| vk::SpecializationMapEntry {
             constant_id: id,
-            offset: id * 4,
+            offset: slot * 4,
             size: 4,
         })
         .collect();
     let specialization = vk::SpecializationInfo::default()
         .map_entries(&entries)
-        .data(bytemuck::cast_slice(&constants));
+        .data(bytemuck::cast_slice(&values));
     let stages = [
         vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::VERTEX)

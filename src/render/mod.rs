@@ -1,8 +1,8 @@
 //! The lit pass and the headless renderer.
 //!
 //! `Renderer::prepare` checks the scene against the device's limits (`limits`), uploads it
-//! (`gpu_scene`), and builds its render target (`target`), specialised pipeline (`lit_pass`) and draw
-//! list (`frame`). `Renderer::draw` is then one frame: record the render pass (and optionally the
+//! (`gpu_scene`), and builds its render target (`target`), pipeline (`lit_pass`, specialised for what
+//! the scene uses: `specialization`) and draw list (`frame`). `Renderer::draw` is then one frame: record the render pass (and optionally the
 //! copies of the resolved colour into host-visible buffers plus a transfer-to-host barrier), submit
 //! with a fence, wait for that fence. `Renderer::render` does both and reads the linear RGBA32F
 //! pixels back. `Renderer::gbuffer` runs the same geometry through `gbuffer.frag` to read back what
@@ -14,6 +14,7 @@ mod limits;
 mod lit_pass;
 mod pass;
 mod queue;
+pub mod specialization;
 mod target;
 pub mod uniforms;
 
@@ -24,6 +25,7 @@ use ash::vk;
 
 pub use frame::PreparedScene;
 pub use queue::FrameQueue;
+pub use specialization::PipelineChoice;
 
 use crate::gpu::command::{self, CommandPool, Fence};
 use crate::gpu::device::Device;
@@ -113,6 +115,17 @@ impl Renderer {
         format: OutputFormat,
         precision: Precision,
     ) -> Result<PreparedScene> {
+        self.prepare_choosing(scene, format, precision, PipelineChoice::Specialized)
+    }
+
+    /// [`Renderer::prepare_with`] with the pipeline specialised for the scene or generic.
+    pub fn prepare_choosing(
+        &mut self,
+        scene: &Scene,
+        format: OutputFormat,
+        precision: Precision,
+        choice: PipelineChoice,
+    ) -> Result<PreparedScene> {
         check_limits(&self.device, scene)?;
         let fragment = match precision {
             Precision::F32 => FragmentStage::Lit,
@@ -126,6 +139,10 @@ impl Renderer {
             }
         };
         let key = PipelineKey::for_scene(scene, fragment, format.is_8bit());
+        let key = match choice {
+            PipelineChoice::Specialized => key,
+            PipelineChoice::Generic => key.generic(),
+        };
         let background = scene.image.background.as_vec3();
         let clear = [background.x, background.y, background.z, 1.0];
         self.prepare_pass(scene, &key, &[("lit colour", clear)])

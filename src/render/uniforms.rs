@@ -7,17 +7,21 @@ use std::mem::{offset_of, size_of};
 use bytemuck::{Pod, Zeroable};
 use glam::{DMat3, DMat4, DVec3};
 
-use crate::reference::EyeLight;
+use crate::reference::{eye_lights, EyeLight};
 use crate::scene::{LightKind, Material, Scene};
 
-/// Array sizes of `LightBlock.lights` and `MaterialBlock.materials` (`MAX_LIGHTS`, `MAX_MATERIALS` in
-/// blocks.glsl); scene validation enforces them, the reflection test pins them to the shader.
+/// `MaterialBlock.materials`' array size (`MAX_MATERIALS` in blocks.glsl), and the most lights a scene
+/// may have (`LightBuffer` is sized to the scene); scene validation enforces both, the reflection test
+/// pins the first to the shader.
 pub use crate::scene::{MAX_LIGHTS, MAX_MATERIALS};
 
-/// `Light.kind` values (`LIGHT_*` in blocks.glsl).
-pub(crate) const LIGHT_DIRECTIONAL: u32 = 0;
-pub(crate) const LIGHT_POINT: u32 = 1;
-pub(crate) const LIGHT_SPOT: u32 = 2;
+/// `Light.kind` values. The lit shaders do not read `kind` (the buffer's order gives each light's
+/// type); it labels each entry for anything else that reads the buffer.
+pub const LIGHT_DIRECTIONAL: u32 = 0;
+/// A point light, or a spot light without a cone.
+pub const LIGHT_POINT: u32 = 1;
+/// A spot light with a cone.
+pub const LIGHT_SPOT: u32 = 2;
 
 /// `FrameBlock` (std140, set 0 binding 0).
 #[repr(C)]
@@ -27,11 +31,15 @@ pub struct FrameStd140 {
     pub projection: [[f32; 4]; 4],
     /// Global ambient light c_a, linear RGB.
     pub global_ambient: [f32; 3],
-    /// Number of valid entries in `LightBlock.lights`.
-    pub light_count: u32,
+    /// Directional lights at the start of `LightBuffer.lights`.
+    pub directional_count: u32,
+    /// Point lights after them.
+    pub point_count: u32,
+    /// Spot lights after those.
+    pub spot_count: u32,
 }
 
-/// `Light` (std140 array element of `LightBlock`, set 0 binding 1).
+/// `Light` (std140 element of the runtime-sized array in `LightBuffer`, set 0 binding 1).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct LightStd140 {
@@ -90,9 +98,11 @@ pub struct DrawPush {
 }
 
 const _: () = {
-    assert!(size_of::<FrameStd140>() == 80);
+    assert!(size_of::<FrameStd140>() == 88);
     assert!(offset_of!(FrameStd140, global_ambient) == 64);
-    assert!(offset_of!(FrameStd140, light_count) == 76);
+    assert!(offset_of!(FrameStd140, directional_count) == 76);
+    assert!(offset_of!(FrameStd140, point_count) == 80);
+    assert!(offset_of!(FrameStd140, spot_count) == 84);
     assert!(size_of::<LightStd140>() == 64);
     assert!(offset_of!(LightStd140, kind) == 12);
     assert!(offset_of!(LightStd140, direction) == 16);
@@ -130,23 +140,59 @@ fn mat3_padded(m: &DMat3) -> [[f32; 4]; 3] {
     ]
 }
 
-/// The frame block: projection and global ambient.
+/// The frame block: projection, global ambient, and the light counts of [`pack_lights`]'s order.
 pub fn pack_frame(scene: &Scene) -> FrameStd140 {
+    let [directional_count, point_count, spot_count] = light_counts(&eye_lights(scene));
     FrameStd140 {
         projection: mat4(&scene.camera.projection(scene.aspect())),
         global_ambient: vec3(scene.shading.ambient),
-        light_count: scene.lights.len().min(MAX_LIGHTS) as u32,
+        directional_count,
+        point_count,
+        spot_count,
     }
 }
 
+/// `Light.kind` of an eye-space light: a spot without a cone is a point light to the shader.
+pub fn light_kind(light: &EyeLight) -> u32 {
+    match (light.kind, light.cos_cutoff) {
+        (LightKind::Directional, _) => LIGHT_DIRECTIONAL,
+        (LightKind::Spot, Some(_)) => LIGHT_SPOT,
+        _ => LIGHT_POINT,
+    }
+}
+
+/// How many of `lights` are directional, point and spot lights (by [`light_kind`]).
+pub fn light_counts(lights: &[EyeLight]) -> [u32; 3] {
+    let mut counts = [0u32; 3];
+    for light in lights {
+        counts[light_kind(light) as usize] += 1;
+    }
+    counts
+}
+
+/// `LightBuffer`'s contents: `lights` packed and sorted by type (directional, then point, then
+/// spot; scene order within a type), so the shader loops each type's range without branching on
+/// the type. Never empty: a scene without lights gets one unused zero entry, since a descriptor
+/// cannot point at an empty buffer.
+pub fn pack_lights(lights: &[EyeLight]) -> Vec<LightStd140> {
+    let mut packed: Vec<LightStd140> = lights.iter().map(pack_light).collect();
+    // A stable sort keeps scene order within each type.
+    packed.sort_by_key(|l| l.kind);
+    if packed.is_empty() {
+        packed.push(LightStd140::default());
+    }
+    packed
+}
+
 /// One light, already in eye space (see [`crate::reference::eye_lights`], the single source of the
-/// world-to-eye transform for lights). A spot without a cone is a point light to the shader.
+/// world-to-eye transform for lights).
 pub fn pack_light(light: &EyeLight) -> LightStd140 {
-    let (kind, cos_cutoff) = match (light.kind, light.cos_cutoff) {
-        (LightKind::Directional, _) => (LIGHT_DIRECTIONAL, 0.0),
-        (LightKind::Spot, Some(cos)) => (LIGHT_SPOT, cos as f32),
-        _ => (LIGHT_POINT, 0.0),
-    };
+    let kind = light_kind(light);
+    // Only a spot with a cone has a cutoff (else 0, as documented on the field).
+    let cos_cutoff = light
+        .cos_cutoff
+        .filter(|_| kind == LIGHT_SPOT)
+        .unwrap_or(0.0) as f32;
     LightStd140 {
         position: vec3(light.position),
         kind,

@@ -1,0 +1,22 @@
+//! Physical-device properties that [`super::DeviceInfo`] does not carry (`maxStorageBufferRange`),
+//! read again from the physical device a [`Device`] was made from.
+
+use ash::vk;
+
+use super::device::Device;
+use crate::error::vk_err;
+use crate::{Error, Result};
+
+/// `VkPhysicalDeviceProperties` of `device`'s physical device (`DeviceInfo::index` is its index in
+/// the instance's enumeration, which does not change while the instance lives).
+pub(crate) fn physical_properties(device: &Device) -> Result<vk::PhysicalDeviceProperties> {
+    let instance = &device.instance.raw;
+    // SAFETY: plain query on a live instance.
+    let physical = unsafe { instance.enumerate_physical_devices() }
+        .map_err(vk_err("vkEnumeratePhysicalDevices"))?;
+    let physical = *physical.get(device.info.index).ok_or(Error::Internal(
+        "the device's physical device is no longer enumerated",
+    ))?;
+    // SAFETY: `physical` was enumerated from this instance.
+    Ok(unsafe { instance.get_physical_device_properties(physical) })
+}
