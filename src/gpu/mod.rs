@@ -1,7 +1,8 @@
 //! Vulkan plumbing, one file per concept: `instance` (loader, validation layer, messenger), `debug`
 //! (the validation counter), `device` (choice, logical device, queue, allocator), `buffer` and `image`
 //! (objects with memory), `handle` (RAII for memory-less objects), `command` (pools, fences), `shader`
-//! (embedded SPIR-V), `properties` (physical-device properties beyond [`DeviceInfo`]).
+//! (embedded SPIR-V), `pipeline_cache` (the `VkPipelineCache` persisted on disk), `properties`
+//! (physical-device properties beyond [`DeviceInfo`]).
 //!
 //! **Lifetime.** Every object has exactly one owner whose `Drop` destroys it, and holds an
 //! `Arc<Device>`; the device holds the instance. Destruction therefore runs objects → allocator →
@@ -20,6 +21,7 @@ pub(crate) mod device;
 pub(crate) mod handle;
 pub(crate) mod image;
 mod instance;
+pub mod pipeline_cache;
 pub(crate) mod properties;
 pub mod shader;
 

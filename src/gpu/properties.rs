@@ -1,5 +1,5 @@
-//! Physical-device properties that [`super::DeviceInfo`] does not carry (`maxStorageBufferRange`),
-//! read again from the physical device a [`Device`] was made from.
+//! Physical-device properties that [`super::DeviceInfo`] does not carry (the pipeline cache's
+//! identity, `maxStorageBufferRange`), read again from the physical device a [`Device`] was made from.
 
 use ash::vk;
 

@@ -2,6 +2,7 @@
 //! buffer), push constants for per-draw transforms, specialisation constants for what is fixed per
 //! scene (see [`super::specialization`]), depth compare for the depth mode, and dynamic viewport,
 //! scissor, cull mode and front face (mirrored objects flip the front face; culling is per object).
+//! Pipelines are created through the persisted [`PipelineCache`] that [`LitLayout`] owns.
 
 use std::sync::Arc;
 
@@ -15,6 +16,7 @@ use crate::gpu::device::Device;
 use crate::gpu::handle::{
     destroy_descriptor_set_layout, destroy_pipeline, destroy_pipeline_layout, Owned,
 };
+use crate::gpu::pipeline_cache::{CacheLocation, PipelineCache};
 use crate::gpu::shader;
 use crate::scene::{DepthMode, Scene, ShadingRate};
 use crate::Result;
@@ -94,13 +96,16 @@ pub(crate) const BINDINGS: [vk::DescriptorType; 3] = [
     vk::DescriptorType::UNIFORM_BUFFER,
 ];
 
-/// Descriptor-set and pipeline layouts, shared by every specialisation.
+/// Descriptor-set and pipeline layouts and the pipeline cache, shared by every specialisation.
 pub(crate) struct LitLayout {
     pub(crate) pipeline_layout: Owned<vk::PipelineLayout>,
     pub(crate) set_layout: Owned<vk::DescriptorSetLayout>,
+    pub(crate) cache: PipelineCache,
 }
 
 impl LitLayout {
+    /// Layouts, and the pipeline cache at `ILLUM_PIPELINE_CACHE`'s location (see
+    /// [`CacheLocation::from_env`]).
     pub(crate) fn new(device: &Arc<Device>) -> Result<LitLayout> {
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         let bindings: Vec<_> = (0u32..)
@@ -132,9 +137,11 @@ impl LitLayout {
             .map_err(vk_err("vkCreatePipelineLayout"))?;
         let pipeline_layout =
             Owned::new(device, raw, "lit pipeline layout", destroy_pipeline_layout);
+        let cache = PipelineCache::new(device, &CacheLocation::from_env())?;
         Ok(LitLayout {
             pipeline_layout,
             set_layout,
+            cache,
         })
     }
 }
@@ -245,7 +252,7 @@ pub(crate) fn create_pipeline(
     let pipelines = unsafe {
         device
             .raw
-            .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+            .create_graphics_pipelines(layout.cache.raw(), &[info], None)
     }
     .map_err(|(_, result)| crate::Error::Vulkan {
         call: "vkCreateGraphicsPipelines",

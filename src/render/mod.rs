@@ -29,6 +29,7 @@ pub use specialization::PipelineChoice;
 
 use crate::gpu::command::{self, CommandPool, Fence};
 use crate::gpu::device::Device;
+use crate::gpu::pipeline_cache::PipelineCache;
 use crate::gpu::Context;
 use crate::scene::{OutputFormat, Scene};
 use crate::Result;
@@ -199,6 +200,12 @@ impl Renderer {
             height,
             rgba: prepared.read(0)?,
         })
+    }
+
+    /// The cache pipelines are created through (persisted on disk, see
+    /// [`crate::gpu::pipeline_cache`]).
+    pub fn pipeline_cache(&self) -> &PipelineCache {
+        &self.layout.cache
     }
 
     /// Renders the G-buffer of `scene` (single-sampled): what the lit pass shades at each pixel.
