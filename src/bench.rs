@@ -1,5 +1,6 @@
 //! `illum bench`: speed against error. Renders a scene in several variants (the scene as given, the
-//! per-fragment Blinn-Phong baseline, Phong, per-vertex, MSAA 4x, standard-Z, reversed-Z, and fp16
+//! same on the generic pipeline (every light path, counts read at run time), the per-fragment
+//! Blinn-Phong baseline, Phong, per-vertex, MSAA 4x, standard-Z, reversed-Z, and fp16
 //! arithmetic where the device offers `shaderFloat16`), times N
 //! frames of each after K warm-up frames, and measures each variant's error against the f64
 //! reference evaluated at the G-buffer points of the scene (see [`crate::reference::shade_gbuffer`]).
@@ -17,7 +18,7 @@ use crate::gpu::Context;
 use crate::reference::{
     compare, render_reference_as, shade_gbuffer, write_error_heatmap, ErrorStats,
 };
-use crate::render::{Precision, Renderer};
+use crate::render::{PipelineChoice, Precision, Renderer};
 use crate::scene::{DepthMode, OutputFormat, Scene, ShadingModel, ShadingRate};
 use crate::Result;
 
@@ -113,11 +114,12 @@ impl From<&ErrorStats> for ErrorSummary {
     }
 }
 
-/// A variant: a name, how it changes the scene, and the fragment arithmetic.
+/// A variant: a name, how it changes the scene, the fragment arithmetic and the pipeline.
 struct Variant {
     name: &'static str,
     apply: fn(&mut Scene),
     precision: Precision,
+    choice: PipelineChoice,
 }
 
 fn baseline(scene: &mut Scene) {
@@ -131,16 +133,25 @@ const VARIANTS: &[Variant] = &[
     Variant {
         name: "as given",
         precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
+        apply: |_| {},
+    },
+    Variant {
+        name: "as given, generic pipeline",
+        precision: Precision::F32,
+        choice: PipelineChoice::Generic,
         apply: |_| {},
     },
     Variant {
         name: "blinn-phong per fragment (baseline)",
         precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
         apply: baseline,
     },
     Variant {
         name: "phong",
         precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
         apply: |s| {
             baseline(s);
             s.shading.model = ShadingModel::Phong;
@@ -149,6 +160,7 @@ const VARIANTS: &[Variant] = &[
     Variant {
         name: "per vertex (Gouraud)",
         precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
         apply: |s| {
             baseline(s);
             s.shading.rate = ShadingRate::Vertex;
@@ -157,6 +169,7 @@ const VARIANTS: &[Variant] = &[
     Variant {
         name: "msaa 4x",
         precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
         apply: |s| {
             baseline(s);
             s.image.samples = 4;
@@ -165,6 +178,7 @@ const VARIANTS: &[Variant] = &[
     Variant {
         name: "standard-z",
         precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
         apply: |s| {
             baseline(s);
             s.camera.depth = DepthMode::Standard;
@@ -173,6 +187,7 @@ const VARIANTS: &[Variant] = &[
     Variant {
         name: "reversed-z",
         precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
         apply: |s| {
             baseline(s);
             s.camera.depth = DepthMode::Reversed;
@@ -181,6 +196,7 @@ const VARIANTS: &[Variant] = &[
     Variant {
         name: "fp16",
         precision: Precision::F16,
+        choice: PipelineChoice::Specialized,
         apply: baseline,
     },
 ];
@@ -239,7 +255,8 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
         if fp16_missing || !info.sample_counts.contains(&varied.image.samples) {
             continue;
         }
-        let prepared = renderer.prepare_with(&varied, format, variant.precision)?;
+        let prepared =
+            renderer.prepare_choosing(&varied, format, variant.precision, variant.choice)?;
         for _ in 0..options.warmup {
             renderer.draw(&prepared, options.readback)?;
         }

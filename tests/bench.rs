@@ -154,6 +154,7 @@ fn bench_reports_every_variant_with_time_and_error() {
     let names: Vec<&str> = report.variants.iter().map(|v| v.name.as_str()).collect();
     for expected in [
         "as given",
+        "as given, generic pipeline",
         "blinn-phong per fragment (baseline)",
         "phong",
         "per vertex (Gouraud)",
@@ -185,6 +186,10 @@ fn bench_reports_every_variant_with_time_and_error() {
             .expect("row")
     };
     assert!(row("blinn-phong per fragment (baseline)").error.max_lsb <= 1);
+    // The generic pipeline computes what the specialised one does, only with more work.
+    assert!(
+        row("as given, generic pipeline").error.max_lsb <= row("as given").error.max_lsb.max(1)
+    );
     assert!(
         row("phong").error.max_lsb <= 1,
         "phong is measured against phong truth"
