@@ -170,3 +170,56 @@ fn two_frames_in_one_command_buffer_are_hazard_free_and_render_the_same() {
     assert_no_messages(&single);
     assert_eq!(batched.frames, single.frames);
 }
+
+/// 64 dim point lights on a ring above the scene, in addition to its own lights.
+fn with_ring_of_lights(scene: &Scene, radius: f64) -> Vec<illum::scene::Light> {
+    let mut lights = scene.lights.clone();
+    let template = scene
+        .lights
+        .iter()
+        .find(|l| l.kind == illum::scene::LightKind::Point)
+        .expect("the showcase has a point light")
+        .clone();
+    for k in 0..64 {
+        let angle = k as f64 / 64.0 * std::f64::consts::TAU;
+        let mut light = template.clone();
+        light.position = DVec3::new(radius * angle.cos(), 3.0, radius * angle.sin());
+        light.color = DVec3::splat(0.01);
+        lights.push(light);
+    }
+    lights
+}
+
+#[test]
+fn more_lights_grow_the_light_buffer_and_rebuild_only_for_the_new_counts() {
+    let base = showcase();
+    let run = embed::run(&base, 3, |live, frame| match frame {
+        0 => Ok(()),
+        // 64 more point lights than the slots were made for: bigger buffers, new light counts.
+        1 => live.set_lights(&with_ring_of_lights(&base, 3.0)),
+        // The same counts, moved: a buffer write only.
+        _ => live.set_lights(&with_ring_of_lights(&base, 2.0)),
+    })
+    .expect("embedded run");
+    assert_no_messages(&run);
+    let pipelines: Vec<u64> = run.stats.iter().map(|s| s.pipelines_created).collect();
+    assert_eq!(pipelines, [1, 2, 2], "pipelines created after each frame");
+    for (frame, radius) in [(1usize, 3.0), (2, 2.0)] {
+        let mut scene = base.clone();
+        scene.lights = with_ring_of_lights(&base, radius);
+        let headless = common::render_validated(&scene, OutputFormat::Rgba8);
+        let expected = quantize_image(&headless.rgba, OutputFormat::Rgba8);
+        let mask = render_reference_as(&scene, OutputFormat::Rgba8).edge_mask();
+        let worst = pixel_lsb(&run.frames[frame], &expected)
+            .iter()
+            .zip(&mask)
+            .filter(|(_, &edge)| !edge)
+            .map(|(&d, _)| d)
+            .max()
+            .unwrap_or(u8::MAX);
+        assert!(
+            worst <= 1,
+            "frame {frame}: {worst} LSB from the headless render"
+        );
+    }
+}

@@ -79,6 +79,11 @@ impl Buffer {
         Ok(buffer)
     }
 
+    /// The device the buffer lives on.
+    pub(crate) fn device(&self) -> &Arc<Device> {
+        &self.device
+    }
+
     pub(crate) fn raw(&self) -> vk::Buffer {
         self.raw
     }

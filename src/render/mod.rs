@@ -1,8 +1,8 @@
 //! The lit pass: the headless renderer, and recording into an engine's command buffer.
 //!
 //! `Renderer::prepare` checks the scene against the device's limits (`limits`), uploads it
-//! (`gpu_scene`), and builds its render target (`target`), specialised pipeline (`lit_pass`) and draw
-//! list (`frame`). `Renderer::draw` is then one frame: record the render pass (and optionally the
+//! (`gpu_scene`), and builds its render target (`target`), pipeline (`lit_pass`, specialised for what
+//! the scene uses: `specialization`) and draw list (`frame`). `Renderer::draw` is then one frame: record the render pass (and optionally the
 //! copies of the resolved colour into host-visible buffers plus a transfer-to-host barrier), submit
 //! with a fence, wait for that fence. `Renderer::render` does both and reads the linear RGBA32F
 //! pixels back. `Renderer::gbuffer` runs the same geometry through `gbuffer.frag` to read back what
@@ -24,6 +24,7 @@ mod live;
 mod mesh_order;
 mod pass;
 mod queue;
+pub mod specialization;
 mod target;
 mod target_desc;
 pub mod uniforms;
@@ -37,10 +38,12 @@ pub use embed::RendererStats;
 pub use frame::PreparedScene;
 pub use live::LiveScene;
 pub use queue::FrameQueue;
+pub use specialization::PipelineChoice;
 pub use target_desc::{AttachmentDesc, TargetDesc, TargetViews};
 
 use crate::gpu::command::{self, CommandPool, Fence};
 use crate::gpu::device::Device;
+use crate::gpu::pipeline_cache::PipelineCache;
 use crate::gpu::Context;
 use crate::scene::{OutputFormat, Scene};
 use crate::Result;
@@ -134,6 +137,17 @@ impl Renderer {
         format: OutputFormat,
         precision: Precision,
     ) -> Result<PreparedScene> {
+        self.prepare_choosing(scene, format, precision, PipelineChoice::Specialized)
+    }
+
+    /// [`Renderer::prepare_with`] with the pipeline specialised for the scene or generic.
+    pub fn prepare_choosing(
+        &mut self,
+        scene: &Scene,
+        format: OutputFormat,
+        precision: Precision,
+        choice: PipelineChoice,
+    ) -> Result<PreparedScene> {
         check_limits(&self.device, scene)?;
         let fragment = match precision {
             Precision::F32 => FragmentStage::Lit,
@@ -147,6 +161,10 @@ impl Renderer {
             }
         };
         let key = PipelineKey::for_scene(scene, fragment, format.is_8bit());
+        let key = match choice {
+            PipelineChoice::Specialized => key,
+            PipelineChoice::Generic => key.generic(),
+        };
         let background = scene.image.background.as_vec3();
         let clear = [background.x, background.y, background.z, 1.0];
         self.prepare_pass(scene, &key, &[("lit colour", clear)])
@@ -269,6 +287,12 @@ impl Renderer {
             height,
             rgba: prepared.read(0)?,
         })
+    }
+
+    /// The cache pipelines are created through (persisted on disk, see
+    /// [`crate::gpu::pipeline_cache`]).
+    pub fn pipeline_cache(&self) -> &PipelineCache {
+        &self.layout.cache
     }
 
     /// Renders the G-buffer of `scene` (single-sampled): what the lit pass shades at each pixel.
