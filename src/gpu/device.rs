@@ -54,6 +54,7 @@ pub struct DeviceInfo {
 /// The logical device and what it owns.
 pub(crate) struct Device {
     pub(crate) raw: ash::Device,
+    pub(crate) physical: vk::PhysicalDevice,
     pub(crate) instance: Arc<Instance>,
     queue: Mutex<vk::Queue>,
     pub(crate) queue_family: u32,
@@ -225,7 +226,12 @@ fn all_names(all: &[Candidate]) -> String {
 }
 
 impl Device {
-    pub(crate) fn new(instance: Arc<Instance>, choice: Option<&str>) -> Result<Arc<Device>> {
+    /// `extensions`: device extensions to enable (the viewer's `VK_KHR_swapchain`).
+    pub(crate) fn new(
+        instance: Arc<Instance>,
+        choice: Option<&str>,
+        extensions: &[&CStr],
+    ) -> Result<Arc<Device>> {
         let chosen = choose(candidates(&instance)?, choice)?;
         let priorities = [1.0f32];
         let queue_info = [vk::DeviceQueueCreateInfo::default()
@@ -237,8 +243,10 @@ impl Device {
             .shader_float16(chosen.info.shader_float16);
         let mut features13 =
             vk::PhysicalDeviceVulkan13Features::default().maintenance4(chosen.maintenance4);
+        let extension_ptrs: Vec<_> = extensions.iter().map(|e| e.as_ptr()).collect();
         let create_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
+            .enabled_extension_names(&extension_ptrs)
             .push_next(&mut features12)
             .push_next(&mut features13);
         // SAFETY: the physical device comes from this instance; create_info points at locals.
@@ -276,6 +284,7 @@ impl Device {
             .map(|_| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
         let device = Device {
             raw,
+            physical: chosen.physical,
             instance,
             queue: Mutex::new(queue),
             queue_family: chosen.queue_family,

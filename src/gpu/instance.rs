@@ -16,7 +16,7 @@ const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 /// The instance and what hangs off it. Shared by devices.
 pub(crate) struct Instance {
     // Keeps libvulkan loaded for as long as the instance's function pointers are used.
-    _entry: ash::Entry,
+    pub(crate) entry: ash::Entry,
     pub(crate) raw: ash::Instance,
     pub(crate) debug_utils: Option<ash::ext::debug_utils::Instance>,
     messenger: vk::DebugUtilsMessengerEXT,
@@ -34,7 +34,8 @@ impl std::fmt::Debug for Instance {
 }
 
 impl Instance {
-    pub(crate) fn new(validation: bool) -> Result<Arc<Instance>> {
+    /// `extra` extensions are enabled besides debug utils (the viewer's surface extensions).
+    pub(crate) fn new(validation: bool, extra: &[&CStr]) -> Result<Arc<Instance>> {
         // SAFETY: loading libvulkan runs its initialisers; nothing else in illum is loading it concurrently.
         let entry = unsafe { ash::Entry::load() }?;
 
@@ -65,11 +66,12 @@ impl Instance {
         } else {
             Vec::new()
         };
-        let extension_ptrs: Vec<*const c_char> = if has_debug_utils {
-            vec![ash::ext::debug_utils::NAME.as_ptr()]
-        } else {
-            Vec::new()
-        };
+        let extension_ptrs: Vec<*const c_char> = has_debug_utils
+            .then_some(ash::ext::debug_utils::NAME)
+            .into_iter()
+            .chain(extra.iter().copied())
+            .map(CStr::as_ptr)
+            .collect();
 
         let messages = Arc::new(ValidationMessages::default());
         let mut messenger_info = messenger_create_info(&messages);
@@ -95,7 +97,7 @@ impl Instance {
         let debug_utils =
             has_debug_utils.then(|| ash::ext::debug_utils::Instance::new(&entry, &raw));
         let mut instance = Instance {
-            _entry: entry,
+            entry,
             raw,
             debug_utils,
             messenger: vk::DebugUtilsMessengerEXT::null(),

@@ -22,6 +22,7 @@ pub(crate) mod image;
 mod instance;
 pub mod shader;
 
+use std::ffi::CStr;
 use std::sync::Arc;
 
 pub use debug::ValidationMessages;
@@ -50,6 +51,15 @@ impl ContextOptions {
     }
 }
 
+/// Extensions enabled besides illum's own (debug utils when available).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Extensions {
+    /// Instance extensions.
+    pub(crate) instance: Vec<&'static CStr>,
+    /// Device extensions.
+    pub(crate) device: Vec<&'static CStr>,
+}
+
 /// An instance plus the device illum renders with (headless: illum owns both).
 #[derive(Debug, Clone)]
 pub struct Context {
@@ -60,9 +70,18 @@ pub struct Context {
 impl Context {
     /// Creates the instance (with validation if asked) and the chosen device.
     pub fn new(options: &ContextOptions) -> Result<Context> {
-        let instance = instance::Instance::new(options.validation)?;
+        Context::with_extensions(options, &Extensions::default())
+    }
+
+    /// [`Context::new`] with extra instance and device extensions enabled (the viewer's surface and
+    /// swapchain extensions).
+    pub(crate) fn with_extensions(
+        options: &ContextOptions,
+        extensions: &Extensions,
+    ) -> Result<Context> {
+        let instance = instance::Instance::new(options.validation, &extensions.instance)?;
         let messages = instance.messages();
-        let device = device::Device::new(instance, options.device.as_deref())?;
+        let device = device::Device::new(instance, options.device.as_deref(), &extensions.device)?;
         Ok(Context { device, messages })
     }
 
