@@ -1,4 +1,4 @@
-//! Command pools, command buffers and fences. Work is recorded into a command buffer from a pool,
+//! Command pools, command buffers, fences and semaphores. Work is recorded into a command buffer from a pool,
 //! submitted with a fence, and the fence is waited before anything the work touched is read on the
 //! host or destroyed. Nothing waits on the whole device.
 
@@ -7,7 +7,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::device::Device;
-use super::handle::{destroy_command_pool, destroy_fence, Owned};
+use super::handle::{destroy_command_pool, destroy_fence, destroy_semaphore, Owned};
 use crate::error::vk_err;
 use crate::Result;
 
@@ -78,6 +78,32 @@ impl Fence {
         .map_err(vk_err("vkQueueSubmit"))
     }
 
+    /// Submits `cmd` like [`Fence::submit`], first waiting for each semaphore of `waits` at its stage
+    /// and signalling `signals` when done (the viewer's acquire and present semaphores).
+    pub(crate) fn submit_with_semaphores(
+        &self,
+        cmd: vk::CommandBuffer,
+        waits: &[(vk::Semaphore, vk::PipelineStageFlags)],
+        signals: &[vk::Semaphore],
+    ) -> Result<()> {
+        let cmds = [cmd];
+        let (wait_semaphores, wait_stages): (Vec<_>, Vec<_>) = waits.iter().copied().unzip();
+        let submit = [vk::SubmitInfo::default()
+            .command_buffers(&cmds)
+            .wait_semaphores(&wait_semaphores)
+            .wait_dst_stage_mask(&wait_stages)
+            .signal_semaphores(signals)];
+        let queue = self.device.queue();
+        // SAFETY: as in `submit`; the caller passes semaphores of this device that the submission
+        // may wait on (signalled or pending) and signal (unsignalled, no pending wait).
+        unsafe {
+            self.device
+                .raw
+                .queue_submit(*queue, &submit, self.fence.raw())
+        }
+        .map_err(vk_err("vkQueueSubmit"))
+    }
+
     /// Blocks until the submission completes, then resets the fence for reuse.
     pub(crate) fn wait_and_reset(&self) -> Result<()> {
         let fences = [self.fence.raw()];
@@ -93,6 +119,15 @@ impl Fence {
                 .map_err(vk_err("vkResetFences"))
         }
     }
+}
+
+/// A binary semaphore, named `name`.
+pub(crate) fn semaphore(device: &Arc<Device>, name: &str) -> Result<Owned<vk::Semaphore>> {
+    let info = vk::SemaphoreCreateInfo::default();
+    // SAFETY: valid create info.
+    let raw =
+        unsafe { device.raw.create_semaphore(&info, None) }.map_err(vk_err("vkCreateSemaphore"))?;
+    Ok(Owned::new(device, raw, name, destroy_semaphore))
 }
 
 /// Begins one-time recording of `cmd`.
