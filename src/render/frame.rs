@@ -87,6 +87,12 @@ impl PreparedScene {
         )
     }
 
+    /// The single-sampled RGBA32F image the pass leaves its colour in, in `TRANSFER_SRC_OPTIMAL`
+    /// with the pass's writes made available to transfer reads.
+    pub(crate) fn output_image(&self) -> vk::Image {
+        self.pass.target.output_image(0)
+    }
+
     /// Records the pass (and, with `readback`, the copies to the host) into `cmd`.
     pub(crate) fn record(
         &self,

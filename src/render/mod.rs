@@ -174,6 +174,12 @@ impl Renderer {
         self.fence.wait_and_reset()
     }
 
+    /// Records `prepared`'s pass into `cmd`, which the caller submits (the viewer's frame); the
+    /// output image ([`PreparedScene::output_image`]) is then ready for transfer reads.
+    pub(crate) fn record(&self, prepared: &PreparedScene, cmd: vk::CommandBuffer) {
+        prepared.record(&self.device, &self.layout, cmd, false);
+    }
+
     /// The image of the last [`Renderer::draw`] with readback.
     pub fn read(&self, prepared: &PreparedScene) -> Result<RenderedImage> {
         let (width, height) = prepared.extent();
