@@ -103,6 +103,16 @@ pub enum Error {
         /// The value, the limit, its Vulkan name and the device.
         message: String,
     },
+
+    /// The window system failed (`illum view`): the event loop, the window, its handles, or a
+    /// surface the device cannot present to.
+    #[error("{what}: {message}")]
+    Window {
+        /// What was being done, e.g. "cannot open the window".
+        what: &'static str,
+        /// The window system's or Vulkan's message.
+        message: String,
+    },
 }
 
 /// The library's result type.

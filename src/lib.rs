@@ -9,6 +9,7 @@
 //! - [`output`]: 8-bit/sRGB/float conversion and atomic PNG/EXR writing.
 //! - [`bench`](mod@bench): speed against error, per variant, against the f64 reference.
 //! - [`batch`]: planning `illum batch`: sweep files, jobs and their output names, shards.
+//! - `view` (feature `viewer`): `illum view`, the scene in a window with an orbit camera and reload.
 #![warn(missing_docs)]
 #![warn(unsafe_op_in_unsafe_fn)]
 
@@ -20,5 +21,7 @@ pub mod output;
 pub mod reference;
 pub mod render;
 pub mod scene;
+#[cfg(feature = "viewer")]
+pub mod view;
 
 pub use error::{Error, Result};

@@ -1,4 +1,5 @@
-//! The `illum` command line: `illum render`, `illum bench`, `illum batch` and `illum info`.
+//! The `illum` command line: `illum render`, `illum bench`, `illum batch`, `illum view` (feature
+//! `viewer`) and `illum info`.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -88,6 +89,31 @@ enum Command {
         #[command(flatten)]
         gpu: GpuArgs,
     },
+    /// Show a scene in a window: drag with the left button to orbit, scroll to zoom, R to reset the
+    /// camera, Esc or Q to quit. The scene is reloaded when its file or meshes change. Needs the
+    /// "viewer" feature (cargo build --features viewer).
+    View {
+        /// The scene file.
+        scene: PathBuf,
+        /// Window size in pixels, WIDTHxHEIGHT (default: the scene's image size).
+        #[arg(long, value_parser = parse_size)]
+        size: Option<(u32, u32)>,
+        /// Draw continuously and exit after presenting N frames.
+        #[arg(long)]
+        frames: Option<u64>,
+        /// Write the last presented frame, copied from the swapchain image, to this PNG.
+        #[arg(long)]
+        screenshot: Option<PathBuf>,
+        /// Testing: ask for this window size half-way through --frames; the last frame is drawn at
+        /// it.
+        #[arg(long, hide = true, value_parser = parse_size, requires = "frames")]
+        resize: Option<(u32, u32)>,
+        /// Testing: exit at the first frame presented after K successful reloads.
+        #[arg(long, hide = true)]
+        exit_after_reloads: Option<u64>,
+        #[command(flatten)]
+        gpu: GpuArgs,
+    },
     /// Show the Vulkan devices, the chosen one, its driver and the limits that matter.
     Info {
         #[command(flatten)]
@@ -160,6 +186,25 @@ fn main() -> ExitCode {
                 encoders: *encoders,
             };
             batch(&args, gpu)
+        }
+        Command::View {
+            scene,
+            size,
+            frames,
+            screenshot,
+            resize,
+            exit_after_reloads,
+            gpu,
+        } => {
+            let args = ViewArgs {
+                scene,
+                size: *size,
+                frames: *frames,
+                screenshot: screenshot.as_deref(),
+                resize: *resize,
+                exit_after_reloads: *exit_after_reloads,
+            };
+            view(&args, gpu)
         }
         Command::Info { gpu } => info(gpu),
     };
@@ -328,6 +373,56 @@ fn batch(args: &BatchArgs, gpu: &GpuArgs) -> Result<()> {
         bail!("{} of {} frames failed", summary.failed, summary.jobs);
     }
     Ok(())
+}
+
+/// `WIDTHxHEIGHT`, both at least 1.
+fn parse_size(text: &str) -> std::result::Result<(u32, u32), String> {
+    let parse = |t: &str| t.trim().parse::<u32>().ok().filter(|&n| n > 0);
+    text.split_once(['x', 'X'])
+        .and_then(|(w, h)| Some((parse(w)?, parse(h)?)))
+        .ok_or_else(|| format!("\"{text}\" is not WIDTHxHEIGHT (e.g. 800x600)"))
+}
+
+// Unread without the viewer feature, where `view` only explains how to get it.
+#[cfg_attr(not(feature = "viewer"), allow(dead_code))]
+struct ViewArgs<'a> {
+    scene: &'a Path,
+    size: Option<(u32, u32)>,
+    frames: Option<u64>,
+    screenshot: Option<&'a Path>,
+    resize: Option<(u32, u32)>,
+    exit_after_reloads: Option<u64>,
+}
+
+#[cfg(feature = "viewer")]
+fn view(args: &ViewArgs, gpu: &GpuArgs) -> Result<()> {
+    let options = illum::view::ViewOptions {
+        scene: args.scene.to_path_buf(),
+        gpu: gpu.options(),
+        size: args.size,
+        frames: args.frames,
+        resize: args.resize,
+        exit_after_reloads: args.exit_after_reloads,
+        screenshot: args.screenshot.map(Path::to_path_buf),
+    };
+    let summary = illum::view::run(&options)?;
+    eprintln!(
+        "illum view: {} frames presented, last at {}x{}; {} swapchain recreations, {} reloads",
+        summary.frames, summary.size.0, summary.size.1, summary.recreations, summary.reloads
+    );
+    // Every GPU object is gone by now, so leak reports are counted too.
+    check_validation(&summary.messages, "while viewing")?;
+    if !summary.messages.instance_destroyed() {
+        bail!("internal error: a Vulkan object outlived the viewer");
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "viewer"))]
+fn view(_: &ViewArgs, _: &GpuArgs) -> Result<()> {
+    bail!(
+        "this illum was built without the viewer: rebuild with `cargo build --release --features viewer`"
+    )
 }
 
 fn info(gpu: &GpuArgs) -> Result<()> {

@@ -1,0 +1,383 @@
+//! Frames in flight: two slots, each with a command buffer, a fence and an "acquired" semaphore, and
+//! the prepared scene its submission reads, held until that fence has signalled (so a camera change
+//! or a reload can replace the scene while the previous frame is still on the GPU).
+//!
+//! One frame, in one command buffer: the lit pass into the scene's RGBA32F target (left in
+//! `TRANSFER_SRC_OPTIMAL`, its writes made available to transfer reads by the render pass's external
+//! dependency), then the swapchain image `UNDEFINED → TRANSFER_DST`, a 1:1 nearest blit that converts
+//! to the swapchain's 8-bit encoding, and `→ PRESENT_SRC_KHR`. The submission waits for the acquire
+//! semaphore at the transfer stage (where the first barrier starts) and signals the image's
+//! "rendered" semaphore, which the present waits for.
+//!
+//! Both slots render into the same RGBA32F target: the next frame's clear is ordered after this
+//! frame's blit by the render pass's external dependency (its source scope includes transfers), so
+//! the GPU serialises the passes while the host records the next frame.
+//!
+//! **Capture** (`--screenshot`): after a present the image belongs to the presentation engine and a
+//! later acquire may return another image, or this one with undefined contents. So the frame to
+//! capture copies its swapchain image to a host buffer in the same submission, after the blit and
+//! before the transition to `PRESENT_SRC_KHR`: exactly the bytes then presented.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::swapchain::{to_rgba8, Fit, Swapchain};
+use crate::gpu::buffer::{Buffer, BufferDesc};
+use crate::gpu::command::{self, semaphore, CommandPool, Fence};
+use crate::gpu::device::Device;
+use crate::gpu::handle::Owned;
+use crate::render::{PreparedScene, Renderer};
+use crate::Result;
+
+/// Frames the host may record ahead of the GPU.
+const FRAMES_IN_FLIGHT: usize = 2;
+
+struct Slot {
+    cmd: vk::CommandBuffer,
+    fence: Fence,
+    acquired: Owned<vk::Semaphore>,
+    in_flight: bool,
+    /// What the submission reads.
+    scene: Option<Arc<PreparedScene>>,
+}
+
+impl Slot {
+    /// Waits for the slot's submission, if any, and releases what it used.
+    fn retire(&mut self) -> Result<()> {
+        if self.in_flight {
+            self.fence.wait_and_reset()?;
+            self.in_flight = false;
+        }
+        self.scene = None;
+        Ok(())
+    }
+}
+
+/// A presented image read back to the host: RGBA8, row 0 at the top.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Capture {
+    pub(crate) width: u32,
+    pub(crate) height: u32,
+    pub(crate) rgba: Vec<u8>,
+}
+
+struct PendingCapture {
+    buffer: Buffer,
+    extent: vk::Extent2D,
+    format: vk::Format,
+}
+
+/// What became of a frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Outcome {
+    /// Presented; the swapchain should be recreated unless the fit is [`Fit::Good`].
+    Presented(Fit),
+    /// Nothing was drawn: the swapchain is out of date.
+    OutOfDate,
+}
+
+pub(crate) struct Frames {
+    // Drop order: the slots (after `Drop` waited for them), the capture, then the pool.
+    slots: Vec<Slot>,
+    capture: Option<PendingCapture>,
+    next: usize,
+    _pool: CommandPool,
+    device: Arc<Device>,
+}
+
+impl Frames {
+    pub(crate) fn new(device: &Arc<Device>) -> Result<Frames> {
+        let pool = CommandPool::new(device, "viewer command pool")?;
+        let slots = (0..FRAMES_IN_FLIGHT)
+            .map(|i| {
+                Ok(Slot {
+                    cmd: pool.allocate(&format!("viewer frame {i} commands"))?,
+                    fence: Fence::new(device, &format!("viewer frame {i} fence"))?,
+                    acquired: semaphore(device, &format!("viewer frame {i} acquired"))?,
+                    in_flight: false,
+                    scene: None,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Frames {
+            slots,
+            capture: None,
+            next: 0,
+            _pool: pool,
+            device: Arc::clone(device),
+        })
+    }
+
+    /// Waits for every frame in flight and releases what they used.
+    pub(crate) fn wait_all(&mut self) -> Result<()> {
+        self.slots.iter_mut().try_for_each(Slot::retire)
+    }
+
+    /// Draws `scene` (prepared at the swapchain's extent) into the next swapchain image and presents
+    /// it; with `capture`, also copies the image for [`Frames::take_capture`].
+    pub(crate) fn draw(
+        &mut self,
+        renderer: &Renderer,
+        scene: &Arc<PreparedScene>,
+        swapchain: &Swapchain,
+        capture: bool,
+    ) -> Result<Outcome> {
+        let device = Arc::clone(&self.device);
+        let slot = &mut self.slots[self.next];
+        slot.retire()?;
+        let (index, fit) = swapchain.acquire(slot.acquired.raw())?;
+        let Some(index) = index else {
+            return Ok(Outcome::OutOfDate);
+        };
+        let pending = if capture {
+            let extent = swapchain.extent();
+            let size = u64::from(extent.width) * u64::from(extent.height) * 4;
+            Some(PendingCapture {
+                buffer: Buffer::new(&device, &BufferDesc::readback("viewer capture", size))?,
+                extent,
+                format: swapchain.format(),
+            })
+        } else {
+            None
+        };
+
+        command::begin(&device, slot.cmd)?;
+        renderer.record(scene, slot.cmd);
+        record_blit(&device, slot.cmd, scene, swapchain, index, pending.as_ref());
+        command::end(&device, slot.cmd)?;
+        slot.fence.submit_with_semaphores(
+            slot.cmd,
+            &[(slot.acquired.raw(), vk::PipelineStageFlags::TRANSFER)],
+            &[swapchain.rendered(index)],
+        )?;
+        slot.in_flight = true;
+        slot.scene = Some(Arc::clone(scene));
+        self.next = (self.next + 1) % self.slots.len();
+        if pending.is_some() {
+            self.capture = pending;
+        }
+        let presented = swapchain.present(index)?;
+        Ok(Outcome::Presented(if fit == Fit::Good {
+            presented
+        } else {
+            fit
+        }))
+    }
+
+    /// The image captured by the last [`Frames::draw`] with `capture`, once its frame is done.
+    pub(crate) fn take_capture(&mut self) -> Result<Option<Capture>> {
+        self.wait_all()?;
+        let Some(pending) = self.capture.take() else {
+            return Ok(None);
+        };
+        let bytes = pending.buffer.mapped()?.to_vec();
+        Ok(Some(Capture {
+            width: pending.extent.width,
+            height: pending.extent.height,
+            rgba: to_rgba8(pending.format, bytes),
+        }))
+    }
+}
+
+impl Drop for Frames {
+    fn drop(&mut self) {
+        // Nothing a slot used may go while its submission runs. A failed wait (a lost device) leaves
+        // nothing better to do than to go on destroying.
+        let _ = self.wait_all();
+    }
+}
+
+fn color_range() -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        base_mip_level: 0,
+        level_count: 1,
+        base_array_layer: 0,
+        layer_count: 1,
+    }
+}
+
+fn color_layers() -> vk::ImageSubresourceLayers {
+    vk::ImageSubresourceLayers {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        mip_level: 0,
+        base_array_layer: 0,
+        layer_count: 1,
+    }
+}
+
+/// A layout transition of swapchain image `image` with its scopes.
+fn transition(
+    image: vk::Image,
+    (old, new): (vk::ImageLayout, vk::ImageLayout),
+    (src_access, dst_access): (vk::AccessFlags, vk::AccessFlags),
+) -> vk::ImageMemoryBarrier<'static> {
+    vk::ImageMemoryBarrier::default()
+        .src_access_mask(src_access)
+        .dst_access_mask(dst_access)
+        .old_layout(old)
+        .new_layout(new)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(image)
+        .subresource_range(color_range())
+}
+
+/// Records the blit of the lit pass's output into swapchain image `index`, the optional copy to
+/// `capture`, and the transition to `PRESENT_SRC_KHR`.
+fn record_blit(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    scene: &PreparedScene,
+    swapchain: &Swapchain,
+    index: u32,
+    capture: Option<&PendingCapture>,
+) {
+    let raw = &device.raw;
+    let image = swapchain.image(index);
+    let extent = swapchain.extent();
+    let barrier = |src_stage, dst_stage, barrier: vk::ImageMemoryBarrier<'_>| {
+        // SAFETY: cmd is recording outside a render pass; `image` is the acquired swapchain image.
+        unsafe {
+            raw.cmd_pipeline_barrier(
+                cmd,
+                src_stage,
+                dst_stage,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[barrier],
+            );
+        }
+    };
+    let transfer = vk::PipelineStageFlags::TRANSFER;
+    // Starts at the stage the acquire semaphore is waited at, so the transition follows the acquire.
+    barrier(
+        transfer,
+        transfer,
+        transition(
+            image,
+            (
+                vk::ImageLayout::UNDEFINED,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            ),
+            (vk::AccessFlags::empty(), vk::AccessFlags::TRANSFER_WRITE),
+        ),
+    );
+    let corner = vk::Offset3D {
+        x: extent.width as i32,
+        y: extent.height as i32,
+        z: 1,
+    };
+    let region = vk::ImageBlit {
+        src_subresource: color_layers(),
+        src_offsets: [vk::Offset3D::default(), corner],
+        dst_subresource: color_layers(),
+        dst_offsets: [vk::Offset3D::default(), corner],
+    };
+    // SAFETY: the source is the pass's single-sampled output in TRANSFER_SRC_OPTIMAL, prepared at the
+    // swapchain's extent (1:1, so NEAREST copies each pixel); the destination was just transitioned.
+    unsafe {
+        raw.cmd_blit_image(
+            cmd,
+            scene.output_image(),
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            image,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            &[region],
+            vk::Filter::NEAREST,
+        );
+    }
+    let to_present = vk::ImageLayout::PRESENT_SRC_KHR;
+    let last_layout = match capture {
+        None => vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+        Some(capture) => {
+            barrier(
+                transfer,
+                transfer,
+                transition(
+                    image,
+                    (
+                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    ),
+                    (
+                        vk::AccessFlags::TRANSFER_WRITE,
+                        vk::AccessFlags::TRANSFER_READ,
+                    ),
+                ),
+            );
+            record_capture_copy(device, cmd, image, capture);
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL
+        }
+    };
+    // The blit's writes (or the copy's reads) before the present; the present needs no access
+    // scope: the semaphore signalled at the end of the submission makes the writes visible to it.
+    barrier(
+        transfer,
+        vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+        transition(
+            image,
+            (last_layout, to_present),
+            (
+                if capture.is_some() {
+                    vk::AccessFlags::empty()
+                } else {
+                    vk::AccessFlags::TRANSFER_WRITE
+                },
+                vk::AccessFlags::empty(),
+            ),
+        ),
+    );
+}
+
+/// Copies the swapchain image (in `TRANSFER_SRC_OPTIMAL`) into the capture buffer and makes the
+/// copy visible to host reads after the fence.
+fn record_capture_copy(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    image: vk::Image,
+    capture: &PendingCapture,
+) {
+    let region = vk::BufferImageCopy {
+        buffer_offset: 0,
+        buffer_row_length: 0,
+        buffer_image_height: 0,
+        image_subresource: color_layers(),
+        image_offset: vk::Offset3D::default(),
+        image_extent: vk::Extent3D {
+            width: capture.extent.width,
+            height: capture.extent.height,
+            depth: 1,
+        },
+    };
+    let to_host = vk::BufferMemoryBarrier::default()
+        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+        .dst_access_mask(vk::AccessFlags::HOST_READ)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .buffer(capture.buffer.raw())
+        .offset(0)
+        .size(vk::WHOLE_SIZE);
+    // SAFETY: cmd is recording outside a render pass; the buffer holds width * height texels of
+    // 4 bytes; the image is in TRANSFER_SRC_OPTIMAL after the preceding barrier.
+    unsafe {
+        device.raw.cmd_copy_image_to_buffer(
+            cmd,
+            image,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            capture.buffer.raw(),
+            &[region],
+        );
+        device.raw.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::PipelineStageFlags::HOST,
+            vk::DependencyFlags::empty(),
+            &[],
+            &[to_host],
+            &[],
+        );
+    }
+}

@@ -1,0 +1,541 @@
+//! `illum view SCENE` (feature `viewer`): the scene in a window (winit, X11), drawn by the same lit
+//! pass as `illum render` and shown with the same 8-bit encoding, an orbit and zoom camera on the
+//! mouse, and the scene reloaded when its file or its meshes change.
+//!
+//! - `surface`: the window and its `VkSurfaceKHR`; `swapchain`: format choice, acquire, present,
+//!   recreation; `frames`: two frames in flight, each recording the lit pass and a blit into the
+//!   acquired image (and, for `--screenshot`, a copy of that image to the host before it is
+//!   presented); `orbit`: the camera maths; `watch`: change detection.
+//! - **Synchronisation.** A frame waits only for the fence of the frame that last used its slot,
+//!   never for the device. Recreating the swapchain (a resize) waits for both frames and for the
+//!   queue, since presents have no fence.
+//! - **Scene changes.** A drag, a zoom, a resize or a reload prepares the scene again
+//!   (`Renderer::prepare`: new uniforms, the pipeline and meshes come from the renderer's caches);
+//!   the previous prepared scene lives on in the slots of the frames still using it.
+//! - **Lifetime.** The window state (frames, then swapchain, then surface and window) goes first,
+//!   then the scene, the renderer and the context, so every Vulkan object precedes its device.
+
+mod frames;
+mod orbit;
+mod surface;
+mod swapchain;
+mod watch;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use ash::vk;
+use winit::application::ApplicationHandler;
+use winit::dpi::PhysicalSize;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{Key, NamedKey};
+use winit::window::{Window, WindowId};
+
+use crate::error::vk_err;
+use crate::gpu::device::Device;
+use crate::gpu::{Context, ContextOptions, Extensions, ValidationMessages};
+use crate::render::{PreparedScene, Renderer};
+use crate::scene::{Camera, OutputFormat, Scene};
+use crate::{Error, Result};
+use frames::{Capture, Frames, Outcome};
+use orbit::Orbit;
+use surface::Surface;
+use swapchain::{Fit, Swapchain};
+use watch::Watcher;
+
+/// How often the scene's files are checked for changes.
+const POLL_INTERVAL: Duration = Duration::from_millis(100);
+/// Pixels of a touchpad scroll that make one wheel notch.
+const PIXELS_PER_NOTCH: f64 = 50.0;
+/// With `resize`, frames past `frames` allowed for the window to take the new size.
+const RESIZE_GRACE_FRAMES: u64 = 600;
+
+/// What `illum view` is asked to do.
+#[derive(Debug, Clone)]
+pub struct ViewOptions {
+    /// The scene file.
+    pub scene: PathBuf,
+    /// Validation and device choice.
+    pub gpu: ContextOptions,
+    /// The window's initial inner size in pixels; `None`: the scene's image size.
+    pub size: Option<(u32, u32)>,
+    /// Exit after presenting this many frames, drawing continuously until then; `None`: draw when
+    /// something changes, until the window is closed.
+    pub frames: Option<u64>,
+    /// Testing: ask for this window size half-way through `frames`; the last frame is drawn at it.
+    pub resize: Option<(u32, u32)>,
+    /// Testing: exit at the first frame presented after this many successful reloads.
+    pub exit_after_reloads: Option<u64>,
+    /// Write the last presented frame (copied from the swapchain image) to this PNG.
+    pub screenshot: Option<PathBuf>,
+}
+
+/// What a viewer session did.
+#[derive(Debug, Clone)]
+pub struct ViewSummary {
+    /// Frames presented.
+    pub frames: u64,
+    /// Swapchains made after the first (resizes, out-of-date or suboptimal swapchains, a reload
+    /// that changed the encoding).
+    pub recreations: u64,
+    /// Successful reloads.
+    pub reloads: u64,
+    /// The last frame's size in pixels.
+    pub size: (u32, u32),
+    /// Every validation message of the session, device and instance destruction included.
+    pub messages: Arc<ValidationMessages>,
+}
+
+fn window_error<E: std::fmt::Display>(what: &'static str) -> impl FnOnce(E) -> Error {
+    move |e| Error::Window {
+        what,
+        message: e.to_string(),
+    }
+}
+
+/// Opens the window and runs until it is closed (or `frames`/`exit_after_reloads` are done); writes
+/// the screenshot, if asked, after every GPU object is gone.
+pub fn run(options: &ViewOptions) -> Result<ViewSummary> {
+    let scene = Scene::load(&options.scene)?;
+    let event_loop = EventLoop::new().map_err(window_error(
+        "cannot connect to the display (is DISPLAY set?)",
+    ))?;
+    let extensions = Extensions {
+        instance: surface::required_extensions(&event_loop)?,
+        device: vec![ash::khr::swapchain::NAME],
+    };
+    let context = Context::with_extensions(&options.gpu, &extensions)?;
+    let messages = context.validation_messages();
+    let mut app = App::new(options, context, scene)?;
+    event_loop
+        .run_app(&mut app)
+        .map_err(window_error("the window's event loop failed"))?;
+    let (error, capture, stats) = (
+        app.error.take(),
+        app.capture.take(),
+        std::mem::take(&mut app.stats),
+    );
+    drop(app);
+    if let Some(error) = error {
+        return Err(error);
+    }
+    if let Some(path) = &options.screenshot {
+        let capture = capture.ok_or(Error::Internal("the viewer exited without a capture"))?;
+        crate::output::write_rgba8(path, &capture.rgba, capture.width, capture.height)?;
+    }
+    Ok(ViewSummary {
+        frames: stats.presented,
+        recreations: stats.recreations,
+        reloads: stats.reloads,
+        size: stats.size,
+        messages,
+    })
+}
+
+#[derive(Debug, Default)]
+struct Stats {
+    presented: u64,
+    recreations: u64,
+    reloads: u64,
+    size: (u32, u32),
+    resize_requested: bool,
+}
+
+/// The window and what presents to it. Field order is drop order.
+struct WindowState {
+    frames: Frames,
+    swapchain: Swapchain,
+    surface: Surface,
+    recreate: bool,
+}
+
+impl WindowState {
+    fn new(device: &Arc<Device>, window: Window, output: OutputFormat) -> Result<WindowState> {
+        let size = window.inner_size();
+        let surface = Surface::new(device, Arc::new(window))?;
+        let swapchain = Swapchain::new(device, &surface, extent_of(size), output, None)?;
+        Ok(WindowState {
+            frames: Frames::new(device)?,
+            swapchain,
+            surface,
+            recreate: false,
+        })
+    }
+
+    fn window(&self) -> &Window {
+        self.surface.window()
+    }
+
+    /// A new swapchain at the window's size for `output`, once nothing uses the old one.
+    fn recreate(&mut self, device: &Arc<Device>, output: OutputFormat) -> Result<()> {
+        self.frames.wait_all()?;
+        // Presents have no fence: the queue going idle means they are done with the old swapchain's
+        // images and semaphores. A resize is rare; frames never wait like this.
+        let queue = device.queue();
+        // SAFETY: the queue is locked for the call.
+        unsafe { device.raw.queue_wait_idle(*queue) }.map_err(vk_err("vkQueueWaitIdle"))?;
+        drop(queue);
+        let size = extent_of(self.window().inner_size());
+        let swapchain = Swapchain::new(device, &self.surface, size, output, Some(&self.swapchain))?;
+        self.swapchain = swapchain;
+        self.recreate = false;
+        Ok(())
+    }
+}
+
+fn extent_of(size: PhysicalSize<u32>) -> vk::Extent2D {
+    vk::Extent2D {
+        width: size.width,
+        height: size.height,
+    }
+}
+
+/// The scene as shown: the file's scene with the window's size and, once the user has moved it, the
+/// orbit's camera.
+struct Content {
+    path: PathBuf,
+    scene: Scene,
+    file_camera: Camera,
+    orbit: Option<Orbit>,
+    /// `None` when the scene, camera or size changed since it was prepared.
+    prepared: Option<Arc<PreparedScene>>,
+    watcher: Watcher,
+    /// Whether the current scene's first frame was announced.
+    announced: bool,
+}
+
+impl Content {
+    fn new(path: &Path, scene: Scene) -> Content {
+        Content {
+            path: path.to_path_buf(),
+            watcher: Watcher::new(path, Some(&scene)),
+            file_camera: scene.camera.clone(),
+            scene,
+            orbit: None,
+            prepared: None,
+            announced: false,
+        }
+    }
+
+    /// The encoding the scene's PNG would have (`illum render SCENE -o OUT.png`).
+    fn output(&self) -> OutputFormat {
+        self.scene.image.format.unwrap_or(OutputFormat::Rgba8)
+    }
+
+    /// The scene prepared at `extent` with the current camera.
+    fn prepared(
+        &mut self,
+        renderer: &mut Renderer,
+        extent: vk::Extent2D,
+    ) -> Result<Arc<PreparedScene>> {
+        if let Some(prepared) = &self.prepared {
+            if prepared.extent() == (extent.width, extent.height) {
+                return Ok(Arc::clone(prepared));
+            }
+        }
+        self.scene.image.width = extent.width;
+        self.scene.image.height = extent.height;
+        self.scene.camera = match &self.orbit {
+            Some(orbit) => orbit.apply(&self.file_camera),
+            None => self.file_camera.clone(),
+        };
+        let prepared = Arc::new(renderer.prepare(&self.scene, self.output())?);
+        self.prepared = Some(Arc::clone(&prepared));
+        Ok(prepared)
+    }
+
+    /// Replaces the scene with the file's new contents if they load and prepare; keeps the orbit
+    /// unless the file's camera changed.
+    fn reload(&mut self, renderer: &mut Renderer, extent: vk::Extent2D) -> Result<()> {
+        let scene = Scene::load(&self.path)?;
+        let mut next = Content::new(&self.path, scene);
+        if next.file_camera == self.file_camera {
+            next.orbit = self.orbit.take();
+        }
+        // Fails here, not at the next frame, for what only the device can check (limits).
+        next.prepared(renderer, extent)?;
+        *self = next;
+        Ok(())
+    }
+
+    fn camera_moved(&mut self) -> &mut Orbit {
+        self.prepared = None;
+        let camera = &self.file_camera;
+        self.orbit.get_or_insert_with(|| Orbit::new(camera))
+    }
+}
+
+struct App<'a> {
+    // Field order is drop order: the window state, then the scene, the renderer, the context.
+    window: Option<WindowState>,
+    content: Content,
+    renderer: Renderer,
+    context: Context,
+    options: &'a ViewOptions,
+    stats: Stats,
+    capture: Option<Capture>,
+    error: Option<Error>,
+    next_poll: Instant,
+    dragging: bool,
+    cursor: Option<(f64, f64)>,
+}
+
+impl<'a> App<'a> {
+    fn new(options: &'a ViewOptions, context: Context, scene: Scene) -> Result<App<'a>> {
+        let renderer = Renderer::new(&context)?;
+        Ok(App {
+            window: None,
+            content: Content::new(&options.scene, scene),
+            renderer,
+            context,
+            options,
+            stats: Stats::default(),
+            capture: None,
+            error: None,
+            next_poll: Instant::now() + POLL_INTERVAL,
+            dragging: false,
+            cursor: None,
+        })
+    }
+
+    fn fail(&mut self, event_loop: &ActiveEventLoop, error: Error) {
+        self.error.get_or_insert(error);
+        event_loop.exit();
+    }
+
+    /// Draws continuously (for `frames`) rather than on change.
+    fn continuous(&self) -> bool {
+        self.options.frames.is_some() && self.options.exit_after_reloads.is_none()
+    }
+
+    fn request_redraw(&self) {
+        if let Some(window) = &self.window {
+            window.window().request_redraw();
+        }
+    }
+
+    fn open_window(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
+        let (width, height) = self.options.size.unwrap_or((
+            self.content.scene.image.width,
+            self.content.scene.image.height,
+        ));
+        let name = self
+            .options
+            .scene
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        let attributes = Window::default_attributes()
+            .with_title(format!("illum: {name}"))
+            .with_inner_size(PhysicalSize::new(width, height))
+            .with_resizable(true);
+        let window = event_loop
+            .create_window(attributes)
+            .map_err(window_error("cannot open the window"))?;
+        let state = WindowState::new(&self.context.device, window, self.content.output())?;
+        state.window().request_redraw();
+        self.window = Some(state);
+        Ok(())
+    }
+
+    /// Whether the frame about to be drawn at `extent` ends the session.
+    fn is_last_frame(&self, extent: vk::Extent2D) -> bool {
+        if let Some(reloads) = self.options.exit_after_reloads {
+            return self.stats.reloads >= reloads;
+        }
+        let Some(frames) = self.options.frames else {
+            return false;
+        };
+        if self.stats.presented + 1 < frames {
+            return false;
+        }
+        match self.options.resize {
+            None => true,
+            Some((width, height)) => {
+                self.stats.resize_requested && (extent.width, extent.height) == (width, height)
+            }
+        }
+    }
+
+    fn redraw(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
+        let Some(state) = &mut self.window else {
+            return Ok(());
+        };
+        let size = state.window().inner_size();
+        if size.width == 0 || size.height == 0 {
+            // Minimised: nothing to present to.
+            return Ok(());
+        }
+        let output = self.content.output();
+        if state.recreate || state.swapchain.output() != output {
+            state.recreate(&self.context.device, output)?;
+            self.stats.recreations += 1;
+        }
+        let extent = state.swapchain.extent();
+        let prepared = self.content.prepared(&mut self.renderer, extent)?;
+        let last = self.is_last_frame(extent);
+        let capture = last && self.options.screenshot.is_some();
+        let continuous = self.continuous();
+        let Some(state) = &mut self.window else {
+            return Ok(());
+        };
+        match state
+            .frames
+            .draw(&self.renderer, &prepared, &state.swapchain, capture)?
+        {
+            Outcome::OutOfDate => {
+                state.recreate = true;
+                state.window().request_redraw();
+                return Ok(());
+            }
+            Outcome::Presented(fit) => state.recreate |= fit != Fit::Good,
+        }
+        self.stats.presented += 1;
+        self.stats.size = (extent.width, extent.height);
+        if !self.content.announced {
+            self.content.announced = true;
+            println!(
+                "illum view: showing {} at {}x{}",
+                self.content.path.display(),
+                extent.width,
+                extent.height
+            );
+        }
+        if last {
+            self.capture = state.frames.take_capture()?;
+            event_loop.exit();
+            return Ok(());
+        }
+        if let (Some(frames), Some((width, height))) = (self.options.frames, self.options.resize) {
+            if !self.stats.resize_requested && self.stats.presented >= frames / 2 {
+                self.stats.resize_requested = true;
+                // Applied when the window system says so (a Resized event), not necessarily now.
+                let _ = state
+                    .window()
+                    .request_inner_size(PhysicalSize::new(width, height));
+            }
+            if self.stats.presented > frames + RESIZE_GRACE_FRAMES {
+                return Err(Error::Window {
+                    what: "cannot resize the window",
+                    message: format!(
+                        "asked for {width}x{height}; still {}x{} after {} frames",
+                        extent.width, extent.height, self.stats.presented
+                    ),
+                });
+            }
+        }
+        if continuous {
+            state.window().request_redraw();
+        }
+        Ok(())
+    }
+
+    fn reload(&mut self) {
+        let extent = self.window.as_ref().map_or(
+            vk::Extent2D {
+                width: self.content.scene.image.width,
+                height: self.content.scene.image.height,
+            },
+            |w| w.swapchain.extent(),
+        );
+        match self.content.reload(&mut self.renderer, extent) {
+            Ok(()) => {
+                self.stats.reloads += 1;
+                println!("illum view: reloaded {}", self.content.path.display());
+                self.request_redraw();
+            }
+            Err(error) => {
+                eprintln!("error: {error}");
+                eprintln!("illum view: still showing the last scene that loaded");
+            }
+        }
+    }
+
+    fn on_window_event(&mut self, event_loop: &ActiveEventLoop, event: WindowEvent) -> Result<()> {
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
+                match event.logical_key.as_ref() {
+                    Key::Named(NamedKey::Escape) | Key::Character("q") => event_loop.exit(),
+                    Key::Character("r") => {
+                        // Back to the file's camera.
+                        self.content.orbit = None;
+                        self.content.prepared = None;
+                        self.request_redraw();
+                    }
+                    _ => {}
+                }
+            }
+            WindowEvent::Resized(_) => {
+                if let Some(state) = &mut self.window {
+                    state.recreate = true;
+                }
+                self.request_redraw();
+            }
+            WindowEvent::MouseInput {
+                state,
+                button: MouseButton::Left,
+                ..
+            } => self.dragging = state == ElementState::Pressed,
+            WindowEvent::CursorMoved { position, .. } => {
+                let now = (position.x, position.y);
+                if let (true, Some(before)) = (self.dragging, self.cursor) {
+                    self.content
+                        .camera_moved()
+                        .drag(now.0 - before.0, now.1 - before.1);
+                    self.request_redraw();
+                }
+                self.cursor = Some(now);
+            }
+            WindowEvent::CursorLeft { .. } => self.cursor = None,
+            WindowEvent::MouseWheel { delta, .. } => {
+                let notches = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => f64::from(y),
+                    MouseScrollDelta::PixelDelta(p) => p.y / PIXELS_PER_NOTCH,
+                };
+                self.content.camera_moved().zoom(notches);
+                self.request_redraw();
+            }
+            WindowEvent::RedrawRequested => self.redraw(event_loop)?,
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+impl ApplicationHandler for App<'_> {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.window.is_none() {
+            if let Err(error) = self.open_window(event_loop) {
+                self.fail(event_loop, error);
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _: WindowId, event: WindowEvent) {
+        if let Err(error) = self.on_window_event(event_loop, event) {
+            self.fail(event_loop, error);
+        }
+    }
+
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        let now = Instant::now();
+        if now >= self.next_poll {
+            self.next_poll = now + POLL_INTERVAL;
+            if self.content.watcher.changed() {
+                self.reload();
+            }
+        }
+        event_loop.set_control_flow(if self.continuous() {
+            ControlFlow::Poll
+        } else {
+            ControlFlow::WaitUntil(self.next_poll)
+        });
+    }
+
+    fn exiting(&mut self, _: &ActiveEventLoop) {
+        // The GPU objects go now, in order, while the window system is still up.
+        self.window = None;
+    }
+}
