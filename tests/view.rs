@@ -1,0 +1,415 @@
+//! `illum view` in a real window: an Xvfb server of its own, the viewer binary on lavapipe under the
+//! validation layer, and the presented image (copied from the swapchain before its present, written
+//! by `--screenshot`) held to the headless render of the same scene at the window's size: within
+//! 1 LSB away from geometric and cone edges (the edge mask of the f64 reference).
+
+#![cfg(feature = "viewer")]
+
+mod common;
+
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use illum::output::quantize_image;
+use illum::reference::render_reference_as;
+use illum::scene::{OutputFormat, Scene};
+
+/// Generous: debug builds on a loaded two-core CI machine.
+const TIMEOUT: Duration = Duration::from_secs(180);
+
+/// An Xvfb server on a display number it picks itself (`-displayfd`), killed on drop.
+struct Xvfb {
+    child: Child,
+    display: String,
+}
+
+impl Xvfb {
+    fn start() -> Xvfb {
+        let mut child = Command::new("Xvfb")
+            .args([
+                "-displayfd",
+                "1",
+                "-screen",
+                "0",
+                "1024x768x24",
+                "-nolisten",
+                "tcp",
+            ])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("Xvfb runs (Debian: xvfb; scripts/setup.sh installs it)");
+        // Xvfb writes the display number once it accepts connections.
+        let mut line = String::new();
+        let stdout = child.stdout.take().expect("piped stdout");
+        BufReader::new(stdout)
+            .read_line(&mut line)
+            .expect("Xvfb reports its display");
+        let number: u32 = line
+            .trim()
+            .parse()
+            .unwrap_or_else(|_| panic!("Xvfb reported {line:?} as its display"));
+        Xvfb {
+            child,
+            display: format!(":{number}"),
+        }
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// A running viewer with its output lines on channels.
+struct Viewer {
+    child: Child,
+    stdout: mpsc::Receiver<String>,
+    stderr: mpsc::Receiver<String>,
+    seen_out: Vec<String>,
+    seen_err: Vec<String>,
+}
+
+fn forward(stream: impl Read + Send + 'static) -> mpsc::Receiver<String> {
+    let (send, receive) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stream).lines() {
+            let Ok(line) = line else { break };
+            if send.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    receive
+}
+
+impl Viewer {
+    fn start(xvfb: &Xvfb, args: &[&std::ffi::OsStr]) -> Viewer {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_illum"))
+            .arg("view")
+            .args(args)
+            .arg("--validate")
+            .env("DISPLAY", &xvfb.display)
+            // One physical pixel per logical pixel whatever the X resources say.
+            .env("WINIT_X11_SCALE_FACTOR", "1")
+            .env_remove("WAYLAND_DISPLAY")
+            .env_remove("ILLUM_DEVICE")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the illum binary runs");
+        let stdout = forward(child.stdout.take().expect("piped stdout"));
+        let stderr = forward(child.stderr.take().expect("piped stderr"));
+        Viewer {
+            child,
+            stdout,
+            stderr,
+            seen_out: Vec::new(),
+            seen_err: Vec::new(),
+        }
+    }
+
+    fn drain(&mut self) {
+        self.seen_out.extend(self.stdout.try_iter());
+        self.seen_err.extend(self.stderr.try_iter());
+    }
+
+    fn transcript(&self) -> String {
+        format!(
+            "stdout:\n{}\nstderr:\n{}",
+            self.seen_out.join("\n"),
+            self.seen_err.join("\n")
+        )
+    }
+
+    /// Waits until a line of stdout (or stderr) contains `text`.
+    fn wait_for(&mut self, text: &str, on_stderr: bool) {
+        let deadline = Instant::now() + TIMEOUT;
+        loop {
+            self.drain();
+            let seen = if on_stderr {
+                &self.seen_err
+            } else {
+                &self.seen_out
+            };
+            if seen.iter().any(|l| l.contains(text)) {
+                return;
+            }
+            if let Ok(Some(status)) = self.child.try_wait() {
+                std::thread::sleep(Duration::from_millis(200));
+                self.drain();
+                panic!(
+                    "the viewer exited ({status}) before printing {text:?}\n{}",
+                    self.transcript()
+                );
+            }
+            assert!(
+                Instant::now() < deadline,
+                "no {text:?} within {TIMEOUT:?}\n{}",
+                self.transcript()
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// Waits for the exit (killing the viewer after the timeout); returns the status.
+    fn finish(&mut self) -> ExitStatus {
+        let deadline = Instant::now() + TIMEOUT;
+        let status = loop {
+            if let Some(status) = self.child.try_wait().expect("wait for the viewer") {
+                break status;
+            }
+            if Instant::now() > deadline {
+                let _ = self.child.kill();
+                let _ = self.child.wait();
+                self.drain();
+                panic!("the viewer ran past {TIMEOUT:?}\n{}", self.transcript());
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        };
+        // The reader threads end with the pipes.
+        self.seen_out.extend(self.stdout.iter());
+        self.seen_err.extend(self.stderr.iter());
+        status
+    }
+}
+
+impl Drop for Viewer {
+    fn drop(&mut self) {
+        // A failed assertion must not leave the viewer running.
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn example(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("examples")
+        .join(name)
+}
+
+fn artifact_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("target")
+        .join("test-artifacts")
+}
+
+/// Replaces `path`'s contents the way editors save: a new file renamed over it, so the viewer never
+/// reads a half-written scene.
+fn save(path: &Path, text: &str) {
+    let temp = path.with_extension("saving");
+    std::fs::write(&temp, text).expect("write the scene");
+    std::fs::rename(&temp, path).expect("rename the scene into place");
+}
+
+/// Holds the window's image to the headless render of `scene` at the window's size: every pixel
+/// away from edges within 1 LSB, and at least a quarter of the image compared surface. Returns the
+/// largest difference and the number of pixels compared.
+fn assert_matches_headless(name: &str, window_png: &Path, scene: &Scene) -> (u8, usize) {
+    let window = image::open(window_png)
+        .unwrap_or_else(|e| panic!("{}: {e}", window_png.display()))
+        .to_rgba8();
+    let (width, height) = window.dimensions();
+    assert_eq!(
+        (width, height),
+        (scene.image.width, scene.image.height),
+        "{name}: the screenshot has the window's size"
+    );
+    let format = scene.image.format.unwrap_or(OutputFormat::Rgba8);
+    let headless = quantize_image(&common::render_validated(scene, format).rgba, format);
+    let reference = render_reference_as(scene, format);
+    let mask = reference.edge_mask();
+
+    let mut max_lsb = 0u8;
+    let (mut compared, mut surface, mut differing) = (0usize, 0usize, 0usize);
+    for (((w, h), &edge), truth) in window
+        .as_raw()
+        .chunks_exact(4)
+        .zip(headless.chunks_exact(4))
+        .zip(&mask)
+        .zip(&reference.pixels)
+    {
+        if edge {
+            continue;
+        }
+        compared += 1;
+        surface += usize::from(truth.surface.is_some());
+        let lsb = w
+            .iter()
+            .zip(h)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap_or(0);
+        differing += usize::from(lsb > 0);
+        max_lsb = max_lsb.max(lsb);
+    }
+    println!(
+        "{name}: {width}x{height}, {compared} pixels compared ({surface} surface), \
+         max {max_lsb} LSB, {differing} differ"
+    );
+    if max_lsb > 1 {
+        let dir = artifact_dir();
+        let _ = std::fs::create_dir_all(&dir);
+        let _ = std::fs::copy(window_png, dir.join(format!("{name}-window.png")));
+        let _ = illum::output::write_rgba8(
+            &dir.join(format!("{name}-headless.png")),
+            &headless,
+            width,
+            height,
+        );
+    }
+    assert!(
+        max_lsb <= 1,
+        "{name}: the window differs from the headless render by {max_lsb} LSB away from edges \
+         (images in {})",
+        artifact_dir().display()
+    );
+    assert!(
+        surface * 4 >= mask.len(),
+        "{name}: only {surface} of {} pixels are compared surface",
+        mask.len()
+    );
+    (max_lsb, compared)
+}
+
+/// The number before `label` in the viewer's summary line ("... 1 swapchain recreations ...").
+fn summary_count(viewer: &Viewer, label: &str) -> u64 {
+    let line = viewer
+        .seen_err
+        .iter()
+        .find(|l| l.starts_with("illum view:") && l.contains(label))
+        .unwrap_or_else(|| panic!("no summary line\n{}", viewer.transcript()));
+    let before = &line[..line.find(label).expect("label in line")];
+    before
+        .split_whitespace()
+        .last()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no count before {label:?} in {line:?}"))
+}
+
+#[test]
+fn presents_the_headless_image_and_survives_a_resize() {
+    let xvfb = Xvfb::start();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let shot = dir.path().join("window.png");
+    let scene_path = example("showcase.toml");
+    // Another aspect ratio after the resize, so the camera's projection changes too.
+    let mut viewer = Viewer::start(
+        &xvfb,
+        &[
+            scene_path.as_os_str(),
+            "--size".as_ref(),
+            "400x250".as_ref(),
+            "--frames".as_ref(),
+            "6".as_ref(),
+            "--resize".as_ref(),
+            "360x270".as_ref(),
+            "--screenshot".as_ref(),
+            shot.as_os_str(),
+        ],
+    );
+    let status = viewer.finish();
+    assert!(
+        status.success(),
+        "the viewer failed ({status})\n{}",
+        viewer.transcript()
+    );
+    let messages = viewer.transcript();
+    assert!(
+        !messages.contains("validation layer reported"),
+        "validation messages:\n{messages}"
+    );
+    assert!(
+        summary_count(&viewer, "swapchain recreations") >= 1,
+        "the resize recreated the swapchain\n{messages}"
+    );
+    assert!(
+        summary_count(&viewer, "frames presented") >= 6,
+        "{messages}"
+    );
+
+    let mut scene = Scene::load(&scene_path).expect("showcase loads");
+    scene.image.width = 360;
+    scene.image.height = 270;
+    assert_matches_headless("view-showcase-resized", &shot, &scene);
+}
+
+#[test]
+fn reloads_the_scene_when_its_file_changes() {
+    let xvfb = Xvfb::start();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scene_path = dir.path().join("scene.toml");
+    let shot = dir.path().join("window.png");
+    let showcase = std::fs::read_to_string(example("showcase.toml")).expect("showcase");
+    save(&scene_path, &showcase);
+    let mut viewer = Viewer::start(
+        &xvfb,
+        &[
+            scene_path.as_os_str(),
+            "--size".as_ref(),
+            "320x200".as_ref(),
+            "--exit-after-reloads".as_ref(),
+            "1".as_ref(),
+            "--screenshot".as_ref(),
+            shot.as_os_str(),
+        ],
+    );
+    viewer.wait_for("illum view: showing", false);
+
+    // A bad edit: the viewer names the file and the key and keeps the last good scene.
+    save(
+        &scene_path,
+        &showcase.replace("cutoff = 25", "cutoff = 120"),
+    );
+    viewer.wait_for("still showing the last scene that loaded", true);
+    let error = viewer
+        .seen_err
+        .iter()
+        .find(|l| l.starts_with("error:"))
+        .cloned()
+        .unwrap_or_default();
+    assert!(
+        error.contains("scene.toml: lights[2].cutoff: 120 is out of range"),
+        "{error}"
+    );
+
+    // A good edit that changes the encoding (sRGB: the swapchain is recreated with an _SRGB
+    // format), the background and a material.
+    let edited = showcase
+        .replace("samples = 4", "samples = 4\nformat = \"srgb8\"")
+        .replace(
+            "background = [0.02, 0.02, 0.03]",
+            "background = [0.1, 0.12, 0.2]",
+        )
+        .replace("diffuse = [0.75, 0.12, 0.1]", "diffuse = [0.1, 0.3, 0.75]");
+    assert_ne!(edited, showcase);
+    save(&scene_path, &edited);
+    let status = viewer.finish();
+    assert!(
+        status.success(),
+        "the viewer failed ({status})\n{}",
+        viewer.transcript()
+    );
+    assert!(
+        viewer.seen_out.iter().any(|l| l.contains("reloaded")),
+        "{}",
+        viewer.transcript()
+    );
+    assert_eq!(
+        summary_count(&viewer, "reloads"),
+        1,
+        "{}",
+        viewer.transcript()
+    );
+
+    let mut scene = Scene::load(&scene_path).expect("the edited scene loads");
+    assert_eq!(scene.image.format, Some(OutputFormat::Srgb8));
+    scene.image.width = 320;
+    scene.image.height = 200;
+    assert_matches_headless("view-reloaded-srgb", &shot, &scene);
+}
