@@ -108,8 +108,10 @@ mod tests {
         }
     }
 
-    fn close(a: DVec3, b: DVec3) -> bool {
-        (a - b).length() <= 1e-12 * (1.0 + b.length())
+    /// Equal up to rounding at the scale of `a`, `b` and the target (a target 1e6 from the origin
+    /// makes the eye's ulp 1e-10).
+    fn close(a: DVec3, b: DVec3, target: DVec3) -> bool {
+        (a - b).length() <= 1e-12 * (1.0 + b.length() + target.length())
     }
 
     #[test]
@@ -134,7 +136,7 @@ mod tests {
         for c in cases {
             let orbit = Orbit::new(&c);
             assert!(
-                close(orbit.eye(), c.eye),
+                close(orbit.eye(), c.eye, c.target),
                 "{:?} vs {:?}",
                 orbit.eye(),
                 c.eye
@@ -163,7 +165,7 @@ mod tests {
         // A full turn comes back.
         let turn = std::f64::consts::TAU / RADIANS_PER_PIXEL;
         orbit.drag(turn - 100.0, 0.0);
-        assert!(close(orbit.eye(), c.eye));
+        assert!(close(orbit.eye(), c.eye, c.target));
         // Dragging down raises the eye.
         orbit.drag(0.0, 10.0);
         assert!(orbit.eye().y > c.eye.y);
