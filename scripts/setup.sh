@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs what illum needs on Debian 12: lavapipe (Mesa's CPU Vulkan driver), the Vulkan loader and
 # validation layer, and the static glslang/SPIRV-Tools/shaderc libraries that build.rs links (see
-# .cargo/config.toml), plus any extra Debian packages named as arguments (for the benchmark scripts).
+# .cargo/config.toml), Xvfb and the X11 client libraries `illum view` loads at run time (the viewer
+# test opens a window on its own Xvfb server), plus any extra Debian packages named as arguments (for
+# the benchmark scripts).
 # Idempotent; uses sudo when not root.
 set -euo pipefail
 
@@ -11,6 +13,8 @@ packages=(
   vulkan-validationlayers # VK_LAYER_KHRONOS_validation, the test oracle
   vulkan-tools            # vulkaninfo, for diagnosis
   libshaderc-dev glslang-dev spirv-tools glslang-tools
+  xvfb                    # tests/view.rs: an X server without a screen
+  libx11-6 libx11-xcb1 libxcursor1 libxi6 libxkbcommon-x11-0  # dlopened by winit (illum view)
   "$@"
 )
 
