@@ -7,7 +7,9 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::device::Device;
-use super::handle::{destroy_command_pool, destroy_fence, destroy_semaphore, Owned};
+#[cfg(feature = "viewer")]
+use super::handle::destroy_semaphore;
+use super::handle::{destroy_command_pool, destroy_fence, Owned};
 use crate::error::vk_err;
 use crate::Result;
 
@@ -80,6 +82,7 @@ impl Fence {
 
     /// Submits `cmd` like [`Fence::submit`], first waiting for each semaphore of `waits` at its stage
     /// and signalling `signals` when done (the viewer's acquire and present semaphores).
+    #[cfg(feature = "viewer")]
     pub(crate) fn submit_with_semaphores(
         &self,
         cmd: vk::CommandBuffer,
@@ -122,6 +125,7 @@ impl Fence {
 }
 
 /// A binary semaphore, named `name`.
+#[cfg(feature = "viewer")]
 pub(crate) fn semaphore(device: &Arc<Device>, name: &str) -> Result<Owned<vk::Semaphore>> {
     let info = vk::SemaphoreCreateInfo::default();
     // SAFETY: valid create info.

@@ -54,6 +54,8 @@ pub struct DeviceInfo {
 /// The logical device and what it owns.
 pub(crate) struct Device {
     pub(crate) raw: ash::Device,
+    // Surface queries (the viewer).
+    #[cfg_attr(not(feature = "viewer"), allow(dead_code))]
     pub(crate) physical: vk::PhysicalDevice,
     pub(crate) instance: Arc<Instance>,
     queue: Mutex<vk::Queue>,

@@ -43,8 +43,9 @@ impl<H: vk::Handle + Copy> Drop for Owned<H> {
 
 // The destroy functions, as plain `unsafe fn`s matching `Destroy<H>`.
 macro_rules! destroyers {
-    ($($name:ident: $handle:ty => $method:ident;)*) => {
+    ($($(#[$attr:meta])* $name:ident: $handle:ty => $method:ident;)*) => {
         $(
+            $(#[$attr])*
             /// # Safety
             /// `handle` must come from `device` and no longer be in use by the GPU.
             pub(crate) unsafe fn $name(device: &ash::Device, handle: $handle) {
@@ -65,5 +66,6 @@ destroyers! {
     destroy_framebuffer: vk::Framebuffer => destroy_framebuffer;
     destroy_command_pool: vk::CommandPool => destroy_command_pool;
     destroy_fence: vk::Fence => destroy_fence;
+    #[cfg(feature = "viewer")]
     destroy_semaphore: vk::Semaphore => destroy_semaphore;
 }

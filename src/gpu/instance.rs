@@ -15,7 +15,9 @@ const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
 /// The instance and what hangs off it. Shared by devices.
 pub(crate) struct Instance {
-    // Keeps libvulkan loaded for as long as the instance's function pointers are used.
+    // Keeps libvulkan loaded for as long as the instance's function pointers are used; the viewer
+    // makes its surface with it.
+    #[cfg_attr(not(feature = "viewer"), allow(dead_code))]
     pub(crate) entry: ash::Entry,
     pub(crate) raw: ash::Instance,
     pub(crate) debug_utils: Option<ash::ext::debug_utils::Instance>,

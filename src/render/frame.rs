@@ -89,6 +89,7 @@ impl PreparedScene {
 
     /// The single-sampled RGBA32F image the pass leaves its colour in, in `TRANSFER_SRC_OPTIMAL`
     /// with the pass's writes made available to transfer reads.
+    #[cfg(feature = "viewer")]
     pub(crate) fn output_image(&self) -> vk::Image {
         self.pass.target.output_image(0)
     }

@@ -175,7 +175,8 @@ impl Renderer {
     }
 
     /// Records `prepared`'s pass into `cmd`, which the caller submits (the viewer's frame); the
-    /// output image ([`PreparedScene::output_image`]) is then ready for transfer reads.
+    /// output image (`PreparedScene::output_image`) is then ready for transfer reads.
+    #[cfg(feature = "viewer")]
     pub(crate) fn record(&self, prepared: &PreparedScene, cmd: vk::CommandBuffer) {
         prepared.record(&self.device, &self.layout, cmd, false);
     }

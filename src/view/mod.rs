@@ -122,7 +122,10 @@ pub fn run(options: &ViewOptions) -> Result<ViewSummary> {
         return Err(error);
     }
     if let Some(path) = &options.screenshot {
-        let capture = capture.ok_or(Error::Internal("the viewer exited without a capture"))?;
+        let capture = capture.ok_or_else(|| Error::Output {
+            path: path.clone(),
+            message: "no screenshot: the window was closed before the last frame".to_string(),
+        })?;
         crate::output::write_rgba8(path, &capture.rgba, capture.width, capture.height)?;
     }
     Ok(ViewSummary {
@@ -252,7 +255,7 @@ impl Content {
         let scene = Scene::load(&self.path)?;
         let mut next = Content::new(&self.path, scene);
         if next.file_camera == self.file_camera {
-            next.orbit = self.orbit.take();
+            next.orbit.clone_from(&self.orbit);
         }
         // Fails here, not at the next frame, for what only the device can check (limits).
         next.prepared(renderer, extent)?;
