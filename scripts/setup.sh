@@ -13,7 +13,7 @@ packages=(
   vulkan-validationlayers # VK_LAYER_KHRONOS_validation, the test oracle
   vulkan-tools            # vulkaninfo, for diagnosis
   libshaderc-dev glslang-dev spirv-tools glslang-tools
-  xvfb                    # tests/view.rs: an X server without a screen
+  xvfb xdotool            # tests/view.rs: an X server without a screen, and a mouse for it
   libx11-6 libx11-xcb1 libxcursor1 libxi6 libxkbcommon-x11-0  # dlopened by winit (illum view)
   "$@"
 )

@@ -410,6 +410,10 @@ fn view(args: &ViewArgs, gpu: &GpuArgs) -> Result<()> {
         "illum view: {} frames presented, last at {}x{}; {} swapchain recreations, {} reloads",
         summary.frames, summary.size.0, summary.size.1, summary.recreations, summary.reloads
     );
+    if let Some([x, y, z]) = summary.eye {
+        // Shortest round-trip formatting: pasted into the scene, it gives this exact view.
+        println!("illum view: last view: eye = [{x}, {y}, {z}] (in [camera], keeps this view)");
+    }
     // Every GPU object is gone by now, so leak reports are counted too.
     check_validation(&summary.messages, "while viewing")?;
     if !summary.messages.instance_destroyed() {

@@ -1,7 +1,9 @@
 //! `illum view` in a real window: an Xvfb server of its own, the viewer binary on lavapipe under the
 //! validation layer, and the presented image (copied from the swapchain before its present, written
 //! by `--screenshot`) held to the headless render of the same scene at the window's size: within
-//! 1 LSB away from geometric and cone edges (the edge mask of the f64 reference).
+//! 1 LSB away from geometric and cone edges (the edge mask of the f64 reference). Three sessions: a
+//! resize (swapchain recreation), a reload (a bad edit, then an sRGB one), and mouse input through
+//! `xdotool` (orbit and zoom, compared at the eye the viewer reports).
 
 #![cfg(feature = "viewer")]
 
@@ -337,6 +339,87 @@ fn presents_the_headless_image_and_survives_a_resize() {
     scene.image.width = 360;
     scene.image.height = 270;
     assert_matches_headless("view-showcase-resized", &shot, &scene);
+}
+
+/// Runs `xdotool` on `xvfb`'s display (synthetic input through the XTEST extension).
+fn xdotool(xvfb: &Xvfb, args: &[&str]) {
+    let status = Command::new("xdotool")
+        .args(args)
+        .env("DISPLAY", &xvfb.display)
+        .status()
+        .expect("xdotool runs (Debian: xdotool; scripts/setup.sh installs it)");
+    assert!(status.success(), "xdotool {args:?}: {status}");
+}
+
+#[test]
+fn orbits_and_zooms_with_the_mouse() {
+    let xvfb = Xvfb::start();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let shot = dir.path().join("window.png");
+    let scene_path = example("showcase.toml");
+    let mut viewer = Viewer::start(
+        &xvfb,
+        &[
+            scene_path.as_os_str(),
+            "--size".as_ref(),
+            "320x200".as_ref(),
+            "--screenshot".as_ref(),
+            shot.as_os_str(),
+        ],
+    );
+    viewer.wait_for("illum view: showing", false);
+    // No window manager: give the window the keyboard focus by hand.
+    xdotool(
+        &xvfb,
+        &[
+            "search",
+            "--sync",
+            "--name",
+            "^illum: ",
+            "windowfocus",
+            "--sync",
+        ],
+    );
+    // Two wheel notches toward the scene, then a drag to the right and down.
+    let mut input = vec!["mousemove", "160", "100", "click", "4", "click", "4"];
+    input.extend(["mousedown", "1"]);
+    for (x, y) in [("180", "104"), ("200", "108"), ("220", "112")] {
+        input.extend(["mousemove", x, y]);
+    }
+    input.extend(["mouseup", "1"]);
+    xdotool(&xvfb, &input);
+    viewer.wait_for("camera moved", false);
+    xdotool(&xvfb, &["key", "q"]);
+    let status = viewer.finish();
+    assert!(
+        status.success(),
+        "the viewer failed ({status})\n{}",
+        viewer.transcript()
+    );
+
+    // The last frame's camera, as the viewer printed it (shortest round-trip decimals).
+    let line = viewer
+        .seen_out
+        .iter()
+        .find(|l| l.contains("last view: eye = ["))
+        .unwrap_or_else(|| panic!("no last view\n{}", viewer.transcript()));
+    let inside = &line[line.find('[').expect("[") + 1..line.find(']').expect("]")];
+    let eye: Vec<f64> = inside
+        .split(',')
+        .map(|c| c.trim().parse().expect("a number"))
+        .collect();
+    let mut scene = Scene::load(&scene_path).expect("showcase loads");
+    let eye = glam::DVec3::new(eye[0], eye[1], eye[2]);
+    assert!(
+        (eye - scene.camera.eye).length() > 0.01,
+        "the mouse moved the camera: {eye} vs the file's {}",
+        scene.camera.eye
+    );
+    // Orbit and zoom keep the target and `up`; only the eye moved.
+    scene.camera.eye = eye;
+    scene.image.width = 320;
+    scene.image.height = 200;
+    assert_matches_headless("view-orbited", &shot, &scene);
 }
 
 #[test]

@@ -16,7 +16,8 @@
 //! **Capture** (`--screenshot`): after a present the image belongs to the presentation engine and a
 //! later acquire may return another image, or this one with undefined contents. So the frame to
 //! capture copies its swapchain image to a host buffer in the same submission, after the blit and
-//! before the transition to `PRESENT_SRC_KHR`: exactly the bytes then presented.
+//! before the transition to `PRESENT_SRC_KHR`: exactly the bytes then presented. A capture stays with
+//! its slot (the buffer is written by that slot's submission) until it is taken or replaced.
 
 use std::sync::Arc;
 
@@ -40,6 +41,8 @@ struct Slot {
     in_flight: bool,
     /// What the submission reads.
     scene: Option<Arc<PreparedScene>>,
+    /// What it writes for the host: kept past the fence, until taken or until the slot's next frame.
+    capture: Option<PendingCapture>,
 }
 
 impl Slot {
@@ -78,9 +81,10 @@ pub(crate) enum Outcome {
 }
 
 pub(crate) struct Frames {
-    // Drop order: the slots (after `Drop` waited for them), the capture, then the pool.
+    // Drop order: the slots (after `Drop` waited for them), then the pool.
     slots: Vec<Slot>,
-    capture: Option<PendingCapture>,
+    /// The slot of the last frame drawn with a capture.
+    captured: Option<usize>,
     next: usize,
     _pool: CommandPool,
     device: Arc<Device>,
@@ -97,12 +101,13 @@ impl Frames {
                     acquired: semaphore(device, &format!("viewer frame {i} acquired"))?,
                     in_flight: false,
                     scene: None,
+                    capture: None,
                 })
             })
             .collect::<Result<Vec<_>>>()?;
         Ok(Frames {
             slots,
-            capture: None,
+            captured: None,
             next: 0,
             _pool: pool,
             device: Arc::clone(device),
@@ -124,7 +129,8 @@ impl Frames {
         capture: bool,
     ) -> Result<Outcome> {
         let device = Arc::clone(&self.device);
-        let slot = &mut self.slots[self.next];
+        let slot_index = self.next;
+        let slot = &mut self.slots[slot_index];
         slot.retire()?;
         let (index, fit) = swapchain.acquire(slot.acquired.raw())?;
         let Some(index) = index else {
@@ -153,10 +159,14 @@ impl Frames {
         )?;
         slot.in_flight = true;
         slot.scene = Some(Arc::clone(scene));
-        self.next = (self.next + 1) % self.slots.len();
-        if pending.is_some() {
-            self.capture = pending;
+        // The slot's previous capture, if any, is done with: its fence was waited above.
+        slot.capture = pending;
+        if slot.capture.is_some() {
+            self.captured = Some(slot_index);
+        } else if self.captured == Some(slot_index) {
+            self.captured = None;
         }
+        self.next = (self.next + 1) % self.slots.len();
         let presented = swapchain.present(index)?;
         Ok(Outcome::Presented(if fit == Fit::Good {
             presented
@@ -168,7 +178,11 @@ impl Frames {
     /// The image captured by the last [`Frames::draw`] with `capture`, once its frame is done.
     pub(crate) fn take_capture(&mut self) -> Result<Option<Capture>> {
         self.wait_all()?;
-        let Some(pending) = self.capture.take() else {
+        let Some(pending) = self
+            .captured
+            .take()
+            .and_then(|slot| self.slots[slot].capture.take())
+        else {
             return Ok(None);
         };
         let bytes = pending.buffer.mapped()?.to_vec();

@@ -68,7 +68,9 @@ pub struct ViewOptions {
     pub resize: Option<(u32, u32)>,
     /// Testing: exit at the first frame presented after this many successful reloads.
     pub exit_after_reloads: Option<u64>,
-    /// Write the last presented frame (copied from the swapchain image) to this PNG.
+    /// Write the last presented frame (copied from the swapchain image) to this PNG. When the
+    /// session ends by itself (`frames`, `exit_after_reloads`) only that frame is copied; when the
+    /// window is closed, every frame is, since any may be the last.
     pub screenshot: Option<PathBuf>,
 }
 
@@ -84,6 +86,8 @@ pub struct ViewSummary {
     pub reloads: u64,
     /// The last frame's size in pixels.
     pub size: (u32, u32),
+    /// The last frame's eye (world space) when the mouse had moved the camera off the file's.
+    pub eye: Option<[f64; 3]>,
     /// Every validation message of the session, device and instance destruction included.
     pub messages: Arc<ValidationMessages>,
 }
@@ -133,6 +137,7 @@ pub fn run(options: &ViewOptions) -> Result<ViewSummary> {
         recreations: stats.recreations,
         reloads: stats.reloads,
         size: stats.size,
+        eye: stats.eye.map(|e| e.to_array()),
         messages,
     })
 }
@@ -143,7 +148,10 @@ struct Stats {
     recreations: u64,
     reloads: u64,
     size: (u32, u32),
+    eye: Option<glam::DVec3>,
     resize_requested: bool,
+    /// Whether the first frame with a moved camera was announced.
+    moved_announced: bool,
 }
 
 /// The window and what presents to it. Field order is drop order.
@@ -378,7 +386,9 @@ impl<'a> App<'a> {
         let extent = state.swapchain.extent();
         let prepared = self.content.prepared(&mut self.renderer, extent)?;
         let last = self.is_last_frame(extent);
-        let capture = last && self.options.screenshot.is_some();
+        let ends_by_itself =
+            self.options.frames.is_some() || self.options.exit_after_reloads.is_some();
+        let capture = self.options.screenshot.is_some() && (last || !ends_by_itself);
         let continuous = self.continuous();
         let Some(state) = &mut self.window else {
             return Ok(());
@@ -396,6 +406,12 @@ impl<'a> App<'a> {
         }
         self.stats.presented += 1;
         self.stats.size = (extent.width, extent.height);
+        // The camera `prepared` was made with.
+        self.stats.eye = self
+            .content
+            .orbit
+            .as_ref()
+            .map(|_| self.content.scene.camera.eye);
         if !self.content.announced {
             self.content.announced = true;
             println!(
@@ -404,6 +420,10 @@ impl<'a> App<'a> {
                 extent.width,
                 extent.height
             );
+        }
+        if self.stats.eye.is_some() && !self.stats.moved_announced {
+            self.stats.moved_announced = true;
+            println!("illum view: camera moved (R: back to the file's camera)");
         }
         if last {
             self.capture = state.frames.take_capture()?;
@@ -538,6 +558,15 @@ impl ApplicationHandler for App<'_> {
     }
 
     fn exiting(&mut self, _: &ActiveEventLoop) {
+        // Closed by the user with `--screenshot`: every frame was captured, keep the last.
+        if let Some(state) = &mut self.window {
+            if self.capture.is_none() && self.error.is_none() {
+                match state.frames.take_capture() {
+                    Ok(capture) => self.capture = capture,
+                    Err(error) => self.error = Some(error),
+                }
+            }
+        }
         // The GPU objects go now, in order, while the window system is still up.
         self.window = None;
     }
