@@ -11,7 +11,7 @@ mod common;
 
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::process::{Child, ChildStdout, Command, ExitStatus, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
@@ -26,6 +26,8 @@ const TIMEOUT: Duration = Duration::from_secs(180);
 struct Xvfb {
     child: Child,
     display: String,
+    // Held open: a closed pipe would kill Xvfb (SIGPIPE) if it wrote to it again.
+    _stdout: BufReader<ChildStdout>,
 }
 
 impl Xvfb {
@@ -46,8 +48,8 @@ impl Xvfb {
             .expect("Xvfb runs (Debian: xvfb; scripts/setup.sh installs it)");
         // Xvfb writes the display number once it accepts connections.
         let mut line = String::new();
-        let stdout = child.stdout.take().expect("piped stdout");
-        BufReader::new(stdout)
+        let mut stdout = BufReader::new(child.stdout.take().expect("piped stdout"));
+        stdout
             .read_line(&mut line)
             .expect("Xvfb reports its display");
         let number: u32 = line
@@ -57,6 +59,7 @@ impl Xvfb {
         Xvfb {
             child,
             display: format!(":{number}"),
+            _stdout: stdout,
         }
     }
 }
