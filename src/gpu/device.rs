@@ -59,6 +59,7 @@ pub struct DeviceInfo {
 pub(crate) struct Device {
     pub(crate) raw: ash::Device,
     pub(crate) instance: Arc<Instance>,
+    // Surface queries (the viewer), pipeline-cache identity.
     pub(crate) physical: vk::PhysicalDevice,
     // None: an engine's device whose queue illum was not given; illum then never submits.
     queue: Option<Arc<Mutex<vk::Queue>>>,
@@ -233,7 +234,12 @@ fn all_names(all: &[Candidate]) -> String {
 }
 
 impl Device {
-    pub(crate) fn new(instance: Arc<Instance>, choice: Option<&str>) -> Result<Arc<Device>> {
+    /// `extensions`: device extensions to enable (the viewer's `VK_KHR_swapchain`).
+    pub(crate) fn new(
+        instance: Arc<Instance>,
+        choice: Option<&str>,
+        extensions: &[&CStr],
+    ) -> Result<Arc<Device>> {
         let chosen = choose(candidates(&instance)?, choice)?;
         let priorities = [1.0f32];
         let queue_info = [vk::DeviceQueueCreateInfo::default()
@@ -245,8 +251,10 @@ impl Device {
             .shader_float16(chosen.info.shader_float16);
         let mut features13 =
             vk::PhysicalDeviceVulkan13Features::default().maintenance4(chosen.maintenance4);
+        let extension_ptrs: Vec<_> = extensions.iter().map(|e| e.as_ptr()).collect();
         let create_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
+            .enabled_extension_names(&extension_ptrs)
             .push_next(&mut features12)
             .push_next(&mut features13);
         // SAFETY: the physical device comes from this instance; create_info points at locals.

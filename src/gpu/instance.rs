@@ -17,8 +17,10 @@ const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
 /// The instance and what hangs off it. Shared by devices.
 pub(crate) struct Instance {
-    // Keeps libvulkan loaded for as long as the instance's function pointers are used.
-    _entry: ash::Entry,
+    // Keeps libvulkan loaded for as long as the instance's function pointers are used; the viewer
+    // makes its surface with it.
+    #[cfg_attr(not(feature = "viewer"), allow(dead_code))]
+    pub(crate) entry: ash::Entry,
     pub(crate) raw: ash::Instance,
     pub(crate) debug_utils: Option<ash::ext::debug_utils::Instance>,
     messenger: vk::DebugUtilsMessengerEXT,
@@ -38,7 +40,8 @@ impl std::fmt::Debug for Instance {
 }
 
 impl Instance {
-    pub(crate) fn new(validation: bool) -> Result<Arc<Instance>> {
+    /// `extra` extensions are enabled besides debug utils (the viewer's surface extensions).
+    pub(crate) fn new(validation: bool, extra: &[&CStr]) -> Result<Arc<Instance>> {
         // SAFETY: loading libvulkan runs its initialisers; nothing else in illum is loading it concurrently.
         let entry = unsafe { ash::Entry::load() }?;
 
@@ -69,11 +72,12 @@ impl Instance {
         } else {
             Vec::new()
         };
-        let extension_ptrs: Vec<*const c_char> = if has_debug_utils {
-            vec![ash::ext::debug_utils::NAME.as_ptr()]
-        } else {
-            Vec::new()
-        };
+        let extension_ptrs: Vec<*const c_char> = has_debug_utils
+            .then_some(ash::ext::debug_utils::NAME)
+            .into_iter()
+            .chain(extra.iter().copied())
+            .map(CStr::as_ptr)
+            .collect();
 
         let messages = Arc::new(ValidationMessages::default());
         let mut messenger_info = messenger_create_info(&messages);
@@ -99,7 +103,7 @@ impl Instance {
         let debug_utils =
             has_debug_utils.then(|| ash::ext::debug_utils::Instance::new(&entry, &raw));
         let mut instance = Instance {
-            _entry: entry,
+            entry,
             raw,
             debug_utils,
             messenger: vk::DebugUtilsMessengerEXT::null(),
@@ -130,7 +134,7 @@ impl Instance {
     ) -> Arc<Instance> {
         let debug_utils = debug_utils.then(|| ash::ext::debug_utils::Instance::new(&entry, &raw));
         Arc::new(Instance {
-            _entry: entry,
+            entry,
             raw,
             debug_utils,
             messenger: vk::DebugUtilsMessengerEXT::null(),

@@ -31,6 +31,7 @@ pub mod pipeline_cache;
 pub(crate) mod properties;
 pub mod shader;
 
+use std::ffi::CStr;
 use std::sync::Arc;
 
 pub use debug::ValidationMessages;
@@ -60,6 +61,15 @@ impl ContextOptions {
     }
 }
 
+/// Extensions enabled besides illum's own (debug utils when available).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Extensions {
+    /// Instance extensions.
+    pub(crate) instance: Vec<&'static CStr>,
+    /// Device extensions.
+    pub(crate) device: Vec<&'static CStr>,
+}
+
 /// An instance plus the device illum renders with: illum's own ([`Context::new`], headless), or an
 /// engine's, borrowed ([`Context::from_external`]). Cloning shares it.
 #[derive(Debug, Clone)]
@@ -71,9 +81,18 @@ pub struct Context {
 impl Context {
     /// Creates the instance (with validation if asked) and the chosen device.
     pub fn new(options: &ContextOptions) -> Result<Context> {
-        let instance = instance::Instance::new(options.validation)?;
+        Context::with_extensions(options, &Extensions::default())
+    }
+
+    /// [`Context::new`] with extra instance and device extensions enabled (the viewer's surface and
+    /// swapchain extensions).
+    pub(crate) fn with_extensions(
+        options: &ContextOptions,
+        extensions: &Extensions,
+    ) -> Result<Context> {
+        let instance = instance::Instance::new(options.validation, &extensions.instance)?;
         let messages = instance.messages();
-        let device = device::Device::new(instance, options.device.as_deref())?;
+        let device = device::Device::new(instance, options.device.as_deref(), &extensions.device)?;
         Ok(Context { device, messages })
     }
 

@@ -279,6 +279,13 @@ impl Renderer {
         outcome.map(|()| intervals)
     }
 
+    /// Records `prepared`'s pass into `cmd`, which the caller submits (the viewer's frame); the
+    /// output image (`PreparedScene::output_image`) is then ready for transfer reads.
+    #[cfg(feature = "viewer")]
+    pub(crate) fn record_prepared(&self, prepared: &PreparedScene, cmd: vk::CommandBuffer) {
+        prepared.record(&self.device, &self.layout, cmd, false);
+    }
+
     /// The image of the last [`Renderer::draw`] with readback.
     pub fn read(&self, prepared: &PreparedScene) -> Result<RenderedImage> {
         let (width, height) = prepared.extent();
