@@ -186,7 +186,7 @@ fn slurm_shard(id: usize, number: &dyn Fn(&str) -> Result<Option<usize>>) -> Res
         .checked_sub(1)
         .and_then(|n| n.checked_mul(step))
         .and_then(|n| n.checked_add(min));
-    let even = step > 0 && offset % step == 0 && max.map_or(true, |max| Some(max) == spanned);
+    let even = step > 0 && offset % step == 0 && max.is_none_or(|max| Some(max) == spanned);
     if !even {
         let max = max.map_or("unset".to_string(), |m| m.to_string());
         return Err(err(format!(

@@ -125,11 +125,11 @@ impl Frame<'_> {
                     let Some((depth, u, v)) = triangle.intersect(self.rays[y * width + x]) else {
                         continue;
                     };
-                    if !(depth >= near && far.map_or(true, |far| depth <= far)) {
+                    if !(depth >= near && far.is_none_or(|far| depth <= far)) {
                         continue;
                     }
                     let slot = &mut out[(y - rows.start) * width + x];
-                    if slot.map_or(true, |best| depth < best.depth) {
+                    if slot.is_none_or(|best| depth < best.depth) {
                         *slot = Some(Hit {
                             triangle: index,
                             depth,
@@ -223,8 +223,8 @@ impl Frame<'_> {
                 let theirs_here = continued(o, self.rays[index]);
                 // Both ways, so that one triangle's noisy interpolation gradient alone is no
                 // crease.
-                if mine_there.map_or(true, |n| apart(n, other_normal))
-                    && theirs_here.map_or(true, |n| apart(n, normal))
+                if mine_there.is_none_or(|n| apart(n, other_normal))
+                    && theirs_here.is_none_or(|n| apart(n, normal))
                 {
                     return true;
                 }

@@ -190,7 +190,7 @@ fn create_render_pass(
     let mut attachments = vec![color; color_count];
     attachments.push(depth);
     if msaa {
-        attachments.extend(std::iter::repeat(resolve).take(color_count));
+        attachments.extend(std::iter::repeat_n(resolve, color_count));
     }
     let reference = |attachment: usize, layout| vk::AttachmentReference {
         attachment: attachment as u32,
