@@ -66,6 +66,7 @@ destroyers! {
     destroy_framebuffer: vk::Framebuffer => destroy_framebuffer;
     destroy_command_pool: vk::CommandPool => destroy_command_pool;
     destroy_fence: vk::Fence => destroy_fence;
+    destroy_sampler: vk::Sampler => destroy_sampler;
     #[cfg(feature = "viewer")]
     destroy_semaphore: vk::Semaphore => destroy_semaphore;
 }

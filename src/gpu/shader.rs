@@ -20,6 +20,10 @@ pub const LIT_FP16_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit_f
 /// SPIR-V of the G-buffer pass's fragment stage (`shaders/gbuffer.frag`).
 pub const GBUFFER_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/gbuffer.frag.spv"));
 
+/// SPIR-V of the light-culling compute pass (`shaders/cull_lights.comp`).
+pub const CULL_LIGHTS_COMP: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/cull_lights.comp.spv"));
+
 /// A shader module from SPIR-V bytes. Only needed until the pipelines using it are created.
 pub(crate) fn module(
     device: &Arc<Device>,

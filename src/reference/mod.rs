@@ -8,6 +8,7 @@
 //! ([`eye_lights`], which the GPU upload uses too), geometry through each object's f64 model-view.
 
 mod compare;
+pub mod culling;
 mod gbuffer;
 mod raycast;
 mod shading;

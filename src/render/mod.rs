@@ -15,6 +15,7 @@
 //! caller numbers its frames and promises that frame `F − N` is complete when frame `F` is recorded;
 //! that rule, not a wait, makes slot writes and deferred destruction safe (see `embed`).
 
+pub mod cull_pass;
 mod embed;
 mod frame;
 mod gpu_scene;

@@ -1,0 +1,600 @@
+//! The light-culling compute pass (`shaders/cull_lights.comp`, proof in `docs/culling.md`): from the
+//! depth pre-pass's image, one workgroup per 16x16 tile writes a bit per point/spot light that the
+//! tile's fragments must evaluate, and the tile's statistics.
+//!
+//! **Synchronisation.** The pass reads the depth image in `DEPTH_STENCIL_READ_ONLY_OPTIMAL` through a
+//! combined image sampler (the recorder puts a depth-write → compute-read barrier before it) and
+//! writes two storage buffers that the lit pass's fragment stage (or the host, after a
+//! compute → host barrier and the fence) reads. The light buffer is written by the host before the
+//! submission. **Lifetime.** [`CullResources`] owns its buffers, sampler and descriptor pool and is
+//! kept, like every per-scene resource, until the fence of the last submission that used it.
+
+use std::mem::{offset_of, size_of};
+use std::sync::Arc;
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+use glam::DMat4;
+use gpu_allocator::MemoryLocation;
+
+use crate::error::vk_err;
+use crate::gpu::buffer::{Buffer, BufferDesc};
+use crate::gpu::command::{self, CommandPool, Fence};
+use crate::gpu::device::{Device, DEPTH_FORMAT};
+use crate::gpu::handle::{
+    destroy_descriptor_pool, destroy_descriptor_set_layout, destroy_pipeline,
+    destroy_pipeline_layout, destroy_sampler, Owned,
+};
+use crate::gpu::image::{subresource_range, Image, ImageDesc};
+use crate::gpu::{shader, Context};
+use crate::reference::culling::{tile_counts, CullLights};
+use crate::scene::{DepthMode, LightKind, Scene};
+use crate::Result;
+
+/// Most light bounds a tile holds for its threshold search (8 KiB of shared memory, within the
+/// 16 KiB every Vulkan device offers); lights past it are never dropped.
+pub const MAX_HELD_LIGHTS: u32 = 2048;
+
+/// `CullLight` (std430 element of `CullLightBlock`, `shaders/include/cull.glsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct CullLightStd430 {
+    /// Eye-space position.
+    pub position: [f32; 3],
+    /// `max_ch c_ch K_ch`, rounded up to f32.
+    pub intensity: f32,
+    /// Eye-space unit vector, the way the light travels.
+    pub direction: [f32; 3],
+    /// Cone cosine, or -2 for a point light.
+    pub cos_cutoff: f32,
+    /// k_c, k_l, k_q.
+    pub attenuation: [f32; 3],
+    /// Spot cosine exponent.
+    pub exponent: f32,
+}
+
+/// `TileStats` (std430 element of `TileStatsBlock`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct TileStats {
+    /// Lights whose bit is set.
+    pub kept: u32,
+    /// Lights that cannot reach the tile (cone misses): exactly 0 there.
+    pub zero: u32,
+    /// f32 sum of the dropped lights' inflated bounds (at most epsilon).
+    pub dropped_bound: f32,
+    /// Bounds at most this were dropped; -1 when none was, [`EMPTY_TILE`] for a tile without surface.
+    pub tau: f32,
+}
+
+/// `TileStats::tau` of a tile that has no surface (and keeps nothing).
+pub const EMPTY_TILE: f32 = -2.0;
+
+/// `CullPush` push constants (std430).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct CullPush {
+    /// Inverse projection, column-major, composed in f64.
+    pub inverse_projection: [[f32; 4]; 4],
+    /// Image width and height.
+    pub extent: [u32; 2],
+    /// Tiles across.
+    pub tiles_x: u32,
+    /// Entries of `CullLightBlock`.
+    pub light_count: u32,
+    /// The per-pixel budget.
+    pub epsilon: f32,
+    /// The depth clear value: background.
+    pub clear_depth: f32,
+    /// std430 padding.
+    pub _pad: [u32; 2],
+}
+
+const _: () = {
+    assert!(size_of::<CullLightStd430>() == 48);
+    assert!(offset_of!(CullLightStd430, intensity) == 12);
+    assert!(offset_of!(CullLightStd430, direction) == 16);
+    assert!(offset_of!(CullLightStd430, cos_cutoff) == 28);
+    assert!(offset_of!(CullLightStd430, attenuation) == 32);
+    assert!(offset_of!(CullLightStd430, exponent) == 44);
+    assert!(size_of::<TileStats>() == 16);
+    assert!(size_of::<CullPush>() == 96);
+    assert!(offset_of!(CullPush, extent) == 64);
+    assert!(offset_of!(CullPush, epsilon) == 80);
+    assert!(offset_of!(CullPush, clear_depth) == 84);
+};
+
+/// The smallest f32 at least `x` (x >= 0 finite), so an f32 bound never falls below the f64 one.
+fn f32_up(x: f64) -> f32 {
+    let r = x as f32;
+    if f64::from(r) < x {
+        f32::from_bits(r.to_bits() + 1)
+    } else {
+        r
+    }
+}
+
+/// The culling pass's light buffer: the scene's point and spot lights in eye space, in order.
+pub fn pack_cull_lights(lights: &CullLights) -> Vec<CullLightStd430> {
+    lights
+        .lights
+        .iter()
+        .zip(&lights.intensity)
+        .map(|(light, &intensity)| CullLightStd430 {
+            position: light.position.as_vec3().to_array(),
+            intensity: f32_up(intensity),
+            direction: light.direction.as_vec3().to_array(),
+            cos_cutoff: match (light.kind, light.cos_cutoff) {
+                (LightKind::Spot, Some(cos)) => cos as f32,
+                _ => -2.0,
+            },
+            attenuation: light.attenuation.as_vec3().to_array(),
+            exponent: light.exponent as f32,
+        })
+        .collect()
+}
+
+/// The depth value that means "no surface": the depth attachment's clear value.
+pub fn clear_depth(depth: DepthMode) -> f32 {
+    super::lit_pass::depth_convention(depth).0
+}
+
+/// The push constants for `scene` with budget `epsilon`.
+pub fn pack_cull_push(scene: &Scene, light_count: usize, epsilon: f64) -> CullPush {
+    let (width, height) = (scene.image.width, scene.image.height);
+    let inverse: DMat4 = scene.camera.projection(scene.aspect()).inverse();
+    CullPush {
+        inverse_projection: inverse.as_mat4().to_cols_array_2d(),
+        extent: [width, height],
+        tiles_x: tile_counts(width, height).0,
+        light_count: light_count as u32,
+        epsilon: epsilon as f32,
+        clear_depth: clear_depth(scene.camera.depth),
+        _pad: [0; 2],
+    }
+}
+
+/// Specialisation of the pass for a light count: (bounds held, mask words per tile).
+pub(crate) fn specialisation(light_count: usize) -> (u32, u32) {
+    let count = light_count.max(1) as u32;
+    let held = count.div_ceil(256).saturating_mul(256).min(MAX_HELD_LIGHTS);
+    (held, count.div_ceil(32))
+}
+
+/// Descriptor-set layout (depth sampler, lights, masks, stats), pipeline layout and the pipeline for
+/// one specialisation.
+pub(crate) struct CullPipeline {
+    pub(crate) pipeline: Owned<vk::Pipeline>,
+    pub(crate) pipeline_layout: Owned<vk::PipelineLayout>,
+    pub(crate) set_layout: Owned<vk::DescriptorSetLayout>,
+    pub(crate) words: u32,
+}
+
+impl CullPipeline {
+    pub(crate) fn new(device: &Arc<Device>, light_count: usize) -> Result<CullPipeline> {
+        let stage = vk::ShaderStageFlags::COMPUTE;
+        let binding = |binding, ty| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(binding)
+                .descriptor_type(ty)
+                .descriptor_count(1)
+                .stage_flags(stage)
+        };
+        let bindings = [
+            binding(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+            binding(1, vk::DescriptorType::STORAGE_BUFFER),
+            binding(2, vk::DescriptorType::STORAGE_BUFFER),
+            binding(3, vk::DescriptorType::STORAGE_BUFFER),
+        ];
+        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
+        // SAFETY: valid create info.
+        let raw = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
+            .map_err(vk_err("vkCreateDescriptorSetLayout"))?;
+        let set_layout = Owned::new(
+            device,
+            raw,
+            "cull set layout",
+            destroy_descriptor_set_layout,
+        );
+        let set_layouts = [set_layout.raw()];
+        let push = [vk::PushConstantRange {
+            stage_flags: stage,
+            offset: 0,
+            size: size_of::<CullPush>() as u32,
+        }];
+        let info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(&set_layouts)
+            .push_constant_ranges(&push);
+        // SAFETY: valid create info referencing a live set layout.
+        let raw = unsafe { device.raw.create_pipeline_layout(&info, None) }
+            .map_err(vk_err("vkCreatePipelineLayout"))?;
+        let pipeline_layout =
+            Owned::new(device, raw, "cull pipeline layout", destroy_pipeline_layout);
+
+        let module = shader::module(device, shader::CULL_LIGHTS_COMP, "cull_lights.comp")?;
+        let (held, words) = specialisation(light_count);
+        let constants = [held, words];
+        let entries = [0u32, 1].map(|id| vk::SpecializationMapEntry {
+            constant_id: id,
+            offset: id * 4,
+            size: 4,
+        });
+        let specialization = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(bytemuck::cast_slice(&constants));
+        let stage_info = vk::PipelineShaderStageCreateInfo::default()
+            .stage(stage)
+            .module(module.raw())
+            .name(c"main")
+            .specialization_info(&specialization);
+        let info = vk::ComputePipelineCreateInfo::default()
+            .stage(stage_info)
+            .layout(pipeline_layout.raw());
+        // SAFETY: every referenced object is live and the create info points at locals.
+        let pipelines = unsafe {
+            device
+                .raw
+                .create_compute_pipelines(vk::PipelineCache::null(), &[info], None)
+        }
+        .map_err(|(_, result)| crate::Error::Vulkan {
+            call: "vkCreateComputePipelines",
+            result,
+        })?;
+        let pipeline = Owned::new(
+            device,
+            pipelines[0],
+            &format!("cull pipeline ({held} held, {words} words)"),
+            destroy_pipeline,
+        );
+        Ok(CullPipeline {
+            pipeline,
+            pipeline_layout,
+            set_layout,
+            words,
+        })
+    }
+}
+
+/// One scene's culling data: the light buffer, the tile masks and statistics (host-readable, so
+/// tests and the bench can look at them), the depth sampler and the descriptor set.
+pub(crate) struct CullResources {
+    // The pool (and its set) goes before what the set points at.
+    _pool: Owned<vk::DescriptorPool>,
+    pub(crate) set: vk::DescriptorSet,
+    _sampler: Owned<vk::Sampler>,
+    _lights: Buffer,
+    pub(crate) masks: Buffer,
+    pub(crate) stats: Buffer,
+    pub(crate) push: CullPush,
+    pub(crate) tiles: (u32, u32),
+}
+
+impl CullResources {
+    pub(crate) fn new(
+        device: &Arc<Device>,
+        pipeline: &CullPipeline,
+        scene: &Scene,
+        depth_view: vk::ImageView,
+        epsilon: f64,
+    ) -> Result<CullResources> {
+        let lights = CullLights::new(scene);
+        let data = pack_cull_lights(&lights);
+        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let mut light_buffer = Buffer::new(
+            device,
+            &BufferDesc::upload(
+                "cull lights",
+                size_of_val(data.as_slice()).max(16) as u64,
+                storage,
+            ),
+        )?;
+        light_buffer.write(&data)?;
+        let tiles = tile_counts(scene.image.width, scene.image.height);
+        let tile_count = u64::from(tiles.0) * u64::from(tiles.1);
+        let host_read = |name, size| {
+            Buffer::new(
+                device,
+                &BufferDesc {
+                    name,
+                    size,
+                    usage: storage,
+                    location: MemoryLocation::GpuToCpu,
+                },
+            )
+        };
+        let masks = host_read(
+            "tile light masks",
+            tile_count * u64::from(pipeline.words) * 4,
+        )?;
+        let stats = host_read("tile stats", tile_count * size_of::<TileStats>() as u64)?;
+
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::NEAREST)
+            .min_filter(vk::Filter::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .unnormalized_coordinates(false);
+        // SAFETY: valid create info.
+        let raw =
+            unsafe { device.raw.create_sampler(&info, None) }.map_err(vk_err("vkCreateSampler"))?;
+        let sampler = Owned::new(device, raw, "depth sampler", destroy_sampler);
+
+        let sizes = [
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                descriptor_count: 1,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_BUFFER,
+                descriptor_count: 3,
+            },
+        ];
+        let info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(1)
+            .pool_sizes(&sizes);
+        // SAFETY: valid create info.
+        let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }
+            .map_err(vk_err("vkCreateDescriptorPool"))?;
+        let pool = Owned::new(device, raw, "cull descriptor pool", destroy_descriptor_pool);
+        let set_layouts = [pipeline.set_layout.raw()];
+        let info = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(pool.raw())
+            .set_layouts(&set_layouts);
+        // SAFETY: the pool has room for exactly this set.
+        let set = unsafe { device.raw.allocate_descriptor_sets(&info) }
+            .map_err(vk_err("vkAllocateDescriptorSets"))?[0];
+        device.set_name(set, "cull descriptor set");
+
+        let image_info = [vk::DescriptorImageInfo {
+            sampler: sampler.raw(),
+            image_view: depth_view,
+            image_layout: vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL,
+        }];
+        let buffer_infos = [&light_buffer, &masks, &stats].map(|b| {
+            [vk::DescriptorBufferInfo {
+                buffer: b.raw(),
+                offset: 0,
+                range: vk::WHOLE_SIZE,
+            }]
+        });
+        let mut writes = vec![vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(0)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .image_info(&image_info)];
+        for (i, info) in buffer_infos.iter().enumerate() {
+            writes.push(
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(1 + i as u32)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .buffer_info(info),
+            );
+        }
+        // SAFETY: the set is not in use by any command buffer yet.
+        unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
+
+        Ok(CullResources {
+            _pool: pool,
+            set,
+            _sampler: sampler,
+            _lights: light_buffer,
+            masks,
+            stats,
+            push: pack_cull_push(scene, lights.lights.len(), epsilon),
+            tiles,
+        })
+    }
+
+    /// Records the dispatch. The depth image must be in `DEPTH_STENCIL_READ_ONLY_OPTIMAL` with its
+    /// writes made visible to the compute stage; the caller orders the buffer writes before their
+    /// readers.
+    pub(crate) fn record(&self, device: &Device, pipeline: &CullPipeline, cmd: vk::CommandBuffer) {
+        let raw = &device.raw;
+        // SAFETY: cmd is recording outside a render pass; every handle outlives the submission.
+        unsafe {
+            raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.pipeline.raw());
+            raw.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                pipeline.pipeline_layout.raw(),
+                0,
+                &[self.set],
+                &[],
+            );
+            raw.cmd_push_constants(
+                cmd,
+                pipeline.pipeline_layout.raw(),
+                vk::ShaderStageFlags::COMPUTE,
+                0,
+                bytemuck::bytes_of(&self.push),
+            );
+            raw.cmd_dispatch(cmd, self.tiles.0, self.tiles.1, 1);
+        }
+    }
+
+    /// The tile masks and statistics of the last completed dispatch (after its fence and a
+    /// compute → host barrier).
+    pub(crate) fn read(&self, words: u32) -> Result<TileBins> {
+        let masks: Vec<u32> = bytemuck::pod_collect_to_vec(self.masks.mapped()?);
+        let stats: Vec<TileStats> = bytemuck::pod_collect_to_vec(self.stats.mapped()?);
+        Ok(TileBins {
+            tiles_x: self.tiles.0,
+            tiles_y: self.tiles.1,
+            words: words as usize,
+            masks,
+            stats,
+        })
+    }
+}
+
+/// What the culling pass decided, per tile (row-major).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TileBins {
+    /// Tiles across.
+    pub tiles_x: u32,
+    /// Tiles down.
+    pub tiles_y: u32,
+    /// Mask words per tile.
+    pub words: usize,
+    /// `tiles_x * tiles_y * words` words; bit j of a tile is the j-th point/spot light.
+    pub masks: Vec<u32>,
+    /// Per tile.
+    pub stats: Vec<TileStats>,
+}
+
+impl TileBins {
+    /// The point/spot lights (indices among the scene's non-directional lights) tile `tile` keeps.
+    pub fn kept(&self, tile: usize) -> Vec<usize> {
+        let words = &self.masks[tile * self.words..(tile + 1) * self.words];
+        (0..self.words * 32)
+            .filter(|&j| words[j / 32] & (1 << (j % 32)) != 0)
+            .collect()
+    }
+
+    /// Mean kept lights over the tiles that have a surface.
+    pub fn mean_kept(&self) -> f64 {
+        let lit: Vec<f64> = self
+            .stats
+            .iter()
+            .filter(|s| s.tau != EMPTY_TILE)
+            .map(|s| f64::from(s.kept))
+            .collect();
+        lit.iter().sum::<f64>() / lit.len().max(1) as f64
+    }
+}
+
+/// Bins `scene`'s point and spot lights over a given depth image (`depth`: row-major, one f32 per
+/// pixel, the clear value where there is no surface), as the depth pre-pass would leave it, with
+/// budget `epsilon`. Runs the compute pass alone: upload, one dispatch, readback.
+pub fn bin_depth_image(
+    context: &Context,
+    scene: &Scene,
+    depth: &[f32],
+    epsilon: f64,
+) -> Result<TileBins> {
+    let device = &context.device;
+    let (width, height) = (scene.image.width, scene.image.height);
+    if depth.len() != (width * height) as usize {
+        return Err(crate::Error::Internal(
+            "depth image size does not match the scene",
+        ));
+    }
+    let light_count = CullLights::new(scene).lights.len();
+    let pipeline = CullPipeline::new(device, light_count)?;
+    let extent = vk::Extent2D { width, height };
+    let image = Image::new(
+        device,
+        &ImageDesc {
+            name: "given depth",
+            extent,
+            format: DEPTH_FORMAT,
+            samples: vk::SampleCountFlags::TYPE_1,
+            // A depth attachment like the pre-pass's, so DEPTH_STENCIL_READ_ONLY_OPTIMAL applies.
+            usage: vk::ImageUsageFlags::SAMPLED
+                | vk::ImageUsageFlags::TRANSFER_DST
+                | vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+            aspect: vk::ImageAspectFlags::DEPTH,
+        },
+    )?;
+    let mut staging = Buffer::new(
+        device,
+        &BufferDesc::upload(
+            "depth staging",
+            size_of_val(depth) as u64,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+        ),
+    )?;
+    staging.write(depth)?;
+    let resources = CullResources::new(device, &pipeline, scene, image.view(), epsilon)?;
+
+    let pool = CommandPool::new(device, "cull command pool")?;
+    let cmd = pool.allocate("cull commands")?;
+    let fence = Fence::new(device, "cull fence")?;
+    command::begin(device, cmd)?;
+    let range = subresource_range(vk::ImageAspectFlags::DEPTH);
+    let to_transfer = vk::ImageMemoryBarrier::default()
+        .src_access_mask(vk::AccessFlags::empty())
+        .dst_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+        .old_layout(vk::ImageLayout::UNDEFINED)
+        .new_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(image.raw())
+        .subresource_range(range);
+    let to_compute = vk::ImageMemoryBarrier::default()
+        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+        .dst_access_mask(vk::AccessFlags::SHADER_READ)
+        .old_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+        .new_layout(vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(image.raw())
+        .subresource_range(range);
+    let region = vk::BufferImageCopy {
+        buffer_offset: 0,
+        buffer_row_length: 0,
+        buffer_image_height: 0,
+        image_subresource: vk::ImageSubresourceLayers {
+            aspect_mask: vk::ImageAspectFlags::DEPTH,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        },
+        image_offset: vk::Offset3D::default(),
+        image_extent: vk::Extent3D {
+            width,
+            height,
+            depth: 1,
+        },
+    };
+    let to_host = vk::MemoryBarrier::default()
+        .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+        .dst_access_mask(vk::AccessFlags::HOST_READ);
+    let raw = &device.raw;
+    // SAFETY: cmd is recording; every object lives until after the fence wait below.
+    unsafe {
+        raw.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::TOP_OF_PIPE,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::DependencyFlags::empty(),
+            &[],
+            &[],
+            &[to_transfer],
+        );
+        raw.cmd_copy_buffer_to_image(
+            cmd,
+            staging.raw(),
+            image.raw(),
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            &[region],
+        );
+        raw.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::DependencyFlags::empty(),
+            &[],
+            &[],
+            &[to_compute],
+        );
+    }
+    resources.record(device, &pipeline, cmd);
+    // SAFETY: as above.
+    unsafe {
+        raw.cmd_pipeline_barrier(
+            cmd,
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::PipelineStageFlags::HOST,
+            vk::DependencyFlags::empty(),
+            &[to_host],
+            &[],
+            &[],
+        );
+    }
+    command::end(device, cmd)?;
+    fence.submit(cmd)?;
+    fence.wait_and_reset()?;
+    resources.read(pipeline.words)
+}

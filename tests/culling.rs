@@ -1,0 +1,305 @@
+//! Error-bounded tiled light culling (`docs/culling.md`), under the validation layer with
+//! synchronisation validation.
+//!
+//! The compute pass alone: over the depth image of a ground plane seen at a slant (background above
+//! the horizon), with 1024 overlapping point and spot lights of range-limited attenuation, the GPU's
+//! tile masks are checked against the f64 bounds of `reference::culling` for the same tiles: every
+//! dropped light's exact bound sums to at most epsilon per tile, nothing that can never be culled is
+//! dropped, and the GPU keeps within a few lights of the f64 optimum.
+
+mod common;
+
+use glam::{DVec3, DVec4};
+use illum::gpu::{Context, ContextOptions};
+use illum::reference::culling::{
+    select, select_crude, tile_bounds, tile_counts, CullLights, LightBound,
+};
+use illum::render::cull_pass::{bin_depth_image, clear_depth, TileBins, EMPTY_TILE};
+use illum::scene::{Light, LightKind, Scene};
+
+/// Deterministic pseudo-random numbers in [0, 1) (a 64-bit LCG's high bits).
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+const GROUND: &str = r#"
+[image]
+width = 192
+height = 128
+[camera]
+eye = [0, 14, 16]
+target = [0, 0, -8]
+near = 0.1
+[materials.matte]
+diffuse = [0.6, 0.5, 0.4]
+specular = [0.2, 0.2, 0.2]
+shininess = 16
+[materials.shiny]
+diffuse = [0.3, 0.4, 0.8]
+specular = [0.8, 0.8, 0.8]
+shininess = 64
+[[objects]]
+mesh = "plane"
+material = "matte"
+scale = [40, 1, 40]
+[[objects]]
+mesh = "sphere"
+material = "shiny"
+translate = [0, 1, 0]
+"#;
+
+/// `count` point and spot lights scattered over the ground, 0.1 to 0.6 above it (small, dim lights: their far fields sum to
+/// less than epsilon, which is what lets a tile drop most of them), with range-limited
+/// attenuation (ranges of a few units at the default epsilon); one in 64 has infinite range (k_l = k_q = 0), which must never be culled.
+fn scattered_lights(count: usize, seed: u64) -> Vec<Light> {
+    let mut rng = Lcg(seed);
+    (0..count)
+        .map(|i| {
+            let spot = i % 2 == 1;
+            let infinite = i % 64 == 17;
+            Light {
+                kind: if spot {
+                    LightKind::Spot
+                } else {
+                    LightKind::Point
+                },
+                color: DVec3::new(
+                    rng.range(0.02, 0.12),
+                    rng.range(0.02, 0.12),
+                    rng.range(0.02, 0.12),
+                ),
+                direction: DVec3::new(rng.range(-0.5, 0.5), -1.0, rng.range(-0.5, 0.5)).normalize(),
+                position: DVec3::new(
+                    rng.range(-30.0, 30.0),
+                    rng.range(0.1, 0.6),
+                    rng.range(-30.0, 14.0),
+                ),
+                attenuation: if infinite {
+                    DVec3::new(400.0, 0.0, 0.0)
+                } else {
+                    DVec3::new(1.0, rng.range(0.0, 4.0), rng.range(300.0, 1000.0))
+                },
+                cutoff_deg: if spot { rng.range(15.0, 70.0) } else { 180.0 },
+                exponent: if spot {
+                    rng.range(0.0, 16.0).floor()
+                } else {
+                    0.0
+                },
+            }
+        })
+        .collect()
+}
+
+fn ground_scene(lights: usize) -> Scene {
+    let mut scene = common::scene(
+        "culling_ground",
+        &format!("{GROUND}[[lights]]\ntype = \"directional\"\n"),
+    );
+    scene.lights.extend(scattered_lights(lights, 7));
+    scene
+}
+
+/// The depth image of the plane (y = 0, |x|, |z| <= 40) alone (the sphere is left out: the pass only needs some
+/// depth image), f64 ray-plane intersections rounded to f32; the clear value above the horizon.
+fn ground_depth(scene: &Scene) -> Vec<f32> {
+    let (w, h) = (scene.image.width, scene.image.height);
+    let projection = scene.camera.projection(scene.aspect());
+    let inverse = projection.inverse();
+    let view = scene.camera.view();
+    // The plane in eye space: a point and the normal.
+    let origin = view.transform_point3(DVec3::ZERO);
+    let normal = view.transform_vector3(DVec3::Y);
+    let clear = clear_depth(scene.camera.depth);
+    let mut depth = Vec::with_capacity((w * h) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            let ndc_x = 2.0 * (f64::from(x) + 0.5) / f64::from(w) - 1.0;
+            let ndc_y = 2.0 * (f64::from(y) + 0.5) / f64::from(h) - 1.0;
+            let far = inverse * DVec4::new(ndc_x, ndc_y, 0.5, 1.0);
+            let dir = (far.truncate() / far.w).normalize();
+            let denom = dir.dot(normal);
+            let t = origin.dot(normal) / denom;
+            if denom >= 0.0 || t <= 0.0 || t > 1e4 {
+                depth.push(clear);
+                continue;
+            }
+            let p = dir * t;
+            let world = view.inverse().transform_point3(p);
+            if world.x.abs() > 40.0 || world.z.abs() > 40.0 {
+                depth.push(clear);
+                continue;
+            }
+            let clip = projection * p.extend(1.0);
+            depth.push((clip.z / clip.w) as f32);
+        }
+    }
+    depth
+}
+
+fn validated_context() -> Context {
+    Context::new(&ContextOptions {
+        validation: true,
+        device: None,
+    })
+    .expect("a Vulkan device with the validation layer")
+}
+
+/// Runs the pass on a fresh validated context and asserts the layer stayed silent (leaks included).
+fn bin_validated(scene: &Scene, depth: &[f32], epsilon: f64) -> TileBins {
+    let context = validated_context();
+    let messages = context.validation_messages();
+    let bins = bin_depth_image(&context, scene, depth, epsilon).expect("binning");
+    drop(context);
+    assert!(
+        messages.instance_destroyed(),
+        "a GPU object outlived its context"
+    );
+    assert_eq!(
+        messages.count(),
+        0,
+        "validation messages: {:#?}",
+        messages.texts()
+    );
+    bins
+}
+
+/// Per tile, the f64 sum of the exact bounds of the lights the GPU dropped; panics if it dropped
+/// a light that may never be dropped.
+fn dropped_exact(bins: &TileBins, bounds: &[Option<Vec<LightBound>>]) -> Vec<f64> {
+    bounds
+        .iter()
+        .enumerate()
+        .map(|(tile, b)| {
+            let kept = bins.kept(tile);
+            let Some(b) = b else {
+                assert!(
+                    kept.is_empty(),
+                    "tile {tile} has no surface but keeps {kept:?}"
+                );
+                return 0.0;
+            };
+            let mut is_kept = vec![false; b.len()];
+            kept.iter().for_each(|&j| is_kept[j] = true);
+            b.iter()
+                .enumerate()
+                .filter(|(j, _)| !is_kept[*j])
+                .map(|(j, bound)| match bound {
+                    LightBound::Zero => 0.0,
+                    LightBound::At(x) => *x,
+                    LightBound::Always => {
+                        panic!("tile {tile} dropped light {j}, which has no range")
+                    }
+                })
+                .sum()
+        })
+        .collect()
+}
+
+#[test]
+fn gpu_binning_keeps_the_bound_and_culls_near_the_f64_optimum() {
+    let scene = ground_scene(1024);
+    let depth = ground_depth(&scene);
+    let lights = CullLights::new(&scene);
+    assert_eq!(lights.lights.len(), 1024);
+    let clear = clear_depth(scene.camera.depth);
+    let bounds = tile_bounds(&scene, &lights, &depth, clear);
+    let (tiles_x, tiles_y) = tile_counts(scene.image.width, scene.image.height);
+    let surface_tiles = bounds.iter().filter(|b| b.is_some()).count();
+    assert!(surface_tiles > 0 && surface_tiles < (tiles_x * tiles_y) as usize);
+
+    for epsilon in [0.5 / 255.0, 2.0 / 255.0] {
+        let bins = bin_validated(&scene, &depth, epsilon);
+        let dropped = dropped_exact(&bins, &bounds);
+        let worst = dropped.iter().copied().fold(0.0, f64::max);
+        assert!(
+            worst <= epsilon,
+            "epsilon {epsilon}: a tile dropped {worst} in exact bounds"
+        );
+
+        let mut gpu_kept = 0usize;
+        let mut f64_kept = 0usize;
+        let mut crude_kept = 0usize;
+        for (tile, b) in bounds.iter().enumerate() {
+            let stats = bins.stats[tile];
+            let kept = bins.kept(tile);
+            assert_eq!(
+                stats.kept as usize,
+                kept.len(),
+                "tile {tile}: count and mask disagree"
+            );
+            let Some(b) = b else {
+                assert_eq!(stats.tau, EMPTY_TILE);
+                continue;
+            };
+            assert!(
+                f64::from(stats.dropped_bound) <= epsilon,
+                "tile {tile}: {stats:?}"
+            );
+            let optimum = select(b, epsilon);
+            // The f32 margins (about 1e-3 relative) cost at most a few lights against the f64 rule.
+            assert!(
+                kept.len() <= optimum.kept.len() + 2 + optimum.kept.len() / 50,
+                "tile {tile}: GPU keeps {}, f64 optimum {}",
+                kept.len(),
+                optimum.kept.len()
+            );
+            gpu_kept += kept.len();
+            f64_kept += optimum.kept.len();
+            crude_kept += select_crude(b, epsilon, lights.cullable_count()).kept.len();
+        }
+        let n = surface_tiles as f64;
+        let (gpu, f64_opt, crude) = (
+            gpu_kept as f64 / n,
+            f64_kept as f64 / n,
+            crude_kept as f64 / n,
+        );
+        println!(
+            "epsilon {:.2}/255: mean kept per surface tile: GPU {gpu:.1}, f64 per-tile rule {f64_opt:.1}, \
+             crude epsilon/N split {crude:.1} (of 1024; {surface_tiles} surface tiles, mean kept {:.1})",
+            epsilon * 255.0,
+            bins.mean_kept()
+        );
+        // Culling culls: a tile keeps a small fraction of the 1024 lights, and fewer than the
+        // crude split does.
+        assert!(gpu < 1024.0 / 4.0, "mean kept {gpu}");
+        assert!(gpu < crude, "per-tile rule {gpu} vs crude split {crude}");
+    }
+}
+
+#[test]
+fn epsilon_zero_keeps_every_light_that_can_reach_the_tile() {
+    let scene = ground_scene(256);
+    let depth = ground_depth(&scene);
+    let lights = CullLights::new(&scene);
+    let bounds = tile_bounds(&scene, &lights, &depth, clear_depth(scene.camera.depth));
+    let bins = bin_validated(&scene, &depth, 0.0);
+    for (tile, b) in bounds.iter().enumerate() {
+        let Some(b) = b else { continue };
+        let kept = bins.kept(tile);
+        let reachable: Vec<usize> = (0..b.len()).filter(|&j| b[j] != LightBound::Zero).collect();
+        // The GPU keeps every light the f64 bound says can reach the tile; at most the few the
+        // cone margin keeps besides.
+        assert!(
+            reachable.iter().all(|j| kept.contains(j)),
+            "tile {tile}: reachable {reachable:?}, kept {kept:?}"
+        );
+        assert!(
+            kept.len() <= reachable.len() + 2,
+            "tile {tile}: {} vs {}",
+            kept.len(),
+            reachable.len()
+        );
+        assert_eq!(bins.stats[tile].dropped_bound, 0.0);
+    }
+}
