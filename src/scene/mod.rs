@@ -30,6 +30,8 @@ pub struct Scene {
     pub camera: Camera,
     /// The `[shading]` settings.
     pub shading: Shading,
+    /// The `[culling]` settings.
+    pub culling: Culling,
     /// Every material objects refer to: the scene's `[materials]`, then those of OBJ/MTL files, then
     /// the default material if anything uses it.
     pub materials: Vec<Material>,
@@ -173,6 +175,24 @@ pub struct Shading {
     pub ambient: DVec3,
     /// false: e = (0,0,1) in eye space.
     pub local_viewer: bool,
+}
+
+/// `[culling]`: error-bounded tiled light culling (`docs/culling.md`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Culling {
+    /// Cull where it applies: per-fragment shading, one sample, point or spot lights of finite range.
+    pub enabled: bool,
+    /// The bound on any pixel's change, linear output units; `None`: half an 8-bit step of the
+    /// output format ([`crate::reference::culling::default_epsilon`]).
+    pub epsilon: Option<f64>,
+}
+
+impl Culling {
+    /// The bound for output in `format`.
+    pub fn epsilon_for(&self, format: OutputFormat) -> f64 {
+        self.epsilon
+            .unwrap_or_else(|| crate::reference::culling::default_epsilon(format))
+    }
 }
 
 /// `shading.model`: the specular term.

@@ -28,6 +28,8 @@ pub(super) struct RawScene {
     pub camera: RawCamera,
     #[serde(default)]
     pub shading: RawShading,
+    #[serde(default)]
+    pub culling: RawCulling,
     /// Keyed by name. A `BTreeMap` gives a deterministic order (sorted by name) that is the same for TOML
     /// and JSON, whatever order either parser reports keys in.
     #[serde(default)]
@@ -122,6 +124,23 @@ impl Default for RawShading {
             rate: RawRate::Fragment,
             ambient: [0.2; 3],
             local_viewer: true,
+        }
+    }
+}
+
+/// `[culling]`: error-bounded tiled light culling (docs/culling.md).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(super) struct RawCulling {
+    pub enabled: bool,
+    pub epsilon: Option<f64>,
+}
+
+impl Default for RawCulling {
+    fn default() -> Self {
+        RawCulling {
+            enabled: true,
+            epsilon: None,
         }
     }
 }

@@ -19,11 +19,11 @@ use super::mesh::BUILTINS;
 use super::obj::LoadedObj;
 use super::schema::{
     RawCamera, RawCull, RawDepth, RawFormat, RawImage, RawLight, RawLightKind, RawMaterial,
-    RawModel, RawObject, RawRate, RawScale, RawScene, RawShading,
+    RawCulling, RawModel, RawObject, RawRate, RawScale, RawScene, RawShading,
 };
 use super::{
     obj, Camera, Cull, DepthMode, ImageSettings, Light, LightKind, Material, Mesh, Object,
-    OutputFormat, Scene, Shading, ShadingModel, ShadingRate,
+    Culling, OutputFormat, Scene, Shading, ShadingModel, ShadingRate,
 };
 use crate::{Error, Result};
 
@@ -50,6 +50,7 @@ pub(super) fn validate(raw: RawScene, path: &Path, objs: &mut ObjCache) -> Resul
     let image = image(&check, &raw.image)?;
     let camera = camera(&check, &raw.camera)?;
     let shading = shading(&check, &raw.shading)?;
+    let culling = culling(&check, &raw.culling)?;
     let mut materials = raw
         .materials
         .iter()
@@ -76,6 +77,7 @@ pub(super) fn validate(raw: RawScene, path: &Path, objs: &mut ObjCache) -> Resul
         image,
         camera,
         shading,
+        culling,
         materials,
         meshes,
         objects,
@@ -309,6 +311,22 @@ fn shading(check: &Check, raw: &RawShading) -> Result<Shading> {
         },
         ambient: check.non_negative3("shading.ambient", raw.ambient)?,
         local_viewer: raw.local_viewer,
+    })
+}
+
+fn culling(check: &Check, raw: &RawCulling) -> Result<Culling> {
+    let epsilon = match raw.epsilon {
+        Some(e) if !(e.is_finite() && e >= 0.0) => {
+            return Err(check.error(
+                "culling.epsilon",
+                format!("{e} is not a finite number >= 0 (linear output units; 0 culls only exact zeros)"),
+            ))
+        }
+        e => e,
+    };
+    Ok(Culling {
+        enabled: raw.enabled,
+        epsilon,
     })
 }
 
