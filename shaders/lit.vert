@@ -13,7 +13,11 @@ layout(location = 2) out vec3 v_front_color;
 layout(location = 3) out vec3 v_back_color;
 
 void main() {
-    vec4 eye = draw.model_view * vec4(in_position, 1.0);
+    // The tiled frame draws the geometry twice (depth pre-pass, then the lit pass with depth compare
+    // EQUAL), so both pipelines must compute bit-identical positions: `precise` forbids contracting
+    // these products into FMAs differently per pipeline. (`invariant gl_Position` would say the same,
+    // but validation layer 1.3.239's SPIR-V validator warns about Invariant on gl_PerVertex's member.)
+    precise vec4 eye = draw.model_view * vec4(in_position, 1.0);
     vec3 n = safe_normalize(draw.normal_matrix * in_normal);
     v_position = eye.xyz;
     v_normal = n;
@@ -30,5 +34,6 @@ void main() {
         v_front_color = front;
         v_back_color = back;
     }
-    gl_Position = frame.projection * eye;
+    precise vec4 clip = frame.projection * eye;
+    gl_Position = clip;
 }

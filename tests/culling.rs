@@ -6,6 +6,9 @@
 //! tile masks are checked against the f64 bounds of `reference::culling` for the same tiles: every
 //! dropped light's exact bound sums to at most epsilon per tile, nothing that can never be culled is
 //! dropped, and the GPU keeps within a few lights of the f64 optimum.
+//!
+//! The whole culled frame: against the unculled frame and the f64 equation with every light, at
+//! the G-buffer's points.
 
 mod common;
 
@@ -14,8 +17,10 @@ use illum::gpu::{Context, ContextOptions};
 use illum::reference::culling::{
     select, select_crude, tile_bounds, tile_counts, CullLights, LightBound,
 };
+use illum::reference::shade_gbuffer;
 use illum::render::cull_pass::{bin_depth_image, clear_depth, TileBins, EMPTY_TILE};
-use illum::scene::{Light, LightKind, Scene};
+use illum::render::Renderer;
+use illum::scene::{Light, LightKind, OutputFormat, Scene};
 
 /// Deterministic pseudo-random numbers in [0, 1) (a 64-bit LCG's high bits).
 struct Lcg(u64);
@@ -302,4 +307,155 @@ fn epsilon_zero_keeps_every_light_that_can_reach_the_tile() {
         );
         assert_eq!(bins.stats[tile].dropped_bound, 0.0);
     }
+}
+
+/// Renders `scene` on a fresh validated context: the image and, when it was drawn culled, the
+/// tile bins; asserts the layer stayed silent.
+fn render_culled(scene: &Scene) -> (Vec<f32>, Option<TileBins>) {
+    let context = validated_context();
+    let messages = context.validation_messages();
+    let result = {
+        let mut renderer = Renderer::new(&context).expect("renderer");
+        let prepared = renderer
+            .prepare(scene, OutputFormat::Rgba32f)
+            .expect("prepare");
+        renderer.draw(&prepared, true).expect("draw");
+        let image = renderer.read(&prepared).expect("read").rgba;
+        let bins = prepared.tile_bins().map(|b| b.expect("tile bins"));
+        (image, bins)
+    };
+    drop(context);
+    assert!(
+        messages.instance_destroyed(),
+        "a GPU object outlived its context"
+    );
+    assert_eq!(
+        messages.count(),
+        0,
+        "validation messages: {:#?}",
+        messages.texts()
+    );
+    result
+}
+
+/// The f64 equation at the G-buffer's points (where the lit pass shaded), with every light.
+fn gbuffer_truth(scene: &Scene) -> Vec<Option<DVec3>> {
+    let context = validated_context();
+    let messages = context.validation_messages();
+    let gbuffer = Renderer::new(&context)
+        .expect("renderer")
+        .gbuffer(scene)
+        .expect("g-buffer");
+    drop(context);
+    assert_eq!(
+        messages.count(),
+        0,
+        "validation messages: {:#?}",
+        messages.texts()
+    );
+    shade_gbuffer(scene, &gbuffer.position, &gbuffer.normal_material)
+}
+
+/// The renderer's own f32 error at a linear value (docs/accuracy.md: 1.25e-5 relative per light
+/// evaluation plus the f32 sum of up to 256 terms, 1.5e-5), with an absolute floor.
+fn f32_budget(value: f64) -> f64 {
+    5e-5 * value.abs() + 1e-6
+}
+
+struct Errors {
+    /// Largest |culled - unculled| over every pixel, channel by channel.
+    against_unculled: f64,
+    /// Largest |culled - f64| minus the f32 budget, over the pixels where the unculled render is
+    /// within the budget of f64 (elsewhere an f32 branch flip, not culling, decides).
+    against_f64: f64,
+    /// Pixels left out of `against_f64`.
+    flipped: usize,
+    compared: usize,
+}
+
+fn errors(culled: &[f32], unculled: &[f32], truth: &[Option<DVec3>]) -> Errors {
+    let mut e = Errors {
+        against_unculled: 0.0,
+        against_f64: 0.0,
+        flipped: 0,
+        compared: 0,
+    };
+    for (i, t) in truth.iter().enumerate() {
+        for c in 0..3 {
+            let (a, b) = (f64::from(culled[i * 4 + c]), f64::from(unculled[i * 4 + c]));
+            e.against_unculled = e.against_unculled.max((a - b).abs());
+        }
+        let Some(t) = t else { continue };
+        let t = t.to_array();
+        if (0..3).any(|c| (f64::from(unculled[i * 4 + c]) - t[c]).abs() > f32_budget(t[c])) {
+            e.flipped += 1;
+            continue;
+        }
+        e.compared += 1;
+        for c in 0..3 {
+            let excess = (f64::from(culled[i * 4 + c]) - t[c]).abs() - f32_budget(t[c]);
+            e.against_f64 = e.against_f64.max(excess);
+        }
+    }
+    e
+}
+
+/// The whole culled frame (pre-pass, culling, lit pass with EQUAL) against the same scene drawn
+/// with every light and against the f64 equation with every light: within epsilon plus the f32
+/// budget per pixel, with most lights culled. A large epsilon shows the comparison can fail.
+#[test]
+fn culled_frames_stay_within_epsilon_of_every_light() {
+    // LightBlock holds 256 lights on this branch (the storage-buffer change lifts it).
+    let mut scene = ground_scene(255);
+    let truth = gbuffer_truth(&scene);
+    scene.culling.enabled = false;
+    let (unculled, none) = render_culled(&scene);
+    assert!(none.is_none());
+    scene.culling.enabled = true;
+    let small = 0.5 / 255.0;
+    let mut measured = Vec::new();
+    for epsilon in [0.0, small, 2.0 / 255.0, 40.0 / 255.0] {
+        scene.culling.epsilon = Some(epsilon);
+        let (culled, bins) = render_culled(&scene);
+        let bins = bins.expect("drawn culled");
+        let e = errors(&culled, &unculled, &truth);
+        let worst_dropped = bins
+            .stats
+            .iter()
+            .map(|s| f64::from(s.dropped_bound))
+            .fold(0.0, f64::max);
+        println!(
+            "epsilon {:.1}/255: mean kept {:.1} of 255 per surface tile; max |culled - unculled| {:.3e}, \
+             max |culled - f64| beyond the f32 budget {:.3e} ({} pixels compared, {} left out), \
+             largest dropped bound {worst_dropped:.3e}",
+            epsilon * 255.0,
+            bins.mean_kept(),
+            e.against_unculled,
+            e.against_f64,
+            e.compared,
+            e.flipped,
+        );
+        assert!(
+            e.compared > 10_000 && e.flipped * 1000 < e.compared,
+            "{} / {}",
+            e.flipped,
+            e.compared
+        );
+        assert!(worst_dropped <= epsilon);
+        assert!(
+            e.against_unculled <= epsilon + 2.0 * f32_budget(1.0),
+            "{}",
+            e.against_unculled
+        );
+        assert!(e.against_f64 <= epsilon, "{}", e.against_f64);
+        if epsilon == 0.0 {
+            // Only exact zeros go, and the kept lights are summed in the same order.
+            assert!(culled == unculled, "epsilon 0 changed the image");
+        }
+        measured.push((epsilon, bins.mean_kept(), e.against_f64));
+    }
+    // Culling culls at the default epsilon...
+    assert!(measured[1].1 < 255.0 / 3.0, "{measured:?}");
+    // ...and the comparison is sensitive: with epsilon = 40/255 the error exceeds the default's.
+    assert!(measured[3].2 > small, "{measured:?}");
 }

@@ -20,6 +20,8 @@ pub const LIT_FP16_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit_f
 /// SPIR-V of the G-buffer pass's fragment stage (`shaders/gbuffer.frag`).
 pub const GBUFFER_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/gbuffer.frag.spv"));
 
+/// SPIR-V of the tiled lit pass's fragment stage (`shaders/lit_tiled.frag`).
+pub const LIT_TILED_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit_tiled.frag.spv"));
 /// SPIR-V of the light-culling compute pass (`shaders/cull_lights.comp`).
 pub const CULL_LIGHTS_COMP: &[u8] =
     include_bytes!(concat!(env!("OUT_DIR"), "/cull_lights.comp.spv"));

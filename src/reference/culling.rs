@@ -286,8 +286,9 @@ fn finish(bounds: &[LightBound], dropped: &[bool], dropped_bound: f64) -> Select
     }
 }
 
-/// A scene's lights as the culling pass sees them: the non-directional lights in scene order (bit
-/// `j` of a tile's mask is the `j`-th of them), with their intensities.
+/// A scene's lights as the culling pass sees them: the non-directional lights in the light
+/// buffer's order (`render::uniforms::pack_lights`: point lights, then spot lights, scene order
+/// within each), so bit `j` of a tile's mask is the light buffer's entry `directional + j`.
 #[derive(Debug, Clone)]
 pub struct CullLights {
     /// Eye-space lights, directional ones left out.
@@ -315,7 +316,14 @@ impl CullLights {
             out.lights.push(light);
             out.scene_index.push(i);
         }
-        out
+        // pack_lights' stable sort by kind: a spot without a cone is a point light here too.
+        let mut order: Vec<usize> = (0..out.lights.len()).collect();
+        order.sort_by_key(|&i| out.lights[i].kind != LightKind::Point);
+        CullLights {
+            lights: order.iter().map(|&i| out.lights[i].clone()).collect(),
+            scene_index: order.iter().map(|&i| out.scene_index[i]).collect(),
+            intensity: order.iter().map(|&i| out.intensity[i]).collect(),
+        }
     }
 
     /// How many can be culled at all (finite range).

@@ -10,7 +10,7 @@ use ash::vk;
 use super::gpu_scene::{GpuMesh, GpuScene};
 use super::lit_pass::{depth_convention, LitLayout};
 use super::pass::Pass;
-use super::target::RenderTarget;
+use super::tiled::TiledFrame;
 use super::uniforms::{pack_draw, DrawPush};
 use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::device::Device;
@@ -35,6 +35,8 @@ pub struct PreparedScene {
     draws: Vec<Draw>,
     clear_colors: Vec<[f32; 4]>,
     clear_depth: f32,
+    // Drawn culled (pre-pass, culling, lit pass) instead of with `pass`; dropped before the scene.
+    tiled: Option<TiledFrame>,
 }
 
 impl std::fmt::Debug for PreparedScene {
@@ -76,6 +78,7 @@ impl PreparedScene {
             draws: draws(scene),
             clear_colors,
             clear_depth,
+            tiled: None,
         })
     }
 
@@ -102,13 +105,48 @@ impl PreparedScene {
         cmd: vk::CommandBuffer,
         readback: bool,
     ) {
+        let extent = self.pass.target.extent;
+        if let Some(tiled) = &self.tiled {
+            tiled.record(
+                device,
+                cmd,
+                &self.gpu_scene,
+                &self.gpu_scene.meshes,
+                &self.draws,
+                self.clear_colors[0],
+                self.clear_depth,
+            );
+            if readback {
+                record_copy(
+                    device,
+                    cmd,
+                    tiled.output_image(),
+                    extent,
+                    &self.readbacks[0],
+                );
+                record_host_barrier(device, cmd);
+            }
+            return;
+        }
         self.record_pass(device, layout, cmd);
         if readback {
             for (index, buffer) in self.readbacks.iter().enumerate() {
-                record_copy(device, cmd, &self.pass.target, index, buffer);
+                let image = self.pass.target.output_image(index);
+                record_copy(device, cmd, image, extent, buffer);
             }
             record_host_barrier(device, cmd);
         }
+    }
+
+    /// Draws this scene culled from now on (`Renderer::prepare_with` decides).
+    pub(crate) fn set_tiled(&mut self, tiled: TiledFrame) {
+        self.tiled = Some(tiled);
+    }
+
+    /// What the culling pass kept per tile in the last frame drawn with readback; `None` when the
+    /// scene is not drawn culled (`docs/culling.md`).
+    pub fn tile_bins(&self) -> Option<Result<super::cull_pass::TileBins>> {
+        self.tiled.as_ref().map(TiledFrame::bins)
     }
 
     /// Colour attachment `index` as last read back: linear RGBA f32, row 0 at the top.
@@ -191,6 +229,17 @@ impl LitDraws<'_> {
         cmd: vk::CommandBuffer,
         extent: vk::Extent2D,
     ) {
+        self.record_with(device, layout.pipeline_layout.raw(), cmd, extent);
+    }
+
+    /// [`LitDraws::record`] with a pipeline layout whose set 0 and push range are the lit pass's.
+    pub(crate) fn record_with(
+        &self,
+        device: &Device,
+        pipeline_layout: vk::PipelineLayout,
+        cmd: vk::CommandBuffer,
+        extent: vk::Extent2D,
+    ) {
         let raw = &device.raw;
         let area = vk::Rect2D {
             offset: vk::Offset2D::default(),
@@ -204,7 +253,6 @@ impl LitDraws<'_> {
             min_depth: 0.0,
             max_depth: 1.0,
         };
-        let pipeline_layout = layout.pipeline_layout.raw();
         // SAFETY: cmd is recording inside a render pass compatible with the pipeline; the caller
         // keeps every handle alive until the submission has completed.
         unsafe {
@@ -280,8 +328,8 @@ pub(crate) fn draws(scene: &Scene) -> Vec<Draw> {
 fn record_copy(
     device: &Device,
     cmd: vk::CommandBuffer,
-    target: &RenderTarget,
-    index: usize,
+    image: vk::Image,
+    extent: vk::Extent2D,
     buffer: &Buffer,
 ) {
     let region = vk::BufferImageCopy {
@@ -296,8 +344,8 @@ fn record_copy(
         },
         image_offset: vk::Offset3D::default(),
         image_extent: vk::Extent3D {
-            width: target.extent.width,
-            height: target.extent.height,
+            width: extent.width,
+            height: extent.height,
             depth: 1,
         },
     };
@@ -306,7 +354,7 @@ fn record_copy(
     unsafe {
         device.raw.cmd_copy_image_to_buffer(
             cmd,
-            target.output_image(index),
+            image,
             vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
             buffer.raw(),
             &[region],
@@ -314,16 +362,17 @@ fn record_copy(
     }
 }
 
-/// Makes the copies' writes visible to host reads after the fence.
+/// Makes the copies' writes (and the culling pass's tile lists) visible to host reads after the
+/// fence.
 fn record_host_barrier(device: &Device, cmd: vk::CommandBuffer) {
     let to_host = vk::MemoryBarrier::default()
-        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE | vk::AccessFlags::SHADER_WRITE)
         .dst_access_mask(vk::AccessFlags::HOST_READ);
     // SAFETY: cmd is recording outside a render pass.
     unsafe {
         device.raw.cmd_pipeline_barrier(
             cmd,
-            vk::PipelineStageFlags::TRANSFER,
+            vk::PipelineStageFlags::TRANSFER | vk::PipelineStageFlags::COMPUTE_SHADER,
             vk::PipelineStageFlags::HOST,
             vk::DependencyFlags::empty(),
             &[to_host],

@@ -176,38 +176,76 @@ pub(crate) fn create_pipeline_for(
     target: &PassShape,
     key: &PipelineKey,
 ) -> Result<Owned<vk::Pipeline>> {
+    create_pipeline_with(device, layout.pipeline_layout.raw(), target, key, None)
+}
+
+/// The two pipelines of a tiled (culled) frame (`super::tiled`), besides the usual ones.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum TiledStage {
+    /// No fragment stage, depth writes on: the depth pre-pass.
+    DepthPrePass,
+    /// `lit_tiled.frag`, depth compare EQUAL and writes off, specialised on the tile grid
+    /// (constants 20 and 21 of `lit_tiled.frag`).
+    Lit { tiles_x: u32, mask_words: u32 },
+}
+
+/// Builds a pipeline for `key` with `pipeline_layout`: the lit pipeline, or with `tiled` one of the
+/// tiled frame's.
+pub(crate) fn create_pipeline_with(
+    device: &Arc<Device>,
+    pipeline_layout: vk::PipelineLayout,
+    target: &PassShape,
+    key: &PipelineKey,
+    tiled: Option<TiledStage>,
+) -> Result<Owned<vk::Pipeline>> {
     let vert = shader::module(device, shader::LIT_VERT, "lit.vert")?;
-    let frag = match key.fragment {
-        FragmentStage::Lit => shader::module(device, shader::LIT_FRAG, "lit.frag")?,
-        FragmentStage::LitFp16 => shader::module(device, shader::LIT_FP16_FRAG, "lit_fp16.frag")?,
-        FragmentStage::GBuffer => shader::module(device, shader::GBUFFER_FRAG, "gbuffer.frag")?,
+    let frag = match (tiled, key.fragment) {
+        (Some(TiledStage::Lit { .. }), _) => {
+            shader::module(device, shader::LIT_TILED_FRAG, "lit_tiled.frag")?
+        }
+        (_, FragmentStage::Lit) => shader::module(device, shader::LIT_FRAG, "lit.frag")?,
+        (_, FragmentStage::LitFp16) => {
+            shader::module(device, shader::LIT_FP16_FRAG, "lit_fp16.frag")?
+        }
+        (_, FragmentStage::GBuffer) => {
+            shader::module(device, shader::GBUFFER_FRAG, "gbuffer.frag")?
+        }
     };
-    let constants = key.specialization.constants();
-    let values: Vec<u32> = constants.iter().map(|&(_, value)| value).collect();
+    let mut constants = key.specialization.constants().to_vec();
+    if let Some(TiledStage::Lit {
+        tiles_x,
+        mask_words,
+    }) = tiled
+    {
+        constants.extend([(20, tiles_x), (21, mask_words)]);
+    }
     // Every constant is 4 bytes (uint, or bool as VkBool32).
     let entries: Vec<_> = (0u32..)
-        .zip(constants)
-        .map(|(slot, (id, _))| vk::SpecializationMapEntry {
+        .zip(&constants)
+        .map(|(slot, &(id, _))| vk::SpecializationMapEntry {
             constant_id: id,
             offset: slot * 4,
             size: 4,
         })
         .collect();
+    let data: Vec<u32> = constants.iter().map(|&(_, value)| value).collect();
     let specialization = vk::SpecializationInfo::default()
         .map_entries(&entries)
-        .data(bytemuck::cast_slice(&values));
-    let stages = [
-        vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::VERTEX)
-            .module(vert.raw())
-            .name(c"main")
-            .specialization_info(&specialization),
-        vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::FRAGMENT)
-            .module(frag.raw())
-            .name(c"main")
-            .specialization_info(&specialization),
-    ];
+        .data(bytemuck::cast_slice(&data));
+    let mut stages = vec![vk::PipelineShaderStageCreateInfo::default()
+        .stage(vk::ShaderStageFlags::VERTEX)
+        .module(vert.raw())
+        .name(c"main")
+        .specialization_info(&specialization)];
+    if tiled != Some(TiledStage::DepthPrePass) {
+        stages.push(
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(frag.raw())
+                .name(c"main")
+                .specialization_info(&specialization),
+        );
+    }
     let bindings = [vk::VertexInputBindingDescription {
         binding: 0,
         stride: size_of::<Vertex>() as u32,
@@ -240,10 +278,15 @@ pub(crate) fn create_pipeline_for(
         .line_width(1.0);
     let multisample =
         vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(target.samples);
-    let (_, compare) = depth_convention(key.depth);
+    // The tiled lit pass shades exactly the fragments the pre-pass kept (lit.vert's gl_Position
+    // products are `precise`, so both passes compute the same depth).
+    let (compare, write) = match tiled {
+        Some(TiledStage::Lit { .. }) => (vk::CompareOp::EQUAL, false),
+        _ => (depth_convention(key.depth).1, true),
+    };
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(true)
-        .depth_write_enable(true)
+        .depth_write_enable(write)
         .depth_compare_op(compare);
     let blend_attachments = vec![
         vk::PipelineColorBlendAttachmentState::default()
@@ -268,7 +311,7 @@ pub(crate) fn create_pipeline_for(
         .depth_stencil_state(&depth)
         .color_blend_state(&blend)
         .dynamic_state(&dynamic)
-        .layout(layout.pipeline_layout.raw())
+        .layout(pipeline_layout)
         .render_pass(target.render_pass)
         .subpass(0);
     // SAFETY: every referenced object is live and the create info points at locals.
@@ -284,7 +327,7 @@ pub(crate) fn create_pipeline_for(
     Ok(Owned::new(
         device,
         pipelines[0],
-        &format!("lit pipeline {key:?}"),
+        &format!("lit pipeline {key:?} {tiled:?}"),
         destroy_pipeline,
     ))
 }

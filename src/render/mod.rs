@@ -28,6 +28,7 @@ mod queue;
 pub mod specialization;
 mod target;
 mod target_desc;
+mod tiled;
 pub mod uniforms;
 
 use std::collections::HashMap;
@@ -168,7 +169,14 @@ impl Renderer {
         };
         let background = scene.image.background.as_vec3();
         let clear = [background.x, background.y, background.z, 1.0];
-        self.prepare_pass(scene, &key, &[("lit colour", clear)])
+        let mut prepared = self.prepare_pass(scene, &key, &[("lit colour", clear)])?;
+        // The fp16 variant keeps its own fragment stage, unculled.
+        if fragment == FragmentStage::Lit && tiled::applies(scene) {
+            let epsilon = scene.culling.epsilon_for(format);
+            let frame = tiled::TiledFrame::new(&self.device, &self.layout, scene, &key, epsilon)?;
+            prepared.set_tiled(frame);
+        }
+        Ok(prepared)
     }
 
     /// A prepared scene on the cached pass for `key` and the scene's size, with cached meshes.

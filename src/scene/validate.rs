@@ -18,12 +18,12 @@ use glam::{DMat4, DVec3};
 use super::mesh::BUILTINS;
 use super::obj::LoadedObj;
 use super::schema::{
-    RawCamera, RawCull, RawDepth, RawFormat, RawImage, RawLight, RawLightKind, RawMaterial,
-    RawCulling, RawModel, RawObject, RawRate, RawScale, RawScene, RawShading,
+    RawCamera, RawCull, RawCulling, RawDepth, RawFormat, RawImage, RawLight, RawLightKind,
+    RawMaterial, RawModel, RawObject, RawRate, RawScale, RawScene, RawShading,
 };
 use super::{
-    obj, Camera, Cull, DepthMode, ImageSettings, Light, LightKind, Material, Mesh, Object,
-    Culling, OutputFormat, Scene, Shading, ShadingModel, ShadingRate,
+    obj, Camera, Cull, Culling, DepthMode, ImageSettings, Light, LightKind, Material, Mesh, Object,
+    OutputFormat, Scene, Shading, ShadingModel, ShadingRate,
 };
 use crate::{Error, Result};
 
@@ -316,12 +316,12 @@ fn shading(check: &Check, raw: &RawShading) -> Result<Shading> {
 
 fn culling(check: &Check, raw: &RawCulling) -> Result<Culling> {
     let epsilon = match raw.epsilon {
-        Some(e) if !(e.is_finite() && e >= 0.0) => {
-            return Err(check.error(
-                "culling.epsilon",
-                format!("{e} is not a finite number >= 0 (linear output units; 0 culls only exact zeros)"),
-            ))
-        }
+        Some(e) if !(e.is_finite() && e >= 0.0) => return Err(check.error(
+            "culling.epsilon",
+            format!(
+                "{e} is not a finite number >= 0 (linear output units; 0 culls only exact zeros)"
+            ),
+        )),
         e => e,
     };
     Ok(Culling {

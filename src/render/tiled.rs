@@ -1,0 +1,491 @@
+//! The culled frame (`docs/culling.md`), for per-fragment, single-sample scenes with point or spot
+//! lights: a depth pre-pass, the culling compute pass over its depth image ([`super::cull_pass`]),
+//! then the lit pass with depth compare EQUAL over each tile's kept lights (`lit_tiled.frag`).
+//!
+//! **Synchronisation**, in recording order:
+//! 1. Pre-pass render pass. Its incoming dependency waits for the previous frame's depth tests,
+//!    compute reads of the depth image and tile-list reads by the fragment stage (the compute pass
+//!    below rewrites the lists). Its outgoing dependency makes the depth writes visible to the
+//!    compute stage and the next pass's depth tests, and moves the image to
+//!    `DEPTH_STENCIL_READ_ONLY_OPTIMAL`.
+//! 2. Compute dispatch, then a barrier: compute shader writes → fragment shader reads (tile lists).
+//! 3. Lit render pass. It loads the depth read-only (store op NONE: no write access), clears and
+//!    stores the colour, and leaves it in `TRANSFER_SRC_OPTIMAL` for the copy to the host.
+//!
+//! **Lifetime.** [`TiledFrame`] owns everything (framebuffers and render passes before the images
+//! they reference, pipelines before their layouts) and lives in a `PreparedScene`, kept until the
+//! fence of the last submission that used it.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::cull_pass::{CullPipeline, CullResources, TileBins};
+use super::frame::{Draw, LitDraws};
+use super::gpu_scene::{GpuMesh, GpuScene};
+use super::lit_pass::{create_pipeline_with, LitLayout, PassShape, PipelineKey, TiledStage};
+use crate::error::vk_err;
+use crate::gpu::device::{Device, COLOR_FORMAT, DEPTH_FORMAT};
+use crate::gpu::handle::{
+    destroy_descriptor_pool, destroy_descriptor_set_layout, destroy_framebuffer,
+    destroy_pipeline_layout, destroy_render_pass, Owned,
+};
+use crate::gpu::image::{Image, ImageDesc};
+use crate::reference::culling::{CullLights, TILE_SIZE};
+use crate::scene::{LightKind, Scene, ShadingRate};
+use crate::Result;
+
+/// Whether `scene` is drawn culled: culling enabled, per-fragment shading, one sample, and some
+/// point or spot light (lights of infinite range are bound like the others but never dropped).
+pub(crate) fn applies(scene: &Scene) -> bool {
+    scene.culling.enabled
+        && scene.shading.rate == ShadingRate::Fragment
+        && scene.image.samples == 1
+        && scene
+            .lights
+            .iter()
+            .any(|l| l.kind != LightKind::Directional)
+}
+
+/// One culled frame's GPU objects.
+pub(crate) struct TiledFrame {
+    // Field order is drop order.
+    lit_pipeline: Owned<vk::Pipeline>,
+    depth_pipeline: Owned<vk::Pipeline>,
+    pipeline_layout: Owned<vk::PipelineLayout>,
+    _tile_pool: Owned<vk::DescriptorPool>,
+    tile_set: vk::DescriptorSet,
+    _tile_set_layout: Owned<vk::DescriptorSetLayout>,
+    cull: CullResources,
+    cull_pipeline: CullPipeline,
+    lit_framebuffer: Owned<vk::Framebuffer>,
+    depth_framebuffer: Owned<vk::Framebuffer>,
+    lit_pass: Owned<vk::RenderPass>,
+    depth_pass: Owned<vk::RenderPass>,
+    color: Image,
+    _depth: Image,
+    pub(crate) extent: vk::Extent2D,
+}
+
+impl TiledFrame {
+    pub(crate) fn new(
+        device: &Arc<Device>,
+        layout: &LitLayout,
+        scene: &Scene,
+        key: &PipelineKey,
+        epsilon: f64,
+    ) -> Result<TiledFrame> {
+        let extent = vk::Extent2D {
+            width: scene.image.width,
+            height: scene.image.height,
+        };
+        let image = |name: &str, format, usage, aspect| {
+            Image::new(
+                device,
+                &ImageDesc {
+                    name,
+                    extent,
+                    format,
+                    samples: vk::SampleCountFlags::TYPE_1,
+                    usage,
+                    aspect,
+                },
+            )
+        };
+        let depth = image(
+            "tiled depth",
+            DEPTH_FORMAT,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+            vk::ImageAspectFlags::DEPTH,
+        )?;
+        let color = image(
+            "tiled lit colour",
+            COLOR_FORMAT,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            vk::ImageAspectFlags::COLOR,
+        )?;
+        let depth_pass = depth_render_pass(device)?;
+        let lit_pass = lit_render_pass(device)?;
+        let framebuffer = |pass: &Owned<vk::RenderPass>, views: &[vk::ImageView], name: &str| {
+            let info = vk::FramebufferCreateInfo::default()
+                .render_pass(pass.raw())
+                .attachments(views)
+                .width(extent.width)
+                .height(extent.height)
+                .layers(1);
+            // SAFETY: the views match the render pass's attachments in format and sample count.
+            let raw = unsafe { device.raw.create_framebuffer(&info, None) }
+                .map_err(vk_err("vkCreateFramebuffer"))?;
+            Ok::<_, crate::Error>(Owned::new(device, raw, name, destroy_framebuffer))
+        };
+        let depth_framebuffer = framebuffer(&depth_pass, &[depth.view()], "depth pre-pass")?;
+        let lit_framebuffer =
+            framebuffer(&lit_pass, &[color.view(), depth.view()], "tiled lit pass")?;
+
+        let cull_lights = CullLights::new(scene);
+        let cull_pipeline = CullPipeline::new(device, cull_lights.lights.len())?;
+        let cull = CullResources::new(device, &cull_pipeline, scene, depth.view(), epsilon)?;
+        let (tile_set_layout, tile_pool, tile_set) = tile_set(device, cull.masks.raw())?;
+        let set_layouts = [layout.set_layout.raw(), tile_set_layout.raw()];
+        let push = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+            offset: 0,
+            size: size_of::<super::uniforms::DrawPush>() as u32,
+        }];
+        let info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(&set_layouts)
+            .push_constant_ranges(&push);
+        // SAFETY: valid create info referencing live set layouts.
+        let raw = unsafe { device.raw.create_pipeline_layout(&info, None) }
+            .map_err(vk_err("vkCreatePipelineLayout"))?;
+        let pipeline_layout = Owned::new(
+            device,
+            raw,
+            "tiled pipeline layout",
+            destroy_pipeline_layout,
+        );
+        let shape = |render_pass: &Owned<vk::RenderPass>, color_count| PassShape {
+            render_pass: render_pass.raw(),
+            samples: vk::SampleCountFlags::TYPE_1,
+            color_count,
+        };
+        let depth_pipeline = create_pipeline_with(
+            device,
+            pipeline_layout.raw(),
+            &shape(&depth_pass, 0),
+            key,
+            Some(TiledStage::DepthPrePass),
+        )?;
+        let lit_pipeline = create_pipeline_with(
+            device,
+            pipeline_layout.raw(),
+            &shape(&lit_pass, 1),
+            key,
+            Some(TiledStage::Lit {
+                tiles_x: extent.width.div_ceil(TILE_SIZE),
+                mask_words: cull_pipeline.words,
+            }),
+        )?;
+        Ok(TiledFrame {
+            lit_pipeline,
+            depth_pipeline,
+            pipeline_layout,
+            _tile_pool: tile_pool,
+            tile_set,
+            _tile_set_layout: tile_set_layout,
+            cull,
+            cull_pipeline,
+            lit_framebuffer,
+            depth_framebuffer,
+            lit_pass,
+            depth_pass,
+            color,
+            _depth: depth,
+            extent,
+        })
+    }
+
+    /// The single-sampled colour image, in `TRANSFER_SRC_OPTIMAL` after [`TiledFrame::record`].
+    pub(crate) fn output_image(&self) -> vk::Image {
+        self.color.raw()
+    }
+
+    /// Records pre-pass, culling and lit pass (see the module doc for the barriers).
+    pub(crate) fn record(
+        &self,
+        device: &Device,
+        cmd: vk::CommandBuffer,
+        gpu_scene: &GpuScene,
+        meshes: &[Arc<GpuMesh>],
+        draws: &[Draw],
+        clear_color: [f32; 4],
+        clear_depth: f32,
+    ) {
+        let raw = &device.raw;
+        let area = vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent: self.extent,
+        };
+        let depth_clear = [vk::ClearValue {
+            depth_stencil: vk::ClearDepthStencilValue {
+                depth: clear_depth,
+                stencil: 0,
+            },
+        }];
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(self.depth_pass.raw())
+            .framebuffer(self.depth_framebuffer.raw())
+            .render_area(area)
+            .clear_values(&depth_clear);
+        let layout = self.pipeline_layout.raw();
+        let lit = |pipeline: &Owned<vk::Pipeline>| LitDraws {
+            pipeline: pipeline.raw(),
+            set: gpu_scene.set,
+            meshes,
+            draws,
+        };
+        // SAFETY: cmd is recording; every handle is owned by `self` or the prepared scene, which
+        // outlives the submission.
+        unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
+        lit(&self.depth_pipeline).record_with(device, layout, cmd, self.extent);
+        // SAFETY: as above.
+        unsafe { raw.cmd_end_render_pass(cmd) };
+
+        self.cull.record(device, &self.cull_pipeline, cmd);
+        let lists_to_fragment = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+            .dst_access_mask(vk::AccessFlags::SHADER_READ);
+        let lit_clear = [vk::ClearValue {
+            color: vk::ClearColorValue {
+                float32: clear_color,
+            },
+        }];
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(self.lit_pass.raw())
+            .framebuffer(self.lit_framebuffer.raw())
+            .render_area(area)
+            .clear_values(&lit_clear);
+        // SAFETY: as above; cmd is outside a render pass for the barrier.
+        unsafe {
+            raw.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::PipelineStageFlags::FRAGMENT_SHADER,
+                vk::DependencyFlags::empty(),
+                &[lists_to_fragment],
+                &[],
+                &[],
+            );
+            raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+            raw.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                layout,
+                1,
+                &[self.tile_set],
+                &[],
+            );
+        }
+        lit(&self.lit_pipeline).record_with(device, layout, cmd, self.extent);
+        // SAFETY: as above.
+        unsafe { raw.cmd_end_render_pass(cmd) };
+    }
+
+    /// The tile masks and statistics of the last completed frame (its fence waited, and a
+    /// host-read barrier recorded after it, as the readback path does).
+    pub(crate) fn bins(&self) -> Result<TileBins> {
+        self.cull.read(self.cull_pipeline.words)
+    }
+}
+
+/// Set 1 of the tiled lit pass: the tile masks.
+fn tile_set(
+    device: &Arc<Device>,
+    masks: vk::Buffer,
+) -> Result<(
+    Owned<vk::DescriptorSetLayout>,
+    Owned<vk::DescriptorPool>,
+    vk::DescriptorSet,
+)> {
+    let bindings = [0].map(|binding| {
+        vk::DescriptorSetLayoutBinding::default()
+            .binding(binding)
+            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .descriptor_count(1)
+            .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+    });
+    let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
+    // SAFETY: valid create info.
+    let raw = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
+        .map_err(vk_err("vkCreateDescriptorSetLayout"))?;
+    let set_layout = Owned::new(
+        device,
+        raw,
+        "tile set layout",
+        destroy_descriptor_set_layout,
+    );
+    let sizes = [vk::DescriptorPoolSize {
+        ty: vk::DescriptorType::STORAGE_BUFFER,
+        descriptor_count: 1,
+    }];
+    let info = vk::DescriptorPoolCreateInfo::default()
+        .max_sets(1)
+        .pool_sizes(&sizes);
+    // SAFETY: valid create info.
+    let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }
+        .map_err(vk_err("vkCreateDescriptorPool"))?;
+    let pool = Owned::new(device, raw, "tile descriptor pool", destroy_descriptor_pool);
+    let set_layouts = [set_layout.raw()];
+    let info = vk::DescriptorSetAllocateInfo::default()
+        .descriptor_pool(pool.raw())
+        .set_layouts(&set_layouts);
+    // SAFETY: the pool has room for exactly this set.
+    let set = unsafe { device.raw.allocate_descriptor_sets(&info) }
+        .map_err(vk_err("vkAllocateDescriptorSets"))?[0];
+    device.set_name(set, "tile descriptor set");
+    let infos = [masks].map(|buffer| {
+        [vk::DescriptorBufferInfo {
+            buffer,
+            offset: 0,
+            range: vk::WHOLE_SIZE,
+        }]
+    });
+    let writes: Vec<_> = (0u32..)
+        .zip(&infos)
+        .map(|(binding, info)| {
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(binding)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(info)
+        })
+        .collect();
+    // SAFETY: the set is not in use yet.
+    unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
+    Ok((set_layout, pool, set))
+}
+
+/// Depth only: clear, store, leave it `DEPTH_STENCIL_READ_ONLY_OPTIMAL` for the compute pass and
+/// the lit pass.
+fn depth_render_pass(device: &Arc<Device>) -> Result<Owned<vk::RenderPass>> {
+    let attachments = [vk::AttachmentDescription::default()
+        .format(DEPTH_FORMAT)
+        .samples(vk::SampleCountFlags::TYPE_1)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
+        .final_layout(vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL)];
+    let depth_ref = vk::AttachmentReference {
+        attachment: 0,
+        layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    };
+    let subpasses = [vk::SubpassDescription::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .depth_stencil_attachment(&depth_ref)];
+    let tests =
+        vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+    let dependencies = [
+        // The previous frame's depth tests, depth sampling and tile-list reads come first.
+        vk::SubpassDependency::default()
+            .src_subpass(vk::SUBPASS_EXTERNAL)
+            .dst_subpass(0)
+            .src_stage_mask(
+                tests
+                    | vk::PipelineStageFlags::COMPUTE_SHADER
+                    | vk::PipelineStageFlags::FRAGMENT_SHADER,
+            )
+            .src_access_mask(vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE)
+            .dst_stage_mask(tests)
+            .dst_access_mask(
+                vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
+                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            ),
+        // Depth writes → the culling pass's sampling and the lit pass's depth tests.
+        vk::SubpassDependency::default()
+            .src_subpass(0)
+            .dst_subpass(vk::SUBPASS_EXTERNAL)
+            .src_stage_mask(tests)
+            .src_access_mask(vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags::COMPUTE_SHADER | tests)
+            .dst_access_mask(
+                vk::AccessFlags::SHADER_READ | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
+            ),
+    ];
+    let info = vk::RenderPassCreateInfo::default()
+        .attachments(&attachments)
+        .subpasses(&subpasses)
+        .dependencies(&dependencies);
+    // SAFETY: the create info points at locals that outlive the call.
+    let raw = unsafe { device.raw.create_render_pass(&info, None) }
+        .map_err(vk_err("vkCreateRenderPass"))?;
+    Ok(Owned::new(
+        device,
+        raw,
+        "depth pre-pass",
+        destroy_render_pass,
+    ))
+}
+
+/// Colour (clear, store, to `TRANSFER_SRC_OPTIMAL`) and the pre-pass's depth, read-only.
+fn lit_render_pass(device: &Arc<Device>) -> Result<Owned<vk::RenderPass>> {
+    let read_only = vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL;
+    let attachments = [
+        vk::AttachmentDescription::default()
+            .format(COLOR_FORMAT)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .initial_layout(vk::ImageLayout::UNDEFINED)
+            .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+        vk::AttachmentDescription::default()
+            .format(DEPTH_FORMAT)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .load_op(vk::AttachmentLoadOp::LOAD)
+            // NONE (Vulkan 1.3): the pass reads depth only, so its store is no write access.
+            .store_op(vk::AttachmentStoreOp::NONE)
+            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .initial_layout(read_only)
+            .final_layout(read_only),
+    ];
+    let color_ref = [vk::AttachmentReference {
+        attachment: 0,
+        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let depth_ref = vk::AttachmentReference {
+        attachment: 1,
+        layout: read_only,
+    };
+    let subpasses = [vk::SubpassDescription::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .color_attachments(&color_ref)
+        .depth_stencil_attachment(&depth_ref)];
+    let tests =
+        vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+    let dependencies = [
+        // The previous frame's copy and colour writes, and this frame's depth writes (also made
+        // visible by the pre-pass's outgoing dependency), come first.
+        vk::SubpassDependency::default()
+            .src_subpass(vk::SUBPASS_EXTERNAL)
+            .dst_subpass(0)
+            .src_stage_mask(
+                vk::PipelineStageFlags::TRANSFER
+                    | vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
+                    | tests,
+            )
+            .src_access_mask(
+                vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            )
+            .dst_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | tests)
+            .dst_access_mask(
+                vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+                    | vk::AccessFlags::COLOR_ATTACHMENT_READ
+                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
+            ),
+        vk::SubpassDependency::default()
+            .src_subpass(0)
+            .dst_subpass(vk::SUBPASS_EXTERNAL)
+            .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags::TRANSFER)
+            .dst_access_mask(vk::AccessFlags::TRANSFER_READ),
+    ];
+    let info = vk::RenderPassCreateInfo::default()
+        .attachments(&attachments)
+        .subpasses(&subpasses)
+        .dependencies(&dependencies);
+    // SAFETY: the create info points at locals that outlive the call.
+    let raw = unsafe { device.raw.create_render_pass(&info, None) }
+        .map_err(vk_err("vkCreateRenderPass"))?;
+    Ok(Owned::new(
+        device,
+        raw,
+        "tiled lit pass",
+        destroy_render_pass,
+    ))
+}
