@@ -133,6 +133,10 @@ pub fn scene(
             depth: DepthMode::Reversed,
         },
         shading,
+        culling: crate::scene::Culling {
+            enabled: true,
+            epsilon: None,
+        },
         materials: Vec::new(),
         meshes: Vec::new(),
         objects: Vec::new(),

@@ -316,12 +316,14 @@ fn shading(check: &Check, raw: &RawShading) -> Result<Shading> {
 
 fn culling(check: &Check, raw: &RawCulling) -> Result<Culling> {
     let epsilon = match raw.epsilon {
-        Some(e) if !(e.is_finite() && e >= 0.0) => return Err(check.error(
-            "culling.epsilon",
-            format!(
+        Some(e) if !(e.is_finite() && e >= 0.0) => {
+            return Err(check.error(
+                "culling.epsilon",
+                format!(
                 "{e} is not a finite number >= 0 (linear output units; 0 culls only exact zeros)"
             ),
-        )),
+            ))
+        }
         e => e,
     };
     Ok(Culling {

@@ -1,0 +1,149 @@
+//! Light culling's speed for docs/culling.md: the median frame time (record, submit, fence; no
+//! readback) of a ground plane lit by N small, dim point and spot lights (the scene of
+//! tests/culling.rs) with culling off and on, and the mean lights kept per tile.
+//!
+//! `cargo bench --bench culling` prints the markdown table. Under `cargo test --all-targets` it
+//! runs one small point under the validation layer.
+
+use std::time::{Duration, Instant};
+
+use glam::DVec3;
+use illum::gpu::{Context, ContextOptions};
+use illum::render::Renderer;
+use illum::scene::{Light, LightKind, OutputFormat, Scene};
+
+const SCENE: &str = r#"
+[image]
+width = 640
+height = 480
+[camera]
+eye = [0, 14, 16]
+target = [0, 0, -8]
+near = 0.1
+[materials.matte]
+diffuse = [0.6, 0.5, 0.4]
+specular = [0.2, 0.2, 0.2]
+shininess = 16
+[materials.shiny]
+diffuse = [0.3, 0.4, 0.8]
+specular = [0.8, 0.8, 0.8]
+shininess = 64
+[[objects]]
+mesh = "plane"
+material = "matte"
+scale = [40, 1, 40]
+[[objects]]
+mesh = "sphere"
+material = "shiny"
+translate = [0, 1, 0]
+[[lights]]
+type = "directional"
+"#;
+
+/// `count` lights as in tests/culling.rs (same generator and seed; every light of finite range).
+fn lights(count: usize) -> Vec<Light> {
+    let mut state = 7u64;
+    let mut next = |lo: f64, hi: f64| {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        lo + (hi - lo) * ((state >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    (0..count)
+        .map(|i| {
+            let spot = i % 2 == 1;
+            Light {
+                kind: if spot {
+                    LightKind::Spot
+                } else {
+                    LightKind::Point
+                },
+                color: DVec3::new(next(0.02, 0.12), next(0.02, 0.12), next(0.02, 0.12)),
+                direction: DVec3::new(next(-0.5, 0.5), -1.0, next(-0.5, 0.5)).normalize(),
+                position: DVec3::new(next(-30.0, 30.0), next(0.1, 0.6), next(-30.0, 14.0)),
+                attenuation: DVec3::new(1.0, next(0.0, 4.0), next(300.0, 1000.0)),
+                cutoff_deg: if spot { next(15.0, 70.0) } else { 180.0 },
+                exponent: if spot { next(0.0, 16.0).floor() } else { 0.0 },
+            }
+        })
+        .collect()
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+/// Median frame time in ms, and the mean lights kept per surface tile when culled.
+fn time(renderer: &mut Renderer, scene: &Scene, budget: Duration) -> (f64, Option<f64>) {
+    let prepared = renderer
+        .prepare(scene, OutputFormat::Rgba8)
+        .expect("prepare");
+    renderer.draw(&prepared, true).expect("frame with readback");
+    let kept = prepared
+        .tile_bins()
+        .map(|bins| bins.expect("tile bins").mean_kept());
+    let start = Instant::now();
+    let mut times = Vec::new();
+    while times.len() < 5 || (start.elapsed() < budget && times.len() < 400) {
+        let t = Instant::now();
+        renderer.draw(&prepared, false).expect("frame");
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    (median(&mut times), kept)
+}
+
+fn main() {
+    let full = std::env::args().any(|a| a == "--bench");
+    let context = Context::new(&ContextOptions {
+        validation: !full,
+        device: None,
+    })
+    .expect("a Vulkan device");
+    let messages = context.validation_messages();
+    let base = Scene::from_str(SCENE, std::path::Path::new("benches/culling.toml")).expect("scene");
+    let (counts, budget): (&[usize], _) = if full {
+        (&[1, 16, 64, 255], Duration::from_secs(3))
+    } else {
+        (&[16], Duration::from_millis(50))
+    };
+    let mut renderer = Renderer::new(&context).expect("renderer");
+    println!(
+        "{} on {}\n",
+        "640x480 ground plane and sphere, 1 directional + N point/spot lights",
+        context.device_info().name
+    );
+    println!("| N | epsilon | unculled ms | culled ms | culled / unculled | mean kept per tile |");
+    println!("|---:|---|---:|---:|---:|---:|");
+    for &n in counts {
+        let mut scene = base.clone();
+        scene.lights.extend(lights(n));
+        scene.culling.enabled = false;
+        let (unculled, _) = time(&mut renderer, &scene, budget);
+        scene.culling.enabled = true;
+        let epsilons: &[(f64, &str)] = if n == *counts.last().expect("a count") {
+            &[(0.0, "0"), (0.5 / 255.0, "0.5/255"), (2.0 / 255.0, "2/255")]
+        } else {
+            &[(0.5 / 255.0, "0.5/255")]
+        };
+        for &(epsilon, label) in epsilons {
+            scene.culling.epsilon = Some(epsilon);
+            let (culled, kept) = time(&mut renderer, &scene, budget);
+            println!(
+                "| {n} | {label} | {unculled:.2} | {culled:.2} | {:.2} | {:.1} |",
+                culled / unculled,
+                kept.unwrap_or(f64::NAN)
+            );
+        }
+    }
+    drop(renderer);
+    drop(context);
+    if !full {
+        assert_eq!(messages.count(), 0, "validation: {:#?}", messages.texts());
+    }
+}
