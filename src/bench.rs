@@ -208,7 +208,38 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Specialized,
         apply: baseline,
     },
+    // Light culling (docs/culling.md): every light, then the per-tile budget epsilon. The truth
+    // is always every light, so the error columns show what culling costs.
+    Variant {
+        name: "unculled",
+        precision: Precision::F32,
+        apply: |s| {
+            baseline(s);
+            s.culling.enabled = false;
+        },
+    },
+    Variant {
+        name: "culled epsilon 0",
+        precision: Precision::F32,
+        apply: |s| culled(s, 0.0),
+    },
+    Variant {
+        name: "culled epsilon 0.5/255",
+        precision: Precision::F32,
+        apply: |s| culled(s, 0.5 / 255.0),
+    },
+    Variant {
+        name: "culled epsilon 2/255",
+        precision: Precision::F32,
+        apply: |s| culled(s, 2.0 / 255.0),
+    },
 ];
+
+fn culled(scene: &mut Scene, epsilon: f64) {
+    baseline(scene);
+    scene.culling.enabled = true;
+    scene.culling.epsilon = Some(epsilon);
+}
 
 fn median(sorted: &[f64]) -> f64 {
     match sorted.len() {
