@@ -111,7 +111,6 @@ impl PreparedScene {
                 device,
                 cmd,
                 &self.gpu_scene,
-                &self.gpu_scene.meshes,
                 &self.draws,
                 self.clear_colors[0],
                 self.clear_depth,

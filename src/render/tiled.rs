@@ -22,7 +22,7 @@ use ash::vk;
 
 use super::cull_pass::{CullPipeline, CullResources, TileBins};
 use super::frame::{Draw, LitDraws};
-use super::gpu_scene::{GpuMesh, GpuScene};
+use super::gpu_scene::GpuScene;
 use super::lit_pass::{create_pipeline_with, LitLayout, PassShape, PipelineKey, TiledStage};
 use crate::error::vk_err;
 use crate::gpu::device::{Device, COLOR_FORMAT, DEPTH_FORMAT};
@@ -196,7 +196,6 @@ impl TiledFrame {
         device: &Device,
         cmd: vk::CommandBuffer,
         gpu_scene: &GpuScene,
-        meshes: &[Arc<GpuMesh>],
         draws: &[Draw],
         clear_color: [f32; 4],
         clear_depth: f32,
@@ -221,7 +220,7 @@ impl TiledFrame {
         let lit = |pipeline: &Owned<vk::Pipeline>| LitDraws {
             pipeline: pipeline.raw(),
             set: gpu_scene.set,
-            meshes,
+            meshes: &gpu_scene.meshes,
             draws,
         };
         // SAFETY: cmd is recording; every handle is owned by `self` or the prepared scene, which
