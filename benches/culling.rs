@@ -114,8 +114,7 @@ fn main() {
     };
     let mut renderer = Renderer::new(&context).expect("renderer");
     println!(
-        "{} on {}\n",
-        "640x480 ground plane and sphere, 1 directional + N point/spot lights",
+        "640x480 ground plane and sphere, 1 directional + N point/spot lights on {}\n",
         context.device_info().name
     );
     println!("| N | epsilon | unculled ms | culled ms | culled / unculled | mean kept per tile |");

@@ -11,8 +11,11 @@
 // src/reference/culling.rs is the f64 statement of steps 2-4; src/render/cull_pass.rs the host side.
 #include "cull.glsl"
 
-layout(local_size_x = TILE_SIZE, local_size_y = TILE_SIZE) in;
-const uint THREADS = TILE_SIZE * TILE_SIZE;
+// 8x8 invocations per 16x16 tile, 2x2 pixels each: on lavapipe a barrier's cost grows with the
+// invocation count, and the threshold search has a few dozen barriers.
+const uint SIDE = 8u;
+layout(local_size_x = SIDE, local_size_y = SIDE) in;
+const uint THREADS = SIDE * SIDE;
 
 // Lights whose bounds are held for the threshold search; lights past it are kept (never dropped).
 layout(constant_id = 0) const uint CAPACITY = 256;
@@ -102,13 +105,22 @@ void main() {
     barrier();
 
     // 1. Depth bounds. Depths are non-negative floats, whose bit patterns order like the values.
-    uvec2 pixel = gl_GlobalInvocationID.xy;
-    if (all(lessThan(pixel, push.extent))) {
-        float depth = texelFetch(depth_image, ivec2(pixel), 0).r;
-        if (depth != push.clear_depth) {
-            atomicMin(s_depth_min, floatBitsToUint(depth));
-            atomicMax(s_depth_max, floatBitsToUint(depth));
+    uint lo_bits_px = 0xffffffffu;
+    uint hi_bits_px = 0u;
+    for (uint q = 0u; q < 4u; ++q) {
+        uvec2 pixel = gl_WorkGroupID.xy * TILE_SIZE + gl_LocalInvocationID.xy
+                    + SIDE * uvec2(q & 1u, q >> 1u);
+        if (all(lessThan(pixel, push.extent))) {
+            float depth = texelFetch(depth_image, ivec2(pixel), 0).r;
+            if (depth != push.clear_depth) {
+                lo_bits_px = min(lo_bits_px, floatBitsToUint(depth));
+                hi_bits_px = max(hi_bits_px, floatBitsToUint(depth));
+            }
         }
+    }
+    if (hi_bits_px >= lo_bits_px) {
+        atomicMin(s_depth_min, lo_bits_px);
+        atomicMax(s_depth_max, hi_bits_px);
     }
     barrier();
     bool empty = s_depth_max < s_depth_min;
