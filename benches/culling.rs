@@ -108,7 +108,7 @@ fn main() {
     let messages = context.validation_messages();
     let base = Scene::from_str(SCENE, std::path::Path::new("benches/culling.toml")).expect("scene");
     let (counts, budget): (&[usize], _) = if full {
-        (&[1, 16, 64, 255], Duration::from_secs(3))
+        (&[1, 16, 64, 256, 1024], Duration::from_secs(3))
     } else {
         (&[16], Duration::from_millis(50))
     };

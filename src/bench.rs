@@ -213,6 +213,7 @@ const VARIANTS: &[Variant] = &[
     Variant {
         name: "unculled",
         precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
         apply: |s| {
             baseline(s);
             s.culling.enabled = false;
@@ -221,16 +222,19 @@ const VARIANTS: &[Variant] = &[
     Variant {
         name: "culled epsilon 0",
         precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
         apply: |s| culled(s, 0.0),
     },
     Variant {
         name: "culled epsilon 0.5/255",
         precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
         apply: |s| culled(s, 0.5 / 255.0),
     },
     Variant {
         name: "culled epsilon 2/255",
         precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
         apply: |s| culled(s, 2.0 / 255.0),
     },
 ];

@@ -357,9 +357,10 @@ fn gbuffer_truth(scene: &Scene) -> Vec<Option<DVec3>> {
 }
 
 /// The renderer's own f32 error at a linear value (docs/accuracy.md: 1.25e-5 relative per light
-/// evaluation plus the f32 sum of up to 256 terms, 1.5e-5), with an absolute floor.
+/// evaluation, plus 6.1e-5 for the f32 sum of up to 1025 non-negative terms), with an absolute
+/// floor.
 fn f32_budget(value: f64) -> f64 {
-    5e-5 * value.abs() + 1e-6
+    1e-4 * value.abs() + 1e-6
 }
 
 struct Errors {
@@ -405,8 +406,8 @@ fn errors(culled: &[f32], unculled: &[f32], truth: &[Option<DVec3>]) -> Errors {
 /// budget per pixel, with most lights culled. A large epsilon shows the comparison can fail.
 #[test]
 fn culled_frames_stay_within_epsilon_of_every_light() {
-    // LightBlock holds 256 lights on this branch (the storage-buffer change lifts it).
-    let mut scene = ground_scene(255);
+    let lights = 1024;
+    let mut scene = ground_scene(lights);
     let truth = gbuffer_truth(&scene);
     scene.culling.enabled = false;
     let (unculled, none) = render_culled(&scene);
@@ -425,7 +426,7 @@ fn culled_frames_stay_within_epsilon_of_every_light() {
             .map(|s| f64::from(s.dropped_bound))
             .fold(0.0, f64::max);
         println!(
-            "epsilon {:.1}/255: mean kept {:.1} of 255 per surface tile; max |culled - unculled| {:.3e}, \
+            "epsilon {:.1}/255: mean kept {:.1} of {lights} per surface tile; max |culled - unculled| {:.3e}, \
              max |culled - f64| beyond the f32 budget {:.3e} ({} pixels compared, {} left out), \
              largest dropped bound {worst_dropped:.3e}",
             epsilon * 255.0,
@@ -455,7 +456,7 @@ fn culled_frames_stay_within_epsilon_of_every_light() {
         measured.push((epsilon, bins.mean_kept(), e.against_f64));
     }
     // Culling culls at the default epsilon...
-    assert!(measured[1].1 < 255.0 / 3.0, "{measured:?}");
+    assert!(measured[1].1 < lights as f64 / 16.0, "{measured:?}");
     // ...and the comparison is sensitive: with epsilon = 40/255 the error exceeds the default's.
     assert!(measured[3].2 > small, "{measured:?}");
 }

@@ -176,7 +176,14 @@ pub(crate) fn create_pipeline_for(
     target: &PassShape,
     key: &PipelineKey,
 ) -> Result<Owned<vk::Pipeline>> {
-    create_pipeline_with(device, layout.pipeline_layout.raw(), target, key, None)
+    create_pipeline_with(
+        device,
+        layout,
+        layout.pipeline_layout.raw(),
+        target,
+        key,
+        None,
+    )
 }
 
 /// The two pipelines of a tiled (culled) frame (`super::tiled`), besides the usual ones.
@@ -189,10 +196,12 @@ pub(crate) enum TiledStage {
     Lit { tiles_x: u32, mask_words: u32 },
 }
 
-/// Builds a pipeline for `key` with `pipeline_layout`: the lit pipeline, or with `tiled` one of the
-/// tiled frame's.
+/// Builds a pipeline for `key` with `pipeline_layout` (the lit layout's, or one whose set 0 and push
+/// range are the same) through the lit layout's pipeline cache: the lit pipeline, or with `tiled`
+/// one of the tiled frame's.
 pub(crate) fn create_pipeline_with(
     device: &Arc<Device>,
+    layout: &LitLayout,
     pipeline_layout: vk::PipelineLayout,
     target: &PassShape,
     key: &PipelineKey,

@@ -151,6 +151,7 @@ impl TiledFrame {
         };
         let depth_pipeline = create_pipeline_with(
             device,
+            layout,
             pipeline_layout.raw(),
             &shape(&depth_pass, 0),
             key,
@@ -158,6 +159,7 @@ impl TiledFrame {
         )?;
         let lit_pipeline = create_pipeline_with(
             device,
+            layout,
             pipeline_layout.raw(),
             &shape(&lit_pass, 1),
             key,
