@@ -6,18 +6,20 @@
 //     corners, grown by a relative margin that covers f32 error;
 //  3. per light, a bound on its contribution anywhere in the volume (0 when the spot cone misses,
 //     +inf when it may never be culled), inflated to stay above the f64 bound;
-//  4. the largest threshold tau with sum(bound <= tau) <= epsilon, by bisection on the float's bits;
-//  5. a bit per light kept (bound > tau), and the tile's statistics.
+//  4. the threshold: candidate bounds (0 < b <= epsilon) go into a histogram of b / epsilon with 8
+//     bins per octave, each bin summing ceil(b / epsilon * 2^20) in exact integer arithmetic; the
+//     dropped bins are the longest run from the smallest whose sum is at most 2^20 (= epsilon);
+//  5. a bit per light kept, and the tile's statistics.
 // src/reference/culling.rs is the f64 statement of steps 2-4; src/render/cull_pass.rs the host side.
 #include "cull.glsl"
 
 // 8x8 invocations per 16x16 tile, 2x2 pixels each: on lavapipe a barrier's cost grows with the
-// invocation count, and the threshold search has a few dozen barriers.
+// invocation count.
 const uint SIDE = 8u;
 layout(local_size_x = SIDE, local_size_y = SIDE) in;
 const uint THREADS = SIDE * SIDE;
 
-// Lights whose bounds are held for the threshold search; lights past it are kept (never dropped).
+// Lights whose histogram bins are held for the final pass; lights past it are kept (never dropped).
 layout(constant_id = 0) const uint CAPACITY = 256;
 // Mask words per tile: ceil(light count / 32).
 layout(constant_id = 1) const uint WORDS = 1;
@@ -55,32 +57,30 @@ const uint DEPTH_STEPS = 16u;
 
 shared uint s_depth_min;
 shared uint s_depth_max;
-shared float s_bounds[CAPACITY];
-shared float s_partial[THREADS];
+// Histogram of b / epsilon: bin 0 below 2^-32, then 8 bins per octave up to 1 (bin 257).
+const uint BINS = 258u;
+// Fixed point: epsilon is 2^20 units; a candidate costs ceil(b / epsilon * 2^20) <= 2^20 units, so
+// 2048 held candidates sum to at most 2^31 and the uint sums are exact.
+const float UNITS = 1048576.0;
+const uint BUDGET_UNITS = 1048576u;
+
+shared uint s_bin_of[CAPACITY]; // per held light: its bin, or KEEP / ZERO
+shared uint s_bins[BINS];
+shared uint s_cut;               // bins below it are dropped
+shared uint s_dropped_units;
 shared uint s_mask[WORDS];
 shared uint s_kept;
 shared uint s_zero;
 
-// Sum of the held bounds that are <= tau (in any order: docs/culling.md bounds the rounding).
-float sum_at_most(float tau, uint tid, uint held) {
-    float s = 0.0;
-    for (uint i = tid; i < held; i += THREADS) {
-        float b = s_bounds[i];
-        if (b <= tau) {
-            s += b;
-        }
+const uint KEEP = 0xffffffffu;
+const uint ZERO = 0xfffffffeu;
+
+// The bin of r = b / epsilon in (0, 1]: the float's exponent and top 3 mantissa bits.
+uint bin_of(float r) {
+    if (r < 2.3283064365386963e-10) { // 2^-32
+        return 0u;
     }
-    s_partial[tid] = s;
-    barrier();
-    for (uint stride = THREADS / 2u; stride > 0u; stride >>= 1u) {
-        if (tid < stride) {
-            s_partial[tid] += s_partial[tid + stride];
-        }
-        barrier();
-    }
-    float total = s_partial[0];
-    barrier(); // s_partial is rewritten by the next call
-    return total;
+    return (floatBitsToUint(r) >> 20u) - (95u << 3u) + 1u; // 95: the biased exponent of 2^-32
 }
 
 vec3 unproject(float x, float y, float z, out bool ok) {
@@ -101,6 +101,9 @@ void main() {
     }
     for (uint w = tid; w < WORDS; w += THREADS) {
         s_mask[w] = 0u;
+    }
+    for (uint k = tid; k < BINS; k += THREADS) {
+        s_bins[k] = 0u;
     }
     barrier();
 
@@ -204,13 +207,23 @@ void main() {
                     b = att * spot * light.intensity * (1.0 + BOUND_MARGIN) + BOUND_FLOOR;
                 }
             }
+            uint bin;
             if (b == 0.0) {
                 atomicAdd(s_zero, 1u);
+                bin = ZERO;
+            } else if (b > budget) {
+                bin = KEEP; // can never be dropped
+            } else if (i < held) {
+                float r = b / push.epsilon;
+                bin = bin_of(r);
+                // Rounded up, so the exact sum of the units bounds the sum of the f32 bounds.
+                atomicAdd(s_bins[bin], uint(ceil(r * UNITS)));
+            } else {
+                bin = KEEP; // past the held lights: kept
             }
             if (i < held) {
-                // Bounds above the budget can never be dropped: held as +inf, out of every sum.
-                s_bounds[i] = b > budget ? INF : b;
-            } else if (b > 0.0) {
+                s_bin_of[i] = bin;
+            } else if (bin != ZERO) {
                 atomicOr(s_mask[i / 32u], 1u << (i % 32u));
                 atomicAdd(s_kept, 1u);
             }
@@ -218,36 +231,25 @@ void main() {
     }
     barrier();
 
-    // 4. The threshold: the largest tau (as float bits) whose bounds at most tau fit the budget.
-    float tau = -1.0; // epsilon = 0: only exact zeros go
-    float dropped = 0.0;
-    if (!empty && budget > 0.0) {
-        float all_in = sum_at_most(budget, tid, held);
-        if (all_in <= budget) {
-            tau = budget;
-            dropped = all_in;
-        } else {
-            uint lo_bits = 0u;
-            uint hi_bits = floatBitsToUint(budget);
-            while (lo_bits < hi_bits) {
-                uint mid = lo_bits + (hi_bits - lo_bits + 1u) / 2u;
-                float s = sum_at_most(uintBitsToFloat(mid), tid, held);
-                if (s <= budget) {
-                    lo_bits = mid;
-                    dropped = s;
-                } else {
-                    hi_bits = mid - 1u;
-                }
-            }
-            tau = uintBitsToFloat(lo_bits);
+    // 4. The threshold: one invocation scans the bins (a few hundred additions).
+    if (tid == 0u) {
+        uint sum = 0u;
+        uint cut = 0u;
+        while (cut < BINS && sum + s_bins[cut] <= BUDGET_UNITS) {
+            sum += s_bins[cut];
+            cut += 1u;
         }
+        s_cut = cut;
+        s_dropped_units = sum;
     }
+    barrier();
 
     // 5. The kept lights' bits, and the tile's statistics.
+    uint cut = s_cut;
     if (!empty) {
         for (uint i = tid; i < held; i += THREADS) {
-            float b = s_bounds[i];
-            if (b > 0.0 && b > tau) {
+            uint bin = s_bin_of[i];
+            if (bin != ZERO && (bin == KEEP || bin >= cut)) {
                 atomicOr(s_mask[i / 32u], 1u << (i % 32u));
                 atomicAdd(s_kept, 1u);
             }
@@ -258,6 +260,12 @@ void main() {
         tile_masks.words[tile * WORDS + w] = s_mask[w];
     }
     if (tid == 0u) {
+        // tau: the upper edge of the last dropped bin, as a bound (bin k >= 1 starts at
+        // 2^-32 * 2^((k - 1) / 8)); -1 when nothing but exact zeros went.
+        float dropped = float(s_dropped_units) / UNITS * push.epsilon;
+        float tau = cut == 0u ? -1.0
+            : (cut == 1u ? 2.3283064365386963e-10 : uintBitsToFloat((cut - 1u + (95u << 3u)) << 20u))
+                * push.epsilon;
         tile_stats.tiles[tile] = TileStats(s_kept, s_zero, dropped, empty ? -2.0 : tau);
     }
 }

@@ -5,7 +5,7 @@
 //! the horizon), with 1024 overlapping point and spot lights of range-limited attenuation, the GPU's
 //! tile masks are checked against the f64 bounds of `reference::culling` for the same tiles: every
 //! dropped light's exact bound sums to at most epsilon per tile, nothing that can never be culled is
-//! dropped, and the GPU keeps within a few lights of the f64 optimum.
+//! dropped, and the GPU keeps few more lights than the f64 optimum.
 //!
 //! The whole culled frame: against the unculled frame and the f64 equation with every light, at
 //! the G-buffer's points.
@@ -211,6 +211,19 @@ fn dropped_exact(bins: &TileBins, bounds: &[Option<Vec<LightBound>>]) -> Vec<f64
         .collect()
 }
 
+/// The f64 rule's threshold: the largest bound it dropped (0 when it dropped none).
+fn optimum_threshold(bounds: &[LightBound], kept: &[usize]) -> f64 {
+    bounds
+        .iter()
+        .enumerate()
+        .filter(|(j, _)| !kept.contains(j))
+        .filter_map(|(_, b)| match b {
+            LightBound::At(x) => Some(*x),
+            _ => None,
+        })
+        .fold(0.0, f64::max)
+}
+
 #[test]
 fn gpu_binning_keeps_the_bound_and_culls_near_the_f64_optimum() {
     let scene = ground_scene(1024);
@@ -252,10 +265,22 @@ fn gpu_binning_keeps_the_bound_and_culls_near_the_f64_optimum() {
                 "tile {tile}: {stats:?}"
             );
             let optimum = select(b, epsilon);
-            // The f32 margins (about 1e-3 relative) cost at most a few lights against the f64 rule.
+            // The GPU's histogram has 8 bins per octave of bound / epsilon and drops whole bins,
+            // and its f32 margins add about 1e-3: it drops at least every light the f64 rule
+            // drops whose bound is below the rule's threshold over 2^(1/8) (1 + 4e-3).
+            let tau = optimum_threshold(b, &optimum.kept);
+            let floor = tau / 2f64.powf(0.125) / (1.0 + 4e-3);
+            let allowed = b
+                .iter()
+                .filter(|x| match x {
+                    LightBound::Zero => false,
+                    LightBound::Always => true,
+                    LightBound::At(x) => *x > floor,
+                })
+                .count();
             assert!(
-                kept.len() <= optimum.kept.len() + 2 + optimum.kept.len() / 50,
-                "tile {tile}: GPU keeps {}, f64 optimum {}",
+                kept.len() <= allowed + 2,
+                "tile {tile}: GPU keeps {}, f64 optimum {}, allowed {allowed}",
                 kept.len(),
                 optimum.kept.len()
             );
