@@ -107,10 +107,21 @@ fn main() {
     .expect("a Vulkan device");
     let messages = context.validation_messages();
     let base = Scene::from_str(SCENE, std::path::Path::new("benches/culling.toml")).expect("scene");
-    let (counts, budget): (&[usize], _) = if full {
-        (&[1, 16, 64, 256, 1024], Duration::from_secs(3))
-    } else {
-        (&[16], Duration::from_millis(50))
+    // `-- --counts 1,1024` picks the light counts.
+    let args: Vec<String> = std::env::args().collect();
+    let picked: Option<Vec<usize>> = args
+        .iter()
+        .position(|a| a == "--counts")
+        .and_then(|i| args.get(i + 1))
+        .map(|list| {
+            list.split(',')
+                .map(|n| n.parse().expect("--counts N,N,..."))
+                .collect()
+        });
+    let (counts, budget): (Vec<usize>, _) = match (full, picked) {
+        (true, Some(picked)) => (picked, Duration::from_secs(3)),
+        (true, None) => (vec![1, 16, 64, 256, 1024], Duration::from_secs(3)),
+        (false, _) => (vec![16], Duration::from_millis(50)),
     };
     let mut renderer = Renderer::new(&context).expect("renderer");
     println!(
@@ -119,7 +130,7 @@ fn main() {
     );
     println!("| N | epsilon | unculled ms | culled ms | culled / unculled | mean kept per tile |");
     println!("|---:|---|---:|---:|---:|---:|");
-    for &n in counts {
+    for &n in &counts {
         let mut scene = base.clone();
         scene.lights.extend(lights(n));
         scene.culling.enabled = false;

@@ -21,8 +21,11 @@ const uint THREADS = SIDE * SIDE;
 
 // Lights whose histogram bins are held for the final pass; lights past it are kept (never dropped).
 layout(constant_id = 0) const uint CAPACITY = 256;
-// Mask words per tile: ceil(light count / 32).
+// Mask words per tile: ceil(light count / 32). Each tile's block starts with OCCUPANCY words, bit w
+// set when mask word w is not zero, so fragments read only the words that hold kept lights.
 layout(constant_id = 1) const uint WORDS = 1;
+const uint OCCUPANCY = (WORDS + 31u) / 32u;
+const uint BLOCK = OCCUPANCY + WORDS;
 
 layout(set = 0, binding = 0) uniform sampler2D depth_image;
 layout(std430, set = 0, binding = 1) readonly buffer CullLightBlock {
@@ -69,6 +72,7 @@ shared uint s_bins[BINS];
 shared uint s_cut;               // bins below it are dropped
 shared uint s_dropped_units;
 shared uint s_mask[WORDS];
+shared uint s_occupancy[OCCUPANCY];
 shared uint s_kept;
 shared uint s_zero;
 
@@ -101,6 +105,9 @@ void main() {
     }
     for (uint w = tid; w < WORDS; w += THREADS) {
         s_mask[w] = 0u;
+    }
+    for (uint o = tid; o < OCCUPANCY; o += THREADS) {
+        s_occupancy[o] = 0u;
     }
     for (uint k = tid; k < BINS; k += THREADS) {
         s_bins[k] = 0u;
@@ -257,7 +264,15 @@ void main() {
     }
     barrier();
     for (uint w = tid; w < WORDS; w += THREADS) {
-        tile_masks.words[tile * WORDS + w] = s_mask[w];
+        uint bits = s_mask[w];
+        tile_masks.words[tile * BLOCK + OCCUPANCY + w] = bits;
+        if (bits != 0u) {
+            atomicOr(s_occupancy[w / 32u], 1u << (w % 32u));
+        }
+    }
+    barrier();
+    for (uint o = tid; o < OCCUPANCY; o += THREADS) {
+        tile_masks.words[tile * BLOCK + o] = s_occupancy[o];
     }
     if (tid == 0u) {
         // tau: the upper edge of the last dropped bin, as a bound (bin k >= 1 starts at

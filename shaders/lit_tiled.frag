@@ -12,8 +12,10 @@
 layout(constant_id = 20) const uint TILES_X = 1u;
 layout(constant_id = 21) const uint MASK_WORDS = 1u;
 
-// Written by cull_lights.comp: MASK_WORDS words per tile; bit j is LightBuffer's light
-// directional_count + j (the point lights, then the spot lights).
+// Written by cull_lights.comp, per tile: OCCUPANCY words (bit w: mask word w is not zero), then
+// MASK_WORDS mask words; bit j of the mask is LightBuffer's light directional_count + j (the point
+// lights, then the spot lights).
+const uint OCCUPANCY = (MASK_WORDS + 31u) / 32u;
 layout(std430, set = 1, binding = 0) readonly buffer TileMaskBlock {
     uint words[];
 } tile_masks;
@@ -43,13 +45,18 @@ void main() {
             color += shade_directional(s, m, i);
         }
         uvec2 tile = uvec2(gl_FragCoord.xy) / TILE_SIZE;
-        uint base = (tile.y * TILES_X + tile.x) * MASK_WORDS;
-        for (uint w = 0u; w < MASK_WORDS; ++w) {
-            uint bits = tile_masks.words[base + w];
-            while (bits != 0u) {
-                uint i = directional + w * 32u + uint(findLSB(bits));
-                bits &= bits - 1u;
-                color += i < first_spot ? shade_point(s, m, i) : shade_spot(s, m, i);
+        uint base = (tile.y * TILES_X + tile.x) * (OCCUPANCY + MASK_WORDS);
+        for (uint o = 0u; o < OCCUPANCY; ++o) {
+            uint occupied = tile_masks.words[base + o];
+            while (occupied != 0u) {
+                uint w = o * 32u + uint(findLSB(occupied));
+                occupied &= occupied - 1u;
+                uint bits = tile_masks.words[base + OCCUPANCY + w];
+                while (bits != 0u) {
+                    uint i = directional + w * 32u + uint(findLSB(bits));
+                    bits &= bits - 1u;
+                    color += i < first_spot ? shade_point(s, m, i) : shade_spot(s, m, i);
+                }
             }
         }
     }

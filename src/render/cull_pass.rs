@@ -154,6 +154,12 @@ pub fn pack_cull_push(scene: &Scene, light_count: usize, epsilon: f64) -> CullPu
     }
 }
 
+/// Words of one tile's block in the mask buffer: the occupancy words (bit w: mask word w is not
+/// zero), then the mask words.
+pub(crate) fn block_words(words: u32) -> u32 {
+    words.div_ceil(32) + words
+}
+
 /// Specialisation of the pass for a light count: (bounds held, mask words per tile).
 pub(crate) fn specialisation(light_count: usize) -> (u32, u32) {
     let count = light_count.max(1) as u32;
@@ -304,7 +310,7 @@ impl CullResources {
         };
         let masks = host_read(
             "tile light masks",
-            tile_count * u64::from(pipeline.words) * 4,
+            tile_count * u64::from(block_words(pipeline.words)) * 4,
         )?;
         let stats = host_read("tile stats", tile_count * size_of::<TileStats>() as u64)?;
 
@@ -437,7 +443,8 @@ pub struct TileBins {
     pub tiles_y: u32,
     /// Mask words per tile.
     pub words: usize,
-    /// `tiles_x * tiles_y * words` words; bit j of a tile is the j-th point/spot light.
+    /// Per tile, `words.div_ceil(32)` occupancy words (bit w: mask word w is not zero), then
+    /// `words` mask words; bit j of the mask is the j-th point/spot light.
     pub masks: Vec<u32>,
     /// Per tile.
     pub stats: Vec<TileStats>,
@@ -446,10 +453,26 @@ pub struct TileBins {
 impl TileBins {
     /// The point/spot lights (indices among the scene's non-directional lights) tile `tile` keeps.
     pub fn kept(&self, tile: usize) -> Vec<usize> {
-        let words = &self.masks[tile * self.words..(tile + 1) * self.words];
+        let occupancy = self.words.div_ceil(32);
+        let start = tile * (occupancy + self.words);
+        let block = &self.masks[start..start + occupancy + self.words];
+        let words = &block[occupancy..];
         (0..self.words * 32)
             .filter(|&j| words[j / 32] & (1 << (j % 32)) != 0)
             .collect()
+    }
+
+    /// Whether tile `tile`'s occupancy bits say exactly which of its mask words are not zero
+    /// (what the lit pass relies on to skip empty words).
+    pub fn occupancy_matches(&self, tile: usize) -> bool {
+        let occupancy = self.words.div_ceil(32);
+        let start = tile * (occupancy + self.words);
+        let block = &self.masks[start..start + occupancy + self.words];
+        let (occupied, words) = block.split_at(occupancy);
+        words
+            .iter()
+            .enumerate()
+            .all(|(w, &bits)| (occupied[w / 32] & (1 << (w % 32)) != 0) == (bits != 0))
     }
 
     /// Mean kept lights over the tiles that have a surface.
