@@ -136,6 +136,7 @@ fn main() {
         scene.culling.enabled = false;
         let (unculled, _) = time(&mut renderer, &scene, budget);
         scene.culling.enabled = true;
+        scene.culling.min_lights = 1;
         let epsilons: &[(f64, &str)] = if n == *counts.last().expect("a count") {
             &[(0.0, "0"), (0.5 / 255.0, "0.5/255"), (2.0 / 255.0, "2/255")]
         } else {

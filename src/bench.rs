@@ -243,6 +243,8 @@ fn culled(scene: &mut Scene, epsilon: f64) {
     baseline(scene);
     scene.culling.enabled = true;
     scene.culling.epsilon = Some(epsilon);
+    // Culled whatever the light count, so the variant shows the cost on small scenes too.
+    scene.culling.min_lights = 1;
 }
 
 fn median(sorted: &[f64]) -> f64 {

@@ -485,3 +485,46 @@ fn culled_frames_stay_within_epsilon_of_every_light() {
     // ...and the comparison is sensitive: with epsilon = 40/255 the error exceeds the default's.
     assert!(measured[3].2 > small, "{measured:?}");
 }
+
+/// The `[culling]` table: defaults, the checks that name the key, and `min_lights` deciding
+/// whether a scene is drawn culled.
+#[test]
+fn culling_table_is_parsed_and_checked() {
+    let path = std::path::Path::new("culling.toml");
+    let defaults = Scene::from_str("", path).expect("empty scene");
+    assert!(defaults.culling.enabled && defaults.culling.epsilon.is_none());
+    assert_eq!(
+        defaults.culling.epsilon_for(OutputFormat::Rgba8),
+        0.5 / 255.0
+    );
+    assert_eq!(
+        defaults.culling.epsilon_for(OutputFormat::Srgb8),
+        0.5 / 255.0 / 12.92
+    );
+    let set = Scene::from_str(
+        "[culling]\nepsilon = 0\nmin_lights = 3\nenabled = false\n",
+        path,
+    )
+    .expect("culling table");
+    assert_eq!(
+        (
+            set.culling.epsilon,
+            set.culling.min_lights,
+            set.culling.enabled
+        ),
+        (Some(0.0), 3, false)
+    );
+    for (toml, key) in [
+        ("[culling]\nepsilon = -0.1\n", "culling.epsilon"),
+        ("[culling]\nmin_lights = -1\n", "culling.min_lights"),
+        ("[culling]\nradius = 1\n", "radius"),
+    ] {
+        let message = Scene::from_str(toml, path).expect_err(toml).to_string();
+        assert!(message.contains(key), "{toml}: {message}");
+    }
+    // Two point lights are below the default min_lights: drawn unculled; with min_lights = 2, culled.
+    let mut scene = ground_scene(2);
+    assert!(render_culled(&scene).1.is_none());
+    scene.culling.min_lights = 2;
+    assert!(render_culled(&scene).1.is_some());
+}

@@ -136,6 +136,7 @@ pub fn scene(
         culling: crate::scene::Culling {
             enabled: true,
             epsilon: None,
+            min_lights: crate::scene::Culling::DEFAULT_MIN_LIGHTS,
         },
         materials: Vec::new(),
         meshes: Vec::new(),

@@ -35,16 +35,19 @@ use crate::reference::culling::{CullLights, TILE_SIZE};
 use crate::scene::{LightKind, Scene, ShadingRate};
 use crate::Result;
 
-/// Whether `scene` is drawn culled: culling enabled, per-fragment shading, one sample, and some
-/// point or spot light (lights of infinite range are bound like the others but never dropped).
+/// Whether `scene` is drawn culled: culling enabled, per-fragment shading, one sample, and at least
+/// `culling.min_lights` point or spot lights (and at least one; lights of infinite range count,
+/// they are bound like the others but never dropped).
 pub(crate) fn applies(scene: &Scene) -> bool {
+    let positional = scene
+        .lights
+        .iter()
+        .filter(|l| l.kind != LightKind::Directional)
+        .count();
     scene.culling.enabled
         && scene.shading.rate == ShadingRate::Fragment
         && scene.image.samples == 1
-        && scene
-            .lights
-            .iter()
-            .any(|l| l.kind != LightKind::Directional)
+        && positional >= scene.culling.min_lights.max(1)
 }
 
 /// One culled frame's GPU objects.

@@ -185,9 +185,16 @@ pub struct Culling {
     /// The bound on any pixel's change, linear output units; `None`: half an 8-bit step of the
     /// output format ([`crate::reference::culling::default_epsilon`]).
     pub epsilon: Option<f64>,
+    /// Cull only scenes with at least this many point and spot lights: below it, the pre-pass and
+    /// the compute pass cost more than they save.
+    pub min_lights: usize,
 }
 
 impl Culling {
+    /// [`Culling::min_lights`] when the scene file does not say (measured on lavapipe,
+    /// docs/culling.md).
+    pub const DEFAULT_MIN_LIGHTS: usize = 8;
+
     /// The bound for output in `format`.
     pub fn epsilon_for(&self, format: OutputFormat) -> f64 {
         self.epsilon

@@ -134,6 +134,7 @@ impl Default for RawShading {
 pub(super) struct RawCulling {
     pub enabled: bool,
     pub epsilon: Option<f64>,
+    pub min_lights: i64,
 }
 
 impl Default for RawCulling {
@@ -141,6 +142,7 @@ impl Default for RawCulling {
         RawCulling {
             enabled: true,
             epsilon: None,
+            min_lights: crate::scene::Culling::DEFAULT_MIN_LIGHTS as i64,
         }
     }
 }

@@ -326,9 +326,16 @@ fn culling(check: &Check, raw: &RawCulling) -> Result<Culling> {
         }
         e => e,
     };
+    let min_lights = usize::try_from(raw.min_lights).map_err(|_| {
+        check.error(
+            "culling.min_lights",
+            format!("{} is not a count >= 0", raw.min_lights),
+        )
+    })?;
     Ok(Culling {
         enabled: raw.enabled,
         epsilon,
+        min_lights,
     })
 }
 
