@@ -1,6 +1,6 @@
 // Tiled light culling: what cull_lights.comp and the lit pass share. The Rust mirror is
-// src/render/cull_pass.rs (CullLightStd430, TileStatsStd430), checked by reflection in
-// tests/culling.rs.
+// src/render/cull_pass.rs (CullLightStd430, TileStats, CullPush), checked by reflection in
+// tests/cull_layout.rs.
 #ifndef ILLUM_CULL_GLSL
 #define ILLUM_CULL_GLSL
 

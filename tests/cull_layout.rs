@@ -1,0 +1,179 @@
+//! Reflects `cull_lights.comp` and `lit_tiled.frag` and checks the culling pass's blocks (member
+//! names, offsets, array strides, block sizes, descriptor types) against the Rust mirrors in
+//! `illum::render::cull_pass`, like `tests/std140_layout.rs` does for the lit pass.
+
+use std::mem::{offset_of, size_of};
+
+use illum::gpu::shader::{CULL_LIGHTS_COMP, LIT_TILED_FRAG};
+use illum::render::cull_pass::{CullLightStd430, CullPush, TileStats};
+use spirq::prelude::*;
+use spirq::ty::{AccessType, DescriptorType, StructType, Type};
+
+type Members = &'static [(&'static str, usize)];
+
+const CULL_LIGHT: Members = &[
+    ("position", offset_of!(CullLightStd430, position)),
+    ("intensity", offset_of!(CullLightStd430, intensity)),
+    ("direction", offset_of!(CullLightStd430, direction)),
+    ("cos_cutoff", offset_of!(CullLightStd430, cos_cutoff)),
+    ("attenuation", offset_of!(CullLightStd430, attenuation)),
+    ("exponent", offset_of!(CullLightStd430, exponent)),
+];
+const TILE_STATS: Members = &[
+    ("kept", offset_of!(TileStats, kept)),
+    ("zero", offset_of!(TileStats, zero)),
+    ("dropped_bound", offset_of!(TileStats, dropped_bound)),
+    ("tau", offset_of!(TileStats, tau)),
+];
+const PUSH: Members = &[
+    (
+        "inverse_projection",
+        offset_of!(CullPush, inverse_projection),
+    ),
+    ("extent", offset_of!(CullPush, extent)),
+    ("tiles_x", offset_of!(CullPush, tiles_x)),
+    ("light_count", offset_of!(CullPush, light_count)),
+    ("epsilon", offset_of!(CullPush, epsilon)),
+    ("clear_depth", offset_of!(CullPush, clear_depth)),
+    ("_pad0", offset_of!(CullPush, _pad)),
+    ("_pad1", offset_of!(CullPush, _pad) + 4),
+];
+
+fn reflect(spirv: &[u8]) -> EntryPoint {
+    let words: Vec<u32> = spirv
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    let mut entries = ReflectConfig::new()
+        .spv(words)
+        .ref_all_rscs(true)
+        .reflect()
+        .expect("the build's SPIR-V reflects");
+    assert_eq!(entries.len(), 1);
+    entries.remove(0)
+}
+
+fn as_struct(ty: &Type) -> &StructType {
+    match ty {
+        Type::Struct(s) => s,
+        other => panic!("expected a struct, got {other:?}"),
+    }
+}
+
+fn check_struct(what: &str, ty: &StructType, expected: Members, size: usize) {
+    let actual: Vec<(Option<&str>, Option<usize>)> = ty
+        .members
+        .iter()
+        .map(|m| (m.name.as_deref(), m.offset))
+        .collect();
+    assert_eq!(actual.len(), expected.len(), "{what}: members {actual:?}");
+    for ((name, offset), (want_name, want_offset)) in actual.iter().zip(expected) {
+        assert_eq!(*name, Some(*want_name), "{what}: member order/name");
+        assert_eq!(*offset, Some(*want_offset), "{what}.{want_name}: offset");
+    }
+    assert_eq!(Type::Struct(ty.clone()).nbyte(), Some(size), "{what}: size");
+}
+
+/// The block at (`set`, `binding`), checked to have descriptor type `want`.
+fn descriptor(entry: &EntryPoint, set: u32, binding: u32, want: &DescriptorType) -> Type {
+    entry
+        .vars
+        .iter()
+        .find_map(|var| match var {
+            Variable::Descriptor {
+                desc_bind,
+                desc_ty,
+                ty,
+                ..
+            } if desc_bind.set() == set && desc_bind.bind() == binding => {
+                assert_eq!(
+                    desc_ty, want,
+                    "set {set} binding {binding}: descriptor type"
+                );
+                Some(ty.clone())
+            }
+            _ => None,
+        })
+        .unwrap_or_else(|| panic!("no descriptor at set {set} binding {binding}"))
+}
+
+/// A block wrapping one runtime-sized array: (element struct or None for a scalar, stride).
+fn runtime_array(ty: &Type) -> (Option<StructType>, Option<usize>) {
+    let block = as_struct(ty);
+    assert_eq!(block.members.len(), 1);
+    match &block.members[0].ty {
+        Type::Array(a) => {
+            assert_eq!(a.nelement, None, "runtime-sized");
+            let element = match &*a.element_ty {
+                Type::Struct(s) => Some(s.clone()),
+                _ => None,
+            };
+            (element, a.stride)
+        }
+        other => panic!("expected an array, got {other:?}"),
+    }
+}
+
+#[test]
+fn cull_pass_blocks_match_rust() {
+    let entry = reflect(CULL_LIGHTS_COMP);
+    let lights = descriptor(
+        &entry,
+        0,
+        1,
+        &DescriptorType::StorageBuffer(AccessType::ReadOnly),
+    );
+    let (light, stride) = runtime_array(&lights);
+    assert_eq!(stride, Some(size_of::<CullLightStd430>()));
+    check_struct(
+        "CullLight",
+        &light.expect("a struct"),
+        CULL_LIGHT,
+        size_of::<CullLightStd430>(),
+    );
+
+    let masks = descriptor(
+        &entry,
+        0,
+        2,
+        &DescriptorType::StorageBuffer(AccessType::WriteOnly),
+    );
+    assert_eq!(runtime_array(&masks).1, Some(4), "mask words");
+
+    let stats = descriptor(
+        &entry,
+        0,
+        3,
+        &DescriptorType::StorageBuffer(AccessType::WriteOnly),
+    );
+    let (tile, stride) = runtime_array(&stats);
+    assert_eq!(stride, Some(size_of::<TileStats>()));
+    check_struct(
+        "TileStats",
+        &tile.expect("a struct"),
+        TILE_STATS,
+        size_of::<TileStats>(),
+    );
+
+    let push = entry
+        .vars
+        .iter()
+        .find_map(|var| match var {
+            Variable::PushConstant { ty, .. } => Some(ty.clone()),
+            _ => None,
+        })
+        .expect("CullPush push constants");
+    check_struct("CullPush", as_struct(&push), PUSH, size_of::<CullPush>());
+}
+
+#[test]
+fn tiled_fragment_stage_reads_the_masks() {
+    let entry = reflect(LIT_TILED_FRAG);
+    let masks = descriptor(
+        &entry,
+        1,
+        0,
+        &DescriptorType::StorageBuffer(AccessType::ReadOnly),
+    );
+    assert_eq!(runtime_array(&masks).1, Some(4), "mask words");
+}
