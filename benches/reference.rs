@@ -7,8 +7,8 @@ use std::time::Instant;
 use glam::DVec3;
 use illum::reference::shade_gbuffer;
 use illum::scene::{
-    Camera, DepthMode, ImageSettings, Light, LightKind, Material, Scene, Shading, ShadingModel,
-    ShadingRate,
+    Camera, Culling, DepthMode, ImageSettings, Light, LightKind, Material, Scene, Shading,
+    ShadingModel, ShadingRate,
 };
 
 fn scene_with_lights(count: usize) -> Scene {
@@ -57,6 +57,7 @@ fn scene_with_lights(count: usize) -> Scene {
             ambient: DVec3::splat(0.2),
             local_viewer: true,
         },
+        culling: Culling::default(),
         materials: vec![material],
         meshes: Vec::new(),
         objects: Vec::new(),

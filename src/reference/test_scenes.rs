@@ -133,11 +133,7 @@ pub fn scene(
             depth: DepthMode::Reversed,
         },
         shading,
-        culling: crate::scene::Culling {
-            enabled: true,
-            epsilon: None,
-            min_lights: crate::scene::Culling::DEFAULT_MIN_LIGHTS,
-        },
+        culling: crate::scene::Culling::default(),
         materials: Vec::new(),
         meshes: Vec::new(),
         objects: Vec::new(),

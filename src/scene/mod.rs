@@ -190,6 +190,17 @@ pub struct Culling {
     pub min_lights: usize,
 }
 
+impl Default for Culling {
+    /// What a scene file without `[culling]` gets.
+    fn default() -> Self {
+        Culling {
+            enabled: true,
+            epsilon: None,
+            min_lights: Culling::DEFAULT_MIN_LIGHTS,
+        }
+    }
+}
+
 impl Culling {
     /// [`Culling::min_lights`] when the scene file does not say (measured on lavapipe,
     /// docs/culling.md).
