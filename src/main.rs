@@ -152,6 +152,15 @@ impl GpuArgs {
 }
 
 fn main() -> ExitCode {
+    // Rust ignores SIGPIPE, which turns `illum bench ... | head` into a panic in `println!` once
+    // the reader is gone. Take the default action instead, like other command-line tools: stop
+    // quietly (outputs are written atomically, so nothing partial is left).
+    #[cfg(unix)]
+    // SAFETY: called first thing in `main`, before any other thread exists; SIG_DFL is a valid
+    // disposition for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Render { scene, output, gpu } => render(scene, output, gpu),

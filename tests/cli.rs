@@ -402,3 +402,45 @@ fn bench_refuses_an_unknown_variant_and_readback_with_frames_in_flight() {
         stderr(&output)
     );
 }
+
+#[test]
+fn a_reader_that_goes_away_stops_illum_without_a_panic() {
+    use std::io::Read;
+    use std::os::unix::process::ExitStatusExt;
+    let dir = tempfile::tempdir().expect("temp dir");
+    let scene = dir.path().join("bench.toml");
+    std::fs::write(&scene, GOOD).expect("write scene");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_illum"))
+        .args([
+            "bench".as_ref(),
+            scene.as_os_str(),
+            "--frames".as_ref(),
+            "2".as_ref(),
+        ])
+        .env("ILLUM_VALIDATION", "1")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("illum runs");
+    // Close the read end before illum prints its table.
+    drop(child.stdout.take());
+    let mut errors = String::new();
+    child
+        .stderr
+        .take()
+        .expect("stderr")
+        .read_to_string(&mut errors)
+        .expect("read stderr");
+    let status = child.wait().expect("illum exits");
+    assert!(!errors.contains("panicked"), "{errors}");
+    assert_eq!(
+        status.signal(),
+        Some(libc_sigpipe()),
+        "{status:?}: {errors}"
+    );
+}
+
+/// SIGPIPE's number on Linux (and every other Unix illum builds on).
+fn libc_sigpipe() -> i32 {
+    13
+}
