@@ -90,11 +90,12 @@ fn scene(dir: &Path, name: &str, text: &str) -> Scene {
 
 /// A floor with a 4x4 grid of spheres, lit by `lights` point lights on a jittered grid just above
 /// it, each with quadratic attenuation so its reach is a few sphere widths.
-fn lights_scene(dir: &Path, lights: usize, size: u32) -> Scene {
+fn lights_scene(dir: &Path, lights: usize, size: u32, culled: bool) -> Scene {
     let mut text = format!(
         "[image]\nwidth = {size}\nheight = {size}\n\
          [camera]\neye = [0, 9, 9]\ntarget = [0, 0, 0]\n\
          [shading]\nambient = [0.05, 0.05, 0.05]\n\
+         [culling]\nenabled = {culled}\nmin_lights = 0\n\
          [materials.floor]\ndiffuse = [0.6, 0.6, 0.6]\nspecular = [0.2, 0.2, 0.2]\nshininess = 20\n\
          [materials.ball]\ndiffuse = [0.7, 0.4, 0.2]\nspecular = [0.5, 0.5, 0.5]\nshininess = 60\n\
          [[objects]]\nmesh = \"plane\"\nmaterial = \"floor\"\nscale = [6, 1, 6]\n"
@@ -120,7 +121,14 @@ fn lights_scene(dir: &Path, lights: usize, size: u32) -> Scene {
              color = [{intensity:.4}, {intensity:.4}, {intensity:.4}]\nattenuation = [1, 0, 4]\n"
         ));
     }
-    scene(dir, &format!("lights-{lights}"), &text)
+    scene(
+        dir,
+        &format!(
+            "lights-{lights}-{}",
+            if culled { "culled" } else { "unculled" }
+        ),
+        &text,
+    )
 }
 
 /// The showcase scene at `size` x `size`.
@@ -267,7 +275,7 @@ fn main() {
         Settings {
             full,
             budget: Duration::from_millis(1500),
-            min_frames: 5,
+            min_frames: 3,
             max_frames: 200,
         }
     } else {
@@ -292,30 +300,36 @@ fn main() {
         let mut renderer = Renderer::new(&context).expect("renderer");
 
         let light_counts: &[usize] = if full {
-            &[1, 4, 16, 64, 256, 1024]
+            &[1, 4, 16, 64, 256, 1024, 4096]
         } else {
             &[1, 16]
         };
-        let size = if full { 512 } else { 32 };
-        let mut points = Vec::new();
-        for &lights in light_counts {
-            let (median_ms, frames) = time_scene(
-                &mut renderer,
-                &lights_scene(dir.path(), lights, size),
-                &settings,
-            );
-            points.push(Point {
-                x: lights as f64,
-                median_ms,
-                frames,
+        let size = if full { 256 } else { 32 };
+        for culled in [false, true] {
+            let mut points = Vec::new();
+            for &lights in light_counts {
+                let scene = lights_scene(dir.path(), lights, size, culled);
+                let (median_ms, frames) = time_scene(&mut renderer, &scene, &settings);
+                points.push(Point {
+                    x: lights as f64,
+                    median_ms,
+                    frames,
+                });
+            }
+            curves.push(Curve {
+                name: format!(
+                    "frame time against point-light count ({size}x{size}, floor + 16 spheres, {})",
+                    if culled {
+                        "culled, default epsilon"
+                    } else {
+                        "unculled"
+                    }
+                ),
+                x_label: "lights".into(),
+                y_label: "median ms".into(),
+                points,
             });
         }
-        curves.push(Curve {
-            name: format!("frame time against point-light count ({size}x{size}, floor + 16 spheres, unculled)"),
-            x_label: "lights".into(),
-            y_label: "median ms".into(),
-            points,
-        });
 
         let sizes: &[u32] = if full {
             &[256, 512, 1024, 2048]
