@@ -6,7 +6,7 @@
 //! combined image sampler (the recorder puts a depth-write → compute-read barrier before it) and
 //! writes two storage buffers that the lit pass's fragment stage (or the host, after a
 //! compute → host barrier and the fence) reads. The light buffer is written by the host before the
-//! submission. **Lifetime.** [`CullResources`] owns its buffers, sampler and descriptor pool and is
+//! submission. **Lifetime.** `CullResources` owns its buffers, sampler and descriptor pool and is
 //! kept, like every per-scene resource, until the fence of the last submission that used it.
 
 use std::mem::{offset_of, size_of};
