@@ -15,6 +15,9 @@
 //! caller numbers its frames and promises that frame `F − N` is complete when frame `F` is recorded;
 //! that rule, not a wait, makes slot writes and deferred destruction safe (see `embed`).
 
+// Public only for the integration tests (SPIR-V reflection of the std140 mirrors, the culling pass
+// against its f64 rule); not part of the API, so hidden from the docs.
+#[doc(hidden)]
 pub mod cull_pass;
 mod embed;
 mod frame;
@@ -25,10 +28,12 @@ mod live;
 mod mesh_order;
 mod pass;
 mod queue;
+#[doc(hidden)]
 pub mod specialization;
 mod target;
 mod target_desc;
 mod tiled;
+#[doc(hidden)]
 pub mod uniforms;
 
 use std::collections::HashMap;
