@@ -1,5 +1,6 @@
 //! `illum bench`: speed against error. Renders a scene in several variants (the scene as given, the
-//! same on the generic pipeline (every light path, counts read at run time), the per-fragment
+//! same on the generic pipeline (every light path, counts read at run time), the same on an 8-bit
+//! colour target where the GPU quantises (rgba8 output only: what `illum render` writes), the per-fragment
 //! Blinn-Phong baseline, Phong, per-vertex, MSAA 4x, standard-Z, reversed-Z, and fp16
 //! arithmetic where the device offers `shaderFloat16`), times N
 //! frames of each after K warm-up frames, and measures each variant's error against the f64
@@ -18,7 +19,7 @@ use crate::gpu::Context;
 use crate::reference::{
     compare, render_reference_as, shade_gbuffer, write_error_heatmap, ErrorStats,
 };
-use crate::render::{PipelineChoice, Precision, Renderer};
+use crate::render::{ColorTarget, PipelineChoice, Precision, Renderer};
 use crate::scene::{DepthMode, OutputFormat, Scene, ShadingModel, ShadingRate};
 use crate::Result;
 
@@ -129,6 +130,8 @@ struct Variant {
     apply: fn(&mut Scene),
     precision: Precision,
     choice: PipelineChoice,
+    /// The colour target; `Unorm8` rows run only for rgba8 output.
+    color: ColorTarget,
 }
 
 fn baseline(scene: &mut Scene) {
@@ -143,24 +146,35 @@ const VARIANTS: &[Variant] = &[
         name: "as given",
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
+        color: ColorTarget::Float32,
         apply: |_| {},
     },
     Variant {
         name: "as given, generic pipeline",
         precision: Precision::F32,
         choice: PipelineChoice::Generic,
+        color: ColorTarget::Float32,
+        apply: |_| {},
+    },
+    Variant {
+        name: "as given, 8-bit target",
+        precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
+        color: ColorTarget::Unorm8,
         apply: |_| {},
     },
     Variant {
         name: "blinn-phong per fragment (baseline)",
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
+        color: ColorTarget::Float32,
         apply: baseline,
     },
     Variant {
         name: "phong",
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
+        color: ColorTarget::Float32,
         apply: |s| {
             baseline(s);
             s.shading.model = ShadingModel::Phong;
@@ -170,6 +184,7 @@ const VARIANTS: &[Variant] = &[
         name: "per vertex (Gouraud)",
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
+        color: ColorTarget::Float32,
         apply: |s| {
             baseline(s);
             s.shading.rate = ShadingRate::Vertex;
@@ -179,6 +194,7 @@ const VARIANTS: &[Variant] = &[
         name: "msaa 4x",
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
+        color: ColorTarget::Float32,
         apply: |s| {
             baseline(s);
             s.image.samples = 4;
@@ -188,6 +204,7 @@ const VARIANTS: &[Variant] = &[
         name: "standard-z",
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
+        color: ColorTarget::Float32,
         apply: |s| {
             baseline(s);
             s.camera.depth = DepthMode::Standard;
@@ -197,6 +214,7 @@ const VARIANTS: &[Variant] = &[
         name: "reversed-z",
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
+        color: ColorTarget::Float32,
         apply: |s| {
             baseline(s);
             s.camera.depth = DepthMode::Reversed;
@@ -206,6 +224,7 @@ const VARIANTS: &[Variant] = &[
         name: "fp16",
         precision: Precision::F16,
         choice: PipelineChoice::Specialized,
+        color: ColorTarget::Float32,
         apply: baseline,
     },
     // Light culling (docs/culling.md): every light, then the per-tile budget epsilon. The truth
@@ -214,6 +233,7 @@ const VARIANTS: &[Variant] = &[
         name: "unculled",
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
+        color: ColorTarget::Float32,
         apply: |s| {
             baseline(s);
             s.culling.enabled = false;
@@ -223,18 +243,21 @@ const VARIANTS: &[Variant] = &[
         name: "culled epsilon 0",
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
+        color: ColorTarget::Float32,
         apply: |s| culled(s, 0.0),
     },
     Variant {
         name: "culled epsilon 0.5/255",
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
+        color: ColorTarget::Float32,
         apply: |s| culled(s, 0.5 / 255.0),
     },
     Variant {
         name: "culled epsilon 2/255",
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
+        color: ColorTarget::Float32,
         apply: |s| culled(s, 2.0 / 255.0),
     },
 ];
@@ -312,11 +335,16 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
         (variant.apply)(&mut varied);
         let info = context.device_info();
         let fp16_missing = variant.precision == Precision::F16 && !info.shader_float16;
-        if fp16_missing || !info.sample_counts.contains(&varied.image.samples) {
+        let unorm_mismatch = variant.color == ColorTarget::Unorm8 && format != OutputFormat::Rgba8;
+        if fp16_missing || unorm_mismatch || !info.sample_counts.contains(&varied.image.samples) {
             continue;
         }
-        let prepared =
-            renderer.prepare_choosing(&varied, format, variant.precision, variant.choice)?;
+        let prepared = match variant.color {
+            ColorTarget::Float32 => {
+                renderer.prepare_choosing(&varied, format, variant.precision, variant.choice)?
+            }
+            ColorTarget::Unorm8 => renderer.prepare_with_color(&varied, format, variant.color)?,
+        };
         for _ in 0..options.warmup {
             renderer.draw(&prepared, options.readback)?;
         }

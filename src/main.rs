@@ -260,7 +260,10 @@ fn render(scene_path: &Path, output: &Path, gpu: &GpuArgs) -> Result<()> {
         let context = Context::new(&options).context("cannot set up Vulkan")?;
         messages = context.validation_messages();
         let mut renderer = Renderer::new(&context)?;
-        let image = renderer.render(&scene, format)?;
+        // rgba8 is quantised by the GPU into an 8-bit target (tests/color_target.rs holds it to
+        // the f64 reference); sRGB and rgba32f keep the f32 target.
+        let color = illum::render::ColorTarget::for_output(format);
+        let image = renderer.render_with_color(&scene, format, color)?;
         check_validation(&messages, "while rendering; no image was written")?;
         illum::output::write_image(output, &image.rgba, image.width, image.height, format)?;
     }

@@ -195,7 +195,11 @@ pub fn run(
         ledger.starts[pos] = Some(Instant::now());
         let prepared = scene_for(job).and_then(|scene| {
             let format = format_for_path(&job.output, scene.image.format)?;
-            Ok((queue.renderer().prepare(&scene, format)?, format))
+            let color = crate::render::ColorTarget::for_output(format);
+            Ok((
+                queue.renderer().prepare_with_color(&scene, format, color)?,
+                format,
+            ))
         });
         let (prepared, format) = match prepared {
             Ok(p) => p,

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::gpu_scene::{GpuMesh, GpuScene};
-use super::lit_pass::{depth_convention, LitLayout};
+use super::lit_pass::{depth_convention, ColorTarget, LitLayout};
 use super::pass::Pass;
 use super::tiled::TiledFrame;
 use super::uniforms::{pack_draw, DrawPush};
@@ -61,7 +61,8 @@ impl PreparedScene {
     ) -> Result<PreparedScene> {
         let extent = pass.target.extent;
         let gpu_scene = GpuScene::new(device, layout, scene, meshes)?;
-        let pixel_bytes = u64::from(extent.width) * u64::from(extent.height) * 16;
+        let pixel_bytes =
+            u64::from(extent.width) * u64::from(extent.height) * pass.key.color.bytes_per_pixel();
         let readbacks = (0..pass.target.color_count)
             .map(|i| {
                 Buffer::new(
@@ -156,6 +157,11 @@ impl PreparedScene {
     /// Calls `f` on colour attachment `index` as last read back, in place in the mapped memory.
     pub(crate) fn with_pixels<R>(&self, index: usize, f: impl FnOnce(&[f32]) -> R) -> Result<R> {
         let bytes = self.readbacks[index].mapped()?;
+        if self.pass.key.color == ColorTarget::Unorm8 {
+            // k / 255 in f32 quantises back to exactly k (output::quantize_unorm8).
+            let pixels: Vec<f32> = bytes.iter().map(|&k| f32::from(k) / 255.0).collect();
+            return Ok(f(&pixels));
+        }
         // Mapped allocations are at least 4-byte aligned; a copy covers any other case.
         Ok(match bytemuck::try_cast_slice::<u8, f32>(bytes) {
             Ok(pixels) => f(pixels),

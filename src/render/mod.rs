@@ -43,6 +43,7 @@ use ash::vk;
 
 pub use embed::RendererStats;
 pub use frame::PreparedScene;
+pub use lit_pass::ColorTarget;
 pub use live::LiveScene;
 pub use queue::FrameQueue;
 pub use specialization::PipelineChoice;
@@ -155,6 +156,53 @@ impl Renderer {
         precision: Precision,
         choice: PipelineChoice,
     ) -> Result<PreparedScene> {
+        self.prepare_full(scene, format, precision, choice, ColorTarget::Float32)
+    }
+
+    /// [`Renderer::prepare`] with the colour target chosen: [`ColorTarget::Unorm8`] (for `rgba8`
+    /// output only) has the GPU quantise into an 8-bit target, which is cheaper to clear, write and
+    /// read back; the image read back then holds k / 255. [`ColorTarget::Float32`] is `prepare`.
+    pub fn prepare_with_color(
+        &mut self,
+        scene: &Scene,
+        format: OutputFormat,
+        color: ColorTarget,
+    ) -> Result<PreparedScene> {
+        self.prepare_full(
+            scene,
+            format,
+            Precision::F32,
+            PipelineChoice::Specialized,
+            color,
+        )
+    }
+
+    /// [`Renderer::render`] on the colour target `color` (see [`Renderer::prepare_with_color`]).
+    pub fn render_with_color(
+        &mut self,
+        scene: &Scene,
+        format: OutputFormat,
+        color: ColorTarget,
+    ) -> Result<RenderedImage> {
+        let prepared = self.prepare_with_color(scene, format, color)?;
+        self.draw(&prepared, true)?;
+        self.read(&prepared)
+    }
+
+    fn prepare_full(
+        &mut self,
+        scene: &Scene,
+        format: OutputFormat,
+        precision: Precision,
+        choice: PipelineChoice,
+        color: ColorTarget,
+    ) -> Result<PreparedScene> {
+        if color == ColorTarget::Unorm8 && format != OutputFormat::Rgba8 {
+            return Err(crate::Error::InvalidUse {
+                what: "ColorTarget::Unorm8".to_string(),
+                message: format!("an 8-bit UNORM target holds only rgba8 output, not {format:?}"),
+            });
+        }
         check_limits(&self.device, scene)?;
         let fragment = match precision {
             Precision::F32 => FragmentStage::Lit,
@@ -167,7 +215,8 @@ impl Renderer {
                 })
             }
         };
-        let key = PipelineKey::for_scene(scene, fragment, format.is_8bit());
+        let mut key = PipelineKey::for_scene(scene, fragment, format.is_8bit());
+        key.color = color;
         let key = match choice {
             PipelineChoice::Specialized => key,
             PipelineChoice::Generic => key.generic(),

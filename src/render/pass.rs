@@ -30,7 +30,7 @@ impl Pass {
         extent: vk::Extent2D,
         names: &[&str],
     ) -> Result<Pass> {
-        let target = RenderTarget::new(device, extent, key.samples, names)?;
+        let target = RenderTarget::new(device, extent, key.samples, key.color, names)?;
         let pipeline = create_pipeline(device, layout, &target, key)?;
         Ok(Pass {
             key: *key,

@@ -13,8 +13,9 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use super::lit_pass::ColorTarget;
 use crate::error::vk_err;
-use crate::gpu::device::{Device, COLOR_FORMAT, DEPTH_FORMAT};
+use crate::gpu::device::{Device, DEPTH_FORMAT};
 use crate::gpu::handle::{destroy_framebuffer, destroy_render_pass, Owned};
 use crate::gpu::image::{Image, ImageDesc};
 use crate::Result;
@@ -38,8 +39,10 @@ impl RenderTarget {
         device: &Arc<Device>,
         extent: vk::Extent2D,
         sample_count: u32,
+        color: ColorTarget,
         names: &[&str],
     ) -> Result<RenderTarget> {
+        let color_format = color.format();
         let samples = vk::SampleCountFlags::from_raw(sample_count);
         let msaa = sample_count > 1;
         let color_usage = if msaa {
@@ -67,7 +70,7 @@ impl RenderTarget {
                     name,
                     samples,
                     color_usage,
-                    COLOR_FORMAT,
+                    color_format,
                     vk::ImageAspectFlags::COLOR,
                 )
             })
@@ -90,7 +93,7 @@ impl RenderTarget {
                         &name,
                         vk::SampleCountFlags::TYPE_1,
                         usage,
-                        COLOR_FORMAT,
+                        color_format,
                         vk::ImageAspectFlags::COLOR,
                     )
                 })
@@ -98,7 +101,7 @@ impl RenderTarget {
         } else {
             Vec::new()
         };
-        let render_pass = create_render_pass(device, samples, names.len(), msaa)?;
+        let render_pass = create_render_pass(device, samples, color_format, names.len(), msaa)?;
         // Attachment order: colours, depth, resolves (matching create_render_pass).
         let views: Vec<vk::ImageView> = colors
             .iter()
@@ -141,6 +144,7 @@ impl RenderTarget {
 fn create_render_pass(
     device: &Arc<Device>,
     samples: vk::SampleCountFlags,
+    color_format: vk::Format,
     color_count: usize,
     msaa: bool,
 ) -> Result<Owned<vk::RenderPass>> {
@@ -167,7 +171,7 @@ fn create_render_pass(
         )
     };
     let color = attachment(
-        COLOR_FORMAT,
+        color_format,
         samples,
         vk::AttachmentLoadOp::CLEAR,
         color_store,
@@ -181,7 +185,7 @@ fn create_render_pass(
         vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
     );
     let resolve = attachment(
-        COLOR_FORMAT,
+        color_format,
         vk::SampleCountFlags::TYPE_1,
         vk::AttachmentLoadOp::DONT_CARE,
         vk::AttachmentStoreOp::STORE,

@@ -25,7 +25,7 @@ use super::frame::{Draw, LitDraws};
 use super::gpu_scene::GpuScene;
 use super::lit_pass::{create_pipeline_with, LitLayout, PassShape, PipelineKey, TiledStage};
 use crate::error::vk_err;
-use crate::gpu::device::{Device, COLOR_FORMAT, DEPTH_FORMAT};
+use crate::gpu::device::{Device, DEPTH_FORMAT};
 use crate::gpu::handle::{
     destroy_descriptor_pool, destroy_descriptor_set_layout, destroy_framebuffer,
     destroy_pipeline_layout, destroy_render_pass, Owned,
@@ -103,12 +103,12 @@ impl TiledFrame {
         )?;
         let color = image(
             "tiled lit colour",
-            COLOR_FORMAT,
+            key.color.format(),
             vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             vk::ImageAspectFlags::COLOR,
         )?;
         let depth_pass = depth_render_pass(device)?;
-        let lit_pass = lit_render_pass(device)?;
+        let lit_pass = lit_render_pass(device, key.color.format())?;
         let framebuffer = |pass: &Owned<vk::RenderPass>, views: &[vk::ImageView], name: &str| {
             let info = vk::FramebufferCreateInfo::default()
                 .render_pass(pass.raw())
@@ -413,11 +413,14 @@ fn depth_render_pass(device: &Arc<Device>) -> Result<Owned<vk::RenderPass>> {
 }
 
 /// Colour (clear, store, to `TRANSFER_SRC_OPTIMAL`) and the pre-pass's depth, read-only.
-fn lit_render_pass(device: &Arc<Device>) -> Result<Owned<vk::RenderPass>> {
+fn lit_render_pass(
+    device: &Arc<Device>,
+    color_format: vk::Format,
+) -> Result<Owned<vk::RenderPass>> {
     let read_only = vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL;
     let attachments = [
         vk::AttachmentDescription::default()
-            .format(COLOR_FORMAT)
+            .format(color_format)
             .samples(vk::SampleCountFlags::TYPE_1)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
