@@ -12,8 +12,9 @@
 # Environment: ANGLE (default 0) is the cat's rotation about the vertical axis in degrees for illum
 # (glmark2 spins it at 36 degrees/s; 0 is its first frame and the one its --validate checks).
 # FRAMES/WARMUP (default 300/30) are illum's timed and warm-up frames. illum is measured twice per
-# round: one frame at a time (record, submit, wait: glmark2 also finishes every frame) and with two
-# frames in flight (`--frames-in-flight 2`). The converted model and the
+# round, one frame at a time (record, submit, wait; glmark2 also finishes every frame): on the f32
+# colour target (bench variant "as given") and on the 8-bit target that `illum render` uses for
+# rgba8 output, where the GPU quantises (variant "as given, 8-bit target"). The converted model and the
 # scene go to $CARGO_TARGET_DIR/glmark2 (default target/glmark2); nothing is written in the tree.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -159,26 +160,26 @@ glmark2_fps() {
   grep -q 'GL_RENDERER:.*llvmpipe' <<<"$out" || echo "glmark2-compare: warning: glmark2 is not on llvmpipe: $(grep GL_RENDERER <<<"$out")" >&2
   echo "$fps"
 }
-illum_fps() { # $1: frames in flight
+illum_fps() { # $1: the bench variant
   local out
-  out="$("$illum" bench "$scene" --variant as-given --frames "$frames" --warmup "$warmup" \
-    --frames-in-flight "$1" --json)" || die "illum bench failed"
+  out="$("$illum" bench "$scene" --variant "$1" --frames "$frames" --warmup "$warmup" --json)" \
+    || die "illum bench failed"
   python3 -c 'import json,sys; print(round(json.load(sys.stdin)["fps"], 1))' <<<"$out" \
     || die "cannot read fps from illum bench --json"
 }
 
 echo "glmark2-compare: $rounds rounds; illum: $scene (cat at ${angle} degrees), $frames frames after $warmup" >&2
-printf '%-6s %12s %12s %8s %12s %8s\n' round glmark2_fps illum_fps ratio illum_fps_2 ratio_2
+printf '%-6s %12s %12s %8s %12s %8s\n' round glmark2_fps illum_f32 ratio illum_8bit ratio
 ratios=(); ratios2=()
 for i in $(seq 1 "$rounds"); do
   g="$(glmark2_fps)"
-  m="$(illum_fps 1)"
-  m2="$(illum_fps 2)"
+  m="$(illum_fps as-given)"
+  m2="$(illum_fps as-given-8-bit-target)"
   q="$(python3 -c "print(f'{$m / $g:.3f}')")"
   q2="$(python3 -c "print(f'{$m2 / $g:.3f}')")"
   ratios+=("$q"); ratios2+=("$q2")
   printf '%-6s %12s %12s %8s %12s %8s\n' "$i" "$g" "$m" "$q" "$m2" "$q2"
 done
 med() { printf '%s\n' "$@" | python3 -c 'import statistics,sys; print(f"{statistics.median(float(l) for l in sys.stdin):.3f}")'; }
-echo "median ratio illum/glmark2: $(med "${ratios[@]}") (one frame at a time: record, submit, fence)"
-echo "median ratio illum/glmark2: $(med "${ratios2[@]}") (2 frames in flight: the interval between completed frames)"
+echo "median ratio illum/glmark2: $(med "${ratios[@]}") (f32 colour target, quantised on the host)"
+echo "median ratio illum/glmark2: $(med "${ratios2[@]}") (8-bit target, the GPU quantises: what illum render does for rgba8)"
