@@ -19,8 +19,6 @@ use super::instance::Instance;
 use crate::error::vk_err;
 use crate::{Error, Result};
 
-/// Colour target format of the lit pass (linear float, quantised on the host per the contract).
-pub(crate) const COLOR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 /// Depth format of the lit pass.
 pub(crate) const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 

@@ -21,8 +21,9 @@ use ash::vk;
 use super::surface::Surface;
 use crate::error::vk_err;
 use crate::gpu::command::semaphore;
-use crate::gpu::device::{Device, COLOR_FORMAT};
+use crate::gpu::device::Device;
 use crate::gpu::handle::Owned;
+use crate::render::ColorTarget;
 use crate::scene::OutputFormat;
 use crate::{Error, Result};
 
@@ -250,10 +251,12 @@ fn pick_format(
         }
         .optimal_tiling_features
     };
-    if !features(COLOR_FORMAT).contains(vk::FormatFeatureFlags::BLIT_SRC) {
+    // The viewer draws the lit pass on the f32 target and blits it.
+    let source = ColorTarget::Float32.format();
+    if !features(source).contains(vk::FormatFeatureFlags::BLIT_SRC) {
         return Err(Error::Window {
             what: "cannot show the lit pass",
-            message: format!("{} cannot blit from {COLOR_FORMAT:?}", device.info.name),
+            message: format!("{} cannot blit from {source:?}", device.info.name),
         });
     }
     let offered = surface.formats()?;
