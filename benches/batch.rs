@@ -6,48 +6,17 @@
 //!
 //! `cargo bench --bench batch`. Under `cargo test --all-targets` it runs a 12-frame smoke version.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
+use common::torus_obj;
 use illum::batch::{default_ext, plan, EncodePool, EncodeTask, Pixels};
 use illum::gpu::{Context, ContextOptions};
 use illum::render::{FrameQueue, RenderedImage};
 use illum::scene::{OutputFormat, SceneLoader};
-
-/// A torus of `rings x segments` quads (2 triangles each), as OBJ text with normals.
-fn torus_obj(rings: usize, segments: usize) -> String {
-    let (big, small) = (1.0f64, 0.35f64);
-    let mut text = String::from("# generated torus\n");
-    for i in 0..rings {
-        let u = i as f64 / rings as f64 * std::f64::consts::TAU;
-        for j in 0..segments {
-            let v = j as f64 / segments as f64 * std::f64::consts::TAU;
-            let (x, y, z) = (
-                (big + small * v.cos()) * u.cos(),
-                small * v.sin(),
-                (big + small * v.cos()) * u.sin(),
-            );
-            text.push_str(&format!("v {x:.6} {y:.6} {z:.6}\n"));
-            text.push_str(&format!(
-                "vn {:.6} {:.6} {:.6}\n",
-                v.cos() * u.cos(),
-                v.sin(),
-                v.cos() * u.sin()
-            ));
-        }
-    }
-    let at = |i: usize, j: usize| (i % rings) * segments + (j % segments) + 1;
-    for i in 0..rings {
-        for j in 0..segments {
-            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
-            text.push_str(&format!(
-                "f {a}//{a} {d}//{d} {c}//{c}\nf {a}//{a} {c}//{c} {b}//{b}\n"
-            ));
-        }
-    }
-    text
-}
 
 fn write_workload(dir: &Path, frames: usize, size: u32) {
     std::fs::write(dir.join("torus.obj"), torus_obj(120, 60)).expect("obj");
