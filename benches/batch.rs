@@ -1,7 +1,7 @@
 //! Batch throughput: 1000 frames at 512x512 of a 14,400-triangle mesh orbit, through
 //! `illum batch` (the release binary), against the render-only rate (the same frames through the
-//! frame queue, read back but not encoded) and the encode-only rate (the encoder pool writing a
-//! rendered frame 1000 times), measured side by side in one run; and peak RSS after 100 against
+//! frame queue on the 8-bit target `illum batch` uses, read back but not encoded) and the
+//! encode-only rate (the encoder pool writing a rendered frame 1000 times), measured side by side in one run; and peak RSS after 100 against
 //! 1000 frames. Goal: batch rate >= 0.8 x min(render-only, encode-only); RSS within 10%.
 //!
 //! `cargo bench --bench batch`. Under `cargo test --all-targets` it runs a 12-frame smoke version.
@@ -15,7 +15,7 @@ use std::time::Instant;
 use common::torus_obj;
 use illum::batch::{default_ext, plan, EncodePool, EncodeTask, Pixels};
 use illum::gpu::{Context, ContextOptions};
-use illum::render::{FrameQueue, RenderedImage};
+use illum::render::{ColorTarget, FrameQueue, RenderedImage};
 use illum::scene::{OutputFormat, SceneLoader};
 
 fn write_workload(dir: &Path, frames: usize, size: u32) {
@@ -144,7 +144,7 @@ fn render_only(dir: &Path, sweep: &str, frames: usize) -> (f64, RenderedImage) {
         let scene = batch.source.scene_for(job, &mut loader).expect("scene");
         let prepared = queue
             .renderer()
-            .prepare(&scene, OutputFormat::Rgba8)
+            .prepare_with_color(&scene, OutputFormat::Rgba8, ColorTarget::Unorm8)
             .expect("prepare");
         if let Some(done) = queue.reclaim().expect("reclaim") {
             last = Some(done.1);
