@@ -14,7 +14,7 @@ use super::encode::{EncodePool, EncodeResult, EncodeTask, Pixels};
 use super::jobs::Job;
 use crate::gpu::Context;
 use crate::output::{format_for_path, quantize_image};
-use crate::render::FrameQueue;
+use crate::render::{FramePixels, FrameQueue};
 use crate::scene::{OutputFormat, Scene};
 use crate::Result;
 
@@ -105,11 +105,19 @@ struct InFlight {
 
 /// A finished frame's pixels as the encoders take them. 8-bit formats are quantised straight from
 /// the mapped readback memory on the render thread: a quarter of the bytes to move, no f32 copy.
-fn take_pixels(done: &InFlight, width: u32, height: u32, rgba: &[f32]) -> (u32, u32, Pixels) {
-    let pixels = if done.format.is_8bit() {
-        Pixels::Bytes(quantize_image(rgba, done.format))
-    } else {
-        Pixels::Floats(rgba.to_vec())
+fn take_pixels(
+    done: &InFlight,
+    width: u32,
+    height: u32,
+    frame: FramePixels<'_>,
+) -> (u32, u32, Pixels) {
+    let pixels = match frame {
+        // The GPU already quantised rgba8 (ColorTarget::Unorm8): the bytes are the PNG's.
+        FramePixels::Rgba8(bytes) => Pixels::Bytes(bytes.to_vec()),
+        FramePixels::Linear(rgba) if done.format.is_8bit() => {
+            Pixels::Bytes(quantize_image(rgba, done.format))
+        }
+        FramePixels::Linear(rgba) => Pixels::Floats(rgba.to_vec()),
     };
     (width, height, pixels)
 }

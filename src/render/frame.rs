@@ -27,6 +27,25 @@ pub(crate) struct Draw {
     index_count: u32,
 }
 
+/// A read-back frame where it lies in mapped memory, RGBA, row 0 at the top.
+#[derive(Debug, Clone, Copy)]
+pub enum FramePixels<'a> {
+    /// Linear f32, unclamped (the f32 colour target).
+    Linear(&'a [f32]),
+    /// rgba8 bytes as the GPU quantised them (`ColorTarget::Unorm8`): already the PNG's bytes.
+    Rgba8(&'a [u8]),
+}
+
+impl FramePixels<'_> {
+    /// Linear f32 values; an 8-bit frame gives k / 255, which quantises back to exactly k.
+    pub fn to_linear(self) -> Vec<f32> {
+        match self {
+            FramePixels::Linear(rgba) => rgba.to_vec(),
+            FramePixels::Rgba8(bytes) => bytes.iter().map(|&k| f32::from(k) / 255.0).collect(),
+        }
+    }
+}
+
 /// Everything needed to draw one scene again and again.
 pub struct PreparedScene {
     readbacks: Vec<Buffer>,
@@ -151,26 +170,28 @@ impl PreparedScene {
 
     /// Colour attachment `index` as last read back: linear RGBA f32, row 0 at the top.
     pub(crate) fn read(&self, index: usize) -> Result<Vec<f32>> {
-        self.with_pixels(index, <[f32]>::to_vec)
+        self.with_pixels(index, |pixels| pixels.to_linear())
     }
 
     /// Calls `f` on colour attachment `index` as last read back, in place in the mapped memory.
-    pub(crate) fn with_pixels<R>(&self, index: usize, f: impl FnOnce(&[f32]) -> R) -> Result<R> {
+    pub(crate) fn with_pixels<R>(
+        &self,
+        index: usize,
+        f: impl FnOnce(FramePixels<'_>) -> R,
+    ) -> Result<R> {
         let bytes = self.readbacks[index].mapped()?;
         if self.pass.key.color == ColorTarget::Unorm8 {
-            // k / 255 in f32 quantises back to exactly k (output::quantize_unorm8).
-            let pixels: Vec<f32> = bytes.iter().map(|&k| f32::from(k) / 255.0).collect();
-            return Ok(f(&pixels));
+            return Ok(f(FramePixels::Rgba8(bytes)));
         }
         // Mapped allocations are at least 4-byte aligned; a copy covers any other case.
         Ok(match bytemuck::try_cast_slice::<u8, f32>(bytes) {
-            Ok(pixels) => f(pixels),
+            Ok(pixels) => f(FramePixels::Linear(pixels)),
             Err(_) => {
                 let pixels: Vec<f32> = bytes
                     .chunks_exact(4)
                     .map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]]))
                     .collect();
-                f(&pixels)
+                f(FramePixels::Linear(&pixels))
             }
         })
     }

@@ -42,7 +42,7 @@ use std::sync::Arc;
 use ash::vk;
 
 pub use embed::RendererStats;
-pub use frame::PreparedScene;
+pub use frame::{FramePixels, PreparedScene};
 pub use lit_pass::ColorTarget;
 pub use live::LiveScene;
 pub use queue::FrameQueue;

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::{PreparedScene, RenderedImage, Renderer};
+use super::{FramePixels, PreparedScene, RenderedImage, Renderer};
 use crate::gpu::command::{self, CommandPool, Fence};
 use crate::gpu::device::Device;
 use crate::gpu::Context;
@@ -74,18 +74,18 @@ impl<T> FrameQueue<T> {
 
     /// If the next slot is busy (every slot is), waits for its frame and returns it; else `None`.
     pub fn reclaim(&mut self) -> Result<Option<(T, RenderedImage)>> {
-        self.reclaim_with(|_, width, height, rgba| RenderedImage {
+        self.reclaim_with(|_, width, height, pixels| RenderedImage {
             width,
             height,
-            rgba: rgba.to_vec(),
+            rgba: pixels.to_linear(),
         })
     }
 
-    /// [`FrameQueue::reclaim`], handing the frame's tag, size and linear RGBA f32 pixels to `f` where
-    /// they lie in mapped memory (for example to quantise them without an intermediate copy).
+    /// [`FrameQueue::reclaim`], handing the frame's tag, size and pixels to `f` where they lie in
+    /// mapped memory (for example to quantise or encode them without an intermediate copy).
     pub fn reclaim_with<R>(
         &mut self,
-        f: impl FnOnce(&T, u32, u32, &[f32]) -> R,
+        f: impl FnOnce(&T, u32, u32, FramePixels<'_>) -> R,
     ) -> Result<Option<(T, R)>> {
         let slot = &mut self.slots[self.next];
         let Some((tag, prepared)) = slot.pending.take() else {
@@ -93,7 +93,7 @@ impl<T> FrameQueue<T> {
         };
         slot.fence.wait_and_reset()?;
         let (width, height) = prepared.extent();
-        let result = prepared.with_pixels(0, |rgba| f(&tag, width, height, rgba))?;
+        let result = prepared.with_pixels(0, |pixels| f(&tag, width, height, pixels))?;
         Ok(Some((tag, result)))
     }
 
@@ -117,17 +117,17 @@ impl<T> FrameQueue<T> {
 
     /// Waits for every frame in flight and returns them in submission order.
     pub fn drain(&mut self) -> Result<Vec<(T, RenderedImage)>> {
-        self.drain_with(|_, width, height, rgba| RenderedImage {
+        self.drain_with(|_, width, height, pixels| RenderedImage {
             width,
             height,
-            rgba: rgba.to_vec(),
+            rgba: pixels.to_linear(),
         })
     }
 
     /// [`FrameQueue::drain`] through `f`, as [`FrameQueue::reclaim_with`].
     pub fn drain_with<R>(
         &mut self,
-        mut f: impl FnMut(&T, u32, u32, &[f32]) -> R,
+        mut f: impl FnMut(&T, u32, u32, FramePixels<'_>) -> R,
     ) -> Result<Vec<(T, R)>> {
         let mut done = Vec::new();
         for _ in 0..self.slots.len() {
