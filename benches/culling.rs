@@ -152,6 +152,35 @@ fn main() {
             );
         }
     }
+    // The goal, side by side: 1024 range-limited lights drawn as the renderer draws them
+    // (culled at the default epsilon) against one light drawn as it draws one (unculled: below
+    // min_lights). Alternating rounds, so both see the same machine load.
+    let rounds = if full { 7 } else { 1 };
+    let round_budget = if full {
+        Duration::from_millis(1500)
+    } else {
+        Duration::from_millis(50)
+    };
+    let mut one = base.clone();
+    one.lights.extend(lights(1));
+    let mut many = base.clone();
+    many.lights.extend(lights(1024));
+    let mut ratios = Vec::new();
+    println!("\n| round | one light (unculled) ms | 1024 lights (culled, 0.5/255) ms | ratio |");
+    println!("|---:|---:|---:|---:|");
+    for round in 1..=rounds {
+        let (one_ms, _) = time(&mut renderer, &one, round_budget);
+        let (many_ms, _) = time(&mut renderer, &many, round_budget);
+        ratios.push(many_ms / one_ms);
+        println!(
+            "| {round} | {one_ms:.2} | {many_ms:.2} | {:.2} |",
+            many_ms / one_ms
+        );
+    }
+    println!(
+        "\nmedian ratio over {rounds} rounds: {:.2} (goal: at most 3)",
+        median(&mut ratios)
+    );
     drop(renderer);
     drop(context);
     if !full {

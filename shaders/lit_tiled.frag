@@ -5,20 +5,20 @@
 // after the depth pre-pass with depth compare EQUAL, so only visible fragments shade. The per-type
 // functions and their order (directional, point, spot; index order within a type) are
 // `illuminate`'s, so a tile that keeps every light shades bit for bit alike.
+// The lights come from a texel-buffer view of the light buffer (lighting.glsl says why).
+#define ILLUM_LIGHT_TEXELS
+layout(set = 1, binding = 1) uniform samplerBuffer light_texels;
 #include "lighting.glsl"
 #include "cull.glsl"
 
-// The tile grid.
+// The tile grid, and the entries of each tile's list.
 layout(constant_id = 20) const uint TILES_X = 1u;
-layout(constant_id = 21) const uint MASK_WORDS = 1u;
+layout(constant_id = 21) const uint LIST_CAPACITY = 1u;
 
-// Written by cull_lights.comp, per tile: OCCUPANCY words (bit w: mask word w is not zero), then
-// MASK_WORDS mask words; bit j of the mask is LightBuffer's light directional_count + j (the point
-// lights, then the spot lights).
-const uint OCCUPANCY = (MASK_WORDS + 31u) / 32u;
-layout(std430, set = 1, binding = 0) readonly buffer TileMaskBlock {
-    uint words[];
-} tile_masks;
+// Written by cull_lights.comp, per tile: the count n, then LIST_CAPACITY entries, the first n of
+// them the kept lights in increasing order; entry j is LightBuffer's light directional_count + j
+// (the point lights, then the spot lights). n > LIST_CAPACITY (0xffffffff): every point and spot light.
+layout(set = 1, binding = 0) uniform usamplerBuffer tile_lists;
 
 layout(location = 0) in vec3 v_position;
 layout(location = 1) in vec3 v_normal;
@@ -40,24 +40,33 @@ void main() {
     if (dot(s.n, s.n) != real(0.0)) {
         s.e = LOCAL_VIEWER ? safe_normalize(-s.p) : real3(0.0, 0.0, 1.0);
         uint directional = light_count(DIRECTIONAL_COUNT, frame.directional_count);
-        uint first_spot = directional + light_count(POINT_COUNT, frame.point_count);
-        for (uint i = 0u; i < directional; ++i) {
-            color += shade_directional(s, m, i);
+        // List entries [0, points) are point lights, [points, points + spots) spot lights.
+        uint points = light_count(POINT_COUNT, frame.point_count);
+        // As in `illuminate`: one light is straight-line code (a constant buffer offset).
+        if (DIRECTIONAL_COUNT == 1u) {
+            color += shade_directional(s, m, 0u);
+        } else {
+            for (uint i = 0u; i < directional; ++i) {
+                color += shade_directional(s, m, i);
+            }
         }
         uvec2 tile = uvec2(gl_FragCoord.xy) / TILE_SIZE;
-        uint base = (tile.y * TILES_X + tile.x) * (OCCUPANCY + MASK_WORDS);
-        for (uint o = 0u; o < OCCUPANCY; ++o) {
-            uint occupied = tile_masks.words[base + o];
-            while (occupied != 0u) {
-                uint w = o * 32u + uint(findLSB(occupied));
-                occupied &= occupied - 1u;
-                uint bits = tile_masks.words[base + OCCUPANCY + w];
-                while (bits != 0u) {
-                    uint i = directional + w * 32u + uint(findLSB(bits));
-                    bits &= bits - 1u;
-                    color += i < first_spot ? shade_point(s, m, i) : shade_spot(s, m, i);
-                }
-            }
+        int base = int((tile.y * TILES_X + tile.x) * (1u + LIST_CAPACITY));
+        uint n = texelFetch(tile_lists, base).r;
+        uint positional = points + light_count(SPOT_COUNT, frame.spot_count);
+        bool every = n > LIST_CAPACITY;
+        n = every ? positional : n;
+        // One loop over both types, each light through shade_spot's code with a point light's
+        // cone removed (which computes shade_point's value bit for bit), written do-while: a SIMD
+        // rasteriser runs every loop body at least once and evaluates both sides of a branch, so
+        // this costs max(n, 1) light evaluations where split loops cost several more.
+        if (n > 0u) {
+            uint k = 0u;
+            do {
+                uint j = every ? k : texelFetch(tile_lists, base + 1 + int(k)).r;
+                color += shade_positional(s, m, directional + j, j >= points);
+                k += 1u;
+            } while (k < n);
         }
     }
     out_color = vec4(color, 1.0);

@@ -6,6 +6,7 @@ use std::mem::{offset_of, size_of};
 
 use illum::gpu::shader::{CULL_LIGHTS_COMP, LIT_TILED_FRAG};
 use illum::render::cull_pass::{CullLightStd430, CullPush, TileStats};
+use illum::render::uniforms::LightStd140;
 use spirq::prelude::*;
 use spirq::ty::{AccessType, DescriptorType, StructType, Type};
 
@@ -35,8 +36,8 @@ const PUSH: Members = &[
     ("light_count", offset_of!(CullPush, light_count)),
     ("epsilon", offset_of!(CullPush, epsilon)),
     ("clear_depth", offset_of!(CullPush, clear_depth)),
+    ("tiles_y", offset_of!(CullPush, tiles_y)),
     ("_pad0", offset_of!(CullPush, _pad)),
-    ("_pad1", offset_of!(CullPush, _pad) + 4),
 ];
 
 fn reflect(spirv: &[u8]) -> EntryPoint {
@@ -132,13 +133,13 @@ fn cull_pass_blocks_match_rust() {
         size_of::<CullLightStd430>(),
     );
 
-    let masks = descriptor(
+    let lists = descriptor(
         &entry,
         0,
         2,
         &DescriptorType::StorageBuffer(AccessType::WriteOnly),
     );
-    assert_eq!(runtime_array(&masks).1, Some(4), "mask words");
+    assert_eq!(runtime_array(&lists).1, Some(4), "list words");
 
     let stats = descriptor(
         &entry,
@@ -166,14 +167,32 @@ fn cull_pass_blocks_match_rust() {
     check_struct("CullPush", as_struct(&push), PUSH, size_of::<CullPush>());
 }
 
+/// The tiled lit pass reads the tile lists and the lights through texel buffers: the lists as
+/// `R32_UINT` words, the lights as the std140 `Light` array seen as four RGBA32F texels each, whose
+/// fields `LIGHT_*` in `shaders/include/lighting.glsl` take from fixed texels and components.
 #[test]
-fn tiled_fragment_stage_reads_the_masks() {
+fn tiled_fragment_stage_reads_lists_and_light_texels() {
     let entry = reflect(LIT_TILED_FRAG);
-    let masks = descriptor(
-        &entry,
-        1,
-        0,
-        &DescriptorType::StorageBuffer(AccessType::ReadOnly),
-    );
-    assert_eq!(runtime_array(&masks).1, Some(4), "mask words");
+    descriptor(&entry, 1, 0, &DescriptorType::UniformTexelBuffer());
+    descriptor(&entry, 1, 1, &DescriptorType::UniformTexelBuffer());
+    // texel 0: position, kind; 1: direction, cutoff; 2: colour, exponent; 3: attenuation.
+    assert_eq!(size_of::<LightStd140>(), 4 * 16);
+    for (field, offset, texel_byte) in [
+        ("position", offset_of!(LightStd140, position), 0),
+        ("direction", offset_of!(LightStd140, direction), 16),
+        (
+            "spot_cos_cutoff",
+            offset_of!(LightStd140, spot_cos_cutoff),
+            16 + 12,
+        ),
+        ("color", offset_of!(LightStd140, color), 32),
+        (
+            "spot_exponent",
+            offset_of!(LightStd140, spot_exponent),
+            32 + 12,
+        ),
+        ("attenuation", offset_of!(LightStd140, attenuation), 48),
+    ] {
+        assert_eq!(offset, texel_byte, "Light.{field}");
+    }
 }

@@ -3,9 +3,9 @@
 //!
 //! The compute pass alone: over the depth image of a ground plane seen at a slant (background above
 //! the horizon), with 1024 overlapping point and spot lights of range-limited attenuation, the GPU's
-//! tile masks are checked against the f64 bounds of `reference::culling` for the same tiles: every
+//! tile lists are checked against the f64 bounds of `reference::culling` for the same tiles: every
 //! dropped light's exact bound sums to at most epsilon per tile, nothing that can never be culled is
-//! dropped, and the GPU keeps few more lights than the f64 optimum.
+//! dropped, and the GPU keeps few more lights than the f64 statement of its two-stage rule.
 //!
 //! The whole culled frame: against the unculled frame and the f64 equation with every light, at
 //! the G-buffer's points.
@@ -15,7 +15,8 @@ mod common;
 use glam::{DVec3, DVec4};
 use illum::gpu::{Context, ContextOptions};
 use illum::reference::culling::{
-    select, select_crude, tile_bounds, tile_counts, CullLights, LightBound,
+    block_bounds, block_of, select, select_crude, select_two_level, tile_bounds, tile_counts,
+    CullLights, LightBound,
 };
 use illum::reference::shade_gbuffer;
 use illum::render::cull_pass::{bin_depth_image, clear_depth, TileBins, EMPTY_TILE};
@@ -211,19 +212,6 @@ fn dropped_exact(bins: &TileBins, bounds: &[Option<Vec<LightBound>>]) -> Vec<f64
         .collect()
 }
 
-/// The f64 rule's threshold: the largest bound it dropped (0 when it dropped none).
-fn optimum_threshold(bounds: &[LightBound], kept: &[usize]) -> f64 {
-    bounds
-        .iter()
-        .enumerate()
-        .filter(|(j, _)| !kept.contains(j))
-        .filter_map(|(_, b)| match b {
-            LightBound::At(x) => Some(*x),
-            _ => None,
-        })
-        .fold(0.0, f64::max)
-}
-
 #[test]
 fn gpu_binning_keeps_the_bound_and_culls_near_the_f64_optimum() {
     let scene = ground_scene(1024);
@@ -232,12 +220,16 @@ fn gpu_binning_keeps_the_bound_and_culls_near_the_f64_optimum() {
     assert_eq!(lights.lights.len(), 1024);
     let clear = clear_depth(scene.camera.depth);
     let bounds = tile_bounds(&scene, &lights, &depth, clear);
-    let (tiles_x, tiles_y) = tile_counts(scene.image.width, scene.image.height);
+    let blocks = block_bounds(&scene, &lights, &depth, clear);
+    let (width, height) = (scene.image.width, scene.image.height);
+    let (tiles_x, tiles_y) = tile_counts(width, height);
     let surface_tiles = bounds.iter().filter(|b| b.is_some()).count();
     assert!(surface_tiles > 0 && surface_tiles < (tiles_x * tiles_y) as usize);
 
     for epsilon in [0.5 / 255.0, 2.0 / 255.0] {
         let bins = bin_validated(&scene, &depth, epsilon);
+        // The guarantee: per tile, the exact bounds of every light the GPU did not keep sum to
+        // at most epsilon.
         let dropped = dropped_exact(&bins, &bounds);
         let worst = dropped.iter().copied().fold(0.0, f64::max);
         assert!(
@@ -245,63 +237,63 @@ fn gpu_binning_keeps_the_bound_and_culls_near_the_f64_optimum() {
             "epsilon {epsilon}: a tile dropped {worst} in exact bounds"
         );
 
-        let mut gpu_kept = 0usize;
-        let mut f64_kept = 0usize;
-        let mut crude_kept = 0usize;
+        let (mut gpu_kept, mut two_level_kept, mut f64_kept, mut crude_kept) = (0, 0, 0, 0);
         for (tile, b) in bounds.iter().enumerate() {
             let stats = bins.stats[tile];
             let kept = bins.kept(tile);
             assert_eq!(
                 stats.kept as usize,
                 kept.len(),
-                "tile {tile}: count and mask disagree"
+                "tile {tile}: count and list disagree"
+            );
+            assert!(
+                kept.windows(2).all(|w| w[0] < w[1]),
+                "tile {tile}: list not in increasing order: {kept:?}"
             );
             let Some(b) = b else {
                 assert_eq!(stats.tau, EMPTY_TILE);
+                assert!(kept.is_empty());
                 continue;
             };
             assert!(
                 f64::from(stats.dropped_bound) <= epsilon,
                 "tile {tile}: {stats:?}"
             );
-            let optimum = select(b, epsilon);
-            // The GPU's histogram has 8 bins per octave of bound / epsilon and drops whole bins,
-            // and its f32 margins add about 1e-3: it drops at least every light the f64 rule
-            // drops whose bound is below the rule's threshold over 2^(1/8) (1 + 4e-3).
-            let tau = optimum_threshold(b, &optimum.kept);
-            let floor = tau / 2f64.powf(0.125) / (1.0 + 4e-3);
-            let allowed = b
-                .iter()
-                .filter(|x| match x {
-                    LightBound::Zero => false,
-                    LightBound::Always => true,
-                    LightBound::At(x) => *x > floor,
-                })
-                .count();
+            let (tx, ty) = (tile as u32 % tiles_x, tile as u32 / tiles_x);
+            let block = blocks[block_of(tx, ty, width, height)]
+                .as_ref()
+                .expect("a tile with surface lies in a block with surface");
+            let two_level = select_two_level(block, b, epsilon);
+            // The GPU drops whole histogram bins (8 per octave of bound / epsilon) at both stages
+            // and its f32 margins add about 1e-3, so it keeps a little more than the f64 rule:
+            // per tile at most 25% more, plus 2.
             assert!(
-                kept.len() <= allowed + 2,
-                "tile {tile}: GPU keeps {}, f64 optimum {}, allowed {allowed}",
+                kept.len() as f64 <= two_level.kept.len() as f64 * 1.25 + 2.0,
+                "tile {tile}: GPU keeps {}, f64 two-level rule {}",
                 kept.len(),
-                optimum.kept.len()
+                two_level.kept.len()
             );
             gpu_kept += kept.len();
-            f64_kept += optimum.kept.len();
+            two_level_kept += two_level.kept.len();
+            f64_kept += select(b, epsilon).kept.len();
             crude_kept += select_crude(b, epsilon, lights.cullable_count()).kept.len();
         }
         let n = surface_tiles as f64;
-        let (gpu, f64_opt, crude) = (
+        let (gpu, two_level, f64_opt, crude) = (
             gpu_kept as f64 / n,
+            two_level_kept as f64 / n,
             f64_kept as f64 / n,
             crude_kept as f64 / n,
         );
         println!(
-            "epsilon {:.2}/255: mean kept per surface tile: GPU {gpu:.1}, f64 per-tile rule {f64_opt:.1}, \
-             crude epsilon/N split {crude:.1} (of 1024; {surface_tiles} surface tiles, mean kept {:.1})",
+            "epsilon {:.2}/255: mean kept per surface tile: GPU {gpu:.2}, f64 two-level rule {two_level:.2}, \
+             f64 per-tile rule {f64_opt:.2}, crude epsilon/N split {crude:.1} (of 1024; {surface_tiles} surface tiles)",
             epsilon * 255.0,
-            bins.mean_kept()
         );
-        // Culling culls: a tile keeps a small fraction of the 1024 lights, and fewer than the
-        // crude split does.
+        // Near the f64 statement of the same rule, and culling: a small fraction of the 1024
+        // lights, and fewer than the crude split keeps.
+        assert!(gpu <= two_level * 1.1 + 0.1, "GPU {gpu} vs f64 {two_level}");
+        assert!(two_level >= f64_opt, "the per-tile rule is the optimum");
         assert!(gpu < 1024.0 / 4.0, "mean kept {gpu}");
         assert!(gpu < crude, "per-tile rule {gpu} vs crude split {crude}");
     }

@@ -6,8 +6,14 @@
 
 // Tile edge in pixels (reference::culling::TILE_SIZE).
 #define TILE_SIZE 16u
+// Block edge in tiles (reference::culling::BLOCK_TILES): the culling pass bounds every light over a
+// block of BLOCK_TILES x BLOCK_TILES tiles first, and only the block's survivors over each tile.
+#define BLOCK_TILES 8u
+// The block stage may drop lights worth up to this share of epsilon (reference::culling::BLOCK_SHARE,
+// a power of two, so the block budget of 2^20 >> BLOCK_SHARE_LOG2 fixed-point units is exact).
+#define BLOCK_SHARE_LOG2 1u
 
-// A point or spot light as the culling pass reads it (eye space). Bit j of a tile's mask is the
+// A point or spot light as the culling pass reads it (eye space). Light j of a tile's list is the
 // j-th non-directional light of the scene.
 struct CullLight {
     vec3 position;
@@ -19,10 +25,10 @@ struct CullLight {
 };
 
 struct TileStats {
-    uint kept;           // lights whose bit is set
+    uint kept;           // lights in the tile's list (every cullable light when it overflowed)
     uint zero;           // lights that cannot reach the tile (spot cone misses it)
     float dropped_bound; // f32 sum of the dropped lights' (inflated) bounds
-    float tau;           // the threshold: bounds at most tau were dropped (-1: none, -2: empty tile)
+    float tau;           // the tile stage's threshold: bounds at most tau were dropped (-1: none, -2: empty tile)
 };
 
 #endif

@@ -15,6 +15,27 @@
 
 #include "blocks.glsl"
 
+// A light's fields: from LightBuffer, or where the including stage defines ILLUM_LIGHT_TEXELS from
+// `light_texels`, an RGBA32F texel-buffer view of the same std140 array (4 texels per Light), which
+// a SIMD rasteriser reads with one gather per texel where a storage buffer indexed differently per
+// lane costs a load per lane and component.
+#ifdef ILLUM_LIGHT_TEXELS
+#define LIGHT_TEXEL(i, k) texelFetch(light_texels, int((i) * 4u + (k)))
+#define LIGHT_POSITION(i) LIGHT_TEXEL(i, 0u).xyz
+#define LIGHT_DIRECTION(i) LIGHT_TEXEL(i, 1u).xyz
+#define LIGHT_CUTOFF(i) LIGHT_TEXEL(i, 1u).w
+#define LIGHT_COLOR(i) LIGHT_TEXEL(i, 2u).xyz
+#define LIGHT_EXPONENT(i) LIGHT_TEXEL(i, 2u).w
+#define LIGHT_ATTENUATION(i) LIGHT_TEXEL(i, 3u).xyz
+#else
+#define LIGHT_POSITION(i) light_buffer.lights[i].position
+#define LIGHT_DIRECTION(i) light_buffer.lights[i].direction
+#define LIGHT_CUTOFF(i) light_buffer.lights[i].spot_cos_cutoff
+#define LIGHT_COLOR(i) light_buffer.lights[i].color
+#define LIGHT_EXPONENT(i) light_buffer.lights[i].spot_exponent
+#define LIGHT_ATTENUATION(i) light_buffer.lights[i].attenuation
+#endif
+
 #ifdef ILLUM_FP16
 #define real float16_t
 #define real3 f16vec3
@@ -72,12 +93,12 @@ real3 shade_lit(Surface s, Material m, real3 to_light, real factor, uint i) {
             term += real3(m.specular) * power_gl(max(dot(r, s.e), real(0.0)), real(m.shininess));
         }
     }
-    return factor * real3(light_buffer.lights[i].color) * term;
+    return factor * real3(LIGHT_COLOR(i)) * term;
 }
 
 // Direction to a positional light and its distance, or d = 0 when it sits on the surface point.
 real3 to_positional(Surface s, uint i, out real d) {
-    real3 v = real3(light_buffer.lights[i].position) - s.p;
+    real3 v = real3(LIGHT_POSITION(i)) - s.p;
     d = length(v);
     return d == real(0.0) ? real3(0.0) : v / d;
 }
@@ -85,7 +106,7 @@ real3 to_positional(Surface s, uint i, out real d) {
 // 1 / (k_c + k_l d + k_q d^2); exactly 1 for the default (1, 0, 0), which HAS_ATTENUATION compiles out.
 real attenuation(uint i, real d) {
     if (HAS_ATTENUATION) {
-        real3 k = real3(light_buffer.lights[i].attenuation);
+        real3 k = real3(LIGHT_ATTENUATION(i));
         return real(1.0) / (k.x + k.y * d + k.z * d * d);
     }
     return real(1.0);
@@ -93,7 +114,7 @@ real attenuation(uint i, real d) {
 
 // Light `i` of LightBuffer, a directional light.
 real3 shade_directional(Surface s, Material m, uint i) {
-    return shade_lit(s, m, -real3(light_buffer.lights[i].direction), real(1.0), i);
+    return shade_lit(s, m, -real3(LIGHT_DIRECTION(i)), real(1.0), i);
 }
 
 // Light `i` of LightBuffer, a point light (or a spot light without a cone).
@@ -114,12 +135,36 @@ real3 shade_spot(Surface s, Material m, uint i) {
         return real3(0.0); // light at the surface point: no direction
     }
     real factor = attenuation(i, d);
-    real t = dot(-to_light, real3(light_buffer.lights[i].direction));
-    if (t < real(light_buffer.lights[i].spot_cos_cutoff)) {
+    real t = dot(-to_light, real3(LIGHT_DIRECTION(i)));
+    if (t < real(LIGHT_CUTOFF(i))) {
         return real3(0.0); // outside the cone; the boundary is inside
     }
     if (HAS_SPOT_EXPONENT) {
-        factor *= power_gl(t, real(light_buffer.lights[i].spot_exponent));
+        factor *= power_gl(t, real(LIGHT_EXPONENT(i)));
+    }
+    return shade_lit(s, m, to_light, factor, i);
+}
+
+// Light `i` of LightBuffer, a point light or (is_spot) a spot light with a cone, for loops over
+// both types (the culled pass): shade_spot's code, with the cone test and the exponent left out
+// for a point light, so each type's value is bit for bit shade_point's or shade_spot's.
+real3 shade_positional(Surface s, Material m, uint i, bool is_spot) {
+    real d;
+    real3 to_light = to_positional(s, i, d);
+    if (d == real(0.0)) {
+        return real3(0.0); // light at the surface point: no direction
+    }
+    real factor = attenuation(i, d);
+    if (SPOT_COUNT != 0u) {
+        if (is_spot) {
+            real t = dot(-to_light, real3(LIGHT_DIRECTION(i)));
+            if (t < real(LIGHT_CUTOFF(i))) {
+                return real3(0.0); // outside the cone; the boundary is inside
+            }
+            if (HAS_SPOT_EXPONENT) {
+                factor *= power_gl(t, real(LIGHT_EXPONENT(i)));
+            }
+        }
     }
     return shade_lit(s, m, to_light, factor, i);
 }

@@ -67,6 +67,7 @@ destroyers! {
     destroy_command_pool: vk::CommandPool => destroy_command_pool;
     destroy_fence: vk::Fence => destroy_fence;
     destroy_sampler: vk::Sampler => destroy_sampler;
+    destroy_buffer_view: vk::BufferView => destroy_buffer_view;
     #[cfg(feature = "viewer")]
     destroy_semaphore: vk::Semaphore => destroy_semaphore;
 }

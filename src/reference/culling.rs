@@ -7,7 +7,10 @@
 //! is at most `att(d) * spot * c_ch * K_ch` with `K_ch = max over materials of (k_d,ch + k_s,ch)`
 //! ([`material_bound`]). Over a tile's eye-space volume, `att` is largest at the volume's smallest
 //! distance to the light and `spot` at its smallest angle to the cone's axis ([`TileVolume`]). A tile
-//! drops its weakest lights while the sum of their bounds stays within epsilon ([`select`]).
+//! drops its weakest lights while the sum of their bounds stays within epsilon ([`select`]). The
+//! GPU does it in two stages ([`select_two_level`]): a block of tiles first drops lights within a
+//! share of epsilon by their bounds over the whole block, then each tile spends what is left on the
+//! block's survivors.
 
 use glam::{DMat4, DVec3, DVec4};
 
@@ -16,6 +19,14 @@ use crate::scene::{LightKind, OutputFormat, Scene, ShadingModel};
 
 /// Tile edge in pixels (`TILE_SIZE` in `cull_lights.comp`).
 pub const TILE_SIZE: u32 = 16;
+
+/// Block edge in tiles (`BLOCK_TILES` in `cull.glsl`): the block stage bounds every light over a
+/// block of `BLOCK_TILES` x `BLOCK_TILES` tiles, the tile stage only the block's survivors.
+pub const BLOCK_TILES: u32 = 8;
+
+/// The share of epsilon the block stage may drop (`2^-BLOCK_SHARE_LOG2` in `cull.glsl`); the tile
+/// stage gets what it leaves.
+pub const BLOCK_SHARE: f64 = 0.5;
 
 /// The default culling bound: half an 8-bit step of the output, in linear output units. For srgb8
 /// the encoding's steepest slope (12.92, at 0) turns a linear change into up to 12.92 times as much
@@ -271,6 +282,24 @@ pub fn select_crude(bounds: &[LightBound], epsilon: f64, n: usize) -> Selection 
     finish(bounds, &dropped, sum)
 }
 
+/// The two-stage rule of the GPU pass, in f64: the block drops by [`select`] over its bounds
+/// `block` within `epsilon * BLOCK_SHARE`; the tile then applies [`select`] to the survivors'
+/// bounds over the tile (`tile`, same indices) within what the block left. Every dropped light's
+/// contribution at any pixel of the tile is at most its block bound (block stage) or its tile bound
+/// (tile stage), so the dropped sum is at most epsilon; `dropped_bound` is that sum.
+pub fn select_two_level(block: &[LightBound], tile: &[LightBound], epsilon: f64) -> Selection {
+    let first = select(block, epsilon * BLOCK_SHARE);
+    let survivors: Vec<LightBound> = first.kept.iter().map(|&j| tile[j]).collect();
+    let second = select(&survivors, epsilon - first.dropped_bound);
+    let kept: Vec<usize> = second.kept.iter().map(|&k| first.kept[k]).collect();
+    let zero = tile.iter().filter(|b| **b == LightBound::Zero).count();
+    Selection {
+        kept,
+        zero,
+        dropped_bound: first.dropped_bound + second.dropped_bound,
+    }
+}
+
 fn finish(bounds: &[LightBound], dropped: &[bool], dropped_bound: f64) -> Selection {
     let kept = bounds
         .iter()
@@ -374,6 +403,76 @@ pub fn tile_depth_bounds(
     bounds
 }
 
+/// Blocks across and down ([`BLOCK_TILES`] x [`BLOCK_TILES`] tiles each).
+pub fn block_counts(width: u32, height: u32) -> (u32, u32) {
+    let (tiles_x, tiles_y) = tile_counts(width, height);
+    (tiles_x.div_ceil(BLOCK_TILES), tiles_y.div_ceil(BLOCK_TILES))
+}
+
+/// The block of tile `(tx, ty)`, row-major.
+pub fn block_of(tx: u32, ty: u32, width: u32, height: u32) -> usize {
+    let blocks_x = block_counts(width, height).0;
+    ((ty / BLOCK_TILES) * blocks_x + tx / BLOCK_TILES) as usize
+}
+
+/// Every block's light bounds for `scene` over `depth` (as [`tile_bounds`], over the frustum
+/// segment of the block's pixels between the depth bounds of all its tiles), row-major by block.
+pub fn block_bounds(
+    scene: &Scene,
+    lights: &CullLights,
+    depth: &[f32],
+    clear: f32,
+) -> Vec<Option<Vec<LightBound>>> {
+    let (width, height) = (scene.image.width, scene.image.height);
+    let (blocks_x, blocks_y) = block_counts(width, height);
+    let (tiles_x, tiles_y) = tile_counts(width, height);
+    let inverse = scene.camera.projection(scene.aspect()).inverse();
+    let mut out = Vec::with_capacity((blocks_x * blocks_y) as usize);
+    for by in 0..blocks_y {
+        for bx in 0..blocks_x {
+            let mut bounds: Option<(f32, f32)> = None;
+            for ty in by * BLOCK_TILES..((by + 1) * BLOCK_TILES).min(tiles_y) {
+                for tx in bx * BLOCK_TILES..((bx + 1) * BLOCK_TILES).min(tiles_x) {
+                    if let Some((lo, hi)) = tile_depth_bounds(depth, width, height, tx, ty, clear) {
+                        bounds = Some(match bounds {
+                            None => (lo, hi),
+                            Some((a, b)) => (a.min(lo), b.max(hi)),
+                        });
+                    }
+                }
+            }
+            let Some((z0, z1)) = bounds else {
+                out.push(None);
+                continue;
+            };
+            let t0 = tile_ndc(bx * BLOCK_TILES, by * BLOCK_TILES, width, height);
+            let t1 = tile_ndc(
+                (bx + 1) * BLOCK_TILES - 1,
+                (by + 1) * BLOCK_TILES - 1,
+                width,
+                height,
+            );
+            let ndc = [t0[0], t1[1], t0[2], t1[3]];
+            let volume = TileVolume::from_depths(&inverse, ndc, f64::from(z0), f64::from(z1));
+            out.push(Some(bounds_over(lights, volume)));
+        }
+    }
+    out
+}
+
+/// Each light's bound over `volume`, or [`LightBound::Always`] for all without a volume.
+fn bounds_over(lights: &CullLights, volume: Option<TileVolume>) -> Vec<LightBound> {
+    match volume {
+        Some(volume) => lights
+            .lights
+            .iter()
+            .zip(&lights.intensity)
+            .map(|(l, &i)| light_bound(l, i, &volume))
+            .collect(),
+        None => vec![LightBound::Always; lights.lights.len()],
+    }
+}
+
 /// Every tile's light bounds for `scene` over the depth image `depth` (what the depth pre-pass
 /// leaves; `clear` marks background), row-major by tile. A tile without surface gets no bounds
 /// (`None`): it shades nothing.
@@ -395,16 +494,7 @@ pub fn tile_bounds(
             };
             let ndc = tile_ndc(tx, ty, width, height);
             let volume = TileVolume::from_depths(&inverse, ndc, f64::from(z0), f64::from(z1));
-            let bounds = match volume {
-                Some(volume) => lights
-                    .lights
-                    .iter()
-                    .zip(&lights.intensity)
-                    .map(|(l, &i)| light_bound(l, i, &volume))
-                    .collect(),
-                None => vec![LightBound::Always; lights.lights.len()],
-            };
-            out.push(Some(bounds));
+            out.push(Some(bounds_over(lights, volume)));
         }
     }
     out
@@ -499,5 +589,24 @@ mod tests {
         assert_eq!(select(&bounds, 0.0).kept, vec![0, 2, 3, 4, 5, 6]);
         // The crude split with n = 5: share 0.09, nothing below it.
         assert_eq!(select_crude(&bounds, 0.45, 5).kept, vec![0, 2, 3, 4, 5, 6]);
+    }
+
+    #[test]
+    fn two_level_spends_what_the_block_leaves() {
+        let b = |x| LightBound::At(x);
+        // Over the block: lights 0 and 1 are weak, 2 strong, 3 misses the block.
+        let block = [b(0.1), b(0.2), b(5.0), LightBound::Zero];
+        // Over one tile of it: the strong light is weak here, and light 1 misses the tile.
+        let tile = [b(0.05), LightBound::Zero, b(0.3), LightBound::Zero];
+        // epsilon 0.5: the block may drop 0.25, so light 0 (0.1) goes and light 1 (0.2) would
+        // exceed; the tile has 0.4 left and drops light 2 (0.3); light 1 is an exact zero there.
+        let s = select_two_level(&block, &tile, 0.5);
+        assert_eq!(s.kept, Vec::<usize>::new());
+        assert!((s.dropped_bound - 0.4).abs() < 1e-15);
+        assert_eq!(s.zero, 2);
+        // With epsilon 0.35 the tile has 0.25 left: light 2 stays.
+        assert_eq!(select_two_level(&block, &tile, 0.35).kept, vec![2]);
+        // epsilon 0: only exact zeros go, at either stage.
+        assert_eq!(select_two_level(&block, &tile, 0.0).kept, vec![0, 2]);
     }
 }

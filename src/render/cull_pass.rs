@@ -1,6 +1,7 @@
 //! The light-culling compute pass (`shaders/cull_lights.comp`, proof in `docs/culling.md`): from the
-//! depth pre-pass's image, one workgroup per 16x16 tile writes a bit per point/spot light that the
-//! tile's fragments must evaluate, and the tile's statistics.
+//! depth pre-pass's image, one workgroup per block of 8x8 tiles (16x16 pixels each) bounds every
+//! point/spot light over the block, then each invocation bounds the block's survivors over its own
+//! tile and writes the list of lights the tile's fragments must evaluate, and the tile's statistics.
 //!
 //! **Synchronisation.** The pass reads the depth image in `DEPTH_STENCIL_READ_ONLY_OPTIMAL` through a
 //! combined image sampler (the recorder puts a depth-write → compute-read barrier before it) and
@@ -26,14 +27,21 @@ use crate::gpu::handle::{
     destroy_pipeline_layout, destroy_sampler, Owned,
 };
 use crate::gpu::image::{subresource_range, Image, ImageDesc};
+use crate::gpu::properties::physical_properties;
 use crate::gpu::{shader, Context};
-use crate::reference::culling::{tile_counts, CullLights};
+use crate::reference::culling::{tile_counts, CullLights, BLOCK_TILES};
 use crate::scene::{DepthMode, LightKind, Scene};
 use crate::Result;
 
-/// Most light bounds a tile holds for its threshold search (8 KiB of shared memory, within the
-/// 16 KiB every Vulkan device offers); lights past it are never dropped.
+/// Most light bounds a block holds for its threshold search, and most survivors it lists (8 KiB
+/// of shared memory; less where the device's `maxComputeSharedMemorySize` needs it). Lights past
+/// it are never dropped by the block stage; a block with more survivors keeps every light.
 pub const MAX_HELD_LIGHTS: u32 = 2048;
+
+/// Most words of all tile lists together (64 MiB; less where `maxTexelBufferElements` or
+/// `maxStorageBufferRange` needs it). It sets each tile's list capacity; a tile that keeps more
+/// keeps every light.
+const MAX_LIST_WORDS: u64 = 16 << 20;
 
 /// `CullLight` (std430 element of `CullLightBlock`, `shaders/include/cull.glsl`).
 #[repr(C)]
@@ -57,13 +65,14 @@ pub struct CullLightStd430 {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct TileStats {
-    /// Lights whose bit is set.
+    /// Lights in the tile's list (every cullable light when the list overflowed).
     pub kept: u32,
     /// Lights that cannot reach the tile (cone misses): exactly 0 there.
     pub zero: u32,
     /// f32 sum of the dropped lights' inflated bounds (at most epsilon).
     pub dropped_bound: f32,
-    /// Bounds at most this were dropped; -1 when none was, [`EMPTY_TILE`] for a tile without surface.
+    /// The tile stage's threshold: bounds at most this were dropped; -1 when none was,
+    /// [`EMPTY_TILE`] for a tile without surface.
     pub tau: f32,
 }
 
@@ -86,8 +95,10 @@ pub struct CullPush {
     pub epsilon: f32,
     /// The depth clear value: background.
     pub clear_depth: f32,
+    /// Tiles down.
+    pub tiles_y: u32,
     /// std430 padding.
-    pub _pad: [u32; 2],
+    pub _pad: u32,
 }
 
 const _: () = {
@@ -102,6 +113,7 @@ const _: () = {
     assert!(offset_of!(CullPush, extent) == 64);
     assert!(offset_of!(CullPush, epsilon) == 80);
     assert!(offset_of!(CullPush, clear_depth) == 84);
+    assert!(offset_of!(CullPush, tiles_y) == 88);
 };
 
 /// The smallest f32 at least `x` (x >= 0 finite), so an f32 bound never falls below the f64 one.
@@ -143,41 +155,80 @@ pub fn clear_depth(depth: DepthMode) -> f32 {
 pub fn pack_cull_push(scene: &Scene, light_count: usize, epsilon: f64) -> CullPush {
     let (width, height) = (scene.image.width, scene.image.height);
     let inverse: DMat4 = scene.camera.projection(scene.aspect()).inverse();
+    let (tiles_x, tiles_y) = tile_counts(width, height);
     CullPush {
         inverse_projection: inverse.as_mat4().to_cols_array_2d(),
         extent: [width, height],
-        tiles_x: tile_counts(width, height).0,
+        tiles_x,
         light_count: light_count as u32,
         epsilon: epsilon as f32,
         clear_depth: clear_depth(scene.camera.depth),
-        _pad: [0; 2],
+        tiles_y,
+        _pad: 0,
     }
 }
 
-/// Words of one tile's block in the mask buffer: the occupancy words (bit w: mask word w is not
-/// zero), then the mask words.
-pub(crate) fn block_words(words: u32) -> u32 {
-    words.div_ceil(32) + words
+/// The pass's specialisation constants (ids 0, 1, 2 of `cull_lights.comp`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct CullShape {
+    /// Lights a block holds bins for, and most survivors it lists.
+    pub(crate) held: u32,
+    /// Words of a block's survivor mask: one bit per light.
+    pub(crate) words: u32,
+    /// Entries of each tile's list after its count word.
+    pub(crate) list_capacity: u32,
 }
 
-/// Specialisation of the pass for a light count: (bounds held, mask words per tile).
-pub(crate) fn specialisation(light_count: usize) -> (u32, u32) {
-    let count = light_count.max(1) as u32;
-    let held = count.div_ceil(256).saturating_mul(256).min(MAX_HELD_LIGHTS);
-    (held, count.div_ceil(32))
+impl CullShape {
+    /// The shape for `light_count` lights over `tiles` tiles within the device's shared-memory and
+    /// buffer limits.
+    pub(crate) fn new(
+        light_count: usize,
+        tiles: u64,
+        max_shared_bytes: u32,
+        max_list_words: u64,
+    ) -> CullShape {
+        let count = light_count.max(1) as u32;
+        let words = count.div_ceil(32);
+        // s_work, s_mask, 258 bins and 8 scalars, 4 bytes each.
+        let room = (max_shared_bytes / 4).saturating_sub(words + 258 + 8);
+        let held = count
+            .div_ceil(256)
+            .saturating_mul(256)
+            .min(MAX_HELD_LIGHTS)
+            .min(room / 256 * 256)
+            .max(1);
+        let per_tile = (max_list_words.min(MAX_LIST_WORDS) / tiles.max(1)).max(2) - 1;
+        let list_capacity = u64::from(count).min(per_tile) as u32;
+        CullShape {
+            held,
+            words,
+            list_capacity,
+        }
+    }
+
+    /// Words of one tile's entry in the list buffer: the count, then the list.
+    pub(crate) fn tile_words(&self) -> u32 {
+        1 + self.list_capacity
+    }
 }
 
-/// Descriptor-set layout (depth sampler, lights, masks, stats), pipeline layout and the pipeline for
+/// Descriptor-set layout (depth sampler, lights, lists, stats), pipeline layout and the pipeline for
 /// one specialisation.
 pub(crate) struct CullPipeline {
     pub(crate) pipeline: Owned<vk::Pipeline>,
     pub(crate) pipeline_layout: Owned<vk::PipelineLayout>,
     pub(crate) set_layout: Owned<vk::DescriptorSetLayout>,
-    pub(crate) words: u32,
+    pub(crate) shape: CullShape,
 }
 
 impl CullPipeline {
-    pub(crate) fn new(device: &Arc<Device>, light_count: usize) -> Result<CullPipeline> {
+    /// The pass for `light_count` lights over an image of `extent`.
+    pub(crate) fn new(
+        device: &Arc<Device>,
+        light_count: usize,
+        extent: vk::Extent2D,
+    ) -> Result<CullPipeline> {
         let stage = vk::ShaderStageFlags::COMPUTE;
         let binding = |binding, ty| {
             vk::DescriptorSetLayoutBinding::default()
@@ -218,9 +269,21 @@ impl CullPipeline {
             Owned::new(device, raw, "cull pipeline layout", destroy_pipeline_layout);
 
         let module = shader::module(device, shader::CULL_LIGHTS_COMP, "cull_lights.comp")?;
-        let (held, words) = specialisation(light_count);
-        let constants = [held, words];
-        let entries = [0u32, 1].map(|id| vk::SpecializationMapEntry {
+        let limits = physical_properties(device)?.limits;
+        let (tiles_x, tiles_y) = tile_counts(extent.width, extent.height);
+        // The fragment stage reads the lists through a texel buffer, the pass writes them as a
+        // storage buffer: both limits apply.
+        let max_list_words = u64::from(limits.max_texel_buffer_elements)
+            .min(u64::from(limits.max_storage_buffer_range) / 4);
+        let shape = CullShape::new(
+            light_count,
+            u64::from(tiles_x) * u64::from(tiles_y),
+            limits.max_compute_shared_memory_size,
+            max_list_words,
+        );
+        let (held, words) = (shape.held, shape.words);
+        let constants = [held, words, shape.list_capacity];
+        let entries = [0u32, 1, 2].map(|id| vk::SpecializationMapEntry {
             constant_id: id,
             offset: id * 4,
             size: 4,
@@ -249,19 +312,22 @@ impl CullPipeline {
         let pipeline = Owned::new(
             device,
             pipelines[0],
-            &format!("cull pipeline ({held} held, {words} words)"),
+            &format!(
+                "cull pipeline ({held} held, {words} words, lists of {})",
+                shape.list_capacity
+            ),
             destroy_pipeline,
         );
         Ok(CullPipeline {
             pipeline,
             pipeline_layout,
             set_layout,
-            words,
+            shape,
         })
     }
 }
 
-/// One scene's culling data: the light buffer, the tile masks and statistics (host-readable, so
+/// One scene's culling data: the light buffer, the tile lists and statistics (host-readable, so
 /// tests and the bench can look at them), the depth sampler and the descriptor set.
 pub(crate) struct CullResources {
     // The pool (and its set) goes before what the set points at.
@@ -269,10 +335,11 @@ pub(crate) struct CullResources {
     pub(crate) set: vk::DescriptorSet,
     _sampler: Owned<vk::Sampler>,
     _lights: Buffer,
-    pub(crate) masks: Buffer,
+    pub(crate) lists: Buffer,
     pub(crate) stats: Buffer,
     pub(crate) push: CullPush,
     pub(crate) tiles: (u32, u32),
+    light_count: usize,
 }
 
 impl CullResources {
@@ -303,14 +370,14 @@ impl CullResources {
                 &BufferDesc {
                     name,
                     size,
-                    usage: storage,
+                    usage: storage | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
                     location: MemoryLocation::GpuToCpu,
                 },
             )
         };
-        let masks = host_read(
-            "tile light masks",
-            tile_count * u64::from(block_words(pipeline.words)) * 4,
+        let lists = host_read(
+            "tile light lists",
+            tile_count * u64::from(pipeline.shape.tile_words()) * 4,
         )?;
         let stats = host_read("tile stats", tile_count * size_of::<TileStats>() as u64)?;
 
@@ -356,7 +423,7 @@ impl CullResources {
             image_view: depth_view,
             image_layout: vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL,
         }];
-        let buffer_infos = [&light_buffer, &masks, &stats].map(|b| {
+        let buffer_infos = [&light_buffer, &lists, &stats].map(|b| {
             [vk::DescriptorBufferInfo {
                 buffer: b.raw(),
                 offset: 0,
@@ -385,10 +452,11 @@ impl CullResources {
             set,
             _sampler: sampler,
             _lights: light_buffer,
-            masks,
+            lists,
             stats,
             push: pack_cull_push(scene, lights.lights.len(), epsilon),
             tiles,
+            light_count: lights.lights.len(),
         })
     }
 
@@ -415,20 +483,26 @@ impl CullResources {
                 0,
                 bytemuck::bytes_of(&self.push),
             );
-            raw.cmd_dispatch(cmd, self.tiles.0, self.tiles.1, 1);
+            raw.cmd_dispatch(
+                cmd,
+                self.tiles.0.div_ceil(BLOCK_TILES),
+                self.tiles.1.div_ceil(BLOCK_TILES),
+                1,
+            );
         }
     }
 
-    /// The tile masks and statistics of the last completed dispatch (after its fence and a
+    /// The tile lists and statistics of the last completed dispatch (after its fence and a
     /// compute → host barrier).
-    pub(crate) fn read(&self, words: u32) -> Result<TileBins> {
-        let masks: Vec<u32> = bytemuck::pod_collect_to_vec(self.masks.mapped()?);
+    pub(crate) fn read(&self, shape: CullShape) -> Result<TileBins> {
+        let lists: Vec<u32> = bytemuck::pod_collect_to_vec(self.lists.mapped()?);
         let stats: Vec<TileStats> = bytemuck::pod_collect_to_vec(self.stats.mapped()?);
         Ok(TileBins {
             tiles_x: self.tiles.0,
             tiles_y: self.tiles.1,
-            words: words as usize,
-            masks,
+            list_capacity: shape.list_capacity as usize,
+            light_count: self.light_count,
+            lists,
             stats,
         })
     }
@@ -441,11 +515,14 @@ pub struct TileBins {
     pub tiles_x: u32,
     /// Tiles down.
     pub tiles_y: u32,
-    /// Mask words per tile.
-    pub words: usize,
-    /// Per tile, `words.div_ceil(32)` occupancy words (bit w: mask word w is not zero), then
-    /// `words` mask words; bit j of the mask is the j-th point/spot light.
-    pub masks: Vec<u32>,
+    /// Entries of each tile's list.
+    pub list_capacity: usize,
+    /// The scene's point and spot lights.
+    pub light_count: usize,
+    /// Per tile, `1 + list_capacity` words: the count n, then the kept lights in increasing order
+    /// (j: the j-th point/spot light). A count above `list_capacity` (`u32::MAX`) means every
+    /// light is kept.
+    pub lists: Vec<u32>,
     /// Per tile.
     pub stats: Vec<TileStats>,
 }
@@ -453,26 +530,15 @@ pub struct TileBins {
 impl TileBins {
     /// The point/spot lights (indices among the scene's non-directional lights) tile `tile` keeps.
     pub fn kept(&self, tile: usize) -> Vec<usize> {
-        let occupancy = self.words.div_ceil(32);
-        let start = tile * (occupancy + self.words);
-        let block = &self.masks[start..start + occupancy + self.words];
-        let words = &block[occupancy..];
-        (0..self.words * 32)
-            .filter(|&j| words[j / 32] & (1 << (j % 32)) != 0)
-            .collect()
-    }
-
-    /// Whether tile `tile`'s occupancy bits say exactly which of its mask words are not zero
-    /// (what the lit pass relies on to skip empty words).
-    pub fn occupancy_matches(&self, tile: usize) -> bool {
-        let occupancy = self.words.div_ceil(32);
-        let start = tile * (occupancy + self.words);
-        let block = &self.masks[start..start + occupancy + self.words];
-        let (occupied, words) = block.split_at(occupancy);
-        words
+        let start = tile * (1 + self.list_capacity);
+        let n = self.lists[start] as usize;
+        if n > self.list_capacity {
+            return (0..self.light_count).collect();
+        }
+        self.lists[start + 1..start + 1 + n]
             .iter()
-            .enumerate()
-            .all(|(w, &bits)| (occupied[w / 32] & (1 << (w % 32)) != 0) == (bits != 0))
+            .map(|&j| j as usize)
+            .collect()
     }
 
     /// Mean kept lights over the tiles that have a surface.
@@ -504,8 +570,8 @@ pub fn bin_depth_image(
         ));
     }
     let light_count = CullLights::new(scene).lights.len();
-    let pipeline = CullPipeline::new(device, light_count)?;
     let extent = vk::Extent2D { width, height };
+    let pipeline = CullPipeline::new(device, light_count, extent)?;
     let image = Image::new(
         device,
         &ImageDesc {
@@ -619,5 +685,5 @@ pub fn bin_depth_image(
     command::end(device, cmd)?;
     fence.submit(cmd)?;
     fence.wait_and_reset()?;
-    resources.read(pipeline.words)
+    resources.read(pipeline.shape)
 }

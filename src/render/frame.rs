@@ -48,14 +48,14 @@ impl FramePixels<'_> {
 
 /// Everything needed to draw one scene again and again.
 pub struct PreparedScene {
+    // Drawn culled (pre-pass, culling, lit pass) instead of with `pass`; first in drop order.
+    tiled: Option<TiledFrame>,
     readbacks: Vec<Buffer>,
     pass: Arc<Pass>,
     gpu_scene: GpuScene,
     draws: Vec<Draw>,
     clear_colors: Vec<[f32; 4]>,
     clear_depth: f32,
-    // Drawn culled (pre-pass, culling, lit pass) instead of with `pass`; dropped before the scene.
-    tiled: Option<TiledFrame>,
 }
 
 impl std::fmt::Debug for PreparedScene {
@@ -165,7 +165,7 @@ impl PreparedScene {
     /// What the culling pass kept per tile in the last frame drawn with readback; `None` when the
     /// scene is not drawn culled (`docs/culling.md`).
     pub fn tile_bins(&self) -> Option<Result<super::cull_pass::TileBins>> {
-        self.tiled.as_ref().map(TiledFrame::bins)
+        self.tiled.as_ref().and_then(TiledFrame::bins)
     }
 
     /// Colour attachment `index` as last read back: linear RGBA f32, row 0 at the top.

@@ -231,9 +231,12 @@ pub(crate) fn create_pipeline_for(
 pub(crate) enum TiledStage {
     /// No fragment stage, depth writes on: the depth pre-pass.
     DepthPrePass,
-    /// `lit_tiled.frag`, depth compare EQUAL and writes off, specialised on the tile grid
-    /// (constants 20 and 21 of `lit_tiled.frag`).
-    Lit { tiles_x: u32, mask_words: u32 },
+    /// `lit_tiled.frag`, depth compare EQUAL and writes off, specialised on the tile grid and the
+    /// tile lists' capacity (constants 20 and 21 of `lit_tiled.frag`).
+    Lit { tiles_x: u32, list_capacity: u32 },
+    /// The scene's own fragment stage with depth compare EQUAL and writes off: after a depth
+    /// pre-pass, every visible fragment shades once and every light is evaluated.
+    EqualLit,
 }
 
 /// Builds a pipeline for `key` with `pipeline_layout` (the lit layout's, or one whose set 0 and push
@@ -263,10 +266,10 @@ pub(crate) fn create_pipeline_with(
     let mut constants = key.specialization.constants().to_vec();
     if let Some(TiledStage::Lit {
         tiles_x,
-        mask_words,
+        list_capacity,
     }) = tiled
     {
-        constants.extend([(20, tiles_x), (21, mask_words)]);
+        constants.extend([(20, tiles_x), (21, list_capacity)]);
     }
     // Every constant is 4 bytes (uint, or bool as VkBool32).
     let entries: Vec<_> = (0u32..)
@@ -330,7 +333,7 @@ pub(crate) fn create_pipeline_with(
     // The tiled lit pass shades exactly the fragments the pre-pass kept (lit.vert's gl_Position
     // products are `precise`, so both passes compute the same depth).
     let (compare, write) = match tiled {
-        Some(TiledStage::Lit { .. }) => (vk::CompareOp::EQUAL, false),
+        Some(TiledStage::Lit { .. } | TiledStage::EqualLit) => (vk::CompareOp::EQUAL, false),
         _ => (depth_convention(key.depth).1, true),
     };
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()

@@ -53,7 +53,7 @@ use crate::gpu::command::{self, CommandPool, Fence};
 use crate::gpu::device::Device;
 use crate::gpu::pipeline_cache::PipelineCache;
 use crate::gpu::Context;
-use crate::scene::{OutputFormat, Scene};
+use crate::scene::{OutputFormat, Scene, ShadingRate};
 use crate::Result;
 use gpu_scene::MeshCache;
 use limits::check_limits;
@@ -227,9 +227,44 @@ impl Renderer {
         // The fp16 variant keeps its own fragment stage, unculled.
         if fragment == FragmentStage::Lit && tiled::applies(scene) {
             let epsilon = scene.culling.epsilon_for(format);
-            let frame = tiled::TiledFrame::new(&self.device, &self.layout, scene, &key, epsilon)?;
+            let mode = tiled::TiledMode::Culled { epsilon };
+            let frame = tiled::TiledFrame::new(&self.device, &self.layout, scene, &key, mode)?;
             prepared.set_tiled(frame);
         }
+        Ok(prepared)
+    }
+
+    /// `scene` drawn with a depth pre-pass and then shaded by its own specialised fragment stage
+    /// with depth compare EQUAL, so each visible fragment is shaded once whatever the overdraw; no
+    /// light is culled. For per-fragment, single-sample scenes; `illum bench`'s `depth pre-pass`
+    /// variants compare it with the single pass.
+    pub fn prepare_pre_pass(
+        &mut self,
+        scene: &Scene,
+        format: OutputFormat,
+        color: ColorTarget,
+    ) -> Result<PreparedScene> {
+        if scene.shading.rate != ShadingRate::Fragment || scene.image.samples != 1 {
+            return Err(crate::Error::InvalidUse {
+                what: "Renderer::prepare_pre_pass".to_string(),
+                message: "the depth pre-pass frame is per-fragment and single-sample only"
+                    .to_string(),
+            });
+        }
+        let mut unculled = scene.clone();
+        unculled.culling.enabled = false;
+        let mut prepared = self.prepare_full(
+            &unculled,
+            format,
+            Precision::F32,
+            PipelineChoice::Specialized,
+            color,
+        )?;
+        let mut key = PipelineKey::for_scene(scene, FragmentStage::Lit, format.is_8bit());
+        key.color = color;
+        let mode = tiled::TiledMode::PrePass;
+        let frame = tiled::TiledFrame::new(&self.device, &self.layout, scene, &key, mode)?;
+        prepared.set_tiled(frame);
         Ok(prepared)
     }
 

@@ -1,6 +1,8 @@
 //! The culled frame (`docs/culling.md`), for per-fragment, single-sample scenes with point or spot
 //! lights: a depth pre-pass, the culling compute pass over its depth image ([`super::cull_pass`]),
 //! then the lit pass with depth compare EQUAL over each tile's kept lights (`lit_tiled.frag`).
+//! Without the compute pass ([`TiledMode::PrePass`]) it is the plain depth pre-pass frame: the
+//! scene's own fragment stage with EQUAL, every light, each visible fragment shaded once.
 //!
 //! **Synchronisation**, in recording order:
 //! 1. Pre-pass render pass. Its incoming dependency waits for the previous frame's depth tests,
@@ -24,14 +26,18 @@ use super::cull_pass::{CullPipeline, CullResources, TileBins};
 use super::frame::{Draw, LitDraws};
 use super::gpu_scene::GpuScene;
 use super::lit_pass::{create_pipeline_with, LitLayout, PassShape, PipelineKey, TiledStage};
+use super::uniforms::pack_lights;
 use crate::error::vk_err;
+use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::device::{Device, DEPTH_FORMAT};
 use crate::gpu::handle::{
-    destroy_descriptor_pool, destroy_descriptor_set_layout, destroy_framebuffer,
-    destroy_pipeline_layout, destroy_render_pass, Owned,
+    destroy_buffer_view, destroy_descriptor_pool, destroy_descriptor_set_layout,
+    destroy_framebuffer, destroy_pipeline_layout, destroy_render_pass, Owned,
 };
 use crate::gpu::image::{Image, ImageDesc};
+use crate::gpu::properties::physical_properties;
 use crate::reference::culling::{CullLights, TILE_SIZE};
+use crate::reference::eye_lights;
 use crate::scene::{LightKind, Scene, ShadingRate};
 use crate::Result;
 
@@ -50,17 +56,31 @@ pub(crate) fn applies(scene: &Scene) -> bool {
         && positional >= scene.culling.min_lights.max(1)
 }
 
-/// One culled frame's GPU objects.
+/// What a tiled frame does between its depth pre-pass and its lit pass.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum TiledMode {
+    /// Error-bounded culling with this budget, then `lit_tiled.frag` over each tile's list.
+    Culled { epsilon: f64 },
+    /// Nothing: the scene's own lit pipeline with depth compare EQUAL.
+    PrePass,
+}
+
+/// The culling pass's objects and the lit pass's set 1 over its output.
+struct Culling {
+    // Field order is drop order.
+    tiles: TileSet,
+    _light_texels: Buffer,
+    cull: CullResources,
+    cull_pipeline: CullPipeline,
+}
+
+/// One tiled frame's GPU objects.
 pub(crate) struct TiledFrame {
     // Field order is drop order.
     lit_pipeline: Owned<vk::Pipeline>,
     depth_pipeline: Owned<vk::Pipeline>,
     pipeline_layout: Owned<vk::PipelineLayout>,
-    _tile_pool: Owned<vk::DescriptorPool>,
-    tile_set: vk::DescriptorSet,
-    _tile_set_layout: Owned<vk::DescriptorSetLayout>,
-    cull: CullResources,
-    cull_pipeline: CullPipeline,
+    culling: Option<Culling>,
     lit_framebuffer: Owned<vk::Framebuffer>,
     depth_framebuffer: Owned<vk::Framebuffer>,
     lit_pass: Owned<vk::RenderPass>,
@@ -76,7 +96,7 @@ impl TiledFrame {
         layout: &LitLayout,
         scene: &Scene,
         key: &PipelineKey,
-        epsilon: f64,
+        mode: TiledMode,
     ) -> Result<TiledFrame> {
         let extent = vk::Extent2D {
             width: scene.image.width,
@@ -125,11 +145,14 @@ impl TiledFrame {
         let lit_framebuffer =
             framebuffer(&lit_pass, &[color.view(), depth.view()], "tiled lit pass")?;
 
-        let cull_lights = CullLights::new(scene);
-        let cull_pipeline = CullPipeline::new(device, cull_lights.lights.len())?;
-        let cull = CullResources::new(device, &cull_pipeline, scene, depth.view(), epsilon)?;
-        let (tile_set_layout, tile_pool, tile_set) = tile_set(device, cull.masks.raw())?;
-        let set_layouts = [layout.set_layout.raw(), tile_set_layout.raw()];
+        let culling = match mode {
+            TiledMode::Culled { epsilon } => {
+                Some(Culling::new(device, scene, epsilon, depth.view(), extent)?)
+            }
+            TiledMode::PrePass => None,
+        };
+        let mut set_layouts = vec![layout.set_layout.raw()];
+        set_layouts.extend(culling.as_ref().map(|c| c.tiles.layout.raw()));
         let push = [vk::PushConstantRange {
             stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
             offset: 0,
@@ -166,20 +189,19 @@ impl TiledFrame {
             pipeline_layout.raw(),
             &shape(&lit_pass, 1),
             key,
-            Some(TiledStage::Lit {
-                tiles_x: extent.width.div_ceil(TILE_SIZE),
-                mask_words: cull_pipeline.words,
+            Some(match &culling {
+                Some(culling) => TiledStage::Lit {
+                    tiles_x: extent.width.div_ceil(TILE_SIZE),
+                    list_capacity: culling.cull_pipeline.shape.list_capacity,
+                },
+                None => TiledStage::EqualLit,
             }),
         )?;
         Ok(TiledFrame {
             lit_pipeline,
             depth_pipeline,
             pipeline_layout,
-            _tile_pool: tile_pool,
-            tile_set,
-            _tile_set_layout: tile_set_layout,
-            cull,
-            cull_pipeline,
+            culling,
             lit_framebuffer,
             depth_framebuffer,
             lit_pass,
@@ -235,7 +257,6 @@ impl TiledFrame {
         // SAFETY: as above.
         unsafe { raw.cmd_end_render_pass(cmd) };
 
-        self.cull.record(device, &self.cull_pipeline, cmd);
         let lists_to_fragment = vk::MemoryBarrier::default()
             .src_access_mask(vk::AccessFlags::SHADER_WRITE)
             .dst_access_mask(vk::AccessFlags::SHADER_READ);
@@ -249,52 +270,116 @@ impl TiledFrame {
             .framebuffer(self.lit_framebuffer.raw())
             .render_area(area)
             .clear_values(&lit_clear);
-        // SAFETY: as above; cmd is outside a render pass for the barrier.
-        unsafe {
-            raw.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::PipelineStageFlags::FRAGMENT_SHADER,
-                vk::DependencyFlags::empty(),
-                &[lists_to_fragment],
-                &[],
-                &[],
-            );
-            raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
-            raw.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                layout,
-                1,
-                &[self.tile_set],
-                &[],
-            );
+        if let Some(culling) = &self.culling {
+            culling.cull.record(device, &culling.cull_pipeline, cmd);
+            // SAFETY: as above; cmd is outside a render pass for the barrier.
+            unsafe {
+                raw.cmd_pipeline_barrier(
+                    cmd,
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                    vk::PipelineStageFlags::FRAGMENT_SHADER,
+                    vk::DependencyFlags::empty(),
+                    &[lists_to_fragment],
+                    &[],
+                    &[],
+                );
+            }
+        }
+        // SAFETY: as above.
+        unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
+        if let Some(culling) = &self.culling {
+            // SAFETY: as above; the tiled pipeline layout's set 1 is the tile set's layout.
+            unsafe {
+                raw.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    layout,
+                    1,
+                    &[culling.tiles.set],
+                    &[],
+                );
+            }
         }
         lit(&self.lit_pipeline).record_with(device, layout, cmd, self.extent);
         // SAFETY: as above.
         unsafe { raw.cmd_end_render_pass(cmd) };
     }
 
-    /// The tile masks and statistics of the last completed frame (its fence waited, and a
-    /// host-read barrier recorded after it, as the readback path does).
-    pub(crate) fn bins(&self) -> Result<TileBins> {
-        self.cull.read(self.cull_pipeline.words)
+    /// The tile lists and statistics of the last completed frame (its fence waited, and a
+    /// host-read barrier recorded after it, as the readback path does); `None` without culling.
+    pub(crate) fn bins(&self) -> Option<Result<TileBins>> {
+        self.culling
+            .as_ref()
+            .map(|c| c.cull.read(c.cull_pipeline.shape))
     }
 }
 
-/// Set 1 of the tiled lit pass: the tile masks.
-fn tile_set(
-    device: &Arc<Device>,
-    masks: vk::Buffer,
-) -> Result<(
-    Owned<vk::DescriptorSetLayout>,
-    Owned<vk::DescriptorPool>,
-    vk::DescriptorSet,
-)> {
-    let bindings = [0].map(|binding| {
+impl Culling {
+    fn new(
+        device: &Arc<Device>,
+        scene: &Scene,
+        epsilon: f64,
+        depth: vk::ImageView,
+        extent: vk::Extent2D,
+    ) -> Result<Culling> {
+        let cull_lights = CullLights::new(scene);
+        let cull_pipeline = CullPipeline::new(device, cull_lights.lights.len(), extent)?;
+        let cull = CullResources::new(device, &cull_pipeline, scene, depth, epsilon)?;
+        // The lit pass reads the lights through a texel buffer (lit_tiled.frag): its own copy of
+        // the light buffer, since a prepared scene's lights never change.
+        let light_data = pack_lights(&eye_lights(scene));
+        let texels = 4 * light_data.len() as u64;
+        let max_texels = physical_properties(device)?
+            .limits
+            .max_texel_buffer_elements;
+        if texels > u64::from(max_texels) {
+            return Err(crate::Error::DeviceLimit {
+                path: scene.source.clone(),
+                key: "lights".to_string(),
+                message: format!(
+                    "{} lights need {texels} texels for the culled pass, past the device limit \
+                     {max_texels} (maxTexelBufferElements) on {}; set culling.enabled = false",
+                    scene.lights.len(),
+                    device.info.name
+                ),
+            });
+        }
+        let mut light_texels = Buffer::new(
+            device,
+            &BufferDesc::upload(
+                "tiled light texels",
+                size_of_val(light_data.as_slice()) as u64,
+                vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
+            ),
+        )?;
+        light_texels.write(&light_data)?;
+        let tiles = tile_set(device, cull.lists.raw(), light_texels.raw())?;
+        Ok(Culling {
+            tiles,
+            _light_texels: light_texels,
+            cull,
+            cull_pipeline,
+        })
+    }
+}
+
+/// Set 1 of the tiled lit pass and what it owns; field order is drop order (the pool and its set
+/// before the views they point at).
+struct TileSet {
+    _pool: Owned<vk::DescriptorPool>,
+    set: vk::DescriptorSet,
+    _views: [Owned<vk::BufferView>; 2],
+    layout: Owned<vk::DescriptorSetLayout>,
+}
+
+/// Set 1 of the tiled lit pass: the tile lists (`R32_UINT`) and the lights (`R32G32B32A32_SFLOAT`,
+/// four texels per std140 `Light`), through texel buffer views: on lavapipe a texel fetch gathers
+/// the 8 lanes at once, a storage-buffer load indexed per lane loads one lane at a time.
+fn tile_set(device: &Arc<Device>, lists: vk::Buffer, lights: vk::Buffer) -> Result<TileSet> {
+    let bindings = [0, 1].map(|binding| {
         vk::DescriptorSetLayoutBinding::default()
             .binding(binding)
-            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .descriptor_type(vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
             .descriptor_count(1)
             .stage_flags(vk::ShaderStageFlags::FRAGMENT)
     });
@@ -309,8 +394,8 @@ fn tile_set(
         destroy_descriptor_set_layout,
     );
     let sizes = [vk::DescriptorPoolSize {
-        ty: vk::DescriptorType::STORAGE_BUFFER,
-        descriptor_count: 1,
+        ty: vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+        descriptor_count: 2,
     }];
     let info = vk::DescriptorPoolCreateInfo::default()
         .max_sets(1)
@@ -327,26 +412,41 @@ fn tile_set(
     let set = unsafe { device.raw.allocate_descriptor_sets(&info) }
         .map_err(vk_err("vkAllocateDescriptorSets"))?[0];
     device.set_name(set, "tile descriptor set");
-    let infos = [masks].map(|buffer| {
-        [vk::DescriptorBufferInfo {
-            buffer,
-            offset: 0,
-            range: vk::WHOLE_SIZE,
-        }]
-    });
+    let view = |buffer, format, name| {
+        let info = vk::BufferViewCreateInfo::default()
+            .buffer(buffer)
+            .format(format)
+            .offset(0)
+            .range(vk::WHOLE_SIZE);
+        // SAFETY: both buffers have UNIFORM_TEXEL_BUFFER usage and at most
+        // maxTexelBufferElements texels (`CullShape::new`, `TiledFrame::new`).
+        let raw = unsafe { device.raw.create_buffer_view(&info, None) }
+            .map_err(vk_err("vkCreateBufferView"))?;
+        Ok::<_, crate::Error>(Owned::new(device, raw, name, destroy_buffer_view))
+    };
+    let views = [
+        view(lists, vk::Format::R32_UINT, "tile list view")?,
+        view(lights, vk::Format::R32G32B32A32_SFLOAT, "light texel view")?,
+    ];
+    let raw_views = views.each_ref().map(|v| [v.raw()]);
     let writes: Vec<_> = (0u32..)
-        .zip(&infos)
-        .map(|(binding, info)| {
+        .zip(&raw_views)
+        .map(|(binding, view)| {
             vk::WriteDescriptorSet::default()
                 .dst_set(set)
                 .dst_binding(binding)
-                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                .buffer_info(info)
+                .descriptor_type(vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
+                .texel_buffer_view(view)
         })
         .collect();
     // SAFETY: the set is not in use yet.
     unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
-    Ok((set_layout, pool, set))
+    Ok(TileSet {
+        _views: views,
+        _pool: pool,
+        set,
+        layout: set_layout,
+    })
 }
 
 /// Depth only: clear, store, leave it `DEPTH_STENCIL_READ_ONLY_OPTIMAL` for the compute pass and
