@@ -132,6 +132,9 @@ struct Variant {
     choice: PipelineChoice,
     /// The colour target; `Unorm8` rows run only for rgba8 output.
     color: ColorTarget,
+    /// Drawn with a depth pre-pass and shaded with depth EQUAL ([`Renderer::prepare_pre_pass`]);
+    /// such rows run only for per-fragment, single-sample scenes.
+    pre_pass: bool,
 }
 
 fn baseline(scene: &mut Scene) {
@@ -147,6 +150,7 @@ const VARIANTS: &[Variant] = &[
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
+        pre_pass: false,
         apply: |_| {},
     },
     Variant {
@@ -154,6 +158,7 @@ const VARIANTS: &[Variant] = &[
         precision: Precision::F32,
         choice: PipelineChoice::Generic,
         color: ColorTarget::Float32,
+        pre_pass: false,
         apply: |_| {},
     },
     Variant {
@@ -161,6 +166,24 @@ const VARIANTS: &[Variant] = &[
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Unorm8,
+        pre_pass: false,
+        apply: |_| {},
+    },
+    // Fewer shaded fragments: every visible fragment once, whatever the overdraw.
+    Variant {
+        name: "depth pre-pass, EQUAL",
+        precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
+        color: ColorTarget::Float32,
+        pre_pass: true,
+        apply: |_| {},
+    },
+    Variant {
+        name: "depth pre-pass, EQUAL, 8-bit target",
+        precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
+        color: ColorTarget::Unorm8,
+        pre_pass: true,
         apply: |_| {},
     },
     Variant {
@@ -168,6 +191,7 @@ const VARIANTS: &[Variant] = &[
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
+        pre_pass: false,
         apply: baseline,
     },
     Variant {
@@ -175,6 +199,7 @@ const VARIANTS: &[Variant] = &[
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
+        pre_pass: false,
         apply: |s| {
             baseline(s);
             s.shading.model = ShadingModel::Phong;
@@ -185,6 +210,7 @@ const VARIANTS: &[Variant] = &[
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
+        pre_pass: false,
         apply: |s| {
             baseline(s);
             s.shading.rate = ShadingRate::Vertex;
@@ -195,6 +221,7 @@ const VARIANTS: &[Variant] = &[
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
+        pre_pass: false,
         apply: |s| {
             baseline(s);
             s.image.samples = 4;
@@ -205,6 +232,7 @@ const VARIANTS: &[Variant] = &[
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
+        pre_pass: false,
         apply: |s| {
             baseline(s);
             s.camera.depth = DepthMode::Standard;
@@ -215,6 +243,7 @@ const VARIANTS: &[Variant] = &[
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
+        pre_pass: false,
         apply: |s| {
             baseline(s);
             s.camera.depth = DepthMode::Reversed;
@@ -225,6 +254,7 @@ const VARIANTS: &[Variant] = &[
         precision: Precision::F16,
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
+        pre_pass: false,
         apply: baseline,
     },
     // Light culling (docs/culling.md): every light, then the per-tile budget epsilon. The truth
@@ -234,6 +264,7 @@ const VARIANTS: &[Variant] = &[
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
+        pre_pass: false,
         apply: |s| {
             baseline(s);
             s.culling.enabled = false;
@@ -244,6 +275,7 @@ const VARIANTS: &[Variant] = &[
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
+        pre_pass: false,
         apply: |s| culled(s, 0.0),
     },
     Variant {
@@ -251,6 +283,7 @@ const VARIANTS: &[Variant] = &[
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
+        pre_pass: false,
         apply: |s| culled(s, 0.5 / 255.0),
     },
     Variant {
@@ -258,6 +291,7 @@ const VARIANTS: &[Variant] = &[
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
+        pre_pass: false,
         apply: |s| culled(s, 2.0 / 255.0),
     },
 ];
@@ -336,14 +370,23 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
         let info = context.device_info();
         let fp16_missing = variant.precision == Precision::F16 && !info.shader_float16;
         let unorm_mismatch = variant.color == ColorTarget::Unorm8 && format != OutputFormat::Rgba8;
-        if fp16_missing || unorm_mismatch || !info.sample_counts.contains(&varied.image.samples) {
+        let no_pre_pass = variant.pre_pass
+            && (varied.shading.rate != ShadingRate::Fragment || varied.image.samples != 1);
+        if fp16_missing
+            || unorm_mismatch
+            || no_pre_pass
+            || !info.sample_counts.contains(&varied.image.samples)
+        {
             continue;
         }
-        let prepared = match variant.color {
-            ColorTarget::Float32 => {
+        let prepared = match (variant.pre_pass, variant.color) {
+            (true, color) => renderer.prepare_pre_pass(&varied, format, color)?,
+            (false, ColorTarget::Float32) => {
                 renderer.prepare_choosing(&varied, format, variant.precision, variant.choice)?
             }
-            ColorTarget::Unorm8 => renderer.prepare_with_color(&varied, format, variant.color)?,
+            (false, ColorTarget::Unorm8) => {
+                renderer.prepare_with_color(&varied, format, variant.color)?
+            }
         };
         for _ in 0..options.warmup {
             renderer.draw(&prepared, options.readback)?;

@@ -157,6 +157,7 @@ fn bench_reports_every_variant_with_time_and_error() {
     for expected in [
         "as given",
         "as given, generic pipeline",
+        "depth pre-pass, EQUAL",
         "blinn-phong per fragment (baseline)",
         "phong",
         "per vertex (Gouraud)",
@@ -192,6 +193,8 @@ fn bench_reports_every_variant_with_time_and_error() {
     assert!(
         row("as given, generic pipeline").error.max_lsb <= row("as given").error.max_lsb.max(1)
     );
+    // The pre-pass frame shades the same fragments with the same code, once each.
+    assert!(row("depth pre-pass, EQUAL").error.max_lsb <= row("as given").error.max_lsb.max(1));
     assert!(
         row("phong").error.max_lsb <= 1,
         "phong is measured against phong truth"
