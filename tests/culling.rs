@@ -326,6 +326,46 @@ fn epsilon_zero_keeps_every_light_that_can_reach_the_tile() {
     }
 }
 
+/// Tiles cut by the image's edges (150 x 97: the last column of tiles is 6 pixels wide, the last
+/// row 1 pixel high) in blocks only partly inside the image: the bound holds in every tile, epsilon
+/// 0 keeps every light that can reach a tile, and the culled frame at epsilon 0 is the unculled one.
+#[test]
+fn partial_tiles_and_blocks_keep_the_bound() {
+    let mut scene = ground_scene(512);
+    scene.image.width = 150;
+    scene.image.height = 97;
+    let depth = ground_depth(&scene);
+    let lights = CullLights::new(&scene);
+    let bounds = tile_bounds(&scene, &lights, &depth, clear_depth(scene.camera.depth));
+    assert_eq!(bounds.len(), 10 * 7);
+    for epsilon in [0.0, 0.5 / 255.0] {
+        let bins = bin_validated(&scene, &depth, epsilon);
+        let dropped = dropped_exact(&bins, &bounds);
+        for (tile, &d) in dropped.iter().enumerate() {
+            assert!(d <= epsilon, "epsilon {epsilon}, tile {tile}: dropped {d}");
+        }
+        if epsilon == 0.0 {
+            for (tile, b) in bounds.iter().enumerate() {
+                let Some(b) = b else { continue };
+                let kept = bins.kept(tile);
+                assert!(
+                    (0..b.len())
+                        .filter(|&j| b[j] != LightBound::Zero)
+                        .all(|j| kept.contains(&j)),
+                    "tile {tile} dropped a light that reaches it"
+                );
+            }
+        }
+    }
+    scene.culling.min_lights = 1;
+    scene.culling.epsilon = Some(0.0);
+    let (culled, bins) = render_culled(&scene);
+    assert!(bins.is_some(), "drawn culled");
+    scene.culling.enabled = false;
+    let (unculled, _) = render_culled(&scene);
+    assert!(culled == unculled, "epsilon 0 changed the image at the edges");
+}
+
 /// Renders `scene` on a fresh validated context: the image and, when it was drawn culled, the
 /// tile bins; asserts the layer stayed silent.
 fn render_culled(scene: &Scene) -> (Vec<f32>, Option<TileBins>) {
