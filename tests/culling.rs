@@ -363,7 +363,10 @@ fn partial_tiles_and_blocks_keep_the_bound() {
     assert!(bins.is_some(), "drawn culled");
     scene.culling.enabled = false;
     let (unculled, _) = render_culled(&scene);
-    assert!(culled == unculled, "epsilon 0 changed the image at the edges");
+    assert!(
+        culled == unculled,
+        "epsilon 0 changed the image at the edges"
+    );
 }
 
 /// Renders `scene` on a fresh validated context: the image and, when it was drawn culled, the
