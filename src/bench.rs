@@ -19,8 +19,8 @@ use crate::gpu::Context;
 use crate::reference::{
     compare, render_reference_as, shade_gbuffer, write_error_heatmap, ErrorStats,
 };
-use crate::render::{ColorTarget, PipelineChoice, Precision, Renderer};
-use crate::scene::{DepthMode, OutputFormat, Scene, ShadingModel, ShadingRate};
+use crate::render::{ColorTarget, PipelineChoice, Precision, Renderer, TriangleOrder};
+use crate::scene::{Cull, DepthMode, OutputFormat, Scene, ShadingModel, ShadingRate};
 use crate::Result;
 
 /// How to run a benchmark.
@@ -135,6 +135,8 @@ struct Variant {
     /// Drawn with a depth pre-pass and shaded with depth EQUAL ([`Renderer::prepare_pre_pass`]);
     /// such rows run only for per-fragment, single-sample scenes.
     pre_pass: bool,
+    /// The meshes' triangle order on the GPU.
+    triangle_order: TriangleOrder,
 }
 
 fn baseline(scene: &mut Scene) {
@@ -151,6 +153,7 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
         pre_pass: false,
+        triangle_order: TriangleOrder::Optimized,
         apply: |_| {},
     },
     Variant {
@@ -159,6 +162,7 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Generic,
         color: ColorTarget::Float32,
         pre_pass: false,
+        triangle_order: TriangleOrder::Optimized,
         apply: |_| {},
     },
     Variant {
@@ -167,6 +171,7 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Unorm8,
         pre_pass: false,
+        triangle_order: TriangleOrder::Optimized,
         apply: |_| {},
     },
     // Fewer shaded fragments: every visible fragment once, whatever the overdraw.
@@ -176,6 +181,7 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
         pre_pass: true,
+        triangle_order: TriangleOrder::Optimized,
         apply: |_| {},
     },
     Variant {
@@ -184,7 +190,27 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Unorm8,
         pre_pass: true,
+        triangle_order: TriangleOrder::Optimized,
         apply: |_| {},
+    },
+    // What the default triangle order and back-face culling gain.
+    Variant {
+        name: "file triangle order",
+        precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
+        color: ColorTarget::Float32,
+        pre_pass: false,
+        triangle_order: TriangleOrder::File,
+        apply: |_| {},
+    },
+    Variant {
+        name: "no back-face culling",
+        precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
+        color: ColorTarget::Float32,
+        pre_pass: false,
+        triangle_order: TriangleOrder::Optimized,
+        apply: |s| s.objects.iter_mut().for_each(|o| o.cull = Cull::None),
     },
     Variant {
         name: "blinn-phong per fragment (baseline)",
@@ -192,6 +218,7 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
         pre_pass: false,
+        triangle_order: TriangleOrder::Optimized,
         apply: baseline,
     },
     Variant {
@@ -200,6 +227,7 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
         pre_pass: false,
+        triangle_order: TriangleOrder::Optimized,
         apply: |s| {
             baseline(s);
             s.shading.model = ShadingModel::Phong;
@@ -211,6 +239,7 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
         pre_pass: false,
+        triangle_order: TriangleOrder::Optimized,
         apply: |s| {
             baseline(s);
             s.shading.rate = ShadingRate::Vertex;
@@ -222,6 +251,7 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
         pre_pass: false,
+        triangle_order: TriangleOrder::Optimized,
         apply: |s| {
             baseline(s);
             s.image.samples = 4;
@@ -233,6 +263,7 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
         pre_pass: false,
+        triangle_order: TriangleOrder::Optimized,
         apply: |s| {
             baseline(s);
             s.camera.depth = DepthMode::Standard;
@@ -244,6 +275,7 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
         pre_pass: false,
+        triangle_order: TriangleOrder::Optimized,
         apply: |s| {
             baseline(s);
             s.camera.depth = DepthMode::Reversed;
@@ -255,6 +287,7 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
         pre_pass: false,
+        triangle_order: TriangleOrder::Optimized,
         apply: baseline,
     },
     // Light culling (docs/culling.md): every light, then the per-tile budget epsilon. The truth
@@ -265,6 +298,7 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
         pre_pass: false,
+        triangle_order: TriangleOrder::Optimized,
         apply: |s| {
             baseline(s);
             s.culling.enabled = false;
@@ -276,6 +310,7 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
         pre_pass: false,
+        triangle_order: TriangleOrder::Optimized,
         apply: |s| culled(s, 0.0),
     },
     Variant {
@@ -284,6 +319,7 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
         pre_pass: false,
+        triangle_order: TriangleOrder::Optimized,
         apply: |s| culled(s, 0.5 / 255.0),
     },
     Variant {
@@ -292,6 +328,7 @@ const VARIANTS: &[Variant] = &[
         choice: PipelineChoice::Specialized,
         color: ColorTarget::Float32,
         pre_pass: false,
+        triangle_order: TriangleOrder::Optimized,
         apply: |s| culled(s, 2.0 / 255.0),
     },
 ];
@@ -379,6 +416,7 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
         {
             continue;
         }
+        renderer.set_triangle_order(variant.triangle_order);
         let prepared = match (variant.pre_pass, variant.color) {
             (true, color) => renderer.prepare_pre_pass(&varied, format, color)?,
             (false, ColorTarget::Float32) => {

@@ -12,6 +12,7 @@ use ash::vk;
 
 use super::lit_pass::BINDINGS;
 use super::lit_pass::{LitLayout, Vertex};
+use super::mesh_order::TriangleOrder;
 use super::uniforms::{pack_frame, pack_lights, pack_material, MaterialStd140, MAX_MATERIALS};
 use crate::error::vk_err;
 use crate::gpu::buffer::{Buffer, BufferDesc};
@@ -27,7 +28,7 @@ pub(crate) struct GpuMesh {
 }
 
 impl GpuMesh {
-    pub(crate) fn new(device: &Arc<Device>, mesh: &Mesh) -> Result<GpuMesh> {
+    pub(crate) fn new(device: &Arc<Device>, mesh: &Mesh, order: TriangleOrder) -> Result<GpuMesh> {
         let vertices: Vec<Vertex> = mesh
             .positions
             .iter()
@@ -51,7 +52,7 @@ impl GpuMesh {
                 vk::BufferUsageFlags::INDEX_BUFFER,
             ),
         )?;
-        index_buffer.write(&super::mesh_order::gpu_indices(mesh))?;
+        index_buffer.write(&super::mesh_order::ordered_indices(mesh, order))?;
         Ok(GpuMesh {
             vertices: vertex_buffer,
             indices: index_buffer,
@@ -59,10 +60,13 @@ impl GpuMesh {
     }
 }
 
-/// GPU meshes by content (name, sizes and a hash of the data), kept while some frame may use them.
+/// GPU meshes by content (name, sizes and a hash of the data) and triangle order, kept while some
+/// frame may use them.
 #[derive(Default)]
 pub(crate) struct MeshCache {
-    meshes: HashMap<(String, usize, usize, u64), Arc<GpuMesh>>,
+    meshes: HashMap<(String, usize, usize, u64, TriangleOrder), Arc<GpuMesh>>,
+    /// The order new uploads get (`Renderer::set_triangle_order`).
+    pub(crate) order: TriangleOrder,
 }
 
 /// Past this many cached meshes, those no frame holds any more are dropped, so a long batch of
@@ -80,6 +84,7 @@ impl MeshCache {
             mesh.positions.len(),
             mesh.indices.len(),
             hasher.finish(),
+            self.order,
         );
         if let Some(cached) = self.meshes.get(&key) {
             return Ok(Arc::clone(cached));
@@ -87,7 +92,7 @@ impl MeshCache {
         if self.meshes.len() >= MESH_CACHE_LIMIT {
             self.meshes.retain(|_, m| Arc::strong_count(m) > 1);
         }
-        let uploaded = Arc::new(GpuMesh::new(device, mesh)?);
+        let uploaded = Arc::new(GpuMesh::new(device, mesh, self.order)?);
         self.meshes.insert(key, Arc::clone(&uploaded));
         Ok(uploaded)
     }

@@ -10,6 +10,25 @@ use crate::scene::Mesh;
 /// How much vertex-cache efficiency the overdraw pass may give up (meshoptimizer's suggested 1.05).
 const OVERDRAW_THRESHOLD: f32 = 1.05;
 
+/// Which triangle order the GPU copy of a mesh gets.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub enum TriangleOrder {
+    /// meshoptimizer's vertex-cache order, then its overdraw order, per part (the default).
+    #[default]
+    Optimized,
+    /// The file's order, unchanged (`illum bench`'s `file triangle order` variant measures what
+    /// the reordering gains).
+    File,
+}
+
+/// The mesh's indices in `order`: each part's range reordered in place, ranges unchanged.
+pub(crate) fn ordered_indices(mesh: &Mesh, order: TriangleOrder) -> Vec<u32> {
+    match order {
+        TriangleOrder::Optimized => gpu_indices(mesh),
+        TriangleOrder::File => mesh.indices.clone(),
+    }
+}
+
 /// The mesh's indices in GPU order: each part's range reordered in place, ranges unchanged.
 pub(crate) fn gpu_indices(mesh: &Mesh) -> Vec<u32> {
     let mut indices = mesh.indices.clone();

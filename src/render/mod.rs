@@ -44,6 +44,7 @@ use ash::vk;
 pub use embed::RendererStats;
 pub use frame::{FramePixels, PreparedScene};
 pub use lit_pass::ColorTarget;
+pub use mesh_order::TriangleOrder;
 pub use live::LiveScene;
 pub use queue::FrameQueue;
 pub use specialization::PipelineChoice;
@@ -104,6 +105,12 @@ impl std::fmt::Debug for Renderer {
 }
 
 impl Renderer {
+    /// The triangle order of meshes uploaded from now on (meshes already cached in another order
+    /// are uploaded again). [`TriangleOrder::Optimized`] by default.
+    pub fn set_triangle_order(&mut self, order: TriangleOrder) {
+        self.meshes.order = order;
+    }
+
     /// A renderer on `context`'s device.
     pub fn new(context: &Context) -> Result<Renderer> {
         let device = Arc::clone(&context.device);
