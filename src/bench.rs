@@ -204,6 +204,15 @@ const VARIANTS: &[Variant] = &[
         apply: |_| {},
     },
     Variant {
+        name: "front-to-back triangle order",
+        precision: Precision::F32,
+        choice: PipelineChoice::Specialized,
+        color: ColorTarget::Float32,
+        pre_pass: false,
+        triangle_order: TriangleOrder::FrontToBack,
+        apply: |_| {},
+    },
+    Variant {
         name: "no back-face culling",
         precision: Precision::F32,
         choice: PipelineChoice::Specialized,

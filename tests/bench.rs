@@ -159,6 +159,7 @@ fn bench_reports_every_variant_with_time_and_error() {
         "as given, generic pipeline",
         "depth pre-pass, EQUAL",
         "file triangle order",
+        "front-to-back triangle order",
         "no back-face culling",
         "blinn-phong per fragment (baseline)",
         "phong",
@@ -196,8 +197,15 @@ fn bench_reports_every_variant_with_time_and_error() {
         row("as given, generic pipeline").error.max_lsb <= row("as given").error.max_lsb.max(1)
     );
     // Reordering whole triangles, or drawing the hidden back faces too, changes no visible point.
-    for name in ["file triangle order", "no back-face culling"] {
-        assert!(row(name).error.max_lsb <= row("as given").error.max_lsb.max(1), "{name}");
+    for name in [
+        "file triangle order",
+        "front-to-back triangle order",
+        "no back-face culling",
+    ] {
+        assert!(
+            row(name).error.max_lsb <= row("as given").error.max_lsb.max(1),
+            "{name}"
+        );
     }
     // The pre-pass frame shades the same fragments with the same code, once each.
     assert!(row("depth pre-pass, EQUAL").error.max_lsb <= row("as given").error.max_lsb.max(1));

@@ -242,7 +242,7 @@ impl Renderer {
         let meshes = scene
             .meshes
             .iter()
-            .map(|m| self.meshes.get(&self.device, m))
+            .map(|m| self.meshes.get(&self.device, m, None))
             .collect::<Result<Vec<_>>>()?;
         LiveScene::new(
             &self.device,

@@ -9,6 +9,7 @@ use std::hash::{Hash, Hasher};
 use std::sync::Arc;
 
 use ash::vk;
+use glam::DMat4;
 
 use super::lit_pass::BINDINGS;
 use super::lit_pass::{LitLayout, Vertex};
@@ -28,7 +29,12 @@ pub(crate) struct GpuMesh {
 }
 
 impl GpuMesh {
-    pub(crate) fn new(device: &Arc<Device>, mesh: &Mesh, order: TriangleOrder) -> Result<GpuMesh> {
+    pub(crate) fn new(
+        device: &Arc<Device>,
+        mesh: &Mesh,
+        order: TriangleOrder,
+        model_view: Option<&DMat4>,
+    ) -> Result<GpuMesh> {
         let vertices: Vec<Vertex> = mesh
             .positions
             .iter()
@@ -52,7 +58,7 @@ impl GpuMesh {
                 vk::BufferUsageFlags::INDEX_BUFFER,
             ),
         )?;
-        index_buffer.write(&super::mesh_order::ordered_indices(mesh, order))?;
+        index_buffer.write(&super::mesh_order::ordered_indices(mesh, order, model_view))?;
         Ok(GpuMesh {
             vertices: vertex_buffer,
             indices: index_buffer,
@@ -64,9 +70,21 @@ impl GpuMesh {
 /// frame may use them.
 #[derive(Default)]
 pub(crate) struct MeshCache {
-    meshes: HashMap<(String, usize, usize, u64, TriangleOrder), Arc<GpuMesh>>,
+    meshes: HashMap<(String, usize, usize, u64, TriangleOrder, u64), Arc<GpuMesh>>,
     /// The order new uploads get (`Renderer::set_triangle_order`).
     pub(crate) order: TriangleOrder,
+}
+
+/// The part of a mesh's cache key that a view-dependent order adds: the model-view's bits.
+fn view_key(order: TriangleOrder, model_view: Option<&DMat4>) -> u64 {
+    match (order, model_view) {
+        (TriangleOrder::FrontToBack, Some(m)) => {
+            let mut hasher = std::collections::hash_map::DefaultHasher::new();
+            m.to_cols_array().map(f64::to_bits).hash(&mut hasher);
+            hasher.finish()
+        }
+        _ => 0,
+    }
 }
 
 /// Past this many cached meshes, those no frame holds any more are dropped, so a long batch of
@@ -74,7 +92,14 @@ pub(crate) struct MeshCache {
 const MESH_CACHE_LIMIT: usize = 32;
 
 impl MeshCache {
-    pub(crate) fn get(&mut self, device: &Arc<Device>, mesh: &Mesh) -> Result<Arc<GpuMesh>> {
+    /// The GPU copy of `mesh` in the cache's order; `model_view` (the first object using the mesh)
+    /// matters only for [`TriangleOrder::FrontToBack`].
+    pub(crate) fn get(
+        &mut self,
+        device: &Arc<Device>,
+        mesh: &Mesh,
+        model_view: Option<&DMat4>,
+    ) -> Result<Arc<GpuMesh>> {
         let mut hasher = std::collections::hash_map::DefaultHasher::new();
         bytemuck::cast_slice::<_, u8>(&mesh.positions).hash(&mut hasher);
         bytemuck::cast_slice::<_, u8>(&mesh.normals).hash(&mut hasher);
@@ -85,6 +110,7 @@ impl MeshCache {
             mesh.indices.len(),
             hasher.finish(),
             self.order,
+            view_key(self.order, model_view),
         );
         if let Some(cached) = self.meshes.get(&key) {
             return Ok(Arc::clone(cached));
@@ -92,7 +118,7 @@ impl MeshCache {
         if self.meshes.len() >= MESH_CACHE_LIMIT {
             self.meshes.retain(|_, m| Arc::strong_count(m) > 1);
         }
-        let uploaded = Arc::new(GpuMesh::new(device, mesh, self.order)?);
+        let uploaded = Arc::new(GpuMesh::new(device, mesh, self.order, model_view)?);
         self.meshes.insert(key, Arc::clone(&uploaded));
         Ok(uploaded)
     }

@@ -5,6 +5,8 @@
 //! Both only permute whole triangles and keep each triangle's winding, so the image is unchanged
 //! except where two surfaces have exactly equal depth.
 
+use glam::DMat4;
+
 use crate::scene::Mesh;
 
 /// How much vertex-cache efficiency the overdraw pass may give up (meshoptimizer's suggested 1.05).
@@ -19,13 +21,47 @@ pub enum TriangleOrder {
     /// The file's order, unchanged (`illum bench`'s `file triangle order` variant measures what
     /// the reordering gains).
     File,
+    /// Nearest triangle first for the model-view of the first object that uses the mesh (the
+    /// optimised order among equals); view-dependent, so only for a fixed camera. Meshes that no
+    /// object uses, and meshes of live scenes, keep the optimised order.
+    FrontToBack,
 }
 
 /// The mesh's indices in `order`: each part's range reordered in place, ranges unchanged.
-pub(crate) fn ordered_indices(mesh: &Mesh, order: TriangleOrder) -> Vec<u32> {
-    match order {
-        TriangleOrder::Optimized => gpu_indices(mesh),
-        TriangleOrder::File => mesh.indices.clone(),
+/// `model_view` places the mesh in eye space for [`TriangleOrder::FrontToBack`].
+pub(crate) fn ordered_indices(
+    mesh: &Mesh,
+    order: TriangleOrder,
+    model_view: Option<&DMat4>,
+) -> Vec<u32> {
+    match (order, model_view) {
+        (TriangleOrder::File, _) => mesh.indices.clone(),
+        (TriangleOrder::FrontToBack, Some(model_view)) => {
+            let mut indices = gpu_indices(mesh);
+            // Eye space looks down -z: the nearest corner has the largest z.
+            let nearest = |t: &[u32]| {
+                t.iter()
+                    .map(|&i| {
+                        model_view
+                            .transform_point3(
+                                glam::Vec3::from(mesh.positions[i as usize]).as_dvec3(),
+                            )
+                            .z
+                    })
+                    .fold(f64::NEG_INFINITY, f64::max)
+            };
+            for part in &mesh.parts {
+                let start = part.first_index as usize;
+                let range = &mut indices[start..start + part.index_count as usize];
+                let mut triangles: Vec<[u32; 3]> =
+                    range.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+                // Stable: equal depths keep the optimised order.
+                triangles.sort_by(|a, b| nearest(b).total_cmp(&nearest(a)));
+                range.copy_from_slice(triangles.as_flattened());
+            }
+            indices
+        }
+        _ => gpu_indices(mesh),
     }
 }
 
@@ -71,6 +107,36 @@ mod tests {
             assert_eq!(reordered.len(), mesh.indices.len(), "{name}");
             assert_eq!(canonical(&reordered), canonical(&mesh.indices), "{name}");
         }
+    }
+
+    #[test]
+    fn front_to_back_puts_the_nearest_triangles_first() {
+        let mesh = Mesh::builtin_named("sphere").expect("sphere");
+        // Camera 3 units in front of the sphere, looking down -z.
+        let model_view = DMat4::from_translation(glam::DVec3::new(0.0, 0.0, -3.0));
+        let ordered = ordered_indices(&mesh, TriangleOrder::FrontToBack, Some(&model_view));
+        assert_eq!(canonical(&ordered), canonical(&mesh.indices));
+        let nearest: Vec<f64> = ordered
+            .chunks_exact(3)
+            .map(|t| {
+                t.iter()
+                    .map(|&i| f64::from(mesh.positions[i as usize][2]) - 3.0)
+                    .fold(f64::NEG_INFINITY, f64::max)
+            })
+            .collect();
+        assert!(
+            nearest.windows(2).all(|w| w[0] >= w[1]),
+            "not nearest first"
+        );
+        // Without a model-view (no object uses the mesh) it is the optimised order.
+        assert_eq!(
+            ordered_indices(&mesh, TriangleOrder::FrontToBack, None),
+            gpu_indices(&mesh)
+        );
+        assert_eq!(
+            ordered_indices(&mesh, TriangleOrder::File, None),
+            mesh.indices
+        );
     }
 
     #[test]

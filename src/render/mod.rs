@@ -44,8 +44,8 @@ use ash::vk;
 pub use embed::RendererStats;
 pub use frame::{FramePixels, PreparedScene};
 pub use lit_pass::ColorTarget;
-pub use mesh_order::TriangleOrder;
 pub use live::LiveScene;
+pub use mesh_order::TriangleOrder;
 pub use queue::FrameQueue;
 pub use specialization::PipelineChoice;
 pub use target_desc::{AttachmentDesc, TargetDesc, TargetViews};
@@ -303,7 +303,12 @@ impl Renderer {
         let meshes = scene
             .meshes
             .iter()
-            .map(|m| self.meshes.get(&self.device, m))
+            .enumerate()
+            .map(|(i, m)| {
+                let first_user = scene.objects.iter().position(|o| o.mesh == i);
+                let model_view = first_user.map(|o| scene.model_view(o));
+                self.meshes.get(&self.device, m, model_view.as_ref())
+            })
             .collect::<Result<Vec<_>>>()?;
         let clears = attachments.iter().map(|(_, c)| *c).collect();
         PreparedScene::new(&self.device, &self.layout, scene, pass, meshes, clears)
