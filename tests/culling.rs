@@ -20,7 +20,7 @@ use illum::reference::culling::{
 };
 use illum::reference::shade_gbuffer;
 use illum::render::cull_pass::{bin_depth_image, clear_depth, TileBins, EMPTY_TILE};
-use illum::render::Renderer;
+use illum::render::{ColorTarget, Renderer};
 use illum::scene::{Light, LightKind, OutputFormat, Scene};
 
 /// Deterministic pseudo-random numbers in [0, 1) (a 64-bit LCG's high bits).
@@ -366,6 +366,51 @@ fn partial_tiles_and_blocks_keep_the_bound() {
     assert!(
         culled == unculled,
         "epsilon 0 changed the image at the edges"
+    );
+}
+
+/// Two exactly coincident planes, red drawn first and blue second: the single pass keeps the first
+/// surface drawn at equal depth (the depth test is strict). The EQUAL pass after a depth pre-pass
+/// passes both, so a stencil test keeps only the first fragment per pixel: the culled frame and the
+/// pre-pass frame show red, bit for bit as the single pass does.
+#[test]
+fn coincident_surfaces_keep_the_first_drawn_under_equal() {
+    let toml = "[image]\nwidth = 64\nheight = 48\nformat = \"rgba32f\"\n\
+        [camera]\neye = [0, 3, 3]\ntarget = [0, 0, 0]\n\
+        [materials.red]\ndiffuse = [0.9, 0.1, 0.1]\n\
+        [materials.blue]\ndiffuse = [0.1, 0.1, 0.9]\n\
+        [[objects]]\nmesh = \"plane\"\nmaterial = \"red\"\nscale = 4\n\
+        [[objects]]\nmesh = \"plane\"\nmaterial = \"blue\"\nscale = 4\n\
+        [[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\nattenuation = [1, 0, 1]\n\
+        [culling]\nmin_lights = 1\nepsilon = 0\n";
+    let mut scene = common::scene("culling_coincident", toml);
+    let (culled, bins) = render_culled(&scene);
+    assert!(bins.is_some(), "drawn culled");
+    scene.culling.enabled = false;
+    let (single, none) = render_culled(&scene);
+    assert!(none.is_none());
+    let red = single.chunks_exact(4).filter(|p| p[0] > p[2]).count();
+    assert!(
+        red > 1000,
+        "the single pass shows the first plane: {red} red pixels"
+    );
+    assert!(culled == single, "the culled frame shows the second plane");
+
+    let context = validated_context();
+    let messages = context.validation_messages();
+    let pre_pass = {
+        let mut renderer = Renderer::new(&context).expect("renderer");
+        let prepared = renderer
+            .prepare_pre_pass(&scene, OutputFormat::Rgba32f, ColorTarget::Float32)
+            .expect("prepare");
+        renderer.draw(&prepared, true).expect("draw");
+        renderer.read(&prepared).expect("read").rgba
+    };
+    drop(context);
+    assert_eq!(messages.count(), 0, "validation: {:#?}", messages.texts());
+    assert!(
+        pre_pass == single,
+        "the pre-pass frame shows the second plane"
     );
 }
 

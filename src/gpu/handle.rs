@@ -68,6 +68,7 @@ destroyers! {
     destroy_fence: vk::Fence => destroy_fence;
     destroy_sampler: vk::Sampler => destroy_sampler;
     destroy_buffer_view: vk::BufferView => destroy_buffer_view;
+    destroy_image_view: vk::ImageView => destroy_image_view;
     #[cfg(feature = "viewer")]
     destroy_semaphore: vk::Semaphore => destroy_semaphore;
 }

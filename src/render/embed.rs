@@ -181,6 +181,7 @@ impl EmbedState {
                 render_pass,
                 samples: vk::SampleCountFlags::from_raw(desc.samples),
                 color_count: 1,
+                first_drawn_stencil: false,
             };
             let value = create_pipeline_for(device, layout, &shape, &key)?;
             self.stats.pipelines_created += 1;

@@ -197,6 +197,7 @@ pub(crate) fn create_pipeline(
         render_pass: target.render_pass.raw(),
         samples: target.samples,
         color_count: target.color_count,
+        first_drawn_stencil: false,
     };
     create_pipeline_for(device, layout, &pass, key)
 }
@@ -207,6 +208,9 @@ pub(crate) struct PassShape {
     pub(crate) render_pass: vk::RenderPass,
     pub(crate) samples: vk::SampleCountFlags,
     pub(crate) color_count: usize,
+    /// The depth attachment has a stencil aspect that the pass uses to keep only the first
+    /// fragment per pixel (the EQUAL passes of `super::tiled`).
+    pub(crate) first_drawn_stencil: bool,
 }
 
 /// Builds the lit pipeline for `key` against the render pass `pass` describes.
@@ -336,10 +340,24 @@ pub(crate) fn create_pipeline_with(
         Some(TiledStage::Lit { .. } | TiledStage::EqualLit) => (vk::CompareOp::EQUAL, false),
         _ => (depth_convention(key.depth).1, true),
     };
+    // With EQUAL every fragment at the pre-pass's depth passes, where the single pass keeps the
+    // first one drawn at equal depth: the stencil, cleared to 0, lets a fragment through only while
+    // it is 0 and then increments it, so the first fragment per pixel wins again.
+    let first_only = vk::StencilOpState::default()
+        .fail_op(vk::StencilOp::KEEP)
+        .pass_op(vk::StencilOp::INCREMENT_AND_CLAMP)
+        .depth_fail_op(vk::StencilOp::KEEP)
+        .compare_op(vk::CompareOp::EQUAL)
+        .compare_mask(0xff)
+        .write_mask(0xff)
+        .reference(0);
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(true)
         .depth_write_enable(write)
-        .depth_compare_op(compare);
+        .depth_compare_op(compare)
+        .stencil_test_enable(target.first_drawn_stencil)
+        .front(first_only)
+        .back(first_only);
     let blend_attachments = vec![
         vk::PipelineColorBlendAttachmentState::default()
             .color_write_mask(vk::ColorComponentFlags::RGBA);

@@ -11,8 +11,11 @@
 //!    compute stage and the next pass's depth tests, and moves the image to
 //!    `DEPTH_STENCIL_READ_ONLY_OPTIMAL`.
 //! 2. Compute dispatch, then a barrier: compute shader writes → fragment shader reads (tile lists).
-//! 3. Lit render pass. It loads the depth read-only (store op NONE: no write access), clears and
-//!    stores the colour, and leaves it in `TRANSFER_SRC_OPTIMAL` for the copy to the host.
+//! 3. Lit render pass. It loads the depth read-only (store op NONE: no write access), clears the
+//!    stencil and writes it (the first fragment per pixel wins, as in the single pass; its
+//!    incoming dependency also waits for the compute pass's sampling, since the stencil's layout
+//!    transition writes), clears and stores the colour, and leaves it in `TRANSFER_SRC_OPTIMAL`
+//!    for the copy to the host.
 //!
 //! **Lifetime.** [`TiledFrame`] owns everything (framebuffers and render passes before the images
 //! they reference, pipelines before their layouts) and lives in a `PreparedScene`, kept until the
@@ -32,10 +35,10 @@ use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::device::{Device, DEPTH_FORMAT};
 use crate::gpu::handle::{
     destroy_buffer_view, destroy_descriptor_pool, destroy_descriptor_set_layout,
-    destroy_framebuffer, destroy_pipeline_layout, destroy_render_pass, Owned,
+    destroy_framebuffer, destroy_image_view, destroy_pipeline_layout, destroy_render_pass, Owned,
 };
-use crate::gpu::image::{Image, ImageDesc};
-use crate::gpu::properties::physical_properties;
+use crate::gpu::image::{subresource_range, Image, ImageDesc};
+use crate::gpu::properties::{optimal_tiling_supports, physical_properties};
 use crate::reference::culling::{CullLights, TILE_SIZE};
 use crate::reference::eye_lights;
 use crate::scene::{LightKind, Scene, ShadingRate};
@@ -86,6 +89,7 @@ pub(crate) struct TiledFrame {
     lit_pass: Owned<vk::RenderPass>,
     depth_pass: Owned<vk::RenderPass>,
     color: Image,
+    _depth_sampled: Option<Owned<vk::ImageView>>,
     _depth: Image,
     pub(crate) extent: vk::Extent2D,
 }
@@ -115,20 +119,24 @@ impl TiledFrame {
                 },
             )
         };
+        let depth_format = DepthFormat::for_device(device)?;
         let depth = image(
             "tiled depth",
-            DEPTH_FORMAT,
+            depth_format.format,
             vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
-            vk::ImageAspectFlags::DEPTH,
+            depth_format.aspect(),
         )?;
+        // The culling pass samples the depth aspect alone.
+        let depth_sampled = depth_format.depth_view(device, &depth)?;
+        let sampled_view = depth_sampled.as_ref().map_or(depth.view(), Owned::raw);
         let color = image(
             "tiled lit colour",
             key.color.format(),
             vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             vk::ImageAspectFlags::COLOR,
         )?;
-        let depth_pass = depth_render_pass(device)?;
-        let lit_pass = lit_render_pass(device, key.color.format())?;
+        let depth_pass = depth_render_pass(device, depth_format)?;
+        let lit_pass = lit_render_pass(device, key.color.format(), depth_format)?;
         let framebuffer = |pass: &Owned<vk::RenderPass>, views: &[vk::ImageView], name: &str| {
             let info = vk::FramebufferCreateInfo::default()
                 .render_pass(pass.raw())
@@ -147,7 +155,7 @@ impl TiledFrame {
 
         let culling = match mode {
             TiledMode::Culled { epsilon } => {
-                Some(Culling::new(device, scene, epsilon, depth.view(), extent)?)
+                Some(Culling::new(device, scene, epsilon, sampled_view, extent)?)
             }
             TiledMode::PrePass => None,
         };
@@ -174,6 +182,8 @@ impl TiledFrame {
             render_pass: render_pass.raw(),
             samples: vk::SampleCountFlags::TYPE_1,
             color_count,
+            // The lit pass (one colour attachment) keeps the first fragment per pixel.
+            first_drawn_stencil: color_count == 1 && depth_format.stencil,
         };
         let depth_pipeline = create_pipeline_with(
             device,
@@ -207,6 +217,7 @@ impl TiledFrame {
             lit_pass,
             depth_pass,
             color,
+            _depth_sampled: depth_sampled,
             _depth: depth,
             extent,
         })
@@ -260,11 +271,20 @@ impl TiledFrame {
         let lists_to_fragment = vk::MemoryBarrier::default()
             .src_access_mask(vk::AccessFlags::SHADER_WRITE)
             .dst_access_mask(vk::AccessFlags::SHADER_READ);
-        let lit_clear = [vk::ClearValue {
-            color: vk::ClearColorValue {
-                float32: clear_color,
+        let lit_clear = [
+            vk::ClearValue {
+                color: vk::ClearColorValue {
+                    float32: clear_color,
+                },
             },
-        }];
+            // The stencil aspect, if any, starts at 0 (the depth aspect is loaded).
+            vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: clear_depth,
+                    stencil: 0,
+                },
+            },
+        ];
         let begin = vk::RenderPassBeginInfo::default()
             .render_pass(self.lit_pass.raw())
             .framebuffer(self.lit_framebuffer.raw())
@@ -449,11 +469,74 @@ fn tile_set(device: &Arc<Device>, lists: vk::Buffer, lights: vk::Buffer) -> Resu
     })
 }
 
+/// The tiled frame's depth attachment: D32_SFLOAT with an 8-bit stencil where the device offers
+/// it (for the first-drawn rule under EQUAL), else D32_SFLOAT alone (then, of exactly coincident
+/// surfaces, the last drawn shows).
+#[derive(Debug, Clone, Copy)]
+struct DepthFormat {
+    format: vk::Format,
+    stencil: bool,
+}
+
+impl DepthFormat {
+    fn for_device(device: &Device) -> Result<DepthFormat> {
+        let features = vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT
+            | vk::FormatFeatureFlags::SAMPLED_IMAGE;
+        let with_stencil = vk::Format::D32_SFLOAT_S8_UINT;
+        Ok(
+            if optimal_tiling_supports(device, with_stencil, features)? {
+                DepthFormat {
+                    format: with_stencil,
+                    stencil: true,
+                }
+            } else {
+                DepthFormat {
+                    format: DEPTH_FORMAT,
+                    stencil: false,
+                }
+            },
+        )
+    }
+
+    fn aspect(self) -> vk::ImageAspectFlags {
+        if self.stencil {
+            vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
+        } else {
+            vk::ImageAspectFlags::DEPTH
+        }
+    }
+
+    /// A view of the depth aspect alone for sampling, where the image's own view has both.
+    fn depth_view(
+        self,
+        device: &Arc<Device>,
+        image: &Image,
+    ) -> Result<Option<Owned<vk::ImageView>>> {
+        if !self.stencil {
+            return Ok(None);
+        }
+        let info = vk::ImageViewCreateInfo::default()
+            .image(image.raw())
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(self.format)
+            .subresource_range(subresource_range(vk::ImageAspectFlags::DEPTH));
+        // SAFETY: the image is live and bound to memory; the view goes first (TiledFrame's order).
+        let raw = unsafe { device.raw.create_image_view(&info, None) }
+            .map_err(vk_err("vkCreateImageView"))?;
+        Ok(Some(Owned::new(
+            device,
+            raw,
+            "tiled depth (depth aspect)",
+            destroy_image_view,
+        )))
+    }
+}
+
 /// Depth only: clear, store, leave it `DEPTH_STENCIL_READ_ONLY_OPTIMAL` for the compute pass and
 /// the lit pass.
-fn depth_render_pass(device: &Arc<Device>) -> Result<Owned<vk::RenderPass>> {
+fn depth_render_pass(device: &Arc<Device>, depth: DepthFormat) -> Result<Owned<vk::RenderPass>> {
     let attachments = [vk::AttachmentDescription::default()
-        .format(DEPTH_FORMAT)
+        .format(depth.format)
         .samples(vk::SampleCountFlags::TYPE_1)
         .load_op(vk::AttachmentLoadOp::CLEAR)
         .store_op(vk::AttachmentStoreOp::STORE)
@@ -516,8 +599,20 @@ fn depth_render_pass(device: &Arc<Device>) -> Result<Owned<vk::RenderPass>> {
 fn lit_render_pass(
     device: &Arc<Device>,
     color_format: vk::Format,
+    depth: DepthFormat,
 ) -> Result<Owned<vk::RenderPass>> {
     let read_only = vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL;
+    // Depth read-only; the stencil, where there is one, written (first fragment per pixel).
+    let in_pass = if depth.stencil {
+        vk::ImageLayout::DEPTH_READ_ONLY_STENCIL_ATTACHMENT_OPTIMAL
+    } else {
+        read_only
+    };
+    let stencil_load = if depth.stencil {
+        vk::AttachmentLoadOp::CLEAR
+    } else {
+        vk::AttachmentLoadOp::DONT_CARE
+    };
     let attachments = [
         vk::AttachmentDescription::default()
             .format(color_format)
@@ -529,15 +624,17 @@ fn lit_render_pass(
             .initial_layout(vk::ImageLayout::UNDEFINED)
             .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
         vk::AttachmentDescription::default()
-            .format(DEPTH_FORMAT)
+            .format(depth.format)
             .samples(vk::SampleCountFlags::TYPE_1)
             .load_op(vk::AttachmentLoadOp::LOAD)
             // NONE (Vulkan 1.3): the pass reads depth only, so its store is no write access.
             .store_op(vk::AttachmentStoreOp::NONE)
-            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .stencil_load_op(stencil_load)
             .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
             .initial_layout(read_only)
-            .final_layout(read_only),
+            // Left as in the pass: no transition after the stencil's store (the next frame's
+            // pre-pass starts from UNDEFINED).
+            .final_layout(in_pass),
     ];
     let color_ref = [vk::AttachmentReference {
         attachment: 0,
@@ -545,7 +642,7 @@ fn lit_render_pass(
     }];
     let depth_ref = vk::AttachmentReference {
         attachment: 1,
-        layout: read_only,
+        layout: in_pass,
     };
     let subpasses = [vk::SubpassDescription::default()
         .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
@@ -559,9 +656,11 @@ fn lit_render_pass(
         vk::SubpassDependency::default()
             .src_subpass(vk::SUBPASS_EXTERNAL)
             .dst_subpass(0)
+            // The culling pass's depth sampling, too: the stencil layout transition writes.
             .src_stage_mask(
                 vk::PipelineStageFlags::TRANSFER
                     | vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
+                    | vk::PipelineStageFlags::COMPUTE_SHADER
                     | tests,
             )
             .src_access_mask(
@@ -572,7 +671,8 @@ fn lit_render_pass(
             .dst_access_mask(
                 vk::AccessFlags::COLOR_ATTACHMENT_WRITE
                     | vk::AccessFlags::COLOR_ATTACHMENT_READ
-                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
+                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
+                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
             ),
         vk::SubpassDependency::default()
             .src_subpass(0)
