@@ -66,11 +66,15 @@ impl GpuMesh {
     }
 }
 
+/// A cached mesh's identity: name, vertex and index counts, a hash of the data, the triangle order
+/// and (for a view-dependent order) a hash of the model-view.
+type MeshKey = (String, usize, usize, u64, TriangleOrder, u64);
+
 /// GPU meshes by content (name, sizes and a hash of the data) and triangle order, kept while some
 /// frame may use them.
 #[derive(Default)]
 pub(crate) struct MeshCache {
-    meshes: HashMap<(String, usize, usize, u64, TriangleOrder, u64), Arc<GpuMesh>>,
+    meshes: HashMap<MeshKey, Arc<GpuMesh>>,
     /// The order new uploads get (`Renderer::set_triangle_order`).
     pub(crate) order: TriangleOrder,
 }
