@@ -414,6 +414,42 @@ fn coincident_surfaces_keep_the_first_drawn_under_equal() {
     );
 }
 
+/// Culled frames of one key, size and light count share their render passes and pipelines (a
+/// sweep compiles them once): moving a light builds nothing, a light fewer builds the culled
+/// frame's two graphics pipelines again (and the plain pass, whose light counts changed).
+#[test]
+fn culled_frames_share_their_pipelines() {
+    let context = validated_context();
+    let messages = context.validation_messages();
+    let mut scene = ground_scene(64);
+    scene.culling.min_lights = 1;
+    let images = {
+        let mut renderer = Renderer::new(&context).expect("renderer");
+        let mut render = |scene: &Scene| {
+            let prepared = renderer
+                .prepare(scene, OutputFormat::Rgba32f)
+                .expect("prepare");
+            assert!(prepared.tile_bins().is_some(), "drawn culled");
+            renderer.draw(&prepared, true).expect("draw");
+            let image = renderer.read(&prepared).expect("read").rgba;
+            (image, renderer.stats().pipelines_created)
+        };
+        let (first, built) = render(&scene);
+        // The plain pass and the tiled frame's depth and lit pipelines.
+        assert_eq!(built, 3);
+        scene.lights[1].position.x += 0.25;
+        let (moved, again) = render(&scene);
+        assert_eq!(again, built, "moving a light rebuilt pipelines");
+        scene.lights.pop();
+        let (_, fewer) = render(&scene);
+        assert_eq!(fewer, built + 3, "a light fewer is another specialisation");
+        [first, moved]
+    };
+    drop(context);
+    assert_eq!(messages.count(), 0, "validation: {:#?}", messages.texts());
+    assert!(images[0] != images[1], "the moved light changed the image");
+}
+
 /// Renders `scene` on a fresh validated context: the image and, when it was drawn culled, the
 /// tile bins; asserts the layer stayed silent.
 fn render_culled(scene: &Scene) -> (Vec<f32>, Option<TileBins>) {

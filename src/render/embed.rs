@@ -46,7 +46,8 @@ pub(crate) const DEFAULT_FRAMES_IN_FLIGHT: usize = 2;
 /// update rebuilt nothing.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct RendererStats {
-    /// Graphics pipelines created (headless passes and [`Renderer::record`] together).
+    /// Graphics pipelines created (headless passes, culled and pre-pass frames, and
+    /// [`Renderer::record`] together).
     pub pipelines_created: u64,
     /// Render passes created for [`TargetDesc`]s.
     pub render_passes_created: u64,

@@ -89,6 +89,8 @@ pub struct Renderer {
     _commands: CommandPool,
     cmd: vk::CommandBuffer,
     passes: HashMap<(PipelineKey, u32, u32), Arc<Pass>>,
+    // The culled and pre-pass frames' passes and pipelines, shared like `passes`.
+    tiled: HashMap<tiled::TiledKey, Arc<tiled::TiledPipelines>>,
     // Render passes, pipelines and framebuffers for the caller's targets (`record`).
     embedded: embed::EmbedState,
     meshes: MeshCache,
@@ -123,6 +125,7 @@ impl Renderer {
             _commands: commands,
             cmd,
             passes: HashMap::new(),
+            tiled: HashMap::new(),
             embedded: embed::EmbedState::new(embed::DEFAULT_FRAMES_IN_FLIGHT),
             meshes: MeshCache::default(),
             layout,
@@ -235,7 +238,7 @@ impl Renderer {
         if fragment == FragmentStage::Lit && tiled::applies(scene) {
             let epsilon = scene.culling.epsilon_for(format);
             let mode = tiled::TiledMode::Culled { epsilon };
-            let frame = tiled::TiledFrame::new(&self.device, &self.layout, scene, &key, mode)?;
+            let frame = self.tiled_frame(scene, &key, mode)?;
             prepared.set_tiled(frame);
         }
         Ok(prepared)
@@ -270,9 +273,36 @@ impl Renderer {
         let mut key = PipelineKey::for_scene(scene, FragmentStage::Lit, format.is_8bit());
         key.color = color;
         let mode = tiled::TiledMode::PrePass;
-        let frame = tiled::TiledFrame::new(&self.device, &self.layout, scene, &key, mode)?;
+        let frame = self.tiled_frame(scene, &key, mode)?;
         prepared.set_tiled(frame);
         Ok(prepared)
+    }
+
+    /// A tiled frame for `scene` on the cached pipelines for its key, size, mode and light count.
+    fn tiled_frame(
+        &mut self,
+        scene: &Scene,
+        key: &PipelineKey,
+        mode: tiled::TiledMode,
+    ) -> Result<tiled::TiledFrame> {
+        let tiled_key = tiled::TiledKey::new(scene, key, mode);
+        let pipelines = match self.tiled.get(&tiled_key) {
+            Some(pipelines) => Arc::clone(pipelines),
+            None => {
+                if self.tiled.len() >= PASS_CACHE_LIMIT {
+                    self.tiled.retain(|_, p| Arc::strong_count(p) > 1);
+                }
+                let pipelines = Arc::new(tiled::TiledPipelines::new(
+                    &self.device,
+                    &self.layout,
+                    &tiled_key,
+                )?);
+                self.embedded.stats.pipelines_created += tiled::TiledPipelines::GRAPHICS_PIPELINES;
+                self.tiled.insert(tiled_key, Arc::clone(&pipelines));
+                pipelines
+            }
+        };
+        tiled::TiledFrame::new(&self.device, pipelines, scene, key, mode)
     }
 
     /// A prepared scene on the cached pass for `key` and the scene's size, with cached meshes.

@@ -68,99 +68,73 @@ pub(crate) enum TiledMode {
     PrePass,
 }
 
-/// The culling pass's objects and the lit pass's set 1 over its output.
-struct Culling {
-    // Field order is drop order.
-    tiles: TileSet,
-    _light_texels: Buffer,
-    cull: CullResources,
-    cull_pipeline: CullPipeline,
+/// What identifies a [`TiledPipelines`]: frames that agree on it share render passes, layouts
+/// and pipelines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(crate) struct TiledKey {
+    key: PipelineKey,
+    width: u32,
+    height: u32,
+    culled: bool,
+    /// Point and spot lights: the culling pass's specialisation depends on their number.
+    cullable: usize,
 }
 
-/// One tiled frame's GPU objects.
-pub(crate) struct TiledFrame {
-    // Field order is drop order.
+impl TiledKey {
+    pub(crate) fn new(scene: &Scene, key: &PipelineKey, mode: TiledMode) -> TiledKey {
+        TiledKey {
+            key: *key,
+            width: scene.image.width,
+            height: scene.image.height,
+            culled: matches!(mode, TiledMode::Culled { .. }),
+            cullable: CullLights::new(scene).lights.len(),
+        }
+    }
+}
+
+/// The render passes, layouts and pipelines of a tiled frame, built once per [`TiledKey`] and
+/// shared by every frame with that key (the renderer caches them, as it caches `Pass`).
+pub(crate) struct TiledPipelines {
+    // Field order is drop order: pipelines before their layouts.
     lit_pipeline: Owned<vk::Pipeline>,
     depth_pipeline: Owned<vk::Pipeline>,
     pipeline_layout: Owned<vk::PipelineLayout>,
-    culling: Option<Culling>,
-    lit_framebuffer: Owned<vk::Framebuffer>,
-    depth_framebuffer: Owned<vk::Framebuffer>,
+    cull_pipeline: Option<CullPipeline>,
+    tile_set_layout: Option<Owned<vk::DescriptorSetLayout>>,
     lit_pass: Owned<vk::RenderPass>,
     depth_pass: Owned<vk::RenderPass>,
-    color: Image,
-    _depth_sampled: Option<Owned<vk::ImageView>>,
-    _depth: Image,
-    pub(crate) extent: vk::Extent2D,
+    depth_format: DepthFormat,
+    extent: vk::Extent2D,
 }
 
-impl TiledFrame {
+impl TiledPipelines {
+    /// Graphics pipelines [`TiledPipelines::new`] creates (for the renderer's statistics): the
+    /// depth pre-pass's and the lit pass's; the culling pass's is a compute pipeline.
+    pub(crate) const GRAPHICS_PIPELINES: u64 = 2;
+
     pub(crate) fn new(
         device: &Arc<Device>,
         layout: &LitLayout,
-        scene: &Scene,
-        key: &PipelineKey,
-        mode: TiledMode,
-    ) -> Result<TiledFrame> {
+        tiled: &TiledKey,
+    ) -> Result<TiledPipelines> {
         let extent = vk::Extent2D {
-            width: scene.image.width,
-            height: scene.image.height,
+            width: tiled.width,
+            height: tiled.height,
         };
-        let image = |name: &str, format, usage, aspect| {
-            Image::new(
-                device,
-                &ImageDesc {
-                    name,
-                    extent,
-                    format,
-                    samples: vk::SampleCountFlags::TYPE_1,
-                    usage,
-                    aspect,
-                },
-            )
-        };
+        let key = &tiled.key;
         let depth_format = DepthFormat::for_device(device)?;
-        let depth = image(
-            "tiled depth",
-            depth_format.format,
-            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
-            depth_format.aspect(),
-        )?;
-        // The culling pass samples the depth aspect alone.
-        let depth_sampled = depth_format.depth_view(device, &depth)?;
-        let sampled_view = depth_sampled.as_ref().map_or(depth.view(), Owned::raw);
-        let color = image(
-            "tiled lit colour",
-            key.color.format(),
-            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-            vk::ImageAspectFlags::COLOR,
-        )?;
         let depth_pass = depth_render_pass(device, depth_format)?;
         let lit_pass = lit_render_pass(device, key.color.format(), depth_format)?;
-        let framebuffer = |pass: &Owned<vk::RenderPass>, views: &[vk::ImageView], name: &str| {
-            let info = vk::FramebufferCreateInfo::default()
-                .render_pass(pass.raw())
-                .attachments(views)
-                .width(extent.width)
-                .height(extent.height)
-                .layers(1);
-            // SAFETY: the views match the render pass's attachments in format and sample count.
-            let raw = unsafe { device.raw.create_framebuffer(&info, None) }
-                .map_err(vk_err("vkCreateFramebuffer"))?;
-            Ok::<_, crate::Error>(Owned::new(device, raw, name, destroy_framebuffer))
-        };
-        let depth_framebuffer = framebuffer(&depth_pass, &[depth.view()], "depth pre-pass")?;
-        let lit_framebuffer =
-            framebuffer(&lit_pass, &[color.view(), depth.view()], "tiled lit pass")?;
-
-        let culling = match mode {
-            TiledMode::Culled { epsilon } => {
-                Some(Culling::new(device, scene, epsilon, sampled_view, extent)?)
-            }
-            TiledMode::PrePass => None,
+        let (cull_pipeline, tile_set_layout) = if tiled.culled {
+            (
+                Some(CullPipeline::new(device, tiled.cullable, extent)?),
+                Some(tile_set_layout(device)?),
+            )
+        } else {
+            (None, None)
         };
         let mut set_layouts = vec![layout.set_layout.raw()];
-        set_layouts.extend(culling.as_ref().map(|c| c.tiles.layout.raw()));
+        set_layouts.extend(tile_set_layout.as_ref().map(Owned::raw));
         let push = [vk::PushConstantRange {
             stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
             offset: 0,
@@ -199,27 +173,128 @@ impl TiledFrame {
             pipeline_layout.raw(),
             &shape(&lit_pass, 1),
             key,
-            Some(match &culling {
-                Some(culling) => TiledStage::Lit {
+            Some(match &cull_pipeline {
+                Some(cull) => TiledStage::Lit {
                     tiles_x: extent.width.div_ceil(TILE_SIZE),
-                    list_capacity: culling.cull_pipeline.shape.list_capacity,
+                    list_capacity: cull.shape.list_capacity,
                 },
                 None => TiledStage::EqualLit,
             }),
         )?;
-        Ok(TiledFrame {
+        Ok(TiledPipelines {
             lit_pipeline,
             depth_pipeline,
             pipeline_layout,
+            cull_pipeline,
+            tile_set_layout,
+            lit_pass,
+            depth_pass,
+            depth_format,
+            extent,
+        })
+    }
+}
+
+/// One frame's culling data and the lit pass's set 1 over its output.
+struct Culling {
+    // Field order is drop order.
+    tiles: TileSet,
+    _light_texels: Buffer,
+    cull: CullResources,
+}
+
+/// One tiled frame's GPU objects, over shared [`TiledPipelines`].
+pub(crate) struct TiledFrame {
+    // Field order is drop order; the shared pipelines (and render passes) go last.
+    culling: Option<Culling>,
+    lit_framebuffer: Owned<vk::Framebuffer>,
+    depth_framebuffer: Owned<vk::Framebuffer>,
+    color: Image,
+    _depth_sampled: Option<Owned<vk::ImageView>>,
+    _depth: Image,
+    pub(crate) extent: vk::Extent2D,
+    pipelines: Arc<TiledPipelines>,
+}
+
+impl TiledFrame {
+    /// `scene`'s frame over `pipelines` (built for `TiledKey::new(scene, key, mode)`).
+    pub(crate) fn new(
+        device: &Arc<Device>,
+        pipelines: Arc<TiledPipelines>,
+        scene: &Scene,
+        key: &PipelineKey,
+        mode: TiledMode,
+    ) -> Result<TiledFrame> {
+        let extent = pipelines.extent;
+        let image = |name: &str, format, usage, aspect| {
+            Image::new(
+                device,
+                &ImageDesc {
+                    name,
+                    extent,
+                    format,
+                    samples: vk::SampleCountFlags::TYPE_1,
+                    usage,
+                    aspect,
+                },
+            )
+        };
+        let depth_format = pipelines.depth_format;
+        let depth = image(
+            "tiled depth",
+            depth_format.format,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+            depth_format.aspect(),
+        )?;
+        // The culling pass samples the depth aspect alone.
+        let depth_sampled = depth_format.depth_view(device, &depth)?;
+        let sampled_view = depth_sampled.as_ref().map_or(depth.view(), Owned::raw);
+        let color = image(
+            "tiled lit colour",
+            key.color.format(),
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            vk::ImageAspectFlags::COLOR,
+        )?;
+        let framebuffer = |pass: &Owned<vk::RenderPass>, views: &[vk::ImageView], name: &str| {
+            let info = vk::FramebufferCreateInfo::default()
+                .render_pass(pass.raw())
+                .attachments(views)
+                .width(extent.width)
+                .height(extent.height)
+                .layers(1);
+            // SAFETY: the views match the render pass's attachments in format and sample count.
+            let raw = unsafe { device.raw.create_framebuffer(&info, None) }
+                .map_err(vk_err("vkCreateFramebuffer"))?;
+            Ok::<_, crate::Error>(Owned::new(device, raw, name, destroy_framebuffer))
+        };
+        let depth_framebuffer =
+            framebuffer(&pipelines.depth_pass, &[depth.view()], "depth pre-pass")?;
+        let lit_framebuffer = framebuffer(
+            &pipelines.lit_pass,
+            &[color.view(), depth.view()],
+            "tiled lit pass",
+        )?;
+        let culling =
+            match (mode, &pipelines.cull_pipeline, &pipelines.tile_set_layout) {
+                (TiledMode::Culled { epsilon }, Some(cull), Some(set_layout)) => Some(
+                    Culling::new(device, cull, set_layout.raw(), scene, epsilon, sampled_view)?,
+                ),
+                (TiledMode::PrePass, None, None) => None,
+                _ => {
+                    return Err(crate::Error::Internal(
+                        "tiled pipelines built for another mode",
+                    ))
+                }
+            };
+        Ok(TiledFrame {
             culling,
             lit_framebuffer,
             depth_framebuffer,
-            lit_pass,
-            depth_pass,
             color,
             _depth_sampled: depth_sampled,
             _depth: depth,
             extent,
+            pipelines,
         })
     }
 
@@ -250,11 +325,11 @@ impl TiledFrame {
             },
         }];
         let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.depth_pass.raw())
+            .render_pass(self.pipelines.depth_pass.raw())
             .framebuffer(self.depth_framebuffer.raw())
             .render_area(area)
             .clear_values(&depth_clear);
-        let layout = self.pipeline_layout.raw();
+        let layout = self.pipelines.pipeline_layout.raw();
         let lit = |pipeline: &Owned<vk::Pipeline>| LitDraws {
             pipeline: pipeline.raw(),
             set: gpu_scene.set,
@@ -264,7 +339,7 @@ impl TiledFrame {
         // SAFETY: cmd is recording; every handle is owned by `self` or the prepared scene, which
         // outlives the submission.
         unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
-        lit(&self.depth_pipeline).record_with(device, layout, cmd, self.extent);
+        lit(&self.pipelines.depth_pipeline).record_with(device, layout, cmd, self.extent);
         // SAFETY: as above.
         unsafe { raw.cmd_end_render_pass(cmd) };
 
@@ -286,12 +361,12 @@ impl TiledFrame {
             },
         ];
         let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.lit_pass.raw())
+            .render_pass(self.pipelines.lit_pass.raw())
             .framebuffer(self.lit_framebuffer.raw())
             .render_area(area)
             .clear_values(&lit_clear);
-        if let Some(culling) = &self.culling {
-            culling.cull.record(device, &culling.cull_pipeline, cmd);
+        if let (Some(culling), Some(cull)) = (&self.culling, &self.pipelines.cull_pipeline) {
+            culling.cull.record(device, cull, cmd);
             // SAFETY: as above; cmd is outside a render pass for the barrier.
             unsafe {
                 raw.cmd_pipeline_barrier(
@@ -320,7 +395,7 @@ impl TiledFrame {
                 );
             }
         }
-        lit(&self.lit_pipeline).record_with(device, layout, cmd, self.extent);
+        lit(&self.pipelines.lit_pipeline).record_with(device, layout, cmd, self.extent);
         // SAFETY: as above.
         unsafe { raw.cmd_end_render_pass(cmd) };
     }
@@ -328,23 +403,21 @@ impl TiledFrame {
     /// The tile lists and statistics of the last completed frame (its fence waited, and a
     /// host-read barrier recorded after it, as the readback path does); `None` without culling.
     pub(crate) fn bins(&self) -> Option<Result<TileBins>> {
-        self.culling
-            .as_ref()
-            .map(|c| c.cull.read(c.cull_pipeline.shape))
+        let shape = self.pipelines.cull_pipeline.as_ref()?.shape;
+        self.culling.as_ref().map(|c| c.cull.read(shape))
     }
 }
 
 impl Culling {
     fn new(
         device: &Arc<Device>,
+        cull_pipeline: &CullPipeline,
+        set_layout: vk::DescriptorSetLayout,
         scene: &Scene,
         epsilon: f64,
         depth: vk::ImageView,
-        extent: vk::Extent2D,
     ) -> Result<Culling> {
-        let cull_lights = CullLights::new(scene);
-        let cull_pipeline = CullPipeline::new(device, cull_lights.lights.len(), extent)?;
-        let cull = CullResources::new(device, &cull_pipeline, scene, depth, epsilon)?;
+        let cull = CullResources::new(device, cull_pipeline, scene, depth, epsilon)?;
         // The lit pass reads the lights through a texel buffer (lit_tiled.frag): its own copy of
         // the light buffer, since a prepared scene's lights never change.
         let light_data = pack_lights(&eye_lights(scene));
@@ -373,12 +446,11 @@ impl Culling {
             ),
         )?;
         light_texels.write(&light_data)?;
-        let tiles = tile_set(device, cull.lists.raw(), light_texels.raw())?;
+        let tiles = tile_set(device, set_layout, cull.lists.raw(), light_texels.raw())?;
         Ok(Culling {
             tiles,
             _light_texels: light_texels,
             cull,
-            cull_pipeline,
         })
     }
 }
@@ -389,13 +461,10 @@ struct TileSet {
     _pool: Owned<vk::DescriptorPool>,
     set: vk::DescriptorSet,
     _views: [Owned<vk::BufferView>; 2],
-    layout: Owned<vk::DescriptorSetLayout>,
 }
 
-/// Set 1 of the tiled lit pass: the tile lists (`R32_UINT`) and the lights (`R32G32B32A32_SFLOAT`,
-/// four texels per std140 `Light`), through texel buffer views: on lavapipe a texel fetch gathers
-/// the 8 lanes at once, a storage-buffer load indexed per lane loads one lane at a time.
-fn tile_set(device: &Arc<Device>, lists: vk::Buffer, lights: vk::Buffer) -> Result<TileSet> {
+/// Set 1's layout: two texel buffers for the fragment stage.
+fn tile_set_layout(device: &Arc<Device>) -> Result<Owned<vk::DescriptorSetLayout>> {
     let bindings = [0, 1].map(|binding| {
         vk::DescriptorSetLayoutBinding::default()
             .binding(binding)
@@ -407,12 +476,23 @@ fn tile_set(device: &Arc<Device>, lists: vk::Buffer, lights: vk::Buffer) -> Resu
     // SAFETY: valid create info.
     let raw = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
         .map_err(vk_err("vkCreateDescriptorSetLayout"))?;
-    let set_layout = Owned::new(
+    Ok(Owned::new(
         device,
         raw,
         "tile set layout",
         destroy_descriptor_set_layout,
-    );
+    ))
+}
+
+/// Set 1 of the tiled lit pass: the tile lists (`R32_UINT`) and the lights (`R32G32B32A32_SFLOAT`,
+/// four texels per std140 `Light`), through texel buffer views: on lavapipe a texel fetch gathers
+/// the 8 lanes at once, a storage-buffer load indexed per lane loads one lane at a time.
+fn tile_set(
+    device: &Arc<Device>,
+    set_layout: vk::DescriptorSetLayout,
+    lists: vk::Buffer,
+    lights: vk::Buffer,
+) -> Result<TileSet> {
     let sizes = [vk::DescriptorPoolSize {
         ty: vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
         descriptor_count: 2,
@@ -424,7 +504,7 @@ fn tile_set(device: &Arc<Device>, lists: vk::Buffer, lights: vk::Buffer) -> Resu
     let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }
         .map_err(vk_err("vkCreateDescriptorPool"))?;
     let pool = Owned::new(device, raw, "tile descriptor pool", destroy_descriptor_pool);
-    let set_layouts = [set_layout.raw()];
+    let set_layouts = [set_layout];
     let info = vk::DescriptorSetAllocateInfo::default()
         .descriptor_pool(pool.raw())
         .set_layouts(&set_layouts);
@@ -465,7 +545,6 @@ fn tile_set(device: &Arc<Device>, lists: vk::Buffer, lights: vk::Buffer) -> Resu
         _views: views,
         _pool: pool,
         set,
-        layout: set_layout,
     })
 }
 
