@@ -17,9 +17,11 @@
 //!    transition writes), clears and stores the colour, and leaves it in `TRANSFER_SRC_OPTIMAL`
 //!    for the copy to the host.
 //!
-//! **Lifetime.** [`TiledFrame`] owns everything (framebuffers and render passes before the images
-//! they reference, pipelines before their layouts) and lives in a `PreparedScene`, kept until the
-//! fence of the last submission that used it.
+//! **Lifetime.** [`TiledFrame`] owns the scene's objects (images, framebuffers, the culling pass's
+//! buffers and descriptor sets) and holds its [`TiledPipelines`] (render passes, layouts,
+//! pipelines), which the renderer caches and shares between frames of one [`TiledKey`]; the frame
+//! drops its framebuffers before its images and its pipelines last. It lives in a
+//! `PreparedScene`, kept until the fence of the last submission that used it.
 
 use std::sync::Arc;
 
