@@ -344,6 +344,56 @@ fn presents_the_headless_image_and_survives_a_resize() {
     assert_matches_headless("view-showcase-resized", &shot, &scene);
 }
 
+/// A scene with 16 point lights, single-sampled: drawn culled (depth pre-pass, culling pass, lit
+/// pass over the tile lists), and the window shows that frame like the headless render.
+#[test]
+fn presents_a_culled_scene() {
+    let xvfb = Xvfb::start();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let shot = dir.path().join("window.png");
+    let scene_path = dir.path().join("lights.toml");
+    let mut toml = String::from(
+        "[image]\nwidth = 320\nheight = 200\n[camera]\neye = [0, 4, 5]\ntarget = [0, 0, 0]\n\
+         [materials.m]\ndiffuse = [0.7, 0.6, 0.5]\nspecular = [0.3, 0.3, 0.3]\nshininess = 20\n\
+         [[objects]]\nmesh = \"plane\"\nmaterial = \"m\"\nscale = 6\n\
+         [[objects]]\nmesh = \"sphere\"\nmaterial = \"m\"\ntranslate = [0, 0.8, 0]\n",
+    );
+    for i in 0..16 {
+        let (x, z) = (f64::from(i % 4) * 2.0 - 3.0, f64::from(i / 4) * 2.0 - 3.0);
+        toml.push_str(&format!(
+            "[[lights]]\ntype = \"point\"\nposition = [{x}, 0.6, {z}]\ncolor = [0.4, 0.35, 0.3]\n\
+             attenuation = [1, 0, 8]\n"
+        ));
+    }
+    save(&scene_path, &toml);
+    let scene = Scene::load(&scene_path).expect("the scene loads");
+    assert!(scene.image.samples == 1 && scene.lights.len() >= scene.culling.min_lights);
+    let mut viewer = Viewer::start(
+        &xvfb,
+        &[
+            scene_path.as_os_str(),
+            "--size".as_ref(),
+            "320x200".as_ref(),
+            "--frames".as_ref(),
+            "3".as_ref(),
+            "--screenshot".as_ref(),
+            shot.as_os_str(),
+        ],
+    );
+    let status = viewer.finish();
+    assert!(
+        status.success(),
+        "the viewer failed ({status})\n{}",
+        viewer.transcript()
+    );
+    let messages = viewer.transcript();
+    assert!(
+        !messages.contains("validation layer reported"),
+        "validation messages:\n{messages}"
+    );
+    assert_matches_headless("view-culled", &shot, &scene);
+}
+
 /// Runs `xdotool` on `xvfb`'s display (synthetic input through the XTEST extension).
 fn xdotool(xvfb: &Xvfb, args: &[&str]) {
     let status = Command::new("xdotool")

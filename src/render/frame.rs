@@ -114,7 +114,11 @@ impl PreparedScene {
     /// with the pass's writes made available to transfer reads.
     #[cfg(feature = "viewer")]
     pub(crate) fn output_image(&self) -> vk::Image {
-        self.pass.target.output_image(0)
+        // A culled (or pre-pass) scene draws into the tiled frame's image, not the pass's.
+        match &self.tiled {
+            Some(tiled) => tiled.output_image(),
+            None => self.pass.target.output_image(0),
+        }
     }
 
     /// Records the pass (and, with `readback`, the copies to the host) into `cmd`.
