@@ -161,6 +161,11 @@ impl PreparedScene {
         }
     }
 
+    /// The scene's light buffer (`LightBuffer`), which a prepared scene never rewrites.
+    pub(crate) fn light_buffer(&self) -> vk::Buffer {
+        self.gpu_scene.light_buffer()
+    }
+
     /// Draws this scene culled from now on (`Renderer::prepare_with` decides).
     pub(crate) fn set_tiled(&mut self, tiled: TiledFrame) {
         self.tiled = Some(tiled);

@@ -128,6 +128,13 @@ impl MeshCache {
     }
 }
 
+/// The light buffer is `LightBuffer` (a storage buffer) for every lit pipeline and, through an
+/// `R32G32B32A32_SFLOAT` view, `light_texels` for the culled frame's lit pass (`super::tiled`).
+const LIGHT_USAGE: vk::BufferUsageFlags = vk::BufferUsageFlags::from_raw(
+    vk::BufferUsageFlags::STORAGE_BUFFER.as_raw()
+        | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER.as_raw(),
+);
+
 pub(crate) struct GpuScene {
     pub(crate) meshes: Vec<Arc<GpuMesh>>,
     // The pool (and with it the set) goes before the buffers it points at.
@@ -160,7 +167,7 @@ impl GpuScene {
             &BufferDesc::upload(
                 "light buffer",
                 size_of_val(light_data.as_slice()) as u64,
-                vk::BufferUsageFlags::STORAGE_BUFFER,
+                LIGHT_USAGE,
             ),
         )?;
         lights.write(&light_data)?;
@@ -237,6 +244,11 @@ impl GpuScene {
         })
     }
 
+    /// The light buffer: the scene's lights packed by [`pack_lights`].
+    pub(crate) fn light_buffer(&self) -> vk::Buffer {
+        self.lights.raw()
+    }
+
     /// Rewrites the uniform blocks from `scene` (same meshes; at most `MAX_LIGHTS` lights and
     /// `MAX_MATERIALS` materials, as validated). Only the used entries are written: the shader reads
     /// `light_count` lights and the materials the draws index. The caller makes sure no submission
@@ -264,7 +276,7 @@ impl GpuScene {
         let device = Arc::clone(self.lights.device());
         let lights = Buffer::new(
             &device,
-            &BufferDesc::upload("light buffer", bytes, vk::BufferUsageFlags::STORAGE_BUFFER),
+            &BufferDesc::upload("light buffer", bytes, LIGHT_USAGE),
         )?;
         let info = [vk::DescriptorBufferInfo {
             buffer: lights.raw(),

@@ -238,7 +238,7 @@ impl Renderer {
         if fragment == FragmentStage::Lit && tiled::applies(scene) {
             let epsilon = scene.culling.epsilon_for(format);
             let mode = tiled::TiledMode::Culled { epsilon };
-            let frame = self.tiled_frame(scene, &key, mode)?;
+            let frame = self.tiled_frame(scene, &key, mode, prepared.light_buffer())?;
             prepared.set_tiled(frame);
         }
         Ok(prepared)
@@ -273,7 +273,7 @@ impl Renderer {
         let mut key = PipelineKey::for_scene(scene, FragmentStage::Lit, format.is_8bit());
         key.color = color;
         let mode = tiled::TiledMode::PrePass;
-        let frame = self.tiled_frame(scene, &key, mode)?;
+        let frame = self.tiled_frame(scene, &key, mode, prepared.light_buffer())?;
         prepared.set_tiled(frame);
         Ok(prepared)
     }
@@ -284,6 +284,7 @@ impl Renderer {
         scene: &Scene,
         key: &PipelineKey,
         mode: tiled::TiledMode,
+        lights: vk::Buffer,
     ) -> Result<tiled::TiledFrame> {
         let tiled_key = tiled::TiledKey::new(scene, key, mode);
         let pipelines = match self.tiled.get(&tiled_key) {
@@ -302,7 +303,7 @@ impl Renderer {
                 pipelines
             }
         };
-        tiled::TiledFrame::new(&self.device, pipelines, scene, key, mode)
+        tiled::TiledFrame::new(&self.device, pipelines, scene, key, mode, lights)
     }
 
     /// A prepared scene on the cached pass for `key` and the scene's size, with cached meshes.

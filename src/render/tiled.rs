@@ -31,9 +31,7 @@ use super::cull_pass::{CullPipeline, CullResources, TileBins};
 use super::frame::{Draw, LitDraws};
 use super::gpu_scene::GpuScene;
 use super::lit_pass::{create_pipeline_with, LitLayout, PassShape, PipelineKey, TiledStage};
-use super::uniforms::pack_lights;
 use crate::error::vk_err;
-use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::device::{Device, DEPTH_FORMAT};
 use crate::gpu::handle::{
     destroy_buffer_view, destroy_descriptor_pool, destroy_descriptor_set_layout,
@@ -41,8 +39,7 @@ use crate::gpu::handle::{
 };
 use crate::gpu::image::{subresource_range, Image, ImageDesc};
 use crate::gpu::properties::{optimal_tiling_supports, physical_properties};
-use crate::reference::culling::{CullLights, TILE_SIZE};
-use crate::reference::eye_lights;
+use crate::reference::culling::TILE_SIZE;
 use crate::scene::{LightKind, Scene, ShadingRate};
 use crate::Result;
 
@@ -50,15 +47,19 @@ use crate::Result;
 /// `culling.min_lights` point or spot lights (and at least one; lights of infinite range count,
 /// they are bound like the others but never dropped).
 pub(crate) fn applies(scene: &Scene) -> bool {
-    let positional = scene
-        .lights
-        .iter()
-        .filter(|l| l.kind != LightKind::Directional)
-        .count();
     scene.culling.enabled
         && scene.shading.rate == ShadingRate::Fragment
         && scene.image.samples == 1
-        && positional >= scene.culling.min_lights.max(1)
+        && positional_lights(scene) >= scene.culling.min_lights.max(1)
+}
+
+/// The scene's point and spot lights: the culling pass's lights (`reference::culling::CullLights`).
+fn positional_lights(scene: &Scene) -> usize {
+    scene
+        .lights
+        .iter()
+        .filter(|l| l.kind != LightKind::Directional)
+        .count()
 }
 
 /// What a tiled frame does between its depth pre-pass and its lit pass.
@@ -89,7 +90,7 @@ impl TiledKey {
             width: scene.image.width,
             height: scene.image.height,
             culled: matches!(mode, TiledMode::Culled { .. }),
-            cullable: CullLights::new(scene).lights.len(),
+            cullable: positional_lights(scene),
         }
     }
 }
@@ -201,7 +202,6 @@ impl TiledPipelines {
 struct Culling {
     // Field order is drop order.
     tiles: TileSet,
-    _light_texels: Buffer,
     cull: CullResources,
 }
 
@@ -219,13 +219,15 @@ pub(crate) struct TiledFrame {
 }
 
 impl TiledFrame {
-    /// `scene`'s frame over `pipelines` (built for `TiledKey::new(scene, key, mode)`).
+    /// `scene`'s frame over `pipelines` (built for `TiledKey::new(scene, key, mode)`); `lights` is
+    /// the prepared scene's light buffer, which outlives the frame.
     pub(crate) fn new(
         device: &Arc<Device>,
         pipelines: Arc<TiledPipelines>,
         scene: &Scene,
         key: &PipelineKey,
         mode: TiledMode,
+        lights: vk::Buffer,
     ) -> Result<TiledFrame> {
         let extent = pipelines.extent;
         let image = |name: &str, format, usage, aspect| {
@@ -276,18 +278,23 @@ impl TiledFrame {
             &[color.view(), depth.view()],
             "tiled lit pass",
         )?;
-        let culling =
-            match (mode, &pipelines.cull_pipeline, &pipelines.tile_set_layout) {
-                (TiledMode::Culled { epsilon }, Some(cull), Some(set_layout)) => Some(
-                    Culling::new(device, cull, set_layout.raw(), scene, epsilon, sampled_view)?,
-                ),
-                (TiledMode::PrePass, None, None) => None,
-                _ => {
-                    return Err(crate::Error::Internal(
-                        "tiled pipelines built for another mode",
-                    ))
-                }
-            };
+        let culling = match (mode, &pipelines.cull_pipeline, &pipelines.tile_set_layout) {
+            (TiledMode::Culled { epsilon }, Some(cull), Some(set_layout)) => Some(Culling::new(
+                device,
+                cull,
+                set_layout.raw(),
+                scene,
+                epsilon,
+                sampled_view,
+                lights,
+            )?),
+            (TiledMode::PrePass, None, None) => None,
+            _ => {
+                return Err(crate::Error::Internal(
+                    "tiled pipelines built for another mode",
+                ))
+            }
+        };
         Ok(TiledFrame {
             culling,
             lit_framebuffer,
@@ -418,12 +425,12 @@ impl Culling {
         scene: &Scene,
         epsilon: f64,
         depth: vk::ImageView,
+        lights: vk::Buffer,
     ) -> Result<Culling> {
         let cull = CullResources::new(device, cull_pipeline, scene, depth, epsilon)?;
-        // The lit pass reads the lights through a texel buffer (lit_tiled.frag): its own copy of
-        // the light buffer, since a prepared scene's lights never change.
-        let light_data = pack_lights(&eye_lights(scene));
-        let texels = 4 * light_data.len() as u64;
+        // The lit pass reads the scene's light buffer through a texel-buffer view
+        // (lit_tiled.frag): four texels per light, and one unused light when there is none.
+        let texels = 4 * scene.lights.len().max(1) as u64;
         let max_texels = physical_properties(device)?
             .limits
             .max_texel_buffer_elements;
@@ -439,21 +446,8 @@ impl Culling {
                 ),
             });
         }
-        let mut light_texels = Buffer::new(
-            device,
-            &BufferDesc::upload(
-                "tiled light texels",
-                size_of_val(light_data.as_slice()) as u64,
-                vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
-            ),
-        )?;
-        light_texels.write(&light_data)?;
-        let tiles = tile_set(device, set_layout, cull.lists.raw(), light_texels.raw())?;
-        Ok(Culling {
-            tiles,
-            _light_texels: light_texels,
-            cull,
-        })
+        let tiles = tile_set(device, set_layout, cull.lists.raw(), lights)?;
+        Ok(Culling { tiles, cull })
     }
 }
 
