@@ -7,10 +7,12 @@
 
 use std::time::{Duration, Instant};
 
-use glam::DVec3;
 use illum::gpu::{Context, ContextOptions};
 use illum::render::Renderer;
-use illum::scene::{Light, LightKind, OutputFormat, Scene};
+use illum::scene::{Light, OutputFormat, Scene};
+
+#[path = "../tests/common/scattered.rs"]
+mod scattered;
 
 const SCENE: &str = r#"
 [image]
@@ -40,33 +42,9 @@ translate = [0, 1, 0]
 type = "directional"
 "#;
 
-/// `count` lights as in tests/culling.rs (same generator and seed; every light of finite range).
+/// `count` lights of tests/culling.rs's generator and seed, every one of finite range.
 fn lights(count: usize) -> Vec<Light> {
-    let mut state = 7u64;
-    let mut next = |lo: f64, hi: f64| {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        lo + (hi - lo) * ((state >> 11) as f64 / (1u64 << 53) as f64)
-    };
-    (0..count)
-        .map(|i| {
-            let spot = i % 2 == 1;
-            Light {
-                kind: if spot {
-                    LightKind::Spot
-                } else {
-                    LightKind::Point
-                },
-                color: DVec3::new(next(0.02, 0.12), next(0.02, 0.12), next(0.02, 0.12)),
-                direction: DVec3::new(next(-0.5, 0.5), -1.0, next(-0.5, 0.5)).normalize(),
-                position: DVec3::new(next(-30.0, 30.0), next(0.1, 0.6), next(-30.0, 14.0)),
-                attenuation: DVec3::new(1.0, next(0.0, 4.0), next(300.0, 1000.0)),
-                cutoff_deg: if spot { next(15.0, 70.0) } else { 180.0 },
-                exponent: if spot { next(0.0, 16.0).floor() } else { 0.0 },
-            }
-        })
-        .collect()
+    scattered::scattered_lights(count, 7, false)
 }
 
 fn median(values: &mut [f64]) -> f64 {

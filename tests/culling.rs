@@ -11,6 +11,8 @@
 //! the G-buffer's points.
 
 mod common;
+#[path = "common/scattered.rs"]
+mod scattered;
 
 use glam::{DVec3, DVec4};
 use illum::gpu::{Context, ContextOptions};
@@ -21,23 +23,8 @@ use illum::reference::culling::{
 use illum::reference::shade_gbuffer;
 use illum::render::cull_pass::{bin_depth_image, clear_depth, TileBins, EMPTY_TILE};
 use illum::render::{ColorTarget, Renderer};
-use illum::scene::{Light, LightKind, OutputFormat, Scene};
-
-/// Deterministic pseudo-random numbers in [0, 1) (a 64-bit LCG's high bits).
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-}
+use illum::scene::{OutputFormat, Scene};
+use scattered::scattered_lights;
 
 const GROUND: &str = r#"
 [image]
@@ -65,54 +52,12 @@ material = "shiny"
 translate = [0, 1, 0]
 "#;
 
-/// `count` point and spot lights scattered over the ground, 0.1 to 0.6 above it (small, dim lights: their far fields sum to
-/// less than epsilon, which is what lets a tile drop most of them), with range-limited
-/// attenuation (ranges of a few units at the default epsilon); one in 64 has infinite range (k_l = k_q = 0), which must never be culled.
-fn scattered_lights(count: usize, seed: u64) -> Vec<Light> {
-    let mut rng = Lcg(seed);
-    (0..count)
-        .map(|i| {
-            let spot = i % 2 == 1;
-            let infinite = i % 64 == 17;
-            Light {
-                kind: if spot {
-                    LightKind::Spot
-                } else {
-                    LightKind::Point
-                },
-                color: DVec3::new(
-                    rng.range(0.02, 0.12),
-                    rng.range(0.02, 0.12),
-                    rng.range(0.02, 0.12),
-                ),
-                direction: DVec3::new(rng.range(-0.5, 0.5), -1.0, rng.range(-0.5, 0.5)).normalize(),
-                position: DVec3::new(
-                    rng.range(-30.0, 30.0),
-                    rng.range(0.1, 0.6),
-                    rng.range(-30.0, 14.0),
-                ),
-                attenuation: if infinite {
-                    DVec3::new(400.0, 0.0, 0.0)
-                } else {
-                    DVec3::new(1.0, rng.range(0.0, 4.0), rng.range(300.0, 1000.0))
-                },
-                cutoff_deg: if spot { rng.range(15.0, 70.0) } else { 180.0 },
-                exponent: if spot {
-                    rng.range(0.0, 16.0).floor()
-                } else {
-                    0.0
-                },
-            }
-        })
-        .collect()
-}
-
 fn ground_scene(lights: usize) -> Scene {
     let mut scene = common::scene(
         "culling_ground",
         &format!("{GROUND}[[lights]]\ntype = \"directional\"\n"),
     );
-    scene.lights.extend(scattered_lights(lights, 7));
+    scene.lights.extend(scattered_lights(lights, 7, true));
     scene
 }
 
