@@ -15,7 +15,8 @@
 # round, one frame at a time (record, submit, wait; glmark2 also finishes every frame): on the f32
 # colour target (bench variant "as given") and on the 8-bit target that `illum render` uses for
 # rgba8 output, where the GPU quantises (variant "as given, 8-bit target"). The converted model and the
-# scene go to $CARGO_TARGET_DIR/glmark2 (default target/glmark2); nothing is written in the tree.
+# scene go to $CARGO_TARGET_DIR/glmark2 (default target/glmark2), with cat-flat.toml and cat-tiny.toml
+# (see below); nothing is written in the tree.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -146,6 +147,20 @@ color = [0.8, 0.8, 0.8]
 import os; os.replace(scene + ".tmp", scene)
 EOF
 [ -s "$scene" ] || die "could not write $scene"
+# The two frames docs/performance.md splits the cat's cost with: without its light (cat-flat.toml:
+# emission and ambient only), and that at 16x12 pixels (cat-tiny.toml: vertex work and per-frame
+# overhead). Timed by hand: `illum bench "$cache/cat-flat.toml" --variant as-given-8-bit-target`.
+python3 - "$scene" <<'EOF'
+import re, sys
+scene = sys.argv[1]
+text = open(scene).read()
+flat = text[: text.index("[[lights]]")].rstrip() + "\n"
+tiny = re.sub(r"(?m)^height = 600$", "height = 12", re.sub(r"(?m)^width = 800$", "width = 16", flat))
+for name, body in [("cat-flat.toml", flat), ("cat-tiny.toml", tiny)]:
+    assert body != text
+    out = scene[: -len("cat.toml")] + name
+    open(out, "w").write("# Derived from cat.toml by scripts/glmark2-compare.sh.\n" + body)
+EOF
 # Check the scene once before timing anything.
 "$illum" render "$scene" -o "$cache/illum-cat.png" >/dev/null || die "illum cannot render $scene"
 
