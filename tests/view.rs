@@ -163,6 +163,27 @@ impl Viewer {
     }
 
     /// Waits for the exit (killing the viewer after the timeout); returns the status.
+    /// Waits for the viewer and asserts it exited successfully.
+    fn finish_successfully(&mut self) {
+        let status = self.finish();
+        assert!(
+            status.success(),
+            "the viewer failed ({status})\n{}",
+            self.transcript()
+        );
+    }
+
+    /// [`Viewer::finish_successfully`], and the validation layer reported nothing; the transcript.
+    fn finish_without_validation_messages(&mut self) -> String {
+        self.finish_successfully();
+        let messages = self.transcript();
+        assert!(
+            !messages.contains("validation layer reported"),
+            "validation messages:\n{messages}"
+        );
+        messages
+    }
+
     fn finish(&mut self) -> ExitStatus {
         let deadline = Instant::now() + TIMEOUT;
         let status = loop {
@@ -318,17 +339,7 @@ fn presents_the_headless_image_and_survives_a_resize() {
             shot.as_os_str(),
         ],
     );
-    let status = viewer.finish();
-    assert!(
-        status.success(),
-        "the viewer failed ({status})\n{}",
-        viewer.transcript()
-    );
-    let messages = viewer.transcript();
-    assert!(
-        !messages.contains("validation layer reported"),
-        "validation messages:\n{messages}"
-    );
+    let messages = viewer.finish_without_validation_messages();
     assert!(
         summary_count(&viewer, "swapchain recreations") >= 1,
         "the resize recreated the swapchain\n{messages}"
@@ -380,17 +391,7 @@ fn presents_a_culled_scene() {
             shot.as_os_str(),
         ],
     );
-    let status = viewer.finish();
-    assert!(
-        status.success(),
-        "the viewer failed ({status})\n{}",
-        viewer.transcript()
-    );
-    let messages = viewer.transcript();
-    assert!(
-        !messages.contains("validation layer reported"),
-        "validation messages:\n{messages}"
-    );
+    viewer.finish_without_validation_messages();
     assert_matches_headless("view-culled", &shot, &scene);
 }
 
@@ -443,12 +444,7 @@ fn orbits_and_zooms_with_the_mouse() {
     xdotool(&xvfb, &input);
     viewer.wait_for("camera moved", false);
     xdotool(&xvfb, &["key", "q"]);
-    let status = viewer.finish();
-    assert!(
-        status.success(),
-        "the viewer failed ({status})\n{}",
-        viewer.transcript()
-    );
+    viewer.finish_successfully();
 
     // The last frame's camera, as the viewer printed it (shortest round-trip decimals).
     let line = viewer
@@ -525,12 +521,7 @@ fn reloads_the_scene_when_its_file_changes() {
         .replace("diffuse = [0.75, 0.12, 0.1]", "diffuse = [0.1, 0.3, 0.75]");
     assert_ne!(edited, showcase);
     save(&scene_path, &edited);
-    let status = viewer.finish();
-    assert!(
-        status.success(),
-        "the viewer failed ({status})\n{}",
-        viewer.transcript()
-    );
+    viewer.finish_successfully();
     assert!(
         viewer.seen_out.iter().any(|l| l.contains("reloaded")),
         "{}",
