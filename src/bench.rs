@@ -146,199 +146,132 @@ fn baseline(scene: &mut Scene) {
     scene.camera.depth = DepthMode::Reversed;
 }
 
+/// The scene as given, on the specialised pipeline and the f32 target: what every variant changes.
+const AS_GIVEN: Variant = Variant {
+    name: "as given",
+    precision: Precision::F32,
+    choice: PipelineChoice::Specialized,
+    color: ColorTarget::Float32,
+    pre_pass: false,
+    triangle_order: TriangleOrder::Optimized,
+    apply: |_| {},
+};
+
 const VARIANTS: &[Variant] = &[
-    Variant {
-        name: "as given",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
-        color: ColorTarget::Float32,
-        pre_pass: false,
-        triangle_order: TriangleOrder::Optimized,
-        apply: |_| {},
-    },
+    AS_GIVEN,
     Variant {
         name: "as given, generic pipeline",
-        precision: Precision::F32,
         choice: PipelineChoice::Generic,
-        color: ColorTarget::Float32,
-        pre_pass: false,
-        triangle_order: TriangleOrder::Optimized,
-        apply: |_| {},
+        ..AS_GIVEN
     },
     Variant {
         name: "as given, 8-bit target",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
         color: ColorTarget::Unorm8,
-        pre_pass: false,
-        triangle_order: TriangleOrder::Optimized,
-        apply: |_| {},
+        ..AS_GIVEN
     },
     // Fewer shaded fragments: every visible fragment once, whatever the overdraw.
     Variant {
         name: "depth pre-pass, EQUAL",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
-        color: ColorTarget::Float32,
         pre_pass: true,
-        triangle_order: TriangleOrder::Optimized,
-        apply: |_| {},
+        ..AS_GIVEN
     },
     Variant {
         name: "depth pre-pass, EQUAL, 8-bit target",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
         color: ColorTarget::Unorm8,
         pre_pass: true,
-        triangle_order: TriangleOrder::Optimized,
-        apply: |_| {},
+        ..AS_GIVEN
     },
     // What the default triangle order and back-face culling gain.
     Variant {
         name: "file triangle order",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
-        color: ColorTarget::Float32,
-        pre_pass: false,
         triangle_order: TriangleOrder::File,
-        apply: |_| {},
+        ..AS_GIVEN
     },
     Variant {
         name: "front-to-back triangle order",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
-        color: ColorTarget::Float32,
-        pre_pass: false,
         triangle_order: TriangleOrder::FrontToBack,
-        apply: |_| {},
+        ..AS_GIVEN
     },
     Variant {
         name: "no back-face culling",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
-        color: ColorTarget::Float32,
-        pre_pass: false,
-        triangle_order: TriangleOrder::Optimized,
         apply: |s| s.objects.iter_mut().for_each(|o| o.cull = Cull::None),
+        ..AS_GIVEN
     },
     Variant {
         name: "blinn-phong per fragment (baseline)",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
-        color: ColorTarget::Float32,
-        pre_pass: false,
-        triangle_order: TriangleOrder::Optimized,
         apply: baseline,
+        ..AS_GIVEN
     },
     Variant {
         name: "phong",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
-        color: ColorTarget::Float32,
-        pre_pass: false,
-        triangle_order: TriangleOrder::Optimized,
         apply: |s| {
             baseline(s);
             s.shading.model = ShadingModel::Phong;
         },
+        ..AS_GIVEN
     },
     Variant {
         name: "per vertex (Gouraud)",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
-        color: ColorTarget::Float32,
-        pre_pass: false,
-        triangle_order: TriangleOrder::Optimized,
         apply: |s| {
             baseline(s);
             s.shading.rate = ShadingRate::Vertex;
         },
+        ..AS_GIVEN
     },
     Variant {
         name: "msaa 4x",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
-        color: ColorTarget::Float32,
-        pre_pass: false,
-        triangle_order: TriangleOrder::Optimized,
         apply: |s| {
             baseline(s);
             s.image.samples = 4;
         },
+        ..AS_GIVEN
     },
     Variant {
         name: "standard-z",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
-        color: ColorTarget::Float32,
-        pre_pass: false,
-        triangle_order: TriangleOrder::Optimized,
         apply: |s| {
             baseline(s);
             s.camera.depth = DepthMode::Standard;
         },
+        ..AS_GIVEN
     },
     Variant {
         name: "reversed-z",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
-        color: ColorTarget::Float32,
-        pre_pass: false,
-        triangle_order: TriangleOrder::Optimized,
         apply: |s| {
             baseline(s);
             s.camera.depth = DepthMode::Reversed;
         },
+        ..AS_GIVEN
     },
     Variant {
         name: "fp16",
         precision: Precision::F16,
-        choice: PipelineChoice::Specialized,
-        color: ColorTarget::Float32,
-        pre_pass: false,
-        triangle_order: TriangleOrder::Optimized,
         apply: baseline,
+        ..AS_GIVEN
     },
     // Light culling (docs/culling.md): every light, then the per-tile budget epsilon. The truth
     // is always every light, so the error columns show what culling costs.
     Variant {
         name: "unculled",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
-        color: ColorTarget::Float32,
-        pre_pass: false,
-        triangle_order: TriangleOrder::Optimized,
         apply: |s| {
             baseline(s);
             s.culling.enabled = false;
         },
+        ..AS_GIVEN
     },
     Variant {
         name: "culled epsilon 0",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
-        color: ColorTarget::Float32,
-        pre_pass: false,
-        triangle_order: TriangleOrder::Optimized,
         apply: |s| culled(s, 0.0),
+        ..AS_GIVEN
     },
     Variant {
         name: "culled epsilon 0.5/255",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
-        color: ColorTarget::Float32,
-        pre_pass: false,
-        triangle_order: TriangleOrder::Optimized,
         apply: |s| culled(s, 0.5 / 255.0),
+        ..AS_GIVEN
     },
     Variant {
         name: "culled epsilon 2/255",
-        precision: Precision::F32,
-        choice: PipelineChoice::Specialized,
-        color: ColorTarget::Float32,
-        pre_pass: false,
-        triangle_order: TriangleOrder::Optimized,
         apply: |s| culled(s, 2.0 / 255.0),
+        ..AS_GIVEN
     },
 ];
 
