@@ -33,7 +33,6 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
 
-use crate::error::vk_err;
 use crate::gpu::device::Device;
 use crate::gpu::{Context, ContextOptions, Extensions, ValidationMessages};
 use crate::render::{PreparedScene, Renderer};
@@ -182,12 +181,7 @@ impl WindowState {
     /// A new swapchain at the window's size for `output`, once nothing uses the old one.
     fn recreate(&mut self, device: &Arc<Device>, output: OutputFormat) -> Result<()> {
         self.frames.wait_all()?;
-        // Presents have no fence: the queue going idle means they are done with the old swapchain's
-        // images and semaphores. A resize is rare; frames never wait like this.
-        let queue = device.queue()?;
-        // SAFETY: the queue is locked for the call.
-        unsafe { device.raw.queue_wait_idle(*queue) }.map_err(vk_err("vkQueueWaitIdle"))?;
-        drop(queue);
+        // The old swapchain waits for its presents when it is dropped below.
         let size = extent_of(self.window().inner_size());
         let swapchain = Swapchain::new(device, &self.surface, size, output, Some(&self.swapchain))?;
         self.swapchain = swapchain;

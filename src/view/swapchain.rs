@@ -273,9 +273,17 @@ fn pick_format(
 
 impl Drop for Swapchain {
     fn drop(&mut self) {
-        // SAFETY: the viewer drops a swapchain only after its frames' fences and the queue's presents
-        // have completed; the images are owned by the swapchain and go with it. The semaphores
-        // (fields) are destroyed after it.
+        // Presents have no fence, so a frame's fence says nothing about the present that waits on
+        // the image's "rendered" semaphore: only the queue going idle does. A swapchain goes at a
+        // resize or at exit, so this wait is never per frame. A failed wait (a lost device) leaves
+        // nothing better to do than to go on destroying.
+        if let Ok(queue) = self.device.queue() {
+            // SAFETY: the queue is locked for the call.
+            let _ = unsafe { self.device.raw.queue_wait_idle(*queue) };
+        }
+        // SAFETY: the viewer drops a swapchain only after its frames' fences have signalled, and the
+        // wait above covers its presents; the images are owned by the swapchain and go with it. The
+        // semaphores (fields) are destroyed after it.
         unsafe { self.loader.destroy_swapchain(self.raw, None) };
     }
 }
