@@ -348,6 +348,8 @@ fn coincident_surfaces_keep_the_first_drawn_under_equal() {
         let prepared = renderer
             .prepare_pre_pass(&scene, OutputFormat::Rgba32f, ColorTarget::Float32)
             .expect("prepare");
+        // The depth pre-pass's and the EQUAL pass's pipelines: no plain pass.
+        assert_eq!(renderer.stats().pipelines_created, 2);
         renderer.draw(&prepared, true).expect("draw");
         renderer.read(&prepared).expect("read").rgba
     };
@@ -361,7 +363,8 @@ fn coincident_surfaces_keep_the_first_drawn_under_equal() {
 
 /// Culled frames of one key, size and light count share their render passes and pipelines (a
 /// sweep compiles them once): moving a light builds nothing, a light fewer builds the culled
-/// frame's two graphics pipelines again (and the plain pass, whose light counts changed).
+/// frame's two graphics pipelines again. The plain pass, which a culled frame never draws, is
+/// never built.
 #[test]
 fn culled_frames_share_their_pipelines() {
     let context = validated_context();
@@ -380,14 +383,14 @@ fn culled_frames_share_their_pipelines() {
             (image, renderer.stats().pipelines_created)
         };
         let (first, built) = render(&scene);
-        // The plain pass and the tiled frame's depth and lit pipelines.
-        assert_eq!(built, 3);
+        // The tiled frame's depth and lit pipelines, and no plain pass.
+        assert_eq!(built, 2);
         scene.lights[1].position.x += 0.25;
         let (moved, again) = render(&scene);
         assert_eq!(again, built, "moving a light rebuilt pipelines");
         scene.lights.pop();
         let (_, fewer) = render(&scene);
-        assert_eq!(fewer, built + 3, "a light fewer is another specialisation");
+        assert_eq!(fewer, built + 2, "a light fewer is another specialisation");
         [first, moved]
     };
     drop(context);

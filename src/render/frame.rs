@@ -1,6 +1,6 @@
-//! A scene prepared for drawing: its GPU data, its (possibly shared) pass — render target and
-//! pipeline — per-draw push constants and host-visible readback buffers, all created up front so a
-//! frame is only record, submit and wait. Its owner keeps it until the fence of the submission that
+//! A scene prepared for drawing: its GPU data, what draws it (a possibly shared pass — render target
+//! and pipeline — or, culled, a tiled frame), per-draw push constants and host-visible readback
+//! buffers, all created up front so a frame is only record, submit and wait. Its owner keeps it until the fence of the submission that
 //! used it has signalled (`Renderer::draw` waits before returning; `FrameQueue` keeps it in its slot).
 
 use std::sync::Arc;
@@ -8,7 +8,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::gpu_scene::{GpuMesh, GpuScene};
-use super::lit_pass::{depth_convention, ColorTarget, LitLayout};
+use super::lit_pass::{depth_convention, ColorTarget, LitLayout, PipelineKey};
 use super::pass::Pass;
 use super::tiled::TiledFrame;
 use super::uniforms::{pack_draw, DrawPush};
@@ -46,12 +46,20 @@ impl FramePixels<'_> {
     }
 }
 
+/// What draws a prepared scene. A culled (or pre-pass) scene has no use for a pass, so it gets none:
+/// the tiled frame has its own targets and pipelines.
+pub(crate) enum Drawing {
+    Pass(Arc<Pass>),
+    Tiled(Box<TiledFrame>),
+}
+
 /// Everything needed to draw one scene again and again.
 pub struct PreparedScene {
-    // Drawn culled (pre-pass, culling, lit pass) instead of with `pass`; first in drop order.
-    tiled: Option<TiledFrame>,
+    // First in drop order: the tiled frame's descriptors view `gpu_scene`'s light buffer.
+    drawing: Drawing,
     readbacks: Vec<Buffer>,
-    pass: Arc<Pass>,
+    key: PipelineKey,
+    extent: vk::Extent2D,
     gpu_scene: GpuScene,
     draws: Vec<Draw>,
     clear_colors: Vec<[f32; 4]>,
@@ -61,28 +69,36 @@ pub struct PreparedScene {
 impl std::fmt::Debug for PreparedScene {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("PreparedScene")
-            .field("extent", &self.pass.target.extent)
+            .field("extent", &self.extent)
+            .field("culled", &matches!(self.drawing, Drawing::Tiled(_)))
             .field("draws", &self.draws.len())
             .finish_non_exhaustive()
     }
 }
 
 impl PreparedScene {
-    /// `meshes` are the GPU copies of `scene.meshes`; `clear_colors` has one colour per attachment
-    /// of `pass`.
+    /// `gpu_scene` holds `scene`'s uniforms and meshes; `drawing` was made for `key` at the scene's
+    /// size; `clear_colors` has one colour per colour attachment (one for a tiled frame).
     pub(crate) fn new(
         device: &Arc<Device>,
-        layout: &LitLayout,
         scene: &Scene,
-        pass: Arc<Pass>,
-        meshes: Vec<Arc<GpuMesh>>,
+        key: &PipelineKey,
+        gpu_scene: GpuScene,
+        drawing: Drawing,
         clear_colors: Vec<[f32; 4]>,
     ) -> Result<PreparedScene> {
-        let extent = pass.target.extent;
-        let gpu_scene = GpuScene::new(device, layout, scene, meshes)?;
+        let extent = vk::Extent2D {
+            width: scene.image.width,
+            height: scene.image.height,
+        };
+        let color_count = match &drawing {
+            Drawing::Pass(pass) => pass.target.color_count,
+            Drawing::Tiled(_) => 1,
+        };
+        debug_assert_eq!(clear_colors.len(), color_count);
         let pixel_bytes =
-            u64::from(extent.width) * u64::from(extent.height) * pass.key.color.bytes_per_pixel();
-        let readbacks = (0..pass.target.color_count)
+            u64::from(extent.width) * u64::from(extent.height) * key.color.bytes_per_pixel();
+        let readbacks = (0..color_count)
             .map(|i| {
                 Buffer::new(
                     device,
@@ -90,24 +106,22 @@ impl PreparedScene {
                 )
             })
             .collect::<Result<Vec<_>>>()?;
-        let (clear_depth, _) = depth_convention(pass.key.depth);
+        let (clear_depth, _) = depth_convention(key.depth);
         Ok(PreparedScene {
+            drawing,
             readbacks,
-            pass,
+            key: *key,
+            extent,
             gpu_scene,
             draws: draws(scene),
             clear_colors,
             clear_depth,
-            tiled: None,
         })
     }
 
     /// Width and height in pixels.
     pub fn extent(&self) -> (u32, u32) {
-        (
-            self.pass.target.extent.width,
-            self.pass.target.extent.height,
-        )
+        (self.extent.width, self.extent.height)
     }
 
     /// The single-sampled RGBA32F image the pass leaves its colour in, in `TRANSFER_SRC_OPTIMAL`
@@ -115,9 +129,9 @@ impl PreparedScene {
     #[cfg(feature = "viewer")]
     pub(crate) fn output_image(&self) -> vk::Image {
         // A culled (or pre-pass) scene draws into the tiled frame's image, not the pass's.
-        match &self.tiled {
-            Some(tiled) => tiled.output_image(),
-            None => self.pass.target.output_image(0),
+        match &self.drawing {
+            Drawing::Tiled(tiled) => tiled.output_image(),
+            Drawing::Pass(pass) => pass.target.output_image(0),
         }
     }
 
@@ -129,52 +143,48 @@ impl PreparedScene {
         cmd: vk::CommandBuffer,
         readback: bool,
     ) {
-        let extent = self.pass.target.extent;
-        if let Some(tiled) = &self.tiled {
-            tiled.record(
-                device,
-                cmd,
-                &self.gpu_scene,
-                &self.draws,
-                self.clear_colors[0],
-                self.clear_depth,
-            );
-            if readback {
-                record_copy(
+        let extent = self.extent;
+        let pass = match &self.drawing {
+            Drawing::Pass(pass) => pass,
+            Drawing::Tiled(tiled) => {
+                tiled.record(
                     device,
                     cmd,
-                    tiled.output_image(),
-                    extent,
-                    &self.readbacks[0],
+                    &self.gpu_scene,
+                    &self.draws,
+                    self.clear_colors[0],
+                    self.clear_depth,
                 );
-                record_host_barrier(device, cmd);
+                if readback {
+                    record_copy(
+                        device,
+                        cmd,
+                        tiled.output_image(),
+                        extent,
+                        &self.readbacks[0],
+                    );
+                    record_host_barrier(device, cmd);
+                }
+                return;
             }
-            return;
-        }
-        self.record_pass(device, layout, cmd);
+        };
+        self.record_pass(device, layout, cmd, pass);
         if readback {
             for (index, buffer) in self.readbacks.iter().enumerate() {
-                let image = self.pass.target.output_image(index);
+                let image = pass.target.output_image(index);
                 record_copy(device, cmd, image, extent, buffer);
             }
             record_host_barrier(device, cmd);
         }
     }
 
-    /// The scene's light buffer (`LightBuffer`), which a prepared scene never rewrites.
-    pub(crate) fn light_buffer(&self) -> vk::Buffer {
-        self.gpu_scene.light_buffer()
-    }
-
-    /// Draws this scene culled from now on (`Renderer::prepare_with` decides).
-    pub(crate) fn set_tiled(&mut self, tiled: TiledFrame) {
-        self.tiled = Some(tiled);
-    }
-
     /// What the culling pass kept per tile in the last frame drawn with readback; `None` when the
     /// scene is not drawn culled (`docs/culling.md`).
     pub fn tile_bins(&self) -> Option<Result<super::cull_pass::TileBins>> {
-        self.tiled.as_ref().and_then(TiledFrame::bins)
+        match &self.drawing {
+            Drawing::Tiled(tiled) => tiled.bins(),
+            Drawing::Pass(_) => None,
+        }
     }
 
     /// Colour attachment `index` as last read back: linear RGBA f32, row 0 at the top.
@@ -189,7 +199,7 @@ impl PreparedScene {
         f: impl FnOnce(FramePixels<'_>) -> R,
     ) -> Result<R> {
         let bytes = self.readbacks[index].mapped()?;
-        if self.pass.key.color == ColorTarget::Unorm8 {
+        if self.key.color == ColorTarget::Unorm8 {
             return Ok(f(FramePixels::Rgba8(bytes)));
         }
         // Mapped allocations are at least 4-byte aligned; a copy covers any other case.
@@ -205,7 +215,13 @@ impl PreparedScene {
         })
     }
 
-    fn record_pass(&self, device: &Device, layout: &LitLayout, cmd: vk::CommandBuffer) {
+    fn record_pass(
+        &self,
+        device: &Device,
+        layout: &LitLayout,
+        cmd: vk::CommandBuffer,
+        pass: &Pass,
+    ) {
         let raw = &device.raw;
         let mut clear_values: Vec<vk::ClearValue> = self
             .clear_colors
@@ -220,7 +236,7 @@ impl PreparedScene {
                 stencil: 0,
             },
         });
-        let target = &self.pass.target;
+        let target = &pass.target;
         let extent = target.extent;
         let area = vk::Rect2D {
             offset: vk::Offset2D::default(),
@@ -235,7 +251,7 @@ impl PreparedScene {
         // submission, whose fence the renderer waits before returning.
         unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
         let lit = LitDraws {
-            pipeline: self.pass.pipeline.raw(),
+            pipeline: pass.pipeline.raw(),
             set: self.gpu_scene.set,
             meshes: &self.gpu_scene.meshes,
             draws: &self.draws,

@@ -56,7 +56,8 @@ use crate::gpu::pipeline_cache::PipelineCache;
 use crate::gpu::Context;
 use crate::scene::{OutputFormat, Scene, ShadingRate};
 use crate::Result;
-use gpu_scene::MeshCache;
+use frame::Drawing;
+use gpu_scene::{GpuScene, MeshCache};
 use limits::check_limits;
 use lit_pass::{FragmentStage, LitLayout, PipelineKey};
 use pass::Pass;
@@ -207,12 +208,7 @@ impl Renderer {
         choice: PipelineChoice,
         color: ColorTarget,
     ) -> Result<PreparedScene> {
-        if color == ColorTarget::Unorm8 && format != OutputFormat::Rgba8 {
-            return Err(crate::Error::InvalidUse {
-                what: "ColorTarget::Unorm8".to_string(),
-                message: format!("an 8-bit UNORM target holds only rgba8 output, not {format:?}"),
-            });
-        }
+        check_color_target(format, color)?;
         check_limits(&self.device, scene)?;
         let fragment = match precision {
             Precision::F32 => FragmentStage::Lit,
@@ -231,17 +227,13 @@ impl Renderer {
             PipelineChoice::Specialized => key,
             PipelineChoice::Generic => key.generic(),
         };
-        let background = scene.image.background.as_vec3();
-        let clear = [background.x, background.y, background.z, 1.0];
-        let mut prepared = self.prepare_pass(scene, &key, &[("lit colour", clear)])?;
+        let clear = background_clear(scene);
         // The fp16 variant keeps its own fragment stage, unculled.
         if fragment == FragmentStage::Lit && tiled::applies(scene) {
             let epsilon = scene.culling.epsilon_for(format);
-            let mode = tiled::TiledMode::Culled { epsilon };
-            let frame = self.tiled_frame(scene, &key, mode, prepared.light_buffer())?;
-            prepared.set_tiled(frame);
+            return self.prepare_tiled(scene, &key, tiled::TiledMode::Culled { epsilon }, clear);
         }
-        Ok(prepared)
+        self.prepare_pass(scene, &key, &[("lit colour", clear)])
     }
 
     /// `scene` drawn with a depth pre-pass and then shaded by its own specialised fragment stage
@@ -261,21 +253,32 @@ impl Renderer {
                     .to_string(),
             });
         }
-        let mut unculled = scene.clone();
-        unculled.culling.enabled = false;
-        let mut prepared = self.prepare_full(
-            &unculled,
-            format,
-            Precision::F32,
-            PipelineChoice::Specialized,
-            color,
-        )?;
+        check_color_target(format, color)?;
+        check_limits(&self.device, scene)?;
         let mut key = PipelineKey::for_scene(scene, FragmentStage::Lit, format.is_8bit());
         key.color = color;
-        let mode = tiled::TiledMode::PrePass;
-        let frame = self.tiled_frame(scene, &key, mode, prepared.light_buffer())?;
-        prepared.set_tiled(frame);
-        Ok(prepared)
+        let clear = background_clear(scene);
+        self.prepare_tiled(scene, &key, tiled::TiledMode::PrePass, clear)
+    }
+
+    /// A prepared scene drawn by a tiled frame in `mode` (no pass of its own).
+    fn prepare_tiled(
+        &mut self,
+        scene: &Scene,
+        key: &PipelineKey,
+        mode: tiled::TiledMode,
+        clear: [f32; 4],
+    ) -> Result<PreparedScene> {
+        let gpu_scene = self.gpu_scene(scene)?;
+        let frame = self.tiled_frame(scene, key, mode, gpu_scene.light_buffer())?;
+        PreparedScene::new(
+            &self.device,
+            scene,
+            key,
+            gpu_scene,
+            Drawing::Tiled(Box::new(frame)),
+            vec![clear],
+        )
     }
 
     /// A tiled frame for `scene` on the cached pipelines for its key, size, mode and light count.
@@ -331,6 +334,20 @@ impl Renderer {
                 pass
             }
         };
+        let gpu_scene = self.gpu_scene(scene)?;
+        let clears = attachments.iter().map(|(_, c)| *c).collect();
+        PreparedScene::new(
+            &self.device,
+            scene,
+            key,
+            gpu_scene,
+            Drawing::Pass(pass),
+            clears,
+        )
+    }
+
+    /// `scene`'s uniforms and descriptor set over its cached meshes.
+    fn gpu_scene(&mut self, scene: &Scene) -> Result<GpuScene> {
         let meshes = scene
             .meshes
             .iter()
@@ -341,8 +358,7 @@ impl Renderer {
                 self.meshes.get(&self.device, m, model_view.as_ref())
             })
             .collect::<Result<Vec<_>>>()?;
-        let clears = attachments.iter().map(|(_, c)| *c).collect();
-        PreparedScene::new(&self.device, &self.layout, scene, pass, meshes, clears)
+        GpuScene::new(&self.device, &self.layout, scene, meshes)
     }
 
     /// One frame: records the pass into the renderer's command buffer (and, with `readback`, the
@@ -484,4 +500,21 @@ pub struct GBuffer {
     pub position: Vec<f32>,
     /// Per pixel: the shading normal xyz (renormalised, flipped on back faces) and the material index.
     pub normal_material: Vec<f32>,
+}
+
+/// The lit pass's clear colour: the scene's background, opaque.
+fn background_clear(scene: &Scene) -> [f32; 4] {
+    let background = scene.image.background.as_vec3();
+    [background.x, background.y, background.z, 1.0]
+}
+
+/// An 8-bit UNORM target holds only `rgba8` output.
+fn check_color_target(format: OutputFormat, color: ColorTarget) -> Result<()> {
+    if color == ColorTarget::Unorm8 && format != OutputFormat::Rgba8 {
+        return Err(crate::Error::InvalidUse {
+            what: "ColorTarget::Unorm8".to_string(),
+            message: format!("an 8-bit UNORM target holds only rgba8 output, not {format:?}"),
+        });
+    }
+    Ok(())
 }

@@ -15,7 +15,6 @@ use crate::gpu::handle::Owned;
 use crate::Result;
 
 pub(crate) struct Pass {
-    pub(crate) key: PipelineKey,
     // Drop order: the pipeline, then the target whose render pass it was built against.
     pub(crate) pipeline: Owned<vk::Pipeline>,
     pub(crate) target: RenderTarget,
@@ -33,7 +32,6 @@ impl Pass {
         let target = RenderTarget::new(device, extent, key.samples, key.color, names)?;
         let pipeline = create_pipeline(device, layout, &target, key)?;
         Ok(Pass {
-            key: *key,
             pipeline,
             target,
         })
