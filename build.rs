@@ -88,6 +88,12 @@ fn main() {
             shaderc::TargetEnv::Vulkan,
             shaderc::EnvVersion::Vulkan1_3 as u32,
         );
+        // In SPIR-V 1.6 glslang writes a compute shader's workgroup size as LocalSizeId, which
+        // needs maintenance4 enabled, and an engine's device (`ExternalContext`) may not have it;
+        // SPIR-V 1.5 keeps LocalSize. The graphics stages stay at 1.6.
+        if kind == shaderc::ShaderKind::Compute {
+            options.set_target_spirv(shaderc::SpirvVersion::V1_5);
+        }
         options.set_source_language(shaderc::SourceLanguage::GLSL);
         options.set_optimization_level(shaderc::OptimizationLevel::Performance);
         options.set_warnings_as_errors();

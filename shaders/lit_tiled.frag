@@ -28,6 +28,13 @@ layout(location = 3) in vec3 v_back_color;
 layout(location = 0) out vec4 out_color;
 
 void main() {
+    // Never taken (a culled frame is per-fragment: `tiled::applies`); the spec constant folds it
+    // away. It keeps lit.vert's Gouraud outputs in this stage's interface, which a device without
+    // maintenance4 (an engine's) requires of every output the vertex stage writes.
+    if (VERTEX_RATE) {
+        out_color = vec4(gl_FrontFacing ? v_front_color : v_back_color, 1.0);
+        return;
+    }
     vec3 unit_normal = safe_normalize(v_normal);
     Material m = material_block.materials[draw.material];
     Surface s;

@@ -7,6 +7,9 @@
 
 mod common;
 
+#[path = "common/scattered.rs"]
+mod scattered;
+
 #[path = "../examples/embed.rs"]
 #[allow(dead_code)] // the example's `main` is not called here
 mod embed;
@@ -222,4 +225,94 @@ fn more_lights_grow_the_light_buffer_and_rebuild_only_for_the_new_counts() {
             "frame {frame}: {worst} LSB from the headless render"
         );
     }
+}
+
+/// A ground plane and a sphere, single-sampled, with a directional light and a bright point light
+/// (the one `embed::move_light` moves); the culling tests' scene (`tests/culling.rs`) at a smaller
+/// size.
+const CULLED_GROUND: &str = r#"
+[image]
+width = 160
+height = 96
+[camera]
+eye = [0, 14, 16]
+target = [0, 0, -8]
+near = 0.1
+[materials.matte]
+diffuse = [0.6, 0.5, 0.4]
+specular = [0.2, 0.2, 0.2]
+shininess = 16
+[materials.shiny]
+diffuse = [0.3, 0.4, 0.8]
+specular = [0.8, 0.8, 0.8]
+shininess = 64
+[[objects]]
+mesh = "plane"
+material = "matte"
+scale = [40, 1, 40]
+[[objects]]
+mesh = "sphere"
+material = "shiny"
+translate = [0, 1, 0]
+[[lights]]
+type = "directional"
+[[lights]]
+type = "point"
+position = [3, 1, 2]
+attenuation = [1, 0, 0.5]
+"#;
+
+/// A scene the headless renderer draws culled (64 range-limited point and spot lights and a
+/// bright one, one sample) is culled in the engine's frames too: two graphics pipelines (the
+/// depth pre-pass and the culled lit pass) where the unculled frame has one, built once while a
+/// light moves and once more for a new light count; every pixel of every frame within 1 LSB
+/// (8-bit) of the headless culled render of that frame's scene; two frames per command buffer,
+/// so synchronisation validation sees each frame's pre-pass and culling pass against the
+/// previous frame's.
+#[test]
+fn culled_live_scenes_match_headless_culled_renders() {
+    let mut base = common::scene("embed_culled", CULLED_GROUND);
+    base.lights.extend(scattered::scattered_lights(64, 7, true));
+    assert!(base.culling.enabled && base.image.samples == 1);
+    assert!(base.lights.len() > base.culling.min_lights);
+    // Frame k's scene: the bright light moved; from frame 2 on, one scattered light fewer.
+    let scene_at = |frame: u64| {
+        let mut scene = base.clone();
+        let (index, light) = embed::light_at(&scene, frame).expect("a point light");
+        scene.lights[index] = light;
+        if frame >= 2 {
+            scene.lights.pop();
+        }
+        scene
+    };
+    let frames = 4;
+    let run = embed::run_batched(&base, frames, 2, |live, frame| {
+        live.set_lights(&scene_at(frame).lights)
+    })
+    .expect("embedded run");
+    assert_no_messages(&run);
+    let pipelines: Vec<u64> = run.stats.iter().map(|s| s.pipelines_created).collect();
+    assert_eq!(
+        pipelines,
+        [2, 2, 4, 4],
+        "pipelines created after each frame"
+    );
+    for (frame, image) in run.frames.iter().enumerate() {
+        let headless = common::render_validated(&scene_at(frame as u64), OutputFormat::Rgba8);
+        let expected = quantize_image(&headless.rgba, OutputFormat::Rgba8);
+        let lsb = pixel_lsb(image, &expected);
+        let worst = lsb.iter().copied().max().unwrap_or(0);
+        let off = lsb.iter().filter(|&&d| d > 0).count();
+        println!("frame {frame}: max {worst} LSB, {off} pixels off by 1");
+        assert!(
+            worst <= 1,
+            "frame {frame}: {worst} LSB from the headless culled render"
+        );
+    }
+    // The moving light (2 units per frame) shows.
+    let changed = pixel_lsb(&run.frames[0], &run.frames[1])
+        .iter()
+        .filter(|&&d| d > 1)
+        .count();
+    assert!(changed > 20, "only {changed} pixels changed");
 }

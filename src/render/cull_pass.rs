@@ -327,14 +327,14 @@ impl CullPipeline {
     }
 }
 
-/// One scene's culling data: the light buffer, the tile lists and statistics (host-readable, so
-/// tests and the bench can look at them), the depth sampler and the descriptor set.
+/// One scene's culling data: the light buffer, the tile lists and statistics (host-readable where
+/// asked, so tests and the bench can look at them), the depth sampler and the descriptor set.
 pub(crate) struct CullResources {
     // The pool (and its set) goes before what the set points at.
     _pool: Owned<vk::DescriptorPool>,
     pub(crate) set: vk::DescriptorSet,
     _sampler: Owned<vk::Sampler>,
-    _lights: Buffer,
+    lights: Buffer,
     pub(crate) lists: Buffer,
     pub(crate) stats: Buffer,
     pub(crate) push: CullPush,
@@ -349,6 +349,7 @@ impl CullResources {
         scene: &Scene,
         depth_view: vk::ImageView,
         epsilon: f64,
+        host_readable: bool,
     ) -> Result<CullResources> {
         let lights = CullLights::new(scene);
         let data = pack_cull_lights(&lights);
@@ -364,6 +365,12 @@ impl CullResources {
         light_buffer.write(&data)?;
         let tiles = tile_counts(scene.image.width, scene.image.height);
         let tile_count = u64::from(tiles.0) * u64::from(tiles.1);
+        // Only the GPU reads the lists of a frame nobody inspects: device-local memory.
+        let location = if host_readable {
+            MemoryLocation::GpuToCpu
+        } else {
+            MemoryLocation::GpuOnly
+        };
         let host_read = |name, size| {
             Buffer::new(
                 device,
@@ -371,7 +378,7 @@ impl CullResources {
                     name,
                     size,
                     usage: storage | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
-                    location: MemoryLocation::GpuToCpu,
+                    location,
                 },
             )
         };
@@ -451,13 +458,30 @@ impl CullResources {
             _pool: pool,
             set,
             _sampler: sampler,
-            _lights: light_buffer,
+            lights: light_buffer,
             lists,
             stats,
             push: pack_cull_push(scene, lights.lights.len(), epsilon),
             tiles,
             light_count: lights.lights.len(),
         })
+    }
+
+    /// Rewrites the lights and constants from `scene`, whose extent and point/spot light count
+    /// are those it was made for (its camera, lights and materials may differ). Only while no
+    /// pending submission reads them.
+    pub(crate) fn update(&mut self, scene: &Scene, epsilon: f64) -> Result<()> {
+        let lights = CullLights::new(scene);
+        if lights.lights.len() != self.light_count
+            || tile_counts(scene.image.width, scene.image.height) != self.tiles
+        {
+            return Err(crate::Error::Internal(
+                "culling resources updated for another light count or size",
+            ));
+        }
+        self.lights.write(&pack_cull_lights(&lights))?;
+        self.push = pack_cull_push(scene, self.light_count, epsilon);
+        Ok(())
     }
 
     /// Records the dispatch. The depth image must be in `DEPTH_STENCIL_READ_ONLY_OPTIMAL` with its
@@ -595,7 +619,7 @@ pub fn bin_depth_image(
         ),
     )?;
     staging.write(depth)?;
-    let resources = CullResources::new(device, &pipeline, scene, image.view(), epsilon)?;
+    let resources = CullResources::new(device, &pipeline, scene, image.view(), epsilon, true)?;
 
     let pool = CommandPool::new(device, "cull command pool")?;
     let cmd = pool.allocate("cull commands")?;

@@ -11,10 +11,11 @@
 //! **Caches.** Render passes: one per distinct [`TargetDesc`], kept until the renderer is dropped.
 //! Pipelines: one per specialisation and render-pass compatibility (formats, samples); past
 //! `PIPELINE_LIMIT`, those not used in a frame still in flight are destroyed. Framebuffers: one per
-//! render pass and [`TargetViews`]; past `FRAMEBUFFER_LIMIT`, likewise. [`Renderer::forget_view`]
-//! retires the framebuffers of a view the caller is about to destroy (a later view could get the
-//! same handle), and [`Renderer::retire`] a live scene; both are destroyed once their last frame is
-//! complete. Nothing ever waits on the device or a fence.
+//! render pass and [`TargetViews`]; past `FRAMEBUFFER_LIMIT`, likewise. Culled frames' lit
+//! pipelines: one per tiled key and render-pass shape, evicted like the others.
+//! [`Renderer::forget_view`] retires the framebuffers of a view the caller is about to destroy (a
+//! later view could get the same handle), and [`Renderer::retire`] a live scene; both are
+//! destroyed once their last frame is complete. Nothing ever waits on the device or a fence.
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -29,6 +30,7 @@ use super::live::LiveScene;
 use super::target_desc::{
     create_framebuffer, create_render_pass, ShapeKey, TargetDesc, TargetViews,
 };
+use super::tiled::{self, TiledDepth, TiledKey, TiledMode, TiledPipelines};
 use super::Renderer;
 use crate::gpu::device::Device;
 use crate::gpu::handle::Owned;
@@ -55,6 +57,14 @@ pub struct RendererStats {
     pub framebuffers_created: u64,
     /// Framebuffers alive now (cached or waiting for their last frame to complete).
     pub framebuffers_alive: usize,
+}
+
+/// A culled lit pipeline for a caller's render pass, and the tiled pipelines whose layout (set 1:
+/// tile lists and lights) it was built with.
+struct TiledLit {
+    // Field order is drop order.
+    pipeline: Owned<vk::Pipeline>,
+    _tiled: Arc<TiledPipelines>,
 }
 
 /// An object kept until the frame that last used it is complete.
@@ -85,6 +95,8 @@ pub(crate) struct EmbedState {
     retired: Vec<Used<Retired>>,
     framebuffers: HashMap<(vk::RenderPass, TargetViews), Used<Owned<vk::Framebuffer>>>,
     pipelines: HashMap<(PipelineKey, ShapeKey), Used<Owned<vk::Pipeline>>>,
+    // The culled lit pipelines, each with the tiled pipelines whose layout it was built with.
+    tiled_lit: HashMap<(TiledKey, ShapeKey), Used<TiledLit>>,
     render_passes: HashMap<TargetDesc, Owned<vk::RenderPass>>,
     pub(crate) stats: RendererStats,
 }
@@ -97,6 +109,7 @@ impl EmbedState {
             retired: Vec::new(),
             framebuffers: HashMap::new(),
             pipelines: HashMap::new(),
+            tiled_lit: HashMap::new(),
             render_passes: HashMap::new(),
             stats: RendererStats::default(),
         }
@@ -202,6 +215,48 @@ impl EmbedState {
         Ok(entry.value.raw())
     }
 
+    /// The culled lit pipeline for `tiled` (built for `tiled_key`) in `render_pass`.
+    #[allow(clippy::too_many_arguments)]
+    fn tiled_lit(
+        &mut self,
+        device: &Arc<Device>,
+        layout: &super::lit_pass::LitLayout,
+        tiled: &Arc<TiledPipelines>,
+        tiled_key: TiledKey,
+        key: &PipelineKey,
+        desc: &TargetDesc,
+        render_pass: vk::RenderPass,
+        frame: u64,
+    ) -> Result<vk::Pipeline> {
+        let cache_key = (tiled_key, desc.shape());
+        if !self.tiled_lit.contains_key(&cache_key) {
+            if self.tiled_lit.len() >= PIPELINE_LIMIT {
+                let n = self.frames_in_flight;
+                self.tiled_lit
+                    .retain(|_, p| pending(p.last_frame, frame, n));
+            }
+            let pipeline = tiled.lit_pipeline_for(device, layout, key, render_pass)?;
+            self.stats.pipelines_created += 1;
+            let value = TiledLit {
+                pipeline,
+                _tiled: Arc::clone(tiled),
+            };
+            self.tiled_lit.insert(
+                cache_key,
+                Used {
+                    value,
+                    last_frame: frame,
+                },
+            );
+        }
+        let entry = self
+            .tiled_lit
+            .get_mut(&cache_key)
+            .ok_or(Error::Internal("culled pipeline missing from its cache"))?;
+        entry.last_frame = frame;
+        Ok(entry.value.pipeline.raw())
+    }
+
     fn framebuffers_alive(&self) -> usize {
         self.framebuffers.len()
             + self
@@ -261,8 +316,16 @@ impl Renderer {
     /// What is recorded: one render pass instance (built for `target`, with
     /// [`TargetDesc::subpass_dependencies`]; render area, viewport and scissor are the whole
     /// `views.extent`), the pipeline, the descriptor set of the scene's slot for this frame, and
-    /// the draws. No barrier, query or submission; nothing waits. The attachments arrive in
-    /// their `initial_layout`s and are left in their `final_layout`s.
+    /// the draws. No query or submission; nothing waits. The attachments arrive in their
+    /// `initial_layout`s and are left in their `final_layout`s.
+    ///
+    /// A scene that the headless renderer would draw culled (`[culling]`, per-fragment shading,
+    /// at least `culling.min_lights` point or spot lights) is culled here too when `target` is
+    /// single-sampled (`docs/culling.md`): before the render pass, a depth pre-pass into the
+    /// slot's own depth image, the culling pass and a compute → fragment barrier over the slot's
+    /// own tile lists; the lit pass then tests against the caller's depth attachment as usual and
+    /// evaluates each tile's kept lights only. The bound ε defaults to half a step of the colour
+    /// attachment's encoding. Those objects are the slot's, so the frame rule covers them.
     ///
     /// The caller's contract:
     /// - `cmd` is a primary command buffer in the recording state, outside a render pass, from a
@@ -302,11 +365,35 @@ impl Renderer {
         let framebuffer =
             self.embedded
                 .framebuffer(&self.device, render_pass, target, views, frame)?;
-        let (now, slot) = scene.write_slot(frame, views.extent, target.samples)?;
-        let key = PipelineKey::for_scene(now, FragmentStage::Lit, target.clamps());
-        let pipeline =
-            self.embedded
-                .pipeline(&self.device, &self.layout, key, target, render_pass, frame)?;
+        let slot = scene.write_slot(frame, views.extent, target.samples)?;
+        let key = PipelineKey::for_scene(&scene.scene, FragmentStage::Lit, target.clamps());
+        let draw_list = draws(&scene.scene);
+        let culled = tiled::applies(&scene.scene);
+        let (pipeline, pipeline_layout) = if culled {
+            self.record_culling(
+                cmd,
+                scene,
+                slot,
+                &key,
+                target,
+                render_pass,
+                &draw_list,
+                frame,
+            )?
+        } else {
+            // The slot's last frame is complete (frame rule): its culling objects may go.
+            scene.culling[slot] = None;
+            let pipeline = self.embedded.pipeline(
+                &self.device,
+                &self.layout,
+                key,
+                target,
+                render_pass,
+                frame,
+            )?;
+            (pipeline, self.layout.pipeline_layout.raw())
+        };
+        let now = &scene.scene;
         let background = now.image.background.as_vec3();
         let (depth, _) = depth_convention(key.depth);
         let mut clear_values = vec![
@@ -330,21 +417,80 @@ impl Renderer {
                 extent: views.extent,
             })
             .clear_values(&clear_values);
-        let draw_list = draws(now);
         let raw = &self.device.raw;
         // SAFETY: by the caller's contract cmd is recording outside a render pass; the render pass
         // and framebuffer are cached here and outlive the frame by the frame rule.
         unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
+        if let (true, Some(culling)) = (culled, &scene.culling[slot]) {
+            culling.bind_tiles(&self.device, cmd);
+        }
+        let gpu_scene = &scene.slots[slot];
         LitDraws {
             pipeline,
-            set: slot.set,
-            meshes: &slot.meshes,
+            set: gpu_scene.set,
+            meshes: &gpu_scene.meshes,
             draws: &draw_list,
         }
-        .record(&self.device, &self.layout, cmd, views.extent);
+        .record_with(&self.device, pipeline_layout, cmd, views.extent);
         // SAFETY: as above; the render pass was begun just before.
         unsafe { raw.cmd_end_render_pass(cmd) };
         Ok(())
+    }
+
+    /// A culled frame's work before the caller's render pass: the slot's depth pre-pass and
+    /// culling objects, made (or rewritten for this frame's camera and lights), recorded into
+    /// `cmd`; returns the culled lit pipeline for `render_pass` and its layout.
+    #[allow(clippy::too_many_arguments)]
+    fn record_culling(
+        &mut self,
+        cmd: vk::CommandBuffer,
+        live: &mut LiveScene,
+        slot: usize,
+        key: &PipelineKey,
+        target: &TargetDesc,
+        render_pass: vk::RenderPass,
+        draw_list: &[super::frame::Draw],
+        frame: u64,
+    ) -> Result<(vk::Pipeline, vk::PipelineLayout)> {
+        let tiled_key = TiledKey::embedded(&live.scene, key);
+        let pipelines = self.tiled_pipelines(&tiled_key)?;
+        let epsilon = live.scene.culling.epsilon_for(target.encoding());
+        let lights = live.slots[slot].light_buffer();
+        // By the frame rule the slot's last frame is complete, so its objects may be rewritten
+        // or replaced (a new size or light count, or a light buffer that grew).
+        let state = &mut live.culling[slot];
+        match state {
+            Some(depth) if depth.uses(&pipelines) && depth.lights() == lights => {
+                depth.update(&live.scene, epsilon)?;
+            }
+            _ => {
+                *state = None;
+                let mode = TiledMode::Culled { epsilon };
+                let depth = TiledDepth::new(
+                    &self.device,
+                    Arc::clone(&pipelines),
+                    &live.scene,
+                    mode,
+                    lights,
+                )?;
+                *state = Some(depth);
+            }
+        }
+        let pipeline = self.embedded.tiled_lit(
+            &self.device,
+            &self.layout,
+            &pipelines,
+            tiled_key,
+            key,
+            target,
+            render_pass,
+            frame,
+        )?;
+        if let Some(depth) = state {
+            let (clear, _) = depth_convention(key.depth);
+            depth.record(&self.device, cmd, &live.slots[slot], draw_list, clear);
+        }
+        Ok((pipeline, pipelines.pipeline_layout()))
     }
 
     /// Retires the framebuffers that use `view`, which the caller is about to destroy (after the

@@ -238,6 +238,11 @@ pub(crate) enum TiledStage {
     /// `lit_tiled.frag`, depth compare EQUAL and writes off, specialised on the tile grid and the
     /// tile lists' capacity (constants 20 and 21 of `lit_tiled.frag`).
     Lit { tiles_x: u32, list_capacity: u32 },
+    /// `lit_tiled.frag` as in `Lit`, with the key's own depth test and writes: the lit pass of a
+    /// caller's render pass (`Renderer::record`), whose depth attachment the pre-pass never saw.
+    /// Its visible fragments are the pre-pass's (the nearest surface, at the same depth), so
+    /// their tiles' lists hold; hidden ones may use another depth's list and are overwritten.
+    LitTested { tiles_x: u32, list_capacity: u32 },
     /// The scene's own fragment stage with depth compare EQUAL and writes off: after a depth
     /// pre-pass, every visible fragment shades once and every light is evaluated.
     EqualLit,
@@ -256,7 +261,7 @@ pub(crate) fn create_pipeline_with(
 ) -> Result<Owned<vk::Pipeline>> {
     let vert = shader::module(device, shader::LIT_VERT, "lit.vert")?;
     let frag = match (tiled, key.fragment) {
-        (Some(TiledStage::Lit { .. }), _) => {
+        (Some(TiledStage::Lit { .. } | TiledStage::LitTested { .. }), _) => {
             shader::module(device, shader::LIT_TILED_FRAG, "lit_tiled.frag")?
         }
         (_, FragmentStage::Lit) => shader::module(device, shader::LIT_FRAG, "lit.frag")?,
@@ -268,10 +273,16 @@ pub(crate) fn create_pipeline_with(
         }
     };
     let mut constants = key.specialization.constants().to_vec();
-    if let Some(TiledStage::Lit {
-        tiles_x,
-        list_capacity,
-    }) = tiled
+    if let Some(
+        TiledStage::Lit {
+            tiles_x,
+            list_capacity,
+        }
+        | TiledStage::LitTested {
+            tiles_x,
+            list_capacity,
+        },
+    ) = tiled
     {
         constants.extend([(20, tiles_x), (21, list_capacity)]);
     }

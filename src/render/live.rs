@@ -7,7 +7,8 @@
 //! `Renderer::record`) is that frame `F − N` has completed when frame `F` is recorded, so the slot
 //! being written is not read by any pending work, while frames `F − N + 1 ..= F − 1` keep reading
 //! their own slots. Object transforms and material choices are push constants recorded into the
-//! command buffer, so they need no buffer at all.
+//! command buffer, so they need no buffer at all. A culled frame's depth image, tile lists and
+//! culling lights (`tiled::TiledDepth`) are per slot too, under the same rule.
 //!
 //! **Specialisation.** Values (positions, colours, transforms, materials) never touch a pipeline.
 //! What the pipeline is specialised on (the shading model, viewer, rate, depth convention, and what
@@ -20,6 +21,7 @@ use glam::DMat4;
 
 use super::gpu_scene::{GpuMesh, GpuScene};
 use super::lit_pass::LitLayout;
+use super::tiled::TiledDepth;
 use crate::gpu::device::Device;
 use crate::scene::{edit, Camera, Light, Material, Scene, Shading, MAX_LIGHTS};
 use crate::{Error, Result};
@@ -32,7 +34,10 @@ use crate::{Error, Result};
 /// [`Renderer::retire`](super::Renderer::retire), which keeps it until that frame is known to be
 /// complete.
 pub struct LiveScene {
-    scene: Scene,
+    pub(crate) scene: Scene,
+    // Per slot, when its last frame was culled: its depth pre-pass and culling objects, which
+    // view the slot's light buffer (so they go first).
+    pub(crate) culling: Vec<Option<TiledDepth>>,
     // One per frame in flight; each holds its meshes.
     pub(crate) slots: Vec<GpuScene>,
     pub(crate) last_frame: Option<u64>,
@@ -78,6 +83,7 @@ impl LiveScene {
             .collect::<Result<Vec<_>>>()?;
         Ok(LiveScene {
             scene: scene.clone(),
+            culling: slots.iter().map(|_| None).collect(),
             slots,
             last_frame: None,
         })
@@ -158,19 +164,19 @@ impl LiveScene {
 
     /// Writes the slot of `frame` from the current scene, sized for the target (the target, not
     /// the file, decides the size, and with it the projection's aspect, and the sample count), and
-    /// returns the scene and the slot to bind.
+    /// returns the slot's index.
     pub(crate) fn write_slot(
         &mut self,
         frame: u64,
         extent: ash::vk::Extent2D,
         samples: u32,
-    ) -> Result<(&Scene, &GpuScene)> {
+    ) -> Result<usize> {
         self.scene.image.width = extent.width;
         self.scene.image.height = extent.height;
         self.scene.image.samples = samples;
         let slot = (frame % self.slots.len() as u64) as usize;
         self.slots[slot].update(&self.scene)?;
         self.last_frame = Some(frame);
-        Ok((&self.scene, &self.slots[slot]))
+        Ok(slot)
     }
 }

@@ -289,24 +289,29 @@ impl Renderer {
         mode: tiled::TiledMode,
         lights: vk::Buffer,
     ) -> Result<tiled::TiledFrame> {
-        let tiled_key = tiled::TiledKey::new(scene, key, mode);
-        let pipelines = match self.tiled.get(&tiled_key) {
-            Some(pipelines) => Arc::clone(pipelines),
-            None => {
-                if self.tiled.len() >= PASS_CACHE_LIMIT {
-                    self.tiled.retain(|_, p| Arc::strong_count(p) > 1);
-                }
-                let pipelines = Arc::new(tiled::TiledPipelines::new(
-                    &self.device,
-                    &self.layout,
-                    &tiled_key,
-                )?);
-                self.embedded.stats.pipelines_created += tiled::TiledPipelines::GRAPHICS_PIPELINES;
-                self.tiled.insert(tiled_key, Arc::clone(&pipelines));
-                pipelines
-            }
-        };
+        let pipelines = self.tiled_pipelines(&tiled::TiledKey::new(scene, key, mode))?;
         tiled::TiledFrame::new(&self.device, pipelines, scene, key, mode, lights)
+    }
+
+    /// The cached tiled pipelines for `tiled_key`, built on first use.
+    fn tiled_pipelines(
+        &mut self,
+        tiled_key: &tiled::TiledKey,
+    ) -> Result<Arc<tiled::TiledPipelines>> {
+        if let Some(pipelines) = self.tiled.get(tiled_key) {
+            return Ok(Arc::clone(pipelines));
+        }
+        if self.tiled.len() >= PASS_CACHE_LIMIT {
+            self.tiled.retain(|_, p| Arc::strong_count(p) > 1);
+        }
+        let pipelines = Arc::new(tiled::TiledPipelines::new(
+            &self.device,
+            &self.layout,
+            tiled_key,
+        )?);
+        self.embedded.stats.pipelines_created += pipelines.graphics_pipelines();
+        self.tiled.insert(*tiled_key, Arc::clone(&pipelines));
+        Ok(pipelines)
     }
 
     /// A prepared scene on the cached pass for `key` and the scene's size, with cached meshes.

@@ -31,9 +31,6 @@ impl Pass {
     ) -> Result<Pass> {
         let target = RenderTarget::new(device, extent, key.samples, key.color, names)?;
         let pipeline = create_pipeline(device, layout, &target, key)?;
-        Ok(Pass {
-            pipeline,
-            target,
-        })
+        Ok(Pass { pipeline, target })
     }
 }

@@ -14,6 +14,7 @@ use ash::vk;
 use crate::error::vk_err;
 use crate::gpu::device::Device;
 use crate::gpu::handle::{destroy_framebuffer, destroy_render_pass, Owned};
+use crate::scene::OutputFormat;
 use crate::{Error, Result};
 
 /// One attachment of the caller's target: its format, what the pass does with its contents on
@@ -168,6 +169,21 @@ impl TargetDesc {
     /// Whether per-vertex colours are clamped at the vertices (any non-float colour format).
     pub(crate) fn clamps(&self) -> bool {
         !is_float(self.color.format)
+    }
+
+    /// The output encoding the colour attachment stores, for the default culling bound
+    /// (`reference::culling::default_epsilon`): sRGB formats encode, the others store linear
+    /// values (8-bit or finer).
+    pub(crate) fn encoding(&self) -> OutputFormat {
+        match self.color.format {
+            vk::Format::R8G8B8A8_SRGB
+            | vk::Format::B8G8R8A8_SRGB
+            | vk::Format::A8B8G8R8_SRGB_PACK32
+            | vk::Format::R8G8B8_SRGB
+            | vk::Format::B8G8R8_SRGB => OutputFormat::Srgb8,
+            _ if is_float(self.color.format) => OutputFormat::Rgba32f,
+            _ => OutputFormat::Rgba8,
+        }
     }
 }
 

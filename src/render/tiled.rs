@@ -17,11 +17,17 @@
 //!    transition writes), clears and stores the colour, and leaves it in `TRANSFER_SRC_OPTIMAL`
 //!    for the copy to the host.
 //!
+//! Steps 1 and 2 are [`TiledDepth`]. In an engine's frame (`Renderer::record`, `super::embed`)
+//! they precede the engine's own render pass, which replaces step 3: there `lit_tiled.frag` tests
+//! against the engine's depth attachment as usual ([`TiledStage::LitTested`]), and no stencil is
+//! needed.
+//!
 //! **Lifetime.** [`TiledFrame`] owns the scene's objects (images, framebuffers, the culling pass's
 //! buffers and descriptor sets) and holds its [`TiledPipelines`] (render passes, layouts,
 //! pipelines), which the renderer caches and shares between frames of one [`TiledKey`]; the frame
 //! drops its framebuffers before its images and its pipelines last. It lives in a
-//! `PreparedScene`, kept until the fence of the last submission that used it.
+//! `PreparedScene`, kept until the fence of the last submission that used it. An engine's
+//! [`TiledDepth`] lives in its `LiveScene`'s frame slot, kept by the frame rule.
 
 use std::sync::Arc;
 
@@ -81,6 +87,9 @@ pub(crate) struct TiledKey {
     culled: bool,
     /// Point and spot lights: the culling pass's specialisation depends on their number.
     cullable: usize,
+    /// Whether the frame has its own lit pass (headless), or the lit pass is the caller's render
+    /// pass (`Renderer::record`), whose pipeline [`TiledPipelines::lit_pipeline_for`] builds.
+    headless: bool,
 }
 
 impl TiledKey {
@@ -91,20 +100,36 @@ impl TiledKey {
             height: scene.image.height,
             culled: matches!(mode, TiledMode::Culled { .. }),
             cullable: positional_lights(scene),
+            headless: true,
         }
     }
+
+    /// The key of a culled frame whose lit pass is the caller's (`Renderer::record`).
+    pub(crate) fn embedded(scene: &Scene, key: &PipelineKey) -> TiledKey {
+        TiledKey {
+            headless: false,
+            ..TiledKey::new(scene, key, TiledMode::Culled { epsilon: 0.0 })
+        }
+    }
+}
+
+/// The headless lit pass: its render pass and pipeline.
+struct HeadlessLit {
+    // Field order is drop order: the pipeline before its render pass.
+    pipeline: Owned<vk::Pipeline>,
+    pass: Owned<vk::RenderPass>,
 }
 
 /// The render passes, layouts and pipelines of a tiled frame, built once per [`TiledKey`] and
 /// shared by every frame with that key (the renderer caches them, as it caches `Pass`).
 pub(crate) struct TiledPipelines {
-    // Field order is drop order: pipelines before their layouts.
-    lit_pipeline: Owned<vk::Pipeline>,
+    // Field order is drop order: pipelines before their layouts. No headless lit pass for an
+    // embedded frame.
+    lit: Option<HeadlessLit>,
     depth_pipeline: Owned<vk::Pipeline>,
     pipeline_layout: Owned<vk::PipelineLayout>,
     cull_pipeline: Option<CullPipeline>,
     tile_set_layout: Option<Owned<vk::DescriptorSetLayout>>,
-    lit_pass: Owned<vk::RenderPass>,
     depth_pass: Owned<vk::RenderPass>,
     depth_format: DepthFormat,
     extent: vk::Extent2D,
@@ -112,8 +137,10 @@ pub(crate) struct TiledPipelines {
 
 impl TiledPipelines {
     /// Graphics pipelines [`TiledPipelines::new`] creates (for the renderer's statistics): the
-    /// depth pre-pass's and the lit pass's; the culling pass's is a compute pipeline.
-    pub(crate) const GRAPHICS_PIPELINES: u64 = 2;
+    /// depth pre-pass's and, headless, the lit pass's; the culling pass's is a compute pipeline.
+    pub(crate) fn graphics_pipelines(&self) -> u64 {
+        1 + u64::from(self.lit.is_some())
+    }
 
     pub(crate) fn new(
         device: &Arc<Device>,
@@ -125,9 +152,13 @@ impl TiledPipelines {
             height: tiled.height,
         };
         let key = &tiled.key;
-        let depth_format = DepthFormat::for_device(device)?;
+        // The caller's lit pass tests against its own depth: no stencil rule to keep.
+        let depth_format = if tiled.headless {
+            DepthFormat::for_device(device)?
+        } else {
+            DepthFormat::DEPTH_ONLY
+        };
         let depth_pass = depth_render_pass(device, depth_format)?;
-        let lit_pass = lit_render_pass(device, key.color.format(), depth_format)?;
         let (cull_pipeline, tile_set_layout) = if tiled.culled {
             (
                 Some(CullPipeline::new(device, tiled.cullable, extent)?),
@@ -170,31 +201,73 @@ impl TiledPipelines {
             key,
             Some(TiledStage::DepthPrePass),
         )?;
-        let lit_pipeline = create_pipeline_with(
-            device,
-            layout,
-            pipeline_layout.raw(),
-            &shape(&lit_pass, 1),
-            key,
-            Some(match &cull_pipeline {
-                Some(cull) => TiledStage::Lit {
-                    tiles_x: extent.width.div_ceil(TILE_SIZE),
-                    list_capacity: cull.shape.list_capacity,
-                },
-                None => TiledStage::EqualLit,
-            }),
-        )?;
+        let lit = if tiled.headless {
+            let pass = lit_render_pass(device, key.color.format(), depth_format)?;
+            let pipeline = create_pipeline_with(
+                device,
+                layout,
+                pipeline_layout.raw(),
+                &shape(&pass, 1),
+                key,
+                Some(match &cull_pipeline {
+                    Some(cull) => TiledStage::Lit {
+                        tiles_x: extent.width.div_ceil(TILE_SIZE),
+                        list_capacity: cull.shape.list_capacity,
+                    },
+                    None => TiledStage::EqualLit,
+                }),
+            )?;
+            Some(HeadlessLit { pipeline, pass })
+        } else {
+            None
+        };
         Ok(TiledPipelines {
-            lit_pipeline,
+            lit,
             depth_pipeline,
             pipeline_layout,
             cull_pipeline,
             tile_set_layout,
-            lit_pass,
             depth_pass,
             depth_format,
             extent,
         })
+    }
+
+    /// The culled lit pipeline (`lit_tiled.frag` with the key's own depth test and writes) for the
+    /// caller's single-sample `render_pass`, whose depth attachment the pre-pass never sees.
+    pub(crate) fn lit_pipeline_for(
+        &self,
+        device: &Arc<Device>,
+        layout: &LitLayout,
+        key: &PipelineKey,
+        render_pass: vk::RenderPass,
+    ) -> Result<Owned<vk::Pipeline>> {
+        let cull = self.cull_pipeline.as_ref().ok_or(crate::Error::Internal(
+            "an embedded tiled frame is always culled",
+        ))?;
+        let shape = PassShape {
+            render_pass,
+            samples: vk::SampleCountFlags::TYPE_1,
+            color_count: 1,
+            first_drawn_stencil: false,
+        };
+        create_pipeline_with(
+            device,
+            layout,
+            self.pipeline_layout.raw(),
+            &shape,
+            key,
+            Some(TiledStage::LitTested {
+                tiles_x: self.extent.width.div_ceil(TILE_SIZE),
+                list_capacity: cull.shape.list_capacity,
+            }),
+        )
+    }
+
+    /// The layout of the depth pre-pass and lit pipelines: set 0 the lit layout's, set 1 the
+    /// tile lists and lights.
+    pub(crate) fn pipeline_layout(&self) -> vk::PipelineLayout {
+        self.pipeline_layout.raw()
     }
 }
 
@@ -205,46 +278,76 @@ struct Culling {
     cull: CullResources,
 }
 
-/// One tiled frame's GPU objects, over shared [`TiledPipelines`].
-pub(crate) struct TiledFrame {
+fn tiled_image(
+    device: &Arc<Device>,
+    extent: vk::Extent2D,
+    name: &str,
+    format: vk::Format,
+    usage: vk::ImageUsageFlags,
+    aspect: vk::ImageAspectFlags,
+) -> Result<Image> {
+    Image::new(
+        device,
+        &ImageDesc {
+            name,
+            extent,
+            format,
+            samples: vk::SampleCountFlags::TYPE_1,
+            usage,
+            aspect,
+        },
+    )
+}
+
+fn tiled_framebuffer(
+    device: &Arc<Device>,
+    extent: vk::Extent2D,
+    pass: vk::RenderPass,
+    views: &[vk::ImageView],
+    name: &str,
+) -> Result<Owned<vk::Framebuffer>> {
+    let info = vk::FramebufferCreateInfo::default()
+        .render_pass(pass)
+        .attachments(views)
+        .width(extent.width)
+        .height(extent.height)
+        .layers(1);
+    // SAFETY: the views match the render pass's attachments in format and sample count.
+    let raw = unsafe { device.raw.create_framebuffer(&info, None) }
+        .map_err(vk_err("vkCreateFramebuffer"))?;
+    Ok(Owned::new(device, raw, name, destroy_framebuffer))
+}
+
+/// What a tiled frame records before its lit pass: the depth pre-pass into its own depth image
+/// and, culled, the culling pass and the lit pass's set 1 over its lists. Headless frames
+/// ([`TiledFrame`]) and the caller's frames (`Renderer::record`) share it.
+pub(crate) struct TiledDepth {
     // Field order is drop order; the shared pipelines (and render passes) go last.
     culling: Option<Culling>,
-    lit_framebuffer: Owned<vk::Framebuffer>,
     depth_framebuffer: Owned<vk::Framebuffer>,
-    color: Image,
     _depth_sampled: Option<Owned<vk::ImageView>>,
-    _depth: Image,
-    pub(crate) extent: vk::Extent2D,
+    depth: Image,
+    extent: vk::Extent2D,
+    /// The light buffer the tile set views.
+    lights: vk::Buffer,
     pipelines: Arc<TiledPipelines>,
 }
 
-impl TiledFrame {
-    /// `scene`'s frame over `pipelines` (built for `TiledKey::new(scene, key, mode)`); `lights` is
-    /// the prepared scene's light buffer, which outlives the frame.
+impl TiledDepth {
+    /// `scene`'s depth and culling objects over `pipelines` (built for `scene`'s [`TiledKey`]);
+    /// `lights` is the scene's light buffer (`GpuScene::light_buffer`), which outlives them.
     pub(crate) fn new(
         device: &Arc<Device>,
         pipelines: Arc<TiledPipelines>,
         scene: &Scene,
-        key: &PipelineKey,
         mode: TiledMode,
         lights: vk::Buffer,
-    ) -> Result<TiledFrame> {
+    ) -> Result<TiledDepth> {
         let extent = pipelines.extent;
-        let image = |name: &str, format, usage, aspect| {
-            Image::new(
-                device,
-                &ImageDesc {
-                    name,
-                    extent,
-                    format,
-                    samples: vk::SampleCountFlags::TYPE_1,
-                    usage,
-                    aspect,
-                },
-            )
-        };
         let depth_format = pipelines.depth_format;
-        let depth = image(
+        let depth = tiled_image(
+            device,
+            extent,
             "tiled depth",
             depth_format.format,
             vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
@@ -253,73 +356,68 @@ impl TiledFrame {
         // The culling pass samples the depth aspect alone.
         let depth_sampled = depth_format.depth_view(device, &depth)?;
         let sampled_view = depth_sampled.as_ref().map_or(depth.view(), Owned::raw);
-        let color = image(
-            "tiled lit colour",
-            key.color.format(),
-            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-            vk::ImageAspectFlags::COLOR,
+        let depth_framebuffer = tiled_framebuffer(
+            device,
+            extent,
+            pipelines.depth_pass.raw(),
+            &[depth.view()],
+            "depth pre-pass",
         )?;
-        let framebuffer = |pass: &Owned<vk::RenderPass>, views: &[vk::ImageView], name: &str| {
-            let info = vk::FramebufferCreateInfo::default()
-                .render_pass(pass.raw())
-                .attachments(views)
-                .width(extent.width)
-                .height(extent.height)
-                .layers(1);
-            // SAFETY: the views match the render pass's attachments in format and sample count.
-            let raw = unsafe { device.raw.create_framebuffer(&info, None) }
-                .map_err(vk_err("vkCreateFramebuffer"))?;
-            Ok::<_, crate::Error>(Owned::new(device, raw, name, destroy_framebuffer))
-        };
-        let depth_framebuffer =
-            framebuffer(&pipelines.depth_pass, &[depth.view()], "depth pre-pass")?;
-        let lit_framebuffer = framebuffer(
-            &pipelines.lit_pass,
-            &[color.view(), depth.view()],
-            "tiled lit pass",
-        )?;
-        let culling = match (mode, &pipelines.cull_pipeline, &pipelines.tile_set_layout) {
-            (TiledMode::Culled { epsilon }, Some(cull), Some(set_layout)) => Some(Culling::new(
+        let culling = match (mode, &pipelines.cull_pipeline) {
+            (TiledMode::Culled { epsilon }, Some(_)) => Some(Culling::new(
                 device,
-                cull,
-                set_layout.raw(),
+                &pipelines,
                 scene,
                 epsilon,
                 sampled_view,
                 lights,
             )?),
-            (TiledMode::PrePass, None, None) => None,
+            (TiledMode::PrePass, None) => None,
             _ => {
                 return Err(crate::Error::Internal(
                     "tiled pipelines built for another mode",
                 ))
             }
         };
-        Ok(TiledFrame {
+        Ok(TiledDepth {
             culling,
-            lit_framebuffer,
             depth_framebuffer,
-            color,
             _depth_sampled: depth_sampled,
-            _depth: depth,
+            depth,
             extent,
+            lights,
             pipelines,
         })
     }
 
-    /// The single-sampled colour image, in `TRANSFER_SRC_OPTIMAL` after [`TiledFrame::record`].
-    pub(crate) fn output_image(&self) -> vk::Image {
-        self.color.raw()
+    /// The light buffer the lit pass's set 1 views.
+    pub(crate) fn lights(&self) -> vk::Buffer {
+        self.lights
     }
 
-    /// Records pre-pass, culling and lit pass (see the module doc for the barriers).
+    /// Whether these objects were made over `pipelines`.
+    pub(crate) fn uses(&self, pipelines: &Arc<TiledPipelines>) -> bool {
+        Arc::ptr_eq(&self.pipelines, pipelines)
+    }
+
+    /// Rewrites the culling pass's lights and constants from `scene` (same extent and light
+    /// count), for a frame whose camera or lights moved. Only while no pending submission reads
+    /// them.
+    pub(crate) fn update(&mut self, scene: &Scene, epsilon: f64) -> Result<()> {
+        match &mut self.culling {
+            Some(culling) => culling.cull.update(scene, epsilon),
+            None => Ok(()),
+        }
+    }
+
+    /// Records the depth pre-pass and, culled, the culling pass and the barrier that makes its
+    /// lists visible to the fragment stage (module doc, steps 1 and 2).
     pub(crate) fn record(
         &self,
         device: &Device,
         cmd: vk::CommandBuffer,
         gpu_scene: &GpuScene,
         draws: &[Draw],
-        clear_color: [f32; 4],
         clear_depth: f32,
     ) {
         let raw = &device.raw;
@@ -339,41 +437,22 @@ impl TiledFrame {
             .render_area(area)
             .clear_values(&depth_clear);
         let layout = self.pipelines.pipeline_layout.raw();
-        let lit = |pipeline: &Owned<vk::Pipeline>| LitDraws {
-            pipeline: pipeline.raw(),
+        let depth_draws = LitDraws {
+            pipeline: self.pipelines.depth_pipeline.raw(),
             set: gpu_scene.set,
             meshes: &gpu_scene.meshes,
             draws,
         };
-        // SAFETY: cmd is recording; every handle is owned by `self` or the prepared scene, which
-        // outlives the submission.
+        // SAFETY: cmd is recording; every handle is owned by `self` or the scene, which outlive
+        // the submission.
         unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
-        lit(&self.pipelines.depth_pipeline).record_with(device, layout, cmd, self.extent);
+        depth_draws.record_with(device, layout, cmd, self.extent);
         // SAFETY: as above.
         unsafe { raw.cmd_end_render_pass(cmd) };
 
         let lists_to_fragment = vk::MemoryBarrier::default()
             .src_access_mask(vk::AccessFlags::SHADER_WRITE)
             .dst_access_mask(vk::AccessFlags::SHADER_READ);
-        let lit_clear = [
-            vk::ClearValue {
-                color: vk::ClearColorValue {
-                    float32: clear_color,
-                },
-            },
-            // The stencil aspect, if any, starts at 0 (the depth aspect is loaded).
-            vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: clear_depth,
-                    stencil: 0,
-                },
-            },
-        ];
-        let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.pipelines.lit_pass.raw())
-            .framebuffer(self.lit_framebuffer.raw())
-            .render_area(area)
-            .clear_values(&lit_clear);
         if let (Some(culling), Some(cull)) = (&self.culling, &self.pipelines.cull_pipeline) {
             culling.cull.record(device, cull, cmd);
             // SAFETY: as above; cmd is outside a render pass for the barrier.
@@ -389,24 +468,24 @@ impl TiledFrame {
                 );
             }
         }
-        // SAFETY: as above.
-        unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
+    }
+
+    /// Binds the lit pass's set 1 (tile lists and lights), if culled, inside the lit pass.
+    pub(crate) fn bind_tiles(&self, device: &Device, cmd: vk::CommandBuffer) {
         if let Some(culling) = &self.culling {
-            // SAFETY: as above; the tiled pipeline layout's set 1 is the tile set's layout.
+            // SAFETY: cmd is recording; the tiled pipeline layout's set 1 is the tile set's
+            // layout; the set outlives the submission.
             unsafe {
-                raw.cmd_bind_descriptor_sets(
+                device.raw.cmd_bind_descriptor_sets(
                     cmd,
                     vk::PipelineBindPoint::GRAPHICS,
-                    layout,
+                    self.pipelines.pipeline_layout.raw(),
                     1,
                     &[culling.tiles.set],
                     &[],
                 );
             }
         }
-        lit(&self.pipelines.lit_pipeline).record_with(device, layout, cmd, self.extent);
-        // SAFETY: as above.
-        unsafe { raw.cmd_end_render_pass(cmd) };
     }
 
     /// The tile lists and statistics of the last completed frame (its fence waited, and a
@@ -417,17 +496,143 @@ impl TiledFrame {
     }
 }
 
+/// One headless tiled frame's GPU objects, over shared [`TiledPipelines`].
+pub(crate) struct TiledFrame {
+    // Field order is drop order: the framebuffer before the images it views and the render pass
+    // (in `depth`'s pipelines) it was made for.
+    lit_framebuffer: Owned<vk::Framebuffer>,
+    color: Image,
+    depth: TiledDepth,
+}
+
+impl TiledFrame {
+    /// `scene`'s frame over `pipelines` (built for `TiledKey::new(scene, key, mode)`); `lights` is
+    /// the prepared scene's light buffer, which outlives the frame.
+    pub(crate) fn new(
+        device: &Arc<Device>,
+        pipelines: Arc<TiledPipelines>,
+        scene: &Scene,
+        key: &PipelineKey,
+        mode: TiledMode,
+        lights: vk::Buffer,
+    ) -> Result<TiledFrame> {
+        let extent = pipelines.extent;
+        let lit_pass = pipelines
+            .lit
+            .as_ref()
+            .ok_or(crate::Error::Internal(
+                "tiled pipelines built without their lit pass",
+            ))?
+            .pass
+            .raw();
+        let depth = TiledDepth::new(device, pipelines, scene, mode, lights)?;
+        let color = tiled_image(
+            device,
+            extent,
+            "tiled lit colour",
+            key.color.format(),
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            vk::ImageAspectFlags::COLOR,
+        )?;
+        let lit_framebuffer = tiled_framebuffer(
+            device,
+            extent,
+            lit_pass,
+            &[color.view(), depth.depth.view()],
+            "tiled lit pass",
+        )?;
+        Ok(TiledFrame {
+            lit_framebuffer,
+            color,
+            depth,
+        })
+    }
+
+    /// The single-sampled colour image, in `TRANSFER_SRC_OPTIMAL` after [`TiledFrame::record`].
+    pub(crate) fn output_image(&self) -> vk::Image {
+        self.color.raw()
+    }
+
+    /// Records pre-pass, culling and lit pass (see the module doc for the barriers).
+    pub(crate) fn record(
+        &self,
+        device: &Device,
+        cmd: vk::CommandBuffer,
+        gpu_scene: &GpuScene,
+        draws: &[Draw],
+        clear_color: [f32; 4],
+        clear_depth: f32,
+    ) {
+        let raw = &device.raw;
+        self.depth
+            .record(device, cmd, gpu_scene, draws, clear_depth);
+        let pipelines = &self.depth.pipelines;
+        let Some(lit) = &pipelines.lit else {
+            // `TiledFrame::new` checked it is there.
+            return;
+        };
+        let area = vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent: self.depth.extent,
+        };
+        let lit_clear = [
+            vk::ClearValue {
+                color: vk::ClearColorValue {
+                    float32: clear_color,
+                },
+            },
+            // The stencil aspect, if any, starts at 0 (the depth aspect is loaded).
+            vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: clear_depth,
+                    stencil: 0,
+                },
+            },
+        ];
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(lit.pass.raw())
+            .framebuffer(self.lit_framebuffer.raw())
+            .render_area(area)
+            .clear_values(&lit_clear);
+        // SAFETY: cmd is recording outside a render pass; every handle is owned by `self` or the
+        // prepared scene, which outlives the submission.
+        unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
+        self.depth.bind_tiles(device, cmd);
+        LitDraws {
+            pipeline: lit.pipeline.raw(),
+            set: gpu_scene.set,
+            meshes: &gpu_scene.meshes,
+            draws,
+        }
+        .record_with(device, pipelines.pipeline_layout.raw(), cmd, area.extent);
+        // SAFETY: as above.
+        unsafe { raw.cmd_end_render_pass(cmd) };
+    }
+
+    /// See [`TiledDepth::bins`].
+    pub(crate) fn bins(&self) -> Option<Result<TileBins>> {
+        self.depth.bins()
+    }
+}
+
 impl Culling {
+    /// `pipelines` are culled ones.
     fn new(
         device: &Arc<Device>,
-        cull_pipeline: &CullPipeline,
-        set_layout: vk::DescriptorSetLayout,
+        pipelines: &TiledPipelines,
         scene: &Scene,
         epsilon: f64,
         depth: vk::ImageView,
         lights: vk::Buffer,
     ) -> Result<Culling> {
-        let cull = CullResources::new(device, cull_pipeline, scene, depth, epsilon)?;
+        let (Some(cull_pipeline), Some(set_layout)) =
+            (&pipelines.cull_pipeline, &pipelines.tile_set_layout)
+        else {
+            return Err(crate::Error::Internal("culling without culled pipelines"));
+        };
+        // Headless frames' lists are inspected (`PreparedScene::tile_bins`); the caller's are not.
+        let host_readable = pipelines.lit.is_some();
+        let cull = CullResources::new(device, cull_pipeline, scene, depth, epsilon, host_readable)?;
         // The lit pass reads the scene's light buffer through a texel-buffer view
         // (lit_tiled.frag): four texels per light, and one unused light when there is none.
         let texels = 4 * scene.lights.len().max(1) as u64;
@@ -446,7 +651,7 @@ impl Culling {
                 ),
             });
         }
-        let tiles = tile_set(device, set_layout, cull.lists.raw(), lights)?;
+        let tiles = tile_set(device, set_layout.raw(), cull.lists.raw(), lights)?;
         Ok(Culling { tiles, cull })
     }
 }
@@ -554,6 +759,12 @@ struct DepthFormat {
 }
 
 impl DepthFormat {
+    /// Depth alone: D32_SFLOAT, which every device offers for depth attachments and sampling.
+    const DEPTH_ONLY: DepthFormat = DepthFormat {
+        format: DEPTH_FORMAT,
+        stencil: false,
+    };
+
     fn for_device(device: &Device) -> Result<DepthFormat> {
         let features = vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT
             | vk::FormatFeatureFlags::SAMPLED_IMAGE;
