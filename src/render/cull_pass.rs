@@ -5,8 +5,9 @@
 //!
 //! **Synchronisation.** The pass reads the depth image in `DEPTH_STENCIL_READ_ONLY_OPTIMAL` through a
 //! combined image sampler (the recorder puts a depth-write → compute-read barrier before it) and
-//! writes two storage buffers that the lit pass's fragment stage (or the host, after a
-//! compute → host barrier and the fence) reads. The light buffer is written by the host before the
+//! writes two device-local storage buffers that the lit pass's fragment stage reads (and, for the
+//! host, copies after a compute → transfer barrier, then a transfer → host barrier and the fence).
+//! The light buffer is written by the host before the
 //! submission. **Lifetime.** `CullResources` owns its buffers, sampler and descriptor pool and is
 //! kept, like every per-scene resource, until the fence of the last submission that used it.
 
@@ -327,8 +328,10 @@ impl CullPipeline {
     }
 }
 
-/// One scene's culling data: the light buffer, the tile lists and statistics (host-readable where
-/// asked, so tests and the bench can look at them), the depth sampler and the descriptor set.
+/// One scene's culling data: the light buffer, the tile lists and statistics, the depth sampler and
+/// the descriptor set. The lists and statistics are device-local, since every fragment reads them
+/// (host-visible memory is system memory on a discrete GPU); where asked, host-readable copies
+/// (`record_readback`) let tests and the bench look at them.
 pub(crate) struct CullResources {
     // The pool (and its set) goes before what the set points at.
     _pool: Owned<vk::DescriptorPool>,
@@ -337,6 +340,8 @@ pub(crate) struct CullResources {
     lights: Buffer,
     pub(crate) lists: Buffer,
     pub(crate) stats: Buffer,
+    /// Host-readable copies of `lists` and `stats`.
+    readback: Option<[Buffer; 2]>,
     pub(crate) push: CullPush,
     pub(crate) tiles: (u32, u32),
     light_count: usize,
@@ -365,28 +370,37 @@ impl CullResources {
         light_buffer.write(&data)?;
         let tiles = tile_counts(scene.image.width, scene.image.height);
         let tile_count = u64::from(tiles.0) * u64::from(tiles.1);
-        // Only the GPU reads the lists of a frame nobody inspects: device-local memory.
-        let location = if host_readable {
-            MemoryLocation::GpuToCpu
-        } else {
-            MemoryLocation::GpuOnly
-        };
-        let host_read = |name, size| {
+        let device_local = |name, size| {
             Buffer::new(
                 device,
                 &BufferDesc {
                     name,
                     size,
-                    usage: storage | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
-                    location,
+                    usage: storage
+                        | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER
+                        | vk::BufferUsageFlags::TRANSFER_SRC,
+                    location: MemoryLocation::GpuOnly,
                 },
             )
         };
-        let lists = host_read(
-            "tile light lists",
-            tile_count * u64::from(pipeline.shape.tile_words()) * 4,
-        )?;
-        let stats = host_read("tile stats", tile_count * size_of::<TileStats>() as u64)?;
+        let list_bytes = tile_count * u64::from(pipeline.shape.tile_words()) * 4;
+        let stats_bytes = tile_count * size_of::<TileStats>() as u64;
+        let lists = device_local("tile light lists", list_bytes)?;
+        let stats = device_local("tile stats", stats_bytes)?;
+        let readback = if host_readable {
+            Some([
+                Buffer::new(
+                    device,
+                    &BufferDesc::readback("tile light lists readback", list_bytes),
+                )?,
+                Buffer::new(
+                    device,
+                    &BufferDesc::readback("tile stats readback", stats_bytes),
+                )?,
+            ])
+        } else {
+            None
+        };
 
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::NEAREST)
@@ -461,6 +475,7 @@ impl CullResources {
             lights: light_buffer,
             lists,
             stats,
+            readback,
             push: pack_cull_push(scene, lights.lights.len(), epsilon),
             tiles,
             light_count: lights.lights.len(),
@@ -516,11 +531,49 @@ impl CullResources {
         }
     }
 
-    /// The tile lists and statistics of the last completed dispatch (after its fence and a
-    /// compute → host barrier).
+    /// Records, where there are host-readable copies, a compute → transfer barrier and the copies
+    /// of the lists and statistics; the caller then records a transfer → host barrier. The next
+    /// frame's dispatch must wait for these reads (the depth pre-pass's incoming dependency waits
+    /// for transfers, and the dispatch follows the pre-pass).
+    pub(crate) fn record_readback(&self, device: &Device, cmd: vk::CommandBuffer) {
+        let Some([lists, stats]) = &self.readback else {
+            return;
+        };
+        let to_transfer = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+            .dst_access_mask(vk::AccessFlags::TRANSFER_READ);
+        let raw = &device.raw;
+        // SAFETY: cmd is recording outside a render pass; the copies fit (same sizes); every
+        // buffer outlives the submission.
+        unsafe {
+            raw.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::DependencyFlags::empty(),
+                &[to_transfer],
+                &[],
+                &[],
+            );
+            for (from, to) in [(&self.lists, lists), (&self.stats, stats)] {
+                let region = vk::BufferCopy {
+                    src_offset: 0,
+                    dst_offset: 0,
+                    size: from.size(),
+                };
+                raw.cmd_copy_buffer(cmd, from.raw(), to.raw(), &[region]);
+            }
+        }
+    }
+
+    /// The tile lists and statistics of the last completed dispatch (after its fence, recorded
+    /// with [`CullResources::record_readback`] and a transfer → host barrier).
     pub(crate) fn read(&self, shape: CullShape) -> Result<TileBins> {
-        let lists: Vec<u32> = bytemuck::pod_collect_to_vec(self.lists.mapped()?);
-        let stats: Vec<TileStats> = bytemuck::pod_collect_to_vec(self.stats.mapped()?);
+        let [lists, stats] = self.readback.as_ref().ok_or(crate::Error::Internal(
+            "tile lists read back without host-readable copies",
+        ))?;
+        let lists: Vec<u32> = bytemuck::pod_collect_to_vec(lists.mapped()?);
+        let stats: Vec<TileStats> = bytemuck::pod_collect_to_vec(stats.mapped()?);
         Ok(TileBins {
             tiles_x: self.tiles.0,
             tiles_y: self.tiles.1,
@@ -662,7 +715,7 @@ pub fn bin_depth_image(
         },
     };
     let to_host = vk::MemoryBarrier::default()
-        .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
         .dst_access_mask(vk::AccessFlags::HOST_READ);
     let raw = &device.raw;
     // SAFETY: cmd is recording; every object lives until after the fence wait below.
@@ -694,11 +747,12 @@ pub fn bin_depth_image(
         );
     }
     resources.record(device, &pipeline, cmd);
+    resources.record_readback(device, cmd);
     // SAFETY: as above.
     unsafe {
         raw.cmd_pipeline_barrier(
             cmd,
-            vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::PipelineStageFlags::TRANSFER,
             vk::PipelineStageFlags::HOST,
             vk::DependencyFlags::empty(),
             &[to_host],

@@ -163,6 +163,7 @@ impl PreparedScene {
                         extent,
                         &self.readbacks[0],
                     );
+                    tiled.record_bins_readback(device, cmd);
                     record_host_barrier(device, cmd);
                 }
                 return;
@@ -413,17 +414,17 @@ fn record_copy(
     }
 }
 
-/// Makes the copies' writes (and the culling pass's tile lists) visible to host reads after the
-/// fence.
+/// Makes the copies' writes (the image's, and the culling pass's tile lists') visible to host
+/// reads after the fence.
 fn record_host_barrier(device: &Device, cmd: vk::CommandBuffer) {
     let to_host = vk::MemoryBarrier::default()
-        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE | vk::AccessFlags::SHADER_WRITE)
+        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
         .dst_access_mask(vk::AccessFlags::HOST_READ);
     // SAFETY: cmd is recording outside a render pass.
     unsafe {
         device.raw.cmd_pipeline_barrier(
             cmd,
-            vk::PipelineStageFlags::TRANSFER | vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::PipelineStageFlags::TRANSFER,
             vk::PipelineStageFlags::HOST,
             vk::DependencyFlags::empty(),
             &[to_host],

@@ -470,6 +470,14 @@ impl TiledDepth {
         }
     }
 
+    /// Records the copies of the tile lists and statistics for [`TiledDepth::bins`] (headless
+    /// frames; the caller records a transfer → host barrier after them).
+    pub(crate) fn record_bins_readback(&self, device: &Device, cmd: vk::CommandBuffer) {
+        if let Some(culling) = &self.culling {
+            culling.cull.record_readback(device, cmd);
+        }
+    }
+
     /// Binds the lit pass's set 1 (tile lists and lights), if culled, inside the lit pass.
     pub(crate) fn bind_tiles(&self, device: &Device, cmd: vk::CommandBuffer) {
         if let Some(culling) = &self.culling {
@@ -612,6 +620,11 @@ impl TiledFrame {
     /// See [`TiledDepth::bins`].
     pub(crate) fn bins(&self) -> Option<Result<TileBins>> {
         self.depth.bins()
+    }
+
+    /// See [`TiledDepth::record_bins_readback`].
+    pub(crate) fn record_bins_readback(&self, device: &Device, cmd: vk::CommandBuffer) {
+        self.depth.record_bins_readback(device, cmd);
     }
 }
 
@@ -840,14 +853,16 @@ fn depth_render_pass(device: &Arc<Device>, depth: DepthFormat) -> Result<Owned<v
     let tests =
         vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
     let dependencies = [
-        // The previous frame's depth tests, depth sampling and tile-list reads come first.
+        // The previous frame's depth tests, depth sampling and tile-list reads (by the lit pass,
+        // and by the copies to the host) come first.
         vk::SubpassDependency::default()
             .src_subpass(vk::SUBPASS_EXTERNAL)
             .dst_subpass(0)
             .src_stage_mask(
                 tests
                     | vk::PipelineStageFlags::COMPUTE_SHADER
-                    | vk::PipelineStageFlags::FRAGMENT_SHADER,
+                    | vk::PipelineStageFlags::FRAGMENT_SHADER
+                    | vk::PipelineStageFlags::TRANSFER,
             )
             .src_access_mask(vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE)
             .dst_stage_mask(tests)
