@@ -14,34 +14,6 @@ use illum::scene::{Light, OutputFormat, Scene};
 #[path = "../tests/common/scattered.rs"]
 mod scattered;
 
-const SCENE: &str = r#"
-[image]
-width = 640
-height = 480
-[camera]
-eye = [0, 14, 16]
-target = [0, 0, -8]
-near = 0.1
-[materials.matte]
-diffuse = [0.6, 0.5, 0.4]
-specular = [0.2, 0.2, 0.2]
-shininess = 16
-[materials.shiny]
-diffuse = [0.3, 0.4, 0.8]
-specular = [0.8, 0.8, 0.8]
-shininess = 64
-[[objects]]
-mesh = "plane"
-material = "matte"
-scale = [40, 1, 40]
-[[objects]]
-mesh = "sphere"
-material = "shiny"
-translate = [0, 1, 0]
-[[lights]]
-type = "directional"
-"#;
-
 /// `count` lights of tests/culling.rs's generator and seed, every one of finite range.
 fn lights(count: usize) -> Vec<Light> {
     scattered::scattered_lights(count, 7, false)
@@ -84,7 +56,11 @@ fn main() {
     })
     .expect("a Vulkan device");
     let messages = context.validation_messages();
-    let base = Scene::from_str(SCENE, std::path::Path::new("benches/culling.toml")).expect("scene");
+    let toml = format!(
+        "{}[[lights]]\ntype = \"directional\"\n",
+        scattered::ground_toml(640, 480)
+    );
+    let base = Scene::from_str(&toml, std::path::Path::new("benches/culling.toml")).expect("scene");
     // `-- --counts 1,1024` picks the light counts.
     let args: Vec<String> = std::env::args().collect();
     let picked: Option<Vec<usize>> = args

@@ -26,36 +26,13 @@ use illum::render::{ColorTarget, Renderer};
 use illum::scene::{OutputFormat, Scene};
 use scattered::scattered_lights;
 
-const GROUND: &str = r#"
-[image]
-width = 192
-height = 128
-[camera]
-eye = [0, 14, 16]
-target = [0, 0, -8]
-near = 0.1
-[materials.matte]
-diffuse = [0.6, 0.5, 0.4]
-specular = [0.2, 0.2, 0.2]
-shininess = 16
-[materials.shiny]
-diffuse = [0.3, 0.4, 0.8]
-specular = [0.8, 0.8, 0.8]
-shininess = 64
-[[objects]]
-mesh = "plane"
-material = "matte"
-scale = [40, 1, 40]
-[[objects]]
-mesh = "sphere"
-material = "shiny"
-translate = [0, 1, 0]
-"#;
-
 fn ground_scene(lights: usize) -> Scene {
     let mut scene = common::scene(
         "culling_ground",
-        &format!("{GROUND}[[lights]]\ntype = \"directional\"\n"),
+        &format!(
+            "{}[[lights]]\ntype = \"directional\"\n",
+            scattered::ground_toml(192, 128)
+        ),
     );
     scene.lights.extend(scattered_lights(lights, 7, true));
     scene

@@ -227,41 +227,6 @@ fn more_lights_grow_the_light_buffer_and_rebuild_only_for_the_new_counts() {
     }
 }
 
-/// A ground plane and a sphere, single-sampled, with a directional light and a bright point light
-/// (the one `embed::move_light` moves); the culling tests' scene (`tests/culling.rs`) at a smaller
-/// size.
-const CULLED_GROUND: &str = r#"
-[image]
-width = 160
-height = 96
-[camera]
-eye = [0, 14, 16]
-target = [0, 0, -8]
-near = 0.1
-[materials.matte]
-diffuse = [0.6, 0.5, 0.4]
-specular = [0.2, 0.2, 0.2]
-shininess = 16
-[materials.shiny]
-diffuse = [0.3, 0.4, 0.8]
-specular = [0.8, 0.8, 0.8]
-shininess = 64
-[[objects]]
-mesh = "plane"
-material = "matte"
-scale = [40, 1, 40]
-[[objects]]
-mesh = "sphere"
-material = "shiny"
-translate = [0, 1, 0]
-[[lights]]
-type = "directional"
-[[lights]]
-type = "point"
-position = [3, 1, 2]
-attenuation = [1, 0, 0.5]
-"#;
-
 /// A scene the headless renderer draws culled (64 range-limited point and spot lights and a
 /// bright one, one sample) is culled in the engine's frames too: two graphics pipelines (the
 /// depth pre-pass and the culled lit pass) where the unculled frame has one, built once while a
@@ -271,7 +236,14 @@ attenuation = [1, 0, 0.5]
 /// previous frame's.
 #[test]
 fn culled_live_scenes_match_headless_culled_renders() {
-    let mut base = common::scene("embed_culled", CULLED_GROUND);
+    // The culling tests' scene, smaller, with a bright point light (the one `embed::move_light`
+    // moves) besides the directional one.
+    let toml = format!(
+        "{}[[lights]]\ntype = \"directional\"\n\
+         [[lights]]\ntype = \"point\"\nposition = [3, 1, 2]\nattenuation = [1, 0, 0.5]\n",
+        scattered::ground_toml(160, 96)
+    );
+    let mut base = common::scene("embed_culled", &toml);
     base.lights.extend(scattered::scattered_lights(64, 7, true));
     assert!(base.culling.enabled && base.image.samples == 1);
     assert!(base.lights.len() > base.culling.min_lights);

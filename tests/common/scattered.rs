@@ -1,9 +1,39 @@
-//! The point and spot lights of the culling tests and bench (`tests/culling.rs`,
-//! `benches/culling.rs`), from one generator so both run the same scene. Included with `#[path]`
-//! by each (a bench cannot use the test harness's `common` module).
+//! The scene of the culling tests and bench (`tests/culling.rs`, `benches/culling.rs`, the culled
+//! frames of `tests/embed.rs`): a ground plane and a sphere, and point and spot lights from one
+//! generator, so all of them run the same scene. Included with `#[path]` by each (a bench cannot
+//! use the test harness's `common` module).
 
 use glam::DVec3;
 use illum::scene::{Light, LightKind};
+
+/// The ground scene at `width` x `height`, without lights: a 80 x 80 plane (material `matte`) and a
+/// unit sphere on it (`shiny`), seen from above and in front.
+pub fn ground_toml(width: u32, height: u32) -> String {
+    format!("[image]\nwidth = {width}\nheight = {height}\n{GROUND}")
+}
+
+const GROUND: &str = r#"
+[camera]
+eye = [0, 14, 16]
+target = [0, 0, -8]
+near = 0.1
+[materials.matte]
+diffuse = [0.6, 0.5, 0.4]
+specular = [0.2, 0.2, 0.2]
+shininess = 16
+[materials.shiny]
+diffuse = [0.3, 0.4, 0.8]
+specular = [0.8, 0.8, 0.8]
+shininess = 64
+[[objects]]
+mesh = "plane"
+material = "matte"
+scale = [40, 1, 40]
+[[objects]]
+mesh = "sphere"
+material = "shiny"
+translate = [0, 1, 0]
+"#;
 
 /// Deterministic pseudo-random numbers in [0, 1) (a 64-bit LCG's high bits).
 struct Lcg(u64);
