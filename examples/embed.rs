@@ -40,6 +40,8 @@ pub struct Run {
     pub height: u32,
     /// Per frame, RGBA8 rows top to bottom.
     pub frames: Vec<Vec<u8>>,
+    /// Per extra view ([`run_views`]), per frame, RGBA8 rows top to bottom.
+    pub extra_views: Vec<Vec<Vec<u8>>>,
     /// The renderer's counters after each frame was recorded.
     pub stats: Vec<RendererStats>,
     /// Everything the engine's messenger received, device and instance destruction included.
@@ -83,12 +85,32 @@ pub fn run_batched(
     scene: &Scene,
     frames: u64,
     frames_per_submit: usize,
+    update: impl FnMut(&mut LiveScene, u64) -> illum::Result<()>,
+) -> anyhow::Result<Run> {
+    run_views(scene, frames, frames_per_submit, &[], update)
+}
+
+/// [`run_batched`] with each frame also recorded, in the same command buffer and with the same
+/// frame number (so into the same slot of the scene), into one more target per entry of `extra`
+/// (a thumbnail, a second camera's viewport: here the same camera at another size).
+pub fn run_views(
+    scene: &Scene,
+    frames: u64,
+    frames_per_submit: usize,
+    extra: &[vk::Extent2D],
     mut update: impl FnMut(&mut LiveScene, u64) -> illum::Result<()>,
 ) -> anyhow::Result<Run> {
     let messages = Box::new(Mutex::new(Vec::new()));
-    let (frames_out, stats) = {
+    let (mut views_out, stats) = {
         let host = Host::new(&messages)?;
-        let result = render(&host, scene, frames, frames_per_submit.max(1), &mut update);
+        let result = render(
+            &host,
+            scene,
+            frames,
+            frames_per_submit.max(1),
+            extra,
+            &mut update,
+        );
         // Whatever happened, the GPU is idle before anything is destroyed.
         // SAFETY: the engine's own device; its teardown.
         unsafe { host.device.device_wait_idle() }?;
@@ -97,28 +119,39 @@ pub fn run_batched(
     let width = scene.image.width;
     let height = scene.image.height;
     let validation_messages = messages.lock().map(|m| m.clone()).unwrap_or_default();
+    let frames_out = views_out.remove(0);
     Ok(Run {
         width,
         height,
         frames: frames_out,
+        extra_views: views_out,
         stats,
         validation_messages,
     })
 }
+
+/// One RGBA8 image, rows top to bottom.
+type Image8 = Vec<u8>;
 
 fn render(
     host: &Host,
     scene: &Scene,
     frames: u64,
     per_submit: usize,
+    extra: &[vk::Extent2D],
     update: &mut dyn FnMut(&mut LiveScene, u64) -> illum::Result<()>,
-) -> anyhow::Result<(Vec<Vec<u8>>, Vec<RendererStats>)> {
+) -> anyhow::Result<(Vec<Vec<Image8>>, Vec<RendererStats>)> {
     let extent = vk::Extent2D {
         width: scene.image.width,
         height: scene.image.height,
     };
     let samples = scene.image.samples;
-    let targets = Targets::new(host, extent, samples, FRAMES_IN_FLIGHT * per_submit)?;
+    // The first view's targets also hold the command buffers and fences.
+    let view_targets = std::iter::once(extent)
+        .chain(extra.iter().copied())
+        .map(|e| Targets::new(host, e, samples, FRAMES_IN_FLIGHT * per_submit))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let targets = &view_targets[0];
 
     // illum on the engine's handles. The engine keeps them alive until illum's objects are gone
     // (they are dropped at the end of this function, after the last fence).
@@ -157,12 +190,15 @@ fn render(
     } else {
         desc.color.final_layout = output_layout;
     }
-    let views = TargetViews {
-        extent,
-        color: targets.color.view,
-        depth: targets.depth.view,
-        resolve: targets.resolve.as_ref().map(|r| r.view),
-    };
+    let views: Vec<TargetViews> = view_targets
+        .iter()
+        .map(|t| TargetViews {
+            extent: t.extent,
+            color: t.color.view,
+            depth: t.depth.view,
+            resolve: t.resolve.as_ref().map(|r| r.view),
+        })
+        .collect();
 
     let mut images = Vec::new();
     let mut stats = Vec::new();
@@ -177,15 +213,17 @@ fn render(
         if !pending[slot].is_empty() {
             targets.wait(host, slot)?;
             for done in pending[slot].drain(..) {
-                images.push((done, targets.read(readback(done))?));
+                images.push((done, read_views(&view_targets, readback(done))?));
             }
         }
         let cmd = targets.begin(host, slot)?;
         while frame < frames && pending[slot].len() < per_submit {
             update(&mut live, frame)?;
-            renderer.record(cmd, &mut live, &desc, &views, frame)?;
+            for (view, view_target) in views.iter().zip(&view_targets) {
+                renderer.record(cmd, &mut live, &desc, view, frame)?;
+                view_target.copy_out(host, readback(frame), cmd);
+            }
             stats.push(renderer.stats());
-            targets.copy_out(host, readback(frame), cmd);
             pending[slot].push(frame);
             frame += 1;
         }
@@ -196,7 +234,7 @@ fn render(
         if !pending[slot].is_empty() {
             targets.wait(host, slot)?;
             for done in pending[slot].drain(..) {
-                images.push((done, targets.read(readback(done))?));
+                images.push((done, read_views(&view_targets, readback(done))?));
             }
         }
     }
@@ -205,8 +243,23 @@ fn render(
     drop(live);
     drop(renderer);
     drop(context);
-    targets.destroy(host);
-    Ok((images.into_iter().map(|(_, image)| image).collect(), stats))
+    let view_count = view_targets.len();
+    for view_target in view_targets {
+        view_target.destroy(host);
+    }
+    // Per view, per frame.
+    let mut per_view = vec![Vec::new(); view_count];
+    for (_, frame_views) in images {
+        for (view, image) in per_view.iter_mut().zip(frame_views) {
+            view.push(image);
+        }
+    }
+    Ok((per_view, stats))
+}
+
+/// Readback `index` of every view.
+fn read_views(view_targets: &[Targets], index: usize) -> anyhow::Result<Vec<Image8>> {
+    view_targets.iter().map(|t| t.read(index)).collect()
 }
 
 /// The engine's Vulkan objects.

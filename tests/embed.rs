@@ -288,3 +288,47 @@ fn culled_live_scenes_match_headless_culled_renders() {
         .count();
     assert!(changed > 20, "only {changed} pixels changed");
 }
+
+/// One live scene recorded into two targets of different sizes in each frame (one command
+/// buffer, one frame number, so one slot of the scene): each size keeps its own culling objects,
+/// none is destroyed while the other's recording still uses it, both views match their headless
+/// culled renders, and a moving light rebuilds nothing.
+#[test]
+fn culled_live_scene_in_two_views_per_frame() {
+    let toml = format!(
+        "{}[[lights]]\ntype = \"directional\"\n\
+         [[lights]]\ntype = \"point\"\nposition = [3, 1, 2]\nattenuation = [1, 0, 0.5]\n",
+        scattered::ground_toml(160, 96)
+    );
+    let mut base = common::scene("embed_culled_views", &toml);
+    base.lights.extend(scattered::scattered_lights(64, 7, true));
+    let thumbnail = illum::ash::vk::Extent2D {
+        width: 96,
+        height: 64,
+    };
+    let run = embed::run_views(&base, 3, 1, &[thumbnail], embed::move_light).expect("run");
+    assert_no_messages(&run);
+    let pipelines: Vec<u64> = run.stats.iter().map(|s| s.pipelines_created).collect();
+    // Per size: the depth pre-pass and the culled lit pipeline.
+    assert_eq!(pipelines, [4, 4, 4], "pipelines created after each frame");
+    for frame in 0..run.frames.len() {
+        let mut scene = base.clone();
+        let (index, light) = embed::light_at(&scene, frame as u64).expect("a point light");
+        scene.lights[index] = light;
+        let mut small = scene.clone();
+        small.image.width = thumbnail.width;
+        small.image.height = thumbnail.height;
+        for (name, image, scene) in [
+            ("main", &run.frames[frame], &scene),
+            ("thumbnail", &run.extra_views[0][frame], &small),
+        ] {
+            let headless = common::render_validated(scene, OutputFormat::Rgba8);
+            let expected = quantize_image(&headless.rgba, OutputFormat::Rgba8);
+            let worst = pixel_lsb(image, &expected).into_iter().max().unwrap_or(0);
+            assert!(
+                worst <= 1,
+                "frame {frame}, {name}: {worst} LSB from headless"
+            );
+        }
+    }
+}

@@ -67,6 +67,19 @@ struct TiledLit {
     _tiled: Arc<TiledPipelines>,
 }
 
+/// A live scene slot's culling objects for one tiled key, and the last frame recorded with them.
+pub(crate) struct SlotCulling {
+    depth: TiledDepth,
+    last_frame: u64,
+}
+
+/// Drops the slot's culling objects that its last frame (`frame − N`) did not use: by the frame
+/// rule, frames up to `frame − N` are complete, so nothing pending reads them. Objects used by
+/// frame `frame − N` stay: the same frame may record the scene into another target (size) too.
+fn drop_stale_culling(entries: &mut Vec<SlotCulling>, frame: u64, frames_in_flight: usize) {
+    entries.retain(|e| e.last_frame.saturating_add(frames_in_flight as u64) >= frame);
+}
+
 /// An object kept until the frame that last used it is complete.
 struct Used<T> {
     value: T,
@@ -332,8 +345,9 @@ impl Renderer {
     ///   pool of the context's queue family; it is submitted to a queue of that family.
     /// - `frame` never decreases from one call to the next; and when frame `F` is recorded, the
     ///   GPU has finished all work recorded for frames up to `F − N` (N =
-    ///   [`Renderer::frames_in_flight`]). Recording the same scene twice in one frame binds the
-    ///   same slot, holding the state of the later call.
+    ///   [`Renderer::frames_in_flight`]). A scene may be recorded more than once in one frame
+    ///   (several views): each recording gets its own uniforms (made on the first frame that
+    ///   needs them, then kept) and shows the scene as it was when recorded.
     /// - The views stay alive until that work completes; call [`Renderer::forget_view`] before
     ///   destroying one.
     /// - The caller synchronises any other use of the images with the pass (see
@@ -365,24 +379,30 @@ impl Renderer {
         let framebuffer =
             self.embedded
                 .framebuffer(&self.device, render_pass, target, views, frame)?;
-        let slot = scene.write_slot(frame, views.extent, target.samples)?;
+        let (slot, record) = scene.write_slot(
+            &self.device,
+            &self.layout,
+            frame,
+            views.extent,
+            target.samples,
+        )?;
         let key = PipelineKey::for_scene(&scene.scene, FragmentStage::Lit, target.clamps());
         let draw_list = draws(&scene.scene);
+        drop_stale_culling(&mut scene.culling[slot], frame, n);
         let culled = tiled::applies(&scene.scene);
-        let (pipeline, pipeline_layout) = if culled {
-            self.record_culling(
+        let (pipeline, pipeline_layout, culling) = if culled {
+            let (pipeline, layout, index) = self.record_culling(
                 cmd,
                 scene,
-                slot,
+                (slot, record),
                 &key,
                 target,
                 render_pass,
                 &draw_list,
                 frame,
-            )?
+            )?;
+            (pipeline, layout, Some(index))
         } else {
-            // The slot's last frame is complete (frame rule): its culling objects may go.
-            scene.culling[slot] = None;
             let pipeline = self.embedded.pipeline(
                 &self.device,
                 &self.layout,
@@ -391,7 +411,7 @@ impl Renderer {
                 render_pass,
                 frame,
             )?;
-            (pipeline, self.layout.pipeline_layout.raw())
+            (pipeline, self.layout.pipeline_layout.raw(), None)
         };
         let now = &scene.scene;
         let background = now.image.background.as_vec3();
@@ -421,10 +441,12 @@ impl Renderer {
         // SAFETY: by the caller's contract cmd is recording outside a render pass; the render pass
         // and framebuffer are cached here and outlive the frame by the frame rule.
         unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
-        if let (true, Some(culling)) = (culled, &scene.culling[slot]) {
-            culling.bind_tiles(&self.device, cmd);
+        if let Some(index) = culling {
+            scene.culling[slot][index]
+                .depth
+                .bind_tiles(&self.device, cmd);
         }
-        let gpu_scene = &scene.slots[slot];
+        let gpu_scene = &scene.slots[slot][record];
         LitDraws {
             pipeline,
             set: gpu_scene.set,
@@ -438,33 +460,39 @@ impl Renderer {
     }
 
     /// A culled frame's work before the caller's render pass: the slot's depth pre-pass and
-    /// culling objects, made (or rewritten for this frame's camera and lights), recorded into
-    /// `cmd`; returns the culled lit pipeline for `render_pass` and its layout.
+    /// culling objects for this key, made (or rewritten for this frame's camera and lights),
+    /// recorded into `cmd`; returns the culled lit pipeline for `render_pass`, its layout and the
+    /// index of the objects in the slot's list.
     #[allow(clippy::too_many_arguments)]
     fn record_culling(
         &mut self,
         cmd: vk::CommandBuffer,
         live: &mut LiveScene,
-        slot: usize,
+        (slot, record): (usize, usize),
         key: &PipelineKey,
         target: &TargetDesc,
         render_pass: vk::RenderPass,
         draw_list: &[super::frame::Draw],
         frame: u64,
-    ) -> Result<(vk::Pipeline, vk::PipelineLayout)> {
+    ) -> Result<(vk::Pipeline, vk::PipelineLayout, usize)> {
         let tiled_key = TiledKey::embedded(&live.scene, key);
         let pipelines = self.tiled_pipelines(&tiled_key)?;
         let epsilon = live.scene.culling.epsilon_for(target.encoding());
-        let lights = live.slots[slot].light_buffer();
-        // By the frame rule the slot's last frame is complete, so its objects may be rewritten
-        // or replaced (a new size or light count, or a light buffer that grew).
-        let state = &mut live.culling[slot];
-        match state {
-            Some(depth) if depth.uses(&pipelines) && depth.lights() == lights => {
-                depth.update(&live.scene, epsilon)?;
+        let lights = live.slots[slot][record].light_buffer();
+        // Objects for this key over this recording's light buffer (a buffer that grew needs new
+        // ones) are rewritten: each recording of a frame has its own light buffer, so they were
+        // last used by an earlier frame of the slot, which is complete (frame rule).
+        let entries = &mut live.culling[slot];
+        let found = entries
+            .iter()
+            .position(|e| e.depth.uses(&pipelines) && e.depth.lights() == lights);
+        let index = match found {
+            Some(index) => {
+                entries[index].depth.update(&live.scene, epsilon)?;
+                entries[index].last_frame = frame;
+                index
             }
-            _ => {
-                *state = None;
+            None => {
                 let mode = TiledMode::Culled { epsilon };
                 let depth = TiledDepth::new(
                     &self.device,
@@ -473,9 +501,13 @@ impl Renderer {
                     mode,
                     lights,
                 )?;
-                *state = Some(depth);
+                entries.push(SlotCulling {
+                    depth,
+                    last_frame: frame,
+                });
+                entries.len() - 1
             }
-        }
+        };
         let pipeline = self.embedded.tiled_lit(
             &self.device,
             &self.layout,
@@ -486,11 +518,15 @@ impl Renderer {
             render_pass,
             frame,
         )?;
-        if let Some(depth) = state {
-            let (clear, _) = depth_convention(key.depth);
-            depth.record(&self.device, cmd, &live.slots[slot], draw_list, clear);
-        }
-        Ok((pipeline, pipelines.pipeline_layout()))
+        let (clear, _) = depth_convention(key.depth);
+        live.culling[slot][index].depth.record(
+            &self.device,
+            cmd,
+            &live.slots[slot][record],
+            draw_list,
+            clear,
+        );
+        Ok((pipeline, pipelines.pipeline_layout(), index))
     }
 
     /// Retires the framebuffers that use `view`, which the caller is about to destroy (after the

@@ -6,9 +6,12 @@
 //! for frame `F` writes slot `F % N` from it and binds that slot. The caller's contract (see
 //! `Renderer::record`) is that frame `F − N` has completed when frame `F` is recorded, so the slot
 //! being written is not read by any pending work, while frames `F − N + 1 ..= F − 1` keep reading
-//! their own slots. Object transforms and material choices are push constants recorded into the
-//! command buffer, so they need no buffer at all. A culled frame's depth image, tile lists and
-//! culling lights (`tiled::TiledDepth`) are per slot too, under the same rule.
+//! their own slots. A frame that records the scene more than once (several views, each with its
+//! own size or camera) takes one more set per extra recording, made on first use and kept, so each
+//! recording keeps the state it was recorded with. Object transforms and material choices are push
+//! constants recorded into the command buffer, so they need no buffer at all. A culled frame's
+//! depth image, tile lists and culling lights (`tiled::TiledDepth`) are per slot too, under the
+//! same rule.
 //!
 //! **Specialisation.** Values (positions, colours, transforms, materials) never touch a pipeline.
 //! What the pipeline is specialised on (the shading model, viewer, rate, depth convention, and what
@@ -19,9 +22,9 @@ use std::sync::Arc;
 
 use glam::DMat4;
 
+use super::embed::SlotCulling;
 use super::gpu_scene::{GpuMesh, GpuScene};
 use super::lit_pass::LitLayout;
-use super::tiled::TiledDepth;
 use crate::gpu::device::Device;
 use crate::scene::{edit, Camera, Light, Material, Scene, Shading, MAX_LIGHTS};
 use crate::{Error, Result};
@@ -35,12 +38,17 @@ use crate::{Error, Result};
 /// complete.
 pub struct LiveScene {
     pub(crate) scene: Scene,
-    // Per slot, when its last frame was culled: its depth pre-pass and culling objects, which
-    // view the slot's light buffer (so they go first).
-    pub(crate) culling: Vec<Option<TiledDepth>>,
-    // One per frame in flight; each holds its meshes.
-    pub(crate) slots: Vec<GpuScene>,
+    // Per slot, the depth pre-pass and culling objects of its culled frames, one per size and
+    // light count in use; they view the slot's light buffer (so they go first).
+    pub(crate) culling: Vec<Vec<SlotCulling>>,
+    // Per frame in flight, one set per recording of that frame (the first always there); each
+    // holds its meshes.
+    pub(crate) slots: Vec<Vec<GpuScene>>,
     pub(crate) last_frame: Option<u64>,
+    // Recordings of `last_frame` so far.
+    records: usize,
+    // For the sets a second recording in one frame makes.
+    meshes: Vec<Arc<GpuMesh>>,
 }
 
 impl std::fmt::Debug for LiveScene {
@@ -79,13 +87,15 @@ impl LiveScene {
         frames_in_flight: usize,
     ) -> Result<LiveScene> {
         let slots = (0..frames_in_flight)
-            .map(|_| GpuScene::new(device, layout, scene, meshes.clone()))
+            .map(|_| Ok(vec![GpuScene::new(device, layout, scene, meshes.clone())?]))
             .collect::<Result<Vec<_>>>()?;
         Ok(LiveScene {
             scene: scene.clone(),
-            culling: slots.iter().map(|_| None).collect(),
+            culling: slots.iter().map(|_| Vec::new()).collect(),
             slots,
             last_frame: None,
+            records: 0,
+            meshes,
         })
     }
 
@@ -162,21 +172,33 @@ impl LiveScene {
         Ok(())
     }
 
-    /// Writes the slot of `frame` from the current scene, sized for the target (the target, not
-    /// the file, decides the size, and with it the projection's aspect, and the sample count), and
-    /// returns the slot's index.
+    /// Writes the uniform set of this recording of `frame` from the current scene, sized for the
+    /// target (the target, not the file, decides the size, and with it the projection's aspect,
+    /// and the sample count), and returns the slot's index and the set's index in it.
     pub(crate) fn write_slot(
         &mut self,
+        device: &Arc<Device>,
+        layout: &LitLayout,
         frame: u64,
         extent: ash::vk::Extent2D,
         samples: u32,
-    ) -> Result<usize> {
+    ) -> Result<(usize, usize)> {
         self.scene.image.width = extent.width;
         self.scene.image.height = extent.height;
         self.scene.image.samples = samples;
         let slot = (frame % self.slots.len() as u64) as usize;
-        self.slots[slot].update(&self.scene)?;
+        let record = if self.last_frame == Some(frame) {
+            self.records
+        } else {
+            0
+        };
+        if record == self.slots[slot].len() {
+            let set = GpuScene::new(device, layout, &self.scene, self.meshes.clone())?;
+            self.slots[slot].push(set);
+        }
+        self.slots[slot][record].update(&self.scene)?;
         self.last_frame = Some(frame);
-        Ok(slot)
+        self.records = record + 1;
+        Ok((slot, record))
     }
 }
