@@ -95,7 +95,11 @@ impl PreparedScene {
             Drawing::Pass(pass) => pass.target.color_count,
             Drawing::Tiled(_) => 1,
         };
-        debug_assert_eq!(clear_colors.len(), color_count);
+        if clear_colors.len() != color_count {
+            return Err(crate::Error::Internal(
+                "a clear colour per colour attachment",
+            ));
+        }
         let pixel_bytes =
             u64::from(extent.width) * u64::from(extent.height) * key.color.bytes_per_pixel();
         let readbacks = (0..color_count)
