@@ -227,6 +227,21 @@ fn more_lights_grow_the_light_buffer_and_rebuild_only_for_the_new_counts() {
     }
 }
 
+/// The culling tests' scene at 160x96 with 64 scattered lights, a directional light and a bright
+/// point light (the one `embed::move_light` moves): one the headless renderer draws culled.
+fn culled_ground(name: &str) -> Scene {
+    let toml = format!(
+        "{}[[lights]]\ntype = \"directional\"\n\
+         [[lights]]\ntype = \"point\"\nposition = [3, 1, 2]\nattenuation = [1, 0, 0.5]\n",
+        scattered::ground_toml(160, 96)
+    );
+    let mut scene = common::scene(name, &toml);
+    scene
+        .lights
+        .extend(scattered::scattered_lights(64, 7, true));
+    scene
+}
+
 /// A scene the headless renderer draws culled (64 range-limited point and spot lights and a
 /// bright one, one sample) is culled in the engine's frames too: two graphics pipelines (the
 /// depth pre-pass and the culled lit pass) where the unculled frame has one, built once while a
@@ -236,15 +251,7 @@ fn more_lights_grow_the_light_buffer_and_rebuild_only_for_the_new_counts() {
 /// previous frame's.
 #[test]
 fn culled_live_scenes_match_headless_culled_renders() {
-    // The culling tests' scene, smaller, with a bright point light (the one `embed::move_light`
-    // moves) besides the directional one.
-    let toml = format!(
-        "{}[[lights]]\ntype = \"directional\"\n\
-         [[lights]]\ntype = \"point\"\nposition = [3, 1, 2]\nattenuation = [1, 0, 0.5]\n",
-        scattered::ground_toml(160, 96)
-    );
-    let mut base = common::scene("embed_culled", &toml);
-    base.lights.extend(scattered::scattered_lights(64, 7, true));
+    let base = culled_ground("embed_culled");
     assert!(base.culling.enabled && base.image.samples == 1);
     assert!(base.lights.len() > base.culling.min_lights);
     // Frame k's scene: the bright light moved; from frame 2 on, one scattered light fewer.
@@ -295,13 +302,7 @@ fn culled_live_scenes_match_headless_culled_renders() {
 /// culled renders, and a moving light rebuilds nothing.
 #[test]
 fn culled_live_scene_in_two_views_per_frame() {
-    let toml = format!(
-        "{}[[lights]]\ntype = \"directional\"\n\
-         [[lights]]\ntype = \"point\"\nposition = [3, 1, 2]\nattenuation = [1, 0, 0.5]\n",
-        scattered::ground_toml(160, 96)
-    );
-    let mut base = common::scene("embed_culled_views", &toml);
-    base.lights.extend(scattered::scattered_lights(64, 7, true));
+    let base = culled_ground("embed_culled_views");
     let thumbnail = illum::ash::vk::Extent2D {
         width: 96,
         height: 64,
