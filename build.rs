@@ -6,6 +6,10 @@
 
 use std::path::{Path, PathBuf};
 
+// Linked for its build script only: it adds the glslang and SPIRV-Tools libraries that Debian's
+// libshaderc_combined.a lacks (see crates/glslang-link).
+use illum_glslang_link as _;
+
 /// Preprocessor definitions: (name, value).
 type Macros = &'static [(&'static str, &'static str)];
 
