@@ -50,6 +50,7 @@ fn scene_with_lights(count: usize) -> Scene {
             near: 0.1,
             far: None,
             depth: DepthMode::Reversed,
+            depth_explicit: false,
         },
         shading: Shading {
             model: ShadingModel::BlinnPhong,

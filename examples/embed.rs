@@ -4,8 +4,9 @@
 //! validation and its own messenger), the device and queue, a gpu-allocator `Allocator`, its colour
 //! (multisampled when the scene asks), resolve and depth images, command buffers and a fence per
 //! frame in flight. illum is created on those handles, records its lit pass into the engine's
-//! command buffer every frame while a point light moves, and the engine copies the result to the
-//! host. The process exits non-zero if the validation layer said anything.
+//! command buffer every frame while a point light moves (in illum's own render pass, or with
+//! [`Options::dynamic`] inside the engine's `vkCmdBeginRendering` scope), and the engine copies the
+//! result to the host. The process exits non-zero if the validation layer said anything.
 //!
 //! ```text
 //! cargo run --example embed [SCENE] [FRAMES] [OUT.png]
@@ -20,12 +21,15 @@ use std::sync::{Arc, Mutex};
 
 use anyhow::{anyhow, Context as _};
 use illum::ash::vk;
-use illum::gpu::{Context, ExternalContext};
+use illum::gpu::{Context, EnabledFeatures, ExternalContext};
 use illum::gpu_allocator::vulkan::{
     Allocation, AllocationCreateDesc, AllocationScheme, Allocator, AllocatorCreateDesc,
 };
 use illum::gpu_allocator::MemoryLocation;
-use illum::render::{AttachmentDesc, LiveScene, Renderer, RendererStats, TargetDesc, TargetViews};
+use illum::render::{
+    AttachmentDesc, DepthTest, LiveScene, Renderer, RendererStats, RenderingDesc, TargetDesc,
+    TargetViews,
+};
 use illum::scene::{Light, LightKind, Scene};
 
 /// Frames the engine lets run ahead of the host.
@@ -33,6 +37,60 @@ pub const FRAMES_IN_FLIGHT: usize = 2;
 /// The engine's colour format: 8-bit UNORM, as a typical engine's.
 pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// How the engine hands illum its attachments.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DrawPath {
+    /// illum's own render pass instance ([`Renderer::record`]).
+    RenderPass,
+    /// The engine's `vkCmdBeginRendering` scope ([`Renderer::prepare_frame`], then
+    /// [`illum::render::PendingDraw::draw`]).
+    Dynamic,
+}
+
+/// What the engine lends illum, and how it draws.
+#[derive(Debug, Clone, Copy)]
+pub struct Options {
+    /// Render pass or dynamic rendering.
+    pub path: DrawPath,
+    /// Whether the engine's device is created with `dynamicRendering` (and says so to illum).
+    pub dynamic_rendering: bool,
+    /// The engine's depth convention.
+    pub depth_test: DepthTest,
+    /// Lend the engine's gpu-allocator `Allocator`; without it illum makes its own.
+    pub lend_allocator: bool,
+    /// Lend the queue; without it illum must not create a command pool or fence of its own.
+    pub lend_queue: bool,
+    /// Makes the `ash::Device` illum is given from the engine's (a test counts what illum
+    /// creates through it).
+    pub wrap_device: Option<fn(&illum::ash::Device) -> illum::ash::Device>,
+}
+
+impl Default for Options {
+    /// The render pass path, reversed-Z, the engine's queue and allocator lent.
+    fn default() -> Options {
+        Options {
+            path: DrawPath::RenderPass,
+            dynamic_rendering: false,
+            depth_test: DepthTest::reversed(),
+            lend_allocator: true,
+            lend_queue: true,
+            wrap_device: None,
+        }
+    }
+}
+
+impl Options {
+    /// Drawing inside the engine's dynamic-rendering scope, on a device created with
+    /// `dynamicRendering`.
+    pub fn dynamic() -> Options {
+        Options {
+            path: DrawPath::Dynamic,
+            dynamic_rendering: true,
+            ..Options::default()
+        }
+    }
+}
 
 /// What a run produced.
 pub struct Run {
@@ -98,17 +156,37 @@ pub fn run_views(
     frames: u64,
     frames_per_submit: usize,
     extra: &[vk::Extent2D],
+    update: impl FnMut(&mut LiveScene, u64) -> illum::Result<()>,
+) -> anyhow::Result<Run> {
+    run_with(
+        scene,
+        frames,
+        frames_per_submit,
+        extra,
+        Options::default(),
+        update,
+    )
+}
+
+/// [`run_views`] with the engine's `options`.
+pub fn run_with(
+    scene: &Scene,
+    frames: u64,
+    frames_per_submit: usize,
+    extra: &[vk::Extent2D],
+    options: Options,
     mut update: impl FnMut(&mut LiveScene, u64) -> illum::Result<()>,
 ) -> anyhow::Result<Run> {
     let messages = Box::new(Mutex::new(Vec::new()));
     let (mut views_out, stats) = {
-        let host = Host::new(&messages)?;
+        let host = Host::new(&messages, options.dynamic_rendering)?;
         let result = render(
             &host,
             scene,
             frames,
             frames_per_submit.max(1),
             extra,
+            &options,
             &mut update,
         );
         // Whatever happened, the GPU is idle before anything is destroyed.
@@ -139,6 +217,7 @@ fn render(
     frames: u64,
     per_submit: usize,
     extra: &[vk::Extent2D],
+    options: &Options,
     update: &mut dyn FnMut(&mut LiveScene, u64) -> illum::Result<()>,
 ) -> anyhow::Result<(Vec<Vec<Image8>>, Vec<RendererStats>)> {
     let extent = vk::Extent2D {
@@ -157,17 +236,26 @@ fn render(
     // (they are dropped at the end of this function, after the last fence).
     // SAFETY: the handles are live, belong together and were created for Vulkan 1.3; `host`
     // outlives `context`, `renderer` and `live`; the engine locks `host.queue` to submit.
+    let device = match options.wrap_device {
+        Some(wrap) => wrap(&host.device),
+        None => host.device.clone(),
+    };
     let context = unsafe {
         Context::from_external(ExternalContext {
-            entry: host.entry.clone(),
-            instance: host.instance.clone(),
-            physical_device: host.physical,
-            device: host.device.clone(),
-            queue_family: host.queue_family,
-            queue: Some(Arc::clone(&host.queue)),
-            allocator: Arc::clone(&*host.allocator),
+            queue: options.lend_queue.then(|| Arc::clone(&host.queue)),
+            allocator: options.lend_allocator.then(|| Arc::clone(&*host.allocator)),
             debug_utils: true,
-            shader_float16: false,
+            features: EnabledFeatures {
+                dynamic_rendering: options.dynamic_rendering,
+                shader_float16: false,
+            },
+            ..ExternalContext::new(
+                host.entry.clone(),
+                host.instance.clone(),
+                host.physical,
+                device,
+                host.queue_family,
+            )
         })
     }?;
     // Submission q is recorded after waiting for submission q - N, so frames up to
@@ -179,8 +267,13 @@ fn render(
     // single-sampled result is left ready for the engine's copy.
     let msaa = samples > 1;
     let output_layout = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
-    let mut desc = TargetDesc::new(COLOR_FORMAT, DEPTH_FORMAT);
+    let mut desc = TargetDesc::new(COLOR_FORMAT, DEPTH_FORMAT, options.depth_test);
     desc.samples = samples;
+    let rendering = RenderingDesc {
+        samples,
+        ..RenderingDesc::new(COLOR_FORMAT, DEPTH_FORMAT, options.depth_test)
+    };
+    let background = scene.image.background.as_vec3().to_array();
     if msaa {
         desc.color.store_op = vk::AttachmentStoreOp::DONT_CARE;
         desc.resolve = Some(AttachmentDesc {
@@ -220,7 +313,25 @@ fn render(
         while frame < frames && pending[slot].len() < per_submit {
             update(&mut live, frame)?;
             for (view, view_target) in views.iter().zip(&view_targets) {
-                renderer.record(cmd, &mut live, &desc, view, frame)?;
+                match options.path {
+                    // SAFETY: cmd is recording outside a render pass, from the context's queue
+                    // family; frame F - N is complete (waited above); the views live until the
+                    // run ends.
+                    DrawPath::RenderPass => {
+                        unsafe { renderer.record(cmd, &mut live, &desc, view, frame) }?
+                    }
+                    DrawPath::Dynamic => {
+                        // SAFETY: as above, and cmd is outside any rendering scope.
+                        let pending = unsafe {
+                            renderer.prepare_frame(cmd, &mut live, &rendering, view.extent, frame)
+                        }?;
+                        view_target.begin_rendering(host, cmd, background, &options.depth_test);
+                        // SAFETY: inside the scope just begun, with the attachments `rendering`
+                        // describes.
+                        unsafe { pending.draw(cmd) };
+                        view_target.end_rendering(host, cmd);
+                    }
+                }
                 view_target.copy_out(host, readback(frame), cmd);
             }
             stats.push(renderer.stats());
@@ -276,7 +387,9 @@ pub struct Host {
     allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
 }
 
-unsafe extern "system" fn on_message(
+/// The engine's debug-utils callback: prints each message and appends it to the `Mutex<Vec<String>>`
+/// that `user_data` points at.
+pub unsafe extern "system" fn on_message(
     severity: vk::DebugUtilsMessageSeverityFlagsEXT,
     _types: vk::DebugUtilsMessageTypeFlagsEXT,
     data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
@@ -302,7 +415,7 @@ unsafe extern "system" fn on_message(
 }
 
 impl Host {
-    fn new(messages: &Mutex<Vec<String>>) -> anyhow::Result<Host> {
+    fn new(messages: &Mutex<Vec<String>>, dynamic_rendering: bool) -> anyhow::Result<Host> {
         // SAFETY: loading the Vulkan library.
         let entry = unsafe { illum::ash::Entry::load() }?;
         let app = vk::ApplicationInfo::default()
@@ -362,7 +475,11 @@ impl Host {
         let queues = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
             .queue_priorities(&priorities)];
-        let info = vk::DeviceCreateInfo::default().queue_create_infos(&queues);
+        let mut features13 =
+            vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(dynamic_rendering);
+        let info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queues)
+            .push_next(&mut features13);
         // SAFETY: the physical device is the instance's; the create info points at locals.
         let device = unsafe { instance.create_device(physical, &info, None) }?;
         // SAFETY: one queue was created in the family.
@@ -661,6 +778,142 @@ impl Targets {
                 &[to_host],
                 &[],
                 &[],
+            );
+        }
+    }
+
+    /// Begins the engine's rendering scope over its attachments: the colour (resolved into the
+    /// resolve image when multisampled) cleared to `background`, the depth cleared to the
+    /// convention's far value. The barriers first order the previous frame's copy and depth
+    /// writes before this frame's layout transitions.
+    fn begin_rendering(
+        &self,
+        host: &Host,
+        cmd: vk::CommandBuffer,
+        background: [f32; 3],
+        depth_test: &DepthTest,
+    ) {
+        // From whatever the previous frame left (its contents are not needed): its attachment
+        // writes and its transfer read are ordered before the layout transition.
+        let to_attachment = |image: vk::Image, aspect, layout, writes: vk::AccessFlags, reads| {
+            vk::ImageMemoryBarrier::default()
+                .src_access_mask(writes)
+                .dst_access_mask(writes | reads)
+                .old_layout(vk::ImageLayout::UNDEFINED)
+                .new_layout(layout)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .image(image)
+                .subresource_range(range(aspect))
+        };
+        let color_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT;
+        let depth_stages = vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
+            | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+        let color_layout = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
+        let color_write = vk::AccessFlags::COLOR_ATTACHMENT_WRITE;
+        let color_read = vk::AccessFlags::COLOR_ATTACHMENT_READ;
+        let mut barriers = vec![
+            to_attachment(
+                self.color.image,
+                vk::ImageAspectFlags::COLOR,
+                color_layout,
+                color_write,
+                color_read,
+            ),
+            to_attachment(
+                self.depth.image,
+                vk::ImageAspectFlags::DEPTH,
+                vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+                vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+                vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
+            ),
+        ];
+        if let Some(resolve) = &self.resolve {
+            barriers.push(to_attachment(
+                resolve.image,
+                vk::ImageAspectFlags::COLOR,
+                color_layout,
+                color_write,
+                color_read,
+            ));
+        }
+        let color_clear = vk::ClearValue {
+            color: vk::ClearColorValue {
+                float32: [background[0], background[1], background[2], 1.0],
+            },
+        };
+        let mut color = vk::RenderingAttachmentInfo::default()
+            .image_view(self.color.view)
+            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(color_clear);
+        if let Some(resolve) = &self.resolve {
+            color = color
+                .store_op(vk::AttachmentStoreOp::DONT_CARE)
+                .resolve_mode(vk::ResolveModeFlags::AVERAGE)
+                .resolve_image_view(resolve.view)
+                .resolve_image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
+        }
+        let colors = [color];
+        let depth = vk::RenderingAttachmentInfo::default()
+            .image_view(self.depth.view)
+            .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .clear_value(vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: depth_test.clear_value,
+                    stencil: 0,
+                },
+            });
+        let info = vk::RenderingInfo::default()
+            .render_area(vk::Rect2D {
+                offset: vk::Offset2D::default(),
+                extent: self.extent,
+            })
+            .layer_count(1)
+            .color_attachments(&colors)
+            .depth_attachment(&depth);
+        // SAFETY: cmd is recording outside any rendering scope; the previous frame's copy (a
+        // transfer read) and depth writes are ordered before the transitions.
+        unsafe {
+            host.device.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER | depth_stages | color_stages,
+                color_stages | depth_stages,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &barriers,
+            );
+            host.device.cmd_begin_rendering(cmd, &info);
+        }
+    }
+
+    /// Ends the scope and leaves the output image in TRANSFER_SRC_OPTIMAL for `copy_out`.
+    fn end_rendering(&self, host: &Host, cmd: vk::CommandBuffer) {
+        let image = self.resolve.as_ref().unwrap_or(&self.color).image;
+        let to_transfer = vk::ImageMemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+            .dst_access_mask(vk::AccessFlags::TRANSFER_READ)
+            .old_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(image)
+            .subresource_range(range(vk::ImageAspectFlags::COLOR));
+        // SAFETY: cmd is inside the scope `begin_rendering` began.
+        unsafe {
+            host.device.cmd_end_rendering(cmd);
+            host.device.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[to_transfer],
             );
         }
     }

@@ -9,67 +9,22 @@
 
 mod common;
 
+#[path = "common/xvfb.rs"]
+mod xvfb;
+
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
-use std::process::{Child, ChildStdout, Command, ExitStatus, Stdio};
+use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use illum::output::quantize_image;
 use illum::reference::render_reference_as;
 use illum::scene::{OutputFormat, Scene};
+use xvfb::Xvfb;
 
 /// Generous: debug builds on a loaded two-core CI machine.
 const TIMEOUT: Duration = Duration::from_secs(180);
-
-/// An Xvfb server on a display number it picks itself (`-displayfd`), killed on drop.
-struct Xvfb {
-    child: Child,
-    display: String,
-    // Held open: a closed pipe would kill Xvfb (SIGPIPE) if it wrote to it again.
-    _stdout: BufReader<ChildStdout>,
-}
-
-impl Xvfb {
-    fn start() -> Xvfb {
-        let mut child = Command::new("Xvfb")
-            .args([
-                "-displayfd",
-                "1",
-                "-screen",
-                "0",
-                "1024x768x24",
-                "-nolisten",
-                "tcp",
-            ])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("Xvfb runs (Debian: xvfb; scripts/setup.sh installs it)");
-        // Xvfb writes the display number once it accepts connections.
-        let mut line = String::new();
-        let mut stdout = BufReader::new(child.stdout.take().expect("piped stdout"));
-        stdout
-            .read_line(&mut line)
-            .expect("Xvfb reports its display");
-        let number: u32 = line
-            .trim()
-            .parse()
-            .unwrap_or_else(|_| panic!("Xvfb reported {line:?} as its display"));
-        Xvfb {
-            child,
-            display: format!(":{number}"),
-            _stdout: stdout,
-        }
-    }
-}
-
-impl Drop for Xvfb {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
 
 /// A running viewer with its output lines on channels.
 struct Viewer {

@@ -14,8 +14,12 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
-use super::external::ExternalContext;
+use super::external::{
+    EnabledFeatures, ExternalContext, ExternalPipelineCache, CORE_1_3_COMMANDS,
+    DEBUG_UTILS_COMMANDS,
+};
 use super::instance::Instance;
+use super::pipeline_cache::CacheLocation;
 use crate::error::vk_err;
 use crate::{Error, Result};
 
@@ -65,6 +69,11 @@ pub(crate) struct Device {
     allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
     debug_utils: Option<ash::ext::debug_utils::Device>,
     pub(crate) info: DeviceInfo,
+    // The optional features enabled on the device (by illum, or as the engine declared them).
+    pub(crate) features: EnabledFeatures,
+    // Where the lit layout's pipeline cache lives: the environment's choice for illum's own device,
+    // the engine's for a lent one.
+    pub(crate) pipeline_cache: CacheLocation,
     // False for an engine's device: Drop leaves it alone.
     owned: bool,
 }
@@ -117,6 +126,7 @@ fn sample_counts(flags: vk::SampleCountFlags) -> Vec<u32> {
 struct Candidate {
     physical: vk::PhysicalDevice,
     maintenance4: bool,
+    dynamic_rendering: bool,
     queue_family: u32,
     info: DeviceInfo,
     kind: vk::PhysicalDeviceType,
@@ -172,6 +182,7 @@ fn describe(instance: &Instance, index: usize, physical: vk::PhysicalDevice) -> 
     Some(Candidate {
         physical,
         maintenance4: features13.maintenance4 == vk::TRUE,
+        dynamic_rendering: features13.dynamic_rendering == vk::TRUE,
         queue_family,
         info,
         kind: props.device_type,
@@ -247,8 +258,11 @@ impl Device {
         // whose Gouraud colour outputs its fragment stage does not read.
         let mut features12 = vk::PhysicalDeviceVulkan12Features::default()
             .shader_float16(chosen.info.shader_float16);
-        let mut features13 =
-            vk::PhysicalDeviceVulkan13Features::default().maintenance4(chosen.maintenance4);
+        // dynamicRendering: an engine may record illum into its own rendering scope on a context
+        // illum made (`Renderer::prepare_frame`).
+        let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
+            .maintenance4(chosen.maintenance4)
+            .dynamic_rendering(chosen.dynamic_rendering);
         let extension_ptrs: Vec<_> = extensions.iter().map(|e| e.as_ptr()).collect();
         let create_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
@@ -288,6 +302,10 @@ impl Device {
             .debug_utils
             .as_ref()
             .map(|_| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
+        let features = EnabledFeatures {
+            dynamic_rendering: chosen.dynamic_rendering,
+            shader_float16: chosen.info.shader_float16,
+        };
         let device = Device {
             raw,
             instance,
@@ -297,6 +315,8 @@ impl Device {
             allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
             debug_utils,
             info: chosen.info,
+            features,
+            pipeline_cache: CacheLocation::from_env(),
             owned: true,
         };
         device.set_name(queue, "illum graphics queue");
@@ -304,7 +324,8 @@ impl Device {
     }
 
     /// Borrows an engine's device (see [`ExternalContext`] for the contract), checking what can be
-    /// checked: Vulkan 1.3 and a graphics-capable queue family.
+    /// checked before anything is created or recorded: the device's and the instance's Vulkan
+    /// version, the queue family, the debug-utils claim and the declared features.
     pub(crate) fn external(external: ExternalContext) -> Result<Arc<Device>> {
         let ExternalContext {
             entry,
@@ -315,9 +336,12 @@ impl Device {
             queue,
             allocator,
             debug_utils,
-            shader_float16,
+            features,
+            pipeline_cache,
         } = external;
+        check_external_versions(&entry, &instance, physical_device, &device, debug_utils)?;
         let instance = Instance::external(entry, instance, debug_utils);
+        // One enumeration per context: the index is what `illum info` and `--device` show.
         // SAFETY: plain query on the engine's live instance.
         let physicals = unsafe { instance.raw.enumerate_physical_devices() }
             .map_err(vk_err("vkEnumeratePhysicalDevices"))?;
@@ -325,14 +349,15 @@ impl Device {
             .iter()
             .position(|&p| p == physical_device)
             .ok_or_else(|| {
-                Error::NoDevice(
-                    "ExternalContext.physical_device is not a device of its instance".to_string(),
+                external_error(
+                    "ExternalContext.physical_device",
+                    "is not a device of ExternalContext.instance".to_string(),
                 )
             })?;
         let mut candidate = describe(&instance, index, physical_device).ok_or_else(|| {
-            Error::NoDevice(
-                "ExternalContext.physical_device: illum needs Vulkan 1.3 and a graphics queue"
-                    .to_string(),
+            external_error(
+                "ExternalContext.physical_device",
+                "illum needs Vulkan 1.3 and a graphics queue".to_string(),
             )
         })?;
         // SAFETY: as above.
@@ -345,13 +370,61 @@ impl Device {
             .get(queue_family as usize)
             .is_some_and(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS));
         if !graphics {
-            return Err(Error::InvalidUse {
-                what: "ExternalContext.queue_family".to_string(),
-                message: format!("family {queue_family} does not exist or has no graphics queue"),
-            });
+            return Err(external_error(
+                "ExternalContext.queue_family",
+                format!("family {queue_family} does not exist or has no graphics queue"),
+            ));
+        }
+        let offered = [
+            (
+                "dynamic_rendering",
+                "dynamicRendering",
+                features.dynamic_rendering,
+                candidate.dynamic_rendering,
+            ),
+            (
+                "shader_float16",
+                "shaderFloat16",
+                features.shader_float16,
+                candidate.info.shader_float16,
+            ),
+        ];
+        for (field, vulkan_name, declared, offered) in offered {
+            if declared && !offered {
+                return Err(external_error(
+                    &format!("ExternalContext.features.{field}"),
+                    format!(
+                        "{} does not offer {vulkan_name}, so the device cannot have been created \
+                         with it",
+                        candidate.info.name
+                    ),
+                ));
+            }
         }
         // What the device offers is not what the engine enabled, which cannot be queried.
-        candidate.info.shader_float16 &= shader_float16;
+        candidate.info.shader_float16 = features.shader_float16;
+        let allocator = match allocator {
+            Some(lent) => lent,
+            None => Arc::new(Mutex::new(
+                Allocator::new(&AllocatorCreateDesc {
+                    instance: instance.raw.clone(),
+                    device: device.clone(),
+                    physical_device,
+                    debug_settings: Default::default(),
+                    buffer_device_address: false,
+                    allocation_sizes: Default::default(),
+                })
+                .map_err(|source| Error::Allocation {
+                    what: "illum's allocator on the engine's device".to_string(),
+                    source,
+                })?,
+            )),
+        };
+        let pipeline_cache = match pipeline_cache {
+            ExternalPipelineCache::None => CacheLocation::Off,
+            ExternalPipelineCache::Host(cache) => CacheLocation::Borrowed(cache),
+            ExternalPipelineCache::File(path) => CacheLocation::File(path),
+        };
         let debug_utils = instance
             .debug_utils
             .as_ref()
@@ -365,6 +438,8 @@ impl Device {
             allocator: ManuallyDrop::new(allocator),
             debug_utils,
             info: candidate.info,
+            features,
+            pipeline_cache,
             owned: false,
         }))
     }
@@ -428,6 +503,73 @@ impl Device {
         // name is harmless, so the result is ignored.
         let _ = unsafe { debug_utils.set_debug_utils_object_name(&info) };
     }
+}
+
+fn external_error(what: &str, message: String) -> Error {
+    Error::InvalidUse {
+        what: what.to_string(),
+        message,
+    }
+}
+
+/// Vulkan 1.3 on both sides, with Vulkan 1.0 calls only: the physical device's version, then every
+/// 1.3 command illum records, which loads on the device only when the instance's `apiVersion` is
+/// 1.3 or later too (the device's effective version is the lower of the two). Vulkan offers no
+/// query for the instance's own `apiVersion`, and illum makes no 1.1 call before this has passed.
+fn check_external_versions(
+    entry: &ash::Entry,
+    instance: &ash::Instance,
+    physical_device: vk::PhysicalDevice,
+    device: &ash::Device,
+    debug_utils: bool,
+) -> Result<()> {
+    // SAFETY: by `from_external`'s contract the handles are live and belong together.
+    let props = unsafe { instance.get_physical_device_properties(physical_device) };
+    if props.api_version < vk::API_VERSION_1_3 {
+        return Err(external_error(
+            "ExternalContext.physical_device",
+            format!(
+                "supports Vulkan {}; illum needs 1.3",
+                version_string(props.api_version)
+            ),
+        ));
+    }
+    let loads = |name: &CStr| {
+        // SAFETY: as above; the name is NUL-terminated.
+        unsafe { instance.get_device_proc_addr(device.handle(), name.as_ptr()) }.is_some()
+    };
+    if let Some(missing) = CORE_1_3_COMMANDS.iter().find(|name| !loads(name)) {
+        return Err(external_error(
+            "ExternalContext.instance",
+            format!(
+                "{} (Vulkan 1.3) does not load on the device: the instance was created with an \
+                 apiVersion below 1.3 (VkApplicationInfo::apiVersion); illum needs 1.3",
+                missing.to_string_lossy()
+            ),
+        ));
+    }
+    // The device-level query answers for debug-utils commands whether or not the extension is
+    // enabled (the loader has trampolines for them); the instance-level one answers truly.
+    let instance_loads = |name: &CStr| {
+        // SAFETY: as above.
+        unsafe { entry.get_instance_proc_addr(instance.handle(), name.as_ptr()) }.is_some()
+    };
+    if debug_utils {
+        if let Some(missing) = DEBUG_UTILS_COMMANDS
+            .iter()
+            .find(|name| !instance_loads(name))
+        {
+            return Err(external_error(
+                "ExternalContext.debug_utils",
+                format!(
+                    "is true, but {} does not load: the instance was created without \
+                     VK_EXT_debug_utils",
+                    missing.to_string_lossy()
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl Drop for Device {

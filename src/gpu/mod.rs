@@ -36,7 +36,7 @@ use std::sync::Arc;
 
 pub use debug::ValidationMessages;
 pub use device::DeviceInfo;
-pub use external::ExternalContext;
+pub use external::{EnabledFeatures, ExternalContext, ExternalPipelineCache};
 
 use crate::Result;
 
@@ -96,17 +96,23 @@ impl Context {
         Ok(Context { device, messages })
     }
 
-    /// A context on an engine's instance, device, queue and allocator, which illum borrows and
-    /// never destroys (see [`ExternalContext`]). Fails if the physical device is not one of the
-    /// instance's, offers less than Vulkan 1.3, or `queue_family` has no graphics support.
+    /// A context on an engine's instance and device (and, if lent, its queue, allocator and
+    /// pipeline cache), which illum borrows and never destroys (see [`ExternalContext`]).
+    ///
+    /// Fails, before anything is created, with [`Error::InvalidUse`](crate::Error::InvalidUse)
+    /// naming the field when: the physical device offers less than Vulkan 1.3; the instance was
+    /// created with an `apiVersion` below 1.3 (a Vulkan 1.3 command illum records does not load on
+    /// the device); `debug_utils` is claimed but `VK_EXT_debug_utils` does not load; a declared
+    /// feature is not offered by the device; the physical device is not the instance's; or
+    /// `queue_family` has no graphics support.
     ///
     /// # Safety
-    /// Every handle in `external` is valid, belongs together (the device was created from
-    /// `physical_device` of `instance`, the allocator on that device, the queue from
-    /// `queue_family`), and was created for Vulkan 1.3. They stay valid until the last illum object
-    /// made from this context is dropped, and the engine drops those only after the GPU has
-    /// finished the work illum recorded. The engine locks `external.queue`'s mutex around its own
-    /// submissions to that queue.
+    /// Every handle in `external` is valid and belongs together (the device was created from
+    /// `physical_device` of `instance`, the allocator and pipeline cache on that device, the queue
+    /// from `queue_family`), and `features` says no more than the device was created with. They
+    /// stay valid until the last illum object made from this context is dropped, and the engine
+    /// drops those only after the GPU has finished the work illum recorded. The engine locks
+    /// `external.queue`'s mutex around its own submissions to that queue.
     pub unsafe fn from_external(external: ExternalContext) -> Result<Context> {
         let device = device::Device::external(external)?;
         let messages = device.instance.messages();

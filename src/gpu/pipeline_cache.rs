@@ -42,6 +42,9 @@ pub enum CacheLocation {
     File(PathBuf),
     /// `pipelines-<pipelineCacheUUID>.bin` in this folder.
     Folder(PathBuf),
+    /// An engine's cache ([`ExternalPipelineCache::Host`](super::ExternalPipelineCache::Host)):
+    /// used as it is, never saved or destroyed by illum.
+    Borrowed(vk::PipelineCache),
 }
 
 impl CacheLocation {
@@ -74,6 +77,8 @@ impl CacheLocation {
 pub enum CacheOrigin {
     /// Persistence is off.
     Off,
+    /// The engine's cache, whatever it holds.
+    Borrowed,
     /// No file yet at `path`.
     Missing {
         /// The cache file.
@@ -136,9 +141,15 @@ impl CacheHeader {
     }
 }
 
+/// illum's own cache, or an engine's.
+enum CacheHandle {
+    Owned(Owned<vk::PipelineCache>),
+    Borrowed(vk::PipelineCache),
+}
+
 /// The pipeline cache, with the file it persists to.
 pub struct PipelineCache {
-    raw: Owned<vk::PipelineCache>,
+    raw: CacheHandle,
     path: Option<PathBuf>,
     origin: CacheOrigin,
     // The data last read or written, to skip a save that would write the same bytes.
@@ -220,13 +231,22 @@ fn write_atomically(path: &Path, data: &[u8]) -> Result<()> {
 impl PipelineCache {
     /// The cache at `location`, seeded from its file when that holds this device's data.
     pub(crate) fn new(device: &Arc<Device>, location: &CacheLocation) -> Result<PipelineCache> {
-        let props = physical_properties(device)?;
+        let props = physical_properties(device);
         let expected = CacheHeader {
             vendor_id: props.vendor_id,
             device_id: props.device_id,
             uuid: props.pipeline_cache_uuid,
         };
         let path = match location {
+            CacheLocation::Borrowed(cache) => {
+                return Ok(PipelineCache {
+                    raw: CacheHandle::Borrowed(*cache),
+                    path: None,
+                    origin: CacheOrigin::Borrowed,
+                    persisted: Mutex::new(Vec::new()),
+                    device: Arc::clone(device),
+                })
+            }
             CacheLocation::Off => None,
             CacheLocation::File(path) => Some(path.clone()),
             CacheLocation::Folder(dir) => {
@@ -244,7 +264,7 @@ impl PipelineCache {
             .map_err(vk_err("vkCreatePipelineCache"))?;
         let raw = Owned::new(device, raw, "lit pipeline cache", destroy_pipeline_cache);
         Ok(PipelineCache {
-            raw,
+            raw: CacheHandle::Owned(raw),
             path,
             origin,
             persisted: Mutex::new(data),
@@ -253,7 +273,10 @@ impl PipelineCache {
     }
 
     pub(crate) fn raw(&self) -> vk::PipelineCache {
-        self.raw.raw()
+        match &self.raw {
+            CacheHandle::Owned(owned) => owned.raw(),
+            CacheHandle::Borrowed(cache) => *cache,
+        }
     }
 
     /// What the cache started from.
@@ -272,7 +295,7 @@ impl PipelineCache {
             return Ok(());
         };
         // SAFETY: the cache is live and internally synchronised.
-        let data = unsafe { self.device.raw.get_pipeline_cache_data(self.raw.raw()) }
+        let data = unsafe { self.device.raw.get_pipeline_cache_data(self.raw()) }
             .map_err(vk_err("vkGetPipelineCacheData"))?;
         let mut persisted = self
             .persisted

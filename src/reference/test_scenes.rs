@@ -131,6 +131,7 @@ pub fn scene(
             near: 0.1,
             far: None,
             depth: DepthMode::Reversed,
+            depth_explicit: false,
         },
         shading,
         culling: crate::scene::Culling::default(),

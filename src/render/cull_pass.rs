@@ -224,9 +224,10 @@ pub(crate) struct CullPipeline {
 }
 
 impl CullPipeline {
-    /// The pass for `light_count` lights over an image of `extent`.
+    /// The pass for `light_count` lights over an image of `extent`, created through `cache`.
     pub(crate) fn new(
         device: &Arc<Device>,
+        cache: vk::PipelineCache,
         light_count: usize,
         extent: vk::Extent2D,
     ) -> Result<CullPipeline> {
@@ -270,7 +271,7 @@ impl CullPipeline {
             Owned::new(device, raw, "cull pipeline layout", destroy_pipeline_layout);
 
         let module = shader::module(device, shader::CULL_LIGHTS_COMP, "cull_lights.comp")?;
-        let limits = physical_properties(device)?.limits;
+        let limits = physical_properties(device).limits;
         let (tiles_x, tiles_y) = tile_counts(extent.width, extent.height);
         // The fragment stage reads the lists through a texel buffer, the pass writes them as a
         // storage buffer: both limits apply.
@@ -301,15 +302,11 @@ impl CullPipeline {
             .stage(stage_info)
             .layout(pipeline_layout.raw());
         // SAFETY: every referenced object is live and the create info points at locals.
-        let pipelines = unsafe {
-            device
-                .raw
-                .create_compute_pipelines(vk::PipelineCache::null(), &[info], None)
-        }
-        .map_err(|(_, result)| crate::Error::Vulkan {
-            call: "vkCreateComputePipelines",
-            result,
-        })?;
+        let pipelines = unsafe { device.raw.create_compute_pipelines(cache, &[info], None) }
+            .map_err(|(_, result)| crate::Error::Vulkan {
+                call: "vkCreateComputePipelines",
+                result,
+            })?;
         let pipeline = Owned::new(
             device,
             pipelines[0],
@@ -648,7 +645,8 @@ pub fn bin_depth_image(
     }
     let light_count = CullLights::new(scene).lights.len();
     let extent = vk::Extent2D { width, height };
-    let pipeline = CullPipeline::new(device, light_count, extent)?;
+    // A one-off pipeline for a test: no cache.
+    let pipeline = CullPipeline::new(device, vk::PipelineCache::null(), light_count, extent)?;
     let image = Image::new(
         device,
         &ImageDesc {

@@ -22,13 +22,14 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::frame::{draws, LitDraws};
+use super::frame::{draws, Draw, LitDraws};
 use super::lit_pass::{
-    create_pipeline_for, depth_convention, FragmentStage, PassShape, PipelineKey,
+    create_pipeline_for, depth_convention, Attachments, FragmentStage, PassShape, PipelineKey,
 };
 use super::live::LiveScene;
 use super::target_desc::{
-    create_framebuffer, create_render_pass, ShapeKey, TargetDesc, TargetViews,
+    clamps, create_framebuffer, create_render_pass, encoding, DepthTest, ShapeKey, TargetDesc,
+    TargetViews,
 };
 use super::tiled::{self, TiledDepth, TiledKey, TiledMode, TiledPipelines};
 use super::Renderer;
@@ -100,6 +101,49 @@ enum Retired {
     Scene(Box<LiveScene>),
 }
 
+/// A caller's target as pipelines and the scene's uniforms need it, from a [`TargetDesc`] (render
+/// pass) or a [`super::RenderingDesc`] (dynamic rendering).
+pub(crate) struct DrawTarget {
+    pub(crate) shape: ShapeKey,
+    pub(crate) attachments: Attachments,
+    pub(crate) color_format: vk::Format,
+    pub(crate) depth_test: DepthTest,
+    /// Where the depth test came from, for errors: `TargetDesc.depth_test` or
+    /// `RenderingDesc.depth_test`.
+    pub(crate) field: &'static str,
+}
+
+/// One recording's draws, once the work before the caller's pass is recorded.
+pub(crate) struct FrameDraws {
+    pipeline: vk::Pipeline,
+    pipeline_layout: vk::PipelineLayout,
+    slot: usize,
+    record: usize,
+    // The index of the culling objects in the slot's list, for a culled scene.
+    culling: Option<usize>,
+    draw_list: Vec<Draw>,
+    extent: vk::Extent2D,
+}
+
+impl FrameDraws {
+    /// Records the draws into `cmd`, inside the caller's render pass instance or rendering scope.
+    pub(crate) fn record(&self, device: &Device, cmd: vk::CommandBuffer, scene: &LiveScene) {
+        if let Some(index) = self.culling {
+            scene.culling[self.slot][index]
+                .depth
+                .bind_tiles(device, cmd);
+        }
+        let gpu_scene = &scene.slots[self.slot][self.record];
+        LitDraws {
+            pipeline: self.pipeline,
+            set: gpu_scene.set,
+            meshes: &gpu_scene.meshes,
+            draws: &self.draw_list,
+        }
+        .record_with(device, self.pipeline_layout, cmd, self.extent);
+    }
+}
+
 /// The renderer's state for [`Renderer::record`].
 pub(crate) struct EmbedState {
     frames_in_flight: usize,
@@ -129,7 +173,7 @@ impl EmbedState {
     }
 
     /// Starts recording `frame`: checks the numbering and destroys what is now known complete.
-    fn begin(&mut self, frame: u64) -> Result<()> {
+    pub(crate) fn begin(&mut self, frame: u64) -> Result<()> {
         if let Some(last) = self.frame {
             if frame < last {
                 return Err(Error::InvalidUse {
@@ -193,11 +237,10 @@ impl EmbedState {
         device: &Arc<Device>,
         layout: &super::lit_pass::LitLayout,
         key: PipelineKey,
-        desc: &TargetDesc,
-        render_pass: vk::RenderPass,
+        target: &DrawTarget,
         frame: u64,
     ) -> Result<vk::Pipeline> {
-        let cache_key = (key, desc.shape());
+        let cache_key = (key, target.shape);
         if !self.pipelines.contains_key(&cache_key) {
             if self.pipelines.len() >= PIPELINE_LIMIT {
                 let n = self.frames_in_flight;
@@ -205,10 +248,11 @@ impl EmbedState {
                     .retain(|_, p| pending(p.last_frame, frame, n));
             }
             let shape = PassShape {
-                render_pass,
-                samples: vk::SampleCountFlags::from_raw(desc.samples),
+                attachments: target.attachments,
+                samples: vk::SampleCountFlags::from_raw(target.shape.samples),
                 color_count: 1,
                 first_drawn_stencil: false,
+                depth_compare: Some(target.shape.compare),
             };
             let value = create_pipeline_for(device, layout, &shape, &key)?;
             self.stats.pipelines_created += 1;
@@ -228,7 +272,7 @@ impl EmbedState {
         Ok(entry.value.raw())
     }
 
-    /// The culled lit pipeline for `tiled` (built for `tiled_key`) in `render_pass`.
+    /// The culled lit pipeline for `tiled` (built for `tiled_key`) in the caller's `target`.
     #[allow(clippy::too_many_arguments)]
     fn tiled_lit(
         &mut self,
@@ -237,18 +281,23 @@ impl EmbedState {
         tiled: &Arc<TiledPipelines>,
         tiled_key: TiledKey,
         key: &PipelineKey,
-        desc: &TargetDesc,
-        render_pass: vk::RenderPass,
+        target: &DrawTarget,
         frame: u64,
     ) -> Result<vk::Pipeline> {
-        let cache_key = (tiled_key, desc.shape());
+        let cache_key = (tiled_key, target.shape);
         if !self.tiled_lit.contains_key(&cache_key) {
             if self.tiled_lit.len() >= PIPELINE_LIMIT {
                 let n = self.frames_in_flight;
                 self.tiled_lit
                     .retain(|_, p| pending(p.last_frame, frame, n));
             }
-            let pipeline = tiled.lit_pipeline_for(device, layout, key, render_pass)?;
+            let pipeline = tiled.lit_pipeline_for(
+                device,
+                layout,
+                key,
+                target.attachments,
+                target.shape.compare,
+            )?;
             self.stats.pipelines_created += 1;
             let value = TiledLit {
                 pipeline,
@@ -324,13 +373,16 @@ impl Renderer {
     }
 
     /// Records the lit pass of `scene`, as it is now, into the caller's `cmd`, rendering to
-    /// `views`, described by `target`, as frame `frame`.
+    /// `views`, described by `target`, as frame `frame`: illum's own render pass instance. (To
+    /// draw inside a dynamic-rendering scope the caller has begun instead, see
+    /// [`Renderer::prepare_frame`].)
     ///
     /// What is recorded: one render pass instance (built for `target`, with
     /// [`TargetDesc::subpass_dependencies`]; render area, viewport and scissor are the whole
     /// `views.extent`), the pipeline, the descriptor set of the scene's slot for this frame, and
     /// the draws. No query or submission; nothing waits. The attachments arrive in their
-    /// `initial_layout`s and are left in their `final_layout`s.
+    /// `initial_layout`s and are left in their `final_layout`s. The depth test is
+    /// `target.depth_test`'s, and the projection follows its convention.
     ///
     /// A scene that the headless renderer would draw culled (`[culling]`, per-fragment shading,
     /// at least `culling.min_lights` point or spot lights) is culled here too when `target` is
@@ -340,7 +392,17 @@ impl Renderer {
     /// evaluates each tile's kept lights only. The bound ε defaults to half a step of the colour
     /// attachment's encoding. Those objects are the slot's, so the frame rule covers them.
     ///
-    /// The caller's contract:
+    /// **State left bound in `cmd`** (the caller rebinds what it uses next): the graphics
+    /// pipeline; descriptor set 0 (and, culled, set 1) of illum's pipeline layout; vertex buffer
+    /// binding 0 and the index buffer of the last mesh drawn; the dynamic viewport, scissor, cull
+    /// mode and front face; push-constant bytes 0..128 of the vertex and fragment stages.
+    /// Culled, also the compute pipeline and its descriptor set. Nothing outside the render pass
+    /// instance is left in a render pass.
+    ///
+    /// An error leaves `cmd` as it was only when it is returned before anything is recorded
+    /// (bad use, a failed creation); otherwise nothing fails after recording begins.
+    ///
+    /// # Safety
     /// - `cmd` is a primary command buffer in the recording state, outside a render pass, from a
     ///   pool of the context's queue family; it is submitted to a queue of that family.
     /// - `frame` never decreases from one call to the next; and when frame `F` is recorded, the
@@ -348,15 +410,16 @@ impl Renderer {
     ///   [`Renderer::frames_in_flight`]). A scene may be recorded more than once in one frame
     ///   (several views): each recording gets its own uniforms (made on the first frame that
     ///   needs them, then kept) and shows the scene as it was when recorded.
-    /// - The views stay alive until that work completes; call [`Renderer::forget_view`] before
-    ///   destroying one.
+    /// - The views are live views of images created for `target` (formats, samples, usage as
+    ///   attachments) and stay alive until that work completes; call
+    ///   [`Renderer::forget_view`] before destroying one.
     /// - The caller synchronises any other use of the images with the pass (see
     ///   [`TargetDesc::subpass_dependencies`]).
     ///
     /// A change of value (light, material, transform, camera position) writes the slot's buffers
     /// and creates nothing; a new specialisation (shading model, rate, viewer, depth convention,
     /// colour clamping) builds one pipeline, once.
-    pub fn record(
+    pub unsafe fn record(
         &mut self,
         cmd: vk::CommandBuffer,
         scene: &mut LiveScene,
@@ -364,58 +427,21 @@ impl Renderer {
         views: &TargetViews,
         frame: u64,
     ) -> Result<()> {
-        let n = self.embedded.frames_in_flight;
-        if scene.slots.len() != n {
-            return Err(Error::InvalidUse {
-                what: "scene".to_string(),
-                message: format!(
-                    "prepared for {} frames in flight; this renderer has {n}",
-                    scene.slots.len()
-                ),
-            });
-        }
+        self.check_slots(scene)?;
         self.embedded.begin(frame)?;
         let render_pass = self.embedded.render_pass(&self.device, target)?;
         let framebuffer =
             self.embedded
                 .framebuffer(&self.device, render_pass, target, views, frame)?;
-        let (slot, record) = scene.write_slot(
-            &self.device,
-            &self.layout,
-            frame,
-            views.extent,
-            target.samples,
-        )?;
-        let key = PipelineKey::for_scene(&scene.scene, FragmentStage::Lit, target.clamps());
-        let draw_list = draws(&scene.scene);
-        drop_stale_culling(&mut scene.culling[slot], frame, n);
-        let culled = tiled::applies(&scene.scene);
-        let (pipeline, pipeline_layout, culling) = if culled {
-            let (pipeline, layout, index) = self.record_culling(
-                cmd,
-                scene,
-                (slot, record),
-                &key,
-                target,
-                render_pass,
-                &draw_list,
-                frame,
-            )?;
-            (pipeline, layout, Some(index))
-        } else {
-            let pipeline = self.embedded.pipeline(
-                &self.device,
-                &self.layout,
-                key,
-                target,
-                render_pass,
-                frame,
-            )?;
-            (pipeline, self.layout.pipeline_layout.raw(), None)
+        let draw_target = DrawTarget {
+            shape: target.shape(),
+            attachments: Attachments::RenderPass(render_pass),
+            color_format: target.color.format,
+            depth_test: target.depth_test,
+            field: "TargetDesc.depth_test",
         };
-        let now = &scene.scene;
-        let background = now.image.background.as_vec3();
-        let (depth, _) = depth_convention(key.depth);
+        let draws = self.prepare_draws(cmd, scene, &draw_target, views.extent, frame)?;
+        let background = scene.scene.image.background.as_vec3();
         let mut clear_values = vec![
             vk::ClearValue {
                 color: vk::ClearColorValue {
@@ -423,7 +449,10 @@ impl Renderer {
                 },
             },
             vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue { depth, stencil: 0 },
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: target.depth_test.clear_value,
+                    stencil: 0,
+                },
             },
         ];
         if target.resolve.is_some() {
@@ -441,28 +470,81 @@ impl Renderer {
         // SAFETY: by the caller's contract cmd is recording outside a render pass; the render pass
         // and framebuffer are cached here and outlive the frame by the frame rule.
         unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
-        if let Some(index) = culling {
-            scene.culling[slot][index]
-                .depth
-                .bind_tiles(&self.device, cmd);
-        }
-        let gpu_scene = &scene.slots[slot][record];
-        LitDraws {
-            pipeline,
-            set: gpu_scene.set,
-            meshes: &gpu_scene.meshes,
-            draws: &draw_list,
-        }
-        .record_with(&self.device, pipeline_layout, cmd, views.extent);
+        draws.record(&self.device, cmd, scene);
         // SAFETY: as above; the render pass was begun just before.
         unsafe { raw.cmd_end_render_pass(cmd) };
         Ok(())
     }
 
-    /// A culled frame's work before the caller's render pass: the slot's depth pre-pass and
-    /// culling objects for this key, made (or rewritten for this frame's camera and lights),
-    /// recorded into `cmd`; returns the culled lit pipeline for `render_pass`, its layout and the
-    /// index of the objects in the slot's list.
+    /// Refuses a scene prepared for another number of frames in flight.
+    pub(crate) fn check_slots(&self, scene: &LiveScene) -> Result<()> {
+        let n = self.embedded.frames_in_flight;
+        if scene.slots.len() != n {
+            return Err(Error::InvalidUse {
+                what: "scene".to_string(),
+                message: format!(
+                    "prepared for {} frames in flight; this renderer has {n}",
+                    scene.slots.len()
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Everything of one recording of `scene` up to its draws: writes the slot's uniforms for
+    /// `target`'s size, samples and depth convention, finds (or builds) the pipeline, and for a
+    /// culled scene records the depth pre-pass and the culling pass into `cmd`, which must be
+    /// outside any render pass or rendering scope.
+    pub(crate) fn prepare_draws(
+        &mut self,
+        cmd: vk::CommandBuffer,
+        scene: &mut LiveScene,
+        target: &DrawTarget,
+        extent: vk::Extent2D,
+        frame: u64,
+    ) -> Result<FrameDraws> {
+        let n = self.embedded.frames_in_flight;
+        target.depth_test.check(target.field)?;
+        let (slot, record) = scene.write_slot(
+            &self.device,
+            &self.layout,
+            frame,
+            extent,
+            target.shape.samples,
+            (&target.depth_test, target.field),
+        )?;
+        let key = PipelineKey::for_scene(
+            &scene.scene,
+            FragmentStage::Lit,
+            clamps(target.color_format),
+        );
+        let draw_list = draws(&scene.scene);
+        drop_stale_culling(&mut scene.culling[slot], frame, n);
+        let (pipeline, pipeline_layout, culling) = if tiled::applies(&scene.scene) {
+            let (pipeline, layout, index) =
+                self.record_culling(cmd, scene, (slot, record), &key, target, &draw_list, frame)?;
+            (pipeline, layout, Some(index))
+        } else {
+            let pipeline =
+                self.embedded
+                    .pipeline(&self.device, &self.layout, key, target, frame)?;
+            (pipeline, self.layout.pipeline_layout.raw(), None)
+        };
+        Ok(FrameDraws {
+            pipeline,
+            pipeline_layout,
+            slot,
+            record,
+            culling,
+            draw_list,
+            extent,
+        })
+    }
+
+    /// A culled frame's work before the caller's pass: the slot's depth pre-pass and culling
+    /// objects for this key, made (or rewritten for this frame's camera and lights), recorded
+    /// into `cmd`; returns the culled lit pipeline for `target`, its layout and the index of the
+    /// objects in the slot's list.
     #[allow(clippy::too_many_arguments)]
     fn record_culling(
         &mut self,
@@ -470,14 +552,16 @@ impl Renderer {
         live: &mut LiveScene,
         (slot, record): (usize, usize),
         key: &PipelineKey,
-        target: &TargetDesc,
-        render_pass: vk::RenderPass,
+        target: &DrawTarget,
         draw_list: &[super::frame::Draw],
         frame: u64,
     ) -> Result<(vk::Pipeline, vk::PipelineLayout, usize)> {
         let tiled_key = TiledKey::embedded(&live.scene, key);
         let pipelines = self.tiled_pipelines(&tiled_key)?;
-        let epsilon = live.scene.culling.epsilon_for(target.encoding());
+        let epsilon = live
+            .scene
+            .culling
+            .epsilon_for(encoding(target.color_format));
         let lights = live.slots[slot][record].light_buffer();
         // Objects for this key over this recording's light buffer (a buffer that grew needs new
         // ones) are rewritten: each recording of a frame has its own light buffer, so they were
@@ -515,7 +599,6 @@ impl Renderer {
             tiled_key,
             key,
             target,
-            render_pass,
             frame,
         )?;
         let (clear, _) = depth_convention(key.depth);

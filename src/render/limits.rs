@@ -51,7 +51,7 @@ pub(crate) fn check_limits(device: &Device, scene: &Scene) -> Result<()> {
             ),
         ));
     }
-    let max_storage = physical_properties(device)?.limits.max_storage_buffer_range;
+    let max_storage = physical_properties(device).limits.max_storage_buffer_range;
     if let Err(message) = lights_fit(scene.lights.len(), max_storage) {
         return Err(refuse("lights", message));
     }

@@ -16,7 +16,7 @@ use crate::gpu::device::Device;
 use crate::gpu::handle::{
     destroy_descriptor_set_layout, destroy_pipeline, destroy_pipeline_layout, Owned,
 };
-use crate::gpu::pipeline_cache::{CacheLocation, PipelineCache};
+use crate::gpu::pipeline_cache::PipelineCache;
 use crate::gpu::shader;
 use crate::scene::{DepthMode, Scene, ShadingRate};
 use crate::Result;
@@ -144,8 +144,8 @@ pub(crate) struct LitLayout {
 }
 
 impl LitLayout {
-    /// Layouts, and the pipeline cache at `ILLUM_PIPELINE_CACHE`'s location (see
-    /// [`CacheLocation::from_env`]).
+    /// Layouts, and the pipeline cache where the device says (`ILLUM_PIPELINE_CACHE`'s location for
+    /// illum's own device, see [`CacheLocation::from_env`](crate::gpu::pipeline_cache::CacheLocation::from_env); the engine's choice for a lent one).
     pub(crate) fn new(device: &Arc<Device>) -> Result<LitLayout> {
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         let bindings: Vec<_> = (0u32..)
@@ -177,7 +177,7 @@ impl LitLayout {
             .map_err(vk_err("vkCreatePipelineLayout"))?;
         let pipeline_layout =
             Owned::new(device, raw, "lit pipeline layout", destroy_pipeline_layout);
-        let cache = PipelineCache::new(device, &CacheLocation::from_env())?;
+        let cache = PipelineCache::new(device, &device.pipeline_cache)?;
         Ok(LitLayout {
             pipeline_layout,
             set_layout,
@@ -194,23 +194,41 @@ pub(crate) fn create_pipeline(
     key: &PipelineKey,
 ) -> Result<Owned<vk::Pipeline>> {
     let pass = PassShape {
-        render_pass: target.render_pass.raw(),
+        attachments: Attachments::RenderPass(target.render_pass.raw()),
         samples: target.samples,
         color_count: target.color_count,
         first_drawn_stencil: false,
+        depth_compare: None,
     };
     create_pipeline_for(device, layout, &pass, key)
 }
 
-/// What a pipeline is built against: a render pass (or one compatible with it), its sample count
-/// and number of colour attachments.
+/// How a pipeline's attachments are given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Attachments {
+    /// A render pass, or one compatible with it (subpass 0).
+    RenderPass(vk::RenderPass),
+    /// A caller's dynamic-rendering scope (`VkPipelineRenderingCreateInfo`): one colour
+    /// attachment, and the depth and stencil formats (`UNDEFINED` when absent).
+    Dynamic {
+        color: vk::Format,
+        depth: vk::Format,
+        stencil: vk::Format,
+    },
+}
+
+/// What a pipeline is built against: its attachments, its sample count and number of colour
+/// attachments, and the depth test where the caller's target states it.
 pub(crate) struct PassShape {
-    pub(crate) render_pass: vk::RenderPass,
+    pub(crate) attachments: Attachments,
     pub(crate) samples: vk::SampleCountFlags,
     pub(crate) color_count: usize,
     /// The depth attachment has a stencil aspect that the pass uses to keep only the first
     /// fragment per pixel (the EQUAL passes of `super::tiled`).
     pub(crate) first_drawn_stencil: bool,
+    /// The caller's compare op (its target's [`DepthTest`](super::DepthTest)); `None`: the
+    /// key's depth convention's.
+    pub(crate) depth_compare: Option<vk::CompareOp>,
 }
 
 /// Builds the lit pipeline for `key` against the render pass `pass` describes.
@@ -349,7 +367,12 @@ pub(crate) fn create_pipeline_with(
     // products are `precise`, so both passes compute the same depth).
     let (compare, write) = match tiled {
         Some(TiledStage::Lit { .. } | TiledStage::EqualLit) => (vk::CompareOp::EQUAL, false),
-        _ => (depth_convention(key.depth).1, true),
+        _ => (
+            target
+                .depth_compare
+                .unwrap_or(depth_convention(key.depth).1),
+            true,
+        ),
     };
     // With EQUAL every fragment at the pre-pass's depth passes, where the single pass keeps the
     // first one drawn at equal depth: the stencil, cleared to 0, lets a fragment through only while
@@ -382,7 +405,22 @@ pub(crate) fn create_pipeline_with(
         vk::DynamicState::FRONT_FACE,
     ];
     let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-    let info = vk::GraphicsPipelineCreateInfo::default()
+    let (render_pass, dynamic_formats) = match target.attachments {
+        Attachments::RenderPass(render_pass) => (render_pass, None),
+        Attachments::Dynamic {
+            color,
+            depth,
+            stencil,
+        } => (vk::RenderPass::null(), Some(([color], depth, stencil))),
+    };
+    let mut rendering = vk::PipelineRenderingCreateInfo::default();
+    if let Some((color, depth, stencil)) = &dynamic_formats {
+        rendering = rendering
+            .color_attachment_formats(color)
+            .depth_attachment_format(*depth)
+            .stencil_attachment_format(*stencil);
+    }
+    let mut info = vk::GraphicsPipelineCreateInfo::default()
         .stages(&stages)
         .vertex_input_state(&vertex_input)
         .input_assembly_state(&input_assembly)
@@ -393,8 +431,11 @@ pub(crate) fn create_pipeline_with(
         .color_blend_state(&blend)
         .dynamic_state(&dynamic)
         .layout(pipeline_layout)
-        .render_pass(target.render_pass)
+        .render_pass(render_pass)
         .subpass(0);
+    if dynamic_formats.is_some() {
+        info = info.push_next(&mut rendering);
+    }
     // SAFETY: every referenced object is live and the create info points at locals.
     let pipelines = unsafe {
         device

@@ -25,6 +25,7 @@ use glam::DMat4;
 use super::embed::SlotCulling;
 use super::gpu_scene::{GpuMesh, GpuScene};
 use super::lit_pass::LitLayout;
+use super::target_desc::DepthTest;
 use crate::gpu::device::Device;
 use crate::scene::{edit, Camera, Light, Material, Scene, Shading, MAX_LIGHTS};
 use crate::{Error, Result};
@@ -172,9 +173,11 @@ impl LiveScene {
         Ok(())
     }
 
-    /// Writes the uniform set of this recording of `frame` from the current scene, sized for the
+    /// Writes the uniform set of this recording of `frame` from the current scene, for the
     /// target (the target, not the file, decides the size, and with it the projection's aspect,
-    /// and the sample count), and returns the slot's index and the set's index in it.
+    /// the sample count and the depth convention), and returns the slot's index and the set's
+    /// index in it. A scene file that set `camera.depth` to the other convention than the target's
+    /// (named `field`) is refused.
     pub(crate) fn write_slot(
         &mut self,
         device: &Arc<Device>,
@@ -182,7 +185,23 @@ impl LiveScene {
         frame: u64,
         extent: ash::vk::Extent2D,
         samples: u32,
+        (depth_test, field): (&DepthTest, &str),
     ) -> Result<(usize, usize)> {
+        let camera = &mut self.scene.camera;
+        if camera.depth_explicit && camera.depth != depth_test.mode {
+            return Err(invalid(
+                format!("{field}.mode"),
+                format!(
+                    "{:?} contradicts camera.depth = {:?} of {}: the target's depth buffer and \
+                     the scene must agree (leave camera.depth out of the scene to follow the \
+                     target)",
+                    depth_test.mode,
+                    camera.depth,
+                    self.scene.source.display()
+                ),
+            ));
+        }
+        camera.depth = depth_test.mode;
         self.scene.image.width = extent.width;
         self.scene.image.height = extent.height;
         self.scene.image.samples = samples;

@@ -28,6 +28,7 @@ mod live;
 mod mesh_order;
 mod pass;
 mod queue;
+mod rendering;
 #[doc(hidden)]
 pub mod specialization;
 mod target;
@@ -47,8 +48,9 @@ pub use lit_pass::ColorTarget;
 pub use live::LiveScene;
 pub use mesh_order::TriangleOrder;
 pub use queue::FrameQueue;
+pub use rendering::{PendingDraw, RenderingDesc};
 pub use specialization::PipelineChoice;
-pub use target_desc::{AttachmentDesc, TargetDesc, TargetViews};
+pub use target_desc::{AttachmentDesc, DepthTest, TargetDesc, TargetViews};
 
 use crate::gpu::command::{self, CommandPool, Fence};
 use crate::gpu::device::Device;
@@ -85,10 +87,8 @@ pub struct RenderedImage {
 /// Drop it only after the GPU has finished every command buffer it recorded into.
 pub struct Renderer {
     // Drop order: command state, caches, then layouts, then the device reference.
-    fence: Fence,
-    // Owns `cmd`'s memory.
-    _commands: CommandPool,
-    cmd: vk::CommandBuffer,
+    // Made by the first headless draw: an engine's context without a queue never has one.
+    headless: Option<HeadlessCommands>,
     passes: HashMap<(PipelineKey, u32, u32), Arc<Pass>>,
     // The culled and pre-pass frames' passes and pipelines, shared like `passes`.
     tiled: HashMap<tiled::TiledKey, Arc<tiled::TiledPipelines>>,
@@ -117,14 +117,9 @@ impl Renderer {
     /// A renderer on `context`'s device.
     pub fn new(context: &Context) -> Result<Renderer> {
         let device = Arc::clone(&context.device);
-        let commands = CommandPool::new(&device, "renderer command pool")?;
-        let cmd = commands.allocate("renderer frame commands")?;
-        let fence = Fence::new(&device, "renderer frame fence")?;
         let layout = LitLayout::new(&device)?;
         Ok(Renderer {
-            fence,
-            _commands: commands,
-            cmd,
+            headless: None,
             passes: HashMap::new(),
             tiled: HashMap::new(),
             embedded: embed::EmbedState::new(embed::DEFAULT_FRAMES_IN_FLIGHT),
@@ -369,11 +364,19 @@ impl Renderer {
     /// One frame: records the pass into the renderer's command buffer (and, with `readback`, the
     /// copy to the host), submits it and waits for its fence.
     pub fn draw(&mut self, prepared: &PreparedScene, readback: bool) -> Result<()> {
-        command::begin(&self.device, self.cmd)?;
-        prepared.record(&self.device, &self.layout, self.cmd, readback);
-        command::end(&self.device, self.cmd)?;
-        self.fence.submit(self.cmd)?;
-        self.fence.wait_and_reset()
+        let commands = match &mut self.headless {
+            Some(commands) => commands,
+            None => {
+                // Refused before anything is made when the engine lent no queue.
+                drop(self.device.queue()?);
+                self.headless.insert(HeadlessCommands::new(&self.device)?)
+            }
+        };
+        command::begin(&self.device, commands.cmd)?;
+        prepared.record(&self.device, &self.layout, commands.cmd, readback);
+        command::end(&self.device, commands.cmd)?;
+        commands.fence.submit(commands.cmd)?;
+        commands.fence.wait_and_reset()
     }
 
     /// `frames` frames of `prepared` (no readback) with up to `in_flight` submissions outstanding,
@@ -481,6 +484,27 @@ impl Renderer {
             height,
             position: prepared.read(0)?,
             normal_material: prepared.read(1)?,
+        })
+    }
+}
+
+/// The command buffer and fence of [`Renderer::draw`], one frame at a time.
+struct HeadlessCommands {
+    // Field order is drop order: the fence, then the pool that owns `cmd`'s memory.
+    fence: Fence,
+    _pool: CommandPool,
+    cmd: vk::CommandBuffer,
+}
+
+impl HeadlessCommands {
+    fn new(device: &Arc<Device>) -> Result<HeadlessCommands> {
+        let pool = CommandPool::new(device, "renderer command pool")?;
+        let cmd = pool.allocate("renderer frame commands")?;
+        let fence = Fence::new(device, "renderer frame fence")?;
+        Ok(HeadlessCommands {
+            fence,
+            _pool: pool,
+            cmd,
         })
     }
 }

@@ -14,8 +14,97 @@ use ash::vk;
 use crate::error::vk_err;
 use crate::gpu::device::Device;
 use crate::gpu::handle::{destroy_framebuffer, destroy_render_pass, Owned};
-use crate::scene::OutputFormat;
+use crate::scene::{DepthMode, OutputFormat};
 use crate::{Error, Result};
+
+/// The caller's depth convention: the projection illum draws with, the compare op of its depth
+/// test and the value a `CLEAR` load op clears to. This, not the scene file's `camera.depth`,
+/// decides when illum draws into a caller's target; a scene file that sets `camera.depth` to the
+/// other convention is refused rather than drawn against the wrong depth buffer.
+#[derive(Debug, Clone, Copy)]
+pub struct DepthTest {
+    /// `Reversed`: 1 at the near plane, 0 at the far plane (or infinity). `Standard`: 0 at near, 1
+    /// at far.
+    pub mode: DepthMode,
+    /// `GREATER` or `GREATER_OR_EQUAL` for reversed-Z, `LESS` or `LESS_OR_EQUAL` for standard
+    /// (the `_OR_EQUAL` ops let illum draw over the caller's own depth pre-pass of the same
+    /// surfaces).
+    pub compare_op: vk::CompareOp,
+    /// What a `CLEAR` depth load op writes (render-pass path only), in 0..=1; the far value of
+    /// the convention unless the caller wants otherwise.
+    pub clear_value: f32,
+}
+
+impl DepthTest {
+    /// Reversed-Z: compare `GREATER`, cleared to 0 (illum's headless default).
+    pub fn reversed() -> DepthTest {
+        DepthTest {
+            mode: DepthMode::Reversed,
+            compare_op: vk::CompareOp::GREATER,
+            clear_value: 0.0,
+        }
+    }
+
+    /// Standard Z: compare `LESS`, cleared to 1 (OpenGL's and most engines' convention).
+    pub fn standard() -> DepthTest {
+        DepthTest {
+            mode: DepthMode::Standard,
+            compare_op: vk::CompareOp::LESS,
+            clear_value: 1.0,
+        }
+    }
+
+    /// The default test of `mode`: [`DepthTest::reversed`] or [`DepthTest::standard`].
+    pub fn of(mode: DepthMode) -> DepthTest {
+        match mode {
+            DepthMode::Reversed => DepthTest::reversed(),
+            DepthMode::Standard => DepthTest::standard(),
+        }
+    }
+
+    /// Refuses a compare op of the other convention and a clear value outside 0..=1, naming
+    /// `field`.
+    pub(crate) fn check(&self, field: &str) -> Result<()> {
+        let allowed = match self.mode {
+            DepthMode::Reversed => [vk::CompareOp::GREATER, vk::CompareOp::GREATER_OR_EQUAL],
+            DepthMode::Standard => [vk::CompareOp::LESS, vk::CompareOp::LESS_OR_EQUAL],
+        };
+        if !allowed.contains(&self.compare_op) {
+            return Err(invalid(
+                &format!("{field}.compare_op"),
+                format!(
+                    "{:?} does not fit {:?} depth: use {:?} or {:?}",
+                    self.compare_op, self.mode, allowed[0], allowed[1]
+                ),
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.clear_value) {
+            return Err(invalid(
+                &format!("{field}.clear_value"),
+                format!("{} is out of range: must be in 0..=1", self.clear_value),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl PartialEq for DepthTest {
+    fn eq(&self, other: &DepthTest) -> bool {
+        self.mode == other.mode
+            && self.compare_op == other.compare_op
+            && self.clear_value.to_bits() == other.clear_value.to_bits()
+    }
+}
+
+impl Eq for DepthTest {}
+
+impl std::hash::Hash for DepthTest {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.mode.hash(state);
+        self.compare_op.hash(state);
+        self.clear_value.to_bits().hash(state);
+    }
+}
 
 /// One attachment of the caller's target: its format, what the pass does with its contents on
 /// entry and exit, and its layouts.
@@ -29,9 +118,9 @@ use crate::{Error, Result};
 pub struct AttachmentDesc {
     /// The view's format.
     pub format: vk::Format,
-    /// `CLEAR`: to the scene's background (colour; alpha 1) or to the far value of the scene's
-    /// depth convention (depth: 0 for reversed-Z, 1 for standard; stencil, if any, to 0). `LOAD`:
-    /// keep what is there (an engine's depth pre-pass must then use the scene's depth convention).
+    /// `CLEAR`: to the scene's background (colour; alpha 1) or to [`DepthTest::clear_value`]
+    /// (depth; stencil, if any, to 0). `LOAD`: keep what is there (drawn with the convention
+    /// [`TargetDesc::depth_test`] states).
     /// `DONT_CARE`: for a resolve attachment, which is fully written.
     pub load_op: vk::AttachmentLoadOp,
     /// `STORE` keeps the result; `DONT_CARE` lets the driver discard it (a multisampled colour that
@@ -75,12 +164,19 @@ pub struct TargetDesc {
     /// A single-sampled attachment the colour is resolved into at the end of the subpass (only
     /// with `samples > 1`; same format as `color`).
     pub resolve: Option<AttachmentDesc>,
+    /// The depth attachment's convention.
+    pub depth_test: DepthTest,
 }
 
 impl TargetDesc {
     /// Single-sampled: colour cleared and stored, left in `COLOR_ATTACHMENT_OPTIMAL`; depth cleared
-    /// and discarded, left in `DEPTH_STENCIL_ATTACHMENT_OPTIMAL`. Adjust the fields to taste.
-    pub fn new(color_format: vk::Format, depth_format: vk::Format) -> TargetDesc {
+    /// and discarded, left in `DEPTH_STENCIL_ATTACHMENT_OPTIMAL`, with the convention `depth_test`.
+    /// Adjust the fields to taste.
+    pub fn new(
+        color_format: vk::Format,
+        depth_format: vk::Format,
+        depth_test: DepthTest,
+    ) -> TargetDesc {
         TargetDesc {
             samples: 1,
             color: AttachmentDesc::cleared(color_format, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL),
@@ -92,6 +188,7 @@ impl TargetDesc {
                 )
             },
             resolve: None,
+            depth_test,
         }
     }
 
@@ -156,34 +253,38 @@ impl TargetDesc {
         ]
     }
 
-    /// What makes pipelines compatible across descriptions: formats and sample counts.
+    /// What makes pipelines compatible across descriptions: formats, sample counts and the depth
+    /// test.
     pub(crate) fn shape(&self) -> ShapeKey {
         ShapeKey {
             color: self.color.format,
             depth: self.depth.format,
             resolve: self.resolve.map(|r| r.format),
             samples: self.samples,
+            compare: self.depth_test.compare_op,
+            dynamic_stencil: None,
         }
     }
+}
 
-    /// Whether per-vertex colours are clamped at the vertices (any non-float colour format).
-    pub(crate) fn clamps(&self) -> bool {
-        !is_float(self.color.format)
-    }
+/// Whether per-vertex colours are clamped at the vertices in a `format` attachment (any non-float
+/// format).
+pub(crate) fn clamps(format: vk::Format) -> bool {
+    !is_float(format)
+}
 
-    /// The output encoding the colour attachment stores, for the default culling bound
-    /// (`reference::culling::default_epsilon`): sRGB formats encode, the others store linear
-    /// values (8-bit or finer).
-    pub(crate) fn encoding(&self) -> OutputFormat {
-        match self.color.format {
-            vk::Format::R8G8B8A8_SRGB
-            | vk::Format::B8G8R8A8_SRGB
-            | vk::Format::A8B8G8R8_SRGB_PACK32
-            | vk::Format::R8G8B8_SRGB
-            | vk::Format::B8G8R8_SRGB => OutputFormat::Srgb8,
-            _ if is_float(self.color.format) => OutputFormat::Rgba32f,
-            _ => OutputFormat::Rgba8,
-        }
+/// The output encoding a `format` colour attachment stores, for the default culling bound
+/// (`reference::culling::default_epsilon`): sRGB formats encode, the others store linear values
+/// (8-bit or finer).
+pub(crate) fn encoding(format: vk::Format) -> OutputFormat {
+    match format {
+        vk::Format::R8G8B8A8_SRGB
+        | vk::Format::B8G8R8A8_SRGB
+        | vk::Format::A8B8G8R8_SRGB_PACK32
+        | vk::Format::R8G8B8_SRGB
+        | vk::Format::B8G8R8_SRGB => OutputFormat::Srgb8,
+        _ if is_float(format) => OutputFormat::Rgba32f,
+        _ => OutputFormat::Rgba8,
     }
 }
 
@@ -208,13 +309,17 @@ impl TargetViews {
     }
 }
 
-/// Render-pass compatibility, as far as pipelines care.
+/// What a pipeline for a caller's target is built against: render-pass compatibility (or the
+/// dynamic-rendering formats) and the depth test.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(crate) struct ShapeKey {
-    color: vk::Format,
-    depth: vk::Format,
-    resolve: Option<vk::Format>,
-    samples: u32,
+    pub(crate) color: vk::Format,
+    pub(crate) depth: vk::Format,
+    pub(crate) resolve: Option<vk::Format>,
+    pub(crate) samples: u32,
+    pub(crate) compare: vk::CompareOp,
+    /// `Some(stencil format)` for a dynamic-rendering scope, `None` for a render pass.
+    pub(crate) dynamic_stencil: Option<vk::Format>,
 }
 
 fn is_float(format: vk::Format) -> bool {
@@ -230,7 +335,7 @@ fn is_float(format: vk::Format) -> bool {
     )
 }
 
-fn has_stencil(format: vk::Format) -> bool {
+pub(crate) fn has_stencil(format: vk::Format) -> bool {
     matches!(
         format,
         vk::Format::D16_UNORM_S8_UINT
@@ -239,34 +344,50 @@ fn has_stencil(format: vk::Format) -> bool {
     )
 }
 
-fn invalid(what: &str, message: String) -> Error {
+pub(crate) fn invalid(what: &str, message: String) -> Error {
     Error::InvalidUse {
         what: what.to_string(),
         message,
     }
 }
 
-/// Refuses descriptions Vulkan would reject, naming the field, before anything is created.
-fn check(device: &Device, desc: &TargetDesc) -> Result<()> {
-    if !device.info.sample_counts.contains(&desc.samples) {
+/// Refuses a sample count the device does not offer for colour and depth, naming `field`.
+pub(crate) fn check_samples(device: &Device, field: &str, samples: u32) -> Result<()> {
+    if !device.info.sample_counts.contains(&samples) {
         return Err(invalid(
-            "TargetDesc.samples",
+            field,
             format!(
-                "{} samples are not offered by {} for colour and depth (it has {:?})",
-                desc.samples, device.info.name, device.info.sample_counts
+                "{samples} samples are not offered by {} for colour and depth (it has {:?})",
+                device.info.name, device.info.sample_counts
             ),
         ));
     }
-    let features = |format| {
-        // SAFETY: plain query on the device's physical device.
-        unsafe {
-            device
-                .instance
-                .raw
-                .get_physical_device_format_properties(device.physical, format)
-        }
-        .optimal_tiling_features
-    };
+    Ok(())
+}
+
+/// Refuses a `format` that the device cannot use as `needed` with optimal tiling, naming `field`.
+pub(crate) fn check_format(
+    device: &Device,
+    field: &str,
+    format: vk::Format,
+    needed: vk::FormatFeatureFlags,
+) -> Result<()> {
+    if !crate::gpu::properties::optimal_tiling_supports(device, format, needed) {
+        return Err(invalid(
+            field,
+            format!(
+                "{format:?} is not usable as a {needed:?} on {}",
+                device.info.name
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses descriptions Vulkan would reject, naming the field, before anything is created.
+fn check(device: &Device, desc: &TargetDesc) -> Result<()> {
+    check_samples(device, "TargetDesc.samples", desc.samples)?;
+    desc.depth_test.check("TargetDesc.depth_test")?;
     let attachments = [
         (
             "color",
@@ -287,15 +408,7 @@ fn check(device: &Device, desc: &TargetDesc) -> Result<()> {
     for (name, attachment, needed) in attachments {
         let Some(a) = attachment else { continue };
         let what = |field: &str| format!("TargetDesc.{name}.{field}");
-        if !features(a.format).contains(needed) {
-            return Err(invalid(
-                &what("format"),
-                format!(
-                    "{:?} is not usable as a {needed:?} on {}",
-                    a.format, device.info.name
-                ),
-            ));
-        }
+        check_format(device, &what("format"), a.format, needed)?;
         if a.load_op == vk::AttachmentLoadOp::LOAD && a.initial_layout == vk::ImageLayout::UNDEFINED
         {
             return Err(invalid(

@@ -36,7 +36,9 @@ use ash::vk;
 use super::cull_pass::{CullPipeline, CullResources, TileBins};
 use super::frame::{Draw, LitDraws};
 use super::gpu_scene::GpuScene;
-use super::lit_pass::{create_pipeline_with, LitLayout, PassShape, PipelineKey, TiledStage};
+use super::lit_pass::{
+    create_pipeline_with, Attachments, LitLayout, PassShape, PipelineKey, TiledStage,
+};
 use crate::error::vk_err;
 use crate::gpu::device::{Device, DEPTH_FORMAT};
 use crate::gpu::handle::{
@@ -161,7 +163,12 @@ impl TiledPipelines {
         let depth_pass = depth_render_pass(device, depth_format)?;
         let (cull_pipeline, tile_set_layout) = if tiled.culled {
             (
-                Some(CullPipeline::new(device, tiled.cullable, extent)?),
+                Some(CullPipeline::new(
+                    device,
+                    layout.cache.raw(),
+                    tiled.cullable,
+                    extent,
+                )?),
                 Some(tile_set_layout(device)?),
             )
         } else {
@@ -187,11 +194,12 @@ impl TiledPipelines {
             destroy_pipeline_layout,
         );
         let shape = |render_pass: &Owned<vk::RenderPass>, color_count| PassShape {
-            render_pass: render_pass.raw(),
+            attachments: Attachments::RenderPass(render_pass.raw()),
             samples: vk::SampleCountFlags::TYPE_1,
             color_count,
             // The lit pass (one colour attachment) keeps the first fragment per pixel.
             first_drawn_stencil: color_count == 1 && depth_format.stencil,
+            depth_compare: None,
         };
         let depth_pipeline = create_pipeline_with(
             device,
@@ -233,23 +241,25 @@ impl TiledPipelines {
         })
     }
 
-    /// The culled lit pipeline (`lit_tiled.frag` with the key's own depth test and writes) for the
-    /// caller's single-sample `render_pass`, whose depth attachment the pre-pass never sees.
+    /// The culled lit pipeline (`lit_tiled.frag` with the caller's depth test and writes) for the
+    /// caller's single-sample attachments, whose depth attachment the pre-pass never sees.
     pub(crate) fn lit_pipeline_for(
         &self,
         device: &Arc<Device>,
         layout: &LitLayout,
         key: &PipelineKey,
-        render_pass: vk::RenderPass,
+        attachments: Attachments,
+        depth_compare: vk::CompareOp,
     ) -> Result<Owned<vk::Pipeline>> {
         let cull = self.cull_pipeline.as_ref().ok_or(crate::Error::Internal(
             "an embedded tiled frame is always culled",
         ))?;
         let shape = PassShape {
-            render_pass,
+            attachments,
             samples: vk::SampleCountFlags::TYPE_1,
             color_count: 1,
             first_drawn_stencil: false,
+            depth_compare: Some(depth_compare),
         };
         create_pipeline_with(
             device,
@@ -649,9 +659,7 @@ impl Culling {
         // The lit pass reads the scene's light buffer through a texel-buffer view
         // (lit_tiled.frag): four texels per light, and one unused light when there is none.
         let texels = 4 * scene.lights.len().max(1) as u64;
-        let max_texels = physical_properties(device)?
-            .limits
-            .max_texel_buffer_elements;
+        let max_texels = physical_properties(device).limits.max_texel_buffer_elements;
         if texels > u64::from(max_texels) {
             return Err(crate::Error::DeviceLimit {
                 path: scene.source.clone(),
@@ -782,19 +790,17 @@ impl DepthFormat {
         let features = vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT
             | vk::FormatFeatureFlags::SAMPLED_IMAGE;
         let with_stencil = vk::Format::D32_SFLOAT_S8_UINT;
-        Ok(
-            if optimal_tiling_supports(device, with_stencil, features)? {
-                DepthFormat {
-                    format: with_stencil,
-                    stencil: true,
-                }
-            } else {
-                DepthFormat {
-                    format: DEPTH_FORMAT,
-                    stencil: false,
-                }
-            },
-        )
+        Ok(if optimal_tiling_supports(device, with_stencil, features) {
+            DepthFormat {
+                format: with_stencil,
+                stencil: true,
+            }
+        } else {
+            DepthFormat {
+                format: DEPTH_FORMAT,
+                stencil: false,
+            }
+        })
     }
 
     fn aspect(self) -> vk::ImageAspectFlags {

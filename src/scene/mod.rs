@@ -153,6 +153,10 @@ pub struct Camera {
     pub far: Option<f64>,
     /// Depth convention.
     pub depth: DepthMode,
+    /// Whether the scene file set `depth` (else it is the default, reversed-Z). Drawn into a
+    /// caller's target, the target's convention decides, and one that contradicts an explicit
+    /// `depth` is an error.
+    pub depth_explicit: bool,
 }
 
 /// Depth convention of the raster pass.

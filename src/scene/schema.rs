@@ -83,7 +83,8 @@ pub(super) struct RawCamera {
     pub near: f64,
     /// Omitted: an infinite far plane.
     pub far: Option<f64>,
-    pub depth: RawDepth,
+    /// Omitted: reversed-Z, and a caller's target may choose.
+    pub depth: Option<RawDepth>,
 }
 
 impl Default for RawCamera {
@@ -95,7 +96,7 @@ impl Default for RawCamera {
             fov_y: 45.0,
             near: 0.1,
             far: None,
-            depth: RawDepth::Reversed,
+            depth: None,
         }
     }
 }
@@ -401,7 +402,7 @@ mod tests {
         );
         let raw = raw.ok().unwrap_or_default();
         assert_eq!(raw.image.format, Some(RawFormat::Srgb8));
-        assert_eq!(raw.camera.depth, RawDepth::Standard);
+        assert_eq!(raw.camera.depth, Some(RawDepth::Standard));
         assert_eq!(
             (raw.shading.model, raw.shading.rate),
             (RawModel::BlinnPhong, RawRate::Vertex)

@@ -284,8 +284,8 @@ fn camera(check: &Check, raw: &RawCamera) -> Result<Camera> {
         ));
     }
     let depth = match raw.depth {
-        RawDepth::Reversed => DepthMode::Reversed,
-        RawDepth::Standard => DepthMode::Standard,
+        None | Some(RawDepth::Reversed) => DepthMode::Reversed,
+        Some(RawDepth::Standard) => DepthMode::Standard,
     };
     Ok(Camera {
         eye,
@@ -295,6 +295,7 @@ fn camera(check: &Check, raw: &RawCamera) -> Result<Camera> {
         near,
         far,
         depth,
+        depth_explicit: raw.depth.is_some(),
     })
 }
 

@@ -105,6 +105,7 @@ mod tests {
             near: 0.1,
             far: None,
             depth: DepthMode::Reversed,
+            depth_explicit: false,
         }
     }
 

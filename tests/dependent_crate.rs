@@ -1,0 +1,66 @@
+//! illum as a plain dependency: `tests/dependent/`, a crate that depends on illum by path with
+//! default features off, is copied to a folder outside this repository (so none of illum's
+//! `.cargo/config.toml` applies, as for any engine's crate), built there with its own target dir
+//! and a clean environment, and run: it renders on lavapipe under the validation layer and holds
+//! the image to illum's f64 reference. Nothing is copied into the dependent crate but its own two
+//! files and illum's `Cargo.lock` (so it resolves the versions illum was tested with).
+
+use std::path::Path;
+use std::process::Command;
+
+#[test]
+fn a_crate_that_depends_on_illum_builds_and_runs_with_no_config_of_its_own() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let outside = tempfile::tempdir().expect("a temporary folder");
+    assert!(
+        !outside.path().starts_with(root),
+        "the dependent crate must be built outside the repository"
+    );
+    let crate_dir = outside.path().join("illum-dependent");
+    std::fs::create_dir_all(crate_dir.join("src")).expect("create the crate");
+    let manifest = std::fs::read_to_string(root.join("tests/dependent/Cargo.toml"))
+        .expect("tests/dependent/Cargo.toml");
+    let illum_path = format!("path = {:?}", root.display().to_string());
+    assert!(manifest.contains(r#"path = "../..""#), "{manifest}");
+    std::fs::write(
+        crate_dir.join("Cargo.toml"),
+        manifest.replace(r#"path = "../..""#, &illum_path),
+    )
+    .expect("write Cargo.toml");
+    std::fs::copy(
+        root.join("tests/dependent/src/main.rs"),
+        crate_dir.join("src/main.rs"),
+    )
+    .expect("copy main.rs");
+    std::fs::copy(root.join("Cargo.lock"), crate_dir.join("Cargo.lock")).expect("copy the lock");
+
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let mut command = Command::new(cargo);
+    // Only what any user's shell would have: no CARGO_* of this test run (cargo's own
+    // environment for build scripts and tests), no illum variables.
+    for (key, _) in std::env::vars_os() {
+        let key_text = key.to_string_lossy();
+        if (key_text.starts_with("CARGO") && key_text != "CARGO_HOME")
+            || key_text.starts_with("ILLUM_")
+            || key_text.starts_with("RUSTC")
+        {
+            command.env_remove(&key);
+        }
+    }
+    let output = command
+        .current_dir(&crate_dir)
+        .args(["run", "--quiet", "--target-dir"])
+        .arg(root.join("target/dependent"))
+        .env("ILLUM_PIPELINE_CACHE", "off")
+        .output()
+        .expect("cargo runs");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    println!("{stdout}");
+    assert!(
+        output.status.success(),
+        "the dependent crate failed ({}):\n{stderr}\n{stdout}",
+        output.status
+    );
+    assert!(stdout.contains("ok: "), "{stdout}");
+}
