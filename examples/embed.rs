@@ -389,6 +389,10 @@ pub struct Host {
 
 /// The engine's debug-utils callback: prints each message and appends it to the `Mutex<Vec<String>>`
 /// that `user_data` points at.
+///
+/// # Safety
+/// Called by the validation layer only: `data` is valid for the call, and `user_data` points at a
+/// `Mutex<Vec<String>>` that outlives the messenger.
 pub unsafe extern "system" fn on_message(
     severity: vk::DebugUtilsMessageSeverityFlagsEXT,
     _types: vk::DebugUtilsMessageTypeFlagsEXT,
