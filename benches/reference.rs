@@ -27,6 +27,8 @@ fn scene_with_lights(count: usize) -> Scene {
                 attenuation: DVec3::new(1.0, 0.1, 0.05),
                 cutoff_deg: 60.0,
                 exponent: 4.0,
+                range: None,
+                inner_cutoff_deg: None,
             }
         })
         .collect();
@@ -62,6 +64,7 @@ fn scene_with_lights(count: usize) -> Scene {
         meshes: Vec::new(),
         objects: Vec::new(),
         lights,
+        warnings: Vec::new(),
     }
 }
 

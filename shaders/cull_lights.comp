@@ -58,6 +58,8 @@ layout(push_constant, std430) uniform CullPush {
 // Relative margin on geometry (2^-12) and on bounds (2^-10); docs/culling.md says why they suffice.
 const float GEOMETRY_MARGIN = 1.0 / 4096.0;
 const float BOUND_MARGIN = 1.0 / 1024.0;
+// Absolute margin on the range window (2^-16).
+const float WINDOW_MARGIN = 1.0 / 65536.0;
 // Added to every bound, so results that underflow in f32 still bound the exact value (2^-100).
 const float BOUND_FLOOR = 7.888609052210118e-31;
 // Depth bounds are widened by this many f32 steps before unprojecting.
@@ -160,11 +162,13 @@ Volume volume_of(uvec2 p0, uvec2 p1, uint lo_bits, uint hi_bits) {
     return v;
 }
 
-// Light i's bound over v: INF (never culled), exactly 0 (the cone misses), or an inflated bound.
-// Cutoffs of -2 mark point lights (no cone).
+// Light i's bound over v: INF (never culled), exactly 0 (the cone misses, or v lies beyond the
+// light's range), or an inflated bound. Cutoffs of -2 mark point lights (no cone), ranges of 0
+// unbounded lights.
 float light_bound(uint i, Volume v) {
     CullLight light = cull_lights.lights[i];
-    if (v.keep_all || (light.attenuation.y == 0.0 && light.attenuation.z == 0.0)) {
+    bool decays = !(light.attenuation.y == 0.0 && light.attenuation.z == 0.0);
+    if (v.keep_all || !(decays || light.range > 0.0)) {
         return INF;
     }
     float spot = 1.0;
@@ -193,6 +197,15 @@ float light_bound(uint i, Volume v) {
     d = max(d, 0.0);
     vec3 k = light.attenuation;
     float att = 1.0 / (k.x + k.y * d + k.z * d * d);
+    if (light.range > 0.0) {
+        // The window clamp(1 - q^4, 0, 1) at the nearest distance. Only past the range and the
+        // geometry margin is the light an exact zero; below it, 2^-16 more than the f32 window
+        // covers its rounding where 1 - q^4 cancels (docs/culling.md).
+        float q = d / light.range;
+        float q2 = q * q;
+        miss = miss || q > 1.0 + GEOMETRY_MARGIN;
+        att *= min(max(1.0 - q2 * q2, 0.0) + WINDOW_MARGIN, 1.0);
+    }
     float b = att * spot * light.intensity * (1.0 + BOUND_MARGIN) + BOUND_FLOOR;
     return miss ? 0.0 : b;
 }

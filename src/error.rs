@@ -30,6 +30,19 @@ pub enum Error {
         message: String,
     },
 
+    /// A model file (glTF, GLB, OBJ) cannot be imported. `at` names the element: a glTF path such
+    /// as `meshes[0].primitives[1].indices` or `extensions.KHR_lights_punctual.lights[2].range`, an
+    /// OBJ line; empty when the message concerns the whole file.
+    #[error("{}: {}{message}", path.display(), at_prefix(at))]
+    Model {
+        /// The model file.
+        path: PathBuf,
+        /// The element, or empty.
+        at: String,
+        /// What is wrong, and what is allowed.
+        message: String,
+    },
+
     /// A file could not be read or written.
     #[error("{}: {source}", path.display())]
     Io {
@@ -124,6 +137,15 @@ pub enum Error {
         /// The window system's or Vulkan's message.
         message: String,
     },
+}
+
+/// `at: ` for a non-empty element path.
+fn at_prefix(at: &str) -> String {
+    if at.is_empty() {
+        String::new()
+    } else {
+        format!("{at}: ")
+    }
 }
 
 /// The library's result type.

@@ -9,7 +9,7 @@ use anyhow::{bail, Context as _, Result};
 use clap::{Args, Parser, Subcommand};
 use illum::gpu::{Context, ContextOptions, ValidationMessages};
 use illum::render::Renderer;
-use illum::scene::Scene;
+use illum::scene::{is_model_path, CameraChoice, ModelOptions, Scene, SceneLoader};
 
 #[derive(Parser)]
 #[command(
@@ -24,13 +24,20 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a scene file (.toml or .json) to a PNG or OpenEXR image.
+    /// Render a scene file (.toml or .json), or a model file (.gltf, .glb, .obj) in its place, to
+    /// a PNG or OpenEXR image.
     Render {
-        /// The scene file.
+        /// The scene file, or a model file: its lights and camera, else the auto camera and the
+        /// default light rig (docs/scene-format.md).
         scene: PathBuf,
         /// The output image: .png (rgba8, srgb8) or .exr (rgba32f). Written atomically.
         #[arg(short, long)]
         output: PathBuf,
+        /// The image size, WIDTHxHEIGHT (default: the scene's; a model file's is 640x480).
+        #[arg(long, value_parser = parse_size)]
+        size: Option<(u32, u32)>,
+        #[command(flatten)]
+        model: ModelArgs,
         #[command(flatten)]
         gpu: GpuArgs,
     },
@@ -101,11 +108,13 @@ enum Command {
     /// camera, Esc or Q to quit. The scene is reloaded when its file or meshes change. Needs the
     /// "viewer" feature (cargo build --features viewer).
     View {
-        /// The scene file.
+        /// The scene file, or a model file (.gltf, .glb, .obj) in its place.
         scene: PathBuf,
         /// Window size in pixels, WIDTHxHEIGHT (default: the scene's image size).
         #[arg(long, value_parser = parse_size)]
         size: Option<(u32, u32)>,
+        #[command(flatten)]
+        model: ModelArgs,
         /// Draw continuously and exit after presenting N frames.
         #[arg(long)]
         frames: Option<u64>,
@@ -127,6 +136,28 @@ enum Command {
         #[command(flatten)]
         gpu: GpuArgs,
     },
+}
+
+/// What a model file in place of a scene needs besides its size.
+#[derive(Args)]
+struct ModelArgs {
+    /// MSAA samples, 1, 2, 4 or 8 (default: the scene's; a model file's is 1).
+    #[arg(long, value_parser = parse_samples)]
+    samples: Option<u32>,
+    /// A model file's camera: `auto` (the auto camera), a glTF camera index, or a camera's name.
+    /// Default: the file's camera of lowest index, else auto.
+    #[arg(long, value_parser = parse_camera)]
+    camera: Option<CameraChoice>,
+}
+
+impl ModelArgs {
+    fn options(&self, size: Option<(u32, u32)>) -> ModelOptions {
+        ModelOptions {
+            size,
+            samples: self.samples,
+            camera: self.camera.clone().unwrap_or_default(),
+        }
+    }
 }
 
 #[derive(Args)]
@@ -163,7 +194,13 @@ fn main() -> ExitCode {
     }
     let cli = Cli::parse();
     let result = match &cli.command {
-        Command::Render { scene, output, gpu } => render(scene, output, gpu),
+        Command::Render {
+            scene,
+            output,
+            size,
+            model,
+            gpu,
+        } => render(scene, output, &model.options(*size), gpu),
         Command::Bench {
             scene,
             frames,
@@ -211,6 +248,7 @@ fn main() -> ExitCode {
         Command::View {
             scene,
             size,
+            model,
             frames,
             screenshot,
             resize,
@@ -220,6 +258,7 @@ fn main() -> ExitCode {
             let args = ViewArgs {
                 scene,
                 size: *size,
+                model: model.options(*size),
                 frames: *frames,
                 screenshot: screenshot.as_deref(),
                 resize: *resize,
@@ -251,8 +290,41 @@ fn check_validation(messages: &ValidationMessages, when: &str) -> Result<()> {
     Ok(())
 }
 
-fn render(scene_path: &Path, output: &Path, gpu: &GpuArgs) -> Result<()> {
-    let scene = Scene::load(scene_path)?;
+/// Shows the scene's warnings on stderr.
+fn show_warnings(scene: &Scene) {
+    for warning in &scene.warnings {
+        eprintln!("warning: {warning}");
+    }
+}
+
+/// The scene of `path`: a model file with `options`, or a scene file with `options.size` and
+/// `options.samples` in place of its own.
+fn load_scene(path: &Path, options: &ModelOptions) -> Result<Scene> {
+    let mut loader = SceneLoader::new();
+    let scene = if is_model_path(path) {
+        loader.load_model(path, options)?
+    } else {
+        if options.camera != CameraChoice::Default {
+            bail!(
+                "--camera picks a model file's camera; {} is a scene file: set its [camera] instead",
+                path.display()
+            );
+        }
+        let mut scene = loader.load(path)?;
+        if let Some((width, height)) = options.size {
+            (scene.image.width, scene.image.height) = (width, height);
+        }
+        if let Some(samples) = options.samples {
+            scene.image.samples = samples;
+        }
+        scene
+    };
+    show_warnings(&scene);
+    Ok(scene)
+}
+
+fn render(scene_path: &Path, output: &Path, model: &ModelOptions, gpu: &GpuArgs) -> Result<()> {
+    let scene = load_scene(scene_path, model)?;
     let format = illum::output::format_for_path(output, scene.image.format)?;
     let options = gpu.options();
     let messages: Arc<ValidationMessages>;
@@ -282,6 +354,7 @@ fn bench(
     gpu: &GpuArgs,
 ) -> Result<()> {
     let scene = Scene::load(scene_path)?;
+    show_warnings(&scene);
     let messages;
     let report = {
         let context = Context::new(&gpu.options()).context("cannot set up Vulkan")?;
@@ -353,7 +426,17 @@ fn batch(args: &BatchArgs, gpu: &GpuArgs) -> Result<()> {
     let summary = {
         let context = Context::new(&gpu.options()).context("cannot set up Vulkan")?;
         messages = context.validation_messages();
-        let mut scene_for = |job: &illum::batch::Job| source.scene_for(job, &mut loader);
+        // Each warning once per batch: scenes sharing a mesh file would repeat its warnings.
+        let mut warned = std::collections::HashSet::new();
+        let mut scene_for = |job: &illum::batch::Job| {
+            let scene = source.scene_for(job, &mut loader)?;
+            for warning in &scene.warnings {
+                if warned.insert(warning.clone()) {
+                    bar.suspend(|| eprintln!("warning: {warning}"));
+                }
+            }
+            Ok(scene)
+        };
         let mut on_record = |record: &illum::batch::FrameRecord| {
             if record.status == FrameStatus::Failed {
                 bar.suspend(|| {
@@ -399,12 +482,31 @@ fn batch(args: &BatchArgs, gpu: &GpuArgs) -> Result<()> {
     Ok(())
 }
 
-/// `WIDTHxHEIGHT`, both at least 1.
+/// `WIDTHxHEIGHT`, both in 1..=16384.
 fn parse_size(text: &str) -> std::result::Result<(u32, u32), String> {
-    let parse = |t: &str| t.trim().parse::<u32>().ok().filter(|&n| n > 0);
+    let max = illum::scene::MAX_IMAGE_SIZE;
+    let parse = |t: &str| t.trim().parse::<u32>().ok().filter(|&n| n > 0 && n <= max);
     text.split_once(['x', 'X'])
         .and_then(|(w, h)| Some((parse(w)?, parse(h)?)))
-        .ok_or_else(|| format!("\"{text}\" is not WIDTHxHEIGHT (e.g. 800x600)"))
+        .ok_or_else(|| {
+            format!("\"{text}\" is not WIDTHxHEIGHT with each in 1..={max} (e.g. 800x600)")
+        })
+}
+
+/// An MSAA sample count: 1, 2, 4 or 8.
+fn parse_samples(text: &str) -> std::result::Result<u32, String> {
+    match text.trim().parse::<u32>() {
+        Ok(n @ (1 | 2 | 4 | 8)) => Ok(n),
+        _ => Err(format!("\"{text}\" is not a sample count: 1, 2, 4 or 8")),
+    }
+}
+
+/// `auto`, a camera index, or a camera name.
+fn parse_camera(text: &str) -> std::result::Result<CameraChoice, String> {
+    if text.is_empty() {
+        return Err("give auto, a camera index or a camera name".into());
+    }
+    text.parse().map_err(|e| format!("{e:?}"))
 }
 
 // Unread without the viewer feature, where `view` only explains how to get it.
@@ -412,6 +514,7 @@ fn parse_size(text: &str) -> std::result::Result<(u32, u32), String> {
 struct ViewArgs<'a> {
     scene: &'a Path,
     size: Option<(u32, u32)>,
+    model: ModelOptions,
     frames: Option<u64>,
     screenshot: Option<&'a Path>,
     resize: Option<(u32, u32)>,
@@ -422,6 +525,7 @@ struct ViewArgs<'a> {
 fn view(args: &ViewArgs, gpu: &GpuArgs) -> Result<()> {
     let options = illum::view::ViewOptions {
         scene: args.scene.to_path_buf(),
+        model: args.model.clone(),
         gpu: gpu.options(),
         size: args.size,
         frames: args.frames,

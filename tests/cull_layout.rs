@@ -19,6 +19,10 @@ const CULL_LIGHT: Members = &[
     ("cos_cutoff", offset_of!(CullLightStd430, cos_cutoff)),
     ("attenuation", offset_of!(CullLightStd430, attenuation)),
     ("exponent", offset_of!(CullLightStd430, exponent)),
+    ("range", offset_of!(CullLightStd430, range)),
+    ("_pad0", offset_of!(CullLightStd430, _pad0)),
+    ("_pad1", offset_of!(CullLightStd430, _pad0) + 4),
+    ("_pad2", offset_of!(CullLightStd430, _pad0) + 8),
 ];
 const TILE_STATS: Members = &[
     ("kept", offset_of!(TileStats, kept)),
@@ -175,10 +179,12 @@ fn tiled_fragment_stage_reads_lists_and_light_texels() {
     let entry = reflect(LIT_TILED_FRAG);
     descriptor(&entry, 1, 0, &DescriptorType::UniformTexelBuffer());
     descriptor(&entry, 1, 1, &DescriptorType::UniformTexelBuffer());
-    // texel 0: position, kind; 1: direction, cutoff; 2: colour, exponent; 3: attenuation.
+    // texel 0: position, range; 1: direction, cutoff; 2: colour, exponent; 3: attenuation,
+    // inner cosine.
     assert_eq!(size_of::<LightStd140>(), 4 * 16);
     for (field, offset, texel_byte) in [
         ("position", offset_of!(LightStd140, position), 0),
+        ("range", offset_of!(LightStd140, range), 12),
         ("direction", offset_of!(LightStd140, direction), 16),
         (
             "spot_cos_cutoff",
@@ -192,6 +198,11 @@ fn tiled_fragment_stage_reads_lists_and_light_texels() {
             32 + 12,
         ),
         ("attenuation", offset_of!(LightStd140, attenuation), 48),
+        (
+            "spot_cos_inner",
+            offset_of!(LightStd140, spot_cos_inner),
+            48 + 12,
+        ),
     ] {
         assert_eq!(offset, texel_byte, "Light.{field}");
     }

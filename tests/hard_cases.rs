@@ -165,6 +165,8 @@ fn eye_point_light(position: DVec3, color: DVec3, attenuation: DVec3) -> EyeLigh
         attenuation,
         cos_cutoff: None,
         exponent: 0.0,
+        range: None,
+        cos_inner: None,
     }
 }
 

@@ -5,7 +5,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
-use illum::scene::{Cull, Material, Scene};
+use illum::scene::{Cull, Material, Scene, Warning};
 use illum::Error;
 use tempfile::TempDir;
 
@@ -317,22 +317,14 @@ fn load_errors_name_the_file_and_the_reason() {
             "mtllib bad.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n",
         ),
         ("bad.mtl", "newmtl m\nKd 0.5 -0.5 0.5\n"),
+        ("word.obj", "v 0 0 0\nv one 0 0\n"),
+        ("lines.obj", "v 0 0 0\nv 1 0 0\nl 1 2\np 1\n"),
         ("folder/readme.txt", "not a mesh"),
     ]);
     mesh_error(
         &f,
         &object("missing.obj"),
         &["cannot read OBJ file", "missing.obj", "No such file"],
-    );
-    mesh_error(
-        &f,
-        &object("nomtl.obj"),
-        &[
-            "cannot read MTL file",
-            "cube.mtl",
-            "nomtl.obj",
-            "No such file",
-        ],
     );
     mesh_error(
         &f,
@@ -344,13 +336,130 @@ fn load_errors_name_the_file_and_the_reason() {
     mesh_error(
         &f,
         &object("broken.obj"),
-        &["cannot parse OBJ file", "broken.obj", "out of bounds"],
+        &[
+            "broken.obj",
+            "line 3",
+            "\"9\" is out of bounds",
+            "2 vertices",
+        ],
+    );
+    mesh_error(
+        &f,
+        &object("word.obj"),
+        &["word.obj", "line 2", "\"one\" is not a number"],
+    );
+    mesh_error(
+        &f,
+        &object("lines.obj"),
+        &["lines.obj", "no faces", "only points and lines (2 of them)"],
     );
     mesh_error(
         &f,
         &object("badmtl.obj"),
         &["badmtl.obj", "material m", "Kd", ">= 0"],
     );
+}
+
+#[test]
+fn a_missing_mtllib_is_a_warning_and_the_default_material() {
+    let f = Fixture::new(&[("nomtl.obj", &cube_obj(6))]);
+    let s = f.scene(&object("nomtl.obj"));
+    assert_eq!(s.materials, vec![Material::opengl_default("default")]);
+    // Both ranges lost their material, so they are one part.
+    assert_eq!(s.objects[0].part_materials, vec![0]);
+    let messages: Vec<String> = s.warnings.iter().map(|w| w.to_string()).collect();
+    assert_eq!(messages.len(), 2, "{messages:?}");
+    assert!(messages[0].contains("nomtl.obj") && messages[0].contains("cube.mtl"));
+    assert!(messages[0].contains("No such file") && messages[0].contains("default material"));
+    // Its usemtl names (red, plain) then name no material: one warning for them all.
+    assert!(
+        messages[1].contains("usemtl \"red\" (and 1 more)"),
+        "{}",
+        messages[1]
+    );
+}
+
+#[test]
+fn an_unknown_usemtl_is_a_warning() {
+    let obj = "mtllib cube.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl nowhere\nf 1 2 3\n";
+    let f = Fixture::new(&[("tri.obj", obj), ("cube.mtl", CUBE_MTL)]);
+    let s = f.scene(&object("tri.obj"));
+    assert_eq!(s.warnings.len(), 1);
+    assert!(s.warnings[0].message.contains("line 5: usemtl \"nowhere\""));
+    assert!(s.warnings[0].path.ends_with("tri.obj"));
+}
+
+#[test]
+fn latin1_bytes_and_utf16_files_load() {
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let latin1: &[u8] =
+        b"# mod\xe8le caf\xe9\nmtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl r\xf6t\nf 1 2 3\n";
+    fs::write(dir.path().join("latin1.obj"), latin1).expect("write");
+    fs::write(dir.path().join("m.mtl"), b"newmtl r\xf6t\nKd 1 0 0\n").expect("write");
+    let utf16: Vec<u8> = [0xFF, 0xFE]
+        .into_iter()
+        .chain(
+            "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 3\r\n"
+                .encode_utf16()
+                .flat_map(|u| u.to_le_bytes()),
+        )
+        .collect();
+    fs::write(dir.path().join("utf16.obj"), utf16).expect("write");
+    let scene = dir.path().join("scene.toml");
+    fs::write(&scene, object("latin1.obj") + &object("utf16.obj")).expect("write");
+    let s = Scene::load(&scene).unwrap_or_else(|e| panic!("{e}"));
+    // The lossily decoded name still matches its (equally decoded) MTL material.
+    assert_eq!(s.materials[0].diffuse, DVec3::X);
+    assert_eq!(s.materials[0].name, "latin1.obj:r\u{FFFD}t");
+    assert_eq!(s.objects[0].part_materials, vec![0]);
+    assert_eq!(s.meshes[1].triangle_count(), 1);
+    let lossy: Vec<&Warning> = s
+        .warnings
+        .iter()
+        .filter(|w| w.message.contains("U+FFFD"))
+        .collect();
+    assert_eq!(lossy.len(), 2, "{:?}", s.warnings);
+}
+
+#[test]
+fn numbers_take_the_forms_strtod_reads() {
+    let obj = "v +1e-3 .5 -2.\nv 0x1p1 3.1+e2 1E1\nv 1.#INF 0 0x.8p1\nf 1 2 3\n";
+    let f = Fixture::new(&[("numbers.obj", obj)]);
+    let s = f.scene(&object("numbers.obj"));
+    assert_eq!(
+        s.meshes[0].positions,
+        vec![[0.001, 0.5, -2.0], [2.0, 3.1, 10.0], [1.0, 0.0, 1.0]]
+    );
+}
+
+#[test]
+fn an_empty_material_is_the_default_material() {
+    // Blender writes a material without a name as `newmtl ` and `usemtl `.
+    let obj = "mtllib e.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl \nf 1 2 3\n";
+    let mtl = "newmtl \nKd 0.1 0.2 0.3\nKs 0\n";
+    let f = Fixture::new(&[("empty.obj", obj), ("e.mtl", mtl)]);
+    let s = f.scene(&object("empty.obj"));
+    assert_eq!(s.materials, vec![Material::opengl_default("default")]);
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+}
+
+#[test]
+fn mtl_greys_several_libraries_and_a_late_mtllib() {
+    let obj =
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl b\nf 1 2 3\nusemtl a\nf 3 2 1\nmtllib a.mtl b.mtl\n";
+    let f = Fixture::new(&[
+        ("late.obj", obj),
+        ("a.mtl", "newmtl a\nKs 0.5\nNs 10 # shiny\n"),
+        ("b.mtl", "newmtl b\nKd 0.25 0.5\nillum 2\nmap_Kd \n"),
+    ]);
+    let s = f.scene(&object("late.obj"));
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let names: Vec<&str> = s.materials.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(names, ["late.obj:a", "late.obj:b"]);
+    assert_eq!(s.materials[0].specular, DVec3::splat(0.5));
+    assert_eq!(s.materials[0].shininess, 10.0);
+    assert_eq!(s.materials[1].diffuse, DVec3::new(0.25, 0.5, 0.25));
+    assert_eq!(s.objects[0].part_materials, vec![1, 0]);
 }
 
 #[test]

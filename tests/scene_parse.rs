@@ -316,9 +316,9 @@ fn unknown_keys_are_named_with_their_line() {
         &["unknown field `colour`", "line 3"],
     );
     syntax_error(
-        "[[lights]]\ntype = \"point\"\nrange = 5\n",
+        "[[lights]]\ntype = \"point\"\nradius = 5\n",
         FILE,
-        &["unknown field `range`", "line 3"],
+        &["unknown field `radius`", "line 3"],
     );
     syntax_error(
         "[materials.m]\nshine = 5\n",
@@ -663,5 +663,63 @@ fn unreadable_files_are_io_errors() {
             assert!(e.to_string().starts_with("/nonexistent/illum/scene.toml: "))
         }
         other => panic!("expected an Io error, got {other:?}"),
+    }
+}
+
+#[test]
+fn range_and_inner_cutoff_are_parsed_and_checked_by_light() {
+    let s = scene(
+        "[[lights]]\ntype = \"point\"\nrange = 4.5\n\
+         [[lights]]\ntype = \"spot\"\ncutoff = 40\ninner_cutoff = 25\nrange = 9\n\
+         [[lights]]\ntype = \"spot\"\ncutoff = 40\n",
+    );
+    assert_eq!(s.lights[0].range, Some(4.5));
+    assert_eq!(s.lights[0].inner_cutoff_deg, None);
+    assert_eq!(
+        (s.lights[1].range, s.lights[1].inner_cutoff_deg),
+        (Some(9.0), Some(25.0))
+    );
+    assert_eq!(
+        s.lights[1].cos_inner_cutoff(),
+        Some(25f64.to_radians().cos())
+    );
+    assert_eq!(
+        (s.lights[2].range, s.lights[2].cos_inner_cutoff()),
+        (None, None)
+    );
+    for (text, key, parts) in [
+        (
+            "[[lights]]\ntype = \"point\"\nrange = 0\n",
+            "lights[0].range",
+            &["0 is out of range", "> 0"][..],
+        ),
+        (
+            "[[lights]]\ntype = \"point\"\n[[lights]]\ntype = \"spot\"\nrange = -2\n",
+            "lights[1].range",
+            &["-2"][..],
+        ),
+        // Checked whatever the type, as every key is.
+        (
+            "[[lights]]\ntype = \"directional\"\nrange = -1\n",
+            "lights[0].range",
+            &["> 0"][..],
+        ),
+        (
+            "[[lights]]\ntype = \"spot\"\ncutoff = 30\ninner_cutoff = 30\n",
+            "lights[0].inner_cutoff",
+            &["30 is out of range", "inner_cutoff < cutoff (30)"][..],
+        ),
+        (
+            "[[lights]]\ntype = \"spot\"\ncutoff = 30\ninner_cutoff = -1\n",
+            "lights[0].inner_cutoff",
+            &["-1"][..],
+        ),
+        (
+            "[[lights]]\ntype = \"spot\"\ninner_cutoff = 10\n",
+            "lights[0].inner_cutoff",
+            &["needs a cone", "180"][..],
+        ),
+    ] {
+        value_error(text, key, parts);
     }
 }

@@ -294,7 +294,9 @@ fn assert_one_directional_is_straight_line(stage: &str, spirv: &[u8]) {
         "color",
         "direction",
         "position",
+        "range",
         "spot_cos_cutoff",
+        "spot_cos_inner",
         "spot_exponent",
     ]);
     assert_eq!(
@@ -413,4 +415,46 @@ cutoff = 30
     assert!(with_exponent
         .members_read(LIGHT_BINDING, "Light")
         .contains("spot_exponent"));
+}
+
+#[test]
+fn ranges_and_smooth_cones_are_compiled_in_only_when_used() {
+    let spot = r#"
+[[objects]]
+mesh = "sphere"
+[[lights]]
+type = "spot"
+position = [0, 0, 5]
+cutoff = 30
+"#;
+    let hard = fragment(LIT_FRAG, &scene(spot), false);
+    let hard_reads = hard.members_read(LIGHT_BINDING, "Light");
+    assert!(!hard_reads.contains("range") && !hard_reads.contains("spot_cos_inner"));
+    // L = v / d is the hard spot's only division.
+    assert_eq!(hard.count(OP_FDIV), 1);
+
+    // A range brings back its read and its division d / R.
+    let ranged = fragment(
+        LIT_FRAG,
+        &scene(&spot.replace("cutoff = 30", "cutoff = 30\nrange = 8")),
+        false,
+    );
+    let ranged_reads = ranged.members_read(LIGHT_BINDING, "Light");
+    assert!(ranged_reads.contains("range") && !ranged_reads.contains("spot_cos_inner"));
+    assert_eq!(ranged.count(OP_FDIV), 2);
+
+    // A smooth cone brings back the inner cosine and its division by the cone's width.
+    let smooth = fragment(
+        LIT_FRAG,
+        &scene(&spot.replace("cutoff = 30", "cutoff = 30\ninner_cutoff = 20")),
+        false,
+    );
+    let smooth_reads = smooth.members_read(LIGHT_BINDING, "Light");
+    assert!(smooth_reads.contains("spot_cos_inner") && !smooth_reads.contains("range"));
+    assert_eq!(smooth.count(OP_FDIV), 2);
+
+    // The generic module has both.
+    let generic = fragment(LIT_FRAG, &scene(spot), true);
+    let generic_reads = generic.members_read(LIGHT_BINDING, "Light");
+    assert!(generic_reads.contains("range") && generic_reads.contains("spot_cos_inner"));
 }

@@ -27,13 +27,13 @@ const FRAME: Members = &[
 ];
 const LIGHT: Members = &[
     ("position", offset_of!(LightStd140, position)),
-    ("kind", offset_of!(LightStd140, kind)),
+    ("range", offset_of!(LightStd140, range)),
     ("direction", offset_of!(LightStd140, direction)),
     ("spot_cos_cutoff", offset_of!(LightStd140, spot_cos_cutoff)),
     ("color", offset_of!(LightStd140, color)),
     ("spot_exponent", offset_of!(LightStd140, spot_exponent)),
     ("attenuation", offset_of!(LightStd140, attenuation)),
-    ("_pad0", offset_of!(LightStd140, _pad0)),
+    ("spot_cos_inner", offset_of!(LightStd140, spot_cos_inner)),
 ];
 const MATERIAL: Members = &[
     ("ambient", offset_of!(MaterialStd140, ambient)),

@@ -31,17 +31,22 @@ layout(constant_id = 8) const bool HAS_SPOT_EXPONENT = true;
 layout(constant_id = 9) const bool HAS_EMISSION = true;
 // Some material has non-zero k_s (Lambert has no specular term whatever this says).
 layout(constant_id = 10) const bool HAS_SPECULAR = true;
+// Some point or spot light has a range; without, its window clamp(1 - (d/R)^4, 0, 1) is exactly 1.
+layout(constant_id = 11) const bool HAS_RANGE = true;
+// Some spot light has an inner cutoff (the smooth cone); without, its factor a^2 is exactly 1.
+layout(constant_id = 12) const bool HAS_SMOOTH_CONE = true;
 
-// Eye-space light. A spot light whose cutoff is 180 is uploaded as a point light.
+// Eye-space light. A spot light whose cutoff is 180 is uploaded as a point light. The buffer's order
+// gives each light's type (src/render/uniforms.rs, pack_lights).
 struct Light {
     vec3 position;
-    uint kind; // LIGHT_* of src/render/uniforms.rs; the shaders use the buffer's order instead
+    float range; // point and spot: the window's R; 0 for an unbounded light
     vec3 direction; // unit, the way the light travels
     float spot_cos_cutoff;
     vec3 color;
     float spot_exponent;
     vec3 attenuation; // k_c, k_l, k_q
-    float _pad0;
+    float spot_cos_inner; // the smooth cone's inner cosine; 2 (above any cosine) for a hard cone
 };
 
 struct Material {

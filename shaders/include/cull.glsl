@@ -22,6 +22,10 @@ struct CullLight {
     float cos_cutoff;  // spot cone cosine; -2 for no cone
     vec3 attenuation;  // k_c, k_l, k_q
     float exponent;    // spot cosine exponent
+    float range;       // the light's range, rounded up (it adds exactly 0 beyond); 0: unbounded
+    float _pad0;
+    float _pad1;
+    float _pad2;
 };
 
 struct TileStats {

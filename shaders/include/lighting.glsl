@@ -6,7 +6,8 @@
 // of the sorted buffer with the pipeline's counts; a culled loop (a per-tile index list of point and
 // spot lights) calls the same functions with the indices it holds. What a scene does not use is
 // removed by the specialisation constants of blocks.glsl: a zero count drops its loop, and a false
-// HAS_* flag drops its term (each flag is false only where dropping the term changes no value).
+// HAS_* flag drops its term (each flag is false only where dropping the term changes no value):
+// HAS_RANGE the range window, HAS_SMOOTH_CONE the smooth cone's a^2.
 //
 // `real`/`real3` are the arithmetic type: f32, or f16 when the including stage defines ILLUM_FP16
 // (the bench's fp16 variant; it also enables GL_EXT_shader_explicit_arithmetic_types_float16).
@@ -27,6 +28,8 @@
 #define LIGHT_COLOR(i) LIGHT_TEXEL(i, 2u).xyz
 #define LIGHT_EXPONENT(i) LIGHT_TEXEL(i, 2u).w
 #define LIGHT_ATTENUATION(i) LIGHT_TEXEL(i, 3u).xyz
+#define LIGHT_RANGE(i) LIGHT_TEXEL(i, 0u).w
+#define LIGHT_COS_INNER(i) LIGHT_TEXEL(i, 3u).w
 #else
 #define LIGHT_POSITION(i) light_buffer.lights[i].position
 #define LIGHT_DIRECTION(i) light_buffer.lights[i].direction
@@ -34,6 +37,8 @@
 #define LIGHT_COLOR(i) light_buffer.lights[i].color
 #define LIGHT_EXPONENT(i) light_buffer.lights[i].spot_exponent
 #define LIGHT_ATTENUATION(i) light_buffer.lights[i].attenuation
+#define LIGHT_RANGE(i) light_buffer.lights[i].range
+#define LIGHT_COS_INNER(i) light_buffer.lights[i].spot_cos_inner
 #endif
 
 #ifdef ILLUM_FP16
@@ -112,6 +117,30 @@ real attenuation(uint i, real d) {
     return real(1.0);
 }
 
+// KHR_lights_punctual's range window clamp(1 - (d/R)^4, 0, 1), exactly 1 for an unbounded light
+// (R = 0). Only called under HAS_RANGE.
+real range_window(uint i, real d) {
+    float range = LIGHT_RANGE(i);
+    if (range == 0.0) {
+        return real(1.0);
+    }
+    real q = d / real(range);
+    real q2 = q * q;
+    return clamp(real(1.0) - q2 * q2, real(0.0), real(1.0));
+}
+
+// The smooth cone's a^2 with a = clamp((t - cos outer) / max(1e-3, cos inner - cos outer), 0, 1),
+// exactly 1 for a hard cone (inner cosine 2). Only called under HAS_SMOOTH_CONE.
+real smooth_cone(uint i, real t) {
+    float cos_inner = LIGHT_COS_INNER(i);
+    if (cos_inner > 1.0) {
+        return real(1.0);
+    }
+    real cos_outer = real(LIGHT_CUTOFF(i));
+    real a = clamp((t - cos_outer) / max(real(1e-3), real(cos_inner) - cos_outer), real(0.0), real(1.0));
+    return a * a;
+}
+
 // Light `i` of LightBuffer, a directional light.
 real3 shade_directional(Surface s, Material m, uint i) {
     return shade_lit(s, m, -real3(LIGHT_DIRECTION(i)), real(1.0), i);
@@ -124,7 +153,11 @@ real3 shade_point(Surface s, Material m, uint i) {
     if (d == real(0.0)) {
         return real3(0.0); // light at the surface point: no direction
     }
-    return shade_lit(s, m, to_light, attenuation(i, d), i);
+    real factor = attenuation(i, d);
+    if (HAS_RANGE) {
+        factor *= range_window(i, d);
+    }
+    return shade_lit(s, m, to_light, factor, i);
 }
 
 // Light `i` of LightBuffer, a spot light with a cone.
@@ -135,12 +168,18 @@ real3 shade_spot(Surface s, Material m, uint i) {
         return real3(0.0); // light at the surface point: no direction
     }
     real factor = attenuation(i, d);
+    if (HAS_RANGE) {
+        factor *= range_window(i, d);
+    }
     real t = dot(-to_light, real3(LIGHT_DIRECTION(i)));
     if (t < real(LIGHT_CUTOFF(i))) {
         return real3(0.0); // outside the cone; the boundary is inside
     }
     if (HAS_SPOT_EXPONENT) {
         factor *= power_gl(t, real(LIGHT_EXPONENT(i)));
+    }
+    if (HAS_SMOOTH_CONE) {
+        factor *= smooth_cone(i, t);
     }
     return shade_lit(s, m, to_light, factor, i);
 }
@@ -155,6 +194,9 @@ real3 shade_positional(Surface s, Material m, uint i, bool is_spot) {
         return real3(0.0); // light at the surface point: no direction
     }
     real factor = attenuation(i, d);
+    if (HAS_RANGE) {
+        factor *= range_window(i, d);
+    }
     if (SPOT_COUNT != 0u) {
         if (is_spot) {
             real t = dot(-to_light, real3(LIGHT_DIRECTION(i)));
@@ -163,6 +205,9 @@ real3 shade_positional(Surface s, Material m, uint i, bool is_spot) {
             }
             if (HAS_SPOT_EXPONENT) {
                 factor *= power_gl(t, real(LIGHT_EXPONENT(i)));
+            }
+            if (HAS_SMOOTH_CONE) {
+                factor *= smooth_cone(i, t);
             }
         }
     }

@@ -1,6 +1,6 @@
-//! The batch plan: the command line's inputs (scene files, sweep files, and globs of either) expanded
-//! into jobs, one per image, each with its place in the whole batch and its output path; and the
-//! [`JobSource`] that gives a job its scene when it is rendered.
+//! The batch plan: the command line's inputs (scene files, model files, sweep files, and globs of
+//! them) expanded into jobs, one per image, each with its place in the whole batch and its output
+//! path; and the [`JobSource`] that gives a job its scene when it is rendered.
 //!
 //! Planning reads every input once: a `.toml` file is a sweep when it has a top-level `sweep` table
 //! (a scene cannot: its schema rejects the key), and a scene's `image.format` is peeked at to pick
@@ -204,8 +204,12 @@ enum Input {
     Sweep(Sweep),
 }
 
-/// Reads an input to tell a sweep from a scene, and a scene's format.
+/// Reads an input to tell a sweep from a scene, and a scene's format. A model file (`.gltf`,
+/// `.glb`, `.obj`) is a scene of the default format, checked when its job loads it.
 fn classify(path: &Path) -> Result<Input> {
+    if crate::scene::is_model_path(path) {
+        return Ok(Input::Scene(None));
+    }
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,

@@ -66,17 +66,27 @@ pub fn attenuation(k: DVec3, d: f64) -> f64 {
     1.0 / (k.x + k.y * d + k.z * d * d)
 }
 
-/// A point or spot light whose attenuation never decays (k_l = k_q = 0) has no range: it is never
-/// culled, like directional lights.
+/// A point or spot light whose attenuation never decays (k_l = k_q = 0) and that has no `range` has
+/// no range at any bound: it is never culled, like directional lights. A light with a `range` is
+/// cut off exactly there, whatever its attenuation.
 pub fn cullable(light: &EyeLight) -> bool {
     light.kind != LightKind::Directional
-        && !(light.attenuation.y == 0.0 && light.attenuation.z == 0.0)
+        && (light.range.is_some() || !(light.attenuation.y == 0.0 && light.attenuation.z == 0.0))
 }
 
 /// The distance beyond which `att(d) * intensity <= bound`, the light's range at `bound`
-/// (infinite for a light that is not [`cullable`]). Solves k_q d^2 + k_l d + k_c = intensity / bound.
+/// (infinite for a light that is not [`cullable`]), and at most its `range`, where it is cut off.
+/// Solves k_q d^2 + k_l d + k_c = intensity / bound.
 pub fn range(light: &EyeLight, intensity: f64, bound: f64) -> f64 {
-    if !cullable(light) {
+    let cut_off = light.range.unwrap_or(f64::INFINITY);
+    attenuation_range(light, intensity, bound).min(cut_off)
+}
+
+/// [`range`] from the attenuation alone.
+fn attenuation_range(light: &EyeLight, intensity: f64, bound: f64) -> f64 {
+    if light.kind == LightKind::Directional
+        || (light.attenuation.y == 0.0 && light.attenuation.z == 0.0)
+    {
         return f64::INFINITY;
     }
     if bound <= 0.0 {
@@ -198,10 +208,20 @@ pub enum LightBound {
 }
 
 /// The bound of `light` (with [`light_intensity`] `intensity`) over `volume`:
-/// `att(d_min) * max(t)^exponent * intensity`, or [`LightBound::Zero`] when the cone misses.
+/// `att(d_min) * window(d_min) * max(t)^exponent * intensity`, or [`LightBound::Zero`] when the
+/// cone misses or the volume lies at or beyond the light's `range` (where the window is exactly 0).
+/// The smooth cone's factor is at most 1 and is left out of the bound.
 pub fn light_bound(light: &EyeLight, intensity: f64, volume: &TileVolume) -> LightBound {
     if !cullable(light) {
         return LightBound::Always;
+    }
+    let d = volume.distance(light.position);
+    let mut window = 1.0;
+    if let Some(range) = light.range {
+        if d >= range {
+            return LightBound::Zero;
+        }
+        window = super::shading::range_window(d, range);
     }
     let mut spot = 1.0;
     if let (LightKind::Spot, Some(cos_cutoff)) = (light.kind, light.cos_cutoff) {
@@ -211,8 +231,7 @@ pub fn light_bound(light: &EyeLight, intensity: f64, volume: &TileVolume) -> Lig
         }
         spot = super::shading::power_gl(t_max.max(0.0), light.exponent);
     }
-    let d = volume.distance(light.position);
-    LightBound::At(attenuation(light.attenuation, d) * spot * intensity)
+    LightBound::At(attenuation(light.attenuation, d) * window * spot * intensity)
 }
 
 /// What one tile keeps.
@@ -513,6 +532,8 @@ mod tests {
             attenuation,
             cos_cutoff: None,
             exponent: 0.0,
+            range: None,
+            cos_inner: None,
         }
     }
 
@@ -534,6 +555,43 @@ mod tests {
             range(&point(DVec3::ZERO, DVec3::X), 1.0, 1e-3),
             f64::INFINITY
         );
+    }
+
+    /// The box [lo, hi] as a tile volume.
+    fn cube_volume(lo: DVec3, hi: DVec3) -> TileVolume {
+        let corners: [DVec3; 8] = std::array::from_fn(|i| {
+            DVec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            )
+        });
+        TileVolume::from_corners(&corners)
+    }
+
+    #[test]
+    fn a_range_makes_a_constant_light_cullable_and_cuts_its_bound_off() {
+        let mut light = point(DVec3::ZERO, DVec3::X);
+        assert!(!cullable(&light));
+        assert_eq!(range(&light, 1.0, 1e-3), f64::INFINITY);
+        light.range = Some(5.0);
+        assert!(cullable(&light));
+        assert_eq!(range(&light, 1.0, 1e-3), 5.0);
+        // Beyond the range the light adds exactly 0; within it, the window at the nearest point.
+        let far = cube_volume(DVec3::new(5.0, -1.0, -1.0), DVec3::new(7.0, 1.0, 1.0));
+        assert_eq!(light_bound(&light, 2.0, &far), LightBound::Zero);
+        let near = cube_volume(DVec3::new(2.5, -1.0, -1.0), DVec3::new(4.0, 1.0, 1.0));
+        assert_eq!(
+            light_bound(&light, 2.0, &near),
+            LightBound::At(2.0 * (1.0 - 0.5f64.powi(4)))
+        );
+        // A decaying light keeps the shorter of its two ranges.
+        let mut decaying = point(DVec3::ZERO, DVec3::new(1.0, 0.0, 1.0));
+        let unbounded = range(&decaying, 2.0, 1e-3);
+        decaying.range = Some(1e6);
+        assert_eq!(range(&decaying, 2.0, 1e-3), unbounded);
+        decaying.range = Some(3.0);
+        assert_eq!(range(&decaying, 2.0, 1e-3), 3.0);
     }
 
     #[test]

@@ -21,7 +21,7 @@ use glam::DVec3;
 pub use compare::{compare, save_failure_artifacts, write_error_heatmap, ErrorStats, WorstPixel};
 pub use gbuffer::shade_gbuffer;
 pub use raycast::{render_reference, render_reference_as};
-pub use shading::{shade, LightState};
+pub use shading::{range_window, shade, smooth_cone, LightState};
 
 use crate::scene::{LightKind, Scene};
 
@@ -42,6 +42,11 @@ pub struct EyeLight {
     pub cos_cutoff: Option<f64>,
     /// Spot cosine exponent.
     pub exponent: f64,
+    /// The range window's R (point and spot); `None`: unbounded.
+    pub range: Option<f64>,
+    /// The smooth cone's inner cosine; `None` unless `kind` is [`LightKind::Spot`] with an
+    /// `inner_cutoff`.
+    pub cos_inner: Option<f64>,
 }
 
 /// The scene's lights in eye space: positions through the view matrix as points, directions through
@@ -65,6 +70,8 @@ pub fn eye_lights(scene: &Scene) -> Vec<EyeLight> {
                 attenuation: light.attenuation,
                 cos_cutoff,
                 exponent: light.exponent,
+                range: light.positional_range(),
+                cos_inner: light.cos_inner_cutoff(),
             }
         })
         .collect()

@@ -74,6 +74,9 @@ pub(crate) fn shade_traced(
             to_light = v / d;
             let k = light.attenuation;
             factor = 1.0 / (k.x + k.y * d + k.z * d * d);
+            if let Some(range) = light.range {
+                factor *= range_window(d, range);
+            }
             // A spot without a cone is a point light (eye_lights already uploads it as one).
             if let (LightKind::Spot, Some(cos_cutoff)) = (light.kind, light.cos_cutoff) {
                 let t = (-to_light).dot(light.direction);
@@ -82,6 +85,9 @@ pub(crate) fn shade_traced(
                     continue;
                 }
                 factor *= power_gl(t, light.exponent);
+                if let Some(cos_inner) = light.cos_inner {
+                    factor *= smooth_cone(t, cos_cutoff, cos_inner);
+                }
             }
         }
         let halfway = to_light + e;
@@ -123,6 +129,21 @@ pub(crate) fn power_gl(x: f64, s: f64) -> f64 {
     }
 }
 
+/// KHR_lights_punctual's range window `clamp(1 - (d/R)^4, 0, 1)` (the GLSL `range_window`): 1 at
+/// the light, exactly 0 from `d = R` on.
+pub fn range_window(d: f64, range: f64) -> f64 {
+    let q = d / range;
+    let q2 = q * q;
+    (1.0 - q2 * q2).clamp(0.0, 1.0)
+}
+
+/// The smooth cone's `a^2` with `a = clamp((t - cos_outer) / max(1e-3, cos_inner - cos_outer), 0, 1)`
+/// (the GLSL `smooth_cone`): 0 at the outer cone, 1 from the inner cone inwards.
+pub fn smooth_cone(t: f64, cos_outer: f64, cos_inner: f64) -> f64 {
+    let a = ((t - cos_outer) / (cos_inner - cos_outer).max(1e-3)).clamp(0.0, 1.0);
+    a * a
+}
+
 /// Unit vector, or zero for a zero-length input (the GLSL `safe_normalize`).
 pub(crate) fn safe_normalize(v: DVec3) -> DVec3 {
     let len2 = v.dot(v);
@@ -153,6 +174,8 @@ mod tests {
             attenuation: DVec3::X,
             cos_cutoff: None,
             exponent: 0.0,
+            range: None,
+            cos_inner: None,
         }
     }
 
@@ -376,6 +399,61 @@ mod tests {
         let (c, s) = states(p, DVec3::Z, &m, &light, &blinn(true));
         assert_eq!(s, [LightState::OutsideCone]);
         assert_close(c, AMBIENT);
+    }
+
+    #[test]
+    fn the_range_window_multiplies_the_attenuation_and_cuts_off_at_the_range() {
+        // Inverse-square point light 2 away, range 4: window 1 - (1/2)^4 = 15/16.
+        let mut light = point(DVec3::ZERO, DVec3::Z);
+        light.range = Some(4.0);
+        let m = material(0.2, 1.0, 0.0, 0.0);
+        let at = |light: &EyeLight, z: f64| {
+            shade(
+                DVec3::new(0.0, 0.0, z),
+                DVec3::Z,
+                &m,
+                std::slice::from_ref(light),
+                &blinn(true),
+            )
+        };
+        assert_close(at(&light, -2.0), AMBIENT + 0.25 * 15.0 / 16.0);
+        // At and beyond the range: exactly nothing.
+        let ambient_only = DVec3::splat(0.2 * 0.2);
+        assert_eq!(at(&light, -4.0), ambient_only);
+        assert_eq!(at(&light, -7.5), ambient_only);
+        assert_eq!(range_window(4.0, 4.0), 0.0);
+        assert_eq!(range_window(0.0, 4.0), 1.0);
+        // Unbounded: the factor alone.
+        light.range = None;
+        assert_close(at(&light, -2.0), AMBIENT + 0.25);
+    }
+
+    #[test]
+    fn the_smooth_cone_ramps_as_a_squared_from_outer_to_inner() {
+        // A spot at the origin shining down -Z; the point sits at angle theta off its axis, lit
+        // head-on (n = L) so that n.L = 1.
+        let (outer, inner) = (30f64.to_radians().cos(), 20f64.to_radians().cos());
+        let m = material(0.0, 1.0, 0.0, 0.0);
+        let at = |theta_deg: f64, exponent: f64, cos_inner: Option<f64>| {
+            let theta = theta_deg.to_radians();
+            let p = DVec3::new(theta.sin(), 0.0, -theta.cos());
+            let mut light = eye_spot(DVec3::ZERO, DVec3::NEG_Z, Some(outer), exponent);
+            light.cos_inner = cos_inner;
+            shade(p, -p, &m, &[light], &blinn(true)).x
+        };
+        // Inside the inner cone: 1; between: a^2; at the outer edge: 0.
+        assert!((at(10.0, 0.0, Some(inner)) - 1.0).abs() < 1e-12);
+        let t = 25f64.to_radians().cos();
+        let a = (t - outer) / (inner - outer);
+        assert!((at(25.0, 0.0, Some(inner)) - a * a).abs() < 1e-12);
+        assert!(at(29.999, 0.0, Some(inner)) < 1e-6);
+        // It combines multiplicatively with the exponent.
+        assert!((at(25.0, 3.0, Some(inner)) - a * a * t.powi(3)).abs() < 1e-12);
+        // Without an inner cutoff the edge is hard.
+        assert!((at(29.9, 0.0, None) - 1.0).abs() < 1e-12);
+        // A cone of (almost) no width: the 1e-3 floor keeps the ramp finite.
+        assert!((smooth_cone(outer + 1e-4, outer, outer) - 0.01).abs() < 1e-9);
+        assert_eq!(smooth_cone(outer + 1.0, outer, outer), 1.0);
     }
 
     #[test]

@@ -74,6 +74,8 @@ pub fn directional(direction: DVec3, color: f64) -> Light {
         attenuation: DVec3::X,
         cutoff_deg: 180.0,
         exponent: 0.0,
+        range: None,
+        inner_cutoff_deg: None,
     }
 }
 
@@ -86,6 +88,8 @@ pub fn spot(position: DVec3, direction: DVec3, cutoff_deg: f64, exponent: f64) -
         attenuation: DVec3::X,
         cutoff_deg,
         exponent,
+        range: None,
+        inner_cutoff_deg: None,
     }
 }
 
@@ -138,6 +142,7 @@ pub fn scene(
         meshes: Vec::new(),
         objects: Vec::new(),
         lights,
+        warnings: Vec::new(),
     };
     for (index, item) in items.into_iter().enumerate() {
         scene.meshes.push(item.mesh);

@@ -60,6 +60,10 @@ pub struct CullLightStd430 {
     pub attenuation: [f32; 3],
     /// Spot cosine exponent.
     pub exponent: f32,
+    /// The light's `range`, rounded up to f32 (beyond it the light adds exactly 0); 0: unbounded.
+    pub range: f32,
+    /// std430 padding.
+    pub _pad0: [f32; 3],
 }
 
 /// `TileStats` (std430 element of `TileStatsBlock`).
@@ -103,7 +107,8 @@ pub struct CullPush {
 }
 
 const _: () = {
-    assert!(size_of::<CullLightStd430>() == 48);
+    assert!(size_of::<CullLightStd430>() == 64);
+    assert!(offset_of!(CullLightStd430, range) == 48);
     assert!(offset_of!(CullLightStd430, intensity) == 12);
     assert!(offset_of!(CullLightStd430, direction) == 16);
     assert!(offset_of!(CullLightStd430, cos_cutoff) == 28);
@@ -143,6 +148,8 @@ pub fn pack_cull_lights(lights: &CullLights) -> Vec<CullLightStd430> {
             },
             attenuation: light.attenuation.as_vec3().to_array(),
             exponent: light.exponent as f32,
+            range: light.range.map_or(0.0, f32_up),
+            _pad0: [0.0; 3],
         })
         .collect()
 }

@@ -1,9 +1,9 @@
 //! What a lit pipeline fixes about its scene: the specialisation constants of
-//! `shaders/include/blocks.glsl` (`constant_id` 0 to 10), derived from a scene by pure functions.
+//! `shaders/include/blocks.glsl` (`constant_id` 0 to 12), derived from a scene by pure functions.
 //!
 //! Only the *shape* of the scene goes into the constants: the shading model, the viewer, the rate, the
-//! count of each light type, and whether attenuation, spot exponents, emission or specular terms occur
-//! at all. Every light and material *value* stays in the buffers, so a frame that moves a light or
+//! count of each light type, and whether attenuation, spot exponents, ranges, smooth cones, emission or
+//! specular terms occur at all. Every light and material *value* stays in the buffers, so a frame that moves a light or
 //! changes a colour is a buffer write; a new pipeline is needed only when the shape changes (a light
 //! type appears, a count changes, a material gains emission). Each `HAS_*` flag is false only where
 //! the term it removes is exactly zero or one for every light and material, so the specialised and the
@@ -36,6 +36,10 @@ pub mod id {
     pub const HAS_EMISSION: u32 = 9;
     /// `HAS_SPECULAR` (bool).
     pub const HAS_SPECULAR: u32 = 10;
+    /// `HAS_RANGE` (bool).
+    pub const HAS_RANGE: u32 = 11;
+    /// `HAS_SMOOTH_CONE` (bool).
+    pub const HAS_SMOOTH_CONE: u32 = 12;
 }
 
 /// A light count that tells the shader to read the count from `FrameBlock` (blocks.glsl's
@@ -59,6 +63,10 @@ pub struct LightFeatures {
     pub emission: bool,
     /// Some material has non-zero k_s.
     pub specular: bool,
+    /// Some point or spot light has a `range`.
+    pub range: bool,
+    /// Some spot light with a cone has an `inner_cutoff`.
+    pub smooth_cone: bool,
 }
 
 impl LightFeatures {
@@ -71,6 +79,8 @@ impl LightFeatures {
         spot_exponent: true,
         emission: true,
         specular: true,
+        range: true,
+        smooth_cone: true,
     };
 
     /// For stages that shade nothing (the G-buffer pass): one canonical value, so light changes do
@@ -83,6 +93,8 @@ impl LightFeatures {
         spot_exponent: false,
         emission: false,
         specular: false,
+        range: false,
+        smooth_cone: false,
     };
 
     /// Exactly what `scene` uses. Light types are those of [`eye_lights`] (a spot without a cone is
@@ -110,6 +122,10 @@ impl LightFeatures {
                 .materials
                 .iter()
                 .any(|m| m.specular != glam::DVec3::ZERO),
+            range: lights.iter().filter(positional).any(|l| l.range.is_some()),
+            smooth_cone: lights
+                .iter()
+                .any(|l| l.kind == LightKind::Spot && l.cos_inner.is_some()),
         }
     }
 }
@@ -154,7 +170,7 @@ impl Specialization {
     }
 
     /// `(constant_id, value)` for every constant; booleans are 0 or 1 (`VkBool32`).
-    pub fn constants(&self) -> [(u32, u32); 11] {
+    pub fn constants(&self) -> [(u32, u32); 13] {
         let l = &self.lights;
         [
             (id::SHADING_MODEL, model_constant(self.model)),
@@ -168,6 +184,8 @@ impl Specialization {
             (id::HAS_SPOT_EXPONENT, u32::from(l.spot_exponent)),
             (id::HAS_EMISSION, u32::from(l.emission)),
             (id::HAS_SPECULAR, u32::from(l.specular)),
+            (id::HAS_RANGE, u32::from(l.range)),
+            (id::HAS_SMOOTH_CONE, u32::from(l.smooth_cone)),
         ]
     }
 }
@@ -210,6 +228,22 @@ mod tests {
         );
         let f = LightFeatures::of_scene(&s);
         assert!(f.attenuation && f.spot_exponent && f.emission && f.specular);
+        assert!(!f.range && !f.smooth_cone);
+
+        let s = scene(
+            "[[lights]]\ntype = \"point\"\nrange = 4\n\
+             [[lights]]\ntype = \"spot\"\ncutoff = 30\ninner_cutoff = 20\n",
+        );
+        let f = LightFeatures::of_scene(&s);
+        assert!(f.range && f.smooth_cone);
+    }
+
+    #[test]
+    fn a_directional_range_does_not_count() {
+        // A directional light ignores its range.
+        let s = scene("[[lights]]\ntype = \"directional\"\nrange = 4\n");
+        let f = LightFeatures::of_scene(&s);
+        assert!(!f.range && !f.smooth_cone);
     }
 
     #[test]
@@ -230,6 +264,6 @@ mod tests {
             .iter()
             .map(|(id, _)| *id)
             .collect();
-        assert_eq!(ids, (0..11).collect::<Vec<_>>());
+        assert_eq!(ids, (0..13).collect::<Vec<_>>());
     }
 }

@@ -15,8 +15,8 @@ use crate::scene::{LightKind, Material, Scene};
 /// pins the first to the shader.
 pub use crate::scene::{MAX_LIGHTS, MAX_MATERIALS};
 
-/// `Light.kind` values. The lit shaders do not read `kind` (the buffer's order gives each light's
-/// type); it labels each entry for anything else that reads the buffer.
+/// A light's type as the buffer orders them ([`light_kind`]): the lit shaders take each light's type
+/// from its place in the buffer, given the counts of [`FrameStd140`].
 pub const LIGHT_DIRECTIONAL: u32 = 0;
 /// A point light, or a spot light without a cone.
 pub const LIGHT_POINT: u32 = 1;
@@ -45,8 +45,9 @@ pub struct FrameStd140 {
 pub struct LightStd140 {
     /// Eye-space position (point and spot).
     pub position: [f32; 3],
-    /// `LIGHT_DIRECTIONAL`, `LIGHT_POINT` or `LIGHT_SPOT`.
-    pub kind: u32,
+    /// Point and spot: the range window's R, at least the smallest normal f32; 0 for an unbounded
+    /// light.
+    pub range: f32,
     /// Eye-space unit vector, the way the light travels.
     pub direction: [f32; 3],
     /// Cosine of the cone half-angle (spot only, else 0).
@@ -57,9 +58,13 @@ pub struct LightStd140 {
     pub spot_exponent: f32,
     /// k_c, k_l, k_q.
     pub attenuation: [f32; 3],
-    /// std140 padding.
-    pub _pad0: f32,
+    /// Spot: the smooth cone's inner cosine; [`HARD_CONE`] without one.
+    pub spot_cos_inner: f32,
 }
+
+/// `Light.spot_cos_inner` of a light without a smooth cone: above every cosine, so the shader's
+/// `smooth_cone` returns exactly 1.
+pub const HARD_CONE: f32 = 2.0;
 
 /// `Material` (std140 array element of `MaterialBlock`, set 0 binding 2).
 #[repr(C)]
@@ -104,12 +109,13 @@ const _: () = {
     assert!(offset_of!(FrameStd140, point_count) == 80);
     assert!(offset_of!(FrameStd140, spot_count) == 84);
     assert!(size_of::<LightStd140>() == 64);
-    assert!(offset_of!(LightStd140, kind) == 12);
+    assert!(offset_of!(LightStd140, range) == 12);
     assert!(offset_of!(LightStd140, direction) == 16);
     assert!(offset_of!(LightStd140, spot_cos_cutoff) == 28);
     assert!(offset_of!(LightStd140, color) == 32);
     assert!(offset_of!(LightStd140, spot_exponent) == 44);
     assert!(offset_of!(LightStd140, attenuation) == 48);
+    assert!(offset_of!(LightStd140, spot_cos_inner) == 60);
     assert!(size_of::<MaterialStd140>() == 64);
     assert!(offset_of!(MaterialStd140, shininess) == 12);
     assert!(offset_of!(MaterialStd140, diffuse) == 16);
@@ -175,9 +181,10 @@ pub fn light_counts(lights: &[EyeLight]) -> [u32; 3] {
 /// the type. Never empty: a scene without lights gets one unused zero entry, since a descriptor
 /// cannot point at an empty buffer.
 pub fn pack_lights(lights: &[EyeLight]) -> Vec<LightStd140> {
-    let mut packed: Vec<LightStd140> = lights.iter().map(pack_light).collect();
+    let mut sorted: Vec<&EyeLight> = lights.iter().collect();
     // A stable sort keeps scene order within each type.
-    packed.sort_by_key(|l| l.kind);
+    sorted.sort_by_key(|l| light_kind(l));
+    let mut packed: Vec<LightStd140> = sorted.into_iter().map(pack_light).collect();
     if packed.is_empty() {
         packed.push(LightStd140::default());
     }
@@ -193,15 +200,24 @@ pub fn pack_light(light: &EyeLight) -> LightStd140 {
         .cos_cutoff
         .filter(|_| kind == LIGHT_SPOT)
         .unwrap_or(0.0) as f32;
+    // A range too small for f32 stays a (tiny) range rather than turning into 0, "unbounded".
+    let range = light
+        .range
+        .filter(|_| kind != LIGHT_DIRECTIONAL)
+        .map_or(0.0, |r| (r as f32).max(f32::MIN_POSITIVE));
+    let cos_inner = light
+        .cos_inner
+        .filter(|_| kind == LIGHT_SPOT)
+        .map_or(HARD_CONE, |c| c as f32);
     LightStd140 {
         position: vec3(light.position),
-        kind,
+        range,
         direction: vec3(light.direction),
         spot_cos_cutoff: cos_cutoff,
         color: vec3(light.color),
         spot_exponent: light.exponent as f32,
         attenuation: vec3(light.attenuation),
-        _pad0: 0.0,
+        spot_cos_inner: cos_inner,
     }
 }
 

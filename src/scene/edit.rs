@@ -97,6 +97,25 @@ pub(crate) fn light(path: &Path, index: usize, light: &Light) -> Result<Light> {
         ));
     }
     check.non_negative(&key("exponent"), light.exponent)?;
+    if let Some(range) = light.range {
+        if !(range.is_finite() && range > 0.0) {
+            return Err(check.error(
+                &key("range"),
+                format!("{range} is out of range: must be a finite number > 0"),
+            ));
+        }
+    }
+    if let Some(inner) = light.inner_cutoff_deg {
+        if cutoff == 180.0 || !(inner >= 0.0 && inner < cutoff) {
+            return Err(check.error(
+                &key("inner_cutoff"),
+                format!(
+                    "{inner} is out of range: must be in 0 <= inner_cutoff < cutoff ({cutoff}), \
+                     with a cone (cutoff <= 90)"
+                ),
+            ));
+        }
+    }
     Ok(Light {
         direction,
         ..light.clone()
@@ -194,6 +213,8 @@ mod tests {
             attenuation: DVec3::X,
             cutoff_deg: 180.0,
             exponent: 0.0,
+            range: None,
+            inner_cutoff_deg: None,
         }
     }
 

@@ -1,12 +1,18 @@
 //! What the user describes: a scene file (TOML or JSON, schema in `docs/scene-format.md`) parsed with
-//! serde (`schema`), checked value by value (`validate`), with its meshes built in (`mesh`) or loaded from
-//! OBJ/MTL (`obj`). The types here are the validated scene: every number is finite and in range, every
-//! reference resolved, every transform invertible.
+//! serde (`schema`), checked value by value (`validate`), with its meshes built in (`mesh`), loaded
+//! from OBJ/MTL (`obj`) or glTF (`gltf`) and resolved with their materials (`resolve`); or a model
+//! file in place of a scene file (`model`: the auto camera and the default light rig). The types here
+//! are the validated scene: every number is finite and in range, every reference resolved, every
+//! transform invertible. What the loaded files had that illum skipped or replaced comes back as
+//! [`Warning`]s on the scene, for the caller to show; the library prints nothing.
 
 pub mod camera;
 pub(crate) mod edit;
+pub mod gltf;
 mod mesh;
+pub mod model;
 mod obj;
+mod resolve;
 mod schema;
 mod validate;
 
@@ -15,6 +21,7 @@ use std::path::{Path, PathBuf};
 use glam::{DMat4, DVec3};
 
 pub use mesh::{Mesh, MeshPart};
+pub use model::{is_model_path, CameraChoice, ModelOptions};
 pub use validate::{MAX_IMAGE_SIZE, MAX_LIGHTS, MAX_MATERIALS};
 
 use crate::Result;
@@ -39,18 +46,34 @@ pub struct Scene {
     pub meshes: Vec<Mesh>,
     /// The `[[objects]]` entries, in file order.
     pub objects: Vec<Object>,
-    /// The `[[lights]]` entries, in file order (world space).
+    /// The included glTF file's lights, then the `[[lights]]` entries, in file order (world
+    /// space); for a model file without lights, the default light rig.
     pub lights: Vec<Light>,
+    /// What the loaded files had that illum skipped or replaced (a missing MTL file, ignored
+    /// textures), one per message.
+    pub warnings: Vec<Warning>,
+}
+
+/// Something a loaded file has that illum skipped or replaced; the scene renders regardless.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Warning {
+    /// The file it concerns.
+    pub path: PathBuf,
+    /// What was skipped or replaced, and what is drawn instead.
+    pub message: String,
+}
+
+impl std::fmt::Display for Warning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.path.display(), self.message)
+    }
 }
 
 impl Scene {
-    /// Reads, parses and validates a scene file (`.toml` or `.json`).
+    /// Reads, parses and validates a scene file (`.toml` or `.json`), or loads a model file
+    /// (`.gltf`, `.glb`, `.obj`) in its place with the default [`ModelOptions`].
     pub fn load(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|source| crate::Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Scene::from_str(&text, path)
+        SceneLoader::new().load(path)
     }
 
     /// Parses and validates scene text. `path` names the file in messages, picks the syntax by its
@@ -65,21 +88,25 @@ impl Scene {
     }
 }
 
-/// Loads many scenes, reading each OBJ file once (a batch, a sweep). Holds the loaded meshes; a
-/// changed OBJ file is not reread.
+/// Loads many scenes, reading each OBJ and glTF file once (a batch, a sweep). Holds the loaded
+/// meshes; a changed mesh file is not reread.
 #[derive(Debug, Default)]
 pub struct SceneLoader {
-    objs: validate::ObjCache,
+    files: resolve::MeshFiles,
 }
 
 impl SceneLoader {
-    /// A loader with an empty OBJ cache.
+    /// A loader with an empty mesh cache.
     pub fn new() -> SceneLoader {
         SceneLoader::default()
     }
 
-    /// Reads, parses and validates a scene file, like [`Scene::load`].
+    /// Reads, parses and validates a scene file, or loads a model file in its place, like
+    /// [`Scene::load`].
     pub fn load(&mut self, path: &Path) -> Result<Scene> {
+        if is_model_path(path) {
+            return self.load_model(path, &ModelOptions::default());
+        }
         let text = std::fs::read_to_string(path).map_err(|source| crate::Error::Io {
             path: path.to_path_buf(),
             source,
@@ -87,10 +114,34 @@ impl SceneLoader {
         self.from_str(&text, path)
     }
 
+    /// Loads a model file (`.gltf`, `.glb`, `.obj`) as a scene: its geometry and materials, and
+    /// for glTF its lights and the camera `options` pick; without a camera the auto camera, without
+    /// lights the default light rig (`model`).
+    pub fn load_model(&mut self, path: &Path, options: &ModelOptions) -> Result<Scene> {
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let mut raw = schema::RawScene::default();
+        if let Some((width, height)) = options.size {
+            raw.image.width = i64::from(width);
+            raw.image.height = i64::from(height);
+        }
+        if let Some(samples) = options.samples {
+            raw.image.samples = i64::from(samples);
+        }
+        if model::is_gltf_path(path) {
+            raw.include = Some(name);
+        } else {
+            raw.objects.push(schema::RawObject::drawing(name));
+        }
+        validate::validate(raw, path, &mut self.files, validate::Source::Model(options))
+    }
+
     /// Parses and validates scene text, like [`Scene::from_str`].
     pub fn from_str(&mut self, text: &str, path: &Path) -> Result<Scene> {
         let raw = schema::parse(text, path)?;
-        validate::validate(raw, path, &mut self.objs)
+        validate::validate(raw, path, &mut self.files, validate::Source::SceneFile)
     }
 
     /// Validates a scene document given as a value with the file schema (for example a TOML or
@@ -98,7 +149,7 @@ impl SceneLoader {
     /// relative mesh paths.
     pub fn from_value(&mut self, value: serde_json::Value, path: &Path) -> Result<Scene> {
         let raw = schema::from_value(value, path)?;
-        validate::validate(raw, path, &mut self.objs)
+        validate::validate(raw, path, &mut self.files, validate::Source::SceneFile)
     }
 }
 
@@ -314,6 +365,12 @@ pub struct Light {
     pub cutoff_deg: f64,
     /// Spot cosine exponent, >= 0.
     pub exponent: f64,
+    /// Point and spot: the distance R at which the light is cut off, with the window
+    /// `clamp(1 - (d/R)^4, 0, 1)` on its attenuation (KHR_lights_punctual's); > 0. `None`: unbounded.
+    pub range: Option<f64>,
+    /// Spot: the smooth cone's inner half-angle in degrees, `0 <= inner_cutoff < cutoff` with a
+    /// cone (cutoff <= 90). `None`: the cone's edge is hard.
+    pub inner_cutoff_deg: Option<f64>,
 }
 
 impl Light {
@@ -327,5 +384,17 @@ impl Light {
         } else {
             Some(self.cutoff_deg.to_radians().cos())
         }
+    }
+
+    /// The smooth cone's inner cosine, or `None` without a smooth cone (no `inner_cutoff`, or no
+    /// cone at all).
+    pub fn cos_inner_cutoff(&self) -> Option<f64> {
+        self.cos_cutoff()?;
+        self.inner_cutoff_deg.map(|deg| deg.to_radians().cos())
+    }
+
+    /// The range, for the light types it applies to (point and spot).
+    pub fn positional_range(&self) -> Option<f64> {
+        self.range.filter(|_| self.kind != LightKind::Directional)
     }
 }

@@ -22,10 +22,14 @@ use crate::{Error, Result};
 #[derive(Debug, Clone, PartialEq, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawScene {
+    /// A glTF file whose objects, lights and camera the scene starts from.
+    #[serde(default)]
+    pub include: Option<String>,
     #[serde(default)]
     pub image: RawImage,
+    /// Omitted: the included file's camera, else the contract's default camera.
     #[serde(default)]
-    pub camera: RawCamera,
+    pub camera: Option<RawCamera>,
     #[serde(default)]
     pub shading: RawShading,
     #[serde(default)]
@@ -203,6 +207,20 @@ pub(super) struct RawObject {
     pub cull: RawCull,
 }
 
+impl RawObject {
+    /// An object drawing `mesh` with every other key at its default.
+    pub fn drawing(mesh: String) -> RawObject {
+        RawObject {
+            mesh,
+            material: None,
+            translate: [0.0; 3],
+            rotate: [0.0; 3],
+            scale: RawScale::default(),
+            cull: RawCull::default(),
+        }
+    }
+}
+
 /// `scale`: a number or `[sx, sy, sz]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) enum RawScale {
@@ -299,6 +317,12 @@ pub(super) struct RawLight {
     pub cutoff: f64,
     #[serde(default)]
     pub exponent: f64,
+    /// Omitted: unbounded.
+    #[serde(default)]
+    pub range: Option<f64>,
+    /// Omitted: a hard cone edge.
+    #[serde(default)]
+    pub inner_cutoff: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -401,7 +425,7 @@ mod tests {
         );
         let raw = raw.ok().unwrap_or_default();
         assert_eq!(raw.image.format, Some(RawFormat::Srgb8));
-        assert_eq!(raw.camera.depth, RawDepth::Standard);
+        assert_eq!(raw.camera.map(|c| c.depth), Some(RawDepth::Standard));
         assert_eq!(
             (raw.shading.model, raw.shading.rate),
             (RawModel::BlinnPhong, RawRate::Vertex)

@@ -6,24 +6,23 @@
 //! `materials.gold.shininess`) and stating the value and what is allowed, so the user can fix the file
 //! without reading the documentation first. Validation stops at the first error, in file order.
 //!
-//! Meshes are resolved here too: the built-ins are created at most once per scene and shared, an OBJ
-//! path is loaded once however many objects use it, and the OBJ's MTL materials are appended after the
-//! scene's own, followed by the default material when anything falls back to it.
+//! Meshes and materials are resolved by `resolve`. A model file given in place of a scene (`model`)
+//! is validated here too, as a scene that includes it: with the file's camera or the auto camera,
+//! and the default light rig when it has no lights.
 
-use std::collections::{BTreeMap, HashMap};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::{DMat4, DVec3};
 
-use super::mesh::BUILTINS;
-use super::obj::LoadedObj;
+use super::model::{self, CameraChoice, ModelOptions};
+use super::resolve::{self, MeshFiles};
 use super::schema::{
-    RawCamera, RawCull, RawCulling, RawDepth, RawFormat, RawImage, RawLight, RawLightKind,
-    RawMaterial, RawModel, RawObject, RawRate, RawScale, RawScene, RawShading,
+    RawCamera, RawCulling, RawDepth, RawFormat, RawImage, RawLight, RawLightKind, RawMaterial,
+    RawModel, RawObject, RawRate, RawScale, RawScene, RawShading,
 };
 use super::{
-    obj, Camera, Cull, Culling, DepthMode, ImageSettings, Light, LightKind, Material, Mesh, Object,
-    OutputFormat, Scene, Shading, ShadingModel, ShadingRate,
+    Camera, Culling, DepthMode, ImageSettings, Light, LightKind, Material, OutputFormat, Scene,
+    Shading, ShadingModel, ShadingRate,
 };
 use crate::{Error, Result};
 
@@ -41,14 +40,26 @@ pub const MAX_MATERIALS: usize = 256;
 /// is numerically meaningless (the look-at basis would be built from a near-zero cross product).
 const MIN_UP_SINE: f64 = 1e-6;
 
-/// Loaded OBJ files by canonical path, kept across scenes by a [`super::SceneLoader`] so a batch
-/// of scenes sharing a mesh reads and checks it once.
-pub(super) type ObjCache = HashMap<PathBuf, LoadedObj>;
+/// What a scene is validated as: a scene file, or a model file given in its place.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Source<'a> {
+    /// A scene file (`.toml`, `.json`).
+    SceneFile,
+    /// A model file with its options: the raw scene includes it (glTF) or draws it (OBJ).
+    Model(&'a ModelOptions),
+}
 
-pub(super) fn validate(raw: RawScene, path: &Path, objs: &mut ObjCache) -> Result<Scene> {
-    let check = Check { path };
+pub(super) fn validate(
+    raw: RawScene,
+    path: &Path,
+    files: &mut MeshFiles,
+    source: Source,
+) -> Result<Scene> {
+    let check = Check {
+        path,
+        model: matches!(source, Source::Model(_)),
+    };
     let image = image(&check, &raw.image)?;
-    let camera = camera(&check, &raw.camera)?;
     let shading = shading(&check, &raw.shading)?;
     let culling = culling(&check, &raw.culling)?;
     let mut materials = raw
@@ -57,21 +68,72 @@ pub(super) fn validate(raw: RawScene, path: &Path, objs: &mut ObjCache) -> Resul
         .map(|(name, m)| material(&check, name, m))
         .collect::<Result<Vec<_>>>()?;
     if raw.lights.len() > MAX_LIGHTS {
-        return Err(check.error(
-            "lights",
-            format!(
-                "{} lights exceed the limit: a scene may have at most {MAX_LIGHTS}",
-                raw.lights.len()
-            ),
-        ));
+        return Err(too_many_lights(&check, raw.lights.len()));
     }
-    let lights = raw
+    let own_lights = raw
         .lights
         .iter()
         .enumerate()
         .map(|(i, l)| light(&check, i, l))
         .collect::<Result<Vec<_>>>()?;
-    let (meshes, objects) = objects(&check, &raw.objects, &raw.materials, &mut materials, objs)?;
+    let include = match &raw.include {
+        Some(name) if model::is_gltf_path(Path::new(name)) => {
+            Some(resolve::scene_relative(&check, name))
+        }
+        Some(name) => {
+            return Err(check.error(
+                "include",
+                format!("{name:?} is not a glTF file: include takes a .gltf or .glb file"),
+            ))
+        }
+        None => None,
+    };
+    let resolved = resolve::objects(
+        &check,
+        include.as_deref(),
+        &raw.objects,
+        &raw.materials,
+        &mut materials,
+        files,
+    )?;
+    let included = match &include {
+        Some(path) => Some((path, files.gltf(path)?)),
+        None => None,
+    };
+    // The included file's lights first, then the file's own.
+    let mut lights: Vec<Light> = included
+        .as_ref()
+        .map(|(_, m)| m.lights.clone())
+        .unwrap_or_default();
+    lights.extend(own_lights);
+    if lights.len() > MAX_LIGHTS {
+        return Err(too_many_lights(&check, lights.len()));
+    }
+    let choice = match source {
+        Source::Model(options) => options.camera.clone(),
+        Source::SceneFile => CameraChoice::Default,
+    };
+    let camera = match (&raw.camera, &included) {
+        (Some(raw_camera), _) => camera(&check, raw_camera)?,
+        (None, Some((path, gltf))) => match model::gltf_camera(path, gltf, &choice)? {
+            Some(camera) => camera,
+            None => auto_camera(&check, &resolved, &image)?,
+        },
+        (None, None) if check.model => {
+            if !matches!(choice, CameraChoice::Default | CameraChoice::Auto) {
+                return Err(Error::Model {
+                    path: path.to_path_buf(),
+                    at: format!("--camera {choice}"),
+                    message: "an OBJ file has no cameras: use --camera auto".into(),
+                });
+            }
+            auto_camera(&check, &resolved, &image)?
+        }
+        (None, None) => camera(&check, &RawCamera::default())?,
+    };
+    if check.model && lights.is_empty() {
+        lights.push(model::key_light(&camera));
+    }
     Ok(Scene {
         source: path.to_path_buf(),
         image,
@@ -79,23 +141,61 @@ pub(super) fn validate(raw: RawScene, path: &Path, objs: &mut ObjCache) -> Resul
         shading,
         culling,
         materials,
-        meshes,
-        objects,
+        meshes: resolved.meshes,
+        objects: resolved.objects,
         lights,
+        warnings: resolved.warnings,
     })
 }
 
+fn too_many_lights(check: &Check, count: usize) -> Error {
+    check.error(
+        "lights",
+        format!("{count} lights exceed the limit: a scene may have at most {MAX_LIGHTS}"),
+    )
+}
+
+/// The auto camera framing every object, for the image's aspect.
+fn auto_camera(
+    check: &Check,
+    resolved: &resolve::Resolved,
+    image: &ImageSettings,
+) -> Result<Camera> {
+    let aspect = f64::from(image.width) / f64::from(image.height);
+    match model::bounding_sphere(&resolved.meshes, &resolved.objects) {
+        Some((centre, radius)) if centre.is_finite() && radius.is_finite() => {
+            Ok(model::auto_camera(centre, radius, aspect))
+        }
+        _ => Err(check.error(
+            "camera",
+            "the auto camera cannot frame the geometry: its bounds are empty or not finite",
+        )),
+    }
+}
+
 /// The error context: the scene file, and the checks that every section shares.
-struct Check<'a> {
-    path: &'a Path,
+pub(super) struct Check<'a> {
+    pub path: &'a Path,
+    /// A model file in place of a scene file: errors of the model file itself are not wrapped.
+    pub model: bool,
 }
 
 impl Check<'_> {
-    fn error(&self, key: impl Into<String>, message: impl Into<String>) -> Error {
+    pub fn error(&self, key: impl Into<String>, message: impl Into<String>) -> Error {
         Error::SceneValue {
             path: self.path.to_path_buf(),
             key: key.into(),
             message: message.into(),
+        }
+    }
+
+    /// An error loading a file the scene names at `key`: under the scene's key for a scene file,
+    /// as it is for a model file in place of a scene.
+    pub fn file_error(&self, key: &str, error: Error) -> Error {
+        if self.model {
+            error
+        } else {
+            self.error(key, error.to_string())
         }
     }
 
@@ -385,6 +485,23 @@ fn light(check: &Check, i: usize, raw: &RawLight) -> Result<Light> {
             ),
         ));
     }
+    let range = match raw.range {
+        None => None,
+        Some(r) if check.finite(&key("range"), r)? > 0.0 => Some(r),
+        Some(r) => {
+            return Err(check.error(
+                key("range"),
+                format!(
+                    "{} is out of range: must be > 0 (omit it for an unbounded light)",
+                    num(r)
+                ),
+            ))
+        }
+    };
+    let inner_cutoff_deg = match raw.inner_cutoff {
+        None => None,
+        Some(inner) => Some(inner_cutoff(check, i, inner, cutoff_deg)?),
+    };
     Ok(Light {
         kind: match raw.kind {
             RawLightKind::Directional => LightKind::Directional,
@@ -397,11 +514,39 @@ fn light(check: &Check, i: usize, raw: &RawLight) -> Result<Light> {
         attenuation,
         cutoff_deg,
         exponent: check.non_negative(&key("exponent"), raw.exponent)?,
+        range,
+        inner_cutoff_deg,
     })
 }
 
+/// `lights[i].inner_cutoff`: degrees, `0 <= inner < cutoff`, and only with a cone (cutoff <= 90).
+fn inner_cutoff(check: &Check, i: usize, inner: f64, cutoff_deg: f64) -> Result<f64> {
+    let key = format!("lights[{i}].inner_cutoff");
+    let inner = check.finite(&key, inner)?;
+    if cutoff_deg == 180.0 {
+        return Err(check.error(
+            key,
+            format!(
+                "{} needs a cone: lights[{i}].cutoff is 180 (no cone); give a cutoff in 0..=90",
+                num(inner)
+            ),
+        ));
+    }
+    if !(inner >= 0.0 && inner < cutoff_deg) {
+        return Err(check.error(
+            key,
+            format!(
+                "{} is out of range: must be in 0 <= inner_cutoff < cutoff ({})",
+                num(inner),
+                num(cutoff_deg)
+            ),
+        ));
+    }
+    Ok(inner)
+}
+
 /// M = T * Rz * Ry * Rx * S (angles in degrees), composed in f64, and checked to be invertible.
-fn transform(check: &Check, i: usize, raw: &RawObject) -> Result<DMat4> {
+pub(super) fn transform(check: &Check, i: usize, raw: &RawObject) -> Result<DMat4> {
     let translate = check.finite3(&format!("objects[{i}].translate"), raw.translate)?;
     let rotate = check.finite3(&format!("objects[{i}].rotate"), raw.rotate)?;
     let scale_key = format!("objects[{i}].scale");
@@ -441,187 +586,4 @@ fn transform(check: &Check, i: usize, raw: &RawObject) -> Result<DMat4> {
         ));
     }
     Ok(m)
-}
-
-/// How an object names its mesh, as the key of the per-scene mesh cache.
-#[derive(Debug, Clone, PartialEq, Eq, Hash)]
-enum MeshKey {
-    /// Index into [`BUILTINS`].
-    Builtin(usize),
-    Obj(PathBuf),
-}
-
-/// A mesh of the scene with, for each part, its material from the mesh itself (an index into the
-/// scene's materials), if any.
-struct ResolvedMesh {
-    mesh: Mesh,
-    part_materials: Vec<Option<usize>>,
-}
-
-/// Resolves `objects[i].mesh`: a built-in name, or an OBJ path relative to the scene file's folder.
-/// Returns the index into `meshes`, loading at most once per key and appending the OBJ's MTL materials.
-fn resolve_mesh(
-    check: &Check,
-    i: usize,
-    name: &str,
-    cache: &mut HashMap<MeshKey, usize>,
-    meshes: &mut Vec<ResolvedMesh>,
-    materials: &mut Vec<Material>,
-    objs: &mut ObjCache,
-) -> Result<usize> {
-    let key = format!("objects[{i}].mesh");
-    if name.is_empty() {
-        return Err(check.error(
-            key,
-            "must not be empty: use sphere, cube, plane or the path of an .obj file",
-        ));
-    }
-    let cache_key = match BUILTINS.iter().position(|(n, _)| *n == name) {
-        Some(builtin) => MeshKey::Builtin(builtin),
-        None => {
-            let base = check.path.parent().unwrap_or(Path::new(""));
-            let joined = base.join(name);
-            // The same file named two ways ("a.obj", "./a.obj") is still loaded once.
-            MeshKey::Obj(std::fs::canonicalize(&joined).unwrap_or(joined))
-        }
-    };
-    if let Some(&index) = cache.get(&cache_key) {
-        return Ok(index);
-    }
-    let resolved = match &cache_key {
-        MeshKey::Builtin(builtin) => {
-            let mesh = (BUILTINS[*builtin].1)();
-            ResolvedMesh {
-                part_materials: vec![None; mesh.parts.len()],
-                mesh,
-            }
-        }
-        MeshKey::Obj(path) => {
-            let loaded = match objs.get(path) {
-                Some(loaded) => loaded.clone(),
-                None => {
-                    let loaded = obj::load(path).map_err(|message| check.error(&key, message))?;
-                    objs.insert(path.clone(), loaded.clone());
-                    loaded
-                }
-            };
-            let offset = materials.len();
-            materials.extend(loaded.materials);
-            let part_materials = loaded
-                .part_materials
-                .iter()
-                .map(|m| m.map(|m| m + offset))
-                .collect();
-            ResolvedMesh {
-                mesh: loaded.mesh,
-                part_materials,
-            }
-        }
-    };
-    meshes.push(resolved);
-    cache.insert(cache_key, meshes.len() - 1);
-    Ok(meshes.len() - 1)
-}
-
-/// Resolves the objects' meshes and materials. `materials` holds the scene's materials on entry and
-/// every material of the scene on return (MTL materials, then the default if used).
-fn objects(
-    check: &Check,
-    raw: &[RawObject],
-    named: &BTreeMap<String, RawMaterial>,
-    materials: &mut Vec<Material>,
-    objs: &mut ObjCache,
-) -> Result<(Vec<Mesh>, Vec<Object>)> {
-    let mut cache = HashMap::new();
-    let mut meshes: Vec<ResolvedMesh> = Vec::new();
-    // Each object with its per-part materials, None standing for the default material, whose index is
-    // known only once every OBJ has added its MTL materials.
-    let mut pending = Vec::with_capacity(raw.len());
-    // Scene materials come first in `materials`, in the map's order.
-    let index_of: HashMap<&str, usize> = named
-        .keys()
-        .enumerate()
-        .map(|(i, n)| (n.as_str(), i))
-        .collect();
-    for (i, o) in raw.iter().enumerate() {
-        let transform = transform(check, i, o)?;
-        let mesh = resolve_mesh(check, i, &o.mesh, &mut cache, &mut meshes, materials, objs)?;
-        let parts: Vec<Option<usize>> = match &o.material {
-            Some(name) => match index_of.get(name.as_str()) {
-                Some(&index) => vec![Some(index); meshes[mesh].mesh.parts.len()],
-                None => return Err(unknown_material(check, i, name, named)),
-            },
-            None => meshes[mesh].part_materials.clone(),
-        };
-        let cull = match o.cull {
-            RawCull::Auto if meshes[mesh].mesh.closed => Cull::Back,
-            RawCull::Auto | RawCull::None => Cull::None,
-            RawCull::Back => Cull::Back,
-        };
-        pending.push((
-            Object {
-                mesh,
-                transform,
-                cull,
-                part_materials: Vec::new(),
-            },
-            parts,
-        ));
-    }
-
-    let from_scene = named.len();
-    let from_mtl = materials.len() - from_scene;
-    let uses_default = pending.iter().any(|(_, parts)| parts.contains(&None));
-    let default_index = materials.len();
-    if uses_default {
-        materials.push(Material::opengl_default("default"));
-    }
-    if materials.len() > MAX_MATERIALS {
-        return Err(check.error(
-            "materials",
-            format!(
-                "{} materials in total ({from_scene} in [materials], {from_mtl} from MTL files{}) exceed \
-                 the limit: a scene may have at most {MAX_MATERIALS}",
-                materials.len(),
-                if uses_default { ", 1 default" } else { "" }
-            ),
-        ));
-    }
-    let objects = pending
-        .into_iter()
-        .map(|(object, parts)| Object {
-            part_materials: parts
-                .into_iter()
-                .map(|m| m.unwrap_or(default_index))
-                .collect(),
-            ..object
-        })
-        .collect();
-    Ok((meshes.into_iter().map(|m| m.mesh).collect(), objects))
-}
-
-fn unknown_material(
-    check: &Check,
-    i: usize,
-    name: &str,
-    named: &BTreeMap<String, RawMaterial>,
-) -> Error {
-    let defined = if named.is_empty() {
-        "the scene defines no [materials]".to_string()
-    } else {
-        // A long list would bury the message; the first few names show what is there.
-        const SHOWN: usize = 10;
-        let names: Vec<&str> = named.keys().take(SHOWN).map(String::as_str).collect();
-        let more = named.len().saturating_sub(SHOWN);
-        let rest = if more > 0 {
-            format!(" and {more} more")
-        } else {
-            String::new()
-        };
-        format!("the scene defines {}{rest}", names.join(", "))
-    };
-    check.error(
-        format!("objects[{i}].material"),
-        format!("{name:?} is not a material of this scene ({defined})"),
-    )
 }

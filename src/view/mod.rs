@@ -36,7 +36,7 @@ use winit::window::{Window, WindowId};
 use crate::gpu::device::Device;
 use crate::gpu::{Context, ContextOptions, Extensions, ValidationMessages};
 use crate::render::{PreparedScene, Renderer};
-use crate::scene::{Camera, OutputFormat, Scene};
+use crate::scene::{is_model_path, Camera, ModelOptions, OutputFormat, Scene, SceneLoader};
 use crate::{Error, Result};
 use frames::{Capture, Frames, Outcome};
 use orbit::Orbit;
@@ -54,8 +54,10 @@ const RESIZE_GRACE_FRAMES: u64 = 600;
 /// What `illum view` is asked to do.
 #[derive(Debug, Clone)]
 pub struct ViewOptions {
-    /// The scene file.
+    /// The scene file, or a model file in its place.
     pub scene: PathBuf,
+    /// For a model file: its camera, samples and the size its auto camera frames (the window's).
+    pub model: ModelOptions,
     /// Validation and device choice.
     pub gpu: ContextOptions,
     /// The window's initial inner size in pixels; `None`: the scene's image size.
@@ -101,7 +103,7 @@ fn window_error<E: std::fmt::Display>(what: &'static str) -> impl FnOnce(E) -> E
 /// Opens the window and runs until it is closed (or `frames`/`exit_after_reloads` are done); writes
 /// the screenshot, if asked, after every GPU object is gone.
 pub fn run(options: &ViewOptions) -> Result<ViewSummary> {
-    let scene = Scene::load(&options.scene)?;
+    let scene = load(&options.scene, &options.model)?;
     let event_loop = EventLoop::new().map_err(window_error(
         "cannot connect to the display (is DISPLAY set?)",
     ))?;
@@ -197,10 +199,24 @@ fn extent_of(size: PhysicalSize<u32>) -> vk::Extent2D {
     }
 }
 
+/// Loads the scene file, or the model file with `model`, and shows its warnings.
+fn load(path: &Path, model: &ModelOptions) -> Result<Scene> {
+    let scene = if is_model_path(path) {
+        SceneLoader::new().load_model(path, model)?
+    } else {
+        Scene::load(path)?
+    };
+    for warning in &scene.warnings {
+        eprintln!("warning: {warning}");
+    }
+    Ok(scene)
+}
+
 /// The scene as shown: the file's scene with the window's size and, once the user has moved it, the
 /// orbit's camera.
 struct Content {
     path: PathBuf,
+    model: ModelOptions,
     scene: Scene,
     file_camera: Camera,
     orbit: Option<Orbit>,
@@ -212,9 +228,10 @@ struct Content {
 }
 
 impl Content {
-    fn new(path: &Path, scene: Scene) -> Content {
+    fn new(path: &Path, model: &ModelOptions, scene: Scene) -> Content {
         Content {
             path: path.to_path_buf(),
+            model: model.clone(),
             watcher: Watcher::new(path, Some(&scene)),
             file_camera: scene.camera.clone(),
             scene,
@@ -254,8 +271,8 @@ impl Content {
     /// Replaces the scene with the file's new contents if they load and prepare; keeps the orbit
     /// unless the file's camera changed.
     fn reload(&mut self, renderer: &mut Renderer, extent: vk::Extent2D) -> Result<()> {
-        let scene = Scene::load(&self.path)?;
-        let mut next = Content::new(&self.path, scene);
+        let scene = load(&self.path, &self.model)?;
+        let mut next = Content::new(&self.path, &self.model, scene);
         if next.file_camera == self.file_camera {
             next.orbit.clone_from(&self.orbit);
         }
@@ -292,7 +309,7 @@ impl<'a> App<'a> {
         let renderer = Renderer::new(&context)?;
         Ok(App {
             window: None,
-            content: Content::new(&options.scene, scene),
+            content: Content::new(&options.scene, &options.model, scene),
             renderer,
             context,
             options,

@@ -90,6 +90,8 @@ pub fn scattered_lights(count: usize, seed: u64, with_infinite: bool) -> Vec<Lig
                 } else {
                     0.0
                 },
+                range: None,
+                inner_cutoff_deg: None,
             }
         })
         .collect()

@@ -1,24 +1,28 @@
 //! OBJ/MTL loading with `tobj`: every model of a file goes into one [`Mesh`], one [`MeshPart`] per
-//! (model, material) range, with the file's MTL materials mapped to OpenGL material parameters.
+//! (model, material) range, with the file's MTL materials mapped to OpenGL material parameters. The
+//! text is first rewritten by [`clean`] into the strict form tobj parses (encodings, `strtod` number
+//! forms, dropped statements illum does not use), so files as people write them load.
 //!
 //! - Faces are triangulated (polygons as fans) and re-indexed to one index per vertex; `p` and `l`
-//!   elements are skipped (they are not surfaces).
+//!   elements are skipped (they are not surfaces). A file with only points and lines is an error.
 //! - Normals: a model whose every vertex has a `vn` keeps them; otherwise its normals are area-weighted
 //!   over welded positions of the whole file (see `mesh`), so a smooth model split by `usemtl` stays
 //!   smooth across the split. Degenerate triangles add nothing and never yield NaN.
 //! - Materials: `Ka`, `Kd`, `Ks`, `Ns`, `Ke` become ambient, diffuse, specular, shininess, emission; a
 //!   missing one takes OpenGL's default for that parameter. (tobj 4 parses `Ke` into `emissive`.) They are
 //!   named `"<obj file name>:<mtl name>"`.
-//! - A `mtllib` that cannot be read or parsed is an error naming the MTL file: silently shading a model
-//!   with the default material would hide the mistake. A `usemtl` naming a material that no MTL defines
-//!   leaves that range with no MTL material (tobj does not report the name), so the scene's usual fallback,
-//!   the default material, applies.
+//! - A `mtllib` that cannot be read, and a `usemtl` naming a material no MTL defines, are warnings:
+//!   the ranges they leave without a material get the scene's default material. A value that is not
+//!   a number, or out of range, in an MTL file that was read is an error naming the MTL file.
 //!
-//! Errors are returned as messages that name the file; `validate` attaches the scene key.
+//! Errors are returned as messages that name the file; `validate` attaches the scene key. Warnings
+//! come back on [`LoadedObj::warnings`], without the file (the caller knows it).
 
-use std::cell::RefCell;
+mod clean;
+
+use std::collections::HashSet;
 use std::fs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
@@ -33,49 +37,119 @@ pub(super) struct LoadedObj {
     pub materials: Vec<Material>,
     /// For each part of `mesh`, its index into `materials`, or `None` when it has no MTL material.
     pub part_materials: Vec<Option<usize>>,
+    /// What the file had that illum replaced or could not use, one message each.
+    pub warnings: Vec<String>,
+}
+
+/// Reads a file of the OBJ family and decodes it, noting lossy decoding in `warnings`.
+fn read_text(path: &Path, what: &str, warnings: &mut Vec<String>) -> Result<String, String> {
+    let bytes =
+        fs::read(path).map_err(|e| format!("cannot read {what} {}: {e}", path.display()))?;
+    let (text, replaced) = clean::decode(&bytes);
+    if replaced {
+        warnings.push(format!(
+            "{what} {} is not valid UTF-8: its undecodable bytes were replaced by U+FFFD",
+            path.display()
+        ));
+    }
+    Ok(text)
+}
+
+/// The files of one `mtllib` statement, relative to `dir`: the whole argument when it names a file
+/// (names may hold spaces), else each of its words.
+fn mtl_files(dir: &Path, argument: &str) -> Vec<PathBuf> {
+    let whole = dir.join(argument);
+    if whole.is_file() {
+        return vec![whole];
+    }
+    argument
+        .split_whitespace()
+        .map(|name| dir.join(name))
+        .collect()
 }
 
 /// Loads `path` (and its MTL libraries, relative to its folder).
 pub(super) fn load(path: &Path) -> Result<LoadedObj, String> {
     let shown = path.display();
-    // Read whole, so that a folder or a file that is not UTF-8 text fails with the OS's reason here
-    // rather than as tobj's bare "read error".
-    let text =
-        fs::read_to_string(path).map_err(|e| format!("cannot read OBJ file {shown}: {e}"))?;
+    let mut warnings = Vec::new();
+    let text = read_text(path, "OBJ file", &mut warnings)?;
+    let cleaned = clean::clean_obj(&text).map_err(|e| format!("{shown}: {e}"))?;
+    warnings.extend(cleaned.warnings.iter().cloned());
+    if cleaned.faces == 0 {
+        return Err(if cleaned.points_and_lines > 0 {
+            format!(
+                "{shown}: no faces: the file has only points and lines ({} of them), which are not surfaces",
+                cleaned.points_and_lines
+            )
+        } else {
+            format!("{shown}: the file contains no faces")
+        });
+    }
+
+    // The MTL libraries, read and rewritten here; tobj gets them by their index.
     let dir = path.parent().unwrap_or(Path::new(""));
-    // tobj reports a failed MTL as a bare `LoadError`; the loader records which file and why.
-    let mtl_errors = RefCell::new(Vec::new());
+    let mut libraries: Vec<String> = Vec::new();
+    for argument in &cleaned.mtllibs {
+        for file in mtl_files(dir, argument) {
+            let mut mtl_warnings = Vec::new();
+            match read_text(&file, "MTL file", &mut mtl_warnings) {
+                Ok(mtl) => {
+                    let (mtl, dropped) = clean::clean_mtl(&mtl)
+                        .map_err(|e| format!("{}: {e} (mtllib of {shown})", file.display()))?;
+                    // Checked here so that a failure names the file (tobj reports a bare error).
+                    tobj::load_mtl_buf(&mut mtl.as_bytes())
+                        .map_err(|e| format!("cannot parse MTL file {}: {e}", file.display()))?;
+                    warnings.extend(mtl_warnings);
+                    warnings.extend(
+                        dropped
+                            .into_iter()
+                            .map(|w| format!("{}: {w}", file.display())),
+                    );
+                    libraries.push(mtl);
+                }
+                Err(message) => warnings.push(format!(
+                    "{message} (mtllib of {shown}): its materials fall back to the default material"
+                )),
+            }
+        }
+    }
+    let mut tobj_text: String = (0..libraries.len())
+        .map(|i| format!("mtllib {i}\n"))
+        .collect();
+    tobj_text += &cleaned.body;
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ignore_points: true,
         ignore_lines: true,
     };
-    let loaded = tobj::load_obj_buf(&mut text.as_bytes(), &options, |mtl: &Path| {
-        let full = dir.join(mtl);
-        let result = fs::read_to_string(&full)
-            .map_err(|e| {
-                format!(
-                    "cannot read MTL file {} (mtllib of {shown}): {e}",
-                    full.display()
-                )
-            })
-            .and_then(|mtl_text| {
-                tobj::load_mtl_buf(&mut mtl_text.as_bytes())
-                    .map_err(|e| format!("cannot parse MTL file {}: {e}", full.display()))
-            });
-        result.map_err(|message| {
-            mtl_errors.borrow_mut().push(message);
-            tobj::LoadError::OpenFileFailed
-        })
+    let loaded = tobj::load_obj_buf(&mut tobj_text.as_bytes(), &options, |mtl: &Path| {
+        let library = mtl
+            .to_str()
+            .and_then(|i| i.parse::<usize>().ok())
+            .and_then(|i| libraries.get(i))
+            .ok_or(tobj::LoadError::OpenFileFailed)?;
+        tobj::load_mtl_buf(&mut library.as_bytes())
     });
     let (models, materials) = loaded.map_err(|e| format!("cannot parse OBJ file {shown}: {e}"))?;
-    if let Some(message) = mtl_errors.into_inner().into_iter().next() {
-        return Err(message);
-    }
-    // With every MTL read, the only error left is tobj's "no materials" marker for a file without
-    // `mtllib`, which is not an error here.
+    // Every library parsed above, so the only error left is tobj's "no materials" marker for a file
+    // without `mtllib`, which is not an error here.
     let materials = materials.unwrap_or_default();
+    let defined: HashSet<&str> = materials.iter().map(|m| m.name.as_str()).collect();
+    let unknown: Vec<&(usize, String)> = cleaned
+        .usemtl
+        .iter()
+        .filter(|(_, name)| !defined.contains(name.as_str()))
+        .collect();
+    if let Some((line, name)) = unknown.first() {
+        let more = match unknown.len() - 1 {
+            0 => String::new(),
+            n => format!(" (and {n} more)"),
+        };
+        warnings.push(format!(
+            "line {line}: usemtl {name:?}{more}: no MTL material has that name: the default material is used"
+        ));
+    }
 
     let file_name = path
         .file_name()
@@ -101,6 +175,7 @@ pub(super) fn load(path: &Path) -> Result<LoadedObj, String> {
         mesh,
         materials,
         part_materials,
+        warnings,
     })
 }
 

@@ -1,0 +1,305 @@
+//! glTF metallic-roughness materials as OpenGL materials (the mapping `docs/scene-format.md`
+//! states), and the warnings for what the mapping leaves out: textures (illum draws none; the
+//! warning names the first one) and alpha (everything is drawn opaque).
+//!
+//! - `k_d = baseColor.rgb (1 - metallic)`
+//! - `F0 = min(0.04 specularColorFactor, 1) specularFactor` (KHR_materials_specular; without it
+//!   F0 = 0.04)
+//! - `k_s = mix(F0, baseColor.rgb, metallic)`
+//! - `s = clamp(2 / r^4 - 2, 1, 2048)`, `r = roughnessFactor` (the Blinn-Phong exponent whose
+//!   lobe matches a GGX lobe of roughness r)
+//! - `emission = emissiveFactor * emissiveStrength` (KHR_materials_emissive_strength)
+//! - `k_a = k_d`
+
+use glam::DVec3;
+
+use super::Fail;
+use crate::scene::Material;
+
+/// The factors of a metallic-roughness material that the mapping reads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PbrFactors {
+    /// `pbrMetallicRoughness.baseColorFactor` (rgb; alpha is ignored).
+    pub base_color: DVec3,
+    /// `pbrMetallicRoughness.metallicFactor`.
+    pub metallic: f64,
+    /// `pbrMetallicRoughness.roughnessFactor`.
+    pub roughness: f64,
+    /// KHR_materials_specular `specularFactor` (1 without the extension).
+    pub specular: f64,
+    /// KHR_materials_specular `specularColorFactor` ([1, 1, 1] without the extension).
+    pub specular_color: DVec3,
+    /// `emissiveFactor`.
+    pub emissive: DVec3,
+    /// KHR_materials_emissive_strength `emissiveStrength` (1 without the extension).
+    pub emissive_strength: f64,
+}
+
+/// Shininess limits of the roughness mapping: r = 1 gives 0, raised to 1; r -> 0 gives infinity.
+const MIN_SHININESS: f64 = 1.0;
+const MAX_SHININESS: f64 = 2048.0;
+
+/// The Blinn-Phong material of `factors` (the module doc's mapping), named `name`.
+pub fn blinn_phong(name: &str, f: &PbrFactors) -> Material {
+    let diffuse = f.base_color * (1.0 - f.metallic);
+    let f0 = (0.04 * f.specular_color).min(DVec3::ONE) * f.specular;
+    let specular = f0.lerp(f.base_color, f.metallic);
+    let r2 = f.roughness * f.roughness;
+    let shininess = (2.0 / (r2 * r2) - 2.0).clamp(MIN_SHININESS, MAX_SHININESS);
+    Material {
+        name: name.to_string(),
+        ambient: diffuse,
+        diffuse,
+        specular,
+        shininess,
+        emission: f.emissive * f.emissive_strength,
+    }
+}
+
+/// Every material of the document, mapped, with the warnings about what was ignored.
+pub(super) fn convert(
+    document: &gltf::Document,
+    file_name: &str,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<Material>, Fail> {
+    let mut first_texture: Option<String> = None;
+    let mut textured = 0usize;
+    let mut first_alpha: Option<String> = None;
+    let mut out = Vec::new();
+    for m in document.materials() {
+        let i = m.index().unwrap_or(out.len());
+        let at = format!("materials[{i}]");
+        let pbr = m.pbr_metallic_roughness();
+        let specular = m.specular();
+        let [r, g, b, alpha] = pbr.base_color_factor().map(f64::from);
+        let factors = PbrFactors {
+            base_color: DVec3::new(r, g, b),
+            metallic: f64::from(pbr.metallic_factor()),
+            roughness: f64::from(pbr.roughness_factor()),
+            specular: specular
+                .as_ref()
+                .map_or(1.0, |s| f64::from(s.specular_factor())),
+            specular_color: specular.as_ref().map_or(DVec3::ONE, |s| {
+                DVec3::from_array(s.specular_color_factor().map(f64::from))
+            }),
+            emissive: DVec3::from_array(m.emissive_factor().map(f64::from)),
+            emissive_strength: m.emissive_strength().map_or(1.0, f64::from),
+        };
+        check(&at, &factors)?;
+
+        let textures = [
+            (
+                "pbrMetallicRoughness.baseColorTexture",
+                pbr.base_color_texture().map(|t| t.texture().index()),
+            ),
+            (
+                "pbrMetallicRoughness.metallicRoughnessTexture",
+                pbr.metallic_roughness_texture()
+                    .map(|t| t.texture().index()),
+            ),
+            (
+                "normalTexture",
+                m.normal_texture().map(|t| t.texture().index()),
+            ),
+            (
+                "occlusionTexture",
+                m.occlusion_texture().map(|t| t.texture().index()),
+            ),
+            (
+                "emissiveTexture",
+                m.emissive_texture().map(|t| t.texture().index()),
+            ),
+            (
+                "extensions.KHR_materials_specular.specularTexture",
+                specular
+                    .as_ref()
+                    .and_then(|s| s.specular_texture())
+                    .map(|t| t.texture().index()),
+            ),
+            (
+                "extensions.KHR_materials_specular.specularColorTexture",
+                specular
+                    .as_ref()
+                    .and_then(|s| s.specular_color_texture())
+                    .map(|t| t.texture().index()),
+            ),
+        ];
+        for (key, texture) in textures {
+            if let Some(texture) = texture {
+                textured += 1;
+                first_texture.get_or_insert(format!("{at}.{key} (textures[{texture}])"));
+            }
+        }
+        if first_alpha.is_none()
+            && (m.alpha_mode() != gltf::material::AlphaMode::Opaque || alpha < 1.0)
+        {
+            first_alpha = Some(format!(
+                "{at} (alphaMode {:?}, alpha {alpha})",
+                m.alpha_mode()
+            ));
+        }
+        let name = match m.name() {
+            Some(name) => format!("{file_name}:{name}"),
+            None => format!("{file_name}:{at}"),
+        };
+        out.push(blinn_phong(&name, &factors));
+    }
+    if let Some(first) = first_texture {
+        warnings.push(format!(
+            "textures are ignored ({textured} texture reference(s); the first: {first}): the \
+             materials' factors alone are drawn"
+        ));
+    }
+    if let Some(first) = first_alpha {
+        warnings.push(format!(
+            "alpha is ignored (the first translucent material: {first}): everything is drawn opaque"
+        ));
+    }
+    Ok(out)
+}
+
+/// The factors' ranges from the glTF specification and its extensions.
+fn check(at: &str, f: &PbrFactors) -> Result<(), Fail> {
+    let unit = |key: &str, v: f64| {
+        if (0.0..=1.0).contains(&v) {
+            Ok(())
+        } else {
+            Err(Fail::at(
+                format!("{at}.{key}"),
+                format!("{v} is out of range: must be in 0..=1"),
+            ))
+        }
+    };
+    for (k, c) in f.base_color.to_array().into_iter().enumerate() {
+        unit(&format!("pbrMetallicRoughness.baseColorFactor[{k}]"), c)?;
+    }
+    unit("pbrMetallicRoughness.metallicFactor", f.metallic)?;
+    unit("pbrMetallicRoughness.roughnessFactor", f.roughness)?;
+    unit(
+        "extensions.KHR_materials_specular.specularFactor",
+        f.specular,
+    )?;
+    for (k, c) in f.emissive.to_array().into_iter().enumerate() {
+        unit(&format!("emissiveFactor[{k}]"), c)?;
+    }
+    let non_negative = |key: &str, v: f64| {
+        if v >= 0.0 && v.is_finite() {
+            Ok(())
+        } else {
+            Err(Fail::at(
+                format!("{at}.{key}"),
+                format!("{v} is out of range: must be a finite number >= 0"),
+            ))
+        }
+    };
+    for (k, c) in f.specular_color.to_array().into_iter().enumerate() {
+        non_negative(
+            &format!("extensions.KHR_materials_specular.specularColorFactor[{k}]"),
+            c,
+        )?;
+    }
+    non_negative(
+        "extensions.KHR_materials_emissive_strength.emissiveStrength",
+        f.emissive_strength,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn factors() -> PbrFactors {
+        PbrFactors {
+            base_color: DVec3::new(0.8, 0.4, 0.2),
+            metallic: 0.0,
+            roughness: 0.5,
+            specular: 1.0,
+            specular_color: DVec3::ONE,
+            emissive: DVec3::ZERO,
+            emissive_strength: 1.0,
+        }
+    }
+
+    #[test]
+    fn a_dielectric_keeps_its_colour_as_diffuse_and_gets_f0_specular() {
+        let m = blinn_phong("m", &factors());
+        assert_eq!(m.diffuse, DVec3::new(0.8, 0.4, 0.2));
+        assert_eq!(m.ambient, m.diffuse);
+        assert_eq!(m.specular, DVec3::splat(0.04));
+        // r = 0.5: 2 / 0.0625 - 2 = 30.
+        assert_eq!(m.shininess, 30.0);
+        assert_eq!(m.emission, DVec3::ZERO);
+    }
+
+    #[test]
+    fn a_metal_has_no_diffuse_and_its_colour_as_specular() {
+        let m = blinn_phong(
+            "m",
+            &PbrFactors {
+                metallic: 1.0,
+                ..factors()
+            },
+        );
+        assert_eq!(m.diffuse, DVec3::ZERO);
+        assert_eq!(m.specular, DVec3::new(0.8, 0.4, 0.2));
+        let half = blinn_phong(
+            "m",
+            &PbrFactors {
+                metallic: 0.5,
+                ..factors()
+            },
+        );
+        assert_eq!(half.diffuse, DVec3::new(0.4, 0.2, 0.1));
+        assert!(
+            (half.specular - DVec3::new(0.42, 0.22, 0.12))
+                .abs()
+                .max_element()
+                < 1e-15
+        );
+    }
+
+    #[test]
+    fn specular_extension_emission_and_shininess_limits() {
+        let m = blinn_phong(
+            "m",
+            &PbrFactors {
+                specular: 0.5,
+                specular_color: DVec3::new(50.0, 10.0, 0.0),
+                emissive: DVec3::new(1.0, 0.5, 0.0),
+                emissive_strength: 4.0,
+                roughness: 0.0,
+                ..factors()
+            },
+        );
+        // min(0.04 * [50, 10, 0], 1) * 0.5
+        assert_eq!(m.specular, DVec3::new(0.5, 0.2, 0.0));
+        assert_eq!(m.emission, DVec3::new(4.0, 2.0, 0.0));
+        assert_eq!(m.shininess, 2048.0);
+        assert_eq!(
+            blinn_phong(
+                "m",
+                &PbrFactors {
+                    roughness: 1.0,
+                    ..factors()
+                }
+            )
+            .shininess,
+            1.0
+        );
+    }
+
+    #[test]
+    fn factors_out_of_range_are_refused_by_key() {
+        let bad = PbrFactors {
+            metallic: 1.5,
+            ..factors()
+        };
+        let fail = check("materials[2]", &bad).unwrap_err();
+        assert_eq!(fail.at, "materials[2].pbrMetallicRoughness.metallicFactor");
+        let bad = PbrFactors {
+            emissive_strength: -1.0,
+            ..factors()
+        };
+        assert!(check("materials[0]", &bad).is_err());
+    }
+}

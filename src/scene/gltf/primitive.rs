@@ -1,0 +1,283 @@
+//! A glTF mesh's primitives as illum meshes: triangles from TRIANGLES, TRIANGLE_STRIP and
+//! TRIANGLE_FAN (indexed by u8, u16 or u32, or not indexed), points and lines skipped, normals
+//! from NORMAL or, without it, flat (each triangle gets its own three vertices with its face
+//! normal, as the glTF specification requires). Primitives are grouped by face culling, which
+//! comes from their material's `doubleSided`: one [`MeshGroup`] for the culled primitives and one
+//! for the two-sided ones, each primitive a part of its group's mesh.
+
+use gltf::json::mesh::{Mode, Semantic};
+use gltf::json::validation::Checked;
+
+use super::accessor::{read_indices, read_vec3, Budget, Data};
+use super::Fail;
+use crate::scene::mesh::is_closed;
+use crate::scene::{Cull, Mesh, MeshPart};
+
+/// The primitives of one glTF mesh that share a culling mode.
+#[derive(Debug, Clone)]
+pub(crate) struct MeshGroup {
+    pub cull: Cull,
+    pub mesh: Mesh,
+    /// Per part, the glTF material index; `None` for a primitive without a material.
+    pub part_materials: Vec<Option<usize>>,
+}
+
+/// What was skipped while converting, for the warnings.
+#[derive(Debug, Default)]
+pub(super) struct Skipped {
+    /// POINTS, LINES, LINE_LOOP and LINE_STRIP primitives.
+    pub points_and_lines: usize,
+    /// Primitives without POSITION.
+    pub no_position: usize,
+    /// Primitives with morph targets (drawn without them).
+    pub morph_targets: usize,
+    /// Trailing indices that do not make a whole triangle.
+    pub stray_indices: usize,
+}
+
+/// The triangles of `indices` drawn as `mode`, as corner index triples (glTF 2.0 §3.7.2.1).
+fn triangles(mode: Mode, indices: &[u32]) -> Vec<[u32; 3]> {
+    let n = indices.len();
+    match mode {
+        Mode::TriangleStrip => (0..n.saturating_sub(2))
+            .map(|i| {
+                let odd = i % 2;
+                [indices[i], indices[i + 1 + odd], indices[i + 2 - odd]]
+            })
+            .collect(),
+        Mode::TriangleFan => (1..n.saturating_sub(1))
+            .map(|i| [indices[i], indices[i + 1], indices[0]])
+            .collect(),
+        _ => indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect(),
+    }
+}
+
+/// The unit face normal of a triangle (computed in f64), or zero when it is degenerate.
+fn face_normal(p: &[[f32; 3]], t: [u32; 3]) -> [f32; 3] {
+    let v = |i: u32| glam::Vec3::from_array(p[i as usize]).as_dvec3();
+    let cross = (v(t[1]) - v(t[0])).cross(v(t[2]) - v(t[0]));
+    let length = cross.length();
+    if length > 0.0 && length.is_finite() {
+        (cross / length).as_vec3().to_array()
+    } else {
+        [0.0; 3]
+    }
+}
+
+/// One group's mesh under construction.
+struct Builder {
+    cull: Cull,
+    positions: Vec<[f32; 3]>,
+    normals: Vec<[f32; 3]>,
+    indices: Vec<u32>,
+    parts: Vec<MeshPart>,
+    part_materials: Vec<Option<usize>>,
+}
+
+impl Builder {
+    fn new(cull: Cull) -> Builder {
+        Builder {
+            cull,
+            positions: Vec::new(),
+            normals: Vec::new(),
+            indices: Vec::new(),
+            parts: Vec::new(),
+            part_materials: Vec::new(),
+        }
+    }
+
+    /// Appends a primitive's vertices (with one normal each) and triangles as one part.
+    fn push(
+        &mut self,
+        at: &str,
+        positions: Vec<[f32; 3]>,
+        normals: Vec<[f32; 3]>,
+        triangles: &[[u32; 3]],
+        material: Option<usize>,
+    ) -> Result<(), Fail> {
+        let too_big = || Fail::at(at, "the mesh has more than 2^32 vertices or indices");
+        let base = u32::try_from(self.positions.len()).map_err(|_| too_big())?;
+        u32::try_from(self.positions.len() + positions.len()).map_err(|_| too_big())?;
+        let first_index = u32::try_from(self.indices.len()).map_err(|_| too_big())?;
+        let index_count = u32::try_from(triangles.len() * 3).map_err(|_| too_big())?;
+        first_index.checked_add(index_count).ok_or_else(too_big)?;
+        self.positions.extend(positions);
+        self.normals.extend(normals);
+        self.indices
+            .extend(triangles.iter().flatten().map(|&i| base + i));
+        self.parts.push(MeshPart {
+            first_index,
+            index_count,
+        });
+        self.part_materials.push(material);
+        Ok(())
+    }
+
+    fn finish(self, name: String) -> Option<MeshGroup> {
+        if self.parts.is_empty() {
+            return None;
+        }
+        let closed = is_closed(&self.positions, &self.indices);
+        Some(MeshGroup {
+            cull: self.cull,
+            mesh: Mesh {
+                name,
+                positions: self.positions,
+                normals: self.normals,
+                indices: self.indices,
+                parts: self.parts,
+                closed,
+            },
+            part_materials: self.part_materials,
+        })
+    }
+}
+
+/// Converts mesh `index`: its drawable primitives in (at most) two groups, culled first.
+pub(super) fn convert(
+    data: &Data,
+    budget: &mut Budget,
+    index: usize,
+    mesh_name: &str,
+    skipped: &mut Skipped,
+) -> Result<Vec<MeshGroup>, Fail> {
+    let Some(mesh) = data.root.meshes.get(index) else {
+        return Err(Fail::at(format!("meshes[{index}]"), "no such mesh"));
+    };
+    let mut groups = [Builder::new(Cull::Back), Builder::new(Cull::None)];
+    for (k, primitive) in mesh.primitives.iter().enumerate() {
+        let at = format!("meshes[{index}].primitives[{k}]");
+        let mode = match primitive.mode {
+            Checked::Valid(mode) => mode,
+            Checked::Invalid => return Err(Fail::at(format!("{at}.mode"), "invalid mode")),
+        };
+        if matches!(
+            mode,
+            Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip
+        ) {
+            skipped.points_and_lines += 1;
+            continue;
+        }
+        let attribute = |semantic: Semantic| {
+            primitive
+                .attributes
+                .get(&Checked::Valid(semantic))
+                .map(|a| a.value())
+        };
+        let Some(position) = attribute(Semantic::Positions) else {
+            skipped.no_position += 1;
+            continue;
+        };
+        if primitive.targets.as_ref().is_some_and(|t| !t.is_empty()) {
+            skipped.morph_targets += 1;
+        }
+        let positions = read_vec3(data, budget, position)?;
+        let vertices = positions.len();
+        let indices = match primitive.indices {
+            Some(accessor) => {
+                let indices = read_indices(data, budget, accessor.value())?;
+                if let Some((i, &bad)) = indices
+                    .iter()
+                    .enumerate()
+                    .find(|(_, &v)| v as usize >= vertices)
+                {
+                    return Err(Fail::at(
+                        format!("{at}.indices"),
+                        format!(
+                            "index {bad} (entry {i} of accessors[{}]) is out of range: the \
+                             primitive has {vertices} vertices",
+                            accessor.value()
+                        ),
+                    ));
+                }
+                indices
+            }
+            None => (0..vertices as u32).collect(),
+        };
+        if mode == Mode::Triangles {
+            skipped.stray_indices += indices.len() % 3;
+        }
+        let tris = triangles(mode, &indices);
+        let material = primitive.material.map(|m| m.value());
+        let double_sided = material
+            .and_then(|m| data.root.materials.get(m))
+            .is_some_and(|m| m.double_sided);
+        let group = &mut groups[usize::from(double_sided)];
+        match attribute(Semantic::Normals) {
+            Some(normal) => {
+                let normals = read_vec3(data, budget, normal)?;
+                if normals.len() != vertices {
+                    return Err(Fail::at(
+                        format!("{at}.attributes.NORMAL"),
+                        format!(
+                            "{} normals for {vertices} positions: every vertex needs one",
+                            normals.len()
+                        ),
+                    ));
+                }
+                group.push(&at, positions, normals, &tris, material)?;
+            }
+            None => {
+                // Flat: three vertices of its own per triangle, with its face normal.
+                let mut flat_positions = Vec::with_capacity(tris.len() * 3);
+                let mut flat_normals = Vec::with_capacity(tris.len() * 3);
+                for &t in &tris {
+                    let n = face_normal(&positions, t);
+                    for i in t {
+                        flat_positions.push(positions[i as usize]);
+                        flat_normals.push(n);
+                    }
+                }
+                let flat: Vec<[u32; 3]> = (0..tris.len() as u32)
+                    .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+                    .collect();
+                group.push(&at, flat_positions, flat_normals, &flat, material)?;
+            }
+        }
+    }
+    let [culled, two_sided] = groups;
+    Ok([
+        culled.finish(mesh_name.to_string()),
+        two_sided.finish(format!("{mesh_name} (double-sided)")),
+    ]
+    .into_iter()
+    .flatten()
+    .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn strips_and_fans_follow_the_specification() {
+        let v = [10, 11, 12, 13, 14];
+        assert_eq!(
+            triangles(Mode::TriangleStrip, &v),
+            [[10, 11, 12], [11, 13, 12], [12, 13, 14]]
+        );
+        assert_eq!(
+            triangles(Mode::TriangleFan, &v),
+            [[11, 12, 10], [12, 13, 10], [13, 14, 10]]
+        );
+        assert_eq!(triangles(Mode::Triangles, &v), [[10, 11, 12]]);
+        assert!(triangles(Mode::TriangleStrip, &v[..2]).is_empty());
+        assert!(triangles(Mode::TriangleFan, &[]).is_empty());
+    }
+
+    #[test]
+    fn face_normals_are_unit_or_zero() {
+        let p = [
+            [0.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [0.0, 3.0, 0.0],
+            [4.0, 0.0, 0.0],
+        ];
+        assert_eq!(face_normal(&p, [0, 1, 2]), [0.0, 0.0, 1.0]);
+        assert_eq!(face_normal(&p, [0, 2, 1]), [0.0, 0.0, -1.0]);
+        assert_eq!(face_normal(&p, [0, 1, 3]), [0.0; 3]);
+    }
+}
