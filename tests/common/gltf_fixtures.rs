@@ -275,6 +275,11 @@ pub fn materials() -> Gltf {
     .enumerate()
     {
         let mesh = g.mesh(&cube(0.4), material, true);
+        if material == Some(textured) {
+            // The texture binding needs coordinates (illum ignores them).
+            let uv = g.vec2(&[[0.0, 0.0]; 24]);
+            g.doc["meshes"][mesh]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(uv);
+        }
         roots.push(g.node(json!({"mesh": mesh, "translation": [k as f64, 0.0, 0.0]})));
     }
     g.scene(&roots);
@@ -314,7 +319,7 @@ pub fn showcase() -> Gltf {
     let mut g = Gltf::new();
     let floor = g.material(dielectric([0.6, 0.6, 0.6], 0.7, false));
     let gold = g.material(json!({"name": "gold", "pbrMetallicRoughness": {
-        "baseColorFactor": [1.0, 0.78, 0.34, 1.0], "metallicFactor": 0.9, "roughnessFactor": 0.35}}));
+        "baseColorFactor": [1.0, 0.76, 0.33, 1.0], "metallicFactor": 0.55, "roughnessFactor": 0.45}}));
     let red = g.material(json!({"name": "red", "pbrMetallicRoughness": {
         "baseColorFactor": [0.75, 0.08, 0.06, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.45}}));
     let floor_mesh = g.mesh(&ground(4.0, 1), Some(floor), true);
@@ -332,8 +337,8 @@ pub fn showcase() -> Gltf {
         (
             json!({"name": "warm spot", "type": "spot", "color": [1.0, 0.85, 0.6], "intensity": 14.0,
                 "spot": {"innerConeAngle": 0.3, "outerConeAngle": 0.6}}),
-            [-1.5, 4.0, 2.0],
-            [0.4, -1.0, -0.5],
+            [-2.0, 4.0, 2.2],
+            [0.35, -1.0, -0.6],
         ),
         (
             json!({"name": "blue point", "type": "point", "color": [0.3, 0.5, 1.0], "intensity": 3.0,

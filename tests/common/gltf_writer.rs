@@ -101,6 +101,17 @@ impl Gltf {
         )
     }
 
+    /// A VEC2 float accessor (texture coordinates).
+    pub fn vec2(&mut self, values: &[[f32; 2]]) -> usize {
+        let bytes: Vec<u8> = values.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
+        let view = self.view(&bytes, Some(34962));
+        push(
+            &mut self.doc,
+            "accessors",
+            json!({"bufferView": view, "componentType": 5126, "count": values.len(), "type": "VEC2"}),
+        )
+    }
+
     /// An index accessor of `component` (5121 u8, 5123 u16, 5125 u32).
     pub fn indices(&mut self, indices: &[u32], component: u32) -> usize {
         let bytes: Vec<u8> = match component {
