@@ -2,8 +2,10 @@
 # Installs what illum needs on Debian 12: lavapipe (Mesa's CPU Vulkan driver), the Vulkan loader and
 # validation layer, and the static glslang/SPIRV-Tools/shaderc libraries that build.rs links (see
 # .cargo/config.toml), Xvfb and the X11 client libraries `illum view` loads at run time (the viewer
-# test opens a window on its own Xvfb server), plus any extra Debian packages named as arguments (for
-# the benchmark scripts).
+# test opens a window on its own Xvfb server), assimp's test models (tests/assimp_models.rs renders
+# their OBJ files), node and the Khronos glTF-Validator (npm gltf-validator, installed locally into
+# target/tools/gltf-validator for tests/gltf_validator.rs), plus any extra Debian packages named as
+# arguments (for the benchmark scripts).
 # Idempotent; uses sudo when not root.
 set -euo pipefail
 
@@ -15,8 +17,13 @@ packages=(
   libshaderc-dev glslang-dev spirv-tools glslang-tools
   xvfb xdotool            # tests/view.rs: an X server without a screen, and a mouse for it
   libx11-6 libx11-xcb1 libxcursor1 libxi6 libxkbcommon-x11-0  # dlopened by winit (illum view)
+  assimp-testmodels       # tests/assimp_models.rs: real-world OBJ files (/usr/share/assimp/models)
   "$@"
 )
+# node runs the glTF-Validator; a node already on PATH (e.g. a newer one) is used as it is.
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  packages+=(nodejs npm)
+fi
 
 missing=()
 for p in "${packages[@]}"; do
@@ -29,6 +36,16 @@ if [ ${#missing[@]} -gt 0 ]; then
   echo "setup: installing ${missing[*]}" >&2
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
+fi
+
+# The Khronos glTF-Validator, pinned, local to this checkout (never global).
+validator_dir="$(dirname "$0")/../target/tools/gltf-validator"
+validator_version="2.0.0-dev.3.10"
+if ! grep -qs "\"version\": \"$validator_version\"" "$validator_dir/node_modules/gltf-validator/package.json"; then
+  echo "setup: installing gltf-validator $validator_version into $validator_dir" >&2
+  mkdir -p "$validator_dir"
+  npm install --prefix "$validator_dir" --no-audit --no-fund --no-save --loglevel=error \
+    "gltf-validator@$validator_version" >&2
 fi
 
 if ! command -v cargo >/dev/null 2>&1; then

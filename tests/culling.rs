@@ -248,6 +248,68 @@ fn epsilon_zero_keeps_every_light_that_can_reach_the_tile() {
     }
 }
 
+/// Point and spot lights of constant attenuation with a `range`: only the range makes them
+/// cullable. The bound holds per tile at epsilon 0.5/255, and at epsilon 0 a tile drops exactly the
+/// lights whose range ends before it (the f64 bound's exact zeros), keeping every light that reaches
+/// it.
+#[test]
+fn ranged_lights_are_cut_off_at_their_range() {
+    let mut scene = ground_scene(256);
+    for (i, light) in scene.lights.iter_mut().skip(1).enumerate() {
+        light.attenuation = DVec3::X;
+        light.color *= 20.0;
+        light.range = Some(1.5 + f64::from(i as u32 % 8) * 0.5);
+    }
+    let depth = ground_depth(&scene);
+    let lights = CullLights::new(&scene);
+    assert_eq!(lights.cullable_count(), 256);
+    let bounds = tile_bounds(&scene, &lights, &depth, clear_depth(scene.camera.depth));
+    let surface: Vec<&Vec<LightBound>> = bounds.iter().flatten().collect();
+    let zeros = surface
+        .iter()
+        .flat_map(|b| b.iter())
+        .filter(|b| **b == LightBound::Zero)
+        .count();
+    // Most lights are out of range of most tiles.
+    assert!(zeros > surface.len() * 256 / 2, "{zeros} exact zeros");
+    for epsilon in [0.0, 0.5 / 255.0] {
+        let bins = bin_validated(&scene, &depth, epsilon);
+        let dropped = dropped_exact(&bins, &bounds);
+        let worst = dropped.iter().copied().fold(0.0, f64::max);
+        assert!(
+            worst <= epsilon,
+            "epsilon {epsilon}: a tile dropped {worst}"
+        );
+        let mut kept_total = 0;
+        for (tile, b) in bounds.iter().enumerate() {
+            let Some(b) = b else { continue };
+            let kept = bins.kept(tile);
+            kept_total += kept.len();
+            if epsilon == 0.0 {
+                let reachable: Vec<usize> =
+                    (0..b.len()).filter(|&j| b[j] != LightBound::Zero).collect();
+                assert!(
+                    reachable.iter().all(|j| kept.contains(j)),
+                    "tile {tile}: reachable {reachable:?}, kept {kept:?}"
+                );
+                // The range's margin keeps at most a few lights whose range ends just short.
+                assert!(
+                    kept.len() <= reachable.len() + 4,
+                    "tile {tile}: {} vs {}",
+                    kept.len(),
+                    reachable.len()
+                );
+            }
+        }
+        let mean = kept_total as f64 / surface.len() as f64;
+        println!(
+            "epsilon {:.1}/255: mean kept {mean:.2} of 256 ranged lights",
+            epsilon * 255.0
+        );
+        assert!(mean < 256.0 / 4.0, "mean kept {mean}");
+    }
+}
+
 /// Tiles cut by the image's edges (150 x 97: the last column of tiles is 6 pixels wide, the last
 /// row 1 pixel high) in blocks only partly inside the image: the bound holds in every tile, epsilon
 /// 0 keeps every light that can reach a tile, and the culled frame at epsilon 0 is the unculled one.

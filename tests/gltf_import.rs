@@ -34,6 +34,7 @@ const INVALID_ON_PURPOSE: &[&str] = &[
     "range_zero",
     "cone_inverted",
     "glb_length",
+    "claim",
 ];
 
 fn write(dir: &Path, name: &str, gltf: &Gltf, form: Form) -> PathBuf {
@@ -538,6 +539,20 @@ fn bad_indices_accessors_and_hierarchies_are_refused_by_element() {
         &g,
         "accessors[0]",
         &["lie outside bufferViews[0]"],
+    );
+
+    // A view-less accessor claiming 2^30 zeros in a file of a few hundred bytes.
+    let mut g = fixtures::sparse();
+    g.doc["accessors"][1]["count"] = json!(1 << 30);
+    refused(
+        dir.path(),
+        "claim",
+        &g,
+        "accessors[1]",
+        &[
+            "1073741824 elements without a bufferView",
+            "exceed what this file's size allows",
+        ],
     );
 
     let mut g = fixtures::hierarchy();

@@ -31,13 +31,18 @@ fn render(scene: &Scene) -> (Vec<f32>, bool) {
     let messages = context.validation_messages();
     let result = {
         let mut renderer = Renderer::new(&context).expect("renderer");
-        let prepared = renderer.prepare(scene, OutputFormat::Rgba8).expect("prepare");
+        let prepared = renderer
+            .prepare(scene, OutputFormat::Rgba8)
+            .expect("prepare");
         renderer.draw(&prepared, true).expect("draw");
         let image = renderer.read(&prepared).expect("read");
         (image.rgba, prepared.tile_bins().is_some())
     };
     drop(context);
-    assert!(messages.instance_destroyed(), "a GPU object outlived its context");
+    assert!(
+        messages.instance_destroyed(),
+        "a GPU object outlived its context"
+    );
     assert_eq!(messages.count(), 0, "validation: {:#?}", messages.texts());
     result
 }
@@ -61,7 +66,10 @@ fn assert_within_1_lsb(name: &str, scene: &Scene) -> (ReferenceImage, bool) {
         let _ = save_failure_artifacts(&dir, name, &image, &reference, &mask, OutputFormat::Rgba8);
         panic!("{name}: {stats} (artifacts in {})", dir.display());
     }
-    assert!(compared * 4 >= reference.pixels.len(), "{name}: {compared} compared");
+    assert!(
+        compared * 4 >= reference.pixels.len(),
+        "{name}: {compared} compared"
+    );
     // Most compared pixels lie inside the 8-bit range, so the comparison is not won by clamping.
     let unclamped = reference
         .pixels
@@ -69,7 +77,10 @@ fn assert_within_1_lsb(name: &str, scene: &Scene) -> (ReferenceImage, bool) {
         .zip(&mask)
         .filter(|(p, &edge)| !edge && p.surface.is_some() && p.color.max_element() < 0.98)
         .count();
-    assert!(unclamped * 2 >= compared, "{name}: only {unclamped} of {compared} unclamped");
+    assert!(
+        unclamped * 2 >= compared,
+        "{name}: only {unclamped} of {compared} unclamped"
+    );
     (reference, culled)
 }
 
@@ -89,7 +100,13 @@ fn model(name: &str, lights: &[(Value, [f64; 3], [f64; 3])]) -> (Scene, tempfile
     let g = lit_ground(lights, dielectric([0.7, 0.7, 0.7], 0.4, false));
     let path = Form::Glb.write(&g, dir.path(), name);
     let scene = SceneLoader::new()
-        .load_model(&path, &ModelOptions { size: Some(SIZE), ..ModelOptions::default() })
+        .load_model(
+            &path,
+            &ModelOptions {
+                size: Some(SIZE),
+                ..ModelOptions::default()
+            },
+        )
         .unwrap_or_else(|e| panic!("{e}"));
     (scene, dir)
 }
@@ -98,29 +115,41 @@ fn model(name: &str, lights: &[(Value, [f64; 3], [f64; 3])]) -> (Scene, tempfile
 fn a_point_light_with_a_range_matches_the_reference_and_its_window_shows() {
     let (scene, _dir) = model(
         "point_range",
-        &[(json!({"type": "point", "color": [1.0, 0.9, 0.8], "intensity": 1.2, "range": 3.0}),
-           [0.5, 1.0, 0.0], [0.0, 0.0, -1.0])],
+        &[(
+            json!({"type": "point", "color": [1.0, 0.9, 0.8], "intensity": 1.2, "range": 3.0}),
+            [0.5, 1.0, 0.0],
+            [0.0, 0.0, -1.0],
+        )],
     );
     let (reference, _) = assert_within_1_lsb("point_range", &scene);
     let mut unbounded = scene.clone();
     unbounded.lights[0].range = None;
     let without = render_reference_as(&unbounded, OutputFormat::Rgba8);
-    assert!(differing(&reference, &without) > 1000, "the window changes the image");
+    assert!(
+        differing(&reference, &without) > 1000,
+        "the window changes the image"
+    );
 }
 
 #[test]
 fn a_spot_with_a_smooth_cone_matches_the_reference_and_its_ramp_shows() {
     let (scene, _dir) = model(
         "spot_smooth",
-        &[(json!({"type": "spot", "color": [0.9, 1.0, 0.7], "intensity": 3.0, "range": 7.0,
+        &[(
+            json!({"type": "spot", "color": [0.9, 1.0, 0.7], "intensity": 3.0, "range": 7.0,
                   "spot": {"innerConeAngle": 0.15, "outerConeAngle": 0.45}}),
-           [0.0, 2.5, 0.0], [0.1, -1.0, 0.05])],
+            [0.0, 2.5, 0.0],
+            [0.1, -1.0, 0.05],
+        )],
     );
     let (reference, _) = assert_within_1_lsb("spot_smooth", &scene);
     let mut hard = scene.clone();
     hard.lights[0].inner_cutoff_deg = None;
     let without = render_reference_as(&hard, OutputFormat::Rgba8);
-    assert!(differing(&reference, &without) > 300, "the smooth cone changes the image");
+    assert!(
+        differing(&reference, &without) > 300,
+        "the smooth cone changes the image"
+    );
 }
 
 #[test]
@@ -128,14 +157,23 @@ fn intensities_of_every_light_type_and_a_directional_light_match_the_reference()
     let (scene, _dir) = model(
         "intensity",
         &[
-            (json!({"type": "directional", "color": [1.0, 0.6, 0.3], "intensity": 0.5}),
-             [0.0, 5.0, 0.0], [0.3, -1.0, -0.4]),
-            (json!({"type": "point", "color": [0.2, 0.4, 1.0], "intensity": 0.8}),
-             [-2.0, 1.5, 0.5], [0.0, 0.0, -1.0]),
+            (
+                json!({"type": "directional", "color": [1.0, 0.6, 0.3], "intensity": 0.5}),
+                [0.0, 5.0, 0.0],
+                [0.3, -1.0, -0.4],
+            ),
+            (
+                json!({"type": "point", "color": [0.2, 0.4, 1.0], "intensity": 0.8}),
+                [-2.0, 1.5, 0.5],
+                [0.0, 0.0, -1.0],
+            ),
             // Its range turns the window on for every light: the others, unbounded, take the
             // shader's exact-1 path.
-            (json!({"type": "spot", "intensity": 1.5, "range": 6.0, "spot": {"outerConeAngle": 0.6}}),
-             [2.0, 2.0, -1.0], [0.0, -1.0, 0.0]),
+            (
+                json!({"type": "spot", "intensity": 1.5, "range": 6.0, "spot": {"outerConeAngle": 0.6}}),
+                [2.0, 2.0, -1.0],
+                [0.0, -1.0, 0.0],
+            ),
         ],
     );
     assert_eq!(scene.lights[0].color.x, 0.5);
@@ -174,5 +212,10 @@ fn ranged_lights_are_culled_by_their_range_and_match_the_reference() {
     assert!(culled, "sixteen ranged lights are drawn by the culled pass");
     let mut unbounded = scene.clone();
     unbounded.lights.iter_mut().for_each(|l| l.range = None);
-    assert!(differing(&reference, &render_reference_as(&unbounded, OutputFormat::Rgba8)) > 1000);
+    assert!(
+        differing(
+            &reference,
+            &render_reference_as(&unbounded, OutputFormat::Rgba8)
+        ) > 1000
+    );
 }

@@ -68,16 +68,29 @@ fn every_file_the_tests_write_is_valid_gltf() {
         .collect();
     let flagged: Vec<String> = bad
         .iter()
-        .map(|r| format!("{}: {} errors, {} warnings: {:?}", r.file, r.errors, r.warnings, r.messages))
+        .map(|r| {
+            format!(
+                "{}: {} errors, {} warnings: {:?}",
+                r.file, r.errors, r.warnings, r.messages
+            )
+        })
         .collect();
-    assert!(flagged.is_empty(), "files the validator flags: {flagged:#?}");
+    assert!(
+        flagged.is_empty(),
+        "files the validator flags: {flagged:#?}"
+    );
     // The validator does find errors: a file with an accessor past its buffer is flagged.
     let mut broken = gltf_fixtures::cube_flat();
     broken.doc["accessors"][0]["count"] = serde_json::json!(100000);
     let broken_path = Form::Glb.write(&broken, dir.path(), "broken_on_purpose");
     let report = &validate(&[broken_path])[0];
     assert!(report.errors > 0, "{report:?}");
-    println!("{} files valid; {}: {} errors", reports.len(), report.file, report.errors);
+    println!(
+        "{} files valid; {}: {} errors",
+        reports.len(),
+        report.file,
+        report.errors
+    );
 }
 
 /// With ILLUM_BLESS=1 set, writes the model first (scripts/readme-gltf.sh does, then renders it).
@@ -88,7 +101,8 @@ fn the_readme_model_is_what_the_fixture_writes() {
         std::fs::create_dir_all(showcase_path().parent().expect("folder")).expect("mkdir");
         std::fs::write(showcase_path(), &written).expect("write the model");
     }
-    let committed = std::fs::read_to_string(showcase_path()).expect("examples/models/showcase.gltf");
+    let committed =
+        std::fs::read_to_string(showcase_path()).expect("examples/models/showcase.gltf");
     assert!(
         committed == written,
         "examples/models/showcase.gltf differs from gltf_fixtures::showcase(): regenerate it and \

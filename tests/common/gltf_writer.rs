@@ -65,7 +65,7 @@ impl Gltf {
 
     /// Appends `bytes` (4-byte aligned) as a buffer view of buffer 0.
     pub fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let offset = self.bin.len();
@@ -103,7 +103,11 @@ impl Gltf {
 
     /// A VEC2 float accessor (texture coordinates).
     pub fn vec2(&mut self, values: &[[f32; 2]]) -> usize {
-        let bytes: Vec<u8> = values.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
+        let bytes: Vec<u8> = values
+            .iter()
+            .flatten()
+            .flat_map(|c| c.to_le_bytes())
+            .collect();
         let view = self.view(&bytes, Some(34962));
         push(
             &mut self.doc,
@@ -191,7 +195,8 @@ impl Gltf {
 
     fn with_buffer(&self, uri: Option<String>) -> Value {
         let mut doc = self.doc.clone();
-        if !self.bin.is_empty() {
+        // (A document the fuzz test mutated into something other than an object is written as is.)
+        if !self.bin.is_empty() && doc.is_object() {
             let mut buffer = json!({"byteLength": self.bin.len()});
             if let Some(uri) = uri {
                 buffer["uri"] = json!(uri);
@@ -222,11 +227,11 @@ impl Gltf {
     /// The `.glb` bytes: header, JSON chunk (space-padded), BIN chunk (zero-padded).
     pub fn glb(&self) -> Vec<u8> {
         let mut json = serde_json::to_vec(&self.with_buffer(None)).expect("JSON");
-        while json.len() % 4 != 0 {
+        while !json.len().is_multiple_of(4) {
             json.push(b' ');
         }
         let mut bin = self.bin.clone();
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         let mut out = Vec::new();

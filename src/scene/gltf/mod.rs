@@ -156,18 +156,21 @@ fn import(path: &Path) -> Result<GltfModel, Fail> {
         let usable = nodes::drawable(&p.world);
         if let Some(mesh) = node.mesh {
             let m = mesh.value();
-            if !converted.contains_key(&m) {
-                let name = match root.meshes.get(m).and_then(|mesh| mesh.name.as_deref()) {
-                    Some(name) => format!("{file_name}:{name}"),
-                    None => format!("{file_name}:meshes[{m}]"),
-                };
-                let groups = primitive::convert(&data, &mut budget, m, &name, &mut skipped)?;
-                let first = meshes.len();
-                meshes.extend(groups);
-                converted.insert(m, (first..meshes.len()).collect());
-            }
+            let groups = match converted.entry(m) {
+                std::collections::hash_map::Entry::Occupied(entry) => entry.into_mut(),
+                std::collections::hash_map::Entry::Vacant(entry) => {
+                    let name = match root.meshes.get(m).and_then(|mesh| mesh.name.as_deref()) {
+                        Some(name) => format!("{file_name}:{name}"),
+                        None => format!("{file_name}:meshes[{m}]"),
+                    };
+                    let groups = primitive::convert(&data, &mut budget, m, &name, &mut skipped)?;
+                    let first = meshes.len();
+                    meshes.extend(groups);
+                    entry.insert((first..meshes.len()).collect())
+                }
+            };
             if usable {
-                for &g in &converted[&m] {
+                for &g in groups.iter() {
                     model.instances.push(Instance {
                         mesh: g,
                         transform: p.world,

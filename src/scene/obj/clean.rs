@@ -37,7 +37,7 @@ pub(super) fn decode(bytes: &[u8]) -> (String, bool) {
             ([a, b], false) => u16::from_le_bytes([*a, *b]),
             _ => 0xFFFD,
         });
-        let mut replaced = rest.len() % 2 != 0;
+        let mut replaced = !rest.len().is_multiple_of(2);
         let text = char::decode_utf16(units)
             .map(|c| {
                 c.unwrap_or_else(|_| {
@@ -123,8 +123,8 @@ fn strtod_prefix(token: &str) -> Option<(usize, bool, f64)> {
         }
         return Some((end, false, f64::NAN));
     }
-    if lower.starts_with("0x") {
-        if let Some((len, value)) = hex_prefix(&lower[2..]) {
+    if let Some(hex) = lower.strip_prefix("0x") {
+        if let Some((len, value)) = hex_prefix(hex) {
             return Some((at + 2 + len, false, sign * value));
         }
         // "0x" with no hex digits: strtod reads the "0".
