@@ -8,6 +8,10 @@
 #![cfg(feature = "viewer")]
 
 mod common;
+#[path = "common/gltf_fixtures.rs"]
+mod gltf_fixtures;
+#[path = "common/gltf_writer.rs"]
+mod gltf_writer;
 
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -17,7 +21,7 @@ use std::time::{Duration, Instant};
 
 use illum::output::quantize_image;
 use illum::reference::render_reference_as;
-use illum::scene::{OutputFormat, Scene};
+use illum::scene::{ModelOptions, OutputFormat, Scene, SceneLoader};
 
 /// Generous: debug builds on a loaded two-core CI machine.
 const TIMEOUT: Duration = Duration::from_secs(180);
@@ -393,6 +397,52 @@ fn presents_a_culled_scene() {
     );
     viewer.finish_without_validation_messages();
     assert_matches_headless("view-culled", &shot, &scene);
+}
+
+/// Model files in place of a scene: a GLB with its own camera and lights (a smooth-cone spot, a
+/// ranged point light), and an OBJ framed by the auto camera at the window's size; each window
+/// shows what the headless render of the same model at that size does.
+#[test]
+fn presents_model_files() {
+    let xvfb = Xvfb::start();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let glb = gltf_fixtures::Form::Glb.write(&gltf_fixtures::showcase(), dir.path(), "showcase");
+    // A sphere, which the auto camera's bounding sphere frames closely.
+    let ball = gltf_writer::sphere(1.0, 32, 16);
+    let mut text: String = ball
+        .positions
+        .iter()
+        .map(|p| format!("v {} {} {}\n", p[0], p[1], p[2]))
+        .collect();
+    for t in ball.indices.chunks_exact(3) {
+        text += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    let obj = dir.path().join("ball.obj");
+    std::fs::write(&obj, text).expect("write the OBJ");
+    for (name, model) in [("view-glb", &glb), ("view-obj", &obj)] {
+        let shot = dir.path().join(format!("{name}.png"));
+        let mut viewer = Viewer::start(
+            &xvfb,
+            &[
+                model.as_os_str(),
+                "--size".as_ref(),
+                "320x200".as_ref(),
+                "--frames".as_ref(),
+                "3".as_ref(),
+                "--screenshot".as_ref(),
+                shot.as_os_str(),
+            ],
+        );
+        viewer.finish_without_validation_messages();
+        let options = ModelOptions {
+            size: Some((320, 200)),
+            ..ModelOptions::default()
+        };
+        let scene = SceneLoader::new()
+            .load_model(model, &options)
+            .expect("the model loads");
+        assert_matches_headless(name, &shot, &scene);
+    }
 }
 
 /// Runs `xdotool` on `xvfb`'s display (synthetic input through the XTEST extension).

@@ -185,7 +185,9 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), Fail> {
                 .iter()
                 .find(|(kind, _)| *kind == CHUNK_BIN)
                 .map(|(_, d)| *d);
-            Ok((json, bin))
+            // The padding is spaces; some writers pad with zeros, which JSON parsers refuse.
+            let end = json.iter().rposition(|&b| b != 0).map_or(0, |i| i + 1);
+            Ok((&json[..end], bin))
         }
         _ => Err(glb("the first chunk must be the JSON chunk".into())),
     }
@@ -284,6 +286,8 @@ mod tests {
         let file = glb(b"{}  ", Some(&[1, 2, 3, 4]), None);
         let (json, bin) = split_glb(&file).expect("valid");
         assert_eq!((json, bin), (&b"{}  "[..], Some(&[1u8, 2, 3, 4][..])));
+        let zero_padded = glb(b"{}\0\0", None, None);
+        assert_eq!(split_glb(&zero_padded).expect("valid").0, b"{}");
         for (bytes, says) in [
             (glb(b"{}  ", None, Some(4)), "length of 4"),
             (glb(b"{}  ", None, Some(1 << 30)), "length of"),
