@@ -7,7 +7,7 @@
 //! - `material`: metallic-roughness as Blinn-Phong;
 //! - `nodes`: the drawn scene's hierarchy and world transforms, in f64.
 //!
-//! This module joins them into a [`GltfModel`]: meshes, materials, instances (a mesh under a node's
+//! This module joins them into a `GltfModel`: meshes, materials, instances (a mesh under a node's
 //! world transform), KHR_lights_punctual lights and cameras, all in world space, plus the warnings
 //! for what was skipped. Images are never decoded. Every refusal is an [`Error::Model`] naming the
 //! file and the element (`meshes[0].primitives[1].indices`); nothing a file contains can make the
