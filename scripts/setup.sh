@@ -2,9 +2,12 @@
 # Installs what illum needs on Debian 12: lavapipe (Mesa's CPU Vulkan driver), the Vulkan loader and
 # validation layer, and the static glslang/SPIRV-Tools/shaderc libraries that build.rs links (see
 # .cargo/config.toml), Xvfb and the X11 client libraries `illum view` loads at run time (the viewer
-# test opens a window on its own Xvfb server), plus any extra Debian packages named as arguments (for
-# the benchmark scripts).
-# Idempotent; uses sudo when not root.
+# test opens a window on its own Xvfb server), Slurm and munge (tests/slurm.rs starts a one-node
+# cluster of its own), gdb (scripts/test-runner.sh prints a crashed test's backtrace) and valgrind
+# (scripts/valgrind.sh), plus any extra Debian packages named as arguments (for the benchmark scripts).
+# Idempotent; uses sudo when not root. Installing starts no service: where no policy-rc.d forbids it
+# already (containers usually have one), one is in place for the install only, so that munge's and
+# Slurm's packages do not start system daemons; the tests start their own.
 set -euo pipefail
 
 packages=(
@@ -15,6 +18,8 @@ packages=(
   libshaderc-dev glslang-dev spirv-tools glslang-tools
   xvfb xdotool            # tests/view.rs: an X server without a screen, and a mouse for it
   libx11-6 libx11-xcb1 libxcursor1 libxi6 libxkbcommon-x11-0  # dlopened by winit (illum view)
+  slurmctld slurmd slurm-client munge  # tests/slurm.rs: docs/batch/slurm-array.sh on a real Slurm
+  gdb valgrind            # scripts/test-runner.sh backtraces; scripts/valgrind.sh
   "$@"
 )
 
@@ -28,6 +33,13 @@ if [ ${#missing[@]} -gt 0 ]; then
   [ "$(id -u)" -eq 0 ] || sudo="sudo"
   echo "setup: installing ${missing[*]}" >&2
   $sudo apt-get update -qq
+  policy=/usr/sbin/policy-rc.d
+  if [ ! -e "$policy" ]; then
+    # 101: "action forbidden" (invoke-rc.d's policy interface); removed again below.
+    printf '#!/bin/sh\nexit 101\n' | $sudo tee "$policy" >/dev/null
+    $sudo chmod 755 "$policy"
+    trap '$sudo rm -f "$policy"' EXIT
+  fi
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
 fi
 
