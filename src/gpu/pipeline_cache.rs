@@ -15,11 +15,19 @@
 //! [`PipelineCache::save`] and on drop (where a failure is only a note: the render already succeeded),
 //! and is skipped when the data is what was loaded.
 //!
+//! **What it did.** Every pipeline illum creates goes through `PipelineCache::create_graphics` or
+//! `PipelineCache::create_compute`, which ask the driver for creation feedback (core in Vulkan
+//! 1.3) and count, in [`CreationStats`], the pipelines created, those the driver reported on, and
+//! those it found in the cache (`APPLICATION_PIPELINE_CACHE_HIT`). A driver whose
+//! [`PipelineCache::data`] is the 32-byte header alone keeps nothing in the cache (Mesa 22.3's
+//! lavapipe), so a reloaded file cannot make a hit there.
+//!
 //! **Lifetime and synchronisation.** Owned by the lit pass's layout and dropped (saved, then destroyed)
 //! with it. The GPU never uses the cache, only pipeline creation does, and the driver synchronises
-//! access to it internally (it is not created `EXTERNALLY_SYNCHRONIZED`).
+//! access to it internally (it is not created `EXTERNALLY_SYNCHRONIZED`); the counters are atomics.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use ash::vk;
@@ -31,7 +39,7 @@ use crate::error::vk_err;
 use crate::{Error, Result};
 
 /// Size of `VkPipelineCacheHeaderVersionOne`: length, version, vendorID, deviceID, 16-byte UUID.
-const HEADER_SIZE: usize = 32;
+pub const HEADER_SIZE: usize = 32;
 
 /// Where the cache lives.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -141,6 +149,57 @@ impl CacheHeader {
     }
 }
 
+/// What pipeline creation through a [`PipelineCache`] reported, counted since the cache was made.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CreationStats {
+    /// Pipelines created through the cache.
+    pub pipelines: u64,
+    /// Of those, the ones whose creation feedback the driver marked valid.
+    pub with_feedback: u64,
+    /// Of those, the ones the driver found in the cache
+    /// (`VK_PIPELINE_CREATION_FEEDBACK_APPLICATION_PIPELINE_CACHE_HIT_BIT`).
+    pub cache_hits: u64,
+    /// The creation times the driver reported, summed, in nanoseconds.
+    pub feedback_nanos: u64,
+}
+
+#[derive(Debug, Default)]
+struct Counters {
+    pipelines: AtomicU64,
+    with_feedback: AtomicU64,
+    cache_hits: AtomicU64,
+    feedback_nanos: AtomicU64,
+}
+
+impl Counters {
+    fn record(&self, feedback: &vk::PipelineCreationFeedback) {
+        self.pipelines.fetch_add(1, Ordering::Relaxed);
+        if feedback
+            .flags
+            .contains(vk::PipelineCreationFeedbackFlags::VALID)
+        {
+            self.with_feedback.fetch_add(1, Ordering::Relaxed);
+            self.feedback_nanos
+                .fetch_add(feedback.duration, Ordering::Relaxed);
+            if feedback
+                .flags
+                .contains(vk::PipelineCreationFeedbackFlags::APPLICATION_PIPELINE_CACHE_HIT)
+            {
+                self.cache_hits.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+    }
+
+    fn snapshot(&self) -> CreationStats {
+        CreationStats {
+            pipelines: self.pipelines.load(Ordering::Relaxed),
+            with_feedback: self.with_feedback.load(Ordering::Relaxed),
+            cache_hits: self.cache_hits.load(Ordering::Relaxed),
+            feedback_nanos: self.feedback_nanos.load(Ordering::Relaxed),
+        }
+    }
+}
+
 /// illum's own cache, or an engine's.
 enum CacheHandle {
     Owned(Owned<vk::PipelineCache>),
@@ -154,6 +213,7 @@ pub struct PipelineCache {
     origin: CacheOrigin,
     // The data last read or written, to skip a save that would write the same bytes.
     persisted: Mutex<Vec<u8>>,
+    counters: Counters,
     device: Arc<Device>,
 }
 
@@ -244,6 +304,7 @@ impl PipelineCache {
                     path: None,
                     origin: CacheOrigin::Borrowed,
                     persisted: Mutex::new(Vec::new()),
+                    counters: Counters::default(),
                     device: Arc::clone(device),
                 })
             }
@@ -268,6 +329,7 @@ impl PipelineCache {
             path,
             origin,
             persisted: Mutex::new(data),
+            counters: Counters::default(),
             device: Arc::clone(device),
         })
     }
@@ -284,6 +346,75 @@ impl PipelineCache {
         &self.origin
     }
 
+    /// What pipeline creation through this cache reported so far.
+    pub fn stats(&self) -> CreationStats {
+        self.counters.snapshot()
+    }
+
+    /// The driver's data for the cache now (`vkGetPipelineCacheData`): what [`PipelineCache::save`]
+    /// writes. [`HEADER_SIZE`] bytes of header, then whatever the driver keeps.
+    pub fn data(&self) -> Result<Vec<u8>> {
+        // SAFETY: the cache is live and internally synchronised.
+        unsafe { self.device.raw.get_pipeline_cache_data(self.raw()) }
+            .map_err(vk_err("vkGetPipelineCacheData"))
+    }
+
+    /// Creates one graphics pipeline through the cache, counting its creation feedback.
+    ///
+    /// # Safety
+    /// `info` is a valid create info for this cache's device, and every object it names is live.
+    pub(crate) unsafe fn create_graphics(
+        &self,
+        info: vk::GraphicsPipelineCreateInfo<'_>,
+    ) -> Result<vk::Pipeline> {
+        let mut feedback = vk::PipelineCreationFeedback::default();
+        let mut request = vk::PipelineCreationFeedbackCreateInfo::default()
+            .pipeline_creation_feedback(&mut feedback);
+        let info = info.push_next(&mut request);
+        // SAFETY: the caller's contract; the feedback structs are locals that outlive the call.
+        let pipelines = unsafe {
+            self.device
+                .raw
+                .create_graphics_pipelines(self.raw(), &[info], None)
+        }
+        .map_err(|(_, result)| Error::Vulkan {
+            call: "vkCreateGraphicsPipelines",
+            result,
+        })?;
+        self.counters.record(&feedback);
+        pipelines.first().copied().ok_or(Error::Internal(
+            "vkCreateGraphicsPipelines returned no pipeline",
+        ))
+    }
+
+    /// Creates one compute pipeline through the cache, counting its creation feedback.
+    ///
+    /// # Safety
+    /// As [`PipelineCache::create_graphics`].
+    pub(crate) unsafe fn create_compute(
+        &self,
+        info: vk::ComputePipelineCreateInfo<'_>,
+    ) -> Result<vk::Pipeline> {
+        let mut feedback = vk::PipelineCreationFeedback::default();
+        let mut request = vk::PipelineCreationFeedbackCreateInfo::default()
+            .pipeline_creation_feedback(&mut feedback);
+        let info = info.push_next(&mut request);
+        // SAFETY: the caller's contract; the feedback structs are locals that outlive the call.
+        let pipelines = unsafe {
+            self.device
+                .raw
+                .create_compute_pipelines(self.raw(), &[info], None)
+        }
+        .map_err(|(_, result)| Error::Vulkan {
+            call: "vkCreateComputePipelines",
+            result,
+        })?;
+        self.counters.record(&feedback);
+        pipelines.first().copied().ok_or(Error::Internal(
+            "vkCreateComputePipelines returned no pipeline",
+        ))
+    }
+
     /// The file it persists to, unless persistence is off.
     pub fn path(&self) -> Option<&Path> {
         self.path.as_deref()
@@ -294,9 +425,7 @@ impl PipelineCache {
         let Some(path) = &self.path else {
             return Ok(());
         };
-        // SAFETY: the cache is live and internally synchronised.
-        let data = unsafe { self.device.raw.get_pipeline_cache_data(self.raw()) }
-            .map_err(vk_err("vkGetPipelineCacheData"))?;
+        let data = self.data()?;
         let mut persisted = self
             .persisted
             .lock()

@@ -28,6 +28,7 @@ use crate::gpu::handle::{
     destroy_pipeline_layout, destroy_sampler, Owned,
 };
 use crate::gpu::image::{subresource_range, Image, ImageDesc};
+use crate::gpu::pipeline_cache::PipelineCache;
 use crate::gpu::properties::physical_properties;
 use crate::gpu::{shader, Context};
 use crate::reference::culling::{tile_counts, CullLights, BLOCK_TILES};
@@ -224,10 +225,11 @@ pub(crate) struct CullPipeline {
 }
 
 impl CullPipeline {
-    /// The pass for `light_count` lights over an image of `extent`, created through `cache`.
+    /// The pass for `light_count` lights over an image of `extent`, created through `cache` (none:
+    /// a one-off pipeline).
     pub(crate) fn new(
         device: &Arc<Device>,
-        cache: vk::PipelineCache,
+        cache: Option<&PipelineCache>,
         light_count: usize,
         extent: vk::Extent2D,
     ) -> Result<CullPipeline> {
@@ -301,15 +303,26 @@ impl CullPipeline {
         let info = vk::ComputePipelineCreateInfo::default()
             .stage(stage_info)
             .layout(pipeline_layout.raw());
-        // SAFETY: every referenced object is live and the create info points at locals.
-        let pipelines = unsafe { device.raw.create_compute_pipelines(cache, &[info], None) }
-            .map_err(|(_, result)| crate::Error::Vulkan {
-                call: "vkCreateComputePipelines",
-                result,
-            })?;
+        let pipeline = match cache {
+            // SAFETY: every referenced object is live and the create info points at locals.
+            Some(cache) => unsafe { cache.create_compute(info) }?,
+            None => {
+                // SAFETY: as above.
+                let pipelines = unsafe {
+                    device
+                        .raw
+                        .create_compute_pipelines(vk::PipelineCache::null(), &[info], None)
+                }
+                .map_err(|(_, result)| crate::Error::Vulkan {
+                    call: "vkCreateComputePipelines",
+                    result,
+                })?;
+                pipelines[0]
+            }
+        };
         let pipeline = Owned::new(
             device,
-            pipelines[0],
+            pipeline,
             &format!(
                 "cull pipeline ({held} held, {words} words, lists of {})",
                 shape.list_capacity
@@ -646,7 +659,7 @@ pub fn bin_depth_image(
     let light_count = CullLights::new(scene).lights.len();
     let extent = vk::Extent2D { width, height };
     // A one-off pipeline for a test: no cache.
-    let pipeline = CullPipeline::new(device, vk::PipelineCache::null(), light_count, extent)?;
+    let pipeline = CullPipeline::new(device, None, light_count, extent)?;
     let image = Image::new(
         device,
         &ImageDesc {

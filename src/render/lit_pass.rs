@@ -437,18 +437,10 @@ pub(crate) fn create_pipeline_with(
         info = info.push_next(&mut rendering);
     }
     // SAFETY: every referenced object is live and the create info points at locals.
-    let pipelines = unsafe {
-        device
-            .raw
-            .create_graphics_pipelines(layout.cache.raw(), &[info], None)
-    }
-    .map_err(|(_, result)| crate::Error::Vulkan {
-        call: "vkCreateGraphicsPipelines",
-        result,
-    })?;
+    let pipeline = unsafe { layout.cache.create_graphics(info) }?;
     Ok(Owned::new(
         device,
-        pipelines[0],
+        pipeline,
         &format!("lit pipeline {key:?} {tiled:?}"),
         destroy_pipeline,
     ))

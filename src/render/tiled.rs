@@ -165,7 +165,7 @@ impl TiledPipelines {
             (
                 Some(CullPipeline::new(
                     device,
-                    layout.cache.raw(),
+                    Some(&layout.cache),
                     tiled.cullable,
                     extent,
                 )?),
