@@ -1,8 +1,17 @@
 //! The command line as a user meets it: exit codes, one clear message naming the file and the key (or
 //! line and limit), no output file on failure, and every bundled example rendering under validation.
+//! What `illum render` writes is checked pixel by pixel: a PNG against the f64 reference (within 1 LSB
+//! away from edges) and, exactly, against the library's render of the same scene; an EXR's float
+//! values likewise; every bundled example against the library's render.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+use illum::gpu::{Context, ContextOptions};
+use illum::output::{format_for_path, quantize_image};
+use illum::reference::{compare, render_reference_as};
+use illum::render::{ColorTarget, RenderedImage, Renderer};
+use illum::scene::{OutputFormat, Scene};
 
 fn illum(args: &[&std::ffi::OsStr]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_illum"))
@@ -89,36 +98,135 @@ mesh = "sphere"
 type = "directional"
 "#;
 
+/// What the library renders for `scene` written as `format`, as `illum render` does it: the colour
+/// target the output format asks for, on a validated context (which must report nothing).
+fn library_render(scene: &Scene, format: OutputFormat) -> RenderedImage {
+    let context = Context::new(&ContextOptions {
+        validation: true,
+        device: None,
+    })
+    .expect("a Vulkan device with the validation layer");
+    let messages = context.validation_messages();
+    let image = Renderer::new(&context)
+        .expect("renderer")
+        .render_with_color(scene, format, ColorTarget::for_output(format))
+        .expect("render");
+    drop(context);
+    assert!(
+        messages.instance_destroyed(),
+        "a GPU object outlived its context"
+    );
+    assert_eq!(messages.count(), 0, "validation: {:#?}", messages.texts());
+    image
+}
+
+/// Holds `values` (linear RGBA, as decoded from the file: k / 255 for a PNG) to the f64 reference of
+/// `scene` away from edges: at most 1 LSB in `format` (and for rgba32f at most 1.5e-5 relative),
+/// nothing non-finite, and enough surface compared (a quarter of the image) that the sphere cannot
+/// hide behind the edge mask.
+fn assert_matches_reference(scene: &Scene, values: &[f32], format: OutputFormat) {
+    let reference = render_reference_as(scene, format);
+    let mask = reference.edge_mask();
+    let stats = compare(values, &reference, format, &mask);
+    let surface = reference
+        .pixels
+        .iter()
+        .zip(&mask)
+        .filter(|(p, &edge)| !edge && p.surface.is_some())
+        .count();
+    println!("{stats}; {surface} surface pixels compared");
+    assert!(stats.max_lsb <= 1 && stats.non_finite == 0, "{stats}");
+    if format == OutputFormat::Rgba32f {
+        // The float values themselves, not only their 8-bit steps: within the relative bound
+        // tests/hard_cases.rs holds the lit pass to (measured here: 2.0e-6).
+        assert!(stats.max_relative <= 1.5e-5, "{stats}");
+    }
+    assert!(
+        surface * 4 >= reference.pixels.len(),
+        "only {surface} of {} pixels are compared surface",
+        reference.pixels.len()
+    );
+}
+
+/// A sphere that fills a good part of the image, for the pixel checks.
+const CONTENT: &str = r#"
+[image]
+width = 96
+height = 80
+[camera]
+eye = [0, 0, 3]
+[[objects]]
+mesh = "sphere"
+[[lights]]
+type = "directional"
+direction = [-1, -1, -2]
+"#;
+
 #[test]
 fn renders_a_png_with_exit_zero() {
-    let (output, out, _dir) = render_text("good.toml", GOOD, "good.png");
+    let (output, out, dir) = render_text("content.toml", CONTENT, "content.png");
     assert!(output.status.success(), "stderr: {}", stderr(&output));
     let image = image::open(&out).expect("a readable PNG").to_rgba8();
-    assert_eq!(image.dimensions(), (48, 32));
-    // The sphere is in the middle and lit: not the black background.
+    assert_eq!(image.dimensions(), (96, 80));
+    let scene = Scene::from_str(CONTENT, &dir.path().join("content.toml")).expect("valid");
+    let values: Vec<f32> = image
+        .as_raw()
+        .iter()
+        .map(|&b| f32::from(b) / 255.0)
+        .collect();
+    assert_matches_reference(&scene, &values, OutputFormat::Rgba8);
+    // Byte for byte what the library renders (the background included).
+    let rendered = library_render(&scene, OutputFormat::Rgba8);
     assert!(
-        image.get_pixel(24, 16)[0] > 50,
-        "centre pixel {:?}",
-        image.get_pixel(24, 16)
+        image.as_raw() == &quantize_image(&rendered.rgba, OutputFormat::Rgba8),
+        "the PNG differs from the library's render"
     );
-    assert_eq!(image.get_pixel(0, 0).0, [0, 0, 0, 255]);
 }
 
 #[test]
 fn renders_an_exr_when_asked() {
-    let (output, out, _dir) = render_text("good.toml", GOOD, "good.exr");
+    let (output, out, dir) = render_text("content.toml", CONTENT, "content.exr");
     assert!(output.status.success(), "stderr: {}", stderr(&output));
     let image = image::open(&out).expect("a readable EXR").to_rgba32f();
-    assert_eq!(image.dimensions(), (48, 32));
+    assert_eq!(image.dimensions(), (96, 80));
+    let scene = Scene::from_str(CONTENT, &dir.path().join("content.toml")).expect("valid");
+    assert_matches_reference(&scene, image.as_raw(), OutputFormat::Rgba32f);
+    // The file keeps the float values exactly as rendered: bit for bit, alpha included.
+    let rendered = library_render(&scene, OutputFormat::Rgba32f);
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert!(
+        bits(image.as_raw()) == bits(&rendered.rgba),
+        "the EXR's values differ from the library's render"
+    );
+    // Unclamped linear values: some channel is neither 0 nor a k / 255 step.
+    assert!(
+        image
+            .as_raw()
+            .iter()
+            .any(|&v| v > 0.0 && ((v * 255.0).round() - v * 255.0).abs() > 1e-3),
+        "the EXR holds only 8-bit steps"
+    );
 }
 
 #[test]
 fn every_bundled_example_renders_under_validation() {
     let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
     let dir = tempfile::tempdir().expect("temp dir");
+    // One library context renders every example again, for the pixels the files must hold.
+    let context = Context::new(&ContextOptions {
+        validation: true,
+        device: None,
+    })
+    .expect("a Vulkan device with the validation layer");
+    let messages = context.validation_messages();
+    let mut renderer = Renderer::new(&context).expect("renderer");
     let mut rendered = 0;
-    for entry in std::fs::read_dir(&examples).expect("examples/") {
-        let path = entry.expect("entry").path();
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(&examples)
+        .expect("examples/")
+        .map(|entry| entry.expect("entry").path())
+        .collect();
+    entries.sort();
+    for path in entries {
         let Some(ext) = path.extension().and_then(|e| e.to_str()) else {
             continue;
         };
@@ -144,10 +252,43 @@ fn every_bundled_example_renders_under_validation() {
             path.display(),
             stderr(&output)
         );
-        assert!(image::open(&out).is_ok(), "{} decodes", out.display());
+        let scene = Scene::load(&path).expect("the example is valid");
+        let format = format_for_path(&out, scene.image.format).expect("a format for the file");
+        let expected = renderer
+            .render_with_color(&scene, format, ColorTarget::for_output(format))
+            .expect("render");
+        let file = image::open(&out).unwrap_or_else(|e| panic!("{} decodes: {e}", out.display()));
+        assert_eq!(
+            (file.width(), file.height()),
+            (expected.width, expected.height),
+            "{}",
+            out.display()
+        );
+        let same = match format {
+            OutputFormat::Rgba32f => {
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                bits(file.to_rgba32f().as_raw()) == bits(&expected.rgba)
+            }
+            OutputFormat::Rgba8 | OutputFormat::Srgb8 => {
+                file.to_rgba8().as_raw() == &quantize_image(&expected.rgba, format)
+            }
+        };
+        assert!(
+            same,
+            "{} differs from the library's render of {}",
+            out.display(),
+            path.display()
+        );
         rendered += 1;
     }
     assert!(rendered >= 8, "only {rendered} examples found");
+    drop(renderer);
+    drop(context);
+    assert!(
+        messages.instance_destroyed(),
+        "a GPU object outlived its context"
+    );
+    assert_eq!(messages.count(), 0, "validation: {:#?}", messages.texts());
 }
 
 #[test]
