@@ -1,12 +1,19 @@
 //! `illum batch` as a batch user meets it, through the real binary under the validation layer:
-//! predictable names, a manifest, bad scenes skipped with a non-zero exit, `--resume`, a SIGKILL
-//! mid-batch leaving no partial image and a resume finishing exactly the missing frames, Ctrl-C
-//! stopping after the frames in flight, and shards that are disjoint and cover the batch.
+//! predictable names, a manifest, every image holding exactly the pixels a single render of its
+//! scene gives (`illum render` for a scene file, the library's render of each sweep frame), bad
+//! scenes skipped with a non-zero exit, `--resume`, a SIGKILL mid-batch leaving no partial image and
+//! a resume finishing exactly the missing frames, Ctrl-C stopping after the frames in flight, and
+//! shards that are disjoint and cover the batch.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
+
+use illum::gpu::{Context, ContextOptions};
+use illum::output::quantize_image;
+use illum::render::{ColorTarget, Renderer};
+use illum::scene::{OutputFormat, SceneLoader};
 
 fn illum() -> Command {
     let mut command = Command::new(env!("CARGO_BIN_EXE_illum"));
@@ -143,6 +150,76 @@ fn renders_scenes_and_sweeps_with_predictable_names_and_a_manifest() {
         .as_str()
         .is_some_and(|i| i.ends_with("scene.toml")));
     assert_eq!(manifest["frames"][1]["frame"], 0);
+
+    // The scene file's image is byte for byte what `illum render` writes for it alone.
+    let single = dir.path().join("single.png");
+    let output = run(illum()
+        .arg("render")
+        .arg(&inputs[0])
+        .arg("-o")
+        .arg(&single)
+        .arg("--validate"));
+    assert!(output.status.success(), "{}", stderr(&output));
+    let decoded = |path: &Path| {
+        image::open(path)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+            .to_rgba8()
+    };
+    assert!(
+        decoded(&out.join("scene.png")) == decoded(&single),
+        "batch and single render of scene.toml differ"
+    );
+    assert_same_as_single_renders(&inputs, &out);
+}
+
+/// Every job of the batch of `inputs` (the batch's own plan: the same names and the same frame
+/// scenes) rendered alone by the library, as `illum render` would render that scene to PNG, is
+/// byte for byte the image the batch wrote to `out`.
+fn assert_same_as_single_renders(inputs: &[PathBuf], out: &Path) {
+    let inputs: Vec<String> = inputs.iter().map(|p| p.display().to_string()).collect();
+    let batch = illum::batch::plan(&inputs, out, illum::batch::default_ext).expect("plan");
+    let context = Context::new(&ContextOptions {
+        validation: true,
+        device: None,
+    })
+    .expect("a Vulkan device with the validation layer");
+    let messages = context.validation_messages();
+    {
+        let mut renderer = Renderer::new(&context).expect("renderer");
+        let mut loader = SceneLoader::new();
+        for job in &batch.jobs {
+            let scene = batch.source.scene_for(job, &mut loader).expect("scene");
+            let format = OutputFormat::Rgba8;
+            let single = renderer
+                .render_with_color(&scene, format, ColorTarget::for_output(format))
+                .expect("render");
+            let expected = quantize_image(&single.rgba, format);
+            let written = image::open(&job.output)
+                .unwrap_or_else(|e| panic!("{}: {e}", job.output.display()))
+                .to_rgba8();
+            assert_eq!(
+                written.dimensions(),
+                (single.width, single.height),
+                "{}",
+                job.describe()
+            );
+            let differing = written
+                .as_raw()
+                .chunks_exact(4)
+                .zip(expected.chunks_exact(4))
+                .filter(|(a, b)| a != b)
+                .count();
+            assert_eq!(
+                differing,
+                0,
+                "{}: {differing} pixels differ from a single render",
+                job.describe()
+            );
+        }
+    }
+    drop(context);
+    assert!(messages.instance_destroyed());
+    assert_eq!(messages.count(), 0, "{:#?}", messages.texts());
 }
 
 #[test]
@@ -214,6 +291,8 @@ fn resume_renders_only_what_is_missing() {
     assert_eq!(manifest["skipped"], 4);
     assert_eq!(outputs(&out).len(), 6);
     assert_all_complete(&out);
+    // The resumed frames are the single renders of their scenes, as the first run's are.
+    assert_same_as_single_renders(&[sweep], &out);
 }
 
 /// Starts a long sweep, waits until `at_least` frames exist, then signals the process.
@@ -350,6 +429,8 @@ fn shards_are_disjoint_and_cover_the_batch() {
     }
     assert_eq!(union.len(), 11);
     assert_eq!(union, outputs(&out));
+    // Three processes' shards together: each image the single render of its scene.
+    assert_same_as_single_renders(&inputs, &out);
     // Kubernetes Indexed Jobs: JOB_COMPLETION_INDEX with the count given.
     let json = dir.path().join("k8s.json");
     let output = run(illum()
