@@ -484,8 +484,12 @@ impl Host {
         let info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queues)
             .push_next(&mut features13);
+        // The Vulkan loader does not lock its device list against lookups from other threads,
+        // which illum may be making (object names): create the device holding illum's lock.
+        let change = illum::gpu::loader_lock::exclusive();
         // SAFETY: the physical device is the instance's; the create info points at locals.
         let device = unsafe { instance.create_device(physical, &info, None) }?;
+        drop(change);
         // SAFETY: one queue was created in the family.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
         let allocator = Allocator::new(&AllocatorCreateDesc {
@@ -543,7 +547,10 @@ impl Drop for Host {
         unsafe {
             let _ = self.device.device_wait_idle();
             ManuallyDrop::drop(&mut self.allocator);
+            // As at creation: illum's lock around the loader's device list.
+            let change = illum::gpu::loader_lock::exclusive();
             self.device.destroy_device(None);
+            drop(change);
             self.debug_utils
                 .destroy_debug_utils_messenger(self.messenger, None);
             self.instance.destroy_instance(None);

@@ -97,8 +97,11 @@ impl BareHost {
             .queue_family_index(queue_family)
             .queue_priorities(&priorities)];
         let info = vk::DeviceCreateInfo::default().queue_create_infos(&queues);
+        // Other tests' illum contexts name objects meanwhile (see illum::gpu::loader_lock).
+        let change = illum::gpu::loader_lock::exclusive();
         // SAFETY: the physical device is the instance's.
         let device = unsafe { instance.create_device(physical, &info, None) }.expect("device");
+        drop(change);
         BareHost {
             messages,
             entry,
@@ -124,7 +127,9 @@ impl BareHost {
     fn finish(self) -> Vec<String> {
         // SAFETY: nothing of illum's is left (every context was dropped); reverse creation order.
         unsafe {
+            let change = illum::gpu::loader_lock::exclusive();
             self.device.destroy_device(None);
+            drop(change);
             if let Some((loader, messenger)) = &self.messenger {
                 loader.destroy_debug_utils_messenger(*messenger, None);
             }

@@ -3,6 +3,8 @@
 //! Lifetime: every GPU object holds an `Arc<Device>`, so the device is destroyed only after the last
 //! of them; the allocator is dropped just before `vkDestroyDevice`, and the device holds the instance
 //! alive. Queue submission is serialised by a mutex (Vulkan requires external queue synchronisation).
+//! `vkCreateDevice` and `vkDestroyDevice` run holding [`loader_lock::exclusive`], and object naming
+//! holding [`loader_lock::shared`], which the loader's own locking leaves racy (see [`loader_lock`]).
 //!
 //! An engine's device ([`Device::external`]) is borrowed: illum uses the engine's allocator and queue
 //! mutex, and its Drop neither waits for the device nor destroys it.
@@ -19,6 +21,7 @@ use super::external::{
     DEBUG_UTILS_COMMANDS,
 };
 use super::instance::Instance;
+use super::loader_lock;
 use super::pipeline_cache::CacheLocation;
 use crate::error::vk_err;
 use crate::{Error, Result};
@@ -269,11 +272,16 @@ impl Device {
             .enabled_extension_names(&extension_ptrs)
             .push_next(&mut features12)
             .push_next(&mut features13);
-        // SAFETY: the physical device comes from this instance; create_info points at locals.
-        let raw = unsafe {
-            instance
-                .raw
-                .create_device(chosen.physical, &create_info, None)
+        let raw = {
+            // The loader adds the device to its process-wide list (and ash loads the device's
+            // functions) while no other thread of illum looks a device up in it.
+            let _change = loader_lock::exclusive();
+            // SAFETY: the physical device comes from this instance; create_info points at locals.
+            unsafe {
+                instance
+                    .raw
+                    .create_device(chosen.physical, &create_info, None)
+            }
         }
         .map_err(vk_err("vkCreateDevice"))?;
         // SAFETY: the family was created with one queue.
@@ -290,6 +298,7 @@ impl Device {
         let allocator = match allocator {
             Ok(a) => a,
             Err(source) => {
+                let _change = loader_lock::exclusive();
                 // SAFETY: nothing was created from the device yet.
                 unsafe { raw.destroy_device(None) };
                 return Err(Error::Allocation {
@@ -298,10 +307,10 @@ impl Device {
                 });
             }
         };
-        let debug_utils = instance
-            .debug_utils
-            .as_ref()
-            .map(|_| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
+        let debug_utils = instance.debug_utils.as_ref().map(|_| {
+            let _lookup = loader_lock::shared();
+            ash::ext::debug_utils::Device::new(&instance.raw, &raw)
+        });
         let features = EnabledFeatures {
             dynamic_rendering: chosen.dynamic_rendering,
             shader_float16: chosen.info.shader_float16,
@@ -425,10 +434,10 @@ impl Device {
             ExternalPipelineCache::Host(cache) => CacheLocation::Borrowed(cache),
             ExternalPipelineCache::File(path) => CacheLocation::File(path),
         };
-        let debug_utils = instance
-            .debug_utils
-            .as_ref()
-            .map(|_| ash::ext::debug_utils::Device::new(&instance.raw, &device));
+        let debug_utils = instance.debug_utils.as_ref().map(|_| {
+            let _lookup = loader_lock::shared();
+            ash::ext::debug_utils::Device::new(&instance.raw, &device)
+        });
         Ok(Arc::new(Device {
             raw: device,
             instance,
@@ -499,6 +508,8 @@ impl Device {
         let info = vk::DebugUtilsObjectNameInfoEXT::default()
             .object_handle(handle)
             .object_name(&name);
+        // The loader looks this device up in its process-wide list (see `loader_lock`).
+        let _lookup = loader_lock::shared();
         // SAFETY: `handle` is a live object of this device; naming has no other effect. A failure to
         // name is harmless, so the result is ignored.
         let _ = unsafe { debug_utils.set_debug_utils_object_name(&info) };
@@ -535,6 +546,8 @@ fn check_external_versions(
         ));
     }
     let loads = |name: &CStr| {
+        // A name outside the loader's table makes it look the device up (see `loader_lock`).
+        let _lookup = loader_lock::shared();
         // SAFETY: as above; the name is NUL-terminated.
         unsafe { instance.get_device_proc_addr(device.handle(), name.as_ptr()) }.is_some()
     };
@@ -586,6 +599,9 @@ impl Drop for Device {
         unsafe {
             let _ = self.raw.device_wait_idle();
             ManuallyDrop::drop(&mut self.allocator);
+            // The driver frees its device and the loader its entry while no other thread of
+            // illum looks a device up (see `loader_lock`).
+            let _change = loader_lock::exclusive();
             self.raw.destroy_device(None);
         }
     }

@@ -3,14 +3,16 @@
 //! (objects with memory), `handle` (RAII for memory-less objects), `command` (pools, fences), `shader`
 //! (embedded SPIR-V), `external` (an engine's objects lent to illum), `pipeline_cache` (the
 //! `VkPipelineCache` persisted on disk), `properties` (physical-device properties beyond
-//! [`DeviceInfo`]).
+//! [`DeviceInfo`]), [`loader_lock`] (the process-wide lock around the Vulkan loader's device list).
 //!
 //! **Lifetime.** Every object has exactly one owner whose `Drop` destroys it, and holds an
 //! `Arc<Device>`; the device holds the instance. Destruction therefore runs objects → allocator →
 //! device → messenger → instance, and the validation layer's leak report at `vkDestroyDevice` is seen
 //! by the messenger.
 //!
-//! **Synchronisation.** Work is submitted with a fence per submission and the fence is waited before
+//! **Synchronisation.** Devices are created and destroyed holding [`loader_lock::exclusive`], and
+//! object names set holding [`loader_lock::shared`], because the Vulkan loader does not synchronise
+//! the two across threads (see [`loader_lock`]). Work is submitted with a fence per submission and the fence is waited before
 //! the host reads results or frees what the work used; there is no device-wide `wait_idle` except in
 //! the device's own teardown. Host writes to host-coherent mapped memory happen before the submit that
 //! reads them, which makes them visible without barriers.
@@ -27,6 +29,7 @@ mod external;
 pub(crate) mod handle;
 pub(crate) mod image;
 mod instance;
+pub mod loader_lock;
 pub mod pipeline_cache;
 pub(crate) mod properties;
 pub mod shader;

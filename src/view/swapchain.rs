@@ -150,11 +150,18 @@ impl Swapchain {
             .present_mode(vk::PresentModeKHR::FIFO)
             .clipped(true)
             .old_swapchain(old.map_or(vk::SwapchainKHR::null(), |o| o.raw));
-        let loader = ash::khr::swapchain::Device::new(&device.instance.raw, &device.raw);
-        // SAFETY: the create info is valid for this surface (extent, usage, format and composite
-        // alpha checked against its capabilities); `old`, if any, is a swapchain of the same surface.
-        let raw = unsafe { loader.create_swapchain(&info, None) }
-            .map_err(vk_err("vkCreateSwapchainKHR"))?;
+        let (loader, raw) = {
+            // Both look the device up in the loader's process-wide list (see
+            // `crate::gpu::loader_lock`).
+            let _lookup = crate::gpu::loader_lock::shared();
+            let loader = ash::khr::swapchain::Device::new(&device.instance.raw, &device.raw);
+            // SAFETY: the create info is valid for this surface (extent, usage, format and
+            // composite alpha checked against its capabilities); `old`, if any, is a swapchain of
+            // the same surface.
+            let raw = unsafe { loader.create_swapchain(&info, None) };
+            (loader, raw)
+        };
+        let raw = raw.map_err(vk_err("vkCreateSwapchainKHR"))?;
         let mut swapchain = Swapchain {
             loader,
             raw,
