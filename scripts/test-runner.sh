@@ -71,18 +71,20 @@ esac
 
 own_core=""
 while IFS= read -r core; do
-  if ! have_gdb; then
-    echo "test-runner: core dump $core (no backtrace: gdb is off or not installed)" >&2
-    continue
-  fi
-  exe=$(core_exe "$core")
+  exe=""
+  have_gdb && exe=$(core_exe "$core")
   [ -n "$exe" ] && [ -x "$exe" ] || exe=$bin
+  # Out of the working tree (a relative core_pattern puts it there), next to the test artifacts.
   mkdir -p "$cores"
   kept="$cores/$(basename "$exe").$(basename "$core").$$"
   mv -f "$core" "$kept" 2>/dev/null || kept=$core
   [ "$(basename "$exe")" = "$(basename "$bin")" ] && own_core=$kept
-  echo "test-runner: $exe dumped core ($kept); backtrace of every thread:" >&2
-  "${gdb_batch[@]}" -ex 'thread apply all bt' "$exe" "$kept" >&2 2>&1
+  if have_gdb; then
+    echo "test-runner: $exe dumped core ($kept); backtrace of every thread:" >&2
+    "${gdb_batch[@]}" -ex 'thread apply all bt' "$exe" "$kept" >&2 2>&1
+  else
+    echo "test-runner: core dump $kept (no backtrace: gdb is off or not installed)" >&2
+  fi
 done < <(new_cores)
 rm -f "$marker"
 
