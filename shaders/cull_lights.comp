@@ -67,7 +67,7 @@ const uint DEPTH_STEPS = 16u;
 #define INF uintBitsToFloat(0x7f800000u)
 
 // Histogram of b / epsilon: bin 0 below 2^-32, then 8 bins per octave up to 1 (bin 257).
-const uint BINS = 258u;
+const uint BINS = CULL_BINS; // shared.glsl: the host sizes shared memory with the same number
 const uint GROUPS = 17u; // of 16 bins; the last holds bins 256 and 257
 // Fixed point: epsilon is 2^20 units; a candidate costs ceil(b / epsilon * 2^20) <= 2^20 units, so
 // CAPACITY <= 2048 held candidates sum to at most 2^31 and the uint sums are exact. Tile-stage sums

@@ -5,6 +5,8 @@
 //! - [`scene`]: what the user describes (TOML/JSON scene files, meshes, OBJ/MTL), validated.
 //! - [`gpu`]: Vulkan plumbing: instance and validation, device, buffers, images, pipelines, commands.
 //! - [`render`]: the lit pass and the headless renderer that reads images back.
+//! - [`shading`]: what the GPU path and the f64 reference share (eye-space lights, the culling model,
+//!   the constants the shaders include).
 //! - [`reference`](mod@reference): the contract's equation in f64 and a ray-cast reference image, the truth for tests.
 //! - [`output`]: 8-bit/sRGB/float conversion and atomic PNG/EXR writing.
 //! - [`bench`](mod@bench): speed against error, per variant, against the f64 reference.
@@ -21,6 +23,7 @@ pub mod output;
 pub mod reference;
 pub mod render;
 pub mod scene;
+pub mod shading;
 #[cfg(feature = "viewer")]
 pub mod view;
 

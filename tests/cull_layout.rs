@@ -207,3 +207,72 @@ fn tiled_fragment_stage_reads_lists_and_light_texels() {
         assert_eq!(offset, texel_byte, "Light.{field}");
     }
 }
+
+/// The culling pass's workgroup memory as compiled: the host sizes it (`CullShape::new`, within
+/// `maxComputeSharedMemorySize`) from `shading::constants`, so the shader must declare exactly
+/// `CULL_SHARED_SCALARS` scalar `uint`s, one `uint` array of `CULL_BINS` (the histogram), and the
+/// two arrays sized by specialisation constants (the held lights and the survivor mask). Read from
+/// the SPIR-V words: OpTypeInt, OpTypeArray, OpConstant, OpSpecConstant, OpTypePointer, OpVariable.
+#[test]
+fn the_culling_pass_shared_memory_is_what_the_host_sizes() {
+    use illum::shading::constants::{CULL_BINS, CULL_SHARED_SCALARS};
+    use std::collections::HashMap;
+
+    let words: Vec<u32> = CULL_LIGHTS_COMP
+        .chunks_exact(4)
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect();
+    assert_eq!(words[0], 0x0723_0203, "SPIR-V magic");
+    const WORKGROUP: u32 = 4;
+    let (mut uints, mut constants, mut spec_constants) = (Vec::new(), HashMap::new(), Vec::new());
+    let (mut arrays, mut pointers) = (HashMap::new(), HashMap::new());
+    let (mut scalars, mut fixed_arrays, mut spec_arrays) = (0u32, Vec::new(), 0u32);
+    let mut at = 5;
+    while at < words.len() {
+        let (count, opcode) = ((words[at] >> 16) as usize, words[at] & 0xffff);
+        let op = &words[at..at + count];
+        match opcode {
+            // OpTypeInt result width signedness
+            21 if op[2] == 32 && op[3] == 0 => uints.push(op[1]),
+            // OpConstant type result value
+            43 => {
+                constants.insert(op[2], op[3]);
+            }
+            // OpSpecConstant type result default
+            50 => spec_constants.push(op[2]),
+            // OpTypeArray result element length
+            28 => {
+                arrays.insert(op[1], (op[2], op[3]));
+            }
+            // OpTypePointer result storage type
+            32 if op[2] == WORKGROUP => {
+                pointers.insert(op[1], op[3]);
+            }
+            // OpVariable type result storage
+            59 if op[3] == WORKGROUP => {
+                let pointee = pointers[&op[1]];
+                if uints.contains(&pointee) {
+                    scalars += 1;
+                } else if let Some(&(element, length)) = arrays.get(&pointee) {
+                    assert!(uints.contains(&element), "a shared array of another type");
+                    if spec_constants.contains(&length) {
+                        spec_arrays += 1;
+                    } else {
+                        fixed_arrays.push(constants[&length]);
+                    }
+                } else {
+                    panic!("a shared variable of a type the host does not size: {pointee}");
+                }
+            }
+            _ => {}
+        }
+        assert!(count > 0, "a zero-length instruction");
+        at += count;
+    }
+    assert_eq!(scalars, CULL_SHARED_SCALARS, "shared uint scalars");
+    assert_eq!(fixed_arrays, [CULL_BINS], "fixed-size shared arrays");
+    assert_eq!(
+        spec_arrays, 2,
+        "shared arrays sized by specialisation constants"
+    );
+}

@@ -4,14 +4,12 @@
 #ifndef ILLUM_CULL_GLSL
 #define ILLUM_CULL_GLSL
 
-// Tile edge in pixels (reference::culling::TILE_SIZE).
-#define TILE_SIZE 16u
-// Block edge in tiles (reference::culling::BLOCK_TILES): the culling pass bounds every light over a
-// block of BLOCK_TILES x BLOCK_TILES tiles first, and only the block's survivors over each tile.
-#define BLOCK_TILES 8u
-// The block stage may drop lights worth up to this share of epsilon (reference::culling::BLOCK_SHARE,
-// a power of two, so the block budget of 2^20 >> BLOCK_SHARE_LOG2 fixed-point units is exact).
-#define BLOCK_SHARE_LOG2 1u
+// TILE_SIZE (pixels), BLOCK_TILES (the culling pass bounds every light over a block of
+// BLOCK_TILES x BLOCK_TILES tiles first, and only the block's survivors over each tile) and
+// BLOCK_SHARE_LOG2 (the block stage may drop lights worth up to 2^-BLOCK_SHARE_LOG2 of epsilon, a
+// power of two, so the block budget of 2^20 >> BLOCK_SHARE_LOG2 fixed-point units is exact) come
+// from src/shading/constants.rs through the generated shared.glsl.
+#include "shared.glsl"
 
 // A point or spot light as the culling pass reads it (eye space). Light j of a tile's list is the
 // j-th non-directional light of the scene.

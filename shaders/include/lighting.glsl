@@ -21,15 +21,19 @@
 // a SIMD rasteriser reads with one gather per texel where a storage buffer indexed differently per
 // lane costs a load per lane and component.
 #ifdef ILLUM_LIGHT_TEXELS
-#define LIGHT_TEXEL(i, k) texelFetch(light_texels, int((i) * 4u + (k)))
-#define LIGHT_POSITION(i) LIGHT_TEXEL(i, 0u).xyz
-#define LIGHT_DIRECTION(i) LIGHT_TEXEL(i, 1u).xyz
-#define LIGHT_CUTOFF(i) LIGHT_TEXEL(i, 1u).w
-#define LIGHT_COLOR(i) LIGHT_TEXEL(i, 2u).xyz
-#define LIGHT_EXPONENT(i) LIGHT_TEXEL(i, 2u).w
-#define LIGHT_ATTENUATION(i) LIGHT_TEXEL(i, 3u).xyz
-#define LIGHT_RANGE(i) LIGHT_TEXEL(i, 0u).w
-#define LIGHT_COS_INNER(i) LIGHT_TEXEL(i, 3u).w
+// The texel layout (LIGHT_TEXELS per light, LIGHT_TEXEL_* for each field's vec4) comes from
+// src/shading/constants.rs through shared.glsl; src/render/uniforms.rs asserts it against the
+// std140 mirror, which tests/std140_layout.rs reflects against this Light.
+#include "shared.glsl"
+#define LIGHT_TEXEL(i, k) texelFetch(light_texels, int((i) * LIGHT_TEXELS + (k)))
+#define LIGHT_POSITION(i) LIGHT_TEXEL(i, LIGHT_TEXEL_POSITION).xyz
+#define LIGHT_DIRECTION(i) LIGHT_TEXEL(i, LIGHT_TEXEL_DIRECTION).xyz
+#define LIGHT_CUTOFF(i) LIGHT_TEXEL(i, LIGHT_TEXEL_DIRECTION).w
+#define LIGHT_COLOR(i) LIGHT_TEXEL(i, LIGHT_TEXEL_COLOR).xyz
+#define LIGHT_EXPONENT(i) LIGHT_TEXEL(i, LIGHT_TEXEL_COLOR).w
+#define LIGHT_ATTENUATION(i) LIGHT_TEXEL(i, LIGHT_TEXEL_ATTENUATION).xyz
+#define LIGHT_RANGE(i) LIGHT_TEXEL(i, LIGHT_TEXEL_POSITION).w
+#define LIGHT_COS_INNER(i) LIGHT_TEXEL(i, LIGHT_TEXEL_ATTENUATION).w
 #else
 #define LIGHT_POSITION(i) light_buffer.lights[i].position
 #define LIGHT_DIRECTION(i) light_buffer.lights[i].direction

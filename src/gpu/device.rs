@@ -14,12 +14,12 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
+use super::cache_location::CacheLocation;
 use super::external::{
     EnabledFeatures, ExternalContext, ExternalPipelineCache, CORE_1_3_COMMANDS,
     DEBUG_UTILS_COMMANDS,
 };
 use super::instance::Instance;
-use super::pipeline_cache::CacheLocation;
 use crate::error::vk_err;
 use crate::{Error, Result};
 

@@ -20,6 +20,7 @@
 //! do with them.
 
 pub(crate) mod buffer;
+mod cache_location;
 pub(crate) mod command;
 mod debug;
 pub(crate) mod device;

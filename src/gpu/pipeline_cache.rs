@@ -24,6 +24,7 @@ use std::sync::{Arc, Mutex};
 
 use ash::vk;
 
+pub use super::cache_location::CacheLocation;
 use super::device::Device;
 use super::handle::Owned;
 use super::properties::physical_properties;
@@ -32,45 +33,6 @@ use crate::{Error, Result};
 
 /// Size of `VkPipelineCacheHeaderVersionOne`: length, version, vendorID, deviceID, 16-byte UUID.
 const HEADER_SIZE: usize = 32;
-
-/// Where the cache lives.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum CacheLocation {
-    /// Not persisted: the cache lives only as long as its renderer.
-    Off,
-    /// This file.
-    File(PathBuf),
-    /// `pipelines-<pipelineCacheUUID>.bin` in this folder.
-    Folder(PathBuf),
-    /// An engine's cache ([`ExternalPipelineCache::Host`](super::ExternalPipelineCache::Host)):
-    /// used as it is, never saved or destroyed by illum.
-    Borrowed(vk::PipelineCache),
-}
-
-impl CacheLocation {
-    /// `ILLUM_PIPELINE_CACHE` (a file path, or `off`), else the user's cache folder
-    /// (`$XDG_CACHE_HOME/illum`, else `$HOME/.cache/illum`), else off.
-    pub fn from_env() -> CacheLocation {
-        match std::env::var_os("ILLUM_PIPELINE_CACHE") {
-            Some(value) if value == "off" => CacheLocation::Off,
-            Some(value) if !value.is_empty() => CacheLocation::File(PathBuf::from(value)),
-            _ => {
-                let xdg = std::env::var_os("XDG_CACHE_HOME")
-                    .filter(|v| !v.is_empty())
-                    .map(PathBuf::from);
-                let home = || {
-                    std::env::var_os("HOME")
-                        .filter(|v| !v.is_empty())
-                        .map(|h| PathBuf::from(h).join(".cache"))
-                };
-                match xdg.or_else(home) {
-                    Some(dir) => CacheLocation::Folder(dir.join("illum")),
-                    None => CacheLocation::Off,
-                }
-            }
-        }
-    }
-}
 
 /// What the cache started from.
 #[derive(Debug, Clone, PartialEq, Eq)]

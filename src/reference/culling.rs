@@ -15,63 +15,15 @@
 use glam::{DMat4, DVec3, DVec4};
 
 use super::EyeLight;
-use crate::scene::{LightKind, OutputFormat, Scene, ShadingModel};
-
-/// Tile edge in pixels (`TILE_SIZE` in `cull_lights.comp`).
-pub const TILE_SIZE: u32 = 16;
-
-/// Block edge in tiles (`BLOCK_TILES` in `cull.glsl`): the block stage bounds every light over a
-/// block of `BLOCK_TILES` x `BLOCK_TILES` tiles, the tile stage only the block's survivors.
-pub const BLOCK_TILES: u32 = 8;
-
-/// The share of epsilon the block stage may drop (`2^-BLOCK_SHARE_LOG2` in `cull.glsl`); the tile
-/// stage gets what it leaves.
-pub const BLOCK_SHARE: f64 = 0.5;
-
-/// The default culling bound: half an 8-bit step of the output, in linear output units. For srgb8
-/// the encoding's steepest slope (12.92, at 0) turns a linear change into up to 12.92 times as much
-/// encoded value, so the linear bound is 12.92 times smaller.
-pub fn default_epsilon(format: OutputFormat) -> f64 {
-    let half_step = 0.5 / 255.0;
-    match format {
-        OutputFormat::Srgb8 => half_step / 12.92,
-        _ => half_step,
-    }
-}
-
-/// Per channel, the largest `k_d + k_s` over the materials the scene's objects use (`k_d` alone for
-/// Lambert, which has no specular term): the most a light of unit colour and unit attenuation can
-/// add to a channel, since `max(n.L, 0) <= 1` and the specular power is at most 1.
-pub fn material_bound(scene: &Scene) -> DVec3 {
-    let specular = scene.shading.model != ShadingModel::Lambert;
-    scene
-        .objects
-        .iter()
-        .flat_map(|o| o.part_materials.iter())
-        .map(|&m| {
-            let m = &scene.materials[m];
-            m.diffuse + if specular { m.specular } else { DVec3::ZERO }
-        })
-        .fold(DVec3::ZERO, DVec3::max)
-}
-
-/// The light's largest channel weight `max_ch c_ch K_ch`: its contribution at most, before
-/// attenuation and spot factor.
-pub fn light_intensity(light: &EyeLight, material_bound: DVec3) -> f64 {
-    (light.color * material_bound).max_element()
-}
+use crate::scene::{LightKind, Scene};
+pub use crate::shading::culling::{
+    block_counts, cullable, default_epsilon, light_intensity, material_bound, tile_counts,
+    CullLights, BLOCK_SHARE, BLOCK_TILES, TILE_SIZE,
+};
 
 /// OpenGL's attenuation 1 / (k_c + k_l d + k_q d^2); decreasing in d for non-negative k.
 pub fn attenuation(k: DVec3, d: f64) -> f64 {
     1.0 / (k.x + k.y * d + k.z * d * d)
-}
-
-/// A point or spot light whose attenuation never decays (k_l = k_q = 0) and that has no `range` has
-/// no range at any bound: it is never culled, like directional lights. A light with a `range` is
-/// cut off exactly there, whatever its attenuation.
-pub fn cullable(light: &EyeLight) -> bool {
-    light.kind != LightKind::Directional
-        && (light.range.is_some() || !(light.attenuation.y == 0.0 && light.attenuation.z == 0.0))
 }
 
 /// The distance beyond which `att(d) * intensity <= bound`, the light's range at `bound`
@@ -334,52 +286,6 @@ fn finish(bounds: &[LightBound], dropped: &[bool], dropped_bound: f64) -> Select
     }
 }
 
-/// A scene's lights as the culling pass sees them: the non-directional lights in the light
-/// buffer's order (`render::uniforms::pack_lights`: point lights, then spot lights, scene order
-/// within each), so bit `j` of a tile's mask is the light buffer's entry `directional + j`.
-#[derive(Debug, Clone)]
-pub struct CullLights {
-    /// Eye-space lights, directional ones left out.
-    pub lights: Vec<EyeLight>,
-    /// Index of each into `Scene::lights`.
-    pub scene_index: Vec<usize>,
-    /// [`light_intensity`] of each.
-    pub intensity: Vec<f64>,
-}
-
-impl CullLights {
-    /// The point and spot lights of `scene`.
-    pub fn new(scene: &Scene) -> CullLights {
-        let k = material_bound(scene);
-        let mut out = CullLights {
-            lights: Vec::new(),
-            scene_index: Vec::new(),
-            intensity: Vec::new(),
-        };
-        for (i, light) in super::eye_lights(scene).into_iter().enumerate() {
-            if light.kind == LightKind::Directional {
-                continue;
-            }
-            out.intensity.push(light_intensity(&light, k));
-            out.lights.push(light);
-            out.scene_index.push(i);
-        }
-        // pack_lights' stable sort by kind: a spot without a cone is a point light here too.
-        let mut order: Vec<usize> = (0..out.lights.len()).collect();
-        order.sort_by_key(|&i| out.lights[i].kind != LightKind::Point);
-        CullLights {
-            lights: order.iter().map(|&i| out.lights[i].clone()).collect(),
-            scene_index: order.iter().map(|&i| out.scene_index[i]).collect(),
-            intensity: order.iter().map(|&i| out.intensity[i]).collect(),
-        }
-    }
-
-    /// How many can be culled at all (finite range).
-    pub fn cullable_count(&self) -> usize {
-        self.lights.iter().filter(|l| cullable(l)).count()
-    }
-}
-
 /// Tile `(tx, ty)`'s rectangle in NDC, `[x0, x1, y0, y1]`, for an image of `width` x `height`.
 pub fn tile_ndc(tx: u32, ty: u32, width: u32, height: u32) -> [f64; 4] {
     let edge = |p: u32, size: u32| 2.0 * f64::from(p.min(size)) / f64::from(size) - 1.0;
@@ -389,11 +295,6 @@ pub fn tile_ndc(tx: u32, ty: u32, width: u32, height: u32) -> [f64; 4] {
         edge(ty * TILE_SIZE, height),
         edge((ty + 1) * TILE_SIZE, height),
     ]
-}
-
-/// Tiles across and down.
-pub fn tile_counts(width: u32, height: u32) -> (u32, u32) {
-    (width.div_ceil(TILE_SIZE), height.div_ceil(TILE_SIZE))
 }
 
 /// A tile's depth bounds over the covered pixels of `depth` (row-major, `width` wide): pixels equal
@@ -420,12 +321,6 @@ pub fn tile_depth_bounds(
         }
     }
     bounds
-}
-
-/// Blocks across and down ([`BLOCK_TILES`] x [`BLOCK_TILES`] tiles each).
-pub fn block_counts(width: u32, height: u32) -> (u32, u32) {
-    let (tiles_x, tiles_y) = tile_counts(width, height);
-    (tiles_x.div_ceil(BLOCK_TILES), tiles_y.div_ceil(BLOCK_TILES))
 }
 
 /// The block of tile `(tx, ty)`, row-major.

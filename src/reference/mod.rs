@@ -5,7 +5,9 @@
 //! [`compare()`].
 //!
 //! Everything happens in eye space, as on the GPU: lights go through the camera's view matrix once
-//! ([`eye_lights`], which the GPU upload uses too), geometry through each object's f64 model-view.
+//! ([`eye_lights`], from [`crate::shading`], which the GPU upload uses too), geometry through each
+//! object's f64 model-view. The oracle imports only those shared definitions from the shipped
+//! path; the shipped path never imports the oracle.
 
 mod compare;
 pub mod culling;
@@ -23,59 +25,9 @@ pub use gbuffer::shade_gbuffer;
 pub use raycast::{render_reference, render_reference_as};
 pub use shading::{range_window, shade, smooth_cone, LightState};
 
-use crate::scene::{LightKind, Scene};
-
-/// A light in eye space, as the shaders receive it (the upload casts each field to f32).
-#[derive(Debug, Clone, PartialEq)]
-pub struct EyeLight {
-    /// A spot light without a cone (cutoff 180) is [`LightKind::Point`] here: its spot factor is 1.
-    pub kind: LightKind,
-    /// c_l, linear RGB.
-    pub color: DVec3,
-    /// Eye-space position.
-    pub position: DVec3,
-    /// Unit vector, the way the light travels.
-    pub direction: DVec3,
-    /// k_c, k_l, k_q.
-    pub attenuation: DVec3,
-    /// The spot cone's cosine; `None` unless `kind` is [`LightKind::Spot`].
-    pub cos_cutoff: Option<f64>,
-    /// Spot cosine exponent.
-    pub exponent: f64,
-    /// The range window's R (point and spot); `None`: unbounded.
-    pub range: Option<f64>,
-    /// The smooth cone's inner cosine; `None` unless `kind` is [`LightKind::Spot`] with an
-    /// `inner_cutoff`.
-    pub cos_inner: Option<f64>,
-}
-
-/// The scene's lights in eye space: positions through the view matrix as points, directions through
-/// its rotation and renormalised.
-pub fn eye_lights(scene: &Scene) -> Vec<EyeLight> {
-    let view = scene.camera.view();
-    scene
-        .lights
-        .iter()
-        .map(|light| {
-            let cos_cutoff = light.cos_cutoff();
-            let kind = match (light.kind, cos_cutoff) {
-                (LightKind::Spot, None) => LightKind::Point,
-                (kind, _) => kind,
-            };
-            EyeLight {
-                kind,
-                color: light.color,
-                position: view.transform_point3(light.position),
-                direction: shading::safe_normalize(view.transform_vector3(light.direction)),
-                attenuation: light.attenuation,
-                cos_cutoff,
-                exponent: light.spot_exponent(),
-                range: light.positional_range(),
-                cos_inner: light.cos_inner_cutoff(),
-            }
-        })
-        .collect()
-}
+/// The eye-space lights, shared with the GPU path (`crate::shading`); re-exported for the oracle's
+/// users.
+pub use crate::shading::{eye_lights, EyeLight};
 
 /// A reference rendering: a colour per pixel, plus what each pixel saw, so that pixels next to an
 /// edge can be told apart from those where f32 and f64 must agree.

@@ -6,6 +6,7 @@ use glam::DVec3;
 
 use super::EyeLight;
 use crate::scene::{LightKind, Material, Shading, ShadingModel};
+use crate::shading::safe_normalize;
 
 /// Why one light did or did not contribute at a surface point: the first exit `illuminate` takes
 /// for it. The colour is continuous while every light's state stays the same, so a change of state
@@ -142,16 +143,6 @@ pub fn range_window(d: f64, range: f64) -> f64 {
 pub fn smooth_cone(t: f64, cos_outer: f64, cos_inner: f64) -> f64 {
     let a = ((t - cos_outer) / (cos_inner - cos_outer).max(1e-3)).clamp(0.0, 1.0);
     a * a
-}
-
-/// Unit vector, or zero for a zero-length input (the GLSL `safe_normalize`).
-pub(crate) fn safe_normalize(v: DVec3) -> DVec3 {
-    let len2 = v.dot(v);
-    if len2 > 0.0 {
-        v / len2.sqrt()
-    } else {
-        DVec3::ZERO
-    }
 }
 
 #[cfg(test)]

@@ -3,10 +3,10 @@
 
 use glam::{DMat4, DVec2, DVec3};
 
-use super::shading::safe_normalize;
 use super::{shade, EyeLight};
 use crate::scene::camera::{mirrors, normal_matrix};
 use crate::scene::{Cull, OutputFormat, Scene, ShadingRate};
+use crate::shading::safe_normalize;
 
 /// A triangle in eye space, ready to intersect.
 pub(super) struct Triangle {

@@ -30,8 +30,9 @@ use crate::gpu::handle::{
 use crate::gpu::image::{subresource_range, Image, ImageDesc};
 use crate::gpu::properties::physical_properties;
 use crate::gpu::{shader, Context};
-use crate::reference::culling::{tile_counts, CullLights, BLOCK_TILES};
 use crate::scene::{DepthMode, LightKind, Scene};
+use crate::shading::constants::{CULL_BINS, CULL_SHARED_SCALARS};
+use crate::shading::culling::{tile_counts, CullLights, BLOCK_TILES};
 use crate::Result;
 
 /// Most light bounds a block holds for its threshold search, and most survivors it lists (8 KiB
@@ -198,8 +199,9 @@ impl CullShape {
     ) -> CullShape {
         let count = light_count.max(1) as u32;
         let words = count.div_ceil(32);
-        // s_work, s_mask, 258 bins and 8 scalars, 4 bytes each.
-        let room = (max_shared_bytes / 4).saturating_sub(words + 258 + 8);
+        // s_work, s_mask, the bins and the scalars of cull_lights.comp, 4 bytes each (the counts
+        // are shared.glsl's, from shading::constants).
+        let room = (max_shared_bytes / 4).saturating_sub(words + CULL_BINS + CULL_SHARED_SCALARS);
         let held = count
             .div_ceil(256)
             .saturating_mul(256)

@@ -19,8 +19,8 @@ use crate::error::vk_err;
 use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::device::Device;
 use crate::gpu::handle::{destroy_descriptor_pool, Owned};
-use crate::reference::eye_lights;
 use crate::scene::{Mesh, Scene};
+use crate::shading::eye_lights;
 use crate::Result;
 
 pub(crate) struct GpuMesh {

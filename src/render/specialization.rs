@@ -9,8 +9,8 @@
 //! the term it removes is exactly zero or one for every light and material, so the specialised and the
 //! generic pipelines compute the same values.
 
-use crate::reference::{eye_lights, EyeLight};
 use crate::scene::{LightKind, Scene, ShadingModel};
+use crate::shading::{eye_lights, EyeLight};
 
 /// `constant_id`s of blocks.glsl.
 pub mod id {

@@ -274,7 +274,7 @@ pub(crate) fn clamps(format: vk::Format) -> bool {
 }
 
 /// The output encoding a `format` colour attachment stores, for the default culling bound
-/// (`reference::culling::default_epsilon`): sRGB formats encode, the others store linear values
+/// ([`OutputFormat::half_step`]): sRGB formats encode, the others store linear values
 /// (8-bit or finer).
 pub(crate) fn encoding(format: vk::Format) -> OutputFormat {
     match format {

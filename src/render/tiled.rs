@@ -47,8 +47,8 @@ use crate::gpu::handle::{
 };
 use crate::gpu::image::{subresource_range, Image, ImageDesc};
 use crate::gpu::properties::{optimal_tiling_supports, physical_properties};
-use crate::reference::culling::TILE_SIZE;
 use crate::scene::{LightKind, Scene, ShadingRate};
+use crate::shading::constants::{LIGHT_TEXELS, TILE_SIZE};
 use crate::Result;
 
 /// Whether `scene` is drawn culled: culling enabled, per-fragment shading, one sample, and at least
@@ -61,7 +61,7 @@ pub(crate) fn applies(scene: &Scene) -> bool {
         && positional_lights(scene) >= scene.culling.min_lights.max(1)
 }
 
-/// The scene's point and spot lights: the culling pass's lights (`reference::culling::CullLights`).
+/// The scene's point and spot lights: the culling pass's lights (`shading::culling::CullLights`).
 fn positional_lights(scene: &Scene) -> usize {
     scene
         .lights
@@ -658,7 +658,7 @@ impl Culling {
         let cull = CullResources::new(device, cull_pipeline, scene, depth, epsilon, host_readable)?;
         // The lit pass reads the scene's light buffer through a texel-buffer view
         // (lit_tiled.frag): four texels per light, and one unused light when there is none.
-        let texels = 4 * scene.lights.len().max(1) as u64;
+        let texels = u64::from(LIGHT_TEXELS) * scene.lights.len().max(1) as u64;
         let max_texels = physical_properties(device).limits.max_texel_buffer_elements;
         if texels > u64::from(max_texels) {
             return Err(crate::Error::DeviceLimit {

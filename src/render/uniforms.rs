@@ -7,8 +7,12 @@ use std::mem::{offset_of, size_of};
 use bytemuck::{Pod, Zeroable};
 use glam::{DMat3, DMat4, DVec3};
 
-use crate::reference::{eye_lights, EyeLight};
 use crate::scene::{LightKind, Material, Scene};
+use crate::shading::constants::{
+    LIGHT_TEXELS, LIGHT_TEXEL_ATTENUATION, LIGHT_TEXEL_COLOR, LIGHT_TEXEL_DIRECTION,
+    LIGHT_TEXEL_POSITION,
+};
+use crate::shading::{eye_lights, EyeLight};
 
 /// `MaterialBlock.materials`' array size (`MAX_MATERIALS` in blocks.glsl), and the most lights a scene
 /// may have (`LightBuffer` is sized to the scene); scene validation enforces both, the reflection test
@@ -109,6 +113,16 @@ const _: () = {
     assert!(offset_of!(FrameStd140, point_count) == 80);
     assert!(offset_of!(FrameStd140, spot_count) == 84);
     assert!(size_of::<LightStd140>() == 64);
+    // The culled pass reads lights as texels (shared.glsl's layout, from shading::constants).
+    assert!(size_of::<LightStd140>() == LIGHT_TEXELS as usize * 16);
+    assert!(offset_of!(LightStd140, position) == LIGHT_TEXEL_POSITION as usize * 16);
+    assert!(offset_of!(LightStd140, range) == LIGHT_TEXEL_POSITION as usize * 16 + 12);
+    assert!(offset_of!(LightStd140, direction) == LIGHT_TEXEL_DIRECTION as usize * 16);
+    assert!(offset_of!(LightStd140, spot_cos_cutoff) == LIGHT_TEXEL_DIRECTION as usize * 16 + 12);
+    assert!(offset_of!(LightStd140, color) == LIGHT_TEXEL_COLOR as usize * 16);
+    assert!(offset_of!(LightStd140, spot_exponent) == LIGHT_TEXEL_COLOR as usize * 16 + 12);
+    assert!(offset_of!(LightStd140, attenuation) == LIGHT_TEXEL_ATTENUATION as usize * 16);
+    assert!(offset_of!(LightStd140, spot_cos_inner) == LIGHT_TEXEL_ATTENUATION as usize * 16 + 12);
     assert!(offset_of!(LightStd140, range) == 12);
     assert!(offset_of!(LightStd140, direction) == 16);
     assert!(offset_of!(LightStd140, spot_cos_cutoff) == 28);
@@ -191,7 +205,7 @@ pub fn pack_lights(lights: &[EyeLight]) -> Vec<LightStd140> {
     packed
 }
 
-/// One light, already in eye space (see [`crate::reference::eye_lights`], the single source of the
+/// One light, already in eye space (see [`crate::shading::eye_lights`], the single source of the
 /// world-to-eye transform for lights).
 pub fn pack_light(light: &EyeLight) -> LightStd140 {
     let kind = light_kind(light);

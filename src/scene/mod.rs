@@ -7,6 +7,7 @@
 //! [`Warning`]s on the scene, for the caller to show; the library prints nothing.
 
 pub mod camera;
+mod check;
 pub(crate) mod edit;
 pub mod gltf;
 mod mesh;
@@ -20,9 +21,9 @@ use std::path::{Path, PathBuf};
 
 use glam::{DMat4, DVec3};
 
+pub use check::{MAX_IMAGE_SIZE, MAX_LIGHTS, MAX_MATERIALS};
 pub use mesh::{Mesh, MeshPart};
 pub use model::{is_model_path, CameraChoice, ModelOptions};
-pub use validate::{MAX_IMAGE_SIZE, MAX_LIGHTS, MAX_MATERIALS};
 
 use crate::Result;
 
@@ -185,6 +186,18 @@ impl OutputFormat {
     pub fn is_8bit(self) -> bool {
         !matches!(self, OutputFormat::Rgba32f)
     }
+
+    /// Half an 8-bit step of the output, in linear output units: the default culling bound. For
+    /// srgb8 the encoding's steepest slope (12.92, at 0) turns a linear change into up to 12.92
+    /// times as much encoded value, so the linear bound is 12.92 times smaller; rgba32f gets the
+    /// rgba8 value.
+    pub fn half_step(self) -> f64 {
+        let half_step = 0.5 / 255.0;
+        match self {
+            OutputFormat::Srgb8 => half_step / 12.92,
+            _ => half_step,
+        }
+    }
 }
 
 /// `[camera]`.
@@ -238,7 +251,7 @@ pub struct Culling {
     /// Cull where it applies: per-fragment shading, one sample, point or spot lights of finite range.
     pub enabled: bool,
     /// The bound on any pixel's change, linear output units; `None`: half an 8-bit step of the
-    /// output format ([`crate::reference::culling::default_epsilon`]).
+    /// output format ([`OutputFormat::half_step`]).
     pub epsilon: Option<f64>,
     /// Cull only scenes with at least this many point and spot lights: below it, the pre-pass and
     /// the compute pass cost more than they save.
@@ -263,8 +276,7 @@ impl Culling {
 
     /// The bound for output in `format`.
     pub fn epsilon_for(&self, format: OutputFormat) -> f64 {
-        self.epsilon
-            .unwrap_or_else(|| crate::reference::culling::default_epsilon(format))
+        self.epsilon.unwrap_or_else(|| format.half_step())
     }
 }
 

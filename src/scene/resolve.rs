@@ -17,12 +17,12 @@ use std::sync::Arc;
 
 use glam::DMat4;
 
+use super::check::{transform, Check, MAX_MATERIALS};
 use super::gltf::GltfModel;
 use super::mesh::BUILTINS;
 use super::model::is_gltf_path;
 use super::obj::LoadedObj;
 use super::schema::{RawCull, RawMaterial, RawObject};
-use super::validate::{transform, Check, MAX_MATERIALS};
 use super::{gltf, obj, Cull, Material, Mesh, Object, Warning};
 use crate::{Error, Result};
 

@@ -1,0 +1,40 @@
+// The numbers the host and the shaders share, as plain constants and nothing else: `build.rs`
+// includes this file too and writes each one into `$OUT_DIR/shared.glsl` (`#define NAME VALUEu`),
+// which the shaders include, so no constant is written twice. Keep every item a `pub const` of an
+// integer type with a doc comment; build.rs lists the ones it emits.
+
+/// Tile edge in pixels: the culling pass bins lights per tile of `TILE_SIZE` x `TILE_SIZE` pixels.
+pub const TILE_SIZE: u32 = 16;
+
+/// Block edge in tiles: the culling pass's first stage bounds every light over a block of
+/// `BLOCK_TILES` x `BLOCK_TILES` tiles (one workgroup, one invocation per tile), the second stage
+/// only the block's survivors.
+pub const BLOCK_TILES: u32 = 8;
+
+/// The share of epsilon the block stage may drop is `2^-BLOCK_SHARE_LOG2`; the tile stage gets what
+/// it leaves.
+pub const BLOCK_SHARE_LOG2: u32 = 1;
+
+/// Histogram bins of the culling pass's selection (256 bound bins, one for zero bounds, one for
+/// lights that are never dropped), in workgroup shared memory.
+pub const CULL_BINS: u32 = 258;
+
+/// Shared `uint` scalars of the culling pass besides its arrays (depth min and max, the cut, the
+/// dropped units, the zero count, the survivors).
+pub const CULL_SHARED_SCALARS: u32 = 6;
+
+/// RGBA32F texels per light when the culled lit pass reads the std140 light buffer through a
+/// texel-buffer view: a `Light` is 64 bytes, four `vec4`s.
+pub const LIGHT_TEXELS: u32 = 4;
+
+/// The texel of a light that holds `position.xyz` and `range` (`.w`).
+pub const LIGHT_TEXEL_POSITION: u32 = 0;
+
+/// The texel that holds `direction.xyz` and `spot_cos_cutoff` (`.w`).
+pub const LIGHT_TEXEL_DIRECTION: u32 = 1;
+
+/// The texel that holds `color.xyz` and `spot_exponent` (`.w`).
+pub const LIGHT_TEXEL_COLOR: u32 = 2;
+
+/// The texel that holds `attenuation.xyz` and `spot_cos_inner` (`.w`).
+pub const LIGHT_TEXEL_ATTENUATION: u32 = 3;
