@@ -333,3 +333,36 @@ fn culled_live_scene_in_two_views_per_frame() {
         }
     }
 }
+
+/// A culled live scene whose light buffer grows in frame after frame (each growth frees the old
+/// buffer, whose handle value the driver may hand out again to the next one): every frame's
+/// culling objects view the buffer that frame's lights are in, never a freed one whose handle
+/// came back, so every frame stays within 1 LSB (8-bit) of its headless culled render and the
+/// validation layer reports nothing.
+#[test]
+fn culled_live_scene_whose_light_buffer_keeps_growing() {
+    let base = culled_ground("embed_culled_growing");
+    let lights_at = |frame: u64| {
+        let mut lights = base.lights.clone();
+        // 0, 24, 48, ... more ranged lights: a bigger buffer in every frame from frame 1.
+        lights.extend(scattered::scattered_lights(24 * frame as usize, 11, true));
+        lights
+    };
+    let frames = 5;
+    let run = embed::run_batched(&base, frames, 1, |live, frame| {
+        live.set_lights(&lights_at(frame))
+    })
+    .expect("embedded run");
+    assert_no_messages(&run);
+    for (frame, image) in run.frames.iter().enumerate() {
+        let mut scene = base.clone();
+        scene.lights = lights_at(frame as u64);
+        let headless = common::render_validated(&scene, OutputFormat::Rgba8);
+        let expected = quantize_image(&headless.rgba, OutputFormat::Rgba8);
+        let worst = pixel_lsb(image, &expected).into_iter().max().unwrap_or(0);
+        assert!(
+            worst <= 1,
+            "frame {frame}: {worst} LSB from the headless culled render"
+        );
+    }
+}

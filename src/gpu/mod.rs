@@ -1,7 +1,8 @@
 //! Vulkan plumbing, one file per concept: `instance` (loader, validation layer, messenger), `debug`
 //! (the validation counter), `device` (choice, logical device, queue, allocator), `buffer` and `image`
 //! (objects with memory), `handle` (RAII for memory-less objects), `command` (pools, fences), `shader`
-//! (embedded SPIR-V), `external` (an engine's objects lent to illum), `pipeline_cache` (the
+//! (embedded SPIR-V), `render_pass` (render passes and framebuffers from descriptions),
+//! `descriptors` (set layouts, pipeline layouts, one-set pools and their writes), `external` (an engine's objects lent to illum), `pipeline_cache` (the
 //! `VkPipelineCache` persisted on disk), `properties` (physical-device properties beyond
 //! [`DeviceInfo`]), [`loader_lock`] (the process-wide lock around the Vulkan loader's device list).
 //!
@@ -25,6 +26,7 @@ pub(crate) mod buffer;
 mod cache_location;
 pub(crate) mod command;
 mod debug;
+pub(crate) mod descriptors;
 pub(crate) mod device;
 mod external;
 pub(crate) mod handle;
@@ -33,6 +35,7 @@ mod instance;
 pub mod loader_lock;
 pub mod pipeline_cache;
 pub(crate) mod properties;
+pub(crate) mod render_pass;
 pub mod shader;
 
 use std::ffi::CStr;

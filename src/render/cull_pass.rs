@@ -22,11 +22,9 @@ use gpu_allocator::MemoryLocation;
 use crate::error::vk_err;
 use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::command::{self, CommandPool, Fence};
+use crate::gpu::descriptors::{self, Descriptor, DescriptorSet};
 use crate::gpu::device::{Device, DEPTH_FORMAT};
-use crate::gpu::handle::{
-    destroy_descriptor_pool, destroy_descriptor_set_layout, destroy_pipeline,
-    destroy_pipeline_layout, destroy_sampler, Owned,
-};
+use crate::gpu::handle::{destroy_pipeline, destroy_sampler, Owned};
 use crate::gpu::image::{subresource_range, Image, ImageDesc};
 use crate::gpu::pipeline_cache::PipelineCache;
 use crate::gpu::properties::physical_properties;
@@ -233,6 +231,14 @@ pub(crate) struct CullPipeline {
     pub(crate) shape: CullShape,
 }
 
+/// The culling pass's set: the depth image, then the lights, tile lists and statistics.
+const CULL_BINDINGS: [vk::DescriptorType; 4] = [
+    vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+    vk::DescriptorType::STORAGE_BUFFER,
+    vk::DescriptorType::STORAGE_BUFFER,
+    vk::DescriptorType::STORAGE_BUFFER,
+];
+
 impl CullPipeline {
     /// The pass for `light_count` lights over an image of `extent`, created through `cache` (none:
     /// a one-off pipeline).
@@ -243,43 +249,14 @@ impl CullPipeline {
         extent: vk::Extent2D,
     ) -> Result<CullPipeline> {
         let stage = vk::ShaderStageFlags::COMPUTE;
-        let binding = |binding, ty| {
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(binding)
-                .descriptor_type(ty)
-                .descriptor_count(1)
-                .stage_flags(stage)
-        };
-        let bindings = [
-            binding(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
-            binding(1, vk::DescriptorType::STORAGE_BUFFER),
-            binding(2, vk::DescriptorType::STORAGE_BUFFER),
-            binding(3, vk::DescriptorType::STORAGE_BUFFER),
-        ];
-        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
-        // SAFETY: valid create info.
-        let raw = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
-            .map_err(vk_err("vkCreateDescriptorSetLayout"))?;
-        let set_layout = Owned::new(
+        let set_layout = descriptors::set_layout(device, &CULL_BINDINGS, stage, "cull set layout")?;
+        let pipeline_layout = descriptors::pipeline_layout(
             device,
-            raw,
-            "cull set layout",
-            destroy_descriptor_set_layout,
-        );
-        let set_layouts = [set_layout.raw()];
-        let push = [vk::PushConstantRange {
-            stage_flags: stage,
-            offset: 0,
-            size: size_of::<CullPush>() as u32,
-        }];
-        let info = vk::PipelineLayoutCreateInfo::default()
-            .set_layouts(&set_layouts)
-            .push_constant_ranges(&push);
-        // SAFETY: valid create info referencing a live set layout.
-        let raw = unsafe { device.raw.create_pipeline_layout(&info, None) }
-            .map_err(vk_err("vkCreatePipelineLayout"))?;
-        let pipeline_layout =
-            Owned::new(device, raw, "cull pipeline layout", destroy_pipeline_layout);
+            &[set_layout.raw()],
+            stage,
+            size_of::<CullPush>(),
+            "cull pipeline layout",
+        )?;
 
         let module = shader::module(device, shader::CULL_LIGHTS_COMP, "cull_lights.comp")?;
         let limits = physical_properties(device).limits;
@@ -352,9 +329,8 @@ impl CullPipeline {
 /// (host-visible memory is system memory on a discrete GPU); where asked, host-readable copies
 /// (`record_readback`) let tests and the bench look at them.
 pub(crate) struct CullResources {
-    // The pool (and its set) goes before what the set points at.
-    _pool: Owned<vk::DescriptorPool>,
-    pub(crate) set: vk::DescriptorSet,
+    // The set (with its pool) goes before what it points at.
+    set: DescriptorSet,
     _sampler: Owned<vk::Sampler>,
     lights: Buffer,
     pub(crate) lists: Buffer,
@@ -432,63 +408,33 @@ impl CullResources {
             unsafe { device.raw.create_sampler(&info, None) }.map_err(vk_err("vkCreateSampler"))?;
         let sampler = Owned::new(device, raw, "depth sampler", destroy_sampler);
 
-        let sizes = [
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                descriptor_count: 1,
-            },
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::STORAGE_BUFFER,
-                descriptor_count: 3,
-            },
-        ];
-        let info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(1)
-            .pool_sizes(&sizes);
-        // SAFETY: valid create info.
-        let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }
-            .map_err(vk_err("vkCreateDescriptorPool"))?;
-        let pool = Owned::new(device, raw, "cull descriptor pool", destroy_descriptor_pool);
-        let set_layouts = [pipeline.set_layout.raw()];
-        let info = vk::DescriptorSetAllocateInfo::default()
-            .descriptor_pool(pool.raw())
-            .set_layouts(&set_layouts);
-        // SAFETY: the pool has room for exactly this set.
-        let set = unsafe { device.raw.allocate_descriptor_sets(&info) }
-            .map_err(vk_err("vkAllocateDescriptorSets"))?[0];
-        device.set_name(set, "cull descriptor set");
-
-        let image_info = [vk::DescriptorImageInfo {
+        let set = DescriptorSet::new(
+            device,
+            pipeline.set_layout.raw(),
+            &CULL_BINDINGS,
+            "cull descriptor set",
+        )?;
+        let depth_image = vk::DescriptorImageInfo {
             sampler: sampler.raw(),
             image_view: depth_view,
             image_layout: vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL,
-        }];
-        let buffer_infos = [&light_buffer, &lists, &stats].map(|b| {
-            [vk::DescriptorBufferInfo {
-                buffer: b.raw(),
-                offset: 0,
-                range: vk::WHOLE_SIZE,
-            }]
-        });
-        let mut writes = vec![vk::WriteDescriptorSet::default()
-            .dst_set(set)
-            .dst_binding(0)
-            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-            .image_info(&image_info)];
-        for (i, info) in buffer_infos.iter().enumerate() {
-            writes.push(
-                vk::WriteDescriptorSet::default()
-                    .dst_set(set)
-                    .dst_binding(1 + i as u32)
-                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                    .buffer_info(info),
+        };
+        let storage = vk::DescriptorType::STORAGE_BUFFER;
+        // SAFETY: the set is new, so no command buffer uses it; the view, sampler and buffers
+        // are live.
+        unsafe {
+            set.write(
+                device,
+                &[
+                    Descriptor::Image(depth_image),
+                    Descriptor::Buffer(storage, light_buffer.raw()),
+                    Descriptor::Buffer(storage, lists.raw()),
+                    Descriptor::Buffer(storage, stats.raw()),
+                ],
             );
         }
-        // SAFETY: the set is not in use by any command buffer yet.
-        unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
 
         Ok(CullResources {
-            _pool: pool,
             set,
             _sampler: sampler,
             lights: light_buffer,
@@ -531,7 +477,7 @@ impl CullResources {
                 vk::PipelineBindPoint::COMPUTE,
                 pipeline.pipeline_layout.raw(),
                 0,
-                &[self.set],
+                &[self.set.raw()],
                 &[],
             );
             raw.cmd_push_constants(

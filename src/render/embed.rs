@@ -136,7 +136,7 @@ impl FrameDraws {
         let gpu_scene = &scene.slots[self.slot][self.record];
         LitDraws {
             pipeline: self.pipeline,
-            set: gpu_scene.set,
+            set: gpu_scene.set(),
             meshes: &gpu_scene.meshes,
             draws: &self.draw_list,
         }
@@ -569,7 +569,7 @@ impl Renderer {
         let entries = &mut live.culling[slot];
         let found = entries
             .iter()
-            .position(|e| e.depth.uses(&pipelines) && e.depth.lights() == lights);
+            .position(|e| e.depth.uses(&pipelines) && e.depth.lights() == lights.id);
         let index = match found {
             Some(index) => {
                 entries[index].depth.update(&live.scene, epsilon)?;

@@ -257,7 +257,7 @@ impl PreparedScene {
         unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
         let lit = LitDraws {
             pipeline: pass.pipeline.raw(),
-            set: self.gpu_scene.set,
+            set: self.gpu_scene.set(),
             meshes: &self.gpu_scene.meshes,
             draws: &self.draws,
         };

@@ -6,6 +6,7 @@
 
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use ash::vk;
@@ -15,10 +16,9 @@ use super::lit_pass::BINDINGS;
 use super::lit_pass::{LitLayout, Vertex};
 use super::mesh_order::TriangleOrder;
 use super::uniforms::{pack_frame, pack_lights, pack_material, MaterialStd140, MAX_MATERIALS};
-use crate::error::vk_err;
 use crate::gpu::buffer::{Buffer, BufferDesc};
+use crate::gpu::descriptors::{Descriptor, DescriptorSet};
 use crate::gpu::device::Device;
-use crate::gpu::handle::{destroy_descriptor_pool, Owned};
 use crate::scene::{Mesh, Scene};
 use crate::shading::eye_lights;
 use crate::Result;
@@ -135,13 +135,32 @@ const LIGHT_USAGE: vk::BufferUsageFlags = vk::BufferUsageFlags::from_raw(
         | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER.as_raw(),
 );
 
+/// A light buffer as the objects that view it know it: its handle, and an identity that no
+/// later buffer has. Handle values are not identities: a freed buffer's value can come back.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LightBuffer {
+    pub(crate) raw: vk::Buffer,
+    pub(crate) id: LightBufferId,
+}
+
+/// Unique within the process, for every light buffer ever made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct LightBufferId(u64);
+
+impl LightBufferId {
+    fn next() -> LightBufferId {
+        static NEXT: AtomicU64 = AtomicU64::new(0);
+        LightBufferId(NEXT.fetch_add(1, Ordering::Relaxed))
+    }
+}
+
 pub(crate) struct GpuScene {
     pub(crate) meshes: Vec<Arc<GpuMesh>>,
-    // The pool (and with it the set) goes before the buffers it points at.
-    _pool: Owned<vk::DescriptorPool>,
-    pub(crate) set: vk::DescriptorSet,
+    // The set (with its pool) goes before the buffers it points at.
+    set: DescriptorSet,
     frame: Buffer,
     lights: Buffer,
+    lights_id: LightBufferId,
     materials: Buffer,
 }
 
@@ -187,66 +206,36 @@ impl GpuScene {
         )?;
         materials.write(&material_data)?;
 
-        let sizes = [
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::UNIFORM_BUFFER,
-                descriptor_count: 2,
-            },
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::STORAGE_BUFFER,
-                descriptor_count: 1,
-            },
-        ];
-        let info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(1)
-            .pool_sizes(&sizes);
-        // SAFETY: valid create info.
-        let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }
-            .map_err(vk_err("vkCreateDescriptorPool"))?;
-        let pool = Owned::new(device, raw, "lit descriptor pool", destroy_descriptor_pool);
-        let set_layouts = [layout.set_layout.raw()];
-        let info = vk::DescriptorSetAllocateInfo::default()
-            .descriptor_pool(pool.raw())
-            .set_layouts(&set_layouts);
-        // SAFETY: the pool has room for exactly this set.
-        let set = unsafe { device.raw.allocate_descriptor_sets(&info) }
-            .map_err(vk_err("vkAllocateDescriptorSets"))?[0];
-        device.set_name(set, "lit descriptor set");
-
-        let buffer_infos = [&frame, &lights, &materials].map(|b| {
-            [vk::DescriptorBufferInfo {
-                buffer: b.raw(),
-                offset: 0,
-                range: b.size(),
-            }]
-        });
-        let writes: Vec<_> = buffer_infos
-            .iter()
-            .enumerate()
-            .map(|(binding, info)| {
-                vk::WriteDescriptorSet::default()
-                    .dst_set(set)
-                    .dst_binding(binding as u32)
-                    .descriptor_type(BINDINGS[binding])
-                    .buffer_info(info)
-            })
-            .collect();
-        // SAFETY: the set is not in use by any command buffer yet.
-        unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
+        let set = DescriptorSet::new(
+            device,
+            layout.set_layout.raw(),
+            &BINDINGS,
+            "lit descriptor set",
+        )?;
+        // SAFETY: the set is new, so no command buffer uses it; the buffers are live.
+        unsafe { set.write(device, &set_contents(&frame, &lights, &materials)) };
 
         Ok(GpuScene {
             meshes,
-            _pool: pool,
             set,
             frame,
             lights,
+            lights_id: LightBufferId::next(),
             materials,
         })
     }
 
     /// The light buffer: the scene's lights packed by [`pack_lights`].
-    pub(crate) fn light_buffer(&self) -> vk::Buffer {
-        self.lights.raw()
+    pub(crate) fn light_buffer(&self) -> LightBuffer {
+        LightBuffer {
+            raw: self.lights.raw(),
+            id: self.lights_id,
+        }
+    }
+
+    /// The set that binds the frame, light and material buffers (set 0 of every lit pipeline).
+    pub(crate) fn set(&self) -> vk::DescriptorSet {
+        self.set.raw()
     }
 
     /// Rewrites the uniform blocks from `scene` (same meshes; at most `MAX_LIGHTS` lights and
@@ -278,20 +267,27 @@ impl GpuScene {
             &device,
             &BufferDesc::upload("light buffer", bytes, LIGHT_USAGE),
         )?;
-        let info = [vk::DescriptorBufferInfo {
-            buffer: lights.raw(),
-            offset: 0,
-            range: lights.size(),
-        }];
-        let write = vk::WriteDescriptorSet::default()
-            .dst_set(self.set)
-            .dst_binding(1)
-            .descriptor_type(BINDINGS[1])
-            .buffer_info(&info);
         // SAFETY: the set and the new buffer are live; no pending submission uses the set (the
         // caller's slot rule), so it may be updated, and the old buffer dropped.
-        unsafe { device.raw.update_descriptor_sets(&[write], &[]) };
+        unsafe {
+            self.set.write(
+                &device,
+                &set_contents(&self.frame, &lights, &self.materials),
+            );
+        }
+        // Objects that viewed the old buffer know it by its id, which no buffer has again.
+        self.lights_id = LightBufferId::next();
         self.lights = lights;
         Ok(())
     }
+}
+
+/// Set 0's contents, binding by binding (`BINDINGS`).
+fn set_contents(frame: &Buffer, lights: &Buffer, materials: &Buffer) -> [Descriptor; 3] {
+    let [frame_type, lights_type, materials_type] = BINDINGS;
+    [
+        Descriptor::Buffer(frame_type, frame.raw()),
+        Descriptor::Buffer(lights_type, lights.raw()),
+        Descriptor::Buffer(materials_type, materials.raw()),
+    ]
 }

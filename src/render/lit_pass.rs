@@ -11,11 +11,9 @@ use ash::vk;
 use super::specialization::{LightFeatures, Specialization};
 use super::target::RenderTarget;
 use super::uniforms::DrawPush;
-use crate::error::vk_err;
+use crate::gpu::descriptors;
 use crate::gpu::device::Device;
-use crate::gpu::handle::{
-    destroy_descriptor_set_layout, destroy_pipeline, destroy_pipeline_layout, Owned,
-};
+use crate::gpu::handle::{destroy_pipeline, Owned};
 use crate::gpu::pipeline_cache::PipelineCache;
 use crate::gpu::shader;
 use crate::scene::{DepthMode, Scene, ShadingRate};
@@ -148,35 +146,14 @@ impl LitLayout {
     /// illum's own device, see [`CacheLocation::from_env`](crate::gpu::pipeline_cache::CacheLocation::from_env); the engine's choice for a lent one).
     pub(crate) fn new(device: &Arc<Device>) -> Result<LitLayout> {
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        let bindings: Vec<_> = (0u32..)
-            .zip(BINDINGS)
-            .map(|(binding, ty)| {
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(binding)
-                    .descriptor_type(ty)
-                    .descriptor_count(1)
-                    .stage_flags(stages)
-            })
-            .collect();
-        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
-        // SAFETY: valid create info.
-        let raw = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
-            .map_err(vk_err("vkCreateDescriptorSetLayout"))?;
-        let set_layout = Owned::new(device, raw, "lit set layout", destroy_descriptor_set_layout);
-        let set_layouts = [set_layout.raw()];
-        let push = [vk::PushConstantRange {
-            stage_flags: stages,
-            offset: 0,
-            size: size_of::<DrawPush>() as u32,
-        }];
-        let info = vk::PipelineLayoutCreateInfo::default()
-            .set_layouts(&set_layouts)
-            .push_constant_ranges(&push);
-        // SAFETY: valid create info referencing a live set layout.
-        let raw = unsafe { device.raw.create_pipeline_layout(&info, None) }
-            .map_err(vk_err("vkCreatePipelineLayout"))?;
-        let pipeline_layout =
-            Owned::new(device, raw, "lit pipeline layout", destroy_pipeline_layout);
+        let set_layout = descriptors::set_layout(device, &BINDINGS, stages, "lit set layout")?;
+        let pipeline_layout = descriptors::pipeline_layout(
+            device,
+            &[set_layout.raw()],
+            stages,
+            size_of::<DrawPush>(),
+            "lit pipeline layout",
+        )?;
         let cache = PipelineCache::new(device, &device.pipeline_cache)?;
         Ok(LitLayout {
             pipeline_layout,

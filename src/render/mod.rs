@@ -282,7 +282,7 @@ impl Renderer {
         scene: &Scene,
         key: &PipelineKey,
         mode: tiled::TiledMode,
-        lights: vk::Buffer,
+        lights: gpu_scene::LightBuffer,
     ) -> Result<tiled::TiledFrame> {
         let pipelines = self.tiled_pipelines(&tiled::TiledKey::new(scene, key, mode))?;
         tiled::TiledFrame::new(&self.device, pipelines, scene, key, mode, lights)

@@ -14,10 +14,12 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::lit_pass::ColorTarget;
-use crate::error::vk_err;
 use crate::gpu::device::{Device, DEPTH_FORMAT};
-use crate::gpu::handle::{destroy_framebuffer, destroy_render_pass, Owned};
+use crate::gpu::handle::Owned;
 use crate::gpu::image::{Image, ImageDesc};
+use crate::gpu::render_pass::{
+    self as gpu_render_pass, attachment, color_to_transfer, create_framebuffer, RenderPassDesc,
+};
 use crate::Result;
 
 pub(crate) struct RenderTarget {
@@ -109,16 +111,8 @@ impl RenderTarget {
             .chain([depth.view()])
             .chain(resolves.iter().map(Image::view))
             .collect();
-        let info = vk::FramebufferCreateInfo::default()
-            .render_pass(render_pass.raw())
-            .attachments(&views)
-            .width(extent.width)
-            .height(extent.height)
-            .layers(1);
-        // SAFETY: the views match the render pass's attachments in format and sample count.
-        let raw = unsafe { device.raw.create_framebuffer(&info, None) }
-            .map_err(vk_err("vkCreateFramebuffer"))?;
-        let framebuffer = Owned::new(device, raw, "framebuffer", destroy_framebuffer);
+        let framebuffer =
+            create_framebuffer(device, render_pass.raw(), &views, extent, "framebuffer")?;
         Ok(RenderTarget {
             extent,
             samples,
@@ -148,17 +142,6 @@ fn create_render_pass(
     color_count: usize,
     msaa: bool,
 ) -> Result<Owned<vk::RenderPass>> {
-    let attachment = |format, samples, load, store, final_layout| {
-        vk::AttachmentDescription::default()
-            .format(format)
-            .samples(samples)
-            .load_op(load)
-            .store_op(store)
-            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .initial_layout(vk::ImageLayout::UNDEFINED)
-            .final_layout(final_layout)
-    };
     let (color_store, color_final) = if msaa {
         (
             vk::AttachmentStoreOp::DONT_CARE,
@@ -170,17 +153,12 @@ fn create_render_pass(
             vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
         )
     };
-    let color = attachment(
-        color_format,
-        samples,
-        vk::AttachmentLoadOp::CLEAR,
-        color_store,
-        color_final,
-    );
+    let clear = vk::AttachmentLoadOp::CLEAR;
+    let color = attachment(color_format, samples, clear, color_store, color_final);
     let depth = attachment(
         DEPTH_FORMAT,
         samples,
-        vk::AttachmentLoadOp::CLEAR,
+        clear,
         vk::AttachmentStoreOp::DONT_CARE,
         vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
     );
@@ -196,28 +174,13 @@ fn create_render_pass(
     if msaa {
         attachments.extend(std::iter::repeat_n(resolve, color_count));
     }
-    let reference = |attachment: usize, layout| vk::AttachmentReference {
-        attachment: attachment as u32,
-        layout,
+    let count = color_count as u32;
+    let colors: Vec<u32> = (0..count).collect();
+    let resolves: Vec<u32> = if msaa {
+        (count + 1..=2 * count).collect()
+    } else {
+        Vec::new()
     };
-    let color_layout = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
-    let color_refs: Vec<_> = (0..color_count)
-        .map(|i| reference(i, color_layout))
-        .collect();
-    let depth_ref = reference(
-        color_count,
-        vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
-    );
-    let resolve_refs: Vec<_> = (0..color_count)
-        .map(|i| reference(color_count + 1 + i, color_layout))
-        .collect();
-    let mut subpass = vk::SubpassDescription::default()
-        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
-        .color_attachments(&color_refs)
-        .depth_stencil_attachment(&depth_ref);
-    if msaa {
-        subpass = subpass.resolve_attachments(&resolve_refs);
-    }
     let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
         | vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
         | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
@@ -237,21 +200,14 @@ fn create_render_pass(
                     | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
                     | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
             ),
-        vk::SubpassDependency::default()
-            .src_subpass(0)
-            .dst_subpass(vk::SUBPASS_EXTERNAL)
-            .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
-            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags::TRANSFER)
-            .dst_access_mask(vk::AccessFlags::TRANSFER_READ),
+        color_to_transfer(),
     ];
-    let subpasses = [subpass];
-    let info = vk::RenderPassCreateInfo::default()
-        .attachments(&attachments)
-        .subpasses(&subpasses)
-        .dependencies(&dependencies);
-    // SAFETY: the create info points at locals that outlive the call.
-    let raw = unsafe { device.raw.create_render_pass(&info, None) }
-        .map_err(vk_err("vkCreateRenderPass"))?;
-    Ok(Owned::new(device, raw, "render pass", destroy_render_pass))
+    let desc = RenderPassDesc {
+        attachments: &attachments,
+        colors: &colors,
+        depth: Some((count, vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)),
+        resolves: &resolves,
+        dependencies: &dependencies,
+    };
+    gpu_render_pass::create_render_pass(device, &desc, "render pass")
 }

@@ -11,9 +11,9 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::error::vk_err;
 use crate::gpu::device::Device;
-use crate::gpu::handle::{destroy_framebuffer, destroy_render_pass, Owned};
+use crate::gpu::handle::Owned;
+use crate::gpu::render_pass::{self as gpu_render_pass, attachment, RenderPassDesc};
 use crate::scene::{DepthMode, OutputFormat};
 use crate::{Error, Result};
 
@@ -455,23 +455,15 @@ pub(crate) fn create_render_pass(
     check(device, desc)?;
     let samples = vk::SampleCountFlags::from_raw(desc.samples);
     let describe = |a: &AttachmentDesc, samples, stencil: bool| {
-        let (stencil_load, stencil_store) = if stencil {
-            (a.load_op, a.store_op)
+        let described = attachment(a.format, samples, a.load_op, a.store_op, a.final_layout)
+            .initial_layout(a.initial_layout);
+        if stencil {
+            described
+                .stencil_load_op(a.load_op)
+                .stencil_store_op(a.store_op)
         } else {
-            (
-                vk::AttachmentLoadOp::DONT_CARE,
-                vk::AttachmentStoreOp::DONT_CARE,
-            )
-        };
-        vk::AttachmentDescription::default()
-            .format(a.format)
-            .samples(samples)
-            .load_op(a.load_op)
-            .store_op(a.store_op)
-            .stencil_load_op(stencil_load)
-            .stencil_store_op(stencil_store)
-            .initial_layout(a.initial_layout)
-            .final_layout(a.final_layout)
+            described
+        }
     };
     let mut attachments = vec![
         describe(&desc.color, samples, false),
@@ -480,41 +472,17 @@ pub(crate) fn create_render_pass(
     if let Some(resolve) = &desc.resolve {
         attachments.push(describe(resolve, vk::SampleCountFlags::TYPE_1, false));
     }
-    let color_refs = [vk::AttachmentReference {
-        attachment: 0,
-        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-    }];
-    let depth_ref = vk::AttachmentReference {
-        attachment: 1,
-        layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
-    };
-    let resolve_refs = [vk::AttachmentReference {
-        attachment: 2,
-        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-    }];
-    let mut subpass = vk::SubpassDescription::default()
-        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
-        .color_attachments(&color_refs)
-        .depth_stencil_attachment(&depth_ref);
-    if desc.resolve.is_some() {
-        subpass = subpass.resolve_attachments(&resolve_refs);
-    }
-    let subpasses = [subpass];
+    let resolves: &[u32] = if desc.resolve.is_some() { &[2] } else { &[] };
     let dependencies = TargetDesc::subpass_dependencies();
-    let info = vk::RenderPassCreateInfo::default()
-        .attachments(&attachments)
-        .subpasses(&subpasses)
-        .dependencies(&dependencies);
-    // SAFETY: the create info points at locals that outlive the call; `check` ruled out what the
-    // valid usage forbids and can be checked here.
-    let raw = unsafe { device.raw.create_render_pass(&info, None) }
-        .map_err(vk_err("vkCreateRenderPass"))?;
-    Ok(Owned::new(
-        device,
-        raw,
-        "embedded render pass",
-        destroy_render_pass,
-    ))
+    let pass = RenderPassDesc {
+        attachments: &attachments,
+        colors: &[0],
+        depth: Some((1, vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)),
+        resolves,
+        dependencies: &dependencies,
+    };
+    // `check` ruled out what the valid usage forbids and can be checked here.
+    gpu_render_pass::create_render_pass(device, &pass, "embedded render pass")
 }
 
 /// A framebuffer over `views` for a render pass made from `desc`.
@@ -547,19 +515,11 @@ pub(crate) fn create_framebuffer(
         .into_iter()
         .chain(views.resolve)
         .collect();
-    let create = vk::FramebufferCreateInfo::default()
-        .render_pass(render_pass)
-        .attachments(&attachments)
-        .width(width)
-        .height(height)
-        .layers(1);
-    // SAFETY: the views are the caller's live views, as the render pass's attachments describe.
-    let raw = unsafe { device.raw.create_framebuffer(&create, None) }
-        .map_err(vk_err("vkCreateFramebuffer"))?;
-    Ok(Owned::new(
+    gpu_render_pass::create_framebuffer(
         device,
-        raw,
+        render_pass,
+        &attachments,
+        views.extent,
         "embedded framebuffer",
-        destroy_framebuffer,
-    ))
+    )
 }

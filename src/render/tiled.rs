@@ -35,18 +35,19 @@ use ash::vk;
 
 use super::cull_pass::{CullPipeline, CullResources, TileBins};
 use super::frame::{Draw, LitDraws};
-use super::gpu_scene::GpuScene;
+use super::gpu_scene::{GpuScene, LightBuffer, LightBufferId};
 use super::lit_pass::{
     create_pipeline_with, Attachments, LitLayout, PassShape, PipelineKey, TiledStage,
 };
 use crate::error::vk_err;
+use crate::gpu::descriptors::{self, Descriptor, DescriptorSet};
 use crate::gpu::device::{Device, DEPTH_FORMAT};
-use crate::gpu::handle::{
-    destroy_buffer_view, destroy_descriptor_pool, destroy_descriptor_set_layout,
-    destroy_framebuffer, destroy_image_view, destroy_pipeline_layout, destroy_render_pass, Owned,
-};
+use crate::gpu::handle::{destroy_buffer_view, destroy_image_view, Owned};
 use crate::gpu::image::{subresource_range, Image, ImageDesc};
 use crate::gpu::properties::{optimal_tiling_supports, physical_properties};
+use crate::gpu::render_pass::{
+    attachment, color_to_transfer, create_framebuffer, create_render_pass, RenderPassDesc,
+};
 use crate::scene::{LightKind, Scene, ShadingRate};
 use crate::shading::constants::{LIGHT_TEXELS, TILE_SIZE};
 use crate::Result;
@@ -176,23 +177,13 @@ impl TiledPipelines {
         };
         let mut set_layouts = vec![layout.set_layout.raw()];
         set_layouts.extend(tile_set_layout.as_ref().map(Owned::raw));
-        let push = [vk::PushConstantRange {
-            stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-            offset: 0,
-            size: size_of::<super::uniforms::DrawPush>() as u32,
-        }];
-        let info = vk::PipelineLayoutCreateInfo::default()
-            .set_layouts(&set_layouts)
-            .push_constant_ranges(&push);
-        // SAFETY: valid create info referencing live set layouts.
-        let raw = unsafe { device.raw.create_pipeline_layout(&info, None) }
-            .map_err(vk_err("vkCreatePipelineLayout"))?;
-        let pipeline_layout = Owned::new(
+        let pipeline_layout = descriptors::pipeline_layout(
             device,
-            raw,
+            &set_layouts,
+            vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+            size_of::<super::uniforms::DrawPush>(),
             "tiled pipeline layout",
-            destroy_pipeline_layout,
-        );
+        )?;
         let shape = |render_pass: &Owned<vk::RenderPass>, color_count| PassShape {
             attachments: Attachments::RenderPass(render_pass.raw()),
             samples: vk::SampleCountFlags::TYPE_1,
@@ -309,25 +300,6 @@ fn tiled_image(
     )
 }
 
-fn tiled_framebuffer(
-    device: &Arc<Device>,
-    extent: vk::Extent2D,
-    pass: vk::RenderPass,
-    views: &[vk::ImageView],
-    name: &str,
-) -> Result<Owned<vk::Framebuffer>> {
-    let info = vk::FramebufferCreateInfo::default()
-        .render_pass(pass)
-        .attachments(views)
-        .width(extent.width)
-        .height(extent.height)
-        .layers(1);
-    // SAFETY: the views match the render pass's attachments in format and sample count.
-    let raw = unsafe { device.raw.create_framebuffer(&info, None) }
-        .map_err(vk_err("vkCreateFramebuffer"))?;
-    Ok(Owned::new(device, raw, name, destroy_framebuffer))
-}
-
 /// What a tiled frame records before its lit pass: the depth pre-pass into its own depth image
 /// and, culled, the culling pass and the lit pass's set 1 over its lists. Headless frames
 /// ([`TiledFrame`]) and the caller's frames (`Renderer::record`) share it.
@@ -339,7 +311,7 @@ pub(crate) struct TiledDepth {
     depth: Image,
     extent: vk::Extent2D,
     /// The light buffer the tile set views.
-    lights: vk::Buffer,
+    lights: LightBufferId,
     pipelines: Arc<TiledPipelines>,
 }
 
@@ -351,7 +323,7 @@ impl TiledDepth {
         pipelines: Arc<TiledPipelines>,
         scene: &Scene,
         mode: TiledMode,
-        lights: vk::Buffer,
+        lights: LightBuffer,
     ) -> Result<TiledDepth> {
         let extent = pipelines.extent;
         let depth_format = pipelines.depth_format;
@@ -366,11 +338,11 @@ impl TiledDepth {
         // The culling pass samples the depth aspect alone.
         let depth_sampled = depth_format.depth_view(device, &depth)?;
         let sampled_view = depth_sampled.as_ref().map_or(depth.view(), Owned::raw);
-        let depth_framebuffer = tiled_framebuffer(
+        let depth_framebuffer = create_framebuffer(
             device,
-            extent,
             pipelines.depth_pass.raw(),
             &[depth.view()],
+            extent,
             "depth pre-pass",
         )?;
         let culling = match (mode, &pipelines.cull_pipeline) {
@@ -380,7 +352,7 @@ impl TiledDepth {
                 scene,
                 epsilon,
                 sampled_view,
-                lights,
+                lights.raw,
             )?),
             (TiledMode::PrePass, None) => None,
             _ => {
@@ -395,13 +367,13 @@ impl TiledDepth {
             _depth_sampled: depth_sampled,
             depth,
             extent,
-            lights,
+            lights: lights.id,
             pipelines,
         })
     }
 
     /// The light buffer the lit pass's set 1 views.
-    pub(crate) fn lights(&self) -> vk::Buffer {
+    pub(crate) fn lights(&self) -> LightBufferId {
         self.lights
     }
 
@@ -449,7 +421,7 @@ impl TiledDepth {
         let layout = self.pipelines.pipeline_layout.raw();
         let depth_draws = LitDraws {
             pipeline: self.pipelines.depth_pipeline.raw(),
-            set: gpu_scene.set,
+            set: gpu_scene.set(),
             meshes: &gpu_scene.meshes,
             draws,
         };
@@ -499,7 +471,7 @@ impl TiledDepth {
                     vk::PipelineBindPoint::GRAPHICS,
                     self.pipelines.pipeline_layout.raw(),
                     1,
-                    &[culling.tiles.set],
+                    &[culling.tiles.set.raw()],
                     &[],
                 );
             }
@@ -532,7 +504,7 @@ impl TiledFrame {
         scene: &Scene,
         key: &PipelineKey,
         mode: TiledMode,
-        lights: vk::Buffer,
+        lights: LightBuffer,
     ) -> Result<TiledFrame> {
         let extent = pipelines.extent;
         let lit_pass = pipelines
@@ -552,11 +524,11 @@ impl TiledFrame {
             vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             vk::ImageAspectFlags::COLOR,
         )?;
-        let lit_framebuffer = tiled_framebuffer(
+        let lit_framebuffer = create_framebuffer(
             device,
-            extent,
             lit_pass,
             &[color.view(), depth.depth.view()],
+            extent,
             "tiled lit pass",
         )?;
         Ok(TiledFrame {
@@ -618,7 +590,7 @@ impl TiledFrame {
         self.depth.bind_tiles(device, cmd);
         LitDraws {
             pipeline: lit.pipeline.raw(),
-            set: gpu_scene.set,
+            set: gpu_scene.set(),
             meshes: &gpu_scene.meshes,
             draws,
         }
@@ -680,31 +652,22 @@ impl Culling {
 /// Set 1 of the tiled lit pass and what it owns; field order is drop order (the pool and its set
 /// before the views they point at).
 struct TileSet {
-    _pool: Owned<vk::DescriptorPool>,
-    set: vk::DescriptorSet,
+    set: DescriptorSet,
     _views: [Owned<vk::BufferView>; 2],
 }
 
 /// Set 1's layout: two texel buffers for the fragment stage.
 fn tile_set_layout(device: &Arc<Device>) -> Result<Owned<vk::DescriptorSetLayout>> {
-    let bindings = [0, 1].map(|binding| {
-        vk::DescriptorSetLayoutBinding::default()
-            .binding(binding)
-            .descriptor_type(vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::FRAGMENT)
-    });
-    let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
-    // SAFETY: valid create info.
-    let raw = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
-        .map_err(vk_err("vkCreateDescriptorSetLayout"))?;
-    Ok(Owned::new(
+    descriptors::set_layout(
         device,
-        raw,
+        &TILE_SET_BINDINGS,
+        vk::ShaderStageFlags::FRAGMENT,
         "tile set layout",
-        destroy_descriptor_set_layout,
-    ))
+    )
 }
+
+/// Set 1's bindings: the tile lists and the light texels.
+const TILE_SET_BINDINGS: [vk::DescriptorType; 2] = [vk::DescriptorType::UNIFORM_TEXEL_BUFFER; 2];
 
 /// Set 1 of the tiled lit pass: the tile lists (`R32_UINT`) and the lights (`R32G32B32A32_SFLOAT`,
 /// four texels per std140 `Light`), through texel buffer views: on lavapipe a texel fetch gathers
@@ -715,25 +678,12 @@ fn tile_set(
     lists: vk::Buffer,
     lights: vk::Buffer,
 ) -> Result<TileSet> {
-    let sizes = [vk::DescriptorPoolSize {
-        ty: vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
-        descriptor_count: 2,
-    }];
-    let info = vk::DescriptorPoolCreateInfo::default()
-        .max_sets(1)
-        .pool_sizes(&sizes);
-    // SAFETY: valid create info.
-    let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }
-        .map_err(vk_err("vkCreateDescriptorPool"))?;
-    let pool = Owned::new(device, raw, "tile descriptor pool", destroy_descriptor_pool);
-    let set_layouts = [set_layout];
-    let info = vk::DescriptorSetAllocateInfo::default()
-        .descriptor_pool(pool.raw())
-        .set_layouts(&set_layouts);
-    // SAFETY: the pool has room for exactly this set.
-    let set = unsafe { device.raw.allocate_descriptor_sets(&info) }
-        .map_err(vk_err("vkAllocateDescriptorSets"))?[0];
-    device.set_name(set, "tile descriptor set");
+    let set = DescriptorSet::new(
+        device,
+        set_layout,
+        &TILE_SET_BINDINGS,
+        "tile descriptor set",
+    )?;
     let view = |buffer, format, name| {
         let info = vk::BufferViewCreateInfo::default()
             .buffer(buffer)
@@ -750,24 +700,14 @@ fn tile_set(
         view(lists, vk::Format::R32_UINT, "tile list view")?,
         view(lights, vk::Format::R32G32B32A32_SFLOAT, "light texel view")?,
     ];
-    let raw_views = views.each_ref().map(|v| [v.raw()]);
-    let writes: Vec<_> = (0u32..)
-        .zip(&raw_views)
-        .map(|(binding, view)| {
-            vk::WriteDescriptorSet::default()
-                .dst_set(set)
-                .dst_binding(binding)
-                .descriptor_type(vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
-                .texel_buffer_view(view)
-        })
-        .collect();
-    // SAFETY: the set is not in use yet.
-    unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
-    Ok(TileSet {
-        _views: views,
-        _pool: pool,
-        set,
-    })
+    // SAFETY: the set is new, so no command buffer uses it; both views are live texel views.
+    unsafe {
+        set.write(
+            device,
+            &views.each_ref().map(|v| Descriptor::TexelBuffer(v.raw())),
+        );
+    }
+    Ok(TileSet { set, _views: views })
 }
 
 /// The tiled frame's depth attachment: D32_SFLOAT with an 8-bit stencil where the device offers
@@ -840,22 +780,13 @@ impl DepthFormat {
 /// Depth only: clear, store, leave it `DEPTH_STENCIL_READ_ONLY_OPTIMAL` for the compute pass and
 /// the lit pass.
 fn depth_render_pass(device: &Arc<Device>, depth: DepthFormat) -> Result<Owned<vk::RenderPass>> {
-    let attachments = [vk::AttachmentDescription::default()
-        .format(depth.format)
-        .samples(vk::SampleCountFlags::TYPE_1)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
-        .store_op(vk::AttachmentStoreOp::STORE)
-        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-        .initial_layout(vk::ImageLayout::UNDEFINED)
-        .final_layout(vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL)];
-    let depth_ref = vk::AttachmentReference {
-        attachment: 0,
-        layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
-    };
-    let subpasses = [vk::SubpassDescription::default()
-        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
-        .depth_stencil_attachment(&depth_ref)];
+    let attachments = [attachment(
+        depth.format,
+        vk::SampleCountFlags::TYPE_1,
+        vk::AttachmentLoadOp::CLEAR,
+        vk::AttachmentStoreOp::STORE,
+        vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL,
+    )];
     let tests =
         vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
     let dependencies = [
@@ -887,19 +818,14 @@ fn depth_render_pass(device: &Arc<Device>, depth: DepthFormat) -> Result<Owned<v
                 vk::AccessFlags::SHADER_READ | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
             ),
     ];
-    let info = vk::RenderPassCreateInfo::default()
-        .attachments(&attachments)
-        .subpasses(&subpasses)
-        .dependencies(&dependencies);
-    // SAFETY: the create info points at locals that outlive the call.
-    let raw = unsafe { device.raw.create_render_pass(&info, None) }
-        .map_err(vk_err("vkCreateRenderPass"))?;
-    Ok(Owned::new(
-        device,
-        raw,
-        "depth pre-pass",
-        destroy_render_pass,
-    ))
+    let desc = RenderPassDesc {
+        attachments: &attachments,
+        colors: &[],
+        depth: Some((0, vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)),
+        resolves: &[],
+        dependencies: &dependencies,
+    };
+    create_render_pass(device, &desc, "depth pre-pass")
 }
 
 /// Colour (clear, store, to `TRANSFER_SRC_OPTIMAL`) and the pre-pass's depth, read-only.
@@ -921,40 +847,26 @@ fn lit_render_pass(
         vk::AttachmentLoadOp::DONT_CARE
     };
     let attachments = [
-        vk::AttachmentDescription::default()
-            .format(color_format)
-            .samples(vk::SampleCountFlags::TYPE_1)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .initial_layout(vk::ImageLayout::UNDEFINED)
-            .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
-        vk::AttachmentDescription::default()
-            .format(depth.format)
-            .samples(vk::SampleCountFlags::TYPE_1)
-            .load_op(vk::AttachmentLoadOp::LOAD)
+        attachment(
+            color_format,
+            vk::SampleCountFlags::TYPE_1,
+            vk::AttachmentLoadOp::CLEAR,
+            vk::AttachmentStoreOp::STORE,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        ),
+        attachment(
+            depth.format,
+            vk::SampleCountFlags::TYPE_1,
+            vk::AttachmentLoadOp::LOAD,
             // NONE (Vulkan 1.3): the pass reads depth only, so its store is no write access.
-            .store_op(vk::AttachmentStoreOp::NONE)
-            .stencil_load_op(stencil_load)
-            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .initial_layout(read_only)
+            vk::AttachmentStoreOp::NONE,
             // Left as in the pass: no transition after the stencil's store (the next frame's
             // pre-pass starts from UNDEFINED).
-            .final_layout(in_pass),
+            in_pass,
+        )
+        .stencil_load_op(stencil_load)
+        .initial_layout(read_only),
     ];
-    let color_ref = [vk::AttachmentReference {
-        attachment: 0,
-        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-    }];
-    let depth_ref = vk::AttachmentReference {
-        attachment: 1,
-        layout: in_pass,
-    };
-    let subpasses = [vk::SubpassDescription::default()
-        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
-        .color_attachments(&color_ref)
-        .depth_stencil_attachment(&depth_ref)];
     let tests =
         vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
     let dependencies = [
@@ -981,25 +893,14 @@ fn lit_render_pass(
                     | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
                     | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
             ),
-        vk::SubpassDependency::default()
-            .src_subpass(0)
-            .dst_subpass(vk::SUBPASS_EXTERNAL)
-            .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
-            .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags::TRANSFER)
-            .dst_access_mask(vk::AccessFlags::TRANSFER_READ),
+        color_to_transfer(),
     ];
-    let info = vk::RenderPassCreateInfo::default()
-        .attachments(&attachments)
-        .subpasses(&subpasses)
-        .dependencies(&dependencies);
-    // SAFETY: the create info points at locals that outlive the call.
-    let raw = unsafe { device.raw.create_render_pass(&info, None) }
-        .map_err(vk_err("vkCreateRenderPass"))?;
-    Ok(Owned::new(
-        device,
-        raw,
-        "tiled lit pass",
-        destroy_render_pass,
-    ))
+    let desc = RenderPassDesc {
+        attachments: &attachments,
+        colors: &[0],
+        depth: Some((1, in_pass)),
+        resolves: &[],
+        dependencies: &dependencies,
+    };
+    create_render_pass(device, &desc, "tiled lit pass")
 }

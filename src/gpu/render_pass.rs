@@ -1,0 +1,125 @@
+//! Render passes and framebuffers from descriptions: `render/` says which attachments a pass has,
+//! how each is loaded, stored and left, and which dependencies order it; this module assembles the
+//! Vulkan structs and owns the result ([`Owned`]).
+//!
+//! Every pass illum makes has one graphics subpass. Colour and resolve attachments are used in
+//! `COLOR_ATTACHMENT_OPTIMAL`; the depth attachment in the layout its description names (a
+//! read-only depth pass differs). A framebuffer must be dropped before the views it names, and
+//! both before their render pass is no longer compatible — owners hold them in that order.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::device::Device;
+use super::handle::{destroy_framebuffer, destroy_render_pass, Owned};
+use crate::error::vk_err;
+use crate::Result;
+
+/// One attachment: `format` at `samples`, starting `UNDEFINED` with its contents and stencil
+/// ignored (`DONT_CARE`) unless the builder methods say otherwise.
+pub(crate) fn attachment(
+    format: vk::Format,
+    samples: vk::SampleCountFlags,
+    load: vk::AttachmentLoadOp,
+    store: vk::AttachmentStoreOp,
+    final_layout: vk::ImageLayout,
+) -> vk::AttachmentDescription {
+    vk::AttachmentDescription::default()
+        .format(format)
+        .samples(samples)
+        .load_op(load)
+        .store_op(store)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
+        .final_layout(final_layout)
+}
+
+/// A single-subpass render pass: which of `attachments` are colour, depth and resolve targets.
+pub(crate) struct RenderPassDesc<'a> {
+    pub(crate) attachments: &'a [vk::AttachmentDescription],
+    /// Indices into `attachments`, in the fragment stage's output order.
+    pub(crate) colors: &'a [u32],
+    /// The depth(-stencil) attachment and its layout during the subpass.
+    pub(crate) depth: Option<(u32, vk::ImageLayout)>,
+    /// Empty, or one resolve target per colour attachment.
+    pub(crate) resolves: &'a [u32],
+    pub(crate) dependencies: &'a [vk::SubpassDependency],
+}
+
+/// The render pass `desc` describes, named `name`.
+pub(crate) fn create_render_pass(
+    device: &Arc<Device>,
+    desc: &RenderPassDesc,
+    name: &str,
+) -> Result<Owned<vk::RenderPass>> {
+    debug_assert!(desc.resolves.is_empty() || desc.resolves.len() == desc.colors.len());
+    let color_refs = color_references(desc.colors);
+    let resolve_refs = color_references(desc.resolves);
+    let depth_ref = desc
+        .depth
+        .map(|(attachment, layout)| vk::AttachmentReference { attachment, layout });
+    let mut subpass = vk::SubpassDescription::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .color_attachments(&color_refs);
+    if let Some(depth_ref) = &depth_ref {
+        subpass = subpass.depth_stencil_attachment(depth_ref);
+    }
+    if !resolve_refs.is_empty() {
+        subpass = subpass.resolve_attachments(&resolve_refs);
+    }
+    let subpasses = [subpass];
+    let info = vk::RenderPassCreateInfo::default()
+        .attachments(desc.attachments)
+        .subpasses(&subpasses)
+        .dependencies(desc.dependencies);
+    // SAFETY: the create info points at locals and at `desc`, which outlive the call.
+    let raw = unsafe { device.raw.create_render_pass(&info, None) }
+        .map_err(vk_err("vkCreateRenderPass"))?;
+    Ok(Owned::new(device, raw, name, destroy_render_pass))
+}
+
+fn color_references(indices: &[u32]) -> Vec<vk::AttachmentReference> {
+    indices
+        .iter()
+        .map(|&attachment| vk::AttachmentReference {
+            attachment,
+            layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        })
+        .collect()
+}
+
+/// The outgoing dependency of a pass whose colour is copied to the host next: colour writes →
+/// transfer reads.
+pub(crate) fn color_to_transfer() -> vk::SubpassDependency {
+    vk::SubpassDependency::default()
+        .src_subpass(0)
+        .dst_subpass(vk::SUBPASS_EXTERNAL)
+        .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
+        .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
+        .dst_stage_mask(vk::PipelineStageFlags::TRANSFER)
+        .dst_access_mask(vk::AccessFlags::TRANSFER_READ)
+}
+
+/// A framebuffer of `extent` over `views`, which must match `render_pass`'s attachments in order,
+/// format and sample count.
+pub(crate) fn create_framebuffer(
+    device: &Arc<Device>,
+    render_pass: vk::RenderPass,
+    views: &[vk::ImageView],
+    extent: vk::Extent2D,
+    name: &str,
+) -> Result<Owned<vk::Framebuffer>> {
+    let info = vk::FramebufferCreateInfo::default()
+        .render_pass(render_pass)
+        .attachments(views)
+        .width(extent.width)
+        .height(extent.height)
+        .layers(1);
+    // SAFETY: the views are live and match the render pass's attachments (the caller's contract
+    // above); the extent is within the device's framebuffer limits (checked by the callers).
+    let raw = unsafe { device.raw.create_framebuffer(&info, None) }
+        .map_err(vk_err("vkCreateFramebuffer"))?;
+    Ok(Owned::new(device, raw, name, destroy_framebuffer))
+}
