@@ -22,11 +22,11 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::frame::{draws, Draw, LitDraws};
+use super::draws::{draws, Draw, LitDraws};
 use super::lit_pass::{
     create_pipeline_for, depth_convention, Attachments, FragmentStage, PassShape, PipelineKey,
 };
-use super::live::LiveScene;
+use super::live::{LiveScene, SlotCulling};
 use super::target_desc::{
     clamps, create_framebuffer, create_render_pass, encoding, DepthTest, ShapeKey, TargetDesc,
     TargetViews,
@@ -66,12 +66,6 @@ struct TiledLit {
     // Field order is drop order.
     pipeline: Owned<vk::Pipeline>,
     _tiled: Arc<TiledPipelines>,
-}
-
-/// A live scene slot's culling objects for one tiled key, and the last frame recorded with them.
-pub(crate) struct SlotCulling {
-    depth: TiledDepth,
-    last_frame: u64,
 }
 
 /// Drops the slot's culling objects that its last frame (`frame − N`) did not use: by the frame
@@ -553,7 +547,7 @@ impl Renderer {
         (slot, record): (usize, usize),
         key: &PipelineKey,
         target: &DrawTarget,
-        draw_list: &[super::frame::Draw],
+        draw_list: &[Draw],
         frame: u64,
     ) -> Result<(vk::Pipeline, vk::PipelineLayout, usize)> {
         let tiled_key = TiledKey::embedded(&live.scene, key);

@@ -9,7 +9,6 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::specialization::{LightFeatures, Specialization};
-use super::target::RenderTarget;
 use super::uniforms::DrawPush;
 use crate::gpu::descriptors;
 use crate::gpu::device::Device;
@@ -161,23 +160,6 @@ impl LitLayout {
             cache,
         })
     }
-}
-
-/// Builds the lit pipeline for `key` against `target`'s render pass.
-pub(crate) fn create_pipeline(
-    device: &Arc<Device>,
-    layout: &LitLayout,
-    target: &RenderTarget,
-    key: &PipelineKey,
-) -> Result<Owned<vk::Pipeline>> {
-    let pass = PassShape {
-        attachments: Attachments::RenderPass(target.render_pass.raw()),
-        samples: target.samples,
-        color_count: target.color_count,
-        first_drawn_stencil: false,
-        depth_compare: None,
-    };
-    create_pipeline_for(device, layout, &pass, key)
 }
 
 /// How a pipeline's attachments are given.

@@ -22,13 +22,20 @@ use std::sync::Arc;
 
 use glam::DMat4;
 
-use super::embed::SlotCulling;
 use super::gpu_scene::{GpuMesh, GpuScene};
 use super::lit_pass::LitLayout;
 use super::target_desc::DepthTest;
+use super::tiled::TiledDepth;
 use crate::gpu::device::Device;
 use crate::scene::{edit, Camera, Light, Material, Scene, Shading, MAX_LIGHTS};
 use crate::{Error, Result};
+
+/// A live scene slot's culling objects for one tiled key, and the last frame recorded with them
+/// (the caller's frames drop them by the frame rule, `super::embed`).
+pub(crate) struct SlotCulling {
+    pub(crate) depth: TiledDepth,
+    pub(crate) last_frame: u64,
+}
 
 /// A scene prepared for [`Renderer::record`](super::Renderer::record), with per-frame-in-flight
 /// uniform buffers and setters for what changes per frame. Made by

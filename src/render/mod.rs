@@ -19,6 +19,7 @@
 // against its f64 rule); not part of the API, so hidden from the docs.
 #[doc(hidden)]
 pub mod cull_pass;
+mod draws;
 mod embed;
 mod frame;
 mod gpu_scene;

@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::lit_pass::{create_pipeline, LitLayout, PipelineKey};
+use super::lit_pass::{create_pipeline_for, LitLayout, PipelineKey};
 use super::target::RenderTarget;
 use crate::gpu::device::Device;
 use crate::gpu::handle::Owned;
@@ -30,7 +30,7 @@ impl Pass {
         names: &[&str],
     ) -> Result<Pass> {
         let target = RenderTarget::new(device, extent, key.samples, key.color, names)?;
-        let pipeline = create_pipeline(device, layout, &target, key)?;
+        let pipeline = create_pipeline_for(device, layout, &target.pass_shape(), key)?;
         Ok(Pass { pipeline, target })
     }
 }

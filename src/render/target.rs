@@ -13,7 +13,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::lit_pass::ColorTarget;
+use super::lit_pass::{Attachments, ColorTarget, PassShape};
 use crate::gpu::device::{Device, DEPTH_FORMAT};
 use crate::gpu::handle::Owned;
 use crate::gpu::image::{Image, ImageDesc};
@@ -123,6 +123,17 @@ impl RenderTarget {
             colors,
             _depth: depth,
         })
+    }
+
+    /// What the pipelines that draw into this target are built against: its render pass.
+    pub(crate) fn pass_shape(&self) -> PassShape {
+        PassShape {
+            attachments: Attachments::RenderPass(self.render_pass.raw()),
+            samples: self.samples,
+            color_count: self.color_count,
+            first_drawn_stencil: false,
+            depth_compare: None,
+        }
     }
 
     /// The single-sampled image holding colour attachment `index`, in `TRANSFER_SRC_OPTIMAL` after

@@ -1,0 +1,136 @@
+//! The draw list of a scene ([`draws`]: per object part, its mesh, cull mode, front face and
+//! push constants) and its recording inside a begun pass ([`LitDraws`]). Every frame path
+//! records its lit draws through here: the headless, tiled and embedded frames alike. Nothing is
+//! owned: the meshes and sets belong to the scene, which outlives the submission.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::gpu_scene::GpuMesh;
+use super::lit_pass::LitLayout;
+use super::uniforms::{pack_draw, DrawPush};
+use crate::gpu::device::Device;
+use crate::scene::{camera::mirrors, Cull, Scene};
+
+/// One indexed draw: a mesh part of an object.
+pub(crate) struct Draw {
+    mesh: usize,
+    cull: vk::CullModeFlags,
+    front: vk::FrontFace,
+    push: DrawPush,
+    first_index: u32,
+    index_count: u32,
+}
+
+/// The lit pass's commands inside a begun render pass: pipeline, full-extent viewport and scissor,
+/// descriptor set, then per draw its mesh, cull mode, front face and push constants. Shared by the
+/// headless pass and [`Renderer::record`](super::Renderer::record).
+pub(crate) struct LitDraws<'a> {
+    pub(crate) pipeline: vk::Pipeline,
+    pub(crate) set: vk::DescriptorSet,
+    pub(crate) meshes: &'a [Arc<GpuMesh>],
+    pub(crate) draws: &'a [Draw],
+}
+
+impl LitDraws<'_> {
+    pub(crate) fn record(
+        &self,
+        device: &Device,
+        layout: &LitLayout,
+        cmd: vk::CommandBuffer,
+        extent: vk::Extent2D,
+    ) {
+        self.record_with(device, layout.pipeline_layout.raw(), cmd, extent);
+    }
+
+    /// [`LitDraws::record`] with a pipeline layout whose set 0 and push range are the lit pass's.
+    pub(crate) fn record_with(
+        &self,
+        device: &Device,
+        pipeline_layout: vk::PipelineLayout,
+        cmd: vk::CommandBuffer,
+        extent: vk::Extent2D,
+    ) {
+        let raw = &device.raw;
+        let area = vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent,
+        };
+        let viewport = vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: extent.width as f32,
+            height: extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        // SAFETY: cmd is recording inside a render pass compatible with the pipeline; the caller
+        // keeps every handle alive until the submission has completed.
+        unsafe {
+            raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline);
+            raw.cmd_set_viewport(cmd, 0, &[viewport]);
+            raw.cmd_set_scissor(cmd, 0, &[area]);
+            raw.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                pipeline_layout,
+                0,
+                &[self.set],
+                &[],
+            );
+        }
+        let mut bound_mesh = None;
+        for draw in self.draws {
+            let buffers = &self.meshes[draw.mesh];
+            // SAFETY: as above; the push range matches the pipeline layout.
+            unsafe {
+                if bound_mesh != Some(draw.mesh) {
+                    raw.cmd_bind_vertex_buffers(cmd, 0, &[buffers.vertices.raw()], &[0]);
+                    raw.cmd_bind_index_buffer(cmd, buffers.indices.raw(), 0, vk::IndexType::UINT32);
+                    bound_mesh = Some(draw.mesh);
+                }
+                raw.cmd_set_cull_mode(cmd, draw.cull);
+                raw.cmd_set_front_face(cmd, draw.front);
+                raw.cmd_push_constants(
+                    cmd,
+                    pipeline_layout,
+                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    bytemuck::bytes_of(&draw.push),
+                );
+                raw.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, 0, 0);
+            }
+        }
+    }
+}
+
+/// The draw list: per object, its cull mode and front face, and one push-constant block per part.
+pub(crate) fn draws(scene: &Scene) -> Vec<Draw> {
+    let mut draws = Vec::new();
+    for (index, object) in scene.objects.iter().enumerate() {
+        let (cull, two_sided) = match object.cull {
+            Cull::Back => (vk::CullModeFlags::BACK, false),
+            Cull::None => (vk::CullModeFlags::NONE, true),
+        };
+        // The projection flips Y, which keeps counter-clockwise front faces counter-clockwise in
+        // framebuffer space; a mirroring transform reverses them.
+        let front = if mirrors(&scene.model_view(index)) {
+            vk::FrontFace::CLOCKWISE
+        } else {
+            vk::FrontFace::COUNTER_CLOCKWISE
+        };
+        let mesh = &scene.meshes[object.mesh];
+        for (part, &material) in mesh.parts.iter().zip(&object.part_materials) {
+            draws.push(Draw {
+                mesh: object.mesh,
+                cull,
+                front,
+                push: pack_draw(scene, index, material, two_sided),
+                first_index: part.first_index,
+                index_count: part.index_count,
+            });
+        }
+    }
+    draws
+}

@@ -1,0 +1,325 @@
+//! What a tiled frame records before its lit pass ([`TiledDepth`]): the depth pre-pass's image
+//! and framebuffer and, culled, the culling pass's resources and the lit pass's set 1 over its
+//! tile lists and the light buffer. Dropped once the last frame that used them is complete.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::error::vk_err;
+use crate::gpu::descriptors::{Descriptor, DescriptorSet};
+use crate::gpu::device::Device;
+use crate::gpu::handle::{destroy_buffer_view, Owned};
+use crate::gpu::image::{Image, ImageDesc};
+use crate::gpu::properties::physical_properties;
+use crate::gpu::render_pass::create_framebuffer;
+use crate::render::cull_pass::{CullResources, TileBins};
+use crate::render::draws::{Draw, LitDraws};
+use crate::render::gpu_scene::{GpuScene, LightBuffer, LightBufferId};
+use crate::scene::Scene;
+use crate::shading::constants::LIGHT_TEXELS;
+use crate::Result;
+
+use super::key::TiledMode;
+use super::pipelines::{TiledPipelines, TILE_SET_BINDINGS};
+
+/// One frame's culling data and the lit pass's set 1 over its output.
+pub(super) struct Culling {
+    // Field order is drop order.
+    pub(super) tiles: TileSet,
+    pub(super) cull: CullResources,
+}
+
+pub(super) fn tiled_image(
+    device: &Arc<Device>,
+    extent: vk::Extent2D,
+    name: &str,
+    format: vk::Format,
+    usage: vk::ImageUsageFlags,
+    aspect: vk::ImageAspectFlags,
+) -> Result<Image> {
+    Image::new(
+        device,
+        &ImageDesc {
+            name,
+            extent,
+            format,
+            samples: vk::SampleCountFlags::TYPE_1,
+            usage,
+            aspect,
+        },
+    )
+}
+
+/// What a tiled frame records before its lit pass: the depth pre-pass into its own depth image
+/// and, culled, the culling pass and the lit pass's set 1 over its lists. Headless frames
+/// ([`TiledFrame`]) and the caller's frames (`Renderer::record`) share it.
+pub(crate) struct TiledDepth {
+    // Field order is drop order; the shared pipelines (and render passes) go last.
+    culling: Option<Culling>,
+    depth_framebuffer: Owned<vk::Framebuffer>,
+    _depth_sampled: Option<Owned<vk::ImageView>>,
+    pub(super) depth: Image,
+    pub(super) extent: vk::Extent2D,
+    /// The light buffer the tile set views.
+    lights: LightBufferId,
+    pub(super) pipelines: Arc<TiledPipelines>,
+}
+
+impl TiledDepth {
+    /// `scene`'s depth and culling objects over `pipelines` (built for `scene`'s [`TiledKey`]);
+    /// `lights` is the scene's light buffer (`GpuScene::light_buffer`), which outlives them.
+    pub(crate) fn new(
+        device: &Arc<Device>,
+        pipelines: Arc<TiledPipelines>,
+        scene: &Scene,
+        mode: TiledMode,
+        lights: LightBuffer,
+    ) -> Result<TiledDepth> {
+        let extent = pipelines.extent;
+        let depth_format = pipelines.depth_format;
+        let depth = tiled_image(
+            device,
+            extent,
+            "tiled depth",
+            depth_format.format,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+            depth_format.aspect(),
+        )?;
+        // The culling pass samples the depth aspect alone.
+        let depth_sampled = depth_format.depth_view(device, &depth)?;
+        let sampled_view = depth_sampled.as_ref().map_or(depth.view(), Owned::raw);
+        let depth_framebuffer = create_framebuffer(
+            device,
+            pipelines.depth_pass.raw(),
+            &[depth.view()],
+            extent,
+            "depth pre-pass",
+        )?;
+        let culling = match (mode, &pipelines.cull_pipeline) {
+            (TiledMode::Culled { epsilon }, Some(_)) => Some(Culling::new(
+                device,
+                &pipelines,
+                scene,
+                epsilon,
+                sampled_view,
+                lights.raw,
+            )?),
+            (TiledMode::PrePass, None) => None,
+            _ => {
+                return Err(crate::Error::Internal(
+                    "tiled pipelines built for another mode",
+                ))
+            }
+        };
+        Ok(TiledDepth {
+            culling,
+            depth_framebuffer,
+            _depth_sampled: depth_sampled,
+            depth,
+            extent,
+            lights: lights.id,
+            pipelines,
+        })
+    }
+
+    /// The light buffer the lit pass's set 1 views.
+    pub(crate) fn lights(&self) -> LightBufferId {
+        self.lights
+    }
+
+    /// Whether these objects were made over `pipelines`.
+    pub(crate) fn uses(&self, pipelines: &Arc<TiledPipelines>) -> bool {
+        Arc::ptr_eq(&self.pipelines, pipelines)
+    }
+
+    /// Rewrites the culling pass's lights and constants from `scene` (same extent and light
+    /// count), for a frame whose camera or lights moved. Only while no pending submission reads
+    /// them.
+    pub(crate) fn update(&mut self, scene: &Scene, epsilon: f64) -> Result<()> {
+        match &mut self.culling {
+            Some(culling) => culling.cull.update(scene, epsilon),
+            None => Ok(()),
+        }
+    }
+
+    /// Records the depth pre-pass and, culled, the culling pass and the barrier that makes its
+    /// lists visible to the fragment stage (module doc, steps 1 and 2).
+    pub(crate) fn record(
+        &self,
+        device: &Device,
+        cmd: vk::CommandBuffer,
+        gpu_scene: &GpuScene,
+        draws: &[Draw],
+        clear_depth: f32,
+    ) {
+        let raw = &device.raw;
+        let area = vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent: self.extent,
+        };
+        let depth_clear = [vk::ClearValue {
+            depth_stencil: vk::ClearDepthStencilValue {
+                depth: clear_depth,
+                stencil: 0,
+            },
+        }];
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(self.pipelines.depth_pass.raw())
+            .framebuffer(self.depth_framebuffer.raw())
+            .render_area(area)
+            .clear_values(&depth_clear);
+        let layout = self.pipelines.pipeline_layout.raw();
+        let depth_draws = LitDraws {
+            pipeline: self.pipelines.depth_pipeline.raw(),
+            set: gpu_scene.set(),
+            meshes: &gpu_scene.meshes,
+            draws,
+        };
+        // SAFETY: cmd is recording; every handle is owned by `self` or the scene, which outlive
+        // the submission.
+        unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
+        depth_draws.record_with(device, layout, cmd, self.extent);
+        // SAFETY: as above.
+        unsafe { raw.cmd_end_render_pass(cmd) };
+
+        let lists_to_fragment = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+            .dst_access_mask(vk::AccessFlags::SHADER_READ);
+        if let (Some(culling), Some(cull)) = (&self.culling, &self.pipelines.cull_pipeline) {
+            culling.cull.record(device, cull, cmd);
+            // SAFETY: as above; cmd is outside a render pass for the barrier.
+            unsafe {
+                raw.cmd_pipeline_barrier(
+                    cmd,
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                    vk::PipelineStageFlags::FRAGMENT_SHADER,
+                    vk::DependencyFlags::empty(),
+                    &[lists_to_fragment],
+                    &[],
+                    &[],
+                );
+            }
+        }
+    }
+
+    /// Records the copies of the tile lists and statistics for [`TiledDepth::bins`] (headless
+    /// frames; the caller records a transfer → host barrier after them).
+    pub(crate) fn record_bins_readback(&self, device: &Device, cmd: vk::CommandBuffer) {
+        if let Some(culling) = &self.culling {
+            culling.cull.record_readback(device, cmd);
+        }
+    }
+
+    /// Binds the lit pass's set 1 (tile lists and lights), if culled, inside the lit pass.
+    pub(crate) fn bind_tiles(&self, device: &Device, cmd: vk::CommandBuffer) {
+        if let Some(culling) = &self.culling {
+            // SAFETY: cmd is recording; the tiled pipeline layout's set 1 is the tile set's
+            // layout; the set outlives the submission.
+            unsafe {
+                device.raw.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    self.pipelines.pipeline_layout.raw(),
+                    1,
+                    &[culling.tiles.set.raw()],
+                    &[],
+                );
+            }
+        }
+    }
+
+    /// The tile lists and statistics of the last completed frame (its fence waited, and a
+    /// host-read barrier recorded after it, as the readback path does); `None` without culling.
+    pub(crate) fn bins(&self) -> Option<Result<TileBins>> {
+        let shape = self.pipelines.cull_pipeline.as_ref()?.shape;
+        self.culling.as_ref().map(|c| c.cull.read(shape))
+    }
+}
+
+impl Culling {
+    /// `pipelines` are culled ones.
+    pub(super) fn new(
+        device: &Arc<Device>,
+        pipelines: &TiledPipelines,
+        scene: &Scene,
+        epsilon: f64,
+        depth: vk::ImageView,
+        lights: vk::Buffer,
+    ) -> Result<Culling> {
+        let (Some(cull_pipeline), Some(set_layout)) =
+            (&pipelines.cull_pipeline, &pipelines.tile_set_layout)
+        else {
+            return Err(crate::Error::Internal("culling without culled pipelines"));
+        };
+        // Headless frames' lists are inspected (`PreparedScene::tile_bins`); the caller's are not.
+        let host_readable = pipelines.lit.is_some();
+        let cull = CullResources::new(device, cull_pipeline, scene, depth, epsilon, host_readable)?;
+        // The lit pass reads the scene's light buffer through a texel-buffer view
+        // (lit_tiled.frag): four texels per light, and one unused light when there is none.
+        let texels = u64::from(LIGHT_TEXELS) * scene.lights.len().max(1) as u64;
+        let max_texels = physical_properties(device).limits.max_texel_buffer_elements;
+        if texels > u64::from(max_texels) {
+            return Err(crate::Error::DeviceLimit {
+                path: scene.source.clone(),
+                key: "lights".to_string(),
+                message: format!(
+                    "{} lights need {texels} texels for the culled pass, past the device limit \
+                     {max_texels} (maxTexelBufferElements) on {}; set culling.enabled = false",
+                    scene.lights.len(),
+                    device.info.name
+                ),
+            });
+        }
+        let tiles = tile_set(device, set_layout.raw(), cull.lists.raw(), lights)?;
+        Ok(Culling { tiles, cull })
+    }
+}
+
+/// Set 1 of the tiled lit pass and what it owns; field order is drop order (the pool and its set
+/// before the views they point at).
+pub(super) struct TileSet {
+    pub(super) set: DescriptorSet,
+    pub(super) _views: [Owned<vk::BufferView>; 2],
+}
+
+/// Set 1 of the tiled lit pass: the tile lists (`R32_UINT`) and the lights (`R32G32B32A32_SFLOAT`,
+/// four texels per std140 `Light`), through texel buffer views: on lavapipe a texel fetch gathers
+/// the 8 lanes at once, a storage-buffer load indexed per lane loads one lane at a time.
+pub(super) fn tile_set(
+    device: &Arc<Device>,
+    set_layout: vk::DescriptorSetLayout,
+    lists: vk::Buffer,
+    lights: vk::Buffer,
+) -> Result<TileSet> {
+    let set = DescriptorSet::new(
+        device,
+        set_layout,
+        &TILE_SET_BINDINGS,
+        "tile descriptor set",
+    )?;
+    let view = |buffer, format, name| {
+        let info = vk::BufferViewCreateInfo::default()
+            .buffer(buffer)
+            .format(format)
+            .offset(0)
+            .range(vk::WHOLE_SIZE);
+        // SAFETY: both buffers have UNIFORM_TEXEL_BUFFER usage and at most
+        // maxTexelBufferElements texels (`CullShape::new`, `TiledFrame::new`).
+        let raw = unsafe { device.raw.create_buffer_view(&info, None) }
+            .map_err(vk_err("vkCreateBufferView"))?;
+        Ok::<_, crate::Error>(Owned::new(device, raw, name, destroy_buffer_view))
+    };
+    let views = [
+        view(lists, vk::Format::R32_UINT, "tile list view")?,
+        view(lights, vk::Format::R32G32B32A32_SFLOAT, "light texel view")?,
+    ];
+    // SAFETY: the set is new, so no command buffer uses it; both views are live texel views.
+    unsafe {
+        set.write(
+            device,
+            &views.each_ref().map(|v| Descriptor::TexelBuffer(v.raw())),
+        );
+    }
+    Ok(TileSet { set, _views: views })
+}

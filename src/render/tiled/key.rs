@@ -1,0 +1,69 @@
+//! Which scenes are drawn tiled, and what identifies the objects their frames share
+//! ([`TiledKey`]): frames that agree on it share render passes, layouts and pipelines.
+
+use crate::render::lit_pass::PipelineKey;
+use crate::scene::{LightKind, Scene, ShadingRate};
+
+/// Whether `scene` is drawn culled: culling enabled, per-fragment shading, one sample, and at least
+/// `culling.min_lights` point or spot lights (and at least one; lights of infinite range count,
+/// they are bound like the others but never dropped).
+pub(crate) fn applies(scene: &Scene) -> bool {
+    scene.culling.enabled
+        && scene.shading.rate == ShadingRate::Fragment
+        && scene.image.samples == 1
+        && positional_lights(scene) >= scene.culling.min_lights.max(1)
+}
+
+/// The scene's point and spot lights: the culling pass's lights (`shading::culling::CullLights`).
+fn positional_lights(scene: &Scene) -> usize {
+    scene
+        .lights
+        .iter()
+        .filter(|l| l.kind != LightKind::Directional)
+        .count()
+}
+
+/// What a tiled frame does between its depth pre-pass and its lit pass.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum TiledMode {
+    /// Error-bounded culling with this budget, then `lit_tiled.frag` over each tile's list.
+    Culled { epsilon: f64 },
+    /// Nothing: the scene's own lit pipeline with depth compare EQUAL.
+    PrePass,
+}
+
+/// What identifies a [`TiledPipelines`]: frames that agree on it share render passes, layouts
+/// and pipelines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(crate) struct TiledKey {
+    pub(super) key: PipelineKey,
+    pub(super) width: u32,
+    pub(super) height: u32,
+    pub(super) culled: bool,
+    /// Point and spot lights: the culling pass's specialisation depends on their number.
+    pub(super) cullable: usize,
+    /// Whether the frame has its own lit pass (headless), or the lit pass is the caller's render
+    /// pass (`Renderer::record`), whose pipeline [`TiledPipelines::lit_pipeline_for`] builds.
+    pub(super) headless: bool,
+}
+
+impl TiledKey {
+    pub(crate) fn new(scene: &Scene, key: &PipelineKey, mode: TiledMode) -> TiledKey {
+        TiledKey {
+            key: *key,
+            width: scene.image.width,
+            height: scene.image.height,
+            culled: matches!(mode, TiledMode::Culled { .. }),
+            cullable: positional_lights(scene),
+            headless: true,
+        }
+    }
+
+    /// The key of a culled frame whose lit pass is the caller's (`Renderer::record`).
+    pub(crate) fn embedded(scene: &Scene, key: &PipelineKey) -> TiledKey {
+        TiledKey {
+            headless: false,
+            ..TiledKey::new(scene, key, TiledMode::Culled { epsilon: 0.0 })
+        }
+    }
+}
