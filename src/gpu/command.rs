@@ -69,15 +69,20 @@ impl Fence {
     /// Submits `cmd` (fully recorded) to the graphics queue, signalling this fence.
     pub(crate) fn submit(&self, cmd: vk::CommandBuffer) -> Result<()> {
         let cmds = [cmd];
-        let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+        // SAFETY: cmd is executable; no semaphores.
+        unsafe { self.queue_submit(vk::SubmitInfo::default().command_buffers(&cmds)) }
+    }
+
+    /// Submits `submit` to the graphics queue, signalling this fence.
+    ///
+    /// # Safety
+    /// Its command buffers are executable; its semaphores are this device's, the waited ones
+    /// signalled or pending, the signalled ones unsignalled with no pending wait.
+    unsafe fn queue_submit(&self, submit: vk::SubmitInfo) -> Result<()> {
         let queue = self.device.queue()?;
-        // SAFETY: the queue is locked; cmd is executable; the fence is unsignalled and unused.
-        unsafe {
-            self.device
-                .raw
-                .queue_submit(*queue, &submit, self.fence.raw())
-        }
-        .map_err(vk_err("vkQueueSubmit"))
+        // SAFETY: the queue is locked; the caller's contract; the fence is unsignalled and unused.
+        unsafe { (self.device.raw).queue_submit(*queue, &[submit], self.fence.raw()) }
+            .map_err(vk_err("vkQueueSubmit"))
     }
 
     /// Submits `cmd` like [`Fence::submit`], first waiting for each semaphore of `waits` at its stage
@@ -91,20 +96,14 @@ impl Fence {
     ) -> Result<()> {
         let cmds = [cmd];
         let (wait_semaphores, wait_stages): (Vec<_>, Vec<_>) = waits.iter().copied().unzip();
-        let submit = [vk::SubmitInfo::default()
+        let submit = vk::SubmitInfo::default()
             .command_buffers(&cmds)
             .wait_semaphores(&wait_semaphores)
             .wait_dst_stage_mask(&wait_stages)
-            .signal_semaphores(signals)];
-        let queue = self.device.queue()?;
-        // SAFETY: as in `submit`; the caller passes semaphores of this device that the submission
-        // may wait on (signalled or pending) and signal (unsignalled, no pending wait).
-        unsafe {
-            self.device
-                .raw
-                .queue_submit(*queue, &submit, self.fence.raw())
-        }
-        .map_err(vk_err("vkQueueSubmit"))
+            .signal_semaphores(signals);
+        // SAFETY: the caller passes semaphores of this device that the submission may wait on
+        // (signalled or pending) and signal (unsignalled, no pending wait).
+        unsafe { self.queue_submit(submit) }
     }
 
     /// Blocks until the submission completes, then resets the fence for reuse.
@@ -146,4 +145,37 @@ pub(crate) fn begin(device: &Device, cmd: vk::CommandBuffer) -> Result<()> {
 pub(crate) fn end(device: &Device, cmd: vk::CommandBuffer) -> Result<()> {
     // SAFETY: cmd is recording.
     unsafe { device.raw.end_command_buffer(cmd) }.map_err(vk_err("vkEndCommandBuffer"))
+}
+
+/// Compute shader writes: the first scope of a barrier after a dispatch.
+pub(crate) const COMPUTE_WRITES: (vk::PipelineStageFlags, vk::AccessFlags) = (
+    vk::PipelineStageFlags::COMPUTE_SHADER,
+    vk::AccessFlags::SHADER_WRITE,
+);
+
+/// Records a global memory barrier: `src`'s stages and accesses before `dst`'s.
+///
+/// # Safety
+/// `cmd` is recording, outside a render pass.
+pub(crate) unsafe fn memory_barrier(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    src: (vk::PipelineStageFlags, vk::AccessFlags),
+    dst: (vk::PipelineStageFlags, vk::AccessFlags),
+) {
+    let barrier = vk::MemoryBarrier::default()
+        .src_access_mask(src.1)
+        .dst_access_mask(dst.1);
+    // SAFETY: the caller's contract.
+    unsafe {
+        device.raw.cmd_pipeline_barrier(
+            cmd,
+            src.0,
+            dst.0,
+            vk::DependencyFlags::empty(),
+            &[barrier],
+            &[],
+            &[],
+        );
+    }
 }

@@ -29,6 +29,27 @@ pub(crate) struct Image {
 }
 
 impl Image {
+    /// An attachment of `extent` and `format` at `samples`, used as `usage`, with a view of
+    /// `aspect`.
+    pub(crate) fn attachment(
+        device: &Arc<Device>,
+        name: &str,
+        extent: vk::Extent2D,
+        format: vk::Format,
+        samples: vk::SampleCountFlags,
+        (usage, aspect): (vk::ImageUsageFlags, vk::ImageAspectFlags),
+    ) -> Result<Image> {
+        let desc = ImageDesc {
+            name,
+            extent,
+            format,
+            samples,
+            usage,
+            aspect,
+        };
+        Image::new(device, &desc)
+    }
+
     pub(crate) fn new(device: &Arc<Device>, desc: &ImageDesc<'_>) -> Result<Image> {
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)

@@ -329,24 +329,8 @@ impl PipelineCache {
         &self,
         info: vk::GraphicsPipelineCreateInfo<'_>,
     ) -> Result<vk::Pipeline> {
-        let mut feedback = vk::PipelineCreationFeedback::default();
-        let mut request = vk::PipelineCreationFeedbackCreateInfo::default()
-            .pipeline_creation_feedback(&mut feedback);
-        let info = info.push_next(&mut request);
-        // SAFETY: the caller's contract; the feedback structs are locals that outlive the call.
-        let pipelines = unsafe {
-            self.device
-                .raw
-                .create_graphics_pipelines(self.raw(), &[info], None)
-        }
-        .map_err(|(_, result)| Error::Vulkan {
-            call: "vkCreateGraphicsPipelines",
-            result,
-        })?;
-        self.counters.record(&feedback);
-        pipelines.first().copied().ok_or(Error::Internal(
-            "vkCreateGraphicsPipelines returned no pipeline",
-        ))
+        // SAFETY: the caller's contract.
+        unsafe { self.create(PipelineInfo::Graphics(info)) }
     }
 
     /// Creates one compute pipeline through the cache, counting its creation feedback.
@@ -357,24 +341,40 @@ impl PipelineCache {
         &self,
         info: vk::ComputePipelineCreateInfo<'_>,
     ) -> Result<vk::Pipeline> {
+        // SAFETY: the caller's contract.
+        unsafe { self.create(PipelineInfo::Compute(info)) }
+    }
+
+    /// # Safety
+    /// As [`PipelineCache::create_graphics`].
+    unsafe fn create(&self, info: PipelineInfo<'_>) -> Result<vk::Pipeline> {
         let mut feedback = vk::PipelineCreationFeedback::default();
         let mut request = vk::PipelineCreationFeedbackCreateInfo::default()
             .pipeline_creation_feedback(&mut feedback);
-        let info = info.push_next(&mut request);
+        let raw = &self.device.raw;
         // SAFETY: the caller's contract; the feedback structs are locals that outlive the call.
-        let pipelines = unsafe {
-            self.device
-                .raw
-                .create_compute_pipelines(self.raw(), &[info], None)
-        }
-        .map_err(|(_, result)| Error::Vulkan {
-            call: "vkCreateComputePipelines",
-            result,
-        })?;
+        let (call, created) = unsafe {
+            match info {
+                PipelineInfo::Graphics(info) => (
+                    "vkCreateGraphicsPipelines",
+                    raw.create_graphics_pipelines(
+                        self.raw(),
+                        &[info.push_next(&mut request)],
+                        None,
+                    ),
+                ),
+                PipelineInfo::Compute(info) => (
+                    "vkCreateComputePipelines",
+                    raw.create_compute_pipelines(self.raw(), &[info.push_next(&mut request)], None),
+                ),
+            }
+        };
+        let pipelines = created.map_err(|(_, result)| Error::Vulkan { call, result })?;
         self.counters.record(&feedback);
-        pipelines.first().copied().ok_or(Error::Internal(
-            "vkCreateComputePipelines returned no pipeline",
-        ))
+        pipelines
+            .first()
+            .copied()
+            .ok_or(Error::Internal("pipeline creation returned no pipeline"))
     }
 
     /// The file it persists to, unless persistence is off.
@@ -413,6 +413,12 @@ impl Drop for PipelineCache {
 unsafe fn destroy_pipeline_cache(device: &ash::Device, cache: vk::PipelineCache) {
     // SAFETY: forwarded from the caller's contract.
     unsafe { device.destroy_pipeline_cache(cache, None) }
+}
+
+/// What [`PipelineCache::create`] creates.
+enum PipelineInfo<'a> {
+    Graphics(vk::GraphicsPipelineCreateInfo<'a>),
+    Compute(vk::ComputePipelineCreateInfo<'a>),
 }
 
 #[cfg(test)]

@@ -90,16 +90,70 @@ fn color_references(indices: &[u32]) -> Vec<vk::AttachmentReference> {
         .collect()
 }
 
+/// The early and late fragment tests, where depth and stencil are read and written.
+pub(crate) const FRAGMENT_TESTS: vk::PipelineStageFlags = vk::PipelineStageFlags::from_raw(
+    vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS.as_raw()
+        | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS.as_raw(),
+);
+
+/// Writes to colour and depth-stencil attachments.
+pub(crate) const ATTACHMENT_WRITES: vk::AccessFlags = vk::AccessFlags::from_raw(
+    vk::AccessFlags::COLOR_ATTACHMENT_WRITE.as_raw()
+        | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE.as_raw(),
+);
+
+/// Every access to colour and depth-stencil attachments.
+pub(crate) const ATTACHMENT_ACCESS: vk::AccessFlags = vk::AccessFlags::from_raw(
+    ATTACHMENT_WRITES.as_raw()
+        | vk::AccessFlags::COLOR_ATTACHMENT_READ.as_raw()
+        | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ.as_raw(),
+);
+
+/// A dependency of the subpass on what came before the pass: `src`'s stages and accesses
+/// before `dst`'s.
+pub(crate) fn incoming(
+    src: (vk::PipelineStageFlags, vk::AccessFlags),
+    dst: (vk::PipelineStageFlags, vk::AccessFlags),
+) -> vk::SubpassDependency {
+    dependency(vk::SUBPASS_EXTERNAL, 0, src, dst)
+}
+
+/// A dependency of what comes after the pass on the subpass.
+pub(crate) fn outgoing(
+    src: (vk::PipelineStageFlags, vk::AccessFlags),
+    dst: (vk::PipelineStageFlags, vk::AccessFlags),
+) -> vk::SubpassDependency {
+    dependency(0, vk::SUBPASS_EXTERNAL, src, dst)
+}
+
+fn dependency(
+    from: u32,
+    to: u32,
+    (src_stages, src_access): (vk::PipelineStageFlags, vk::AccessFlags),
+    (dst_stages, dst_access): (vk::PipelineStageFlags, vk::AccessFlags),
+) -> vk::SubpassDependency {
+    vk::SubpassDependency::default()
+        .src_subpass(from)
+        .dst_subpass(to)
+        .src_stage_mask(src_stages)
+        .src_access_mask(src_access)
+        .dst_stage_mask(dst_stages)
+        .dst_access_mask(dst_access)
+}
+
 /// The outgoing dependency of a pass whose colour is copied to the host next: colour writes →
 /// transfer reads.
 pub(crate) fn color_to_transfer() -> vk::SubpassDependency {
-    vk::SubpassDependency::default()
-        .src_subpass(0)
-        .dst_subpass(vk::SUBPASS_EXTERNAL)
-        .src_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT)
-        .src_access_mask(vk::AccessFlags::COLOR_ATTACHMENT_WRITE)
-        .dst_stage_mask(vk::PipelineStageFlags::TRANSFER)
-        .dst_access_mask(vk::AccessFlags::TRANSFER_READ)
+    outgoing(
+        (
+            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+        ),
+        (
+            vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::TRANSFER_READ,
+        ),
+    )
 }
 
 /// A framebuffer of `extent` over `views`, which must match `render_pass`'s attachments in order,

@@ -7,42 +7,21 @@ use std::path::PathBuf;
 use glam::{DMat4, DVec3};
 
 use crate::scene::{
-    Camera, Cull, DepthMode, ImageSettings, Light, LightKind, Material, Mesh, MeshPart, Object,
-    Scene, Shading, ShadingModel, ShadingRate,
+    Camera, Cull, DepthMode, ImageSettings, Light, LightKind, Material, Mesh, Object, Scene,
+    Shading, ShadingModel, ShadingRate,
 };
 
 /// A square in the z = 0 plane, x and y in [-half, half], normal +Z, counter-clockwise seen from
 /// +Z.
 pub fn quad(half: f32) -> Mesh {
     let h = half;
-    mesh(
+    Mesh::builtin(
         "quad",
         vec![[-h, -h, 0.0], [h, -h, 0.0], [h, h, 0.0], [-h, h, 0.0]],
         vec![[0.0, 0.0, 1.0]; 4],
         vec![0, 1, 2, 0, 2, 3],
         false,
     )
-}
-
-fn mesh(
-    name: &str,
-    positions: Vec<[f32; 3]>,
-    normals: Vec<[f32; 3]>,
-    indices: Vec<u32>,
-    closed: bool,
-) -> Mesh {
-    let index_count = indices.len() as u32;
-    Mesh {
-        name: name.to_string(),
-        positions,
-        normals,
-        indices,
-        parts: vec![MeshPart {
-            first_index: 0,
-            index_count,
-        }],
-        closed,
-    }
 }
 
 pub fn material(ambient: f64, diffuse: f64, specular: f64, shininess: f64) -> Material {
@@ -66,17 +45,7 @@ pub fn shading(model: ShadingModel, ambient: f64, local_viewer: bool) -> Shading
 }
 
 pub fn directional(direction: DVec3, color: f64) -> Light {
-    Light {
-        kind: LightKind::Directional,
-        color: DVec3::splat(color),
-        direction: direction.normalize(),
-        position: DVec3::ZERO,
-        attenuation: DVec3::X,
-        cutoff_deg: 180.0,
-        exponent: 0.0,
-        range: None,
-        inner_cutoff_deg: None,
-    }
+    Light::directional(direction.normalize(), DVec3::splat(color))
 }
 
 pub fn spot(position: DVec3, direction: DVec3, cutoff_deg: f64, exponent: f64) -> Light {

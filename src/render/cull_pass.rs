@@ -504,22 +504,15 @@ impl CullResources {
         let Some([lists, stats]) = &self.readback else {
             return;
         };
-        let to_transfer = vk::MemoryBarrier::default()
-            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
-            .dst_access_mask(vk::AccessFlags::TRANSFER_READ);
         let raw = &device.raw;
         // SAFETY: cmd is recording outside a render pass; the copies fit (same sizes); every
         // buffer outlives the submission.
         unsafe {
-            raw.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
+            let transfer = (
                 vk::PipelineStageFlags::TRANSFER,
-                vk::DependencyFlags::empty(),
-                &[to_transfer],
-                &[],
-                &[],
+                vk::AccessFlags::TRANSFER_READ,
             );
+            command::memory_barrier(device, cmd, command::COMPUTE_WRITES, transfer);
             for (from, to) in [(&self.lists, lists), (&self.stats, stats)] {
                 let region = vk::BufferCopy {
                     src_offset: 0,
@@ -680,9 +673,6 @@ pub fn bin_depth_image(
             depth: 1,
         },
     };
-    let to_host = vk::MemoryBarrier::default()
-        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-        .dst_access_mask(vk::AccessFlags::HOST_READ);
     let raw = &device.raw;
     // SAFETY: cmd is recording; every object lives until after the fence wait below.
     unsafe {
@@ -716,14 +706,14 @@ pub fn bin_depth_image(
     resources.record_readback(device, cmd);
     // SAFETY: as above.
     unsafe {
-        raw.cmd_pipeline_barrier(
+        command::memory_barrier(
+            device,
             cmd,
-            vk::PipelineStageFlags::TRANSFER,
-            vk::PipelineStageFlags::HOST,
-            vk::DependencyFlags::empty(),
-            &[to_host],
-            &[],
-            &[],
+            (
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+            ),
+            (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
         );
     }
     command::end(device, cmd)?;

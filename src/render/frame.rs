@@ -13,6 +13,7 @@ use super::lit_pass::{depth_convention, ColorTarget, LitLayout, PipelineKey};
 use super::pass::Pass;
 use super::tiled::TiledFrame;
 use crate::gpu::buffer::{Buffer, BufferDesc};
+use crate::gpu::command;
 use crate::gpu::device::Device;
 use crate::scene::Scene;
 use crate::Result;
@@ -299,19 +300,11 @@ fn record_copy(
 /// Makes the copies' writes (the image's, and the culling pass's tile lists') visible to host
 /// reads after the fence.
 fn record_host_barrier(device: &Device, cmd: vk::CommandBuffer) {
-    let to_host = vk::MemoryBarrier::default()
-        .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-        .dst_access_mask(vk::AccessFlags::HOST_READ);
+    let transfer = (
+        vk::PipelineStageFlags::TRANSFER,
+        vk::AccessFlags::TRANSFER_WRITE,
+    );
+    let host = (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ);
     // SAFETY: cmd is recording outside a render pass.
-    unsafe {
-        device.raw.cmd_pipeline_barrier(
-            cmd,
-            vk::PipelineStageFlags::TRANSFER,
-            vk::PipelineStageFlags::HOST,
-            vk::DependencyFlags::empty(),
-            &[to_host],
-            &[],
-            &[],
-        );
-    }
+    unsafe { command::memory_barrier(device, cmd, transfer, host) };
 }

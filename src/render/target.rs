@@ -16,9 +16,10 @@ use ash::vk;
 use super::lit_pass::{Attachments, ColorTarget, PassShape};
 use crate::gpu::device::{Device, DEPTH_FORMAT};
 use crate::gpu::handle::Owned;
-use crate::gpu::image::{Image, ImageDesc};
+use crate::gpu::image::Image;
 use crate::gpu::render_pass::{
-    self as gpu_render_pass, attachment, color_to_transfer, create_framebuffer, RenderPassDesc,
+    self as gpu_render_pass, attachment, color_to_transfer, create_framebuffer, incoming,
+    RenderPassDesc, ATTACHMENT_ACCESS, ATTACHMENT_WRITES, FRAGMENT_TESTS,
 };
 use crate::Result;
 
@@ -53,17 +54,7 @@ impl RenderTarget {
             vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC
         };
         let image = |name: &str, samples, usage, format, aspect| {
-            Image::new(
-                device,
-                &ImageDesc {
-                    name,
-                    extent,
-                    format,
-                    samples,
-                    usage,
-                    aspect,
-                },
-            )
+            Image::attachment(device, name, extent, format, samples, (usage, aspect))
         };
         let colors = names
             .iter()
@@ -192,25 +183,16 @@ fn create_render_pass(
     } else {
         Vec::new()
     };
-    let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
-        | vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
-        | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+    let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | FRAGMENT_TESTS;
     let dependencies = [
-        vk::SubpassDependency::default()
-            .src_subpass(vk::SUBPASS_EXTERNAL)
-            .dst_subpass(0)
-            .src_stage_mask(vk::PipelineStageFlags::TRANSFER | attachment_stages)
-            .src_access_mask(
-                vk::AccessFlags::COLOR_ATTACHMENT_WRITE
-                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
-            )
-            .dst_stage_mask(attachment_stages)
-            .dst_access_mask(
-                vk::AccessFlags::COLOR_ATTACHMENT_WRITE
-                    | vk::AccessFlags::COLOR_ATTACHMENT_READ
-                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
-                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+        // The previous frame's copy and attachment writes come first.
+        incoming(
+            (
+                vk::PipelineStageFlags::TRANSFER | attachment_stages,
+                ATTACHMENT_WRITES,
             ),
+            (attachment_stages, ATTACHMENT_ACCESS),
+        ),
         color_to_transfer(),
     ];
     let desc = RenderPassDesc {

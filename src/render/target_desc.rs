@@ -13,7 +13,10 @@ use ash::vk;
 
 use crate::gpu::device::Device;
 use crate::gpu::handle::Owned;
-use crate::gpu::render_pass::{self as gpu_render_pass, attachment, RenderPassDesc};
+use crate::gpu::render_pass::{
+    self as gpu_render_pass, attachment, incoming, outgoing, RenderPassDesc, ATTACHMENT_ACCESS,
+    ATTACHMENT_WRITES, FRAGMENT_TESTS,
+};
 use crate::scene::{DepthMode, OutputFormat};
 use crate::{Error, Result};
 
@@ -214,42 +217,25 @@ impl TargetDesc {
     ///    attachments see the pass's results in `final_layout`. Compute, presentation (wait on a
     ///    semaphore signalled after the pass) and host reads need the caller's synchronisation.
     pub fn subpass_dependencies() -> [vk::SubpassDependency; 2] {
-        let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
-            | vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
-            | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
-        let attachment_writes = vk::AccessFlags::COLOR_ATTACHMENT_WRITE
-            | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE;
-        let attachment_access = attachment_writes
-            | vk::AccessFlags::COLOR_ATTACHMENT_READ
-            | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ;
+        let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | FRAGMENT_TESTS;
+        let around = attachment_stages
+            | vk::PipelineStageFlags::FRAGMENT_SHADER
+            | vk::PipelineStageFlags::TRANSFER;
         [
-            vk::SubpassDependency::default()
-                .src_subpass(vk::SUBPASS_EXTERNAL)
-                .dst_subpass(0)
-                .src_stage_mask(
-                    attachment_stages
-                        | vk::PipelineStageFlags::FRAGMENT_SHADER
-                        | vk::PipelineStageFlags::TRANSFER,
-                )
-                .src_access_mask(attachment_writes | vk::AccessFlags::TRANSFER_WRITE)
-                .dst_stage_mask(attachment_stages)
-                .dst_access_mask(attachment_access),
-            vk::SubpassDependency::default()
-                .src_subpass(0)
-                .dst_subpass(vk::SUBPASS_EXTERNAL)
-                .src_stage_mask(attachment_stages)
-                .src_access_mask(attachment_writes)
-                .dst_stage_mask(
-                    attachment_stages
-                        | vk::PipelineStageFlags::FRAGMENT_SHADER
-                        | vk::PipelineStageFlags::TRANSFER,
-                )
-                .dst_access_mask(
-                    attachment_access
+            incoming(
+                (around, ATTACHMENT_WRITES | vk::AccessFlags::TRANSFER_WRITE),
+                (attachment_stages, ATTACHMENT_ACCESS),
+            ),
+            outgoing(
+                (attachment_stages, ATTACHMENT_WRITES),
+                (
+                    around,
+                    ATTACHMENT_ACCESS
                         | vk::AccessFlags::SHADER_READ
                         | vk::AccessFlags::TRANSFER_READ
                         | vk::AccessFlags::TRANSFER_WRITE,
                 ),
+            ),
         ]
     }
 

@@ -201,20 +201,9 @@ pub(crate) fn shading(path: &Path, shading: &Shading) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::LightKind;
 
     fn sun(direction: DVec3) -> Light {
-        Light {
-            kind: LightKind::Directional,
-            color: DVec3::ONE,
-            direction,
-            position: DVec3::ZERO,
-            attenuation: DVec3::X,
-            cutoff_deg: 180.0,
-            exponent: 0.0,
-            range: None,
-            inner_cutoff_deg: None,
-        }
+        Light::directional(direction, DVec3::ONE)
     }
 
     #[test]

@@ -158,7 +158,7 @@ impl Mesh {
         self.indices.len() / 3
     }
 
-    fn builtin(
+    pub(crate) fn builtin(
         name: &str,
         positions: Vec<[f32; 3]>,
         normals: Vec<[f32; 3]>,

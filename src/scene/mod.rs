@@ -391,6 +391,22 @@ pub struct Light {
 }
 
 impl Light {
+    /// A directional light shining along `direction` (a unit vector, from the light), of
+    /// `color`, with the contract's defaults for every other key.
+    pub fn directional(direction: DVec3, color: DVec3) -> Light {
+        Light {
+            kind: LightKind::Directional,
+            color,
+            direction,
+            position: DVec3::ZERO,
+            attenuation: DVec3::X,
+            cutoff_deg: 180.0,
+            exponent: 0.0,
+            range: None,
+            inner_cutoff_deg: None,
+        }
+    }
+
     /// The spot cone's cosine, exact at 90 degrees (so the boundary t = 0 is inside), or `None` when
     /// there is no cone (cutoff 180, or not a spot light). A cutoff of 180 with an `inner_cutoff` is
     /// the cone cos = -1, which every direction is inside: the smooth factor needs the cone.

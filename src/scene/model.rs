@@ -19,7 +19,7 @@ use std::path::Path;
 use glam::{DMat4, DVec3};
 
 use super::gltf::{GltfModel, PlacedCamera, Projection};
-use super::{Camera, DepthMode, Light, LightKind, Mesh, Object};
+use super::{Camera, DepthMode, Light, Mesh, Object};
 use crate::{Error, Result};
 
 /// The auto camera's full vertical field of view, degrees.
@@ -151,17 +151,7 @@ pub fn key_light(camera: &Camera) -> Light {
     let forward = (camera.target - camera.eye).normalize();
     let right = forward.cross(camera.up).normalize();
     let up = right.cross(forward);
-    Light {
-        kind: LightKind::Directional,
-        color: DVec3::ONE,
-        direction: (forward + right - up).normalize(),
-        position: DVec3::ZERO,
-        attenuation: DVec3::X,
-        cutoff_deg: 180.0,
-        exponent: 0.0,
-        range: None,
-        inner_cutoff_deg: None,
-    }
+    Light::directional((forward + right - up).normalize(), DVec3::ONE)
 }
 
 fn camera_error(path: &Path, choice: &CameraChoice, message: String) -> Error {

@@ -102,6 +102,23 @@ struct Builder<'a> {
 }
 
 impl Builder<'_> {
+    /// Queues an object of `mesh`; `parts` are its parts' materials, resolved at the end.
+    fn push_object(
+        &mut self,
+        mesh: usize,
+        transform: DMat4,
+        cull: Cull,
+        parts: Vec<Option<usize>>,
+    ) {
+        let object = Object {
+            mesh,
+            transform,
+            cull,
+            part_materials: Vec::new(),
+        };
+        self.pending.push((object, parts));
+    }
+
     fn warn(&mut self, path: &Path, messages: &[String]) {
         self.warnings.extend(messages.iter().map(|message| Warning {
             path: path.to_path_buf(),
@@ -209,15 +226,7 @@ impl Builder<'_> {
                 RawCull::Back => Cull::Back,
                 RawCull::None => Cull::None,
             };
-            self.pending.push((
-                Object {
-                    mesh,
-                    transform,
-                    cull,
-                    part_materials: Vec::new(),
-                },
-                parts,
-            ));
+            self.push_object(mesh, transform, cull, parts);
         }
         Ok(())
     }
@@ -292,15 +301,7 @@ pub(super) fn objects(
             RawCull::Auto | RawCull::None => Cull::None,
             RawCull::Back => Cull::Back,
         };
-        b.pending.push((
-            Object {
-                mesh,
-                transform,
-                cull,
-                part_materials: Vec::new(),
-            },
-            parts,
-        ));
+        b.push_object(mesh, transform, cull, parts);
     }
 
     let from_scene = named.len();

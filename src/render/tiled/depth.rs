@@ -7,10 +7,11 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::error::vk_err;
+use crate::gpu::command;
 use crate::gpu::descriptors::{Descriptor, DescriptorSet};
 use crate::gpu::device::Device;
 use crate::gpu::handle::{destroy_buffer_view, Owned};
-use crate::gpu::image::{Image, ImageDesc};
+use crate::gpu::image::Image;
 use crate::gpu::properties::physical_properties;
 use crate::gpu::render_pass::create_framebuffer;
 use crate::render::cull_pass::{CullResources, TileBins};
@@ -28,27 +29,6 @@ pub(super) struct Culling {
     // Field order is drop order.
     pub(super) tiles: TileSet,
     pub(super) cull: CullResources,
-}
-
-pub(super) fn tiled_image(
-    device: &Arc<Device>,
-    extent: vk::Extent2D,
-    name: &str,
-    format: vk::Format,
-    usage: vk::ImageUsageFlags,
-    aspect: vk::ImageAspectFlags,
-) -> Result<Image> {
-    Image::new(
-        device,
-        &ImageDesc {
-            name,
-            extent,
-            format,
-            samples: vk::SampleCountFlags::TYPE_1,
-            usage,
-            aspect,
-        },
-    )
 }
 
 /// What a tiled frame records before its lit pass: the depth pre-pass into its own depth image
@@ -78,13 +58,16 @@ impl TiledDepth {
     ) -> Result<TiledDepth> {
         let extent = pipelines.extent;
         let depth_format = pipelines.depth_format;
-        let depth = tiled_image(
+        let depth = Image::attachment(
             device,
-            extent,
             "tiled depth",
+            extent,
             depth_format.format,
-            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
-            depth_format.aspect(),
+            vk::SampleCountFlags::TYPE_1,
+            (
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+                depth_format.aspect(),
+            ),
         )?;
         // The culling pass samples the depth aspect alone.
         let depth_sampled = depth_format.depth_view(device, &depth)?;
@@ -183,22 +166,16 @@ impl TiledDepth {
         // SAFETY: as above.
         unsafe { raw.cmd_end_render_pass(cmd) };
 
-        let lists_to_fragment = vk::MemoryBarrier::default()
-            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
-            .dst_access_mask(vk::AccessFlags::SHADER_READ);
         if let (Some(culling), Some(cull)) = (&self.culling, &self.pipelines.cull_pipeline) {
             culling.cull.record(device, cull, cmd);
             // SAFETY: as above; cmd is outside a render pass for the barrier.
             unsafe {
-                raw.cmd_pipeline_barrier(
-                    cmd,
-                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                // The tile lists: compute writes → fragment reads.
+                let fragment = (
                     vk::PipelineStageFlags::FRAGMENT_SHADER,
-                    vk::DependencyFlags::empty(),
-                    &[lists_to_fragment],
-                    &[],
-                    &[],
+                    vk::AccessFlags::SHADER_READ,
                 );
+                command::memory_barrier(device, cmd, command::COMPUTE_WRITES, fragment);
             }
         }
     }

@@ -37,7 +37,6 @@ mod depth;
 mod key;
 mod pipelines;
 
-use depth::tiled_image;
 pub(crate) use depth::TiledDepth;
 pub(crate) use key::{applies, TiledKey, TiledMode};
 pub(crate) use pipelines::TiledPipelines;
@@ -87,13 +86,16 @@ impl TiledFrame {
             .pass
             .raw();
         let depth = TiledDepth::new(device, pipelines, scene, mode, lights)?;
-        let color = tiled_image(
+        let color = Image::attachment(
             device,
-            extent,
             "tiled lit colour",
+            extent,
             key.color.format(),
-            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-            vk::ImageAspectFlags::COLOR,
+            vk::SampleCountFlags::TYPE_1,
+            (
+                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+                vk::ImageAspectFlags::COLOR,
+            ),
         )?;
         let lit_framebuffer = create_framebuffer(
             device,

@@ -12,7 +12,10 @@ use crate::gpu::device::{Device, DEPTH_FORMAT};
 use crate::gpu::handle::{destroy_image_view, Owned};
 use crate::gpu::image::{subresource_range, Image};
 use crate::gpu::properties::optimal_tiling_supports;
-use crate::gpu::render_pass::{attachment, color_to_transfer, create_render_pass, RenderPassDesc};
+use crate::gpu::render_pass::{
+    attachment, color_to_transfer, create_render_pass, incoming, outgoing, RenderPassDesc,
+    ATTACHMENT_ACCESS, ATTACHMENT_WRITES, FRAGMENT_TESTS,
+};
 use crate::render::cull_pass::CullPipeline;
 use crate::render::lit_pass::{
     create_pipeline_with, Attachments, LitLayout, PassShape, PipelineKey, TiledStage,
@@ -258,36 +261,33 @@ pub(super) fn depth_render_pass(
         vk::AttachmentStoreOp::STORE,
         vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL,
     )];
-    let tests =
-        vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+    let depth_access = vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
+        | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE;
+    let depth_writes = (
+        FRAGMENT_TESTS,
+        vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+    );
     let dependencies = [
         // The previous frame's depth tests, depth sampling and tile-list reads (by the lit pass,
         // and by the copies to the host) come first.
-        vk::SubpassDependency::default()
-            .src_subpass(vk::SUBPASS_EXTERNAL)
-            .dst_subpass(0)
-            .src_stage_mask(
-                tests
+        incoming(
+            (
+                FRAGMENT_TESTS
                     | vk::PipelineStageFlags::COMPUTE_SHADER
                     | vk::PipelineStageFlags::FRAGMENT_SHADER
                     | vk::PipelineStageFlags::TRANSFER,
-            )
-            .src_access_mask(vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE)
-            .dst_stage_mask(tests)
-            .dst_access_mask(
-                vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
-                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+                vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
             ),
+            (FRAGMENT_TESTS, depth_access),
+        ),
         // Depth writes → the culling pass's sampling and the lit pass's depth tests.
-        vk::SubpassDependency::default()
-            .src_subpass(0)
-            .dst_subpass(vk::SUBPASS_EXTERNAL)
-            .src_stage_mask(tests)
-            .src_access_mask(vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags::COMPUTE_SHADER | tests)
-            .dst_access_mask(
+        outgoing(
+            depth_writes,
+            (
+                vk::PipelineStageFlags::COMPUTE_SHADER | FRAGMENT_TESTS,
                 vk::AccessFlags::SHADER_READ | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
             ),
+        ),
     ];
     let desc = RenderPassDesc {
         attachments: &attachments,
@@ -338,32 +338,20 @@ pub(super) fn lit_render_pass(
         .stencil_load_op(stencil_load)
         .initial_layout(read_only),
     ];
-    let tests =
-        vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+    let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | FRAGMENT_TESTS;
     let dependencies = [
         // The previous frame's copy and colour writes, and this frame's depth writes (also made
-        // visible by the pre-pass's outgoing dependency), come first.
-        vk::SubpassDependency::default()
-            .src_subpass(vk::SUBPASS_EXTERNAL)
-            .dst_subpass(0)
-            // The culling pass's depth sampling, too: the stencil layout transition writes.
-            .src_stage_mask(
+        // visible by the pre-pass's outgoing dependency), come first; the culling pass's depth
+        // sampling, too: the stencil layout transition writes.
+        incoming(
+            (
                 vk::PipelineStageFlags::TRANSFER
-                    | vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
                     | vk::PipelineStageFlags::COMPUTE_SHADER
-                    | tests,
-            )
-            .src_access_mask(
-                vk::AccessFlags::COLOR_ATTACHMENT_WRITE
-                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
-            )
-            .dst_stage_mask(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | tests)
-            .dst_access_mask(
-                vk::AccessFlags::COLOR_ATTACHMENT_WRITE
-                    | vk::AccessFlags::COLOR_ATTACHMENT_READ
-                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
-                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+                    | attachment_stages,
+                ATTACHMENT_WRITES,
             ),
+            (attachment_stages, ATTACHMENT_ACCESS),
+        ),
         color_to_transfer(),
     ];
     let desc = RenderPassDesc {

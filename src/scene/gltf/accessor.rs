@@ -184,12 +184,7 @@ fn read<const N: usize>(
     index: usize,
     types: &[Type],
 ) -> Result<Vec<[f64; N]>, Fail> {
-    let at = format!("accessors[{index}]");
-    let a = data
-        .root
-        .accessors
-        .get(index)
-        .ok_or_else(|| Fail::at(&at, "no such accessor"))?;
+    let (at, a) = accessor(data, index)?;
     let (Checked::Valid(ty), Checked::Valid(c)) = (a.type_, a.component_type) else {
         return Err(Fail::at(&at, "invalid type or componentType"));
     };
@@ -232,23 +227,29 @@ fn read<const N: usize>(
         };
         let index_type = index_type.0;
         let index_size = component_size(index_type);
-        let (indices, _) = view_range(
-            data,
-            &format!("{at}.indices"),
+        // Both arrays are tightly packed, `n` elements each.
+        let packed = |what: &str, view, offset, element| {
+            view_range(
+                data,
+                &format!("{at}.{what}"),
+                view,
+                offset,
+                n,
+                element,
+                Some(element),
+            )
+        };
+        let (indices, _) = packed(
+            "indices",
             sparse.indices.buffer_view.value(),
             sparse.indices.byte_offset.0,
-            n,
             index_size,
-            Some(index_size),
         )?;
-        let (substitutes, _) = view_range(
-            data,
-            &format!("{at}.values"),
+        let (substitutes, _) = packed(
+            "values",
             sparse.values.buffer_view.value(),
             sparse.values.byte_offset.0,
-            n,
             size,
-            Some(size),
         )?;
         for k in 0..n as usize {
             let target = component(&indices[k * index_size as usize..], index_type, 0, false);
@@ -297,12 +298,7 @@ pub(super) fn read_indices(
     budget: &mut Budget,
     index: usize,
 ) -> Result<Vec<u32>, Fail> {
-    let at = format!("accessors[{index}]");
-    let a = data
-        .root
-        .accessors
-        .get(index)
-        .ok_or_else(|| Fail::at(&at, "no such accessor"))?;
+    let (at, a) = accessor(data, index)?;
     match a.component_type {
         Checked::Valid(c)
             if matches!(
@@ -319,4 +315,13 @@ pub(super) fn read_indices(
     let values = read::<1>(data, budget, index, &[Type::Scalar])?;
     // Unsigned integers up to 2^32 - 1 are exact in f64.
     Ok(values.iter().map(|v| v[0] as u32).collect())
+}
+
+/// Accessor `index` and where it is (`accessors[i]`), or a refusal that says it does not exist.
+fn accessor<'a>(data: &Data<'a>, index: usize) -> Result<(String, &'a gltf::json::Accessor), Fail> {
+    let at = format!("accessors[{index}]");
+    match data.root.accessors.get(index) {
+        Some(a) => Ok((at, a)),
+        None => Err(Fail::at(&at, "no such accessor")),
+    }
 }
