@@ -15,10 +15,13 @@
 //! caller numbers its frames and promises that frame `F − N` is complete when frame `F` is recorded;
 //! that rule, not a wait, makes slot writes and deferred destruction safe (see `embed`).
 
-// Public only for the integration tests (SPIR-V reflection of the std140 mirrors, the culling pass
-// against its f64 rule); not part of the API, so hidden from the docs.
-#[doc(hidden)]
+// The `testing` feature makes the std140 mirrors, the specialisation and the culling pass public
+// for the integration tests (SPIR-V reflection of the mirrors, the culling pass against its f64
+// rule). They are not part of the API: without the feature they are private.
+#[cfg(feature = "testing")]
 pub mod cull_pass;
+#[cfg(not(feature = "testing"))]
+mod cull_pass;
 mod draws;
 mod embed;
 mod frame;
@@ -30,13 +33,17 @@ mod mesh_order;
 mod pass;
 mod queue;
 mod rendering;
-#[doc(hidden)]
+#[cfg(feature = "testing")]
 pub mod specialization;
+#[cfg(not(feature = "testing"))]
+mod specialization;
 mod target;
 mod target_desc;
 mod tiled;
-#[doc(hidden)]
+#[cfg(feature = "testing")]
 pub mod uniforms;
+#[cfg(not(feature = "testing"))]
+mod uniforms;
 
 use std::collections::HashMap;
 use std::sync::Arc;

@@ -17,7 +17,7 @@ use crate::shading::{eye_lights, EyeLight};
 /// `MaterialBlock.materials`' array size (`MAX_MATERIALS` in blocks.glsl), and the most lights a scene
 /// may have (`LightBuffer` is sized to the scene); scene validation enforces both, the reflection test
 /// pins the first to the shader.
-pub use crate::scene::{MAX_LIGHTS, MAX_MATERIALS};
+pub use crate::scene::MAX_MATERIALS;
 
 /// A light's type as the buffer orders them ([`light_kind`]): the lit shaders take each light's type
 /// from its place in the buffer, given the counts of [`FrameStd140`].
