@@ -78,6 +78,8 @@ fn main() {
         (false, _) => (vec![16], Duration::from_millis(50)),
     };
     let mut renderer = Renderer::new(&context).expect("renderer");
+    // The mean kept per tile is read from the tile lists of the first frame.
+    renderer.set_tile_readback(true);
     println!(
         "640x480 ground plane and sphere, 1 directional + N point/spot lights on {}\n",
         context.device_info().name

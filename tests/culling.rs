@@ -437,6 +437,64 @@ fn culled_frames_share_their_pipelines() {
     assert!(images[0] != images[1], "the moved light changed the image");
 }
 
+/// A culled headless frame copies its tile lists to the host only when asked: by default it has
+/// no host copy of them (only the image's readback buffer) and `tile_bins` says how to ask; asked
+/// for, the lists come back, one per tile, and the image is the same to the bit.
+#[test]
+fn tile_lists_are_read_back_only_when_asked() {
+    let context = validated_context();
+    let messages = context.validation_messages();
+    let mut scene = ground_scene(64);
+    scene.culling.min_lights = 1;
+    let image_bytes = u64::from(scene.image.width) * u64::from(scene.image.height) * 16;
+    let (plain, asked) = {
+        let mut renderer = Renderer::new(&context).expect("renderer");
+        let mut frame = |renderer: &mut Renderer| {
+            let prepared = renderer
+                .prepare(&scene, OutputFormat::Rgba32f)
+                .expect("prepare");
+            renderer.draw(&prepared, true).expect("draw");
+            let image = renderer.read(&prepared).expect("read").rgba;
+            let bins = prepared.tile_bins().expect("drawn culled");
+            (image, prepared.host_readback_bytes(), bins)
+        };
+        let plain = frame(&mut renderer);
+        renderer.set_tile_readback(true);
+        (plain, frame(&mut renderer))
+    };
+    drop(context);
+    assert_eq!(messages.count(), 0, "validation: {:#?}", messages.texts());
+
+    let (plain_image, plain_bytes, plain_bins) = plain;
+    assert_eq!(plain_bytes, image_bytes, "only the image is read back");
+    let message = plain_bins
+        .expect_err("no tile lists without asking")
+        .to_string();
+    assert!(message.contains("set_tile_readback"), "{message}");
+
+    let (asked_image, asked_bytes, asked_bins) = asked;
+    let bins = asked_bins.expect("tile lists read back when asked");
+    let tiles = bins.tiles_x as usize * bins.tiles_y as usize;
+    assert_eq!(
+        (bins.tiles_x, bins.tiles_y),
+        (
+            scene.image.width.div_ceil(16),
+            scene.image.height.div_ceil(16)
+        )
+    );
+    assert_eq!(bins.lists.len(), tiles * (1 + bins.list_capacity));
+    assert_eq!(bins.stats.len(), tiles);
+    let copies = (bins.lists.len() * 4 + std::mem::size_of_val(bins.stats.as_slice())) as u64;
+    assert_eq!(asked_bytes, image_bytes + copies);
+    let kept = bins.mean_kept();
+    assert!(
+        kept > 0.0 && kept < bins.light_count as f64,
+        "mean kept {kept} of {} lights",
+        bins.light_count
+    );
+    assert!(asked_image == plain_image, "asking changed the image");
+}
+
 /// Renders `scene` on a fresh validated context: the image and, when it was drawn culled, the
 /// tile bins; asserts the layer stayed silent.
 fn render_culled(scene: &Scene) -> (Vec<f32>, Option<TileBins>) {
@@ -444,6 +502,7 @@ fn render_culled(scene: &Scene) -> (Vec<f32>, Option<TileBins>) {
     let messages = context.validation_messages();
     let result = {
         let mut renderer = Renderer::new(&context).expect("renderer");
+        renderer.set_tile_readback(true);
         let prepared = renderer
             .prepare(scene, OutputFormat::Rgba32f)
             .expect("prepare");

@@ -585,12 +585,25 @@ impl CullResources {
         }
     }
 
+    /// Bytes of the host-readable copies (0 without them).
+    pub(crate) fn readback_bytes(&self) -> u64 {
+        self.readback
+            .as_ref()
+            .map_or(0, |copies| copies.iter().map(Buffer::size).sum())
+    }
+
     /// The tile lists and statistics of the last completed dispatch (after its fence, recorded
     /// with [`CullResources::record_readback`] and a transfer → host barrier).
     pub(crate) fn read(&self, shape: CullShape) -> Result<TileBins> {
-        let [lists, stats] = self.readback.as_ref().ok_or(crate::Error::Internal(
-            "tile lists read back without host-readable copies",
-        ))?;
+        let [lists, stats] = self
+            .readback
+            .as_ref()
+            .ok_or_else(|| crate::Error::InvalidUse {
+                what: "PreparedScene::tile_bins".to_string(),
+                message: "the tile lists are not read back unless asked for: call \
+                      Renderer::set_tile_readback(true) before preparing the scene"
+                    .to_string(),
+            })?;
         let lists: Vec<u32> = bytemuck::pod_collect_to_vec(lists.mapped()?);
         let stats: Vec<TileStats> = bytemuck::pod_collect_to_vec(stats.mapped()?);
         Ok(TileBins {

@@ -584,6 +584,7 @@ impl Renderer {
                     &live.scene,
                     mode,
                     lights,
+                    false,
                 )?;
                 entries.push(SlotCulling {
                     depth,

@@ -184,12 +184,24 @@ impl PreparedScene {
     }
 
     /// What the culling pass kept per tile in the last frame drawn with readback; `None` when the
-    /// scene is not drawn culled (`docs/culling.md`).
+    /// scene is not drawn culled (`docs/culling.md`), an [`crate::Error::InvalidUse`] when it was
+    /// prepared without [`Renderer::set_tile_readback`](super::Renderer::set_tile_readback).
     pub fn tile_bins(&self) -> Option<Result<super::cull_pass::TileBins>> {
         match &self.drawing {
             Drawing::Tiled(tiled) => tiled.bins(),
             Drawing::Pass(_) => None,
         }
+    }
+
+    /// Bytes of host-visible memory this scene holds for readback: its colour attachments' copies,
+    /// plus, culled with tile readback asked for, the tile lists' and statistics' copies.
+    pub fn host_readback_bytes(&self) -> u64 {
+        let images: u64 = self.readbacks.iter().map(Buffer::size).sum();
+        let bins = match &self.drawing {
+            Drawing::Tiled(tiled) => tiled.bins_readback_bytes(),
+            Drawing::Pass(_) => 0,
+        };
+        images + bins
     }
 
     /// Colour attachment `index` as last read back: linear RGBA f32, row 0 at the top.

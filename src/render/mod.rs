@@ -95,6 +95,8 @@ pub struct Renderer {
     // Render passes, pipelines and framebuffers for the caller's targets (`record`).
     embedded: embed::EmbedState,
     meshes: MeshCache,
+    // Whether culled scenes prepared from now on copy their tile lists to the host.
+    tile_readback: bool,
     layout: LitLayout,
     device: Arc<Device>,
 }
@@ -114,6 +116,14 @@ impl Renderer {
         self.meshes.order = order;
     }
 
+    /// Whether culled scenes prepared from now on also copy their tile lists and statistics to
+    /// the host in each frame drawn with readback, for [`PreparedScene::tile_bins`]. Off by
+    /// default: those copies (up to 64 MiB at the largest sizes) serve only inspection (tests, the
+    /// culling bench).
+    pub fn set_tile_readback(&mut self, on: bool) {
+        self.tile_readback = on;
+    }
+
     /// A renderer on `context`'s device.
     pub fn new(context: &Context) -> Result<Renderer> {
         let device = Arc::clone(&context.device);
@@ -124,6 +134,7 @@ impl Renderer {
             tiled: HashMap::new(),
             embedded: embed::EmbedState::new(embed::DEFAULT_FRAMES_IN_FLIGHT),
             meshes: MeshCache::default(),
+            tile_readback: false,
             layout,
             device,
         })
@@ -285,7 +296,8 @@ impl Renderer {
         lights: vk::Buffer,
     ) -> Result<tiled::TiledFrame> {
         let pipelines = self.tiled_pipelines(&tiled::TiledKey::new(scene, key, mode))?;
-        tiled::TiledFrame::new(&self.device, pipelines, scene, key, mode, lights)
+        let readback = self.tile_readback;
+        tiled::TiledFrame::new(&self.device, pipelines, scene, key, mode, lights, readback)
     }
 
     /// The cached tiled pipelines for `tiled_key`, built on first use.

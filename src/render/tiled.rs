@@ -345,13 +345,16 @@ pub(crate) struct TiledDepth {
 
 impl TiledDepth {
     /// `scene`'s depth and culling objects over `pipelines` (built for `scene`'s [`TiledKey`]);
-    /// `lights` is the scene's light buffer (`GpuScene::light_buffer`), which outlives them.
+    /// `lights` is the scene's light buffer (`GpuScene::light_buffer`), which outlives them. With
+    /// `tile_readback`, a culled frame also gets host-readable copies of its tile lists
+    /// ([`TiledDepth::bins`]); without, it has none and copies nothing to the host.
     pub(crate) fn new(
         device: &Arc<Device>,
         pipelines: Arc<TiledPipelines>,
         scene: &Scene,
         mode: TiledMode,
         lights: vk::Buffer,
+        tile_readback: bool,
     ) -> Result<TiledDepth> {
         let extent = pipelines.extent;
         let depth_format = pipelines.depth_format;
@@ -381,6 +384,7 @@ impl TiledDepth {
                 epsilon,
                 sampled_view,
                 lights,
+                tile_readback,
             )?),
             (TiledMode::PrePass, None) => None,
             _ => {
@@ -512,6 +516,11 @@ impl TiledDepth {
         let shape = self.pipelines.cull_pipeline.as_ref()?.shape;
         self.culling.as_ref().map(|c| c.cull.read(shape))
     }
+
+    /// Bytes of host-readable tile-list and statistics copies (0 unless asked for at creation).
+    pub(crate) fn bins_readback_bytes(&self) -> u64 {
+        self.culling.as_ref().map_or(0, |c| c.cull.readback_bytes())
+    }
 }
 
 /// One headless tiled frame's GPU objects, over shared [`TiledPipelines`].
@@ -525,7 +534,8 @@ pub(crate) struct TiledFrame {
 
 impl TiledFrame {
     /// `scene`'s frame over `pipelines` (built for `TiledKey::new(scene, key, mode)`); `lights` is
-    /// the prepared scene's light buffer, which outlives the frame.
+    /// the prepared scene's light buffer, which outlives the frame. `tile_readback`: see
+    /// [`TiledDepth::new`].
     pub(crate) fn new(
         device: &Arc<Device>,
         pipelines: Arc<TiledPipelines>,
@@ -533,6 +543,7 @@ impl TiledFrame {
         key: &PipelineKey,
         mode: TiledMode,
         lights: vk::Buffer,
+        tile_readback: bool,
     ) -> Result<TiledFrame> {
         let extent = pipelines.extent;
         let lit_pass = pipelines
@@ -543,7 +554,7 @@ impl TiledFrame {
             ))?
             .pass
             .raw();
-        let depth = TiledDepth::new(device, pipelines, scene, mode, lights)?;
+        let depth = TiledDepth::new(device, pipelines, scene, mode, lights, tile_readback)?;
         let color = tiled_image(
             device,
             extent,
@@ -636,6 +647,11 @@ impl TiledFrame {
     pub(crate) fn record_bins_readback(&self, device: &Device, cmd: vk::CommandBuffer) {
         self.depth.record_bins_readback(device, cmd);
     }
+
+    /// See [`TiledDepth::bins_readback_bytes`].
+    pub(crate) fn bins_readback_bytes(&self) -> u64 {
+        self.depth.bins_readback_bytes()
+    }
 }
 
 impl Culling {
@@ -647,14 +663,13 @@ impl Culling {
         epsilon: f64,
         depth: vk::ImageView,
         lights: vk::Buffer,
+        host_readable: bool,
     ) -> Result<Culling> {
         let (Some(cull_pipeline), Some(set_layout)) =
             (&pipelines.cull_pipeline, &pipelines.tile_set_layout)
         else {
             return Err(crate::Error::Internal("culling without culled pipelines"));
         };
-        // Headless frames' lists are inspected (`PreparedScene::tile_bins`); the caller's are not.
-        let host_readable = pipelines.lit.is_some();
         let cull = CullResources::new(device, cull_pipeline, scene, depth, epsilon, host_readable)?;
         // The lit pass reads the scene's light buffer through a texel-buffer view
         // (lit_tiled.frag): four texels per light, and one unused light when there is none.
