@@ -8,8 +8,8 @@ use std::sync::Arc;
 use anyhow::{bail, Context as _, Result};
 use clap::{Args, Parser, Subcommand};
 use illum::gpu::{Context, ContextOptions, ValidationMessages};
-use illum::render::Renderer;
-use illum::scene::{is_model_path, CameraChoice, ModelOptions, Scene, SceneLoader};
+use illum::render::{FramePixels, PreparedScene, Renderer};
+use illum::scene::{is_model_path, CameraChoice, ModelOptions, OutputFormat, Scene, SceneLoader};
 
 #[derive(Parser)]
 #[command(
@@ -335,15 +335,68 @@ fn render(scene_path: &Path, output: &Path, model: &ModelOptions, gpu: &GpuArgs)
         // rgba8 is quantised by the GPU into an 8-bit target (tests/color_target.rs holds it to
         // the f64 reference); sRGB and rgba32f keep the f32 target.
         let color = illum::render::ColorTarget::for_output(format);
-        let image = renderer.render_with_color(&scene, format, color)?;
+        let prepared = renderer.prepare_with_color(&scene, format, color)?;
+        // The frame stays on the GPU; the host holds a band of rows at a time (docs/performance.md,
+        // "Host memory").
+        renderer.draw(&prepared, false)?;
         check_validation(&messages, "while rendering; no image was written")?;
-        illum::output::write_image(output, &image.rgba, image.width, image.height, format)?;
+        let written = write_rows(output, &mut renderer, &prepared, format, &messages);
+        check_validation(&messages, "while reading back; no image was written")?;
+        written?;
     }
     // The device is gone now, so leaked objects have been reported too.
     check_validation(&messages, "at shutdown")?;
     if !messages.instance_destroyed() {
         bail!("internal error: a Vulkan object outlived the renderer");
     }
+    Ok(())
+}
+
+/// Bytes of the image the host holds at a time while `illum render` writes it.
+const BAND_BYTES: u64 = 16 << 20;
+
+/// Writes the drawn `prepared` to `output`: a PNG is encoded a band of rows at a time as they
+/// come back; an EXR is gathered whole (its encoder takes the whole image) and written. Fails,
+/// writing nothing, if the validation layer reports anything while the rows come back.
+fn write_rows(
+    output: &Path,
+    renderer: &mut Renderer,
+    prepared: &PreparedScene,
+    format: OutputFormat,
+    messages: &ValidationMessages,
+) -> Result<()> {
+    let (width, height) = prepared.extent();
+    let checked = || match messages.count() {
+        0 => Ok(()),
+        _ => Err(illum::Error::Internal(
+            "validation messages while reading back",
+        )),
+    };
+    if format == OutputFormat::Rgba32f {
+        let mut rgba = Vec::with_capacity(width as usize * height as usize * 4);
+        renderer.read_rows(prepared, BAND_BYTES, &mut |_, pixels| {
+            match pixels {
+                FramePixels::Linear(values) => rgba.extend_from_slice(values),
+                FramePixels::Rgba8(_) => return Err(illum::Error::Internal("an 8-bit EXR target")),
+            }
+            Ok(())
+        })?;
+        checked()?;
+        illum::output::write_image(output, &rgba, width, height, format)?;
+        return Ok(());
+    }
+    illum::output::write_rgba8_rows(
+        output,
+        width,
+        height,
+        &mut |sink: &mut dyn FnMut(&[u8]) -> illum::Result<()>| {
+            renderer.read_rows(prepared, BAND_BYTES, &mut |_, pixels| match pixels {
+                FramePixels::Rgba8(bytes) => sink(bytes),
+                FramePixels::Linear(rgba) => sink(&illum::output::quantize_image(rgba, format)),
+            })?;
+            checked()
+        },
+    )?;
     Ok(())
 }
 

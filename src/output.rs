@@ -7,6 +7,11 @@
 //! Files are written atomically: into a temporary file in the destination's folder, flushed and
 //! synced, then renamed over the destination. A failed write leaves no file at the destination and
 //! no temporary file behind.
+//!
+//! A PNG can also be written from rows that arrive a band at a time ([`write_rgba8_rows`], the
+//! same bytes as [`write_rgba8`]), so a large image is encoded without a whole copy of its pixels.
+
+mod png_rows;
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -16,6 +21,8 @@ use image::{ImageEncoder, ImageError};
 
 use crate::scene::OutputFormat;
 use crate::{Error, Result};
+
+pub use png_rows::RowSource;
 
 /// Clamps to [0, 1] and rounds to the nearest 8-bit value (UNORM conversion); the one exact tie, 0.5
 /// (127.5 LSB), rounds up. NaN becomes 0, like a value below range, so that a NaN shows as black
@@ -139,6 +146,27 @@ pub fn write_rgba8(path: &Path, bytes: &[u8], width: u32, height: u32) -> Result
     })
 }
 
+/// Writes the `width` x `height` 8-bit RGBA rows of `source` as a PNG, atomically: the same bytes
+/// as [`write_rgba8`] of the whole image, with only the compressed stream held in memory. `source`
+/// is read once, or twice when the rows compress worse than stored (noise).
+pub fn write_rgba8_rows(
+    path: &Path,
+    width: u32,
+    height: u32,
+    source: &mut dyn RowSource,
+) -> Result<()> {
+    check_len(
+        path,
+        width as usize * height as usize * 4,
+        width,
+        height,
+        "bytes",
+    )?;
+    write_atomically_with(path, |file| {
+        png_rows::encode(path, file, width, height, source)
+    })
+}
+
 fn check_len(path: &Path, len: usize, width: u32, height: u32, unit: &str) -> Result<()> {
     let message = if width == 0 || height == 0 {
         format!("cannot write a {width}x{height} image")
@@ -223,6 +251,25 @@ fn write_atomically(
     path: &Path,
     encode: impl FnOnce(&mut BufWriter<&mut File>) -> Result<(), ImageError>,
 ) -> Result<()> {
+    write_atomically_with(path, |writer| {
+        encode(writer).map_err(|e| match e {
+            ImageError::IoError(source) => Error::Io {
+                path: path.to_path_buf(),
+                source,
+            },
+            other => Error::Output {
+                path: path.to_path_buf(),
+                message: format!("cannot encode the image: {other}"),
+            },
+        })
+    })
+}
+
+/// [`write_atomically`] with an encoder that reports illum's own errors.
+fn write_atomically_with(
+    path: &Path,
+    encode: impl FnOnce(&mut BufWriter<&mut File>) -> Result<()>,
+) -> Result<()> {
     let io_error = |source: std::io::Error| Error::Io {
         path: path.to_path_buf(),
         source,
@@ -243,13 +290,7 @@ fn write_atomically(
     let mut temp = builder.tempfile_in(&dir).map_err(io_error)?;
     {
         let mut writer = BufWriter::new(temp.as_file_mut());
-        encode(&mut writer).map_err(|e| match e {
-            ImageError::IoError(source) => io_error(source),
-            other => Error::Output {
-                path: path.to_path_buf(),
-                message: format!("cannot encode the image: {other}"),
-            },
-        })?;
+        encode(&mut writer)?;
         writer.flush().map_err(io_error)?;
     }
     temp.as_file().sync_all().map_err(io_error)?;
@@ -390,6 +431,106 @@ mod tests {
             [0, 128, 255, 255, 255, 0, 64, 128]
         );
         assert_eq!(entries(dir.path()), [path], "no temporary file left");
+    }
+
+    /// Writes `bytes` (rows of `width` pixels) with [`write_rgba8_rows`], handing them over in
+    /// bands of `band_rows` rows; returns the outcome and how many passes the encoder made.
+    fn write_in_bands(
+        path: &Path,
+        bytes: &[u8],
+        (width, height): (u32, u32),
+        band_rows: usize,
+    ) -> (Result<()>, usize) {
+        let mut passes = 0;
+        let band_len = (width as usize * 4 * band_rows).max(1);
+        let mut source = |sink: &mut dyn FnMut(&[u8]) -> Result<()>| -> Result<()> {
+            passes += 1;
+            for band in bytes.chunks(band_len) {
+                sink(band)?;
+            }
+            Ok(())
+        };
+        let outcome = write_rgba8_rows(path, width, height, &mut source);
+        (outcome, passes)
+    }
+
+    /// Rows written a band at a time make the very file the whole image makes (`image`'s PNG
+    /// encoder): a flat image, a gradient, and noise, which compresses worse than stored and so
+    /// takes the stored fallback, a second pass over the rows.
+    #[test]
+    fn png_rows_match_the_whole_image_encoder_byte_for_byte() {
+        let dir = temp_dir();
+        let (width, height) = (37u32, 23u32);
+        let n = (width * height * 4) as usize;
+        let flat: Vec<u8> = [10, 20, 30, 255].repeat(n / 4);
+        let gradient: Vec<u8> = (0..n).map(|i| (i % 251 + i / 97) as u8).collect();
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let noise: Vec<u8> = (0..n)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 24) as u8
+            })
+            .collect();
+        for (name, bytes, expected_passes) in [
+            ("flat", &flat, 1),
+            ("gradient", &gradient, 1),
+            ("noise", &noise, 2),
+        ] {
+            let whole = dir.path().join(format!("{name}-whole.png"));
+            write_rgba8(&whole, bytes, width, height).expect("written");
+            let expected = std::fs::read(&whole).expect("read");
+            for band_rows in [1, 4, height as usize] {
+                let path = dir.path().join(format!("{name}-{band_rows}.png"));
+                let (outcome, passes) = write_in_bands(&path, bytes, (width, height), band_rows);
+                outcome.expect("written");
+                let written = std::fs::read(&path).expect("read");
+                assert!(
+                    written == expected,
+                    "{name} in bands of {band_rows} rows differs"
+                );
+                assert_eq!(passes, expected_passes, "{name}: passes over the rows");
+            }
+        }
+    }
+
+    /// A source with too few rows, or a band that is not whole rows, or one that fails, leaves
+    /// no file; the error names the file.
+    #[test]
+    fn bad_row_sources_leave_nothing() {
+        let dir = temp_dir();
+        let bytes = vec![7u8; 4 * 4 * 3];
+        let path = dir.path().join("rows.png");
+        let (outcome, _) = write_in_bands(&path, &bytes[..32], (4, 3), 1);
+        let err = outcome.unwrap_err();
+        assert!(matches!(err, Error::Output { .. }), "{err:?}");
+        let message = err.to_string();
+        assert!(
+            message.starts_with(&path.display().to_string()) && message.contains("2 rows"),
+            "{message}"
+        );
+        // Bands of 40 bytes: not whole rows of 16.
+        let mut ragged = |sink: &mut dyn FnMut(&[u8]) -> Result<()>| -> Result<()> {
+            for band in bytes.chunks(40) {
+                sink(band)?;
+            }
+            Ok(())
+        };
+        let err = write_rgba8_rows(&path, 4, 3, &mut ragged).unwrap_err();
+        assert!(err.to_string().contains("not whole rows"), "{err}");
+        let mut failing = |_: &mut dyn FnMut(&[u8]) -> Result<()>| -> Result<()> {
+            Err(Error::Internal("the rows could not be read"))
+        };
+        let err = write_rgba8_rows(&path, 4, 3, &mut failing).unwrap_err();
+        assert!(matches!(err, Error::Internal(_)), "{err:?}");
+        let (outcome, passes) = write_in_bands(&path, &[], (0, 3), 1);
+        assert!(outcome.is_err());
+        assert_eq!(
+            passes, 0,
+            "an empty image is refused before any row is read"
+        );
+        assert!(entries(dir.path()).is_empty(), "no file, no temporary file");
     }
 
     #[test]

@@ -449,7 +449,7 @@ fn tile_lists_are_read_back_only_when_asked() {
     let image_bytes = u64::from(scene.image.width) * u64::from(scene.image.height) * 16;
     let (plain, asked) = {
         let mut renderer = Renderer::new(&context).expect("renderer");
-        let mut frame = |renderer: &mut Renderer| {
+        let frame = |renderer: &mut Renderer| {
             let prepared = renderer
                 .prepare(&scene, OutputFormat::Rgba32f)
                 .expect("prepare");

@@ -3,6 +3,7 @@
 //! buffers, all created up front so a frame is only record, submit and wait. Its owner keeps it until the fence of the submission that
 //! used it has signalled (`Renderer::draw` waits before returning; `FrameQueue` keeps it in its slot).
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use ash::vk;
@@ -13,6 +14,7 @@ use super::pass::Pass;
 use super::tiled::TiledFrame;
 use super::uniforms::{pack_draw, DrawPush};
 use crate::gpu::buffer::{Buffer, BufferDesc};
+use crate::gpu::command::{self, Fence};
 use crate::gpu::device::Device;
 use crate::scene::{camera::mirrors, Cull, Scene};
 use crate::Result;
@@ -64,6 +66,8 @@ pub struct PreparedScene {
     draws: Vec<Draw>,
     clear_colors: Vec<[f32; 4]>,
     clear_depth: f32,
+    // Set once a frame has been recorded: the output image then holds a frame.
+    drawn: AtomicBool,
 }
 
 impl std::fmt::Debug for PreparedScene {
@@ -120,6 +124,7 @@ impl PreparedScene {
             draws: draws(scene),
             clear_colors,
             clear_depth,
+            drawn: AtomicBool::new(false),
         })
     }
 
@@ -128,9 +133,8 @@ impl PreparedScene {
         (self.extent.width, self.extent.height)
     }
 
-    /// The single-sampled RGBA32F image the pass leaves its colour in, in `TRANSFER_SRC_OPTIMAL`
-    /// with the pass's writes made available to transfer reads.
-    #[cfg(feature = "viewer")]
+    /// The single-sampled image the pass leaves its colour in, in `TRANSFER_SRC_OPTIMAL` with the
+    /// pass's writes made available to transfer reads.
     pub(crate) fn output_image(&self) -> vk::Image {
         // A culled (or pre-pass) scene draws into the tiled frame's image, not the pass's.
         match &self.drawing {
@@ -148,6 +152,7 @@ impl PreparedScene {
         readback: bool,
     ) {
         let extent = self.extent;
+        self.drawn.store(true, Ordering::Release);
         let pass = match &self.drawing {
             Drawing::Pass(pass) => pass,
             Drawing::Tiled(tiled) => {
@@ -160,13 +165,8 @@ impl PreparedScene {
                     self.clear_depth,
                 );
                 if readback {
-                    record_copy(
-                        device,
-                        cmd,
-                        tiled.output_image(),
-                        extent,
-                        &self.readbacks[0],
-                    );
+                    let whole = (extent.width, 0, extent.height);
+                    record_copy(device, cmd, tiled.output_image(), whole, &self.readbacks[0]);
                     tiled.record_bins_readback(device, cmd);
                     record_host_barrier(device, cmd);
                 }
@@ -177,7 +177,7 @@ impl PreparedScene {
         if readback {
             for (index, buffer) in self.readbacks.iter().enumerate() {
                 let image = pass.target.output_image(index);
-                record_copy(device, cmd, image, extent, buffer);
+                record_copy(device, cmd, image, (extent.width, 0, extent.height), buffer);
             }
             record_host_barrier(device, cmd);
         }
@@ -216,20 +216,53 @@ impl PreparedScene {
         f: impl FnOnce(FramePixels<'_>) -> R,
     ) -> Result<R> {
         let bytes = self.readbacks[index].mapped()?;
-        if self.key.color == ColorTarget::Unorm8 {
-            return Ok(f(FramePixels::Rgba8(bytes)));
+        Ok(pixels_in(self.key.color, bytes, f))
+    }
+
+    /// Copies colour attachment 0 as last drawn (by any frame, with readback or not) to the host a
+    /// band of rows at a time, through one readback buffer of about `band_bytes` (at least a row),
+    /// and calls `f` with each band's first row and pixels, top to bottom: host memory in
+    /// proportion to the band, not the image. Each band is one submission of `cmd` on `fence`,
+    /// waited for before `f` sees it; the buffer is freed before returning.
+    pub(crate) fn stream_rows(
+        &self,
+        device: &Arc<Device>,
+        cmd: vk::CommandBuffer,
+        fence: &Fence,
+        band_bytes: u64,
+        f: &mut dyn FnMut(u32, FramePixels<'_>) -> Result<()>,
+    ) -> Result<()> {
+        if !self.drawn.load(Ordering::Acquire) {
+            return Err(crate::Error::InvalidUse {
+                what: "Renderer::read_rows".to_string(),
+                message: "the scene has not been drawn yet".to_string(),
+            });
         }
-        // Mapped allocations are at least 4-byte aligned; a copy covers any other case.
-        Ok(match bytemuck::try_cast_slice::<u8, f32>(bytes) {
-            Ok(pixels) => f(FramePixels::Linear(pixels)),
-            Err(_) => {
-                let pixels: Vec<f32> = bytes
-                    .chunks_exact(4)
-                    .map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]]))
-                    .collect();
-                f(FramePixels::Linear(&pixels))
-            }
-        })
+        let (width, height) = (self.extent.width, self.extent.height);
+        let row_bytes = u64::from(width) * self.key.color.bytes_per_pixel();
+        let band_rows = (band_bytes / row_bytes).clamp(1, u64::from(height)) as u32;
+        let buffer = Buffer::new(
+            device,
+            &BufferDesc::readback("row band readback", row_bytes * u64::from(band_rows)),
+        )?;
+        let image = self.output_image();
+        let mut first_row = 0;
+        while first_row < height {
+            let rows = band_rows.min(height - first_row);
+            command::begin(device, cmd)?;
+            record_copy(device, cmd, image, (width, first_row, rows), &buffer);
+            record_host_barrier(device, cmd);
+            command::end(device, cmd)?;
+            fence.submit(cmd)?;
+            fence.wait_and_reset()?;
+            let len = (row_bytes * u64::from(rows)) as usize;
+            let bytes = buffer.mapped()?.get(..len).ok_or(crate::Error::Internal(
+                "a row band larger than its readback buffer",
+            ))?;
+            pixels_in(self.key.color, bytes, |pixels| f(first_row, pixels))?;
+            first_row += rows;
+        }
+        Ok(())
     }
 
     fn record_pass(
@@ -276,6 +309,24 @@ impl PreparedScene {
         lit.record(device, layout, cmd, extent);
         // SAFETY: as above.
         unsafe { raw.cmd_end_render_pass(cmd) };
+    }
+}
+
+/// Calls `f` on read-back `bytes` of a `color` target, in place where they are aligned as f32.
+fn pixels_in<R>(color: ColorTarget, bytes: &[u8], f: impl FnOnce(FramePixels<'_>) -> R) -> R {
+    if color == ColorTarget::Unorm8 {
+        return f(FramePixels::Rgba8(bytes));
+    }
+    // Mapped allocations are at least 4-byte aligned; a copy covers any other case.
+    match bytemuck::try_cast_slice::<u8, f32>(bytes) {
+        Ok(pixels) => f(FramePixels::Linear(pixels)),
+        Err(_) => {
+            let pixels: Vec<f32> = bytes
+                .chunks_exact(4)
+                .map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]]))
+                .collect();
+            f(FramePixels::Linear(&pixels))
+        }
     }
 }
 
@@ -391,13 +442,14 @@ pub(crate) fn draws(scene: &Scene) -> Vec<Draw> {
     draws
 }
 
-/// Copies colour attachment `index`'s output image into `buffer` (the render pass's external
-/// dependency orders the attachment writes before this transfer read).
+/// Copies `rows` of an output image, from `first_row` down, into the start of `buffer`, tightly
+/// packed (the render pass's external dependency orders the attachment writes before this transfer
+/// read).
 fn record_copy(
     device: &Device,
     cmd: vk::CommandBuffer,
     image: vk::Image,
-    extent: vk::Extent2D,
+    (width, first_row, rows): (u32, u32, u32),
     buffer: &Buffer,
 ) {
     let region = vk::BufferImageCopy {
@@ -410,10 +462,14 @@ fn record_copy(
             base_array_layer: 0,
             layer_count: 1,
         },
-        image_offset: vk::Offset3D::default(),
+        image_offset: vk::Offset3D {
+            x: 0,
+            y: first_row as i32,
+            z: 0,
+        },
         image_extent: vk::Extent3D {
-            width: extent.width,
-            height: extent.height,
+            width,
+            height: rows,
             depth: 1,
         },
     };

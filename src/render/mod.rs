@@ -376,14 +376,7 @@ impl Renderer {
     /// One frame: records the pass into the renderer's command buffer (and, with `readback`, the
     /// copy to the host), submits it and waits for its fence.
     pub fn draw(&mut self, prepared: &PreparedScene, readback: bool) -> Result<()> {
-        let commands = match &mut self.headless {
-            Some(commands) => commands,
-            None => {
-                // Refused before anything is made when the engine lent no queue.
-                drop(self.device.queue()?);
-                self.headless.insert(HeadlessCommands::new(&self.device)?)
-            }
-        };
+        let commands = HeadlessCommands::get(&mut self.headless, &self.device)?;
         command::begin(&self.device, commands.cmd)?;
         prepared.record(&self.device, &self.layout, commands.cmd, readback);
         command::end(&self.device, commands.cmd)?;
@@ -463,6 +456,20 @@ impl Renderer {
         prepared.record(&self.device, &self.layout, cmd, false);
     }
 
+    /// The image of the last [`Renderer::draw`] (with readback or without) copied to the host a
+    /// band of rows at a time: `f` gets each band's first row and pixels (whole rows, top to
+    /// bottom, as [`PreparedScene`]'s colour target holds them). The host holds one band of about
+    /// `band_bytes` (at least one row) rather than the image: for images too large to copy whole.
+    pub fn read_rows(
+        &mut self,
+        prepared: &PreparedScene,
+        band_bytes: u64,
+        f: &mut dyn FnMut(u32, FramePixels<'_>) -> Result<()>,
+    ) -> Result<()> {
+        let commands = HeadlessCommands::get(&mut self.headless, &self.device)?;
+        prepared.stream_rows(&self.device, commands.cmd, &commands.fence, band_bytes, f)
+    }
+
     /// The image of the last [`Renderer::draw`] with readback.
     pub fn read(&self, prepared: &PreparedScene) -> Result<RenderedImage> {
         let (width, height) = prepared.extent();
@@ -509,6 +516,20 @@ struct HeadlessCommands {
 }
 
 impl HeadlessCommands {
+    /// The renderer's, made on first use.
+    fn get<'a>(
+        slot: &'a mut Option<HeadlessCommands>,
+        device: &Arc<Device>,
+    ) -> Result<&'a mut HeadlessCommands> {
+        if slot.is_none() {
+            // Refused before anything is made when the engine lent no queue.
+            drop(device.queue()?);
+            *slot = Some(HeadlessCommands::new(device)?);
+        }
+        slot.as_mut()
+            .ok_or(crate::Error::Internal("headless commands just made"))
+    }
+
     fn new(device: &Arc<Device>) -> Result<HeadlessCommands> {
         let pool = CommandPool::new(device, "renderer command pool")?;
         let cmd = pool.allocate("renderer frame commands")?;
