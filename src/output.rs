@@ -500,7 +500,7 @@ mod tests {
     #[test]
     fn bad_row_sources_leave_nothing() {
         let dir = temp_dir();
-        let bytes = vec![7u8; 4 * 4 * 3];
+        let bytes = [7u8; 4 * 4 * 3];
         let path = dir.path().join("rows.png");
         let (outcome, _) = write_in_bands(&path, &bytes[..32], (4, 3), 1);
         let err = outcome.unwrap_err();

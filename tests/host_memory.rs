@@ -11,6 +11,8 @@ use std::process::{Command, Stdio};
 
 /// The peak resident set of `illum render scene -o out` under validation, in bytes; asserts exit 0.
 fn render_peak_rss(scene: &Path, out: &Path) -> u64 {
+    // Reaped by `wait4` below, which `Child::wait` cannot stand in for: it drops the rusage.
+    #[allow(clippy::zombie_processes)]
     let child = Command::new(env!("CARGO_BIN_EXE_illum"))
         .arg("render")
         .arg(scene)
