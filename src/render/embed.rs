@@ -578,6 +578,7 @@ impl Renderer {
                     &live.scene,
                     mode,
                     lights,
+                    false,
                 )?;
                 entries.push(SlotCulling {
                     depth,

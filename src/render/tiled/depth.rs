@@ -48,13 +48,16 @@ pub(crate) struct TiledDepth {
 
 impl TiledDepth {
     /// `scene`'s depth and culling objects over `pipelines` (built for `scene`'s [`TiledKey`]);
-    /// `lights` is the scene's light buffer (`GpuScene::light_buffer`), which outlives them.
+    /// `lights` is the scene's light buffer (`GpuScene::light_buffer`), which outlives them. With
+    /// `tile_readback`, a culled frame also gets host-readable copies of its tile lists
+    /// ([`TiledDepth::bins`]); without, it has none and copies nothing to the host.
     pub(crate) fn new(
         device: &Arc<Device>,
         pipelines: Arc<TiledPipelines>,
         scene: &Scene,
         mode: TiledMode,
         lights: LightBuffer,
+        tile_readback: bool,
     ) -> Result<TiledDepth> {
         let extent = pipelines.extent;
         let depth_format = pipelines.depth_format;
@@ -87,6 +90,7 @@ impl TiledDepth {
                 epsilon,
                 sampled_view,
                 lights.raw,
+                tile_readback,
             )?),
             (TiledMode::PrePass, None) => None,
             _ => {
@@ -212,6 +216,11 @@ impl TiledDepth {
         let shape = self.pipelines.cull_pipeline.as_ref()?.shape;
         self.culling.as_ref().map(|c| c.cull.read(shape))
     }
+
+    /// Bytes of host-readable tile-list and statistics copies (0 unless asked for at creation).
+    pub(crate) fn bins_readback_bytes(&self) -> u64 {
+        self.culling.as_ref().map_or(0, |c| c.cull.readback_bytes())
+    }
 }
 
 impl Culling {
@@ -223,14 +232,13 @@ impl Culling {
         epsilon: f64,
         depth: vk::ImageView,
         lights: vk::Buffer,
+        host_readable: bool,
     ) -> Result<Culling> {
         let (Some(cull_pipeline), Some(set_layout)) =
             (&pipelines.cull_pipeline, &pipelines.tile_set_layout)
         else {
             return Err(crate::Error::Internal("culling without culled pipelines"));
         };
-        // Headless frames' lists are inspected (`PreparedScene::tile_bins`); the caller's are not.
-        let host_readable = pipelines.lit.is_some();
         let cull = CullResources::new(device, cull_pipeline, scene, depth, epsilon, host_readable)?;
         // The lit pass reads the scene's light buffer through a texel-buffer view
         // (lit_tiled.frag): four texels per light, and one unused light when there is none.

@@ -67,7 +67,8 @@ pub(crate) struct TiledFrame {
 
 impl TiledFrame {
     /// `scene`'s frame over `pipelines` (built for `TiledKey::new(scene, key, mode)`); `lights` is
-    /// the prepared scene's light buffer, which outlives the frame.
+    /// the prepared scene's light buffer, which outlives the frame. `tile_readback`: see
+    /// [`TiledDepth::new`].
     pub(crate) fn new(
         device: &Arc<Device>,
         pipelines: Arc<TiledPipelines>,
@@ -75,6 +76,7 @@ impl TiledFrame {
         key: &PipelineKey,
         mode: TiledMode,
         lights: LightBuffer,
+        tile_readback: bool,
     ) -> Result<TiledFrame> {
         let extent = pipelines.extent;
         let lit_pass = pipelines
@@ -85,7 +87,7 @@ impl TiledFrame {
             ))?
             .pass
             .raw();
-        let depth = TiledDepth::new(device, pipelines, scene, mode, lights)?;
+        let depth = TiledDepth::new(device, pipelines, scene, mode, lights, tile_readback)?;
         let color = Image::attachment(
             device,
             "tiled lit colour",
@@ -180,5 +182,10 @@ impl TiledFrame {
     /// See [`TiledDepth::record_bins_readback`].
     pub(crate) fn record_bins_readback(&self, device: &Device, cmd: vk::CommandBuffer) {
         self.depth.record_bins_readback(device, cmd);
+    }
+
+    /// See [`TiledDepth::bins_readback_bytes`].
+    pub(crate) fn bins_readback_bytes(&self) -> u64 {
+        self.depth.bins_readback_bytes()
     }
 }
