@@ -14,6 +14,10 @@
 //! Scene documents are edited as `serde_json::Value`s with key paths (`lights[1].position`) in
 //! `document`, then validated by [`SceneLoader::from_value`](crate::scene::SceneLoader::from_value),
 //! which also keeps each OBJ file loaded once across the whole batch.
+//!
+//! **Lifetime.** One `Context` and `Renderer` serve the whole batch; each frame's `PreparedScene`
+//! lives until its image is read back and handed to the encoder pool, which owns the pixels until
+//! the file is written (atomically: a temporary file renamed into place).
 
 mod document;
 mod encode;

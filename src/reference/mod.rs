@@ -8,6 +8,9 @@
 //! ([`eye_lights`], from [`crate::shading`], which the GPU upload uses too), geometry through each
 //! object's f64 model-view. The oracle imports only those shared definitions from the shipped
 //! path; the shipped path never imports the oracle.
+//!
+//! **Lifetime.** Nothing here holds state or a device: every function reads a validated `Scene`
+//! and returns owned images and statistics.
 
 mod compare;
 pub mod culling;

@@ -5,6 +5,9 @@
 //! are the validated scene: every number is finite and in range, every reference resolved, every
 //! transform invertible. What the loaded files had that illum skipped or replaced comes back as
 //! [`Warning`]s on the scene, for the caller to show; the library prints nothing.
+//!
+//! **Lifetime.** A `Scene` is plain owned data (`Clone`), independent of any device; meshes are
+//! loaded once per file and shared between the objects that use them.
 
 pub mod camera;
 mod check;

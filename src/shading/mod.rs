@@ -6,6 +6,8 @@
 //!
 //! Layering: `scene` knows nothing of this module; `shading` reads `scene`; `render` and
 //! `reference` read `shading`; `render` never reads `reference`.
+//!
+//! **Lifetime.** No state: constants and pure functions only.
 
 /// The integer constants of the culling pass and the light texel layout, also written into the
 /// shaders' `shared.glsl` by `build.rs`.

@@ -12,6 +12,9 @@
 //! for what was skipped. Images are never decoded. Every refusal is an [`Error::Model`] naming the
 //! file and the element (`meshes[0].primitives[1].indices`); nothing a file contains can make the
 //! import panic or allocate memory the file's bytes do not account for.
+//!
+//! **Lifetime.** A `GltfModel` owns its data outright (the file's buffers are dropped once read)
+//! and is shared (`Arc`) by every object of a scene file that names the same file.
 
 mod accessor;
 mod container;
