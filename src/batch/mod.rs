@@ -15,9 +15,10 @@
 //! `document`, then validated by [`SceneLoader::from_value`](crate::scene::SceneLoader::from_value),
 //! which also keeps each OBJ file loaded once across the whole batch.
 //!
-//! **Lifetime.** One `Context` and `Renderer` serve the whole batch; each frame's `PreparedScene`
-//! lives until its image is read back and handed to the encoder pool, which owns the pixels until
-//! the file is written (atomically: a temporary file renamed into place).
+//! **Lifetime.** One `Context` and one `FrameQueue` (its renderer and frames in flight) serve the
+//! whole batch; each frame's `PreparedScene` lives until its fence is reclaimed and its pixels are
+//! handed to the encoder pool, which owns them until the file is written (atomically: a temporary
+//! file renamed into place).
 
 mod document;
 mod encode;
