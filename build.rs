@@ -11,13 +11,41 @@ use std::path::{Path, PathBuf};
 use illum_glslang_link as _;
 
 /// Preprocessor definitions: (name, value).
-type Macros = &'static [(&'static str, &'static str)];
+type Macros = Vec<(&'static str, String)>;
 
-/// Extra builds of a shader with macros defined: (source file name, output name, macros).
-const VARIANTS: &[(&str, &str, Macros)] = &[
-    // The bench's fp16 variant: the equation in float16_t arithmetic.
-    ("lit.frag", "lit_fp16.frag", &[("ILLUM_FP16", "1")]),
-];
+/// Lights a lit fragment stage takes as flat inputs at most (`ILLUM_FLAT_LIGHTS`); more are read
+/// from LightBuffer. Mirrored into Rust as `MAX_FLAT_LIGHTS` (`OUT_DIR/lit_modules.rs`).
+const MAX_FLAT_LIGHTS: u32 = 4;
+
+/// Steps of shaders/bench/walk.frag (`WALK_STEP` 1 to this), each built as `walk_<n>.frag.spv`.
+/// Mirrored into Rust as `WALK_STEPS`.
+const WALK_STEPS: u32 = 5;
+
+/// The stage interfaces lit.vert and lit.frag are built for (shaders/include/varyings.glsl), each
+/// a pair of modules `lit_<name>.vert.spv` and `lit_<name>.frag.spv`, and per fragment also
+/// `lit_<name>_fp16.frag.spv` (the bench's fp16 variant: the equation in float16_t arithmetic).
+fn lit_interfaces() -> Vec<(String, Macros)> {
+    let flag = |name: &'static str| (name, "1".to_string());
+    let mut interfaces = vec![("gouraud".to_string(), vec![flag("ILLUM_GOURAUD")])];
+    for position in [false, true] {
+        let p = u32::from(position);
+        let mut base = vec![];
+        if position {
+            base.push(flag("ILLUM_POSITION"));
+        }
+        for lights in 0..=MAX_FLAT_LIGHTS {
+            let mut macros = base.clone();
+            macros.push(flag("ILLUM_FLAT_MATERIAL"));
+            macros.push(("ILLUM_FLAT_LIGHTS", lights.to_string()));
+            interfaces.push((format!("p{p}_l{lights}"), macros));
+        }
+        // The bench's walk back to the interface before flat inputs: the material read per
+        // fragment, then also every varying written and declared.
+        interfaces.push((format!("p{p}_l0_ubo"), base));
+    }
+    interfaces.push(("every".to_string(), vec![flag("ILLUM_EVERY_VARYING")]));
+    interfaces
+}
 
 fn stage_of(path: &Path) -> Option<shaderc::ShaderKind> {
     match path.extension()?.to_str()? {
@@ -68,24 +96,47 @@ fn main() {
     let compiler =
         shaderc::Compiler::new().unwrap_or_else(|| fail("shaderc: cannot create a compiler"));
     let mut builds: Vec<(&PathBuf, String, Macros)> = Vec::new();
+    let mut lit_modules = Vec::new();
     for file in files.iter().filter(|f| stage_of(f).is_some()) {
         let file_name = file
             .file_name()
             .expect("a file has a name")
             .to_string_lossy()
             .into_owned();
-        for (_, output, macros) in VARIANTS.iter().filter(|v| v.0 == file_name) {
-            builds.push((file, output.to_string(), macros));
+        let (stem, extension) = file_name
+            .rsplit_once('.')
+            .expect("a shader has an extension");
+        if file.parent() == Some(shader_dir.as_path()) && stem == "lit" {
+            for (name, macros) in lit_interfaces() {
+                let output = format!("lit_{name}.{extension}");
+                lit_modules.push(output.clone());
+                builds.push((file, output, macros.clone()));
+                if extension == "frag" && name != "gouraud" {
+                    let output = format!("lit_{name}_fp16.frag");
+                    let mut macros = macros;
+                    macros.push(("ILLUM_FP16", "1".to_string()));
+                    lit_modules.push(output.clone());
+                    builds.push((file, output, macros));
+                }
+            }
+        } else if stem == "walk" {
+            for step in 1..=WALK_STEPS {
+                let output = format!("walk_{step}.{extension}");
+                lit_modules.push(output.clone());
+                builds.push((file, output, vec![("WALK_STEP", step.to_string())]));
+            }
+        } else {
+            builds.push((file, file_name, Vec::new()));
         }
-        builds.push((file, file_name, &[]));
     }
+    write_lit_modules(&out_dir, &lit_modules);
     for (file, output, macros) in builds {
         let kind = stage_of(file).expect("filtered above");
         let source = std::fs::read_to_string(file)
             .unwrap_or_else(|e| fail(&format!("{}: {e}", file.display())));
         let mut options = shaderc::CompileOptions::new()
             .unwrap_or_else(|| fail("shaderc: cannot create options"));
-        for (name, value) in macros {
+        for (name, value) in &macros {
             options.add_macro_definition(name, Some(value));
         }
         options.set_target_env(
@@ -131,4 +182,27 @@ fn main() {
         std::fs::write(&target, artifact.as_binary_u8())
             .unwrap_or_else(|e| fail(&format!("{}: {e}", target.display())));
     }
+}
+
+/// `OUT_DIR/lit_modules.rs`, included by src/gpu/shader.rs: `MAX_FLAT_LIGHTS`, `WALK_STEPS` and the
+/// lit and walk modules by output name.
+fn write_lit_modules(out_dir: &Path, modules: &[String]) {
+    let mut text = format!(
+        "/// Lights a lit fragment stage takes as flat inputs at most (build.rs).\n\
+         pub const MAX_FLAT_LIGHTS: u32 = {MAX_FLAT_LIGHTS};\n\
+         /// Steps of shaders/bench/walk.frag (build.rs).\n\
+         pub const WALK_STEPS: u32 = {WALK_STEPS};\n\
+         /// The builds of lit.vert and lit.frag by output name (build.rs, `lit_interfaces`).\n\
+         const LIT_MODULES: &[(&str, &[u8])] = &[\n"
+    );
+    for module in modules {
+        let path = out_dir.join(format!("{module}.spv"));
+        text.push_str(&format!(
+            "    ({module:?}, include_bytes!({:?})),\n",
+            path.display().to_string()
+        ));
+    }
+    text.push_str("];\n");
+    let target = out_dir.join("lit_modules.rs");
+    std::fs::write(&target, text).unwrap_or_else(|e| fail(&format!("{}: {e}", target.display())));
 }

@@ -4,23 +4,39 @@
 #extension GL_EXT_shader_explicit_arithmetic_types_float16 : require
 #endif
 // Lit pass, fragment stage: the contract's equation per pixel, or the interpolated Gouraud colour.
+// build.rs builds it once per stage interface (varyings.glsl): ILLUM_GOURAUD; or per fragment with
+// ILLUM_FLAT_MATERIAL, ILLUM_POSITION where the scene needs the eye-space point, and the lights as
+// flat inputs (ILLUM_FLAT_LIGHTS=N) or, without, read from LightBuffer. The bench builds it without
+// ILLUM_FLAT_MATERIAL too (the material read per fragment) and with ILLUM_EVERY_VARYING.
 #include "lighting.glsl"
-
-layout(location = 0) in vec3 v_position;
-layout(location = 1) in vec3 v_normal;
-layout(location = 2) in vec3 v_front_color;
-layout(location = 3) in vec3 v_back_color;
 
 layout(location = 0) out vec4 out_color;
 
 void main() {
-    vec3 color;
+#ifdef ILLUM_GOURAUD
+    vec3 color = v_front_color;
+    if (TWO_SIDED) {
+        color = gl_FrontFacing ? v_front_color : v_back_color;
+    }
+#else
+#if defined(ILLUM_POSITION) || defined(ILLUM_EVERY_VARYING)
+    vec3 p = v_position;
+#else
+    vec3 p = vec3(0.0); // unused: an infinite viewer and only directional lights
+#endif
+#ifdef ILLUM_FLAT_MATERIAL
+    MaterialTerms m = flat_material();
+#else
+    MaterialTerms m = material_terms(material_block.materials[draw.material]);
+#endif
+    // Renormalised after interpolation; drawn back faces are lit with the flipped normal.
+    vec3 color = illuminate(p, fragment_normal(v_normal), m);
+#ifdef ILLUM_EVERY_VARYING
+    // Read (at no cost to the result) so that the colours stay in this stage's interface.
     if (VERTEX_RATE) {
         color = gl_FrontFacing ? v_front_color : v_back_color;
-    } else {
-        // Renormalised after interpolation; drawn back faces are lit with the flipped normal.
-        vec3 n = safe_normalize(v_normal);
-        color = illuminate(v_position, gl_FrontFacing ? n : -n, material_block.materials[draw.material]);
     }
+#endif
+#endif
     out_color = vec4(color, 1.0);
 }

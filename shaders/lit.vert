@@ -1,16 +1,15 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Lit pass, vertex stage: eye-space position and normal for per-fragment shading, or the whole
-// equation per vertex for rate = "vertex" (Gouraud).
+// Lit pass, vertex stage: what the fragment stage built with the same macros reads (varyings.glsl):
+// the whole equation per vertex (ILLUM_GOURAUD), or the eye-space normal and point for shading per
+// fragment, and the draw's constants as flat outputs: the material's terms (ILLUM_FLAT_MATERIAL)
+// and the lights (ILLUM_FLAT_LIGHTS=N), read here from the blocks, where a load is one scalar for
+// every lane, instead of per fragment.
+#define ILLUM_VERTEX_STAGE
 #include "lighting.glsl"
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
-
-layout(location = 0) out vec3 v_position;
-layout(location = 1) out vec3 v_normal;
-layout(location = 2) out vec3 v_front_color;
-layout(location = 3) out vec3 v_back_color;
 
 void main() {
     // The tiled frame draws the geometry twice (depth pre-pass, then the lit pass with depth compare
@@ -19,21 +18,64 @@ void main() {
     // but validation layer 1.3.239's SPIR-V validator warns about Invariant on gl_PerVertex's member.)
     precise vec4 eye = draw.model_view * vec4(in_position, 1.0);
     vec3 n = safe_normalize(draw.normal_matrix * in_normal);
-    v_position = eye.xyz;
+#ifdef ILLUM_GOURAUD
+    MaterialTerms m = material_terms(material_block.materials[draw.material]);
+    vec3 front = illuminate(eye.xyz, n, m);
+    vec3 back = front;
+    if (TWO_SIDED) {
+        back = draw.two_sided != 0u ? illuminate(eye.xyz, -n, m) : front;
+    }
+    if (CLAMP_VERTEX_COLOR) {
+        front = clamp(front, 0.0, 1.0);
+        back = clamp(back, 0.0, 1.0);
+    }
+    v_front_color = front;
+    v_back_color = back;
+#else
     v_normal = n;
+#if defined(ILLUM_POSITION) || defined(ILLUM_EVERY_VARYING)
+    v_position = eye.xyz;
+#endif
+#ifdef ILLUM_EVERY_VARYING
     v_front_color = vec3(0.0);
     v_back_color = vec3(0.0);
-    if (VERTEX_RATE) {
-        Material m = material_block.materials[draw.material];
-        vec3 front = illuminate(eye.xyz, n, m);
-        vec3 back = draw.two_sided != 0u ? illuminate(eye.xyz, -n, m) : front;
-        if (CLAMP_VERTEX_COLOR) {
-            front = clamp(front, 0.0, 1.0);
-            back = clamp(back, 0.0, 1.0);
+#endif
+#ifdef ILLUM_FLAT_MATERIAL
+    MaterialTerms m = material_terms(material_block.materials[draw.material]);
+    v_material[0] = vec4(m.base, m.shininess);
+    v_material[1] = vec4(m.diffuse, float(draw.material));
+    v_material[2] = vec4(m.specular, 0.0);
+#endif
+#if defined(ILLUM_FLAT_LIGHTS) && ILLUM_FLAT_LIGHTS > 0
+    // LightBuffer's first N lights, which are all the scene's (the counts are specialised).
+    for (uint i = 0u; i < uint(ILLUM_FLAT_LIGHTS); ++i) {
+        Light l = light_buffer.lights[i];
+        vec3 first = l.position;
+        vec3 color = l.color;
+        // Nested rather than `&&`, and an empty then branch rather than `!`: spirq (the
+        // reflection test) cannot evaluate a LogicalAnd or LogicalNot of constants.
+        if (LOCAL_VIEWER) {
+        } else {
+            if (SHADING_MODEL == MODEL_BLINN_PHONG && i < DIRECTIONAL_COUNT) {
+                // shade_lit's halfway vector, formed once; where L = -e there is none and the
+                // light adds nothing (its colour is zeroed: every term an exact 0, never NaN).
+                vec3 halfway = -l.direction + vec3(0.0, 0.0, 1.0);
+                float h2 = dot(halfway, halfway);
+                first = h2 != 0.0 ? halfway * inversesqrt(h2) : vec3(0.0);
+                color = h2 != 0.0 ? color : vec3(0.0);
+            }
         }
-        v_front_color = front;
-        v_back_color = back;
+        v_lights[i * LIGHT_SLOTS + 0u] = vec4(first, 0.0);
+        v_lights[i * LIGHT_SLOTS + 1u] = vec4(l.direction, l.spot_cos_cutoff);
+        v_lights[i * LIGHT_SLOTS + 2u] = vec4(color, l.spot_exponent);
+        if (HAS_ATTENUATION) {
+            if (i >= DIRECTIONAL_COUNT) {
+                v_lights[i * LIGHT_SLOTS + 3u] = vec4(l.attenuation, 0.0);
+            }
+        }
     }
+#endif
+#endif
     precise vec4 clip = frame.projection * eye;
     gl_Position = clip;
 }

@@ -19,7 +19,10 @@ use crate::gpu::Context;
 use crate::reference::{
     compare, render_reference_as, shade_gbuffer, write_error_heatmap, ErrorStats,
 };
-use crate::render::{ColorTarget, PipelineChoice, Precision, Renderer, TriangleOrder};
+use crate::render::{
+    bench_shaders_apply, BenchShaders, ColorTarget, PipelineChoice, Precision, Renderer,
+    TriangleOrder,
+};
 use crate::scene::{Cull, DepthMode, OutputFormat, Scene, ShadingModel, ShadingRate};
 use crate::Result;
 
@@ -32,15 +35,19 @@ pub struct BenchOptions {
     pub warmup: usize,
     /// Include the copy of the image to the host in each frame.
     pub readback: bool,
-    /// Submissions outstanding at once. 1 (the default) times each frame alone: record, submit,
-    /// wait. More times the pipelined rate: the interval between consecutive completed frames, with
-    /// recording and submission overlapping the previous frames' execution. Needs `readback` off.
+    /// Every variant is timed one frame at a time: record, submit, wait. Above 1 it is also timed
+    /// pipelined, with this many submissions outstanding: the interval between consecutive
+    /// completed frames, recording and submission overlapping the previous frames' execution (what
+    /// `illum batch` does). Needs `readback` off.
     pub frames_in_flight: usize,
     /// Run only the variants with these names or slugs ("as-given", "per-vertex-gouraud", ...);
     /// empty runs them all.
     pub only: Vec<String>,
     /// Write an error heat map per variant into this folder.
     pub heatmaps: Option<PathBuf>,
+    /// Time only: skip the G-buffer, the f64 reference and every error measurement (each row's
+    /// `error` is `None`), so a timing run of a large scene starts timing at once.
+    pub timing_only: bool,
 }
 
 /// The result for one scene.
@@ -62,12 +69,18 @@ pub struct BenchReport {
     pub warmup: usize,
     /// Whether each frame included the copy to the host.
     pub readback: bool,
-    /// Submissions outstanding at once (1: each frame timed alone).
+    /// Submissions outstanding at once in the pipelined timing (1: each frame timed alone only).
     pub frames_in_flight: usize,
-    /// Median frame time of the scene as given, ms.
+    /// Whether the errors were left unmeasured (`BenchOptions::timing_only`).
+    pub timing_only: bool,
+    /// Median frame time of the scene as given, each frame alone, ms.
     pub median_ms: f64,
     /// 1000 / `median_ms`.
     pub fps: f64,
+    /// Median pipelined frame interval of the scene as given, ms (`frames_in_flight` > 1).
+    pub pipelined_median_ms: Option<f64>,
+    /// 1000 / `pipelined_median_ms`.
+    pub pipelined_fps: Option<f64>,
     /// One per variant the device supports, the scene as given first.
     pub variants: Vec<VariantReport>,
 }
@@ -77,7 +90,7 @@ pub struct BenchReport {
 pub struct VariantReport {
     /// The variant's name.
     pub name: String,
-    /// Median frame time, ms.
+    /// Median frame time, each frame alone (record, submit, wait), ms.
     pub median_ms: f64,
     /// Fastest frame time, ms.
     pub min_ms: f64,
@@ -85,10 +98,39 @@ pub struct VariantReport {
     pub max_ms: f64,
     /// 1000 / `median_ms`.
     pub fps: f64,
-    /// Error against the f64 reference.
-    pub error: ErrorSummary,
+    /// The interval between completed frames with `frames_in_flight` submissions outstanding
+    /// (`BenchOptions::frames_in_flight` > 1, no readback).
+    pub pipelined: Option<Timing>,
+    /// Error against the f64 reference; `None` in a timing-only run.
+    pub error: Option<ErrorSummary>,
     /// Where the heat map went, if one was written.
     pub heatmap: Option<PathBuf>,
+}
+
+/// Frame times of one way of timing, ms.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Timing {
+    /// Median, ms.
+    pub median_ms: f64,
+    /// Fastest, ms.
+    pub min_ms: f64,
+    /// Slowest, ms.
+    pub max_ms: f64,
+    /// 1000 / `median_ms`.
+    pub fps: f64,
+}
+
+impl Timing {
+    /// Of ascending `sorted` times.
+    fn of(sorted: &[f64]) -> Timing {
+        let median_ms = median(sorted);
+        Timing {
+            median_ms,
+            min_ms: sorted.first().copied().unwrap_or(f64::NAN),
+            max_ms: sorted.last().copied().unwrap_or(f64::NAN),
+            fps: 1e3 / median_ms,
+        }
+    }
 }
 
 /// Error against the f64 reference, away from edges.
@@ -137,6 +179,12 @@ struct Variant {
     pre_pass: bool,
     /// The meshes' triangle order on the GPU.
     triangle_order: TriangleOrder,
+    /// Shaders substituted for the lit pass's own (the walk: such rows run only where
+    /// [`bench_shaders_apply`], on the single pass).
+    shaders: Option<BenchShaders>,
+    /// A step of the walk from glmark2's shaders (docs/performance.md): run only when named, or
+    /// all of them with `--variant walk`.
+    walk: bool,
 }
 
 fn baseline(scene: &mut Scene) {
@@ -154,8 +202,21 @@ const AS_GIVEN: Variant = Variant {
     color: ColorTarget::Float32,
     pre_pass: false,
     triangle_order: TriangleOrder::Optimized,
+    shaders: None,
+    walk: false,
     apply: |_| {},
 };
+
+/// A step of the walk, on the 8-bit target (as glmark2 draws, and `illum render` for rgba8).
+const fn walk(name: &'static str, shaders: BenchShaders) -> Variant {
+    Variant {
+        name,
+        color: ColorTarget::Unorm8,
+        shaders: Some(shaders),
+        walk: true,
+        ..AS_GIVEN
+    }
+}
 
 const VARIANTS: &[Variant] = &[
     AS_GIVEN,
@@ -169,6 +230,27 @@ const VARIANTS: &[Variant] = &[
         color: ColorTarget::Unorm8,
         ..AS_GIVEN
     },
+    // The walk from glmark2's shaders to the lit pass's, one difference a step (opt-in; the
+    // pipeline, pass, target, frame loop and submission are illum's throughout). "as given, 8-bit
+    // target" follows walk 5; the last three walk back to the interface before flat inputs.
+    walk("walk 0: glmark2 shaders", BenchShaders::Glmark2),
+    walk(
+        "walk 1: glmark2 arithmetic on flat data",
+        BenchShaders::Walk(1),
+    ),
+    walk("walk 2: + n.L gate", BenchShaders::Walk(2)),
+    walk("walk 3: + 0^0 rule", BenchShaders::Walk(3)),
+    walk("walk 4: + zero-normal guard", BenchShaders::Walk(4)),
+    walk("walk 5: + two-sided flip", BenchShaders::Walk(5)),
+    walk(
+        "walk back 1: lights per fragment",
+        BenchShaders::BufferLights,
+    ),
+    walk(
+        "walk back 2: + material per fragment",
+        BenchShaders::MaterialPerFragment,
+    ),
+    walk("walk back 3: + old varyings", BenchShaders::EveryVarying),
     // Fewer shaded fragments: every visible fragment once, whatever the overdraw.
     Variant {
         name: "depth pre-pass, EQUAL",
@@ -313,13 +395,25 @@ fn slug(name: &str) -> String {
 pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<BenchReport> {
     let format = scene.image.format.unwrap_or(OutputFormat::Rgba8);
     let mut renderer = Renderer::new(context)?;
-    let gbuffer = renderer.gbuffer(scene)?;
-    let reference = render_reference_as(scene, format);
-    let mask = reference.edge_mask();
+    // The G-buffer, the f64 reference at its points and the edge mask; none in a timing-only run.
+    let truth_inputs = if options.timing_only {
+        None
+    } else {
+        let gbuffer = renderer.gbuffer(scene)?;
+        let reference = render_reference_as(scene, format);
+        let mask = reference.edge_mask();
+        Some((gbuffer, reference, mask))
+    };
     let stem = scene
         .source
         .file_stem()
         .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+    if options.timing_only && options.heatmaps.is_some() {
+        return Err(crate::Error::InvalidUse {
+            what: "heat maps in a timing-only bench".to_string(),
+            message: "a timing-only run measures no error to map".to_string(),
+        });
+    }
     if let Some(dir) = &options.heatmaps {
         std::fs::create_dir_all(dir).map_err(|source| crate::Error::Io {
             path: dir.clone(),
@@ -330,20 +424,29 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
     let mut variants = Vec::new();
     let mut truths: Vec<(ShadingModel, crate::reference::ReferenceImage)> = Vec::new();
     if let Some(unknown) = options.only.iter().find(|o| {
-        !VARIANTS
-            .iter()
-            .any(|v| v.name == o.as_str() || slug(v.name) == **o)
+        *o != "walk"
+            && !VARIANTS
+                .iter()
+                .any(|v| v.name == o.as_str() || slug(v.name) == **o)
     }) {
         let known: Vec<String> = VARIANTS.iter().map(|v| slug(v.name)).collect();
         return Err(crate::Error::InvalidUse {
             what: format!("--variant {unknown}"),
-            message: format!("no such variant; the variants are {}", known.join(", ")),
+            message: format!(
+                "no such variant; the variants are {}, and `walk` for every walk step",
+                known.join(", ")
+            ),
         });
     }
-    let wanted = |name: &str| {
-        options.only.is_empty() || options.only.iter().any(|o| o == name || *o == slug(name))
+    let named = |name: &str| options.only.iter().any(|o| o == name || *o == slug(name));
+    let wanted = |v: &Variant| {
+        if v.walk {
+            named(v.name) || options.only.iter().any(|o| o == "walk")
+        } else {
+            options.only.is_empty() || named(v.name)
+        }
     };
-    for variant in VARIANTS.iter().filter(|v| wanted(v.name)) {
+    for variant in VARIANTS.iter().filter(|v| wanted(v)) {
         let mut varied = scene.clone();
         (variant.apply)(&mut varied);
         let info = context.device_info();
@@ -351,20 +454,27 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
         let unorm_mismatch = variant.color == ColorTarget::Unorm8 && format != OutputFormat::Rgba8;
         let no_pre_pass = variant.pre_pass
             && (varied.shading.rate != ShadingRate::Fragment || varied.image.samples != 1);
+        let shaders_refused = variant
+            .shaders
+            .is_some_and(|shaders| !bench_shaders_apply(&varied, shaders));
         if fp16_missing
             || unorm_mismatch
             || no_pre_pass
+            || shaders_refused
             || !info.sample_counts.contains(&varied.image.samples)
         {
             continue;
         }
         renderer.set_triangle_order(variant.triangle_order);
-        let prepared = match (variant.pre_pass, variant.color) {
-            (true, color) => renderer.prepare_pre_pass(&varied, format, color)?,
-            (false, ColorTarget::Float32) => {
+        let prepared = match (variant.shaders, variant.pre_pass, variant.color) {
+            (Some(shaders), _, color) => {
+                renderer.prepare_bench_shaders(&varied, format, color, shaders)?
+            }
+            (None, true, color) => renderer.prepare_pre_pass(&varied, format, color)?,
+            (None, false, ColorTarget::Float32) => {
                 renderer.prepare_choosing(&varied, format, variant.precision, variant.choice)?
             }
-            (false, ColorTarget::Unorm8) => {
+            (None, false, ColorTarget::Unorm8) => {
                 renderer.prepare_with_color(&varied, format, variant.color)?
             }
         };
@@ -372,63 +482,80 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
             renderer.draw(&prepared, options.readback)?;
         }
         let mut times = Vec::with_capacity(options.frames);
-        if options.frames_in_flight > 1 && !options.readback {
+        for _ in 0..options.frames.max(1) {
+            let start = Instant::now();
+            renderer.draw(&prepared, options.readback)?;
+            times.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+        times.sort_by(f64::total_cmp);
+        let pipelined = if options.frames_in_flight > 1 && !options.readback {
             let in_flight = options.frames_in_flight;
-            // The first `in_flight` submissions fill the pipeline and the first wait starts the clock,
-            // so `frames` intervals need `frames + in_flight + 1` submissions.
-            times = renderer.draw_pipelined(
+            // The first `in_flight` submissions fill the pipeline and the first wait starts the
+            // clock, so `frames` intervals need `frames + in_flight + 1` submissions.
+            let mut intervals = renderer.draw_pipelined(
                 &prepared,
                 options.frames.max(1) + in_flight + 1,
                 in_flight,
             )?;
+            intervals.sort_by(f64::total_cmp);
+            Some(Timing::of(&intervals))
         } else {
-            for _ in 0..options.frames.max(1) {
-                let start = Instant::now();
-                renderer.draw(&prepared, options.readback)?;
-                times.push(start.elapsed().as_secs_f64() * 1e3);
-            }
-        }
-        times.sort_by(f64::total_cmp);
-        if !options.readback {
-            renderer.draw(&prepared, true)?;
-        }
-        let image = renderer.read(&prepared)?;
-        // Truth: the variant's model per fragment, at the points the GPU rasterised. Only the model
-        // differs between variants' truths, so each model's is evaluated once.
-        let model = varied.shading.model;
-        let truth = match truths.iter().position(|(m, _)| *m == model) {
-            Some(i) => &truths[i].1,
-            None => {
-                let mut truth_scene = varied.clone();
-                truth_scene.shading.rate = ShadingRate::Fragment;
-                let colors =
-                    shade_gbuffer(&truth_scene, &gbuffer.position, &gbuffer.normal_material);
-                truths.push((model, reference.with_colors(&colors)));
-                &truths[truths.len() - 1].1
+            None
+        };
+        let (error, heatmap) = match &truth_inputs {
+            None => (None, None),
+            Some((gbuffer, reference, mask)) => {
+                if !options.readback {
+                    renderer.draw(&prepared, true)?;
+                }
+                let image = renderer.read(&prepared)?;
+                // Truth: the variant's model per fragment, at the points the GPU rasterised. Only
+                // the model differs between variants' truths, so each model's is evaluated once.
+                let model = varied.shading.model;
+                let truth = match truths.iter().position(|(m, _)| *m == model) {
+                    Some(i) => &truths[i].1,
+                    None => {
+                        let mut truth_scene = varied.clone();
+                        truth_scene.shading.rate = ShadingRate::Fragment;
+                        let colors = shade_gbuffer(
+                            &truth_scene,
+                            &gbuffer.position,
+                            &gbuffer.normal_material,
+                        );
+                        truths.push((model, reference.with_colors(&colors)));
+                        &truths[truths.len() - 1].1
+                    }
+                };
+                let stats = compare(&image.rgba, truth, format, mask);
+                let heatmap = match &options.heatmaps {
+                    Some(dir) => {
+                        let path = dir.join(format!("{stem}-{}.png", slug(variant.name)));
+                        write_error_heatmap(&path, &image.rgba, truth, mask, format)?;
+                        Some(path)
+                    }
+                    None => None,
+                };
+                (Some(ErrorSummary::from(&stats)), heatmap)
             }
         };
-        let stats = compare(&image.rgba, truth, format, &mask);
-        let heatmap = match &options.heatmaps {
-            Some(dir) => {
-                let path = dir.join(format!("{stem}-{}.png", slug(variant.name)));
-                write_error_heatmap(&path, &image.rgba, truth, &mask, format)?;
-                Some(path)
-            }
-            None => None,
-        };
-        let median_ms = median(&times);
+        let serial = Timing::of(&times);
         variants.push(VariantReport {
             name: variant.name.to_string(),
-            median_ms,
-            min_ms: times.first().copied().unwrap_or(f64::NAN),
-            max_ms: times.last().copied().unwrap_or(f64::NAN),
-            fps: 1e3 / median_ms,
-            error: ErrorSummary::from(&stats),
+            median_ms: serial.median_ms,
+            min_ms: serial.min_ms,
+            max_ms: serial.max_ms,
+            fps: serial.fps,
+            pipelined,
+            error,
             heatmap,
         });
     }
     let info = context.device_info();
     let as_given = variants.first().map_or(f64::NAN, |v| v.median_ms);
+    let pipelined_ms = variants
+        .first()
+        .and_then(|v| v.pipelined.as_ref())
+        .map(|p| p.median_ms);
     Ok(BenchReport {
         scene: scene.source.display().to_string(),
         device: info.name.clone(),
@@ -438,9 +565,16 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
         frames: options.frames.max(1),
         warmup: options.warmup,
         readback: options.readback,
-        frames_in_flight: options.frames_in_flight.max(1),
+        frames_in_flight: if options.readback {
+            1
+        } else {
+            options.frames_in_flight.max(1)
+        },
+        timing_only: options.timing_only,
         median_ms: as_given,
         fps: 1e3 / as_given,
+        pipelined_median_ms: pipelined_ms,
+        pipelined_fps: pipelined_ms.map(|ms| 1e3 / ms),
         variants,
     })
 }
@@ -461,33 +595,47 @@ impl BenchReport {
                 "with readback".to_string()
             } else if self.frames_in_flight > 1 {
                 format!(
-                    "no readback, {} frames in flight (pipelined interval)",
+                    "no readback; each frame alone, and pipelined with {} frames in flight \
+                     (the interval between completed frames)",
                     self.frames_in_flight
                 )
             } else {
                 "no readback".to_string()
             }
         );
-        out.push_str(
-            "| variant | median ms | min ms | max ms | FPS | max LSB | p99 LSB | mean LSB | max rel. err. | PSNR dB | NaN/Inf |\n",
-        );
-        out.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+        let pipelined = self.variants.iter().any(|v| v.pipelined.is_some());
+        let (extra_head, extra_rule) = if pipelined {
+            (" pipelined ms | pipelined FPS |", "---:|---:|")
+        } else {
+            ("", "")
+        };
+        out.push_str(&format!(
+            "| variant | median ms | min ms | max ms | FPS |{extra_head} max LSB | p99 LSB | mean LSB | max rel. err. | PSNR dB | NaN/Inf |\n"
+        ));
+        out.push_str(&format!(
+            "|---|---:|---:|---:|---:|{extra_rule}---:|---:|---:|---:|---:|---:|\n"
+        ));
         for v in &self.variants {
-            let e = &v.error;
-            let psnr = e.psnr_db.map_or("∞".to_string(), |p| format!("{p:.1}"));
+            let errors = match &v.error {
+                Some(e) => format!(
+                    "{} | {} | {:.4} | {:.2e} | {} | {}",
+                    e.max_lsb,
+                    e.p99_lsb,
+                    e.mean_lsb,
+                    e.max_relative,
+                    e.psnr_db.map_or("∞".to_string(), |p| format!("{p:.1}")),
+                    e.non_finite
+                ),
+                None => "– | – | – | – | – | –".to_string(),
+            };
+            let piped = match (&v.pipelined, pipelined) {
+                (Some(p), _) => format!(" {:.3} | {:.1} |", p.median_ms, p.fps),
+                (None, true) => " – | – |".to_string(),
+                (None, false) => String::new(),
+            };
             out.push_str(&format!(
-                "| {} | {:.3} | {:.3} | {:.3} | {:.1} | {} | {} | {:.4} | {:.2e} | {} | {} |\n",
-                v.name,
-                v.median_ms,
-                v.min_ms,
-                v.max_ms,
-                v.fps,
-                e.max_lsb,
-                e.p99_lsb,
-                e.mean_lsb,
-                e.max_relative,
-                psnr,
-                e.non_finite
+                "| {} | {:.3} | {:.3} | {:.3} | {:.1} |{piped} {errors} |\n",
+                v.name, v.median_ms, v.min_ms, v.max_ms, v.fps,
             ));
         }
         out

@@ -47,9 +47,10 @@ enum Command {
         /// Include the copy of the image to the host in every frame.
         #[arg(long)]
         readback: bool,
-        /// Submissions outstanding at once; above 1 the frame time is the pipelined interval
-        /// between completed frames (not with --readback).
-        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=8), conflicts_with = "readback")]
+        /// Above 1, every variant is also timed pipelined with this many submissions outstanding
+        /// (the interval between completed frames, as `illum batch` renders); 1 times each frame
+        /// alone only. Not with --readback.
+        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=8), conflicts_with = "readback")]
         frames_in_flight: u32,
         /// Run only this variant (its name or slug, e.g. `as-given`, `per-vertex-gouraud`);
         /// repeat for several. Default: all.
@@ -61,6 +62,10 @@ enum Command {
         /// Write a per-variant error heat map (PNG) into this folder.
         #[arg(long)]
         heatmaps: Option<PathBuf>,
+        /// Time only: skip the G-buffer, the f64 reference and the error columns, so timing
+        /// starts at once (the error columns print as "–", `error` is null in the JSON).
+        #[arg(long, conflicts_with = "heatmaps")]
+        timing_only: bool,
         #[command(flatten)]
         gpu: GpuArgs,
     },
@@ -173,6 +178,7 @@ fn main() -> ExitCode {
             variants,
             json,
             heatmaps,
+            timing_only,
             gpu,
         } => {
             let options = illum::bench::BenchOptions {
@@ -182,6 +188,7 @@ fn main() -> ExitCode {
                 frames_in_flight: *frames_in_flight as usize,
                 only: variants.clone(),
                 heatmaps: heatmaps.clone(),
+                timing_only: *timing_only,
             };
             bench(scene, &options, *json, gpu)
         }

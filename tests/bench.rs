@@ -146,6 +146,7 @@ fn bench_reports_every_variant_with_time_and_error() {
         frames_in_flight: 1,
         only: Vec::new(),
         heatmaps: Some(dir.path().to_path_buf()),
+        timing_only: false,
     };
     let report = run(&context, &scene, &options).expect("bench");
     let fp16 = context.device_info().shader_float16;
@@ -177,7 +178,8 @@ fn bench_reports_every_variant_with_time_and_error() {
             v.min_ms > 0.0 && v.min_ms <= v.median_ms && v.median_ms <= v.max_ms,
             "{v:?}"
         );
-        assert_eq!(v.error.non_finite, 0, "{v:?}");
+        let error = v.error.as_ref().expect("errors measured");
+        assert_eq!(error.non_finite, 0, "{v:?}");
         let heatmap = v.heatmap.as_ref().expect("heat map written");
         assert_eq!(
             image::image_dimensions(heatmap).expect("heat map PNG"),
@@ -189,13 +191,12 @@ fn bench_reports_every_variant_with_time_and_error() {
             .variants
             .iter()
             .find(|v| v.name == name)
-            .expect("row")
+            .and_then(|v| v.error.as_ref())
+            .expect("row with errors")
     };
-    assert!(row("blinn-phong per fragment (baseline)").error.max_lsb <= 1);
+    assert!(row("blinn-phong per fragment (baseline)").max_lsb <= 1);
     // The generic pipeline computes what the specialised one does, only with more work.
-    assert!(
-        row("as given, generic pipeline").error.max_lsb <= row("as given").error.max_lsb.max(1)
-    );
+    assert!(row("as given, generic pipeline").max_lsb <= row("as given").max_lsb.max(1));
     // Reordering whole triangles, or drawing the hidden back faces too, changes no visible point.
     for name in [
         "file triangle order",
@@ -203,28 +204,26 @@ fn bench_reports_every_variant_with_time_and_error() {
         "no back-face culling",
     ] {
         assert!(
-            row(name).error.max_lsb <= row("as given").error.max_lsb.max(1),
+            row(name).max_lsb <= row("as given").max_lsb.max(1),
             "{name}"
         );
     }
     // The pre-pass frame shades the same fragments with the same code, once each.
-    assert!(row("depth pre-pass, EQUAL").error.max_lsb <= row("as given").error.max_lsb.max(1));
+    assert!(row("depth pre-pass, EQUAL").max_lsb <= row("as given").max_lsb.max(1));
     assert!(
-        row("phong").error.max_lsb <= 1,
+        row("phong").max_lsb <= 1,
         "phong is measured against phong truth"
     );
     // Gouraud misses the spot cone and highlights between vertices: a real model error.
-    assert!(
-        row("per vertex (Gouraud)").error.mean_lsb > 10.0 * row("phong").error.mean_lsb.max(0.001)
-    );
+    assert!(row("per vertex (Gouraud)").mean_lsb > 10.0 * row("phong").mean_lsb.max(0.001));
     if fp16 {
         // Half precision (11-bit significand) cannot reach the f32 rows' accuracy on highlights.
         let half = row("fp16");
         assert!(
-            half.error.max_lsb >= row("blinn-phong per fragment (baseline)").error.max_lsb,
+            half.max_lsb >= row("blinn-phong per fragment (baseline)").max_lsb,
             "{half:?}"
         );
-        assert!(half.error.max_relative > 1e-4, "{half:?}");
+        assert!(half.max_relative > 1e-4, "{half:?}");
     }
     assert_eq!(report.frames, 3);
     assert!((report.fps - 1e3 / report.median_ms).abs() < 1e-9);
@@ -269,4 +268,143 @@ fn pipelined_frames_are_timed_and_leave_the_same_image() {
     drop(context);
     assert!(messages.instance_destroyed());
     assert_eq!(messages.count(), 0, "{:#?}", messages.texts());
+}
+
+/// glmark2's cat scene's light, material and viewer (scripts/glmark2-compare.sh) on a sphere: what
+/// the walk's glmark2 shaders hard-code.
+const GLMARK2_LIKE: &str = r#"
+[image]
+width = 96
+height = 72
+format = "rgba8"
+[camera]
+eye = [0, 0, 3]
+[shading]
+model = "blinn-phong"
+ambient = [0.1, 0.1, 0.1]
+local_viewer = false
+[materials.glmark2]
+ambient = [1, 1, 1]
+diffuse = [0, 0, 1]
+specular = [1, 1, 1]
+shininess = 100
+[[objects]]
+mesh = "sphere"
+material = "glmark2"
+cull = "back"
+[[lights]]
+type = "directional"
+direction = [-20, -20, -10]
+color = [0.8, 0.8, 0.8]
+"#;
+
+fn bench_options(only: &[&str], timing_only: bool) -> BenchOptions {
+    BenchOptions {
+        frames: 2,
+        warmup: 1,
+        readback: false,
+        frames_in_flight: 1,
+        only: only.iter().map(|s| s.to_string()).collect(),
+        heatmaps: None,
+        timing_only,
+    }
+}
+
+#[test]
+fn timing_only_runs_time_every_variant_and_measure_no_error() {
+    let scene = scene("bench_timing_only", SCENE);
+    let context = validated();
+    let messages = context.validation_messages();
+    let only = ["as-given", "phong"];
+    let timed = run(&context, &scene, &bench_options(&only, true)).expect("bench");
+    let measured = run(&context, &scene, &bench_options(&only, false)).expect("bench");
+    drop(context);
+    assert!(messages.instance_destroyed());
+    assert_eq!(messages.count(), 0, "{:#?}", messages.texts());
+    assert!(timed.timing_only && !measured.timing_only);
+    let names = |r: &illum::bench::BenchReport| {
+        r.variants
+            .iter()
+            .map(|v| v.name.clone())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(names(&timed), ["as given", "phong"]);
+    assert_eq!(names(&timed), names(&measured));
+    for v in &timed.variants {
+        assert!(
+            v.error.is_none() && v.min_ms > 0.0 && v.median_ms.is_finite(),
+            "{v:?}"
+        );
+    }
+    assert!(measured.variants.iter().all(|v| v.error.is_some()));
+    // The table says so instead of printing numbers.
+    let table = timed.to_markdown();
+    assert!(
+        table
+            .lines()
+            .last()
+            .is_some_and(|l| l.ends_with("| – | – | – | – | – | – |")),
+        "{table}"
+    );
+    let json: serde_json::Value = serde_json::to_value(&timed).expect("serialises");
+    assert!(json["variants"][0]["error"].is_null());
+}
+
+#[test]
+fn heat_maps_need_the_error_measured() {
+    let scene = scene("bench_timing_only_heatmaps", SCENE);
+    let context = validated();
+    let mut options = bench_options(&["as-given"], true);
+    options.heatmaps = Some(std::env::temp_dir());
+    let error = run(&context, &scene, &options).expect_err("refused");
+    assert!(error.to_string().contains("timing-only"), "{error}");
+}
+
+#[test]
+fn the_walk_from_glmark2_shaders_is_timed_and_within_the_contract() {
+    let context = validated();
+    let messages = context.validation_messages();
+    let cat = scene("bench_walk", GLMARK2_LIKE);
+    let walk = run(&context, &cat, &bench_options(&["walk"], false)).expect("bench");
+    // A positional light: glmark2's shaders and the walk steps do not apply; the walk back does.
+    let point = GLMARK2_LIKE.replace(
+        "type = \"directional\"",
+        "type = \"point\"\nposition = [2, 2, 2]",
+    );
+    let point = run(
+        &context,
+        &scene("bench_walk_point", &point),
+        &bench_options(&["walk"], false),
+    )
+    .expect("bench");
+    drop(context);
+    assert!(messages.instance_destroyed());
+    assert_eq!(messages.count(), 0, "{:#?}", messages.texts());
+
+    let names: Vec<&str> = walk.variants.iter().map(|v| v.name.as_str()).collect();
+    assert_eq!(names.len(), 9, "{names:?}");
+    assert!(names[0].starts_with("walk 0") && names[8].starts_with("walk back 3"));
+    for v in &walk.variants {
+        let e = v.error.as_ref().expect("measured");
+        println!("{}: {e:?}", v.name);
+        assert_eq!(e.non_finite, 0, "{}", v.name);
+        // glmark2's shaders (constants to 6 digits, no [n.L > 0] gate) and its arithmetic on
+        // illum's data (no gate) may miss by a little more; every other step is the contract's.
+        let bound = if v.name.starts_with("walk 0") || v.name.starts_with("walk 1") {
+            2
+        } else {
+            1
+        };
+        assert!(e.max_lsb <= bound, "{}: {e:?}", v.name);
+    }
+    for v in &point.variants {
+        println!("point light, {}: {:?}", v.name, v.error);
+    }
+    let names: Vec<&str> = point.variants.iter().map(|v| v.name.as_str()).collect();
+    assert_eq!(names.len(), 3, "{names:?}");
+    assert!(names.iter().all(|n| n.starts_with("walk back")));
+    assert!(point
+        .variants
+        .iter()
+        .all(|v| v.error.as_ref().is_some_and(|e| e.max_lsb <= 1)));
 }

@@ -5,12 +5,17 @@
 //! module is then parsed here and its loops, `pow` calls, divisions and reads of each light and
 //! material member are counted. Every check is paired with the generic pipeline's module, which must
 //! still contain what the specialised one lacks, so a check that could not see the difference fails.
+//!
+//! The equation's code is checked in the fragment stage that reads the lights from LightBuffer
+//! (the interface of many lights and of the generic pipeline); with the lights as flat inputs the
+//! same code reads them from lit.vert's copies, and the last tests check that such a fragment stage
+//! reads no block at all, per fragment, and what its vertex stage copies.
 
 use std::collections::{BTreeSet, HashMap};
 use std::path::Path;
 use std::process::Command;
 
-use illum::gpu::shader::{LIT_FP16_FRAG, LIT_FRAG, LIT_VERT};
+use illum::gpu::shader::LitInterface;
 use illum::render::specialization::{LightFeatures, Specialization};
 use illum::scene::Scene;
 
@@ -23,6 +28,7 @@ const OP_CONSTANT: u16 = 43;
 const OP_SPEC_CONSTANT_TRUE: u16 = 48;
 const OP_SPEC_CONSTANT_FALSE: u16 = 49;
 const OP_SPEC_CONSTANT: u16 = 50;
+const OP_VARIABLE: u16 = 59;
 const OP_LOAD: u16 = 61;
 const OP_COPY_OBJECT: u16 = 83;
 const OP_COMPOSITE_EXTRACT: u16 = 81;
@@ -39,6 +45,32 @@ const GLSL_POW: u32 = 26;
 /// Bindings of blocks.glsl.
 const LIGHT_BINDING: u32 = 1;
 const MATERIAL_BINDING: u32 = 2;
+/// Storage classes of a block: uniform, push constant, storage buffer.
+const BLOCK_STORAGE_CLASSES: [u32; 3] = [2, 9, 12];
+
+/// The lit modules the checks read: the fragment stage with the lights read from LightBuffer and the
+/// material from lit.vert's flat copy, the same with the material read per fragment (the bench's
+/// walk back; the checks of material reads need it), and Gouraud's vertex stage.
+fn buffer_lights(position: bool) -> LitInterface {
+    LitInterface::Fragment {
+        position,
+        flat_lights: 0,
+    }
+}
+fn lit_frag() -> &'static [u8] {
+    buffer_lights(true).fragment().expect("built")
+}
+fn lit_fp16_frag() -> &'static [u8] {
+    buffer_lights(true).fragment_fp16().expect("built")
+}
+fn material_per_fragment_frag() -> &'static [u8] {
+    LitInterface::MaterialPerFragment { position: true }
+        .fragment()
+        .expect("built")
+}
+fn gouraud_vert() -> &'static [u8] {
+    LitInterface::Gouraud.vertex().expect("built")
+}
 
 struct Module {
     instructions: Vec<(u16, Vec<u32>)>,
@@ -181,6 +213,16 @@ impl Module {
     }
 }
 
+impl Module {
+    /// Block variables (uniform, push-constant and storage blocks) the module still declares after
+    /// optimisation, which removes the unused ones.
+    fn block_variables(&self) -> usize {
+        self.ops(OP_VARIABLE)
+            .filter(|o| BLOCK_STORAGE_CLASSES.contains(&o[2]))
+            .count()
+    }
+}
+
 /// Runs `spirv-opt` with `constants` frozen in and returns the optimised module.
 fn specialise(spirv: &[u8], constants: &[(u32, u32)]) -> Module {
     let ids = Module::parse(spirv).spec_ids();
@@ -302,23 +344,24 @@ fn assert_one_directional_is_straight_line(stage: &str, spirv: &[u8]) {
         all,
         "{stage}: generic light reads"
     );
-    // No emission.
-    assert!(!specialised
+    // The material: no emission, read per fragment or copied by the vertex stage.
+    let material = fragment(material_per_fragment_frag(), &s, false);
+    assert!(!material
         .members_read(MATERIAL_BINDING, "Material")
         .contains("emission"));
-    assert!(generic
+    assert!(fragment(material_per_fragment_frag(), &s, true)
         .members_read(MATERIAL_BINDING, "Material")
         .contains("emission"));
 }
 
 #[test]
 fn one_directional_light_runs_straight_line_code() {
-    assert_one_directional_is_straight_line("lit.frag", LIT_FRAG);
+    assert_one_directional_is_straight_line("lit.frag", lit_frag());
 }
 
 #[test]
 fn one_directional_light_runs_straight_line_code_in_fp16() {
-    assert_one_directional_is_straight_line("lit_fp16.frag", LIT_FP16_FRAG);
+    assert_one_directional_is_straight_line("lit_fp16.frag", lit_fp16_frag());
 }
 
 #[test]
@@ -327,32 +370,41 @@ fn gouraud_vertex_stage_is_specialised_too() {
     let gouraud = Specialization::for_scene(&s, true, true);
     let mut generic = gouraud;
     generic.lights = LightFeatures::GENERIC;
-    let specialised = specialise(LIT_VERT, &gouraud.constants());
-    let generic = specialise(LIT_VERT, &generic.constants());
+    let specialised = specialise(gouraud_vert(), &gouraud.constants());
+    let generic = specialise(gouraud_vert(), &generic.constants());
     assert_eq!(specialised.count(OP_LOOP_MERGE), 0);
     assert!(generic.count(OP_LOOP_MERGE) >= 3);
     assert_eq!(
         specialised.members_read(LIGHT_BINDING, "Light"),
         set(&["color", "direction"])
     );
-    // Per fragment, the vertex stage lights nothing at all.
+    // Per fragment, the vertex stage lights nothing at all: with the lights read per fragment it
+    // does not read them; with the lights flat it copies them, but evaluates no power.
     let per_fragment = Specialization::for_scene(&s, false, false);
-    let per_fragment = specialise(LIT_VERT, &per_fragment.constants());
-    assert!(per_fragment.members_read(LIGHT_BINDING, "Light").is_empty());
-    assert_eq!(per_fragment.pow_count(), 0);
+    let buffer = specialise(
+        buffer_lights(true).vertex().expect("built"),
+        &per_fragment.constants(),
+    );
+    assert!(buffer.members_read(LIGHT_BINDING, "Light").is_empty());
+    assert_eq!(buffer.pow_count(), 0);
+    let flat = per_fragment.interface(128).vertex().expect("built");
+    assert_eq!(specialise(flat, &per_fragment.constants()).pow_count(), 0);
 }
 
 #[test]
 fn lambert_and_zero_specular_drop_the_specular_pow() {
     let lambert = scene(&ONE_DIRECTIONAL.replace("blinn-phong", "lambert"));
-    assert_eq!(fragment(LIT_FRAG, &lambert, false).pow_count(), 0);
+    assert_eq!(fragment(lit_frag(), &lambert, false).pow_count(), 0);
     let matte = scene(&ONE_DIRECTIONAL.replace("specular = [1, 1, 1]", "specular = [0, 0, 0]"));
-    let specialised = fragment(LIT_FRAG, &matte, false);
+    let specialised = fragment(lit_frag(), &matte, false);
     assert_eq!(specialised.pow_count(), 0);
-    assert!(!specialised
+    assert!(!fragment(material_per_fragment_frag(), &matte, false)
         .members_read(MATERIAL_BINDING, "Material")
         .contains("specular"));
-    assert!(fragment(LIT_FRAG, &matte, true).pow_count() >= 2);
+    assert!(fragment(material_per_fragment_frag(), &matte, true)
+        .members_read(MATERIAL_BINDING, "Material")
+        .contains("specular"));
+    assert!(fragment(lit_frag(), &matte, true).pow_count() >= 2);
 }
 
 #[test]
@@ -368,7 +420,7 @@ type = "spot"
 position = [0, 5, 0]
 "#;
     let s = scene(points);
-    let specialised = fragment(LIT_FRAG, &s, false);
+    let specialised = fragment(lit_frag(), &s, false);
     // Two point lights (the cone-less spot is one): one loop, L = v / d its only division.
     assert_eq!(specialised.count(OP_LOOP_MERGE), 1);
     assert_eq!(specialised.count(OP_FDIV), 1);
@@ -381,7 +433,7 @@ position = [0, 5, 0]
         "position = [0, 0, 5]",
         "position = [0, 0, 5]\nattenuation = [1, 0.1, 0]",
     ));
-    let attenuated = fragment(LIT_FRAG, &attenuated, false);
+    let attenuated = fragment(lit_frag(), &attenuated, false);
     assert_eq!(attenuated.count(OP_FDIV), 2);
     assert_eq!(
         attenuated.members_read(LIGHT_BINDING, "Light"),
@@ -400,7 +452,7 @@ position = [0, 0, 5]
 cutoff = 30
 "#;
     let s = scene(spot);
-    let specialised = fragment(LIT_FRAG, &s, false);
+    let specialised = fragment(lit_frag(), &s, false);
     assert_eq!(specialised.count(OP_LOOP_MERGE), 0);
     assert_eq!(specialised.pow_count(), 0, "no specular, no exponent");
     assert_eq!(
@@ -408,9 +460,73 @@ cutoff = 30
         set(&["color", "direction", "position", "spot_cos_cutoff"])
     );
     let with_exponent = scene(&spot.replace("cutoff = 30", "cutoff = 30\nexponent = 8"));
-    let with_exponent = fragment(LIT_FRAG, &with_exponent, false);
+    let with_exponent = fragment(lit_frag(), &with_exponent, false);
     assert_eq!(with_exponent.pow_count(), 1);
     assert!(with_exponent
         .members_read(LIGHT_BINDING, "Light")
         .contains("spot_exponent"));
+}
+
+/// The fragment stage of the interface the renderer picks for `toml` on a 128-component device
+/// (lavapipe's), specialised, and its vertex stage.
+fn own_stages(toml: &str) -> (LitInterface, Module, Module) {
+    let s = scene(toml);
+    let spec = Specialization::for_scene(&s, false, false);
+    let interface = spec.interface(128);
+    let vertex = specialise(interface.vertex().expect("built"), &spec.constants());
+    let fragment = specialise(interface.fragment().expect("built"), &spec.constants());
+    (interface, vertex, fragment)
+}
+
+#[test]
+fn with_flat_inputs_no_block_is_read_per_fragment() {
+    // glmark2's cat scene: one directional light, an infinite viewer.
+    let cat = ONE_DIRECTIONAL.replace("[shading]", "[shading]\nlocal_viewer = false");
+    let showcase = r#"
+[materials.m]
+emission = [0.1, 0, 0]
+[[objects]]
+mesh = "sphere"
+material = "m"
+[[lights]]
+type = "directional"
+[[lights]]
+type = "point"
+position = [0, 0, 5]
+attenuation = [1, 0.1, 0.01]
+[[lights]]
+type = "spot"
+position = [0, 5, 0]
+cutoff = 30
+exponent = 4
+"#;
+    for toml in [cat.as_str(), ONE_DIRECTIONAL, showcase] {
+        let (interface, vertex, fragment) = own_stages(toml);
+        assert!(
+            matches!(interface, LitInterface::Fragment { flat_lights, .. } if flat_lights > 0),
+            "{interface:?}"
+        );
+        // Per fragment: no uniform, push-constant or storage block at all (each would be a
+        // per-lane gather on lavapipe), where the buffer-reading build still has them.
+        assert_eq!(fragment.block_variables(), 0, "{interface:?}");
+        let spec = Specialization::for_scene(&scene(toml), false, false);
+        assert!(specialise(lit_frag(), &spec.constants()).block_variables() > 0);
+        // The vertex stage copies the material and the lights instead.
+        assert!(!vertex.members_read(MATERIAL_BINDING, "Material").is_empty());
+        assert!(vertex
+            .members_read(LIGHT_BINDING, "Light")
+            .contains("color"));
+    }
+    // The cat needs no interpolated point; a local viewer does.
+    assert!(matches!(
+        own_stages(&cat).0,
+        LitInterface::Fragment {
+            position: false,
+            ..
+        }
+    ));
+    assert!(matches!(
+        own_stages(ONE_DIRECTIONAL).0,
+        LitInterface::Fragment { position: true, .. }
+    ));
 }

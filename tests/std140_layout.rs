@@ -6,7 +6,7 @@
 
 use std::mem::{offset_of, size_of};
 
-use illum::gpu::shader::{LIT_FRAG, LIT_VERT};
+use illum::gpu::shader::LitInterface;
 use illum::render::uniforms::{DrawPush, FrameStd140, LightStd140, MaterialStd140, MAX_MATERIALS};
 use spirq::prelude::*;
 use spirq::ty::{AccessType, DescriptorType};
@@ -135,56 +135,81 @@ fn array_member(ty: &StructType) -> (StructType, Option<u32>, Option<usize>) {
     }
 }
 
-fn check_stage(stage: &str, spirv: &[u8]) {
+/// Checks every block `spirv` declares against its Rust mirror; with `all`, each of them must be
+/// there. Returns how many blocks it checked.
+fn check_stage_blocks(stage: &str, spirv: &[u8], all: bool) -> usize {
     let entry = reflect(spirv);
+    let mut checked = 0;
+    let mut present = |what: &str, found: bool| {
+        assert!(found || !all, "{stage}: {what}");
+        checked += usize::from(found);
+        found
+    };
 
     let uniform = DescriptorType::UniformBuffer();
-    let frame = descriptor(&entry, 0, &uniform)
-        .unwrap_or_else(|| panic!("{stage}: FrameBlock at binding 0"));
-    let frame = as_struct(&frame);
-    check_struct(
-        &format!("{stage} FrameBlock"),
-        frame,
-        FRAME,
-        size_of::<FrameStd140>(),
-    );
-    check_matrices(&format!("{stage} FrameBlock"), frame);
+    let frame = descriptor(&entry, 0, &uniform);
+    if present("FrameBlock at binding 0", frame.is_some()) {
+        let frame = frame.expect("present");
+        let frame = as_struct(&frame);
+        check_struct(
+            &format!("{stage} FrameBlock"),
+            frame,
+            FRAME,
+            size_of::<FrameStd140>(),
+        );
+        check_matrices(&format!("{stage} FrameBlock"), frame);
+    }
 
     // Read-only, so the vertex stage may bind it without vertexPipelineStoresAndAtomics.
     let storage = DescriptorType::StorageBuffer(AccessType::ReadOnly);
-    let lights = descriptor(&entry, 1, &storage)
-        .unwrap_or_else(|| panic!("{stage}: LightBuffer at binding 1"));
-    let (light, count, stride) = array_member(as_struct(&lights));
-    assert_eq!(count, None, "{stage}: LightBuffer.lights is runtime-sized");
-    assert_eq!(
-        stride,
-        Some(size_of::<LightStd140>()),
-        "{stage}: Light array stride"
-    );
-    check_struct(
-        &format!("{stage} Light"),
-        &light,
-        LIGHT,
-        size_of::<LightStd140>(),
-    );
+    let lights = descriptor(&entry, 1, &storage);
+    if present("LightBuffer at binding 1", lights.is_some()) {
+        let lights = lights.expect("present");
+        let (light, count, stride) = array_member(as_struct(&lights));
+        assert_eq!(count, None, "{stage}: LightBuffer.lights is runtime-sized");
+        assert_eq!(
+            stride,
+            Some(size_of::<LightStd140>()),
+            "{stage}: Light array stride"
+        );
+        check_struct(
+            &format!("{stage} Light"),
+            &light,
+            LIGHT,
+            size_of::<LightStd140>(),
+        );
+    }
 
-    let materials = descriptor(&entry, 2, &uniform)
-        .unwrap_or_else(|| panic!("{stage}: MaterialBlock at binding 2"));
-    let (material, count, stride) = array_member(as_struct(&materials));
-    assert_eq!(count, Some(MAX_MATERIALS as u32), "{stage}: MAX_MATERIALS");
-    assert_eq!(
-        stride,
-        Some(size_of::<MaterialStd140>()),
-        "{stage}: Material array stride"
-    );
-    check_struct(
-        &format!("{stage} Material"),
-        &material,
-        MATERIAL,
-        size_of::<MaterialStd140>(),
-    );
+    let materials = descriptor(&entry, 2, &uniform);
+    if present("MaterialBlock at binding 2", materials.is_some()) {
+        let materials = materials.expect("present");
+        let (material, count, stride) = array_member(as_struct(&materials));
+        assert_eq!(count, Some(MAX_MATERIALS as u32), "{stage}: MAX_MATERIALS");
+        assert_eq!(
+            stride,
+            Some(size_of::<MaterialStd140>()),
+            "{stage}: Material array stride"
+        );
+        check_struct(
+            &format!("{stage} Material"),
+            &material,
+            MATERIAL,
+            size_of::<MaterialStd140>(),
+        );
+    }
 
-    check_push_block(stage, &entry);
+    let push = entry
+        .vars
+        .iter()
+        .any(|v| matches!(v, Variable::PushConstant { .. }));
+    if present("DrawBlock push constants", push) {
+        check_push_block(stage, &entry);
+    }
+    checked
+}
+
+fn check_stage(stage: &str, spirv: &[u8]) {
+    assert_eq!(check_stage_blocks(stage, spirv, true), 4, "{stage}");
 }
 
 fn check_push_block(stage: &str, entry: &EntryPoint) {
@@ -206,24 +231,63 @@ fn check_push_block(stage: &str, entry: &EntryPoint) {
     check_matrices(&format!("{stage} DrawBlock"), push);
 }
 
+/// A vertex stage that reads every block: Gouraud's, and the one that copies the material and
+/// four lights into flat outputs.
 #[test]
 fn vertex_stage_blocks_match_rust() {
-    check_stage("lit.vert", LIT_VERT);
+    let flat = LitInterface::Fragment {
+        position: true,
+        flat_lights: 4,
+    };
+    for (stage, interface) in [
+        ("lit.vert (Gouraud)", LitInterface::Gouraud),
+        ("lit.vert (flat)", flat),
+    ] {
+        check_stage(stage, interface.vertex().expect("built"));
+    }
 }
 
+/// The fragment stages that read every block (the material and the lights per fragment: the
+/// generic pipeline's lights, the bench's material).
 #[test]
 fn fragment_stage_blocks_match_rust() {
-    check_stage("lit.frag", LIT_FRAG);
+    let every = LitInterface::MaterialPerFragment { position: true };
+    check_stage("lit.frag", every.fragment().expect("built"));
 }
 
 #[test]
 fn gbuffer_stage_blocks_match_rust() {
-    // The G-buffer stage reads only the draw block; the optimiser drops the unused uniform blocks.
+    // The G-buffer stage reads no block (the material index comes flat); the optimiser drops
+    // the unused ones.
     let entry = reflect(illum::gpu::shader::GBUFFER_FRAG);
-    check_push_block("gbuffer.frag", &entry);
+    assert!(
+        !entry.vars.iter().any(|v| matches!(
+            v,
+            Variable::Descriptor { .. } | Variable::PushConstant { .. }
+        )),
+        "{:?}",
+        entry.vars
+    );
 }
 
 #[test]
 fn fp16_fragment_stage_blocks_match_rust() {
-    check_stage("lit_fp16.frag", illum::gpu::shader::LIT_FP16_FRAG);
+    let every = LitInterface::MaterialPerFragment { position: true };
+    check_stage("lit_fp16.frag", every.fragment_fp16().expect("built"));
+}
+
+/// Every build of lit.vert and lit.frag reflects, and whatever blocks it declares match Rust.
+#[test]
+fn every_lit_build_reflects_and_its_blocks_match_rust() {
+    for interface in LitInterface::all() {
+        let stage = format!("{interface:?}");
+        let builds = [
+            ("vert", interface.vertex()),
+            ("frag", interface.fragment()),
+            ("fp16 frag", interface.fragment_fp16()),
+        ];
+        for (kind, spirv) in builds {
+            check_stage_blocks(&format!("{stage} {kind}"), spirv.expect("built"), false);
+        }
+    }
 }

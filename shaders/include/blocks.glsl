@@ -31,6 +31,12 @@ layout(constant_id = 8) const bool HAS_SPOT_EXPONENT = true;
 layout(constant_id = 9) const bool HAS_EMISSION = true;
 // Some material has non-zero k_s (Lambert has no specular term whatever this says).
 layout(constant_id = 10) const bool HAS_SPECULAR = true;
+// Some exponent in use is 0: a specular material's shininess, or a spot exponent where
+// HAS_SPOT_EXPONENT. Without, no power needs OpenGL's 0^0 = 1 rule (power_gl).
+layout(constant_id = 11) const bool HAS_ZERO_EXPONENT = true;
+// Some object is drawn two-sided (cull = "none"), so back faces reach the fragment stage and are lit
+// with the flipped normal; without, every drawn face is a front face.
+layout(constant_id = 12) const bool TWO_SIDED = true;
 
 // Eye-space light. A spot light whose cutoff is 180 is uploaded as a point light.
 struct Light {

@@ -8,17 +8,25 @@
 // removed by the specialisation constants of blocks.glsl: a zero count drops its loop, and a false
 // HAS_* flag drops its term (each flag is false only where dropping the term changes no value).
 //
+// No early returns: lavapipe runs every fragment stage as 8-lane SIMD, where a branch costs both of
+// its sides plus the mask bookkeeping. Each degenerate case of the contract (a light at the surface
+// point, a zero normal, a zero halfway vector, outside a spot cone, 0^0) is one select of the result
+// instead, taken after the arithmetic, so a NaN or Inf computed in a lane the contract excludes is
+// never kept (docs/performance.md, "The per-pixel cost").
+//
 // `real`/`real3` are the arithmetic type: f32, or f16 when the including stage defines ILLUM_FP16
 // (the bench's fp16 variant; it also enables GL_EXT_shader_explicit_arithmetic_types_float16).
 #ifndef ILLUM_LIGHTING_GLSL
 #define ILLUM_LIGHTING_GLSL
 
 #include "blocks.glsl"
+#include "varyings.glsl"
 
-// A light's fields: from LightBuffer, or where the including stage defines ILLUM_LIGHT_TEXELS from
+// A light's fields: from LightBuffer; where the including stage defines ILLUM_LIGHT_TEXELS from
 // `light_texels`, an RGBA32F texel-buffer view of the same std140 array (4 texels per Light), which
 // a SIMD rasteriser reads with one gather per texel where a storage buffer indexed differently per
-// lane costs a load per lane and component.
+// lane costs a load per lane and component; or, in a fragment stage built with ILLUM_FLAT_LIGHTS,
+// from the flat copies lit.vert made of them (varyings.glsl), one broadcast per component.
 #ifdef ILLUM_LIGHT_TEXELS
 #define LIGHT_TEXEL(i, k) texelFetch(light_texels, int((i) * 4u + (k)))
 #define LIGHT_POSITION(i) LIGHT_TEXEL(i, 0u).xyz
@@ -27,6 +35,16 @@
 #define LIGHT_COLOR(i) LIGHT_TEXEL(i, 2u).xyz
 #define LIGHT_EXPONENT(i) LIGHT_TEXEL(i, 2u).w
 #define LIGHT_ATTENUATION(i) LIGHT_TEXEL(i, 3u).xyz
+#elif defined(ILLUM_FLAT_LIGHTS) && ILLUM_FLAT_LIGHTS > 0 && !defined(ILLUM_VERTEX_STAGE)
+#define LIGHT_SLOT(i, k) v_lights[(i) * LIGHT_SLOTS + (k)]
+#define LIGHT_POSITION(i) LIGHT_SLOT(i, 0u).xyz
+// A directional light's unit halfway vector for an infinite viewer (lit.vert's flat copy).
+#define LIGHT_HALFWAY(i) LIGHT_SLOT(i, 0u).xyz
+#define LIGHT_DIRECTION(i) LIGHT_SLOT(i, 1u).xyz
+#define LIGHT_CUTOFF(i) LIGHT_SLOT(i, 1u).w
+#define LIGHT_COLOR(i) LIGHT_SLOT(i, 2u).xyz
+#define LIGHT_EXPONENT(i) LIGHT_SLOT(i, 2u).w
+#define LIGHT_ATTENUATION(i) LIGHT_SLOT(i, 3u).xyz
 #else
 #define LIGHT_POSITION(i) light_buffer.lights[i].position
 #define LIGHT_DIRECTION(i) light_buffer.lights[i].direction
@@ -57,13 +75,51 @@ f16vec3 safe_normalize(f16vec3 v) {
 }
 #endif
 
-// x^s with OpenGL's 0^0 = 1 (lavapipe's pow(0, 0) returns 0) and x^s = 0 for x <= 0 < s.
+// x^s for x >= 0 with OpenGL's 0^0 = 1 (lavapipe's pow(0, 0) returns 0; pow(0, s > 0) = 0 is
+// defined). Every caller passes x >= 0 or discards the result (a spot's t outside its cone), and
+// only a pipeline with a zero exponent in use (HAS_ZERO_EXPONENT) pays for the rule's select.
 real power_gl(real x, real s) {
-    if (s == real(0.0)) {
-        return real(1.0);
+    real p = pow(x, s);
+    if (HAS_ZERO_EXPONENT) {
+        p = s == real(0.0) ? real(1.0) : p;
     }
-    return x > real(0.0) ? pow(x, s) : real(0.0);
+    return p;
 }
+
+// What the equation needs of a material, constant over a draw: the base colour
+// emission + k_a * global ambient, k_d, k_s and the shininess. A fragment stage built with
+// ILLUM_FLAT_MATERIAL gets it from lit.vert's flat copy (flat_material), others from the blocks.
+struct MaterialTerms {
+    real3 base;
+    real shininess;
+    real3 diffuse;
+    real3 specular;
+};
+
+// The terms of material `m` (read from MaterialBlock by the caller).
+MaterialTerms material_terms(Material m) {
+    MaterialTerms t;
+    t.base = real3(m.ambient) * real3(frame.global_ambient);
+    if (HAS_EMISSION) {
+        t.base += real3(m.emission);
+    }
+    t.shininess = real(m.shininess);
+    t.diffuse = real3(m.diffuse);
+    t.specular = real3(m.specular);
+    return t;
+}
+
+#if defined(ILLUM_FLAT_MATERIAL) && !defined(ILLUM_VERTEX_STAGE)
+// The draw's material terms as lit.vert copied them (varyings.glsl's v_material).
+MaterialTerms flat_material() {
+    MaterialTerms t;
+    t.base = real3(v_material[0].xyz);
+    t.shininess = real(v_material[0].w);
+    t.diffuse = real3(v_material[1].xyz);
+    t.specular = real3(v_material[2].xyz);
+    return t;
+}
+#endif
 
 // What every light sees of the surface point: eye-space position, unit (or zero) normal, view vector.
 struct Surface {
@@ -72,28 +128,32 @@ struct Surface {
     real3 e;
 };
 
-// The per-light terms once the light's direction and factor are known: diffuse and specular.
-real3 shade_lit(Surface s, Material m, real3 to_light, real factor, uint i) {
-    real3 halfway = to_light + s.e;
-    if (dot(halfway, halfway) == real(0.0)) {
-        return real3(0.0); // L = -e: no halfway vector
-    }
+// One light's diffuse and specular terms, given its unit direction, the unit halfway vector h
+// (Blinn-Phong; unused otherwise) and its factor (attenuation and cone). `ok` is false where the
+// contract says the light adds nothing (d = 0, outside the cone, no halfway vector); the [n.L > 0]
+// gate joins it. A zero or NaN normal fails the gate (n.L = 0 or NaN), so it needs no test of its own.
+real3 light_terms(Surface s, MaterialTerms m, real3 to_light, real3 h, real factor, bool ok, uint i) {
     real n_dot_l = dot(s.n, to_light);
-    if (n_dot_l <= real(0.0)) {
-        return real3(0.0); // no diffuse, and [n.L > 0] removes the specular term
-    }
-    real3 term = real3(m.diffuse) * n_dot_l;
+    real3 term = m.diffuse * n_dot_l;
     // Nested rather than `&&`: spirq (the reflection test) cannot evaluate a LogicalAnd of constants.
     if (HAS_SPECULAR) {
         if (SHADING_MODEL == MODEL_BLINN_PHONG) {
-            real n_dot_h = max(dot(s.n, normalize(halfway)), real(0.0));
-            term += real3(m.specular) * power_gl(n_dot_h, real(m.shininess));
+            real n_dot_h = max(dot(s.n, h), real(0.0));
+            term += m.specular * power_gl(n_dot_h, m.shininess);
         } else if (SHADING_MODEL == MODEL_PHONG) {
             real3 r = real(2.0) * n_dot_l * s.n - to_light;
-            term += real3(m.specular) * power_gl(max(dot(r, s.e), real(0.0)), real(m.shininess));
+            term += m.specular * power_gl(max(dot(r, s.e), real(0.0)), m.shininess);
         }
     }
-    return factor * real3(LIGHT_COLOR(i)) * term;
+    return ok && n_dot_l > real(0.0) ? factor * real3(LIGHT_COLOR(i)) * term : real3(0.0);
+}
+
+// light_terms with the halfway vector formed here: none (no term) where L = -e.
+real3 shade_lit(Surface s, MaterialTerms m, real3 to_light, real factor, bool ok, uint i) {
+    real3 halfway = to_light + s.e;
+    real h2 = dot(halfway, halfway);
+    real3 h = halfway * inversesqrt(h2);
+    return light_terms(s, m, to_light, h, factor, ok && h2 != real(0.0), i);
 }
 
 // Direction to a positional light and its distance, or d = 0 when it sits on the surface point.
@@ -113,60 +173,59 @@ real attenuation(uint i, real d) {
 }
 
 // Light `i` of LightBuffer, a directional light.
-real3 shade_directional(Surface s, Material m, uint i) {
-    return shade_lit(s, m, -real3(LIGHT_DIRECTION(i)), real(1.0), i);
+real3 shade_directional(Surface s, MaterialTerms m, uint i) {
+    real3 to_light = -real3(LIGHT_DIRECTION(i));
+#ifdef LIGHT_HALFWAY
+    // (An empty then branch rather than `!`: spirq cannot evaluate a LogicalNot of a constant.)
+    if (LOCAL_VIEWER) {
+    } else {
+        // H is constant over the draw: lit.vert formed it (and zeroed the colour where L = -e).
+        return light_terms(s, m, to_light, real3(LIGHT_HALFWAY(i)), real(1.0), true, i);
+    }
+#endif
+    return shade_lit(s, m, to_light, real(1.0), true, i);
 }
 
 // Light `i` of LightBuffer, a point light (or a spot light without a cone).
-real3 shade_point(Surface s, Material m, uint i) {
+real3 shade_point(Surface s, MaterialTerms m, uint i) {
     real d;
     real3 to_light = to_positional(s, i, d);
-    if (d == real(0.0)) {
-        return real3(0.0); // light at the surface point: no direction
-    }
-    return shade_lit(s, m, to_light, attenuation(i, d), i);
+    // d = 0: the light sits on the surface point and has no direction.
+    return shade_lit(s, m, to_light, attenuation(i, d), d != real(0.0), i);
 }
 
 // Light `i` of LightBuffer, a spot light with a cone.
-real3 shade_spot(Surface s, Material m, uint i) {
+real3 shade_spot(Surface s, MaterialTerms m, uint i) {
     real d;
     real3 to_light = to_positional(s, i, d);
-    if (d == real(0.0)) {
-        return real3(0.0); // light at the surface point: no direction
-    }
     real factor = attenuation(i, d);
     real t = dot(-to_light, real3(LIGHT_DIRECTION(i)));
-    if (t < real(LIGHT_CUTOFF(i))) {
-        return real3(0.0); // outside the cone; the boundary is inside
-    }
     if (HAS_SPOT_EXPONENT) {
         factor *= power_gl(t, real(LIGHT_EXPONENT(i)));
     }
-    return shade_lit(s, m, to_light, factor, i);
+    // Outside the cone nothing; the boundary is inside.
+    bool inside = t >= real(LIGHT_CUTOFF(i));
+    return shade_lit(s, m, to_light, factor, d != real(0.0) && inside, i);
 }
 
 // Light `i` of LightBuffer, a point light or (is_spot) a spot light with a cone, for loops over
 // both types (the culled pass): shade_spot's code, with the cone test and the exponent left out
 // for a point light, so each type's value is bit for bit shade_point's or shade_spot's.
-real3 shade_positional(Surface s, Material m, uint i, bool is_spot) {
+real3 shade_positional(Surface s, MaterialTerms m, uint i, bool is_spot) {
     real d;
     real3 to_light = to_positional(s, i, d);
-    if (d == real(0.0)) {
-        return real3(0.0); // light at the surface point: no direction
-    }
     real factor = attenuation(i, d);
+    bool ok = d != real(0.0);
     if (SPOT_COUNT != 0u) {
-        if (is_spot) {
-            real t = dot(-to_light, real3(LIGHT_DIRECTION(i)));
-            if (t < real(LIGHT_CUTOFF(i))) {
-                return real3(0.0); // outside the cone; the boundary is inside
-            }
-            if (HAS_SPOT_EXPONENT) {
-                factor *= power_gl(t, real(LIGHT_EXPONENT(i)));
-            }
+        real t = dot(-to_light, real3(LIGHT_DIRECTION(i)));
+        real spot = real(1.0);
+        if (HAS_SPOT_EXPONENT) {
+            spot = power_gl(t, real(LIGHT_EXPONENT(i)));
         }
+        factor = is_spot ? factor * spot : factor;
+        ok = ok && (!is_spot || t >= real(LIGHT_CUTOFF(i)));
     }
-    return shade_lit(s, m, to_light, factor, i);
+    return shade_lit(s, m, to_light, factor, ok, i);
 }
 
 // The pipeline's count of a light type: the specialised constant, or FrameBlock's for DYNAMIC_COUNT.
@@ -174,18 +233,25 @@ uint light_count(uint constant, uint dynamic) {
     return constant == DYNAMIC_COUNT ? dynamic : constant;
 }
 
-// n: unit normal, or zero (then only emission and ambient remain). p: eye-space point.
-vec3 illuminate(vec3 eye_point, vec3 unit_normal, Material m) {
+// The shading normal of a fragment from the interpolated one: renormalised, and flipped on a back
+// face where the pipeline draws any (TWO_SIDED). A zero-length normal gives NaN, which fails every
+// light's [n.L > 0] gate, so only the base colour remains, as the contract wants; no select needed.
+#ifndef ILLUM_VERTEX_STAGE
+vec3 fragment_normal(vec3 interpolated) {
+    vec3 n = normalize(interpolated);
+    if (TWO_SIDED) {
+        n = gl_FrontFacing ? n : -n;
+    }
+    return n;
+}
+#endif
+
+// n: unit normal, or zero or NaN (then only the base colour remains). p: eye-space point.
+vec3 illuminate(vec3 eye_point, vec3 unit_normal, MaterialTerms m) {
     Surface s;
     s.p = real3(eye_point);
     s.n = real3(unit_normal);
-    real3 color = real3(m.ambient) * real3(frame.global_ambient);
-    if (HAS_EMISSION) {
-        color += real3(m.emission);
-    }
-    if (dot(s.n, s.n) == real(0.0)) {
-        return vec3(color);
-    }
+    real3 color = m.base;
     s.e = LOCAL_VIEWER ? safe_normalize(-s.p) : real3(0.0, 0.0, 1.0);
     uint directional = light_count(DIRECTIONAL_COUNT, frame.directional_count);
     uint point = light_count(POINT_COUNT, frame.point_count);

@@ -53,6 +53,7 @@ fn main() -> Result<()> {
             frames_in_flight: 1,
             only: Vec::new(),
             heatmaps: Some(scratch.path().to_path_buf()),
+            timing_only: false,
         };
         eprintln!("measuring {}", path.display());
         reports.push(illum::bench::run(&context, &scene, &options)?);
@@ -128,16 +129,17 @@ fn section(
     out.push_str("![speed against error: median frame time against mean error, per variant](images/accuracy/speed-vs-error.svg)\n\n");
     out.push_str("Per-fragment f32 shading (the baseline row) against f64, per scene:\n\n| scene | max LSB | max relative error |\n|---|---:|---:|\n");
     for report in reports {
-        if let Some(v) = report
+        if let Some(e) = report
             .variants
             .iter()
             .find(|v| v.name.starts_with("blinn-phong per fragment"))
+            .and_then(|v| v.error.as_ref())
         {
             out.push_str(&format!(
                 "| {} | {} | {:.2e} |\n",
                 stem(&report.scene),
-                v.error.max_lsb,
-                v.error.max_relative
+                e.max_lsb,
+                e.max_relative
             ));
         }
     }
@@ -178,9 +180,10 @@ fn plot(reports: &[BenchReport], path: &Path) -> Result<()> {
     let points: Vec<(String, f64, f64)> = reports
         .iter()
         .flat_map(|r| {
-            r.variants
-                .iter()
-                .map(|v| (v.name.clone(), v.median_ms, v.error.mean_lsb.max(FLOOR)))
+            r.variants.iter().filter_map(|v| {
+                let error = v.error.as_ref()?;
+                Some((v.name.clone(), v.median_ms, error.mean_lsb.max(FLOOR)))
+            })
         })
         .collect();
     let max_ms = points.iter().map(|p| p.1).fold(1.0, f64::max) * 1.5;

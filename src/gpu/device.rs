@@ -51,6 +51,9 @@ pub struct DeviceInfo {
     pub sample_counts: Vec<u32>,
     /// float16 shader arithmetic (`shaderFloat16`), enabled when offered.
     pub shader_float16: bool,
+    /// The smaller of `maxVertexOutputComponents` and `maxFragmentInputComponents`: what the lit
+    /// pass's stage interface may use (see [`crate::gpu::shader::flat_light_capacity`]).
+    pub max_stage_io_components: u32,
 }
 
 /// The logical device and what it owns.
@@ -168,6 +171,9 @@ fn describe(instance: &Instance, index: usize, physical: vk::PhysicalDevice) -> 
             limits.framebuffer_color_sample_counts & limits.framebuffer_depth_sample_counts,
         ),
         shader_float16: features12.shader_float16 == vk::TRUE,
+        max_stage_io_components: limits
+            .max_vertex_output_components
+            .min(limits.max_fragment_input_components),
     };
     Some(Candidate {
         physical,

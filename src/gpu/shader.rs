@@ -9,14 +9,129 @@ use super::handle::{destroy_shader_module, Owned};
 use crate::error::vk_err;
 use crate::Result;
 
-/// SPIR-V of the lit pass's vertex stage (`shaders/lit.vert`).
-pub const LIT_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit.vert.spv"));
-/// SPIR-V of the lit pass's fragment stage (`shaders/lit.frag`).
-pub const LIT_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit.frag.spv"));
+include!(concat!(env!("OUT_DIR"), "/lit_modules.rs"));
 
-/// SPIR-V of the lit pass's fragment stage with the equation in float16 arithmetic (`lit.frag`
-/// built with `ILLUM_FP16`), for devices with `shaderFloat16`.
-pub const LIT_FP16_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit_fp16.frag.spv"));
+/// Which build of lit.vert and lit.frag a pipeline runs: the stage interface of
+/// `shaders/include/varyings.glsl`. On lavapipe every declared fragment input is set up per triangle
+/// and every block read in a fragment stage is a per-lane gather, so each scene gets the interface
+/// that carries exactly what its specialised code reads, with the draw's constants flat.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum LitInterface {
+    /// Gouraud: the vertex stage shades, the fragment stage reads the two colours.
+    Gouraud,
+    /// Per fragment: the normal, the material's terms as flat inputs, the eye-space point where
+    /// `position`, and the first `flat_lights` lights of LightBuffer as flat inputs (at most
+    /// [`MAX_FLAT_LIGHTS`]; 0 reads every light from LightBuffer per fragment).
+    Fragment {
+        /// The eye-space point is interpolated (a local viewer or a positional light).
+        position: bool,
+        /// Lights passed as flat inputs: all the scene's, or 0.
+        flat_lights: u32,
+    },
+    /// The bench's walk back: as `Fragment` with no flat lights, but the material read per
+    /// fragment from MaterialBlock.
+    MaterialPerFragment {
+        /// The eye-space point is interpolated.
+        position: bool,
+    },
+    /// The bench's walk back: the interface before flat inputs, every varying (point, normal and
+    /// both colours) written and declared, material and lights read per fragment.
+    EveryVarying,
+}
+
+impl LitInterface {
+    fn name(self) -> String {
+        match self {
+            LitInterface::Gouraud => "gouraud".to_string(),
+            LitInterface::Fragment {
+                position,
+                flat_lights,
+            } => format!("p{}_l{flat_lights}", u32::from(position)),
+            LitInterface::MaterialPerFragment { position } => {
+                format!("p{}_l0_ubo", u32::from(position))
+            }
+            LitInterface::EveryVarying => "every".to_string(),
+        }
+    }
+
+    fn module(self, suffix: &str) -> Result<&'static [u8]> {
+        let name = format!("lit_{}{suffix}", self.name());
+        LIT_MODULES
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, spirv)| *spirv)
+            .ok_or(crate::Error::Internal(
+                "build.rs builds lit.vert and lit.frag for every LitInterface",
+            ))
+    }
+
+    /// SPIR-V of lit.vert for this interface.
+    pub fn vertex(self) -> Result<&'static [u8]> {
+        self.module(".vert")
+    }
+
+    /// SPIR-V of lit.frag for this interface.
+    pub fn fragment(self) -> Result<&'static [u8]> {
+        self.module(".frag")
+    }
+
+    /// SPIR-V of lit.frag for this interface with the equation in float16 arithmetic, for devices
+    /// with `shaderFloat16`; Gouraud's fragment stage does no arithmetic, so it is its f32 module.
+    pub fn fragment_fp16(self) -> Result<&'static [u8]> {
+        match self {
+            LitInterface::Gouraud => self.fragment(),
+            _ => self.module("_fp16.frag"),
+        }
+    }
+
+    /// Every interface build.rs builds.
+    pub fn all() -> Vec<LitInterface> {
+        let mut all = vec![LitInterface::Gouraud, LitInterface::EveryVarying];
+        for position in [false, true] {
+            all.push(LitInterface::MaterialPerFragment { position });
+            all.extend(
+                (0..=MAX_FLAT_LIGHTS).map(|flat_lights| LitInterface::Fragment {
+                    position,
+                    flat_lights,
+                }),
+            );
+        }
+        all
+    }
+}
+
+/// Lights a device can take as flat inputs, at most [`MAX_FLAT_LIGHTS`]: the per-fragment
+/// interface's last location is `FIRST_LIGHT_LOCATION + 4 N - 1`, and a stage has
+/// `max_components / 4` locations (the smaller of `maxVertexOutputComponents` and
+/// `maxFragmentInputComponents`; at least 64, so at least 2 lights).
+pub fn flat_light_capacity(max_components: u32) -> u32 {
+    const FIRST_LIGHT_LOCATION: u32 = 7; // varyings.glsl
+    const LIGHT_SLOTS: u32 = 4;
+    ((max_components / 4).saturating_sub(FIRST_LIGHT_LOCATION) / LIGHT_SLOTS).min(MAX_FLAT_LIGHTS)
+}
+
+/// The vertex stage of the G-buffer and tiled passes (gbuffer.frag and lit_tiled.frag declare
+/// this interface themselves): the point, the normal and the flat material, no flat lights.
+pub const POSITION_AND_MATERIAL: LitInterface = LitInterface::Fragment {
+    position: true,
+    flat_lights: 0,
+};
+
+/// SPIR-V of glmark2's `light-advanced.vert` for Vulkan (`shaders/bench/glmark2.vert`; the bench).
+pub const GLMARK2_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/glmark2.vert.spv"));
+/// SPIR-V of glmark2's `light-advanced.frag` with its cat scene's constants
+/// (`shaders/bench/glmark2.frag`; the bench).
+pub const GLMARK2_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/glmark2.frag.spv"));
+
+/// SPIR-V of `shaders/bench/walk.frag` at `step` (1 to [`WALK_STEPS`]; the bench).
+pub fn walk_frag(step: u32) -> Option<&'static [u8]> {
+    let name = format!("walk_{step}.frag");
+    LIT_MODULES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, spirv)| *spirv)
+}
+
 /// SPIR-V of the G-buffer pass's fragment stage (`shaders/gbuffer.frag`).
 pub const GBUFFER_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/gbuffer.frag.spv"));
 

@@ -17,7 +17,7 @@ use crate::gpu::handle::{
     destroy_descriptor_set_layout, destroy_pipeline, destroy_pipeline_layout, Owned,
 };
 use crate::gpu::pipeline_cache::{CacheLocation, PipelineCache};
-use crate::gpu::shader;
+use crate::gpu::shader::{self, LitInterface};
 use crate::scene::{DepthMode, Scene, ShadingRate};
 use crate::Result;
 
@@ -32,12 +32,35 @@ pub(crate) struct Vertex {
 /// Which fragment stage a pipeline runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(crate) enum FragmentStage {
-    /// The lit pass (`lit.frag`).
+    /// The lit pass (`lit.frag`, built for the scene's stage interface:
+    /// [`Specialization::interface`]).
     Lit,
     /// The lit pass with the equation in float16 arithmetic (`lit.frag` built with `ILLUM_FP16`).
     LitFp16,
     /// The G-buffer pass (`gbuffer.frag`), two colour attachments.
     GBuffer,
+    /// Shaders the bench substitutes for the lit pass's own ([`BenchShaders`]).
+    Bench(BenchShaders),
+}
+
+/// Shaders `illum bench` substitutes for the lit pass's own, for the walk from glmark2's shaders
+/// to the lit pass's, one difference at a time (docs/performance.md, "The per-pixel cost").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum BenchShaders {
+    /// glmark2's `light-advanced.{vert,frag}` transliterated (`shaders/bench/glmark2.*`): one
+    /// varying, the light and material of glmark2's cat scene as constants.
+    Glmark2,
+    /// `shaders/bench/walk.frag` at this step (1 to [`shader::WALK_STEPS`]) after lit.vert's flat data
+    /// for one directional light: glmark2's arithmetic on illum's data, then one guard of the
+    /// contract more per step.
+    Walk(u32),
+    /// The scene's own lit.frag, its lights read per fragment from LightBuffer.
+    BufferLights,
+    /// As `BufferLights`, and the material read per fragment from MaterialBlock.
+    MaterialPerFragment,
+    /// As `MaterialPerFragment`, with every varying of the interface before flat inputs (point,
+    /// normal and both colours) written and declared.
+    EveryVarying,
 }
 
 /// The lit colour attachment's format.
@@ -233,8 +256,9 @@ pub(crate) fn create_pipeline_for(
 /// The two pipelines of a tiled (culled) frame (`super::tiled`), besides the usual ones.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum TiledStage {
-    /// No fragment stage, depth writes on: the depth pre-pass.
-    DepthPrePass,
+    /// No fragment stage, depth writes on: the depth pre-pass, before `Lit` (culled) or
+    /// `EqualLit`, whose vertex stage it shares so that both compute the same positions.
+    DepthPrePass { culled: bool },
     /// `lit_tiled.frag`, depth compare EQUAL and writes off, specialised on the tile grid and the
     /// tile lists' capacity (constants 20 and 21 of `lit_tiled.frag`).
     Lit { tiles_x: u32, list_capacity: u32 },
@@ -259,19 +283,11 @@ pub(crate) fn create_pipeline_with(
     key: &PipelineKey,
     tiled: Option<TiledStage>,
 ) -> Result<Owned<vk::Pipeline>> {
-    let vert = shader::module(device, shader::LIT_VERT, "lit.vert")?;
-    let frag = match (tiled, key.fragment) {
-        (Some(TiledStage::Lit { .. } | TiledStage::LitTested { .. }), _) => {
-            shader::module(device, shader::LIT_TILED_FRAG, "lit_tiled.frag")?
-        }
-        (_, FragmentStage::Lit) => shader::module(device, shader::LIT_FRAG, "lit.frag")?,
-        (_, FragmentStage::LitFp16) => {
-            shader::module(device, shader::LIT_FP16_FRAG, "lit_fp16.frag")?
-        }
-        (_, FragmentStage::GBuffer) => {
-            shader::module(device, shader::GBUFFER_FRAG, "gbuffer.frag")?
-        }
-    };
+    let (vert, frag) = stage_modules(device, key, tiled)?;
+    let vert = shader::module(device, vert, "lit.vert")?;
+    let frag = frag
+        .map(|(spirv, name)| shader::module(device, spirv, name))
+        .transpose()?;
     let mut constants = key.specialization.constants().to_vec();
     if let Some(
         TiledStage::Lit {
@@ -304,7 +320,7 @@ pub(crate) fn create_pipeline_with(
         .module(vert.raw())
         .name(c"main")
         .specialization_info(&specialization)];
-    if tiled != Some(TiledStage::DepthPrePass) {
+    if let Some(frag) = &frag {
         stages.push(
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::FRAGMENT)
@@ -411,4 +427,72 @@ pub(crate) fn create_pipeline_with(
         &format!("lit pipeline {key:?} {tiled:?}"),
         destroy_pipeline,
     ))
+}
+
+/// The vertex module and (none for a depth pre-pass) the fragment module of a pipeline.
+type StageModules = (&'static [u8], Option<(&'static [u8], &'static str)>);
+
+/// Which builds of the shaders a pipeline for `key` (and `tiled`) runs.
+fn stage_modules(
+    device: &Device,
+    key: &PipelineKey,
+    tiled: Option<TiledStage>,
+) -> Result<StageModules> {
+    let scene_interface = key
+        .specialization
+        .interface(device.info.max_stage_io_components);
+    let tiled_vertex = shader::POSITION_AND_MATERIAL.vertex()?;
+    match tiled {
+        Some(TiledStage::Lit { .. } | TiledStage::LitTested { .. }) => {
+            return Ok((
+                tiled_vertex,
+                Some((shader::LIT_TILED_FRAG, "lit_tiled.frag")),
+            ))
+        }
+        Some(TiledStage::DepthPrePass { culled: true }) => return Ok((tiled_vertex, None)),
+        Some(TiledStage::DepthPrePass { culled: false }) => {
+            return Ok((scene_interface.vertex()?, None))
+        }
+        Some(TiledStage::EqualLit) | None => {}
+    }
+    let position = matches!(
+        scene_interface,
+        LitInterface::Fragment { position: true, .. }
+    );
+    let interface = |interface: LitInterface| -> Result<StageModules> {
+        Ok((
+            interface.vertex()?,
+            Some((interface.fragment()?, "lit.frag")),
+        ))
+    };
+    match key.fragment {
+        FragmentStage::Lit => interface(scene_interface),
+        FragmentStage::LitFp16 => Ok((
+            scene_interface.vertex()?,
+            Some((scene_interface.fragment_fp16()?, "lit_fp16.frag")),
+        )),
+        FragmentStage::GBuffer => Ok((tiled_vertex, Some((shader::GBUFFER_FRAG, "gbuffer.frag")))),
+        FragmentStage::Bench(BenchShaders::Glmark2) => Ok((
+            shader::GLMARK2_VERT,
+            Some((shader::GLMARK2_FRAG, "glmark2.frag")),
+        )),
+        FragmentStage::Bench(BenchShaders::Walk(step)) => {
+            let vertex = LitInterface::Fragment {
+                position: false,
+                flat_lights: 1,
+            };
+            let frag = shader::walk_frag(step).ok_or(crate::Error::Internal(
+                "a walk step between 1 and WALK_STEPS",
+            ))?;
+            Ok((vertex.vertex()?, Some((frag, "walk.frag"))))
+        }
+        FragmentStage::Bench(BenchShaders::BufferLights) => interface(LitInterface::Fragment {
+            position,
+            flat_lights: 0,
+        }),
+        FragmentStage::Bench(BenchShaders::MaterialPerFragment) => {
+            interface(LitInterface::MaterialPerFragment { position })
+        }
+        FragmentStage::Bench(BenchShaders::EveryVarying) => interface(LitInterface::EveryVarying),
+    }
 }

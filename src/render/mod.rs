@@ -43,7 +43,7 @@ use ash::vk;
 
 pub use embed::RendererStats;
 pub use frame::{FramePixels, PreparedScene};
-pub use lit_pass::ColorTarget;
+pub use lit_pass::{BenchShaders, ColorTarget};
 pub use live::LiveScene;
 pub use mesh_order::TriangleOrder;
 pub use queue::FrameQueue;
@@ -259,6 +259,33 @@ impl Renderer {
         key.color = color;
         let clear = background_clear(scene);
         self.prepare_tiled(scene, &key, tiled::TiledMode::PrePass, clear)
+    }
+
+    /// `scene` drawn on the single pass with the bench's substitute shaders `shaders` on the colour
+    /// target `color` (`illum bench`'s walk, docs/performance.md). [`BenchShaders::Glmark2`] and
+    /// [`BenchShaders::Walk`] shade one directional light for an infinite viewer with Blinn-Phong
+    /// per fragment, single-sampled, and refuse other scenes ([`bench_shaders_apply`]).
+    pub fn prepare_bench_shaders(
+        &mut self,
+        scene: &Scene,
+        format: OutputFormat,
+        color: ColorTarget,
+        shaders: BenchShaders,
+    ) -> Result<PreparedScene> {
+        if !bench_shaders_apply(scene, shaders) {
+            return Err(crate::Error::InvalidUse {
+                what: format!("bench shaders {shaders:?}"),
+                message: "they shade one directional light for an infinite viewer, Blinn-Phong \
+                          per fragment, single-sampled, unculled"
+                    .to_string(),
+            });
+        }
+        check_color_target(format, color)?;
+        check_limits(&self.device, scene)?;
+        let mut key =
+            PipelineKey::for_scene(scene, FragmentStage::Bench(shaders), format.is_8bit());
+        key.color = color;
+        self.prepare_pass(scene, &key, &[("lit colour", background_clear(scene))])
     }
 
     /// A prepared scene drawn by a tiled frame in `mode` (no pass of its own).
@@ -505,6 +532,26 @@ pub struct GBuffer {
     pub position: Vec<f32>,
     /// Per pixel: the shading normal xyz (renormalised, flipped on back faces) and the material index.
     pub normal_material: Vec<f32>,
+}
+
+/// Whether [`Renderer::prepare_bench_shaders`] draws `scene` with `shaders`: every substitute
+/// needs the single per-fragment pass; glmark2's shaders and the walk also exactly one light, a
+/// directional one, an infinite viewer and Blinn-Phong.
+pub fn bench_shaders_apply(scene: &Scene, shaders: BenchShaders) -> bool {
+    let single_pass = scene.shading.rate == ShadingRate::Fragment
+        && scene.image.samples == 1
+        && !tiled::applies(scene);
+    let one_directional = || {
+        let lights = crate::reference::eye_lights(scene);
+        lights.len() == 1
+            && lights[0].kind == crate::scene::LightKind::Directional
+            && !scene.shading.local_viewer
+            && scene.shading.model == crate::scene::ShadingModel::BlinnPhong
+    };
+    match shaders {
+        BenchShaders::Glmark2 | BenchShaders::Walk(_) => single_pass && one_directional(),
+        _ => single_pass,
+    }
 }
 
 /// The lit pass's clear colour: the scene's background, opaque.

@@ -1,16 +1,17 @@
 //! What a lit pipeline fixes about its scene: the specialisation constants of
-//! `shaders/include/blocks.glsl` (`constant_id` 0 to 10), derived from a scene by pure functions.
+//! `shaders/include/blocks.glsl` (`constant_id` 0 to 12), derived from a scene by pure functions.
 //!
 //! Only the *shape* of the scene goes into the constants: the shading model, the viewer, the rate, the
-//! count of each light type, and whether attenuation, spot exponents, emission or specular terms occur
-//! at all. Every light and material *value* stays in the buffers, so a frame that moves a light or
+//! count of each light type, whether attenuation, spot exponents, emission, specular terms or zero
+//! exponents occur at all, and whether any object is drawn two-sided. Every light and material *value* stays in the buffers, so a frame that moves a light or
 //! changes a colour is a buffer write; a new pipeline is needed only when the shape changes (a light
 //! type appears, a count changes, a material gains emission). Each `HAS_*` flag is false only where
 //! the term it removes is exactly zero or one for every light and material, so the specialised and the
 //! generic pipelines compute the same values.
 
+use crate::gpu::shader::{flat_light_capacity, LitInterface};
 use crate::reference::{eye_lights, EyeLight};
-use crate::scene::{LightKind, Scene, ShadingModel};
+use crate::scene::{Cull, LightKind, Scene, ShadingModel};
 
 /// `constant_id`s of blocks.glsl.
 pub mod id {
@@ -36,6 +37,10 @@ pub mod id {
     pub const HAS_EMISSION: u32 = 9;
     /// `HAS_SPECULAR` (bool).
     pub const HAS_SPECULAR: u32 = 10;
+    /// `HAS_ZERO_EXPONENT` (bool).
+    pub const HAS_ZERO_EXPONENT: u32 = 11;
+    /// `TWO_SIDED` (bool).
+    pub const TWO_SIDED: u32 = 12;
 }
 
 /// A light count that tells the shader to read the count from `FrameBlock` (blocks.glsl's
@@ -59,6 +64,9 @@ pub struct LightFeatures {
     pub emission: bool,
     /// Some material has non-zero k_s.
     pub specular: bool,
+    /// Some exponent in use is 0: the shininess of a material with non-zero k_s, or the exponent of
+    /// a spot light with a cone where `spot_exponent` (OpenGL's 0^0 = 1 is needed).
+    pub zero_exponent: bool,
 }
 
 impl LightFeatures {
@@ -71,6 +79,7 @@ impl LightFeatures {
         spot_exponent: true,
         emission: true,
         specular: true,
+        zero_exponent: true,
     };
 
     /// For stages that shade nothing (the G-buffer pass): one canonical value, so light changes do
@@ -83,6 +92,7 @@ impl LightFeatures {
         spot_exponent: false,
         emission: false,
         specular: false,
+        zero_exponent: false,
     };
 
     /// Exactly what `scene` uses. Light types are those of [`eye_lights`] (a spot without a cone is
@@ -91,6 +101,17 @@ impl LightFeatures {
         let lights = eye_lights(scene);
         let count = |kind: LightKind| lights.iter().filter(|l| l.kind == kind).count() as u32;
         let positional = |l: &&EyeLight| l.kind != LightKind::Directional;
+        let spot_exponent = lights
+            .iter()
+            .any(|l| l.kind == LightKind::Spot && l.exponent != 0.0);
+        let zero_shininess = scene
+            .materials
+            .iter()
+            .any(|m| m.specular != glam::DVec3::ZERO && m.shininess == 0.0);
+        let zero_spot_exponent = spot_exponent
+            && lights
+                .iter()
+                .any(|l| l.kind == LightKind::Spot && l.exponent == 0.0);
         LightFeatures {
             directional: count(LightKind::Directional),
             point: count(LightKind::Point),
@@ -99,9 +120,7 @@ impl LightFeatures {
                 .iter()
                 .filter(positional)
                 .any(|l| l.attenuation != glam::DVec3::X),
-            spot_exponent: lights
-                .iter()
-                .any(|l| l.kind == LightKind::Spot && l.exponent != 0.0),
+            spot_exponent,
             emission: scene
                 .materials
                 .iter()
@@ -110,6 +129,7 @@ impl LightFeatures {
                 .materials
                 .iter()
                 .any(|m| m.specular != glam::DVec3::ZERO),
+            zero_exponent: zero_shininess || zero_spot_exponent,
         }
     }
 }
@@ -138,6 +158,9 @@ pub struct Specialization {
     pub clamp_vertex_color: bool,
     /// Light counts and feature flags.
     pub lights: LightFeatures,
+    /// Some object is drawn two-sided (`cull = "none"`): back faces are shaded, with the flipped
+    /// normal (per fragment) or the back colour (Gouraud).
+    pub two_sided: bool,
 }
 
 impl Specialization {
@@ -150,11 +173,12 @@ impl Specialization {
             vertex_rate,
             clamp_vertex_color,
             lights: LightFeatures::of_scene(scene),
+            two_sided: scene.objects.iter().any(|o| o.cull == Cull::None),
         }
     }
 
     /// `(constant_id, value)` for every constant; booleans are 0 or 1 (`VkBool32`).
-    pub fn constants(&self) -> [(u32, u32); 11] {
+    pub fn constants(&self) -> [(u32, u32); 13] {
         let l = &self.lights;
         [
             (id::SHADING_MODEL, model_constant(self.model)),
@@ -168,7 +192,40 @@ impl Specialization {
             (id::HAS_SPOT_EXPONENT, u32::from(l.spot_exponent)),
             (id::HAS_EMISSION, u32::from(l.emission)),
             (id::HAS_SPECULAR, u32::from(l.specular)),
+            (id::HAS_ZERO_EXPONENT, u32::from(l.zero_exponent)),
+            (id::TWO_SIDED, u32::from(self.two_sided)),
         ]
+    }
+}
+
+impl Specialization {
+    /// The build of lit.vert and lit.frag that carries exactly what this pipeline's code reads,
+    /// on a device whose stages have `max_stage_io_components` components
+    /// (`DeviceInfo::max_stage_io_components`): Gouraud's; or per fragment the eye-space point only
+    /// where a local viewer or a positional light needs it, and the lights as flat inputs where the
+    /// counts are exact and all of them fit ([`flat_light_capacity`]), else read from LightBuffer.
+    pub fn interface(&self, max_stage_io_components: u32) -> LitInterface {
+        if self.vertex_rate {
+            return LitInterface::Gouraud;
+        }
+        let l = &self.lights;
+        // DYNAMIC_COUNT is non-zero: the generic pipeline keeps the point.
+        let position = self.local_viewer || l.point != 0 || l.spot != 0;
+        let counts = [l.directional, l.point, l.spot];
+        let flat_lights = if counts.contains(&DYNAMIC_COUNT) {
+            0
+        } else {
+            let total: u32 = counts.iter().sum();
+            if total <= flat_light_capacity(max_stage_io_components) {
+                total
+            } else {
+                0
+            }
+        };
+        LitInterface::Fragment {
+            position,
+            flat_lights,
+        }
     }
 }
 
@@ -224,12 +281,86 @@ mod tests {
     }
 
     #[test]
+    fn zero_exponents_and_two_sided_objects_are_seen() {
+        let spec = |toml: &str| Specialization::for_scene(&scene(toml), false, false);
+        // OpenGL's default material has shininess 0 but no specular term: no 0^0 to evaluate.
+        assert!(!spec("").lights.zero_exponent);
+        let shiny = "[materials.m]\nspecular = [1, 1, 1]\nshininess = SHININESS\n\
+                     [[objects]]\nmesh = \"sphere\"\nmaterial = \"m\"\ncull = \"CULL\"\n";
+        let with = |s: &str, cull: &str| spec(&shiny.replace("SHININESS", s).replace("CULL", cull));
+        assert!(with("0", "back").lights.zero_exponent);
+        assert!(!with("8", "back").lights.zero_exponent);
+        // A spot exponent of 0 counts only beside a non-zero one (else the exponent is compiled
+        // out, t^0 = 1).
+        let spots = |a: &str, b: &str| {
+            spec(&format!(
+                "[[lights]]\ntype = \"spot\"\ncutoff = 30\nexponent = {a}\n\
+                 [[lights]]\ntype = \"spot\"\ncutoff = 30\nexponent = {b}\n"
+            ))
+            .lights
+            .zero_exponent
+        };
+        assert!(!spots("0", "0") && spots("0", "2") && !spots("2", "3"));
+        assert!(!with("8", "back").two_sided);
+        assert!(with("8", "none").two_sided);
+    }
+
+    #[test]
+    fn the_interface_carries_what_the_code_reads() {
+        let per_fragment = |toml: &str| Specialization::for_scene(&scene(toml), false, false);
+        let directional = "[shading]\nlocal_viewer = false\n[[lights]]\ntype = \"directional\"\n";
+        // glmark2's cat: no point needed, the one light flat.
+        assert_eq!(
+            per_fragment(directional).interface(128),
+            LitInterface::Fragment {
+                position: false,
+                flat_lights: 1
+            }
+        );
+        // A local viewer or a positional light needs the point.
+        let local = directional.replace("false", "true");
+        let point = format!("{directional}[[lights]]\ntype = \"point\"\n");
+        for toml in [local.as_str(), point.as_str()] {
+            assert!(matches!(
+                per_fragment(toml).interface(128),
+                LitInterface::Fragment { position: true, .. }
+            ));
+        }
+        // More lights than fit are read per fragment: 4 fit in 128 components, 2 in Vulkan's
+        // minimum of 64.
+        let lights = |n: usize| {
+            directional
+                .repeat(n)
+                .replacen("[shading]\nlocal_viewer = false\n", "", n - 1)
+        };
+        let flat = |n: usize, components: u32| match per_fragment(&lights(n)).interface(components)
+        {
+            LitInterface::Fragment { flat_lights, .. } => flat_lights,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!((flat(4, 128), flat(5, 128)), (4, 0));
+        assert_eq!((flat(2, 64), flat(3, 64)), (2, 0));
+        // The generic pipeline reads every light per fragment and keeps the point.
+        let mut generic = per_fragment(directional);
+        generic.lights = LightFeatures::GENERIC;
+        assert_eq!(
+            generic.interface(128),
+            LitInterface::Fragment {
+                position: true,
+                flat_lights: 0
+            }
+        );
+        let gouraud = Specialization::for_scene(&scene(directional), true, false);
+        assert_eq!(gouraud.interface(128), LitInterface::Gouraud);
+    }
+
+    #[test]
     fn constants_cover_every_id_once() {
         let ids: Vec<u32> = Specialization::for_scene(&scene(""), false, false)
             .constants()
             .iter()
             .map(|(id, _)| *id)
             .collect();
-        assert_eq!(ids, (0..11).collect::<Vec<_>>());
+        assert_eq!(ids, (0..13).collect::<Vec<_>>());
     }
 }

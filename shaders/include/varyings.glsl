@@ -1,0 +1,54 @@
+// The lit pass's stage interface: lit.vert's outputs and the fragment stages' inputs, chosen at
+// build time (build.rs compiles one vertex and one fragment module per choice) because on lavapipe
+// the interface itself costs time whether the specialised code uses it or not:
+// - every *declared* fragment input is set up per triangle (its interpolation coefficients), read or
+//   not, and every vertex output is computed and stored per vertex;
+// - every read of a uniform, push-constant or storage block in a fragment stage is a per-lane
+//   gather (gallivm cannot assume lane 0 is active there), while a flat input is one broadcast.
+// So a fragment stage declares exactly what it reads, and what is constant over a draw (the
+// material's terms, the lights) arrives as flat inputs that the vertex stage reads from the blocks
+// (where loads are uniform and cheap) instead of being read per fragment.
+//
+// Macros (defined by build.rs per module, or by the including file):
+//   ILLUM_VERTEX_STAGE   set by lit.vert: declare outputs, else inputs.
+//   ILLUM_GOURAUD        per-vertex shading: v_front_color and v_back_color only.
+//   ILLUM_POSITION       v_position (eye space): a local viewer or a positional light needs it.
+//   ILLUM_FLAT_MATERIAL  v_material: the draw's material terms (see MaterialTerms in lighting.glsl).
+//   ILLUM_FLAT_LIGHTS=N  v_lights: the N lights of LightBuffer, 4 slots each (flat_light_slot).
+//   ILLUM_EVERY_VARYING  (bench only) position, normal and both colours, as before this interface.
+// Locations are fixed per variable, so every variant of a stage matches its partner by location.
+#ifndef ILLUM_VARYINGS_GLSL
+#define ILLUM_VARYINGS_GLSL
+
+#ifdef ILLUM_VERTEX_STAGE
+#define ILLUM_IO out
+#else
+#define ILLUM_IO in
+#endif
+
+// Slots of v_material (vec4 each): base colour (emission + k_a * global ambient) and shininess,
+// k_d, k_s and (w) the material index as a float (for the G-buffer).
+#define MATERIAL_SLOTS 3u
+// Slots per flat light: LightBuffer's Light as 4 vec4s (position, direction, colour, attenuation with
+// their w members), except that a directional light seen by an infinite viewer carries its unit
+// halfway vector H = normalize(L + e) in the position slot (see lit.vert).
+#define LIGHT_SLOTS 4u
+
+#if defined(ILLUM_GOURAUD) || defined(ILLUM_EVERY_VARYING)
+layout(location = 2) ILLUM_IO vec3 v_front_color;
+layout(location = 3) ILLUM_IO vec3 v_back_color;
+#endif
+#if !defined(ILLUM_GOURAUD) || defined(ILLUM_EVERY_VARYING)
+layout(location = 1) ILLUM_IO vec3 v_normal;
+#endif
+#if defined(ILLUM_POSITION) || defined(ILLUM_EVERY_VARYING)
+layout(location = 0) ILLUM_IO vec3 v_position;
+#endif
+#ifdef ILLUM_FLAT_MATERIAL
+layout(location = 4) flat ILLUM_IO vec4 v_material[MATERIAL_SLOTS];
+#endif
+#if defined(ILLUM_FLAT_LIGHTS) && ILLUM_FLAT_LIGHTS > 0
+layout(location = 7) flat ILLUM_IO vec4 v_lights[ILLUM_FLAT_LIGHTS * LIGHT_SLOTS];
+#endif
+
+#endif
