@@ -1,30 +1,48 @@
 #!/usr/bin/env bash
-# illum against glmark2 on glmark2's own workload, side by side on this machine.
+# illum against glmark2 on glmark2's own workload, side by side on this machine, split into the fixed
+# cost of a frame and the cost of its pixels.
 #
 #   bash scripts/glmark2-compare.sh [ROUNDS]        # ROUNDS defaults to 3
 #
-# glmark2: `glmark2 --off-screen -s 800x600 -b shading:shading=blinn-phong-inf` (the cat, per-pixel
-# Blinn-Phong, light and viewer at infinity) on llvmpipe under xvfb-run. illum: the same cat.3ds
-# (from glmark2-data, converted to OBJ with assimp), camera, light, material and size, rendered with
-# `illum bench` on lavapipe. The two alternate ROUNDS times; the script prints each pair and the
-# median of the per-round ratios illum FPS / glmark2 FPS. See docs/performance.md, "Against glmark2".
+# glmark2: `glmark2 --off-screen -s WxH -b shading:shading=blinn-phong-inf` (the cat, per-pixel
+# Blinn-Phong, light and viewer at infinity) on llvmpipe under xvfb-run, at 800x600 and at 16x12.
+# illum: the same cat.3ds (from glmark2-data, converted to OBJ with assimp), camera, light, material
+# and size, timed with `illum bench --timing-only` on lavapipe as `illum render` draws it for rgba8
+# (bench variant "as given, 8-bit target"): cat.toml (800x600), cat-tiny.toml (the same at 16x12)
+# and cat-flat.toml (800x600 without its light). A round runs all five in turn; ROUNDS rounds
+# alternate. Per round, for both:
+#   fixed cost = the 16x12 frame (vertex work, setup, submission; almost no pixels),
+#   pixel cost = the 800x600 frame minus the 16x12 frame,
+# and the ratios illum / glmark2 of the fixed costs, the pixel costs and the frame rates (FPS ratio
+# = glmark2's 800x600 frame time / illum's). It prints every round and the median of each per-round
+# figure. glmark2 finishes every frame (glFinish off screen), so illum is timed the same way, one
+# frame at a time; its pipelined frame time (FRAMES_IN_FLIGHT submissions outstanding, as
+# `illum batch` renders) is printed beside it. See docs/performance.md, "Against glmark2".
 #
 # Environment: ANGLE (default 0) is the cat's rotation about the vertical axis in degrees for illum
 # (glmark2 spins it at 36 degrees/s; 0 is its first frame and the one its --validate checks).
-# FRAMES/WARMUP (default 300/30) are illum's timed and warm-up frames. illum is measured twice per
-# round, one frame at a time (record, submit, wait; glmark2 also finishes every frame): on the f32
-# colour target (bench variant "as given") and on the 8-bit target that `illum render` uses for
-# rgba8 output, where the GPU quantises (variant "as given, 8-bit target"). The converted model and the
-# scene go to $CARGO_TARGET_DIR/glmark2 (default target/glmark2), with cat-flat.toml and cat-tiny.toml
-# (see below); nothing is written in the tree.
+# FRAMES/TINY_FRAMES/WARMUP (default 300/1000/30) are illum's timed and warm-up frames, DURATION
+# (default 10) glmark2's seconds per run, FRAMES_IN_FLIGHT (default 2) illum's pipelined depth.
+# BASELINE=path/to/another/illum also times that binary's cat and cat-tiny in every round (a
+# before/after in one run; a binary without --timing-only also measures its error, which is slower).
+# The converted model and the scenes go to $CARGO_TARGET_DIR/glmark2 (default target/glmark2), with
+# the rounds' raw figures (glmark2-compare.rounds); nothing is written in the tree. The load average
+# is printed before and after: on a shared machine only rounds taken under the same load compare.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 rounds="${1:-3}"
 angle="${ANGLE:-0}"
 frames="${FRAMES:-300}"
+tiny_frames="${TINY_FRAMES:-1000}"
 warmup="${WARMUP:-30}"
-case "$rounds" in ''|*[!0-9]*|0) echo "glmark2-compare: ROUNDS must be a positive integer, got '$rounds'" >&2; exit 2;; esac
+duration="${DURATION:-10}"
+in_flight="${FRAMES_IN_FLIGHT:-2}"
+baseline="${BASELINE:-}"
+positive() { case "$2" in ''|*[!0-9]*|0) echo "glmark2-compare: $1 must be a positive integer, got '$2'" >&2; exit 2;; esac; }
+positive ROUNDS "$rounds"; positive FRAMES "$frames"; positive TINY_FRAMES "$tiny_frames"
+positive DURATION "$duration"; positive FRAMES_IN_FLIGHT "$in_flight"
+case "$warmup" in ''|*[!0-9]*) echo "glmark2-compare: WARMUP must be a whole number, got '$warmup'" >&2; exit 2;; esac
 
 die() { echo "glmark2-compare: $*" >&2; exit 1; }
 
@@ -44,7 +62,9 @@ echo "glmark2-compare: building illum (release)" >&2
 cargo build --release --quiet
 illum="$target_dir/release/illum"
 [ -x "$illum" ] || die "$illum was not built"
-
+if [ -n "$baseline" ]; then
+  [ -x "$baseline" ] || die "BASELINE=$baseline is not an executable"
+fi
 # --- the model: glmark2's cat.3ds, converted to OBJ --------------------------------------------------
 cat3ds="$(dpkg -L glmark2-data | grep -m1 '/models/cat\.3ds$' || true)"
 [ -n "$cat3ds" ] && [ -f "$cat3ds" ] || die "cat.3ds not found in glmark2-data (dpkg -L glmark2-data)"
@@ -147,15 +167,15 @@ color = [0.8, 0.8, 0.8]
 import os; os.replace(scene + ".tmp", scene)
 EOF
 [ -s "$scene" ] || die "could not write $scene"
-# The two frames docs/performance.md splits the cat's cost with: without its light (cat-flat.toml:
-# emission and ambient only), and that at 16x12 pixels (cat-tiny.toml: vertex work and per-frame
-# overhead). Timed by hand: `illum bench "$cache/cat-flat.toml" --variant as-given-8-bit-target`.
+# The frames the split needs besides cat.toml: the same at 16x12 pixels (cat-tiny.toml: the vertex
+# work and per-frame cost, as glmark2's -s 16x12), and at 800x600 without its light (cat-flat.toml:
+# emission and ambient only: the cost of rasterising, testing and writing the pixels unlit).
 python3 - "$scene" <<'EOF'
 import re, sys
 scene = sys.argv[1]
 text = open(scene).read()
 flat = text[: text.index("[[lights]]")].rstrip() + "\n"
-tiny = re.sub(r"(?m)^height = 600$", "height = 12", re.sub(r"(?m)^width = 800$", "width = 16", flat))
+tiny = re.sub(r"(?m)^height = 600$", "height = 12", re.sub(r"(?m)^width = 800$", "width = 16", text))
 for name, body in [("cat-flat.toml", flat), ("cat-tiny.toml", tiny)]:
     assert body != text
     out = scene[: -len("cat.toml")] + name
@@ -165,36 +185,91 @@ EOF
 "$illum" render "$scene" -o "$cache/illum-cat.png" >/dev/null || die "illum cannot render $scene"
 
 # --- alternate ---------------------------------------------------------------------------------------
-glmark2_fps() {
+glmark2_ms() { # $1: the size WxH; prints the frame time in ms (1000 / FPS)
   local out fps
-  out="$(xvfb-run -a glmark2 --off-screen -s 800x600 -b shading:shading=blinn-phong-inf 2>&1)" \
+  out="$(xvfb-run -a glmark2 --off-screen -s "$1" -b "shading:shading=blinn-phong-inf:duration=$duration" 2>&1)" \
     || { echo "$out" >&2; die "glmark2 failed"; }
   fps="$(sed -n 's/.*\[shading\].*FPS: *\([0-9.]*\).*/\1/p' <<<"$out" | head -n1)"
   [ -n "$fps" ] || { echo "$out" >&2; die "no 'FPS:' line in glmark2's output"; }
   # Make sure it really ran on the CPU rasteriser it is being compared on.
   grep -q 'GL_RENDERER:.*llvmpipe' <<<"$out" || echo "glmark2-compare: warning: glmark2 is not on llvmpipe: $(grep GL_RENDERER <<<"$out")" >&2
-  echo "$fps"
+  python3 -c "print(f'{1000 / $fps:.4f}')"
 }
-illum_fps() { # $1: the bench variant
-  local out
-  out="$("$illum" bench "$scene" --variant "$1" --frames "$frames" --warmup "$warmup" --json)" \
-    || die "illum bench failed"
-  python3 -c 'import json,sys; print(round(json.load(sys.stdin)["fps"], 1))' <<<"$out" \
-    || die "cannot read fps from illum bench --json"
+# $1: the binary, $2: the scene, $3: timed frames. Prints "serial_ms pipelined_ms" of the variant
+# "as given, 8-bit target" ("-" where the binary does not time it pipelined).
+illum_ms() {
+  local out args=(bench "$2" --variant as-given-8-bit-target --frames "$3" --warmup "$warmup" --json)
+  if "$1" bench --help | grep -q -- --timing-only; then
+    args+=(--timing-only --frames-in-flight "$in_flight")
+  fi
+  out="$("$1" "${args[@]}")" || die "$1 bench $2 failed"
+  python3 -c '
+import json, sys
+v = json.load(sys.stdin)["variants"][0]
+p = v.get("pipelined")
+print("%.4f" % v["median_ms"], "%.4f" % p["median_ms"] if p else "-")' <<<"$out" \
+    || die "cannot read the frame times from $1 bench --json"
 }
 
-echo "glmark2-compare: $rounds rounds; illum: $scene (cat at ${angle} degrees), $frames frames after $warmup" >&2
-printf '%-6s %12s %12s %8s %12s %8s\n' round glmark2_fps illum_f32 ratio illum_8bit ratio
-ratios=(); ratios2=()
+echo "glmark2-compare: $rounds rounds; illum: $scene (cat at ${angle} degrees), $frames frames ($tiny_frames at 16x12) after $warmup; glmark2: ${duration} s per run" >&2
+echo "glmark2-compare: load average before: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
+results="$cache/glmark2-compare.rounds"
+: > "$results"
+header="$(printf '%-5s | %9s %9s | %9s %9s %9s | %9s %9s' round gl_800 gl_16 lit tiny flat lit_pipe tiny_pipe)"
+[ -z "$baseline" ] || header+="$(printf ' | %9s %9s' base_lit base_tiny)"
+echo "$header (ms)"
 for i in $(seq 1 "$rounds"); do
-  g="$(glmark2_fps)"
-  m="$(illum_fps as-given)"
-  m2="$(illum_fps as-given-8-bit-target)"
-  q="$(python3 -c "print(f'{$m / $g:.3f}')")"
-  q2="$(python3 -c "print(f'{$m2 / $g:.3f}')")"
-  ratios+=("$q"); ratios2+=("$q2")
-  printf '%-6s %12s %12s %8s %12s %8s\n' "$i" "$g" "$m" "$q" "$m2" "$q2"
+  g800="$(glmark2_ms 800x600)"
+  g16="$(glmark2_ms 16x12)"
+  # (Command substitutions, so that a failing run stops the script under `set -e`.)
+  out="$(illum_ms "$illum" "$scene" "$frames")"; read -r lit lit_pipe <<<"$out"
+  out="$(illum_ms "$illum" "$cache/cat-tiny.toml" "$tiny_frames")"; read -r tiny tiny_pipe <<<"$out"
+  out="$(illum_ms "$illum" "$cache/cat-flat.toml" "$frames")"; read -r flat _ <<<"$out"
+  base_lit=-; base_tiny=-; base=""
+  if [ -n "$baseline" ]; then
+    out="$(illum_ms "$baseline" "$scene" "$frames")"; read -r base_lit _ <<<"$out"
+    out="$(illum_ms "$baseline" "$cache/cat-tiny.toml" "$tiny_frames")"; read -r base_tiny _ <<<"$out"
+    base="$(printf ' | %9s %9s' "$base_lit" "$base_tiny")"
+  fi
+  echo "$g800 $g16 $lit $tiny $flat $lit_pipe $tiny_pipe $base_lit $base_tiny" >> "$results"
+  printf '%-5s | %9s %9s | %9s %9s %9s | %9s %9s%s\n' "$i" "$g800" "$g16" "$lit" "$tiny" "$flat" "$lit_pipe" "$tiny_pipe" "$base"
 done
-med() { printf '%s\n' "$@" | python3 -c 'import statistics,sys; print(f"{statistics.median(float(l) for l in sys.stdin):.3f}")'; }
-echo "median ratio illum/glmark2: $(med "${ratios[@]}") (f32 colour target, quantised on the host)"
-echo "median ratio illum/glmark2: $(med "${ratios2[@]}") (8-bit target, the GPU quantises: what illum render does for rgba8)"
+echo "glmark2-compare: load average after: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
+
+# --- the split per round, and the median of each per-round figure ------------------------------------
+python3 - "$results" <<'EOF'
+import statistics, sys
+rows = [line.split() for line in open(sys.argv[1])]
+num = lambda x: None if x == "-" else float(x)
+fmt = lambda v: "-" if v is None else f"{v:.3f}"
+def ratio(a, b):
+    return None if a is None or b is None else a / b
+per = []
+for r in rows:
+    g800, g16, lit, tiny, flat, lit_p, tiny_p, base_lit, base_tiny = map(num, r)
+    gpix, ipix = g800 - g16, lit - tiny
+    per.append({
+        "glmark2 fixed ms (16x12)": g16,
+        "glmark2 pixel ms (800x600 - 16x12)": gpix,
+        "illum fixed ms (16x12)": tiny,
+        "illum pixel ms (800x600 - 16x12)": ipix,
+        "illum unlit pixel ms (flat - 16x12)": flat - tiny,
+        "**fixed ratio** illum / glmark2": tiny / g16,
+        "**pixel ratio** illum / glmark2": ipix / gpix,
+        "**FPS ratio** illum / glmark2": g800 / lit,
+        "FPS ratio, illum pipelined": ratio(g800, lit_p),
+        "fixed ratio, illum pipelined": ratio(tiny_p, g16),
+        "baseline fixed ratio": ratio(base_tiny, g16),
+        "baseline pixel ratio": ratio(None if base_lit is None else base_lit - base_tiny, gpix),
+        "baseline FPS ratio": ratio(g800, base_lit),
+    })
+print()
+print("| | " + " | ".join(f"round {i + 1}" for i in range(len(per))) + " | **median** |")
+print("|---|" + "---:|" * (len(per) + 1))
+for key in per[0]:
+    values = [p[key] for p in per]
+    if all(v is None for v in values):
+        continue
+    known = [v for v in values if v is not None]
+    print(f"| {key} | " + " | ".join(fmt(v) for v in values) + f" | **{fmt(statistics.median(known))}** |")
+EOF
