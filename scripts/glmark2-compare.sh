@@ -9,8 +9,8 @@
 # illum: the same cat.3ds (from glmark2-data, converted to OBJ with assimp), camera, light, material
 # and size, timed with `illum bench --timing-only` on lavapipe as `illum render` draws it for rgba8
 # (bench variant "as given, 8-bit target"): cat.toml (800x600), cat-tiny.toml (the same at 16x12)
-# and cat-flat.toml (800x600 without its light). A round runs all five in turn; ROUNDS rounds
-# alternate. Per round, for both:
+# and cat-flat.toml (800x600 without its light), at several angles (below). A round runs them all
+# in turn; ROUNDS rounds alternate. Per round, for both:
 #   fixed cost = the 16x12 frame (vertex work, setup, submission; almost no pixels),
 #   pixel cost = the 800x600 frame minus the 16x12 frame,
 # and the ratios illum / glmark2 of the fixed costs, the pixel costs and the frame rates (FPS ratio
@@ -19,24 +19,37 @@
 # frame at a time; its pipelined frame time (FRAMES_IN_FLIGHT submissions outstanding, as
 # `illum batch` renders) is printed beside it. See docs/performance.md, "Against glmark2".
 #
-# Environment: ANGLE (default 0) is the cat's rotation about the vertical axis in degrees for illum
-# (glmark2 spins it at 36 degrees/s; 0 is its first frame and the one its --validate checks).
-# FRAMES/TINY_FRAMES/WARMUP (default 300/1000/30) are illum's timed and warm-up frames, DURATION
-# (default 10) glmark2's seconds per run, FRAMES_IN_FLIGHT (default 2) illum's pipelined depth.
+# glmark2 spins the cat about the vertical axis at 36 degrees/s, so its FPS is the mean over a turn
+# (DURATION 10 s: one full turn), and what a frame costs depends on the angle (at 0 degrees, side
+# on, illum's frame costs a third more than at 180). So illum renders the cat at ANGLES (default:
+# 8 angles evenly over the turn glmark2 makes in DURATION seconds) and each illum figure of a
+# round is the mean over them of the per-angle medians, the same average glmark2's FPS is.
+#
+# Environment: ANGLES (a space-separated list of degrees; "0" is glmark2's first frame, the one its
+# --validate checks), FRAMES/TINY_FRAMES/WARMUP (default 200/500/20) illum's timed and warm-up
+# frames per angle, DURATION (default 10) glmark2's seconds per run, FRAMES_IN_FLIGHT (default 2)
+# illum's pipelined depth.
 # BASELINE=path/to/another/illum also times that binary's cat and cat-tiny in every round (a
 # before/after in one run; a binary without --timing-only also measures its error, which is slower).
 # The converted model and the scenes go to $CARGO_TARGET_DIR/glmark2 (default target/glmark2), with
 # the rounds' raw figures (glmark2-compare.rounds); nothing is written in the tree. The load average
 # is printed before and after: on a shared machine only rounds taken under the same load compare.
 set -euo pipefail
+shopt -s inherit_errexit
 cd "$(dirname "$0")/.."
 
 rounds="${1:-3}"
-angle="${ANGLE:-0}"
-frames="${FRAMES:-300}"
-tiny_frames="${TINY_FRAMES:-1000}"
-warmup="${WARMUP:-30}"
+frames="${FRAMES:-200}"
+tiny_frames="${TINY_FRAMES:-500}"
+warmup="${WARMUP:-20}"
 duration="${DURATION:-10}"
+case "$duration" in ''|*[!0-9]*|0) echo "glmark2-compare: DURATION must be a positive integer, got '$duration'" >&2; exit 2;; esac
+# glmark2 turns the cat 36 degrees a second: 8 angles evenly over the part of a turn it shows.
+span=$(( duration * 36 < 360 ? duration * 36 : 360 ))
+angles="${ANGLES:-$(python3 -c "print(' '.join(f'{$span * i / 8:g}' for i in range(8)))")}"
+for a in $angles; do
+  python3 -c "import sys; float(sys.argv[1])" "$a" 2>/dev/null || { echo "glmark2-compare: ANGLES must be numbers, got '$a'" >&2; exit 2; }
+done
 in_flight="${FRAMES_IN_FLIGHT:-2}"
 baseline="${BASELINE:-}"
 positive() { case "$2" in ''|*[!0-9]*|0) echo "glmark2-compare: $1 must be a positive integer, got '$2'" >&2; exit 2;; esac; }
@@ -85,9 +98,10 @@ grep -q '^vn ' "$obj" || echo "glmark2-compare: note: $obj has no normals; illum
 # Everything glmark2 derives from the model's bounding box (in raw 3DS coordinates, Z up), computed
 # from the OBJ: assimp maps raw (x, y, z) to (x, z, -y), so raw = (X, -Z, Y).
 scene="$cache/cat.toml"
-python3 - "$obj" "$scene" "$angle" <<'EOF'
+python3 - "$obj" "$scene" <<'EOF'
 import math, sys
-obj, scene, angle = sys.argv[1], sys.argv[2], float(sys.argv[3])
+obj, scene = sys.argv[1], sys.argv[2]
+angle = 0.0
 lo = [math.inf] * 3; hi = [-math.inf] * 3
 weld, ids, edges = {}, [], {}
 with open(obj) as f:
@@ -167,19 +181,22 @@ color = [0.8, 0.8, 0.8]
 import os; os.replace(scene + ".tmp", scene)
 EOF
 [ -s "$scene" ] || die "could not write $scene"
-# The frames the split needs besides cat.toml: the same at 16x12 pixels (cat-tiny.toml: the vertex
-# work and per-frame cost, as glmark2's -s 16x12), and at 800x600 without its light (cat-flat.toml:
-# emission and ambient only: the cost of rasterising, testing and writing the pixels unlit).
-python3 - "$scene" <<'EOF'
+# The frames the split needs, at every angle A of ANGLES: cat-A.toml (800x600), cat-tiny-A.toml (the
+# same at 16x12 pixels: the vertex work and per-frame cost, as glmark2's -s 16x12) and cat-flat-A.toml
+# (800x600 without its light: emission and ambient only, the cost of rasterising, testing and
+# writing the pixels unlit). cat.toml itself is the cat at 0 degrees.
+python3 - "$scene" $angles <<'EOF'
 import re, sys
-scene = sys.argv[1]
+scene, angles = sys.argv[1], sys.argv[2:]
 text = open(scene).read()
-flat = text[: text.index("[[lights]]")].rstrip() + "\n"
-tiny = re.sub(r"(?m)^height = 600$", "height = 12", re.sub(r"(?m)^width = 800$", "width = 16", text))
-for name, body in [("cat-flat.toml", flat), ("cat-tiny.toml", tiny)]:
-    assert body != text
-    out = scene[: -len("cat.toml")] + name
-    open(out, "w").write("# Derived from cat.toml by scripts/glmark2-compare.sh.\n" + body)
+for angle in angles:
+    turned = re.sub(r"(?m)^rotate = \[90, [^,]*, 0\]$", f"rotate = [90, {float(angle):g}, 0]", text)
+    assert "rotate = [90," in turned
+    flat = turned[: turned.index("[[lights]]")].rstrip() + "\n"
+    tiny = re.sub(r"(?m)^height = 600$", "height = 12", re.sub(r"(?m)^width = 800$", "width = 16", turned))
+    for name, body in [("cat", turned), ("cat-flat", flat), ("cat-tiny", tiny)]:
+        out = scene[: -len("cat.toml")] + f"{name}-{angle}.toml"
+        open(out, "w").write(f"# Derived from cat.toml by scripts/glmark2-compare.sh: the cat at {angle} degrees.\n" + body)
 EOF
 # Check the scene once before timing anything.
 "$illum" render "$scene" -o "$cache/illum-cat.png" >/dev/null || die "illum cannot render $scene"
@@ -211,24 +228,40 @@ print("%.4f" % v["median_ms"], "%.4f" % p["median_ms"] if p else "-")' <<<"$out"
     || die "cannot read the frame times from $1 bench --json"
 }
 
-echo "glmark2-compare: $rounds rounds; illum: $scene (cat at ${angle} degrees), $frames frames ($tiny_frames at 16x12) after $warmup; glmark2: ${duration} s per run" >&2
+# $1: the binary, $2: the scene name (cat, cat-tiny, cat-flat), $3: timed frames. Prints the means
+# over ANGLES of "serial_ms pipelined_ms" (pipelined "-" where the binary does not report it).
+illum_mean_ms() {
+  local a out sum_serial=0 sum_piped=0 n=0 serial piped
+  for a in $angles; do
+    out="$(illum_ms "$1" "$cache/$2-$a.toml" "$3")"
+    read -r serial piped <<<"$out"
+    sum_serial="$(python3 -c "print($sum_serial + $serial)")"
+    [ "$piped" = "-" ] && sum_piped="-" || [ "$sum_piped" = "-" ] || sum_piped="$(python3 -c "print($sum_piped + $piped)")"
+    n=$((n + 1))
+  done
+  python3 -c "
+s, p, n = $sum_serial, '$sum_piped', $n
+print('%.4f' % (s / n), '-' if p == '-' else '%.4f' % (float(p) / n))"
+}
+
+echo "glmark2-compare: $rounds rounds; illum: the cat at $(wc -w <<<"$angles") angles ($angles degrees), $frames frames ($tiny_frames at 16x12) after $warmup each; glmark2: ${duration} s per run" >&2
 echo "glmark2-compare: load average before: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
 results="$cache/glmark2-compare.rounds"
 : > "$results"
 header="$(printf '%-5s | %9s %9s | %9s %9s %9s | %9s %9s' round gl_800 gl_16 lit tiny flat lit_pipe tiny_pipe)"
 [ -z "$baseline" ] || header+="$(printf ' | %9s %9s' base_lit base_tiny)"
-echo "$header (ms)"
+echo "$header (ms; illum: means over the angles)"
 for i in $(seq 1 "$rounds"); do
   g800="$(glmark2_ms 800x600)"
   g16="$(glmark2_ms 16x12)"
   # (Command substitutions, so that a failing run stops the script under `set -e`.)
-  out="$(illum_ms "$illum" "$scene" "$frames")"; read -r lit lit_pipe <<<"$out"
-  out="$(illum_ms "$illum" "$cache/cat-tiny.toml" "$tiny_frames")"; read -r tiny tiny_pipe <<<"$out"
-  out="$(illum_ms "$illum" "$cache/cat-flat.toml" "$frames")"; read -r flat _ <<<"$out"
+  out="$(illum_mean_ms "$illum" cat "$frames")"; read -r lit lit_pipe <<<"$out"
+  out="$(illum_mean_ms "$illum" cat-tiny "$tiny_frames")"; read -r tiny tiny_pipe <<<"$out"
+  out="$(illum_mean_ms "$illum" cat-flat "$frames")"; read -r flat _ <<<"$out"
   base_lit=-; base_tiny=-; base=""
   if [ -n "$baseline" ]; then
-    out="$(illum_ms "$baseline" "$scene" "$frames")"; read -r base_lit _ <<<"$out"
-    out="$(illum_ms "$baseline" "$cache/cat-tiny.toml" "$tiny_frames")"; read -r base_tiny _ <<<"$out"
+    out="$(illum_mean_ms "$baseline" cat "$frames")"; read -r base_lit _ <<<"$out"
+    out="$(illum_mean_ms "$baseline" cat-tiny "$tiny_frames")"; read -r base_tiny _ <<<"$out"
     base="$(printf ' | %9s %9s' "$base_lit" "$base_tiny")"
   fi
   echo "$g800 $g16 $lit $tiny $flat $lit_pipe $tiny_pipe $base_lit $base_tiny" >> "$results"
