@@ -65,13 +65,13 @@ void main() {
                 color = h2 != 0.0 ? color : vec3(0.0);
             }
         }
-        v_lights[i * LIGHT_SLOTS + 0u] = vec4(first, 0.0);
+        // The slots mirror the std140 Light (lighting.glsl's LIGHT_* macros): the range in slot 0's
+        // w and the inner cosine in slot 3's, so ranged lights and smooth cones stay flat too.
+        v_lights[i * LIGHT_SLOTS + 0u] = vec4(first, l.range);
         v_lights[i * LIGHT_SLOTS + 1u] = vec4(l.direction, l.spot_cos_cutoff);
         v_lights[i * LIGHT_SLOTS + 2u] = vec4(color, l.spot_exponent);
-        if (HAS_ATTENUATION) {
-            if (i >= DIRECTIONAL_COUNT) {
-                v_lights[i * LIGHT_SLOTS + 3u] = vec4(l.attenuation, 0.0);
-            }
+        if (i >= DIRECTIONAL_COUNT) {
+            v_lights[i * LIGHT_SLOTS + 3u] = vec4(l.attenuation, l.spot_cos_inner);
         }
     }
 #endif

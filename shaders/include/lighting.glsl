@@ -6,7 +6,8 @@
 // of the sorted buffer with the pipeline's counts; a culled loop (a per-tile index list of point and
 // spot lights) calls the same functions with the indices it holds. What a scene does not use is
 // removed by the specialisation constants of blocks.glsl: a zero count drops its loop, and a false
-// HAS_* flag drops its term (each flag is false only where dropping the term changes no value).
+// HAS_* flag drops its term (each flag is false only where dropping the term changes no value):
+// HAS_RANGE the range window, HAS_SMOOTH_CONE the smooth cone's a^2.
 //
 // No early returns: lavapipe runs every fragment stage as 8-lane SIMD, where a branch costs both of
 // its sides plus the mask bookkeeping. Each degenerate case of the contract (a light at the surface
@@ -35,7 +36,11 @@
 #define LIGHT_COLOR(i) LIGHT_TEXEL(i, 2u).xyz
 #define LIGHT_EXPONENT(i) LIGHT_TEXEL(i, 2u).w
 #define LIGHT_ATTENUATION(i) LIGHT_TEXEL(i, 3u).xyz
+#define LIGHT_RANGE(i) LIGHT_TEXEL(i, 0u).w
+#define LIGHT_COS_INNER(i) LIGHT_TEXEL(i, 3u).w
 #elif defined(ILLUM_FLAT_LIGHTS) && ILLUM_FLAT_LIGHTS > 0 && !defined(ILLUM_VERTEX_STAGE)
+// The flat slots mirror LightBuffer's std140 Light, texel for texel (lit.vert copies them), except
+// that a directional light seen by an infinite viewer carries its unit halfway vector in slot 0.
 #define LIGHT_SLOT(i, k) v_lights[(i) * LIGHT_SLOTS + (k)]
 #define LIGHT_POSITION(i) LIGHT_SLOT(i, 0u).xyz
 // A directional light's unit halfway vector for an infinite viewer (lit.vert's flat copy).
@@ -45,6 +50,8 @@
 #define LIGHT_COLOR(i) LIGHT_SLOT(i, 2u).xyz
 #define LIGHT_EXPONENT(i) LIGHT_SLOT(i, 2u).w
 #define LIGHT_ATTENUATION(i) LIGHT_SLOT(i, 3u).xyz
+#define LIGHT_RANGE(i) LIGHT_SLOT(i, 0u).w
+#define LIGHT_COS_INNER(i) LIGHT_SLOT(i, 3u).w
 #else
 #define LIGHT_POSITION(i) light_buffer.lights[i].position
 #define LIGHT_DIRECTION(i) light_buffer.lights[i].direction
@@ -52,6 +59,8 @@
 #define LIGHT_COLOR(i) light_buffer.lights[i].color
 #define LIGHT_EXPONENT(i) light_buffer.lights[i].spot_exponent
 #define LIGHT_ATTENUATION(i) light_buffer.lights[i].attenuation
+#define LIGHT_RANGE(i) light_buffer.lights[i].range
+#define LIGHT_COS_INNER(i) light_buffer.lights[i].spot_cos_inner
 #endif
 
 #ifdef ILLUM_FP16
@@ -172,6 +181,26 @@ real attenuation(uint i, real d) {
     return real(1.0);
 }
 
+// KHR_lights_punctual's range window clamp(1 - (d/R)^4, 0, 1), exactly 1 for an unbounded light
+// (R = 0). Only called under HAS_RANGE.
+real range_window(uint i, real d) {
+    float range = LIGHT_RANGE(i);
+    real q = d / real(range);
+    real q2 = q * q;
+    // A select, not an early return (see the top of this file): R = 0 makes q Inf or NaN here.
+    return range == 0.0 ? real(1.0) : clamp(real(1.0) - q2 * q2, real(0.0), real(1.0));
+}
+
+// The smooth cone's a^2 with a = clamp((t - cos outer) / max(1e-3, cos inner - cos outer), 0, 1),
+// exactly 1 for a hard cone (inner cosine 2). Only called under HAS_SMOOTH_CONE.
+real smooth_cone(uint i, real t) {
+    float cos_inner = LIGHT_COS_INNER(i);
+    real cos_outer = real(LIGHT_CUTOFF(i));
+    real a = clamp((t - cos_outer) / max(real(1e-3), real(cos_inner) - cos_outer), real(0.0), real(1.0));
+    // A select, not an early return (see the top of this file).
+    return cos_inner > 1.0 ? real(1.0) : a * a;
+}
+
 // Light `i` of LightBuffer, a directional light.
 real3 shade_directional(Surface s, MaterialTerms m, uint i) {
     real3 to_light = -real3(LIGHT_DIRECTION(i));
@@ -190,8 +219,12 @@ real3 shade_directional(Surface s, MaterialTerms m, uint i) {
 real3 shade_point(Surface s, MaterialTerms m, uint i) {
     real d;
     real3 to_light = to_positional(s, i, d);
+    real factor = attenuation(i, d);
+    if (HAS_RANGE) {
+        factor *= range_window(i, d);
+    }
     // d = 0: the light sits on the surface point and has no direction.
-    return shade_lit(s, m, to_light, attenuation(i, d), d != real(0.0), i);
+    return shade_lit(s, m, to_light, factor, d != real(0.0), i);
 }
 
 // Light `i` of LightBuffer, a spot light with a cone.
@@ -199,9 +232,15 @@ real3 shade_spot(Surface s, MaterialTerms m, uint i) {
     real d;
     real3 to_light = to_positional(s, i, d);
     real factor = attenuation(i, d);
+    if (HAS_RANGE) {
+        factor *= range_window(i, d);
+    }
     real t = dot(-to_light, real3(LIGHT_DIRECTION(i)));
     if (HAS_SPOT_EXPONENT) {
         factor *= power_gl(t, real(LIGHT_EXPONENT(i)));
+    }
+    if (HAS_SMOOTH_CONE) {
+        factor *= smooth_cone(i, t);
     }
     // Outside the cone nothing; the boundary is inside.
     bool inside = t >= real(LIGHT_CUTOFF(i));
@@ -215,14 +254,21 @@ real3 shade_positional(Surface s, MaterialTerms m, uint i, bool is_spot) {
     real d;
     real3 to_light = to_positional(s, i, d);
     real factor = attenuation(i, d);
+    if (HAS_RANGE) {
+        factor *= range_window(i, d);
+    }
     bool ok = d != real(0.0);
     if (SPOT_COUNT != 0u) {
         real t = dot(-to_light, real3(LIGHT_DIRECTION(i)));
-        real spot = real(1.0);
+        // shade_spot's products in shade_spot's order, kept for a spot light only.
+        real spotted = factor;
         if (HAS_SPOT_EXPONENT) {
-            spot = power_gl(t, real(LIGHT_EXPONENT(i)));
+            spotted *= power_gl(t, real(LIGHT_EXPONENT(i)));
         }
-        factor = is_spot ? factor * spot : factor;
+        if (HAS_SMOOTH_CONE) {
+            spotted *= smooth_cone(i, t);
+        }
+        factor = is_spot ? spotted : factor;
         ok = ok && (!is_spot || t >= real(LIGHT_CUTOFF(i)));
     }
     return shade_lit(s, m, to_light, factor, ok, i);

@@ -3,6 +3,8 @@
 //! Lifetime: every GPU object holds an `Arc<Device>`, so the device is destroyed only after the last
 //! of them; the allocator is dropped just before `vkDestroyDevice`, and the device holds the instance
 //! alive. Queue submission is serialised by a mutex (Vulkan requires external queue synchronisation).
+//! `vkCreateDevice` and `vkDestroyDevice` run holding [`loader_lock::exclusive`], and object naming
+//! holding [`loader_lock::shared`], which the loader's own locking leaves racy (see [`loader_lock`]).
 //!
 //! An engine's device ([`Device::external`]) is borrowed: illum uses the engine's allocator and queue
 //! mutex, and its Drop neither waits for the device nor destroys it.
@@ -14,8 +16,13 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
-use super::external::ExternalContext;
+use super::external::{
+    EnabledFeatures, ExternalContext, ExternalPipelineCache, CORE_1_3_COMMANDS,
+    DEBUG_UTILS_COMMANDS,
+};
 use super::instance::Instance;
+use super::loader_lock;
+use super::pipeline_cache::CacheLocation;
 use crate::error::vk_err;
 use crate::{Error, Result};
 
@@ -68,6 +75,11 @@ pub(crate) struct Device {
     allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
     debug_utils: Option<ash::ext::debug_utils::Device>,
     pub(crate) info: DeviceInfo,
+    // The optional features enabled on the device (by illum, or as the engine declared them).
+    pub(crate) features: EnabledFeatures,
+    // Where the lit layout's pipeline cache lives: the environment's choice for illum's own device,
+    // the engine's for a lent one.
+    pub(crate) pipeline_cache: CacheLocation,
     // False for an engine's device: Drop leaves it alone.
     owned: bool,
 }
@@ -120,6 +132,7 @@ fn sample_counts(flags: vk::SampleCountFlags) -> Vec<u32> {
 struct Candidate {
     physical: vk::PhysicalDevice,
     maintenance4: bool,
+    dynamic_rendering: bool,
     queue_family: u32,
     info: DeviceInfo,
     kind: vk::PhysicalDeviceType,
@@ -178,6 +191,7 @@ fn describe(instance: &Instance, index: usize, physical: vk::PhysicalDevice) -> 
     Some(Candidate {
         physical,
         maintenance4: features13.maintenance4 == vk::TRUE,
+        dynamic_rendering: features13.dynamic_rendering == vk::TRUE,
         queue_family,
         info,
         kind: props.device_type,
@@ -253,19 +267,27 @@ impl Device {
         // whose Gouraud colour outputs its fragment stage does not read.
         let mut features12 = vk::PhysicalDeviceVulkan12Features::default()
             .shader_float16(chosen.info.shader_float16);
-        let mut features13 =
-            vk::PhysicalDeviceVulkan13Features::default().maintenance4(chosen.maintenance4);
+        // dynamicRendering: an engine may record illum into its own rendering scope on a context
+        // illum made (`Renderer::prepare_frame`).
+        let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
+            .maintenance4(chosen.maintenance4)
+            .dynamic_rendering(chosen.dynamic_rendering);
         let extension_ptrs: Vec<_> = extensions.iter().map(|e| e.as_ptr()).collect();
         let create_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
             .enabled_extension_names(&extension_ptrs)
             .push_next(&mut features12)
             .push_next(&mut features13);
-        // SAFETY: the physical device comes from this instance; create_info points at locals.
-        let raw = unsafe {
-            instance
-                .raw
-                .create_device(chosen.physical, &create_info, None)
+        let raw = {
+            // The loader adds the device to its process-wide list (and ash loads the device's
+            // functions) while no other thread of illum looks a device up in it.
+            let _change = loader_lock::exclusive();
+            // SAFETY: the physical device comes from this instance; create_info points at locals.
+            unsafe {
+                instance
+                    .raw
+                    .create_device(chosen.physical, &create_info, None)
+            }
         }
         .map_err(vk_err("vkCreateDevice"))?;
         // SAFETY: the family was created with one queue.
@@ -282,6 +304,7 @@ impl Device {
         let allocator = match allocator {
             Ok(a) => a,
             Err(source) => {
+                let _change = loader_lock::exclusive();
                 // SAFETY: nothing was created from the device yet.
                 unsafe { raw.destroy_device(None) };
                 return Err(Error::Allocation {
@@ -290,10 +313,14 @@ impl Device {
                 });
             }
         };
-        let debug_utils = instance
-            .debug_utils
-            .as_ref()
-            .map(|_| ash::ext::debug_utils::Device::new(&instance.raw, &raw));
+        let debug_utils = instance.debug_utils.as_ref().map(|_| {
+            let _lookup = loader_lock::shared();
+            ash::ext::debug_utils::Device::new(&instance.raw, &raw)
+        });
+        let features = EnabledFeatures {
+            dynamic_rendering: chosen.dynamic_rendering,
+            shader_float16: chosen.info.shader_float16,
+        };
         let device = Device {
             raw,
             instance,
@@ -303,6 +330,8 @@ impl Device {
             allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
             debug_utils,
             info: chosen.info,
+            features,
+            pipeline_cache: CacheLocation::from_env(),
             owned: true,
         };
         device.set_name(queue, "illum graphics queue");
@@ -310,7 +339,8 @@ impl Device {
     }
 
     /// Borrows an engine's device (see [`ExternalContext`] for the contract), checking what can be
-    /// checked: Vulkan 1.3 and a graphics-capable queue family.
+    /// checked before anything is created or recorded: the device's and the instance's Vulkan
+    /// version, the queue family, the debug-utils claim and the declared features.
     pub(crate) fn external(external: ExternalContext) -> Result<Arc<Device>> {
         let ExternalContext {
             entry,
@@ -321,9 +351,12 @@ impl Device {
             queue,
             allocator,
             debug_utils,
-            shader_float16,
+            features,
+            pipeline_cache,
         } = external;
+        check_external_versions(&entry, &instance, physical_device, &device, debug_utils)?;
         let instance = Instance::external(entry, instance, debug_utils);
+        // One enumeration per context: the index is what `illum info` and `--device` show.
         // SAFETY: plain query on the engine's live instance.
         let physicals = unsafe { instance.raw.enumerate_physical_devices() }
             .map_err(vk_err("vkEnumeratePhysicalDevices"))?;
@@ -331,14 +364,15 @@ impl Device {
             .iter()
             .position(|&p| p == physical_device)
             .ok_or_else(|| {
-                Error::NoDevice(
-                    "ExternalContext.physical_device is not a device of its instance".to_string(),
+                external_error(
+                    "ExternalContext.physical_device",
+                    "is not a device of ExternalContext.instance".to_string(),
                 )
             })?;
         let mut candidate = describe(&instance, index, physical_device).ok_or_else(|| {
-            Error::NoDevice(
-                "ExternalContext.physical_device: illum needs Vulkan 1.3 and a graphics queue"
-                    .to_string(),
+            external_error(
+                "ExternalContext.physical_device",
+                "illum needs Vulkan 1.3 and a graphics queue".to_string(),
             )
         })?;
         // SAFETY: as above.
@@ -351,17 +385,65 @@ impl Device {
             .get(queue_family as usize)
             .is_some_and(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS));
         if !graphics {
-            return Err(Error::InvalidUse {
-                what: "ExternalContext.queue_family".to_string(),
-                message: format!("family {queue_family} does not exist or has no graphics queue"),
-            });
+            return Err(external_error(
+                "ExternalContext.queue_family",
+                format!("family {queue_family} does not exist or has no graphics queue"),
+            ));
+        }
+        let offered = [
+            (
+                "dynamic_rendering",
+                "dynamicRendering",
+                features.dynamic_rendering,
+                candidate.dynamic_rendering,
+            ),
+            (
+                "shader_float16",
+                "shaderFloat16",
+                features.shader_float16,
+                candidate.info.shader_float16,
+            ),
+        ];
+        for (field, vulkan_name, declared, offered) in offered {
+            if declared && !offered {
+                return Err(external_error(
+                    &format!("ExternalContext.features.{field}"),
+                    format!(
+                        "{} does not offer {vulkan_name}, so the device cannot have been created \
+                         with it",
+                        candidate.info.name
+                    ),
+                ));
+            }
         }
         // What the device offers is not what the engine enabled, which cannot be queried.
-        candidate.info.shader_float16 &= shader_float16;
-        let debug_utils = instance
-            .debug_utils
-            .as_ref()
-            .map(|_| ash::ext::debug_utils::Device::new(&instance.raw, &device));
+        candidate.info.shader_float16 = features.shader_float16;
+        let allocator = match allocator {
+            Some(lent) => lent,
+            None => Arc::new(Mutex::new(
+                Allocator::new(&AllocatorCreateDesc {
+                    instance: instance.raw.clone(),
+                    device: device.clone(),
+                    physical_device,
+                    debug_settings: Default::default(),
+                    buffer_device_address: false,
+                    allocation_sizes: Default::default(),
+                })
+                .map_err(|source| Error::Allocation {
+                    what: "illum's allocator on the engine's device".to_string(),
+                    source,
+                })?,
+            )),
+        };
+        let pipeline_cache = match pipeline_cache {
+            ExternalPipelineCache::None => CacheLocation::Off,
+            ExternalPipelineCache::Host(cache) => CacheLocation::Borrowed(cache),
+            ExternalPipelineCache::File(path) => CacheLocation::File(path),
+        };
+        let debug_utils = instance.debug_utils.as_ref().map(|_| {
+            let _lookup = loader_lock::shared();
+            ash::ext::debug_utils::Device::new(&instance.raw, &device)
+        });
         Ok(Arc::new(Device {
             raw: device,
             instance,
@@ -371,6 +453,8 @@ impl Device {
             allocator: ManuallyDrop::new(allocator),
             debug_utils,
             info: candidate.info,
+            features,
+            pipeline_cache,
             owned: false,
         }))
     }
@@ -430,10 +514,81 @@ impl Device {
         let info = vk::DebugUtilsObjectNameInfoEXT::default()
             .object_handle(handle)
             .object_name(&name);
+        // The loader looks this device up in its process-wide list (see `loader_lock`).
+        let _lookup = loader_lock::shared();
         // SAFETY: `handle` is a live object of this device; naming has no other effect. A failure to
         // name is harmless, so the result is ignored.
         let _ = unsafe { debug_utils.set_debug_utils_object_name(&info) };
     }
+}
+
+fn external_error(what: &str, message: String) -> Error {
+    Error::InvalidUse {
+        what: what.to_string(),
+        message,
+    }
+}
+
+/// Vulkan 1.3 on both sides, with Vulkan 1.0 calls only: the physical device's version, then every
+/// 1.3 command illum records, which loads on the device only when the instance's `apiVersion` is
+/// 1.3 or later too (the device's effective version is the lower of the two). Vulkan offers no
+/// query for the instance's own `apiVersion`, and illum makes no 1.1 call before this has passed.
+fn check_external_versions(
+    entry: &ash::Entry,
+    instance: &ash::Instance,
+    physical_device: vk::PhysicalDevice,
+    device: &ash::Device,
+    debug_utils: bool,
+) -> Result<()> {
+    // SAFETY: by `from_external`'s contract the handles are live and belong together.
+    let props = unsafe { instance.get_physical_device_properties(physical_device) };
+    if props.api_version < vk::API_VERSION_1_3 {
+        return Err(external_error(
+            "ExternalContext.physical_device",
+            format!(
+                "supports Vulkan {}; illum needs 1.3",
+                version_string(props.api_version)
+            ),
+        ));
+    }
+    let loads = |name: &CStr| {
+        // A name outside the loader's table makes it look the device up (see `loader_lock`).
+        let _lookup = loader_lock::shared();
+        // SAFETY: as above; the name is NUL-terminated.
+        unsafe { instance.get_device_proc_addr(device.handle(), name.as_ptr()) }.is_some()
+    };
+    if let Some(missing) = CORE_1_3_COMMANDS.iter().find(|name| !loads(name)) {
+        return Err(external_error(
+            "ExternalContext.instance",
+            format!(
+                "{} (Vulkan 1.3) does not load on the device: the instance was created with an \
+                 apiVersion below 1.3 (VkApplicationInfo::apiVersion); illum needs 1.3",
+                missing.to_string_lossy()
+            ),
+        ));
+    }
+    // The device-level query answers for debug-utils commands whether or not the extension is
+    // enabled (the loader has trampolines for them); the instance-level one answers truly.
+    let instance_loads = |name: &CStr| {
+        // SAFETY: as above.
+        unsafe { entry.get_instance_proc_addr(instance.handle(), name.as_ptr()) }.is_some()
+    };
+    if debug_utils {
+        if let Some(missing) = DEBUG_UTILS_COMMANDS
+            .iter()
+            .find(|name| !instance_loads(name))
+        {
+            return Err(external_error(
+                "ExternalContext.debug_utils",
+                format!(
+                    "is true, but {} does not load: the instance was created without \
+                     VK_EXT_debug_utils",
+                    missing.to_string_lossy()
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl Drop for Device {
@@ -450,6 +605,9 @@ impl Drop for Device {
         unsafe {
             let _ = self.raw.device_wait_idle();
             ManuallyDrop::drop(&mut self.allocator);
+            // The driver frees its device and the loader its entry while no other thread of
+            // illum looks a device up (see `loader_lock`).
+            let _change = loader_lock::exclusive();
             self.raw.destroy_device(None);
         }
     }

@@ -3,14 +3,16 @@
 //! (objects with memory), `handle` (RAII for memory-less objects), `command` (pools, fences), `shader`
 //! (embedded SPIR-V), `external` (an engine's objects lent to illum), `pipeline_cache` (the
 //! `VkPipelineCache` persisted on disk), `properties` (physical-device properties beyond
-//! [`DeviceInfo`]).
+//! [`DeviceInfo`]), [`loader_lock`] (the process-wide lock around the Vulkan loader's device list).
 //!
 //! **Lifetime.** Every object has exactly one owner whose `Drop` destroys it, and holds an
 //! `Arc<Device>`; the device holds the instance. Destruction therefore runs objects → allocator →
 //! device → messenger → instance, and the validation layer's leak report at `vkDestroyDevice` is seen
 //! by the messenger.
 //!
-//! **Synchronisation.** Work is submitted with a fence per submission and the fence is waited before
+//! **Synchronisation.** Devices are created and destroyed holding [`loader_lock::exclusive`], and
+//! object names set holding [`loader_lock::shared`], because the Vulkan loader does not synchronise
+//! the two across threads (see [`loader_lock`]). Work is submitted with a fence per submission and the fence is waited before
 //! the host reads results or frees what the work used; there is no device-wide `wait_idle` except in
 //! the device's own teardown. Host writes to host-coherent mapped memory happen before the submit that
 //! reads them, which makes them visible without barriers.
@@ -27,6 +29,7 @@ mod external;
 pub(crate) mod handle;
 pub(crate) mod image;
 mod instance;
+pub mod loader_lock;
 pub mod pipeline_cache;
 pub(crate) mod properties;
 pub mod shader;
@@ -36,7 +39,7 @@ use std::sync::Arc;
 
 pub use debug::ValidationMessages;
 pub use device::DeviceInfo;
-pub use external::ExternalContext;
+pub use external::{EnabledFeatures, ExternalContext, ExternalPipelineCache};
 
 use crate::Result;
 
@@ -96,17 +99,23 @@ impl Context {
         Ok(Context { device, messages })
     }
 
-    /// A context on an engine's instance, device, queue and allocator, which illum borrows and
-    /// never destroys (see [`ExternalContext`]). Fails if the physical device is not one of the
-    /// instance's, offers less than Vulkan 1.3, or `queue_family` has no graphics support.
+    /// A context on an engine's instance and device (and, if lent, its queue, allocator and
+    /// pipeline cache), which illum borrows and never destroys (see [`ExternalContext`]).
+    ///
+    /// Fails, before anything is created, with [`Error::InvalidUse`](crate::Error::InvalidUse)
+    /// naming the field when: the physical device offers less than Vulkan 1.3; the instance was
+    /// created with an `apiVersion` below 1.3 (a Vulkan 1.3 command illum records does not load on
+    /// the device); `debug_utils` is claimed but `VK_EXT_debug_utils` does not load; a declared
+    /// feature is not offered by the device; the physical device is not the instance's; or
+    /// `queue_family` has no graphics support.
     ///
     /// # Safety
-    /// Every handle in `external` is valid, belongs together (the device was created from
-    /// `physical_device` of `instance`, the allocator on that device, the queue from
-    /// `queue_family`), and was created for Vulkan 1.3. They stay valid until the last illum object
-    /// made from this context is dropped, and the engine drops those only after the GPU has
-    /// finished the work illum recorded. The engine locks `external.queue`'s mutex around its own
-    /// submissions to that queue.
+    /// Every handle in `external` is valid and belongs together (the device was created from
+    /// `physical_device` of `instance`, the allocator and pipeline cache on that device, the queue
+    /// from `queue_family`), and `features` says no more than the device was created with. They
+    /// stay valid until the last illum object made from this context is dropped, and the engine
+    /// drops those only after the GPU has finished the work illum recorded. The engine locks
+    /// `external.queue`'s mutex around its own submissions to that queue.
     pub unsafe fn from_external(external: ExternalContext) -> Result<Context> {
         let device = device::Device::external(external)?;
         let messages = device.instance.messages();

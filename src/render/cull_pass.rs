@@ -28,6 +28,7 @@ use crate::gpu::handle::{
     destroy_pipeline_layout, destroy_sampler, Owned,
 };
 use crate::gpu::image::{subresource_range, Image, ImageDesc};
+use crate::gpu::pipeline_cache::PipelineCache;
 use crate::gpu::properties::physical_properties;
 use crate::gpu::{shader, Context};
 use crate::reference::culling::{tile_counts, CullLights, BLOCK_TILES};
@@ -60,6 +61,10 @@ pub struct CullLightStd430 {
     pub attenuation: [f32; 3],
     /// Spot cosine exponent.
     pub exponent: f32,
+    /// The light's `range`, rounded up to f32 (beyond it the light adds exactly 0); 0: unbounded.
+    pub range: f32,
+    /// std430 padding.
+    pub _pad0: [f32; 3],
 }
 
 /// `TileStats` (std430 element of `TileStatsBlock`).
@@ -103,7 +108,8 @@ pub struct CullPush {
 }
 
 const _: () = {
-    assert!(size_of::<CullLightStd430>() == 48);
+    assert!(size_of::<CullLightStd430>() == 64);
+    assert!(offset_of!(CullLightStd430, range) == 48);
     assert!(offset_of!(CullLightStd430, intensity) == 12);
     assert!(offset_of!(CullLightStd430, direction) == 16);
     assert!(offset_of!(CullLightStd430, cos_cutoff) == 28);
@@ -143,6 +149,8 @@ pub fn pack_cull_lights(lights: &CullLights) -> Vec<CullLightStd430> {
             },
             attenuation: light.attenuation.as_vec3().to_array(),
             exponent: light.exponent as f32,
+            range: light.range.map_or(0.0, f32_up),
+            _pad0: [0.0; 3],
         })
         .collect()
 }
@@ -224,9 +232,11 @@ pub(crate) struct CullPipeline {
 }
 
 impl CullPipeline {
-    /// The pass for `light_count` lights over an image of `extent`.
+    /// The pass for `light_count` lights over an image of `extent`, created through `cache` (none:
+    /// a one-off pipeline).
     pub(crate) fn new(
         device: &Arc<Device>,
+        cache: Option<&PipelineCache>,
         light_count: usize,
         extent: vk::Extent2D,
     ) -> Result<CullPipeline> {
@@ -270,7 +280,7 @@ impl CullPipeline {
             Owned::new(device, raw, "cull pipeline layout", destroy_pipeline_layout);
 
         let module = shader::module(device, shader::CULL_LIGHTS_COMP, "cull_lights.comp")?;
-        let limits = physical_properties(device)?.limits;
+        let limits = physical_properties(device).limits;
         let (tiles_x, tiles_y) = tile_counts(extent.width, extent.height);
         // The fragment stage reads the lists through a texel buffer, the pass writes them as a
         // storage buffer: both limits apply.
@@ -300,19 +310,26 @@ impl CullPipeline {
         let info = vk::ComputePipelineCreateInfo::default()
             .stage(stage_info)
             .layout(pipeline_layout.raw());
-        // SAFETY: every referenced object is live and the create info points at locals.
-        let pipelines = unsafe {
-            device
-                .raw
-                .create_compute_pipelines(vk::PipelineCache::null(), &[info], None)
-        }
-        .map_err(|(_, result)| crate::Error::Vulkan {
-            call: "vkCreateComputePipelines",
-            result,
-        })?;
+        let pipeline = match cache {
+            // SAFETY: every referenced object is live and the create info points at locals.
+            Some(cache) => unsafe { cache.create_compute(info) }?,
+            None => {
+                // SAFETY: as above.
+                let pipelines = unsafe {
+                    device
+                        .raw
+                        .create_compute_pipelines(vk::PipelineCache::null(), &[info], None)
+                }
+                .map_err(|(_, result)| crate::Error::Vulkan {
+                    call: "vkCreateComputePipelines",
+                    result,
+                })?;
+                pipelines[0]
+            }
+        };
         let pipeline = Owned::new(
             device,
-            pipelines[0],
+            pipeline,
             &format!(
                 "cull pipeline ({held} held, {words} words, lists of {})",
                 shape.list_capacity
@@ -648,7 +665,8 @@ pub fn bin_depth_image(
     }
     let light_count = CullLights::new(scene).lights.len();
     let extent = vk::Extent2D { width, height };
-    let pipeline = CullPipeline::new(device, light_count, extent)?;
+    // A one-off pipeline for a test: no cache.
+    let pipeline = CullPipeline::new(device, None, light_count, extent)?;
     let image = Image::new(
         device,
         &ImageDesc {
