@@ -29,29 +29,34 @@
 // lane costs a load per lane and component; or, in a fragment stage built with ILLUM_FLAT_LIGHTS,
 // from the flat copies lit.vert made of them (varyings.glsl), one broadcast per component.
 #ifdef ILLUM_LIGHT_TEXELS
-#define LIGHT_TEXEL(i, k) texelFetch(light_texels, int((i) * 4u + (k)))
-#define LIGHT_POSITION(i) LIGHT_TEXEL(i, 0u).xyz
-#define LIGHT_DIRECTION(i) LIGHT_TEXEL(i, 1u).xyz
-#define LIGHT_CUTOFF(i) LIGHT_TEXEL(i, 1u).w
-#define LIGHT_COLOR(i) LIGHT_TEXEL(i, 2u).xyz
-#define LIGHT_EXPONENT(i) LIGHT_TEXEL(i, 2u).w
-#define LIGHT_ATTENUATION(i) LIGHT_TEXEL(i, 3u).xyz
-#define LIGHT_RANGE(i) LIGHT_TEXEL(i, 0u).w
-#define LIGHT_COS_INNER(i) LIGHT_TEXEL(i, 3u).w
+// The texel layout (LIGHT_TEXELS per light, LIGHT_TEXEL_* for each field's vec4) comes from
+// src/shading/constants.rs through shared.glsl; src/render/uniforms.rs asserts it against the
+// std140 mirror, which tests/std140_layout.rs reflects against this Light.
+#include "shared.glsl"
+#define LIGHT_TEXEL(i, k) texelFetch(light_texels, int((i) * LIGHT_TEXELS + (k)))
+#define LIGHT_POSITION(i) LIGHT_TEXEL(i, LIGHT_TEXEL_POSITION).xyz
+#define LIGHT_DIRECTION(i) LIGHT_TEXEL(i, LIGHT_TEXEL_DIRECTION).xyz
+#define LIGHT_CUTOFF(i) LIGHT_TEXEL(i, LIGHT_TEXEL_DIRECTION).w
+#define LIGHT_COLOR(i) LIGHT_TEXEL(i, LIGHT_TEXEL_COLOR).xyz
+#define LIGHT_EXPONENT(i) LIGHT_TEXEL(i, LIGHT_TEXEL_COLOR).w
+#define LIGHT_ATTENUATION(i) LIGHT_TEXEL(i, LIGHT_TEXEL_ATTENUATION).xyz
+#define LIGHT_RANGE(i) LIGHT_TEXEL(i, LIGHT_TEXEL_POSITION).w
+#define LIGHT_COS_INNER(i) LIGHT_TEXEL(i, LIGHT_TEXEL_ATTENUATION).w
 #elif defined(ILLUM_FLAT_LIGHTS) && ILLUM_FLAT_LIGHTS > 0 && !defined(ILLUM_VERTEX_STAGE)
-// The flat slots mirror LightBuffer's std140 Light, texel for texel (lit.vert copies them), except
-// that a directional light seen by an infinite viewer carries its unit halfway vector in slot 0.
+// The flat slots mirror LightBuffer's std140 Light, texel for texel (LIGHT_TEXEL_*; lit.vert copies
+// them), except that a directional light seen by an infinite viewer carries its unit halfway
+// vector in the position slot.
 #define LIGHT_SLOT(i, k) v_lights[(i) * LIGHT_SLOTS + (k)]
-#define LIGHT_POSITION(i) LIGHT_SLOT(i, 0u).xyz
+#define LIGHT_POSITION(i) LIGHT_SLOT(i, LIGHT_TEXEL_POSITION).xyz
 // A directional light's unit halfway vector for an infinite viewer (lit.vert's flat copy).
-#define LIGHT_HALFWAY(i) LIGHT_SLOT(i, 0u).xyz
-#define LIGHT_DIRECTION(i) LIGHT_SLOT(i, 1u).xyz
-#define LIGHT_CUTOFF(i) LIGHT_SLOT(i, 1u).w
-#define LIGHT_COLOR(i) LIGHT_SLOT(i, 2u).xyz
-#define LIGHT_EXPONENT(i) LIGHT_SLOT(i, 2u).w
-#define LIGHT_ATTENUATION(i) LIGHT_SLOT(i, 3u).xyz
-#define LIGHT_RANGE(i) LIGHT_SLOT(i, 0u).w
-#define LIGHT_COS_INNER(i) LIGHT_SLOT(i, 3u).w
+#define LIGHT_HALFWAY(i) LIGHT_SLOT(i, LIGHT_TEXEL_POSITION).xyz
+#define LIGHT_DIRECTION(i) LIGHT_SLOT(i, LIGHT_TEXEL_DIRECTION).xyz
+#define LIGHT_CUTOFF(i) LIGHT_SLOT(i, LIGHT_TEXEL_DIRECTION).w
+#define LIGHT_COLOR(i) LIGHT_SLOT(i, LIGHT_TEXEL_COLOR).xyz
+#define LIGHT_EXPONENT(i) LIGHT_SLOT(i, LIGHT_TEXEL_COLOR).w
+#define LIGHT_ATTENUATION(i) LIGHT_SLOT(i, LIGHT_TEXEL_ATTENUATION).xyz
+#define LIGHT_RANGE(i) LIGHT_SLOT(i, LIGHT_TEXEL_POSITION).w
+#define LIGHT_COS_INNER(i) LIGHT_SLOT(i, LIGHT_TEXEL_ATTENUATION).w
 #else
 #define LIGHT_POSITION(i) light_buffer.lights[i].position
 #define LIGHT_DIRECTION(i) light_buffer.lights[i].direction

@@ -29,10 +29,12 @@
 // Slots of v_material (vec4 each): base colour (emission + k_a * global ambient) and shininess,
 // k_d, k_s and (w) the material index as a float (for the G-buffer).
 #define MATERIAL_SLOTS 3u
-// Slots per flat light: LightBuffer's Light as 4 vec4s (position, direction, colour, attenuation with
-// their w members), except that a directional light seen by an infinite viewer carries its unit
+// Slots per flat light: LightBuffer's Light as its 4 vec4s (shared.glsl's LIGHT_TEXELS and
+// LIGHT_TEXEL_*: position and range, direction and cutoff, colour and exponent, attenuation and
+// inner cosine), except that a directional light seen by an infinite viewer carries its unit
 // halfway vector H = normalize(L + e) in the position slot (see lit.vert).
-#define LIGHT_SLOTS 4u
+#include "shared.glsl"
+#define LIGHT_SLOTS LIGHT_TEXELS
 
 #if defined(ILLUM_GOURAUD) || defined(ILLUM_EVERY_VARYING)
 layout(location = 2) ILLUM_IO vec3 v_front_color;

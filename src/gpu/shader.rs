@@ -105,8 +105,9 @@ impl LitInterface {
 /// `max_components / 4` locations (the smaller of `maxVertexOutputComponents` and
 /// `maxFragmentInputComponents`; at least 64, so at least 2 lights).
 pub fn flat_light_capacity(max_components: u32) -> u32 {
-    const FIRST_LIGHT_LOCATION: u32 = 7; // varyings.glsl
-    const LIGHT_SLOTS: u32 = 4;
+    // varyings.glsl: the first flat light's location, and one slot per texel of the std140 Light.
+    const FIRST_LIGHT_LOCATION: u32 = 7;
+    const LIGHT_SLOTS: u32 = crate::shading::constants::LIGHT_TEXELS;
     ((max_components / 4).saturating_sub(FIRST_LIGHT_LOCATION) / LIGHT_SLOTS).min(MAX_FLAT_LIGHTS)
 }
 

@@ -11,8 +11,8 @@
 //! generic pipelines compute the same values.
 
 use crate::gpu::shader::{flat_light_capacity, LitInterface};
-use crate::reference::{eye_lights, EyeLight};
 use crate::scene::{Cull, LightKind, Scene, ShadingModel};
+use crate::shading::{eye_lights, EyeLight};
 
 /// `constant_id`s of blocks.glsl.
 pub mod id {
