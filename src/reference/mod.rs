@@ -54,9 +54,9 @@ pub struct ReferencePixel {
 /// The nearest accepted hit at a pixel centre.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Surface {
-    /// Index into [`Scene::objects`].
+    /// Index into [`Scene::objects`](crate::scene::Scene::objects).
     pub object: usize,
-    /// Index into [`Scene::materials`].
+    /// Index into [`Scene::materials`](crate::scene::Scene::materials).
     pub material: usize,
     /// The triangle of the object's mesh (its first index / 3).
     pub triangle: usize,
