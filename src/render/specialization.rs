@@ -396,6 +396,6 @@ mod tests {
             .iter()
             .map(|(id, _)| *id)
             .collect();
-        assert_eq!(ids, (0..13).collect::<Vec<_>>());
+        assert_eq!(ids, (0..15).collect::<Vec<_>>());
     }
 }
