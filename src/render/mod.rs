@@ -19,6 +19,7 @@
 // against its f64 rule); not part of the API, so hidden from the docs.
 #[doc(hidden)]
 pub mod cull_pass;
+mod draws;
 mod embed;
 mod frame;
 mod gpu_scene;
@@ -309,7 +310,7 @@ impl Renderer {
         scene: &Scene,
         key: &PipelineKey,
         mode: tiled::TiledMode,
-        lights: vk::Buffer,
+        lights: gpu_scene::LightBuffer,
     ) -> Result<tiled::TiledFrame> {
         let pipelines = self.tiled_pipelines(&tiled::TiledKey::new(scene, key, mode))?;
         tiled::TiledFrame::new(&self.device, pipelines, scene, key, mode, lights)
