@@ -107,7 +107,9 @@ impl TiledPipelines {
             pipeline_layout.raw(),
             &shape(&depth_pass, 0),
             key,
-            Some(TiledStage::DepthPrePass),
+            Some(TiledStage::DepthPrePass {
+                culled: tiled.culled,
+            }),
         )?;
         let lit = if tiled.headless {
             let pass = lit_render_pass(device, key.color.format(), depth_format)?;
