@@ -35,6 +35,12 @@ layout(constant_id = 10) const bool HAS_SPECULAR = true;
 layout(constant_id = 11) const bool HAS_RANGE = true;
 // Some spot light has an inner cutoff (the smooth cone); without, its factor a^2 is exactly 1.
 layout(constant_id = 12) const bool HAS_SMOOTH_CONE = true;
+// Some exponent in use is 0: a specular material's shininess, or a spot exponent where
+// HAS_SPOT_EXPONENT. Without, no power needs OpenGL's 0^0 = 1 rule (power_gl).
+layout(constant_id = 13) const bool HAS_ZERO_EXPONENT = true;
+// Some object is drawn two-sided (cull = "none"), so back faces reach the fragment stage and are lit
+// with the flipped normal; without, every drawn face is a front face.
+layout(constant_id = 14) const bool TWO_SIDED = true;
 
 // Eye-space light. A spot light whose cutoff is 180 is uploaded as a point light. The buffer's order
 // gives each light's type (src/render/uniforms.rs, pack_lights).
