@@ -24,6 +24,7 @@ packages=(
   assimp-testmodels       # tests/assimp_models.rs: real-world OBJ files (/usr/share/assimp/models)
   slurmctld slurmd slurm-client munge  # tests/slurm.rs: docs/batch/slurm-array.sh on a real Slurm
   gdb valgrind            # scripts/test-runner.sh backtraces; scripts/valgrind.sh
+  python3                 # .ci/run: scripts/check-architecture.py
   "$@"
 )
 # node runs the glTF-Validator; a node already on PATH (e.g. a newer one) is used as it is.
