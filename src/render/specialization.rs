@@ -154,10 +154,10 @@ impl LightFeatures {
 /// Which pipeline a scene is drawn with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum PipelineChoice {
-    /// Specialised for the scene: only the work it uses ([`LightFeatures::of_scene`]).
+    /// Specialised for the scene: only the work it uses (`LightFeatures::of_scene`).
     #[default]
     Specialized,
-    /// Every light path, counts read at run time ([`LightFeatures::GENERIC`]); the comparison
+    /// Every light path, counts read at run time (`LightFeatures::GENERIC`); the comparison
     /// point for what specialisation buys.
     Generic,
 }

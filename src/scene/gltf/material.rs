@@ -13,6 +13,7 @@
 
 use glam::DVec3;
 
+#[cfg(feature = "gltf")]
 use super::Fail;
 use crate::scene::Material;
 
@@ -57,6 +58,7 @@ pub fn blinn_phong(name: &str, f: &PbrFactors) -> Material {
 }
 
 /// Every material of the document, mapped, with the warnings about what was ignored.
+#[cfg(feature = "gltf")]
 pub(super) fn convert(
     document: &gltf::Document,
     file_name: &str,
@@ -159,6 +161,7 @@ pub(super) fn convert(
 }
 
 /// The factors' ranges from the glTF specification and its extensions.
+#[cfg(feature = "gltf")]
 fn check(at: &str, f: &PbrFactors) -> Result<(), Fail> {
     let unit = |key: &str, v: f64| {
         if (0.0..=1.0).contains(&v) {

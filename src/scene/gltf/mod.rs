@@ -9,61 +9,46 @@
 //!
 //! This module joins them into a `GltfModel`: meshes, materials, instances (a mesh under a node's
 //! world transform), KHR_lights_punctual lights and cameras, all in world space, plus the warnings
-//! for what was skipped. Images are never decoded. Every refusal is an [`Error::Model`] naming the
+//! for what was skipped. Images are never decoded. Every refusal is an [`crate::Error::Model`] naming the
 //! file and the element (`meshes[0].primitives[1].indices`); nothing a file contains can make the
 //! import panic or allocate memory the file's bytes do not account for.
+//!
+//! The importer (`import` and the modules it reads with) needs the `gltf` cargo feature, on by
+//! default; without it every glTF file is refused with an error that names the file and the
+//! feature, and the types here stay for the model-file code that matches on them.
 //!
 //! **Lifetime.** A `GltfModel` owns its data outright (the file's buffers are dropped once read)
 //! and is shared (`Arc`) by every object of a scene file that names the same file.
 
+#[cfg(feature = "gltf")]
 mod accessor;
+#[cfg(feature = "gltf")]
 mod container;
+#[cfg(feature = "gltf")]
+mod import;
 mod material;
+#[cfg(feature = "gltf")]
 mod nodes;
+#[cfg(feature = "gltf")]
 mod primitive;
 
-use std::collections::HashMap;
+#[cfg(not(feature = "gltf"))]
 use std::path::Path;
 
 use glam::{DMat4, DVec3};
-use gltf::json::validation::Checked;
 
+#[cfg(feature = "gltf")]
+pub(crate) use import::load;
+#[cfg(feature = "gltf")]
+use import::Fail;
 pub use material::{blinn_phong, PbrFactors};
-pub(crate) use nodes::drawable;
-pub(crate) use primitive::MeshGroup;
 
-use crate::scene::{Cull, Light, LightKind, Material};
+use crate::scene::{Cull, Light, Material, Mesh};
+#[cfg(not(feature = "gltf"))]
 use crate::{Error, Result};
 
 /// Why an import stopped: the element (a path into the document; empty for the whole file) and
 /// what is wrong with it.
-#[derive(Debug, Clone)]
-pub(super) struct Fail {
-    pub at: String,
-    pub message: String,
-}
-
-impl Fail {
-    fn at(at: impl Into<String>, message: impl Into<String>) -> Fail {
-        Fail {
-            at: at.into(),
-            message: message.into(),
-        }
-    }
-
-    fn file(message: impl Into<String>) -> Fail {
-        Fail::at(String::new(), message)
-    }
-
-    fn into_error(self, path: &Path) -> Error {
-        Error::Model {
-            path: path.to_path_buf(),
-            at: self.at,
-            message: self.message,
-        }
-    }
-}
-
 /// A mesh drawn under a node.
 #[derive(Debug, Clone)]
 pub(crate) struct Instance {
@@ -75,6 +60,8 @@ pub(crate) struct Instance {
 
 /// A camera's projection.
 #[derive(Debug, Clone, Copy, PartialEq)]
+// Only the importer makes one; without the `gltf` feature model files still match on it.
+#[cfg_attr(not(feature = "gltf"), allow(dead_code))]
 pub(crate) enum Projection {
     /// `yfov` in degrees, `znear`, `zfar` (`None`: infinite).
     Perspective {
@@ -118,317 +105,36 @@ pub(crate) struct GltfModel {
     pub warnings: Vec<String>,
 }
 
-/// Imports `path`.
-pub(crate) fn load(path: &Path) -> Result<GltfModel> {
-    import(path).map_err(|fail| fail.into_error(path))
-}
-
-fn import(path: &Path) -> Result<GltfModel, Fail> {
-    let loaded = container::load(path)?;
-    let root = loaded.document.as_json();
-    let data = accessor::Data {
-        root,
-        buffers: &loaded.buffers,
-    };
-    let mut budget = accessor::Budget::for_bytes(loaded.bytes_read);
-    let mut warnings = Vec::new();
-    let file_name = path.file_name().map_or_else(
-        || path.display().to_string(),
-        |n| n.to_string_lossy().into(),
-    );
-    let materials = material::convert(&loaded.document, &file_name, &mut warnings)?;
-    let (_, placed) = nodes::walk(root)?;
-
-    let mut skipped = primitive::Skipped::default();
-    let mut meshes: Vec<MeshGroup> = Vec::new();
-    // glTF mesh index -> its groups' indices in `meshes`, converted when first instanced.
-    let mut converted: HashMap<usize, Vec<usize>> = HashMap::new();
-    let mut model = GltfModel {
-        meshes: Vec::new(),
-        materials,
-        instances: Vec::new(),
-        lights: Vec::new(),
-        cameras: Vec::new(),
-        warnings: Vec::new(),
-    };
-    let mut singular = Vec::new();
-    let mut skinned = 0usize;
-    for p in &placed {
-        let node = &root.nodes[p.node];
-        skinned += usize::from(node.skin.is_some() && node.mesh.is_some());
-        let usable = nodes::drawable(&p.world);
-        if let Some(mesh) = node.mesh {
-            let m = mesh.value();
-            let groups = match converted.entry(m) {
-                std::collections::hash_map::Entry::Occupied(entry) => entry.into_mut(),
-                std::collections::hash_map::Entry::Vacant(entry) => {
-                    let name = match root.meshes.get(m).and_then(|mesh| mesh.name.as_deref()) {
-                        Some(name) => format!("{file_name}:{name}"),
-                        None => format!("{file_name}:meshes[{m}]"),
-                    };
-                    let groups = primitive::convert(&data, &mut budget, m, &name, &mut skipped)?;
-                    let first = meshes.len();
-                    meshes.extend(groups);
-                    entry.insert((first..meshes.len()).collect())
-                }
-            };
-            if usable {
-                for &g in groups.iter() {
-                    model.instances.push(Instance {
-                        mesh: g,
-                        transform: p.world,
-                    });
-                }
-            } else {
-                singular.push(p.node);
-            }
-        }
-        if let Some(light) = node
-            .extensions
-            .as_ref()
-            .and_then(|e| e.khr_lights_punctual.as_ref())
-        {
-            model
-                .lights
-                .extend(light_at(root, light.light.value(), &p.world)?);
-        }
-        if let Some(camera) = node.camera {
-            model
-                .cameras
-                .extend(camera_at(root, camera.value(), p.node, &p.world)?);
-        }
-    }
-    model.meshes = meshes;
-    if model.instances.is_empty() {
-        let drawable = model.meshes.len();
-        return Err(Fail::file(format!(
-            "nothing to draw: the drawn scene has no triangles ({} mesh group(s) drawable, {} \
-             point or line primitive(s) skipped, {} primitive(s) without POSITION, {} node(s) \
-             with a singular transform)",
-            drawable,
-            skipped.points_and_lines,
-            skipped.no_position,
-            singular.len()
-        )));
-    }
-    collect_warnings(root, &skipped, &singular, skinned, &mut warnings);
-    model.warnings = warnings;
-    Ok(model)
-}
-
-fn collect_warnings(
-    root: &gltf::json::Root,
-    skipped: &primitive::Skipped,
-    singular: &[usize],
-    skinned: usize,
-    warnings: &mut Vec<String>,
-) {
-    if skipped.points_and_lines > 0 {
-        warnings.push(format!(
-            "{} point or line primitive(s) skipped: only triangles are drawn",
-            skipped.points_and_lines
-        ));
-    }
-    if skipped.no_position > 0 {
-        warnings.push(format!(
-            "{} primitive(s) without a POSITION attribute skipped",
-            skipped.no_position
-        ));
-    }
-    if skipped.stray_indices > 0 {
-        warnings.push(format!(
-            "{} trailing index/indices that make no whole triangle ignored",
-            skipped.stray_indices
-        ));
-    }
-    if let Some(first) = singular.first() {
-        warnings.push(format!(
-            "{} node(s) with a singular world transform (a zero scale) not drawn, the first nodes[{first}]",
-            singular.len()
-        ));
-    }
-    if skipped.morph_targets > 0 {
-        warnings.push(format!(
-            "morph targets are ignored ({} primitive(s) drawn without them)",
-            skipped.morph_targets
-        ));
-    }
-    if skinned > 0 {
-        warnings.push(format!(
-            "skins are ignored: {skinned} skinned mesh node(s) drawn under their node transforms"
-        ));
-    }
-    if !root.animations.is_empty() {
-        warnings.push(format!(
-            "{} animation(s) ignored: the model is drawn at rest",
-            root.animations.len()
-        ));
-    }
-}
-
-/// `extensions.KHR_lights_punctual.lights[index]` placed by a node with `world`: `None` (skipped)
-/// when the transform collapses its direction.
-fn light_at(root: &gltf::json::Root, index: usize, world: &DMat4) -> Result<Option<Light>, Fail> {
-    use gltf::json::extensions::scene::khr_lights_punctual::Type;
-    let at = format!("extensions.KHR_lights_punctual.lights[{index}]");
-    let light = root
-        .extensions
-        .as_ref()
-        .and_then(|e| e.khr_lights_punctual.as_ref())
-        .and_then(|l| l.lights.get(index))
-        .ok_or_else(|| Fail::at(&at, "no such light"))?;
-    let Checked::Valid(kind) = light.type_ else {
-        return Err(Fail::at(format!("{at}.type"), "invalid light type"));
-    };
-    let color = DVec3::from_array(light.color.map(f64::from));
-    let intensity = f64::from(light.intensity);
-    if !(color.min_element() >= 0.0 && color.is_finite()) {
-        return Err(Fail::at(
-            format!("{at}.color"),
-            "every component must be a finite number >= 0",
-        ));
-    }
-    if !(intensity >= 0.0 && intensity.is_finite()) {
-        return Err(Fail::at(
-            format!("{at}.intensity"),
-            format!("{intensity} is out of range: must be >= 0"),
-        ));
-    }
-    let range = match light.range.map(f64::from) {
-        Some(r) if !(r > 0.0 && r.is_finite()) => {
-            return Err(Fail::at(
-                format!("{at}.range"),
-                format!("{r} is out of range: must be > 0"),
-            ))
-        }
-        r => r,
-    };
-    let direction = world.transform_vector3(DVec3::NEG_Z);
-    let Some(direction) = direction.try_normalize() else {
-        return Ok(None);
-    };
-    let (kind, cutoff_deg, inner_cutoff_deg) = match kind {
-        Type::Directional => (LightKind::Directional, 180.0, None),
-        Type::Point => (LightKind::Point, 180.0, None),
-        Type::Spot => {
-            let spot = light.spot.as_ref().ok_or_else(|| {
-                Fail::at(format!("{at}.spot"), "a spot light needs its spot object")
-            })?;
-            let (inner, outer) = (spot.inner_cone_angle, spot.outer_cone_angle);
-            // pi/2 rounded to f32 lies just above pi/2: it is the hemisphere, cutoff 90.
-            let outer_deg = if outer == std::f32::consts::FRAC_PI_2 {
-                90.0
-            } else {
-                f64::from(outer).to_degrees()
-            };
-            if !(outer > 0.0 && outer_deg <= 90.0) {
-                return Err(Fail::at(
-                    format!("{at}.spot.outerConeAngle"),
-                    format!("{outer} is out of range: must be in 0 < outerConeAngle <= pi/2"),
-                ));
-            }
-            if !(inner >= 0.0 && inner < outer) {
-                return Err(Fail::at(
-                    format!("{at}.spot.innerConeAngle"),
-                    format!("{inner} is out of range: must be in 0 <= innerConeAngle < outerConeAngle ({outer})"),
-                ));
-            }
-            (
-                LightKind::Spot,
-                outer_deg,
-                Some(f64::from(inner).to_degrees()),
-            )
-        }
-    };
-    let positional = kind != LightKind::Directional;
-    Ok(Some(Light {
-        kind,
-        color: color * intensity,
-        direction,
-        position: world.transform_point3(DVec3::ZERO),
-        attenuation: if positional { DVec3::Z } else { DVec3::X },
-        cutoff_deg,
-        exponent: 0.0,
-        range: range.filter(|_| positional),
-        inner_cutoff_deg,
-    }))
-}
-
-/// `cameras[index]` placed by node `node` with `world`: `None` (skipped) when the transform
-/// collapses its orientation.
-fn camera_at(
-    root: &gltf::json::Root,
-    index: usize,
-    node: usize,
-    world: &DMat4,
-) -> Result<Option<PlacedCamera>, Fail> {
-    use gltf::json::camera::Type;
-    let at = format!("cameras[{index}]");
-    let camera = root
-        .cameras
-        .get(index)
-        .ok_or_else(|| Fail::at(&at, "no such camera"))?;
-    let projection = match (camera.type_, &camera.perspective) {
-        (Checked::Valid(Type::Perspective), Some(p)) => {
-            let fov_y_deg = f64::from(p.yfov).to_degrees();
-            let near = f64::from(p.znear);
-            let far = p.zfar.map(f64::from);
-            if !(fov_y_deg > 0.0 && fov_y_deg < 180.0) {
-                return Err(Fail::at(
-                    format!("{at}.perspective.yfov"),
-                    format!("{} is out of range: must be in 0 < yfov < pi", p.yfov),
-                ));
-            }
-            if !(near > 0.0 && near.is_finite()) {
-                return Err(Fail::at(
-                    format!("{at}.perspective.znear"),
-                    format!("{near} is out of range: must be > 0"),
-                ));
-            }
-            if let Some(far) = far.filter(|&f| !(f > near && f.is_finite())) {
-                return Err(Fail::at(
-                    format!("{at}.perspective.zfar"),
-                    format!("{far} is out of range: must be > znear ({near})"),
-                ));
-            }
-            Projection::Perspective {
-                fov_y_deg,
-                near,
-                far,
-            }
-        }
-        (Checked::Valid(Type::Orthographic), _) => Projection::Orthographic,
-        _ => {
-            return Err(Fail::at(
-                &at,
-                "a camera needs a type and its perspective or orthographic object",
-            ))
-        }
-    };
-    let forward = world.transform_vector3(DVec3::NEG_Z).try_normalize();
-    let up = world.transform_vector3(DVec3::Y).try_normalize();
-    let (Some(forward), Some(up)) = (forward, up) else {
-        return Ok(None);
-    };
-    if forward.cross(up).length() < 1e-6 {
-        return Ok(None);
-    }
-    Ok(Some(PlacedCamera {
-        index,
-        name: camera
-            .name
-            .clone()
-            .or_else(|| root.nodes[node].name.clone()),
-        eye: world.transform_point3(DVec3::ZERO),
-        forward,
-        up,
-        projection,
-    }))
-}
-
 impl GltfModel {
     /// Culling of an instance's mesh group.
     pub fn cull(&self, instance: &Instance) -> Cull {
         self.meshes[instance.mesh].cull
     }
+}
+
+/// The primitives of one glTF mesh that share a culling mode.
+#[derive(Debug, Clone)]
+pub(crate) struct MeshGroup {
+    pub cull: Cull,
+    pub mesh: Mesh,
+    /// Per part, the glTF material index; `None` for a primitive without a material.
+    pub part_materials: Vec<Option<usize>>,
+}
+
+/// A transform the renderer can draw with: invertible in f64, with a normal matrix.
+pub(crate) fn drawable(world: &DMat4) -> bool {
+    let m3 = glam::DMat3::from_mat4(*world);
+    m3.determinant().is_normal() && m3.inverse().is_finite() && world.inverse().is_finite()
+}
+
+/// Without the `gltf` feature, every glTF file is refused, by name.
+#[cfg(not(feature = "gltf"))]
+pub(crate) fn load(path: &Path) -> Result<GltfModel> {
+    Err(Error::Model {
+        path: path.to_path_buf(),
+        at: String::new(),
+        message: "glTF import needs illum's `gltf` cargo feature (on by default), which this \
+                  build was made without"
+            .to_string(),
+    })
 }

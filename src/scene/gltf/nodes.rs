@@ -188,12 +188,6 @@ pub(super) fn walk(root: &Root) -> Result<(Drawn, Vec<Placed>), Fail> {
     Ok((drawn, out))
 }
 
-/// A transform the renderer can draw with: invertible in f64, with a normal matrix.
-pub(crate) fn drawable(world: &DMat4) -> bool {
-    let m3 = glam::DMat3::from_mat4(*world);
-    m3.determinant().is_normal() && m3.inverse().is_finite() && world.inverse().is_finite()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

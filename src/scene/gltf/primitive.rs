@@ -9,18 +9,9 @@ use gltf::json::mesh::{Mode, Semantic};
 use gltf::json::validation::Checked;
 
 use super::accessor::{read_indices, read_vec3, Budget, Data};
-use super::Fail;
+use super::{Fail, MeshGroup};
 use crate::scene::mesh::is_closed;
 use crate::scene::{Cull, Mesh, MeshPart};
-
-/// The primitives of one glTF mesh that share a culling mode.
-#[derive(Debug, Clone)]
-pub(crate) struct MeshGroup {
-    pub cull: Cull,
-    pub mesh: Mesh,
-    /// Per part, the glTF material index; `None` for a primitive without a material.
-    pub part_materials: Vec<Option<usize>>,
-}
 
 /// What was skipped while converting, for the warnings.
 #[derive(Debug, Default)]
