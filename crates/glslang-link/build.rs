@@ -32,7 +32,11 @@ fn search_dirs() -> Vec<PathBuf> {
         return vec![Path::new(&sdk).join("lib")];
     }
     let arch = env::var("CARGO_CFG_TARGET_ARCH").unwrap_or_default();
-    let debian_arch = if arch == "x86" { "i386".to_owned() } else { arch };
+    let debian_arch = if arch == "x86" {
+        "i386".to_owned()
+    } else {
+        arch
+    };
     vec![
         PathBuf::from(format!("/usr/lib/{debian_arch}-linux-gnu")),
         PathBuf::from("/usr/lib64"),
@@ -63,7 +67,10 @@ fn main() {
     }
     println!("cargo:rustc-link-search=native={}", dir.display());
     for name in present {
-        println!("cargo:rerun-if-changed={}", dir.join(format!("lib{name}.a")).display());
+        println!(
+            "cargo:rerun-if-changed={}",
+            dir.join(format!("lib{name}.a")).display()
+        );
         // `-bundle`: passed to the final link, after the rlibs, instead of copied into this rlib.
         println!("cargo:rustc-link-lib=static:-bundle={name}");
     }

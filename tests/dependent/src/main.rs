@@ -74,7 +74,10 @@ fn run() -> Result<String, String> {
             .max()
             .unwrap_or(0);
         if off > 1 {
-            return Err(format!("pixel {i}: {pixel:?}, the reference has {:?}", &expected[i * 4..i * 4 + 4]));
+            return Err(format!(
+                "pixel {i}: {pixel:?}, the reference has {:?}",
+                &expected[i * 4..i * 4 + 4]
+            ));
         }
         compared += 1;
         lit += usize::from(pixel[0] > 20);
@@ -82,5 +85,7 @@ fn run() -> Result<String, String> {
     if lit < 500 {
         return Err(format!("only {lit} lit pixels: the sphere is missing"));
     }
-    Ok(format!("ok: {compared} pixels within 1 LSB of the reference, {lit} lit"))
+    Ok(format!(
+        "ok: {compared} pixels within 1 LSB of the reference, {lit} lit"
+    ))
 }
