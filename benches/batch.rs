@@ -15,7 +15,7 @@ use std::time::Instant;
 use common::torus_obj;
 use illum::batch::{default_ext, plan, EncodePool, EncodeTask, Pixels};
 use illum::gpu::{Context, ContextOptions};
-use illum::render::{ColorTarget, FrameQueue, RenderedImage};
+use illum::render::{ColorTarget, FrameOptions, FrameQueue, RenderedImage};
 use illum::scene::{OutputFormat, SceneLoader};
 
 fn write_workload(dir: &Path, frames: usize, size: u32) {
@@ -144,7 +144,11 @@ fn render_only(dir: &Path, sweep: &str, frames: usize) -> (f64, RenderedImage) {
         let scene = batch.source.scene_for(job, &mut loader).expect("scene");
         let prepared = queue
             .renderer()
-            .prepare_with_color(&scene, OutputFormat::Rgba8, ColorTarget::Unorm8)
+            .prepare_as(
+                &scene,
+                OutputFormat::Rgba8,
+                &FrameOptions::on(ColorTarget::Unorm8),
+            )
             .expect("prepare");
         if let Some(done) = queue.reclaim().expect("reclaim") {
             last = Some(done.1);

@@ -49,6 +49,8 @@ fn time(renderer: &mut Renderer, scene: &Scene, budget: Duration) -> (f64, Optio
 }
 
 fn main() {
+    // As the illum binary does: keep lavapipe's per-draw allocations in the heap (src/host_heap.rs).
+    illum::host_heap::keep_freed_memory();
     let full = std::env::args().any(|a| a == "--bench");
     let context = Context::new(&ContextOptions {
         validation: !full,

@@ -233,6 +233,8 @@ fn plot(_: &Curve, path: &Path) {
 }
 
 fn main() {
+    // As the illum binary does: keep lavapipe's per-draw allocations in the heap (src/host_heap.rs).
+    illum::host_heap::keep_freed_memory();
     let args: Vec<String> = std::env::args().collect();
     let full = args.iter().any(|a| a == "--bench");
     let plots: Option<PathBuf> = args

@@ -20,8 +20,8 @@ use crate::reference::{
     compare, render_reference_as, shade_gbuffer, write_error_heatmap, ErrorStats,
 };
 use crate::render::{
-    bench_shaders_apply, BenchShaders, ColorTarget, PipelineChoice, Precision, Renderer,
-    TriangleOrder,
+    bench_shaders_apply, BenchShaders, ColorTarget, FrameOptions, FrameShape, PipelineChoice,
+    Precision, Renderer, TriangleOrder,
 };
 use crate::scene::{Cull, DepthMode, OutputFormat, Scene, ShadingModel, ShadingRate};
 use crate::Result;
@@ -174,7 +174,7 @@ struct Variant {
     choice: PipelineChoice,
     /// The colour target; `Unorm8` rows run only for rgba8 output.
     color: ColorTarget,
-    /// Drawn with a depth pre-pass and shaded with depth EQUAL ([`Renderer::prepare_pre_pass`]);
+    /// Drawn with a depth pre-pass and shaded with depth EQUAL ([`FrameShape::PrePass`]);
     /// such rows run only for per-fragment, single-sample scenes.
     pre_pass: bool,
     /// The meshes' triangle order on the GPU.
@@ -466,18 +466,18 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
             continue;
         }
         renderer.set_triangle_order(variant.triangle_order);
-        let prepared = match (variant.shaders, variant.pre_pass, variant.color) {
-            (Some(shaders), _, color) => {
-                renderer.prepare_bench_shaders(&varied, format, color, shaders)?
-            }
-            (None, true, color) => renderer.prepare_pre_pass(&varied, format, color)?,
-            (None, false, ColorTarget::Float32) => {
-                renderer.prepare_choosing(&varied, format, variant.precision, variant.choice)?
-            }
-            (None, false, ColorTarget::Unorm8) => {
-                renderer.prepare_with_color(&varied, format, variant.color)?
-            }
+        let shape = match (variant.shaders, variant.pre_pass) {
+            (Some(shaders), _) => FrameShape::BenchShaders(shaders),
+            (None, true) => FrameShape::PrePass,
+            (None, false) => FrameShape::Auto,
         };
+        let frame = FrameOptions {
+            precision: variant.precision,
+            pipeline: variant.choice,
+            color: variant.color,
+            shape,
+        };
+        let prepared = renderer.prepare_as(&varied, format, &frame)?;
         for _ in 0..options.warmup {
             renderer.draw(&prepared, options.readback)?;
         }

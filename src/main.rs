@@ -8,7 +8,7 @@ use std::sync::Arc;
 use anyhow::{bail, Context as _, Result};
 use clap::{Args, Parser, Subcommand};
 use illum::gpu::{Context, ContextOptions, ValidationMessages};
-use illum::render::{FramePixels, PreparedScene, Renderer};
+use illum::render::{FrameOptions, FramePixels, PreparedScene, Renderer};
 use illum::scene::{is_model_path, CameraChoice, ModelOptions, OutputFormat, Scene, SceneLoader};
 
 #[derive(Parser)]
@@ -197,6 +197,9 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // lavapipe frees and reallocates its per-draw vertex storage every frame; keep it in the heap
+    // rather than fault it in again each frame (src/host_heap.rs).
+    illum::host_heap::keep_freed_memory();
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Render {
@@ -342,7 +345,7 @@ fn render(scene_path: &Path, output: &Path, model: &ModelOptions, gpu: &GpuArgs)
         // rgba8 is quantised by the GPU into an 8-bit target (tests/color_target.rs holds it to
         // the f64 reference); sRGB and rgba32f keep the f32 target.
         let color = illum::render::ColorTarget::for_output(format);
-        let prepared = renderer.prepare_with_color(&scene, format, color)?;
+        let prepared = renderer.prepare_as(&scene, format, &FrameOptions::on(color))?;
         // The frame stays on the GPU; the host holds a band of rows at a time (docs/performance.md,
         // "Host memory").
         renderer.draw(&prepared, false)?;

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use illum::gpu::{Context, ContextOptions};
 use illum::output::quantize_image;
-use illum::render::{ColorTarget, Renderer};
+use illum::render::{ColorTarget, FrameOptions, Renderer};
 use illum::scene::{OutputFormat, SceneLoader};
 
 fn illum() -> Command {
@@ -191,7 +191,11 @@ fn assert_same_as_single_renders(inputs: &[PathBuf], out: &Path) {
             let scene = batch.source.scene_for(job, &mut loader).expect("scene");
             let format = OutputFormat::Rgba8;
             let single = renderer
-                .render_with_color(&scene, format, ColorTarget::for_output(format))
+                .render_as(
+                    &scene,
+                    format,
+                    &FrameOptions::on(ColorTarget::for_output(format)),
+                )
                 .expect("render");
             let expected = quantize_image(&single.rgba, format);
             let written = image::open(&job.output)

@@ -10,7 +10,7 @@ use std::path::Path;
 use illum::gpu::{Context, ContextOptions};
 use illum::output::quantize_image;
 use illum::reference::{compare, render_reference_as};
-use illum::render::{ColorTarget, Renderer};
+use illum::render::{ColorTarget, FrameOptions, Renderer};
 use illum::scene::{OutputFormat, Scene};
 
 fn example(name: &str) -> Scene {
@@ -46,7 +46,11 @@ fn the_gpu_quantised_target_matches_the_reference_and_the_host_quantiser() {
                 continue;
             }
             let gpu = renderer
-                .render_with_color(&scene, OutputFormat::Rgba8, ColorTarget::Unorm8)
+                .render_as(
+                    &scene,
+                    OutputFormat::Rgba8,
+                    &FrameOptions::on(ColorTarget::Unorm8),
+                )
                 .expect("render on the 8-bit target");
             let host = renderer
                 .render(&scene, OutputFormat::Rgba8)
@@ -95,7 +99,11 @@ fn the_gpu_quantised_target_matches_the_reference_and_the_host_quantiser() {
         }
         let srgb = example("infinite-viewer.json");
         let refused = renderer
-            .prepare_with_color(&srgb, OutputFormat::Srgb8, ColorTarget::Unorm8)
+            .prepare_as(
+                &srgb,
+                OutputFormat::Srgb8,
+                &FrameOptions::on(ColorTarget::Unorm8),
+            )
             .expect_err("sRGB output on a UNORM target");
         assert!(refused.to_string().contains("Unorm8"), "{refused}");
     }

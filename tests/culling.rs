@@ -22,7 +22,7 @@ use illum::reference::culling::{
 };
 use illum::reference::shade_gbuffer;
 use illum::render::cull_pass::{bin_depth_image, clear_depth, TileBins, EMPTY_TILE};
-use illum::render::{ColorTarget, Renderer};
+use illum::render::{FrameOptions, FrameShape, Renderer};
 use illum::scene::{OutputFormat, Scene};
 use scattered::scattered_lights;
 
@@ -385,7 +385,14 @@ fn coincident_surfaces_keep_the_first_drawn_under_equal() {
     let pre_pass = {
         let mut renderer = Renderer::new(&context).expect("renderer");
         let prepared = renderer
-            .prepare_pre_pass(&scene, OutputFormat::Rgba32f, ColorTarget::Float32)
+            .prepare_as(
+                &scene,
+                OutputFormat::Rgba32f,
+                &FrameOptions {
+                    shape: FrameShape::PrePass,
+                    ..FrameOptions::default()
+                },
+            )
             .expect("prepare");
         // The depth pre-pass's and the EQUAL pass's pipelines: no plain pass.
         assert_eq!(renderer.stats().pipelines_created, 2);

@@ -7,7 +7,7 @@ mod common;
 
 use common::{assert_within_1_lsb, scene};
 use illum::gpu::{Context, ContextOptions};
-use illum::render::{PipelineChoice, Precision, Renderer};
+use illum::render::{FrameOptions, PipelineChoice, Renderer};
 use illum::scene::OutputFormat;
 
 /// A deterministic sequence in [0, 1) (64-bit LCG, top 53 bits).
@@ -110,7 +110,14 @@ fn generic_and_specialised_pipelines_render_the_same() {
         let mut renderer = Renderer::new(&context).expect("renderer");
         [PipelineChoice::Specialized, PipelineChoice::Generic].map(|choice| {
             let prepared = renderer
-                .prepare_choosing(&scene, OutputFormat::Rgba32f, Precision::F32, choice)
+                .prepare_as(
+                    &scene,
+                    OutputFormat::Rgba32f,
+                    &FrameOptions {
+                        pipeline: choice,
+                        ..FrameOptions::default()
+                    },
+                )
                 .expect("prepare");
             renderer.draw(&prepared, true).expect("draw");
             renderer.read(&prepared).expect("read")

@@ -14,7 +14,7 @@ use super::encode::{EncodePool, EncodeResult, EncodeTask, Pixels};
 use super::jobs::Job;
 use crate::gpu::Context;
 use crate::output::{format_for_path, quantize_image};
-use crate::render::{FramePixels, FrameQueue};
+use crate::render::{FrameOptions, FramePixels, FrameQueue};
 use crate::scene::{OutputFormat, Scene};
 use crate::Result;
 
@@ -205,7 +205,9 @@ pub fn run(
             let format = format_for_path(&job.output, scene.image.format)?;
             let color = crate::render::ColorTarget::for_output(format);
             Ok((
-                queue.renderer().prepare_with_color(&scene, format, color)?,
+                queue
+                    .renderer()
+                    .prepare_as(&scene, format, &FrameOptions::on(color))?,
                 format,
             ))
         });

@@ -31,6 +31,7 @@ mod limits;
 mod lit_pass;
 mod live;
 mod mesh_order;
+mod options;
 mod pass;
 mod queue;
 mod rendering;
@@ -56,6 +57,7 @@ pub use frame::{FramePixels, PreparedScene};
 pub use lit_pass::{BenchShaders, ColorTarget};
 pub use live::LiveScene;
 pub use mesh_order::TriangleOrder;
+pub use options::{FrameOptions, FrameShape, Precision};
 pub use queue::FrameQueue;
 pub use rendering::{PendingDraw, RenderingDesc};
 pub use specialization::PipelineChoice;
@@ -157,77 +159,74 @@ impl Renderer {
     }
 
     /// Uploads `scene` and builds its target and pipeline for output in `format`, so that
-    /// [`Renderer::draw`] is only record, submit and wait.
+    /// [`Renderer::draw`] is only record, submit and wait: [`Renderer::prepare_as`] with
+    /// [`FrameOptions::default`].
     pub fn prepare(&mut self, scene: &Scene, format: OutputFormat) -> Result<PreparedScene> {
-        self.prepare_with(scene, format, Precision::F32)
+        self.prepare_as(scene, format, &FrameOptions::default())
     }
 
-    /// [`Renderer::prepare`] with the fragment stage's arithmetic chosen (`F16` needs the device's
-    /// `shaderFloat16`, see [`crate::gpu::DeviceInfo::shader_float16`]).
-    pub fn prepare_with(
+    /// [`Renderer::render`] drawn as `options` says (see [`Renderer::prepare_as`]).
+    pub fn render_as(
         &mut self,
         scene: &Scene,
         format: OutputFormat,
-        precision: Precision,
-    ) -> Result<PreparedScene> {
-        self.prepare_choosing(scene, format, precision, PipelineChoice::Specialized)
-    }
-
-    /// [`Renderer::prepare_with`] with the pipeline specialised for the scene or generic.
-    pub fn prepare_choosing(
-        &mut self,
-        scene: &Scene,
-        format: OutputFormat,
-        precision: Precision,
-        choice: PipelineChoice,
-    ) -> Result<PreparedScene> {
-        self.prepare_full(scene, format, precision, choice, ColorTarget::Float32)
-    }
-
-    /// [`Renderer::prepare`] with the colour target chosen: [`ColorTarget::Unorm8`] (for `rgba8`
-    /// output only) has the GPU quantise into an 8-bit target, which is cheaper to clear, write and
-    /// read back; the image read back then holds k / 255. [`ColorTarget::Float32`] is `prepare`.
-    pub fn prepare_with_color(
-        &mut self,
-        scene: &Scene,
-        format: OutputFormat,
-        color: ColorTarget,
-    ) -> Result<PreparedScene> {
-        self.prepare_full(
-            scene,
-            format,
-            Precision::F32,
-            PipelineChoice::Specialized,
-            color,
-        )
-    }
-
-    /// [`Renderer::render`] on the colour target `color` (see [`Renderer::prepare_with_color`]).
-    pub fn render_with_color(
-        &mut self,
-        scene: &Scene,
-        format: OutputFormat,
-        color: ColorTarget,
+        options: &FrameOptions,
     ) -> Result<RenderedImage> {
-        let prepared = self.prepare_with_color(scene, format, color)?;
+        let prepared = self.prepare_as(scene, format, options)?;
         self.draw(&prepared, true)?;
         self.read(&prepared)
     }
 
-    fn prepare_full(
+    /// [`Renderer::prepare`] drawn as `options` says: the fragment arithmetic, the specialised or
+    /// generic pipeline, the colour target and the frame's passes. Combinations the renderer does
+    /// not draw (fp16 or the generic pipeline with a pre-pass or the bench's shaders, an 8-bit
+    /// target for float output, a pre-pass for a per-vertex or multisampled scene, fp16 on a
+    /// device without `shaderFloat16`) are errors that name them.
+    pub fn prepare_as(
         &mut self,
         scene: &Scene,
         format: OutputFormat,
-        precision: Precision,
-        choice: PipelineChoice,
-        color: ColorTarget,
+        options: &FrameOptions,
     ) -> Result<PreparedScene> {
-        check_color_target(format, color)?;
+        let refuse = |what: String, message: &str| crate::Error::InvalidUse {
+            what,
+            message: message.to_string(),
+        };
+        let plain =
+            options.precision == Precision::F32 && options.pipeline == PipelineChoice::Specialized;
+        match options.shape {
+            FrameShape::Auto => {}
+            FrameShape::PrePass if !plain => {
+                return Err(refuse(
+                    "FrameShape::PrePass".to_string(),
+                    "the depth pre-pass frame is f32 on the specialised pipeline only",
+                ))
+            }
+            FrameShape::PrePass
+                if scene.shading.rate != ShadingRate::Fragment || scene.image.samples != 1 =>
+            {
+                return Err(refuse(
+                    "FrameShape::PrePass".to_string(),
+                    "the depth pre-pass frame is per-fragment and single-sample only",
+                ))
+            }
+            FrameShape::PrePass => {}
+            FrameShape::BenchShaders(shaders) if !plain || !bench_shaders_apply(scene, shaders) => {
+                return Err(refuse(
+                    format!("bench shaders {shaders:?}"),
+                    "they shade one directional light for an infinite viewer, Blinn-Phong \
+                     per fragment, single-sampled, unculled, f32 on the specialised pipeline",
+                ))
+            }
+            FrameShape::BenchShaders(_) => {}
+        }
+        check_color_target(format, options.color)?;
         check_limits(&self.device, scene)?;
-        let fragment = match precision {
-            Precision::F32 => FragmentStage::Lit,
-            Precision::F16 if self.device.info.shader_float16 => FragmentStage::LitFp16,
-            Precision::F16 => {
+        let fragment = match (options.shape, options.precision) {
+            (FrameShape::BenchShaders(shaders), _) => FragmentStage::Bench(shaders),
+            (_, Precision::F32) => FragmentStage::Lit,
+            (_, Precision::F16) if self.device.info.shader_float16 => FragmentStage::LitFp16,
+            (_, Precision::F16) => {
                 return Err(crate::Error::DeviceLimit {
                     path: scene.source.clone(),
                     key: "fp16 variant".to_string(),
@@ -236,70 +235,25 @@ impl Renderer {
             }
         };
         let mut key = PipelineKey::for_scene(scene, fragment, format.is_8bit());
-        key.color = color;
-        let key = match choice {
+        key.color = options.color;
+        let key = match options.pipeline {
             PipelineChoice::Specialized => key,
             PipelineChoice::Generic => key.generic(),
         };
         let clear = background_clear(scene);
-        // The fp16 variant keeps its own fragment stage, unculled.
-        if fragment == FragmentStage::Lit && tiled::applies(scene) {
-            let epsilon = scene.culling.epsilon_for(format);
-            return self.prepare_tiled(scene, &key, tiled::TiledMode::Culled { epsilon }, clear);
+        match options.shape {
+            FrameShape::PrePass => {
+                self.prepare_tiled(scene, &key, tiled::TiledMode::PrePass, clear)
+            }
+            // The fp16 variant keeps its own fragment stage, unculled.
+            FrameShape::Auto if fragment == FragmentStage::Lit && tiled::applies(scene) => {
+                let epsilon = scene.culling.epsilon_for(format);
+                self.prepare_tiled(scene, &key, tiled::TiledMode::Culled { epsilon }, clear)
+            }
+            FrameShape::Auto | FrameShape::BenchShaders(_) => {
+                self.prepare_pass(scene, &key, &[("lit colour", clear)])
+            }
         }
-        self.prepare_pass(scene, &key, &[("lit colour", clear)])
-    }
-
-    /// `scene` drawn with a depth pre-pass and then shaded by its own specialised fragment stage
-    /// with depth compare EQUAL, so each visible fragment is shaded once whatever the overdraw; no
-    /// light is culled. For per-fragment, single-sample scenes; `illum bench`'s `depth pre-pass`
-    /// variants compare it with the single pass.
-    pub fn prepare_pre_pass(
-        &mut self,
-        scene: &Scene,
-        format: OutputFormat,
-        color: ColorTarget,
-    ) -> Result<PreparedScene> {
-        if scene.shading.rate != ShadingRate::Fragment || scene.image.samples != 1 {
-            return Err(crate::Error::InvalidUse {
-                what: "Renderer::prepare_pre_pass".to_string(),
-                message: "the depth pre-pass frame is per-fragment and single-sample only"
-                    .to_string(),
-            });
-        }
-        check_color_target(format, color)?;
-        check_limits(&self.device, scene)?;
-        let mut key = PipelineKey::for_scene(scene, FragmentStage::Lit, format.is_8bit());
-        key.color = color;
-        let clear = background_clear(scene);
-        self.prepare_tiled(scene, &key, tiled::TiledMode::PrePass, clear)
-    }
-
-    /// `scene` drawn on the single pass with the bench's substitute shaders `shaders` on the colour
-    /// target `color` (`illum bench`'s walk, docs/performance.md). [`BenchShaders::Glmark2`] and
-    /// [`BenchShaders::Walk`] shade one directional light for an infinite viewer with Blinn-Phong
-    /// per fragment, single-sampled, and refuse other scenes ([`bench_shaders_apply`]).
-    pub fn prepare_bench_shaders(
-        &mut self,
-        scene: &Scene,
-        format: OutputFormat,
-        color: ColorTarget,
-        shaders: BenchShaders,
-    ) -> Result<PreparedScene> {
-        if !bench_shaders_apply(scene, shaders) {
-            return Err(crate::Error::InvalidUse {
-                what: format!("bench shaders {shaders:?}"),
-                message: "they shade one directional light for an infinite viewer, Blinn-Phong \
-                          per fragment, single-sampled, unculled"
-                    .to_string(),
-            });
-        }
-        check_color_target(format, color)?;
-        check_limits(&self.device, scene)?;
-        let mut key =
-            PipelineKey::for_scene(scene, FragmentStage::Bench(shaders), format.is_8bit());
-        key.color = color;
-        self.prepare_pass(scene, &key, &[("lit colour", background_clear(scene))])
     }
 
     /// A prepared scene drawn by a tiled frame in `mode` (no pass of its own).
@@ -435,15 +389,6 @@ impl Renderer {
     }
 }
 
-/// The arithmetic of the lit pass's fragment stage.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Precision {
-    /// f32, the renderer's arithmetic.
-    F32,
-    /// float16 (the bench's fp16 variant): the equation in half precision.
-    F16,
-}
-
 /// What the lit pass rasterised at each pixel, in f32, read back from the G-buffer pass.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GBuffer {
@@ -457,7 +402,7 @@ pub struct GBuffer {
     pub normal_material: Vec<f32>,
 }
 
-/// Whether [`Renderer::prepare_bench_shaders`] draws `scene` with `shaders`: every substitute
+/// Whether [`Renderer::prepare_as`] with [`FrameShape::BenchShaders`] draws `scene` with `shaders`: every substitute
 /// needs the single per-fragment pass; glmark2's shaders and the walk also exactly one light, a
 /// directional one, an infinite viewer and Blinn-Phong.
 pub fn bench_shaders_apply(scene: &Scene, shaders: BenchShaders) -> bool {
