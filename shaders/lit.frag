@@ -6,7 +6,8 @@
 // Lit pass, fragment stage: the contract's equation per pixel, or the interpolated Gouraud colour.
 // build.rs builds it once per stage interface (varyings.glsl): ILLUM_GOURAUD; or per fragment with
 // ILLUM_FLAT_MATERIAL, ILLUM_POSITION where the scene needs the eye-space point, and the lights as
-// flat inputs (ILLUM_FLAT_LIGHTS=N) or, without, read from LightBuffer. The bench builds it without
+// flat inputs (ILLUM_FLAT_LIGHTS=N) or, without, read from LightBuffer; or with ILLUM_BAKED, the
+// lights and material as the pipeline's specialisation constants. The bench builds it without
 // ILLUM_FLAT_MATERIAL too (the material read per fragment) and with ILLUM_EVERY_VARYING.
 #include "lighting.glsl"
 
@@ -24,7 +25,7 @@ void main() {
 #else
     vec3 p = vec3(0.0); // unused: an infinite viewer and only directional lights
 #endif
-#ifdef ILLUM_FLAT_MATERIAL
+#if defined(ILLUM_FLAT_MATERIAL) || defined(ILLUM_BAKED)
     MaterialTerms m = flat_material();
 #else
     MaterialTerms m = material_terms(material_block.materials[draw.material]);

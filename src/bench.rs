@@ -20,8 +20,8 @@ use crate::reference::{
     compare, render_reference_as, shade_gbuffer, write_error_heatmap, ErrorStats,
 };
 use crate::render::{
-    bench_shaders_apply, BenchShaders, ColorTarget, FrameOptions, FrameShape, PipelineChoice,
-    Precision, Renderer, TriangleOrder,
+    bench_shaders_apply, BenchShaders, ColorTarget, Constants, FrameOptions, FrameShape,
+    PipelineChoice, Precision, Renderer, TriangleOrder,
 };
 use crate::scene::{Cull, DepthMode, OutputFormat, Scene, ShadingModel, ShadingRate};
 use crate::Result;
@@ -179,6 +179,9 @@ struct Variant {
     pre_pass: bool,
     /// The meshes' triangle order on the GPU.
     triangle_order: TriangleOrder,
+    /// The scene's lights and material baked into the pipeline (as `illum render` draws) or flat
+    /// inputs (as a batch or a live scene draws).
+    constants: Constants,
     /// Shaders substituted for the lit pass's own (the walk: such rows run only where
     /// [`bench_shaders_apply`], on the single pass).
     shaders: Option<BenchShaders>,
@@ -202,6 +205,7 @@ const AS_GIVEN: Variant = Variant {
     color: ColorTarget::Float32,
     pre_pass: false,
     triangle_order: TriangleOrder::Optimized,
+    constants: Constants::Baked,
     shaders: None,
     walk: false,
     apply: |_| {},
@@ -228,6 +232,13 @@ const VARIANTS: &[Variant] = &[
     Variant {
         name: "as given, 8-bit target",
         color: ColorTarget::Unorm8,
+        ..AS_GIVEN
+    },
+    // The pipeline of a batch or a live scene: one per scene shape, the constants flat inputs.
+    Variant {
+        name: "as given, 8-bit target, flat constants",
+        color: ColorTarget::Unorm8,
+        constants: Constants::Inputs,
         ..AS_GIVEN
     },
     // The walk from glmark2's shaders to the lit pass's, one difference a step (opt-in; the
@@ -476,6 +487,7 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
             pipeline: variant.choice,
             color: variant.color,
             shape,
+            constants: variant.constants,
         };
         let prepared = renderer.prepare_as(&varied, format, &frame)?;
         for _ in 0..options.warmup {

@@ -343,9 +343,9 @@ fn render(scene_path: &Path, output: &Path, model: &ModelOptions, gpu: &GpuArgs)
         messages = context.validation_messages();
         let mut renderer = Renderer::new(&context)?;
         // rgba8 is quantised by the GPU into an 8-bit target (tests/color_target.rs holds it to
-        // the f64 reference); sRGB and rgba32f keep the f32 target.
-        let color = illum::render::ColorTarget::for_output(format);
-        let prepared = renderer.prepare_as(&scene, format, &FrameOptions::on(color))?;
+        // the f64 reference); sRGB and rgba32f keep the f32 target. One scene drawn once: its
+        // lights and material are baked into its pipeline (src/render/baked.rs).
+        let prepared = renderer.prepare_as(&scene, format, &FrameOptions::for_one_scene(format))?;
         // The frame stays on the GPU; the host holds a band of rows at a time (docs/performance.md,
         // "Host memory").
         renderer.draw(&prepared, false)?;

@@ -10,7 +10,7 @@ use std::process::{Command, Output};
 use illum::gpu::{Context, ContextOptions};
 use illum::output::{format_for_path, quantize_image};
 use illum::reference::{compare, render_reference_as};
-use illum::render::{ColorTarget, FrameOptions, RenderedImage, Renderer};
+use illum::render::{FrameOptions, RenderedImage, Renderer};
 use illum::scene::{OutputFormat, Scene};
 
 fn illum(args: &[&std::ffi::OsStr]) -> Output {
@@ -109,11 +109,7 @@ fn library_render(scene: &Scene, format: OutputFormat) -> RenderedImage {
     let messages = context.validation_messages();
     let image = Renderer::new(&context)
         .expect("renderer")
-        .render_as(
-            scene,
-            format,
-            &FrameOptions::on(ColorTarget::for_output(format)),
-        )
+        .render_as(scene, format, &FrameOptions::for_one_scene(format))
         .expect("render");
     drop(context);
     assert!(
@@ -259,11 +255,7 @@ fn every_bundled_example_renders_under_validation() {
         let scene = Scene::load(&path).expect("the example is valid");
         let format = format_for_path(&out, scene.image.format).expect("a format for the file");
         let expected = renderer
-            .render_as(
-                &scene,
-                format,
-                &FrameOptions::on(ColorTarget::for_output(format)),
-            )
+            .render_as(&scene, format, &FrameOptions::for_one_scene(format))
             .expect("render");
         let file = image::open(&out).unwrap_or_else(|e| panic!("{} decodes: {e}", out.display()));
         assert_eq!(

@@ -42,11 +42,18 @@
 #define LIGHT_ATTENUATION(i) LIGHT_TEXEL(i, LIGHT_TEXEL_ATTENUATION).xyz
 #define LIGHT_RANGE(i) LIGHT_TEXEL(i, LIGHT_TEXEL_POSITION).w
 #define LIGHT_COS_INNER(i) LIGHT_TEXEL(i, LIGHT_TEXEL_ATTENUATION).w
-#elif defined(ILLUM_FLAT_LIGHTS) && ILLUM_FLAT_LIGHTS > 0 && !defined(ILLUM_VERTEX_STAGE)
+#elif (defined(ILLUM_FLAT_LIGHTS) && ILLUM_FLAT_LIGHTS > 0 || defined(ILLUM_BAKED)) && \
+    !defined(ILLUM_VERTEX_STAGE)
 // The flat slots mirror LightBuffer's std140 Light, texel for texel (LIGHT_TEXEL_*; lit.vert copies
 // them), except that a directional light seen by an infinite viewer carries its unit halfway
-// vector in the position slot.
+// vector in the position slot. A baked pipeline holds the same slots as specialisation constants
+// (src/render/baked.rs computes them as lit.vert would), which the compiler folds into the code.
+#ifdef ILLUM_BAKED
+#include "baked.glsl"
+#define LIGHT_SLOT(i, k) baked_light_slot((i) * LIGHT_SLOTS + (k))
+#else
 #define LIGHT_SLOT(i, k) v_lights[(i) * LIGHT_SLOTS + (k)]
+#endif
 #define LIGHT_POSITION(i) LIGHT_SLOT(i, LIGHT_TEXEL_POSITION).xyz
 // A directional light's unit halfway vector for an infinite viewer (lit.vert's flat copy).
 #define LIGHT_HALFWAY(i) LIGHT_SLOT(i, LIGHT_TEXEL_POSITION).xyz
@@ -123,14 +130,20 @@ MaterialTerms material_terms(Material m) {
     return t;
 }
 
-#if defined(ILLUM_FLAT_MATERIAL) && !defined(ILLUM_VERTEX_STAGE)
-// The draw's material terms as lit.vert copied them (varyings.glsl's v_material).
+#if (defined(ILLUM_FLAT_MATERIAL) || defined(ILLUM_BAKED)) && !defined(ILLUM_VERTEX_STAGE)
+#ifdef ILLUM_BAKED
+#define MATERIAL_SLOT(k) baked_material_slot(k)
+#else
+#define MATERIAL_SLOT(k) v_material[k]
+#endif
+// The draw's material terms as lit.vert copied them (varyings.glsl's v_material), or as the
+// pipeline holds them baked (the same slots).
 MaterialTerms flat_material() {
     MaterialTerms t;
-    t.base = real3(v_material[0].xyz);
-    t.shininess = real(v_material[0].w);
-    t.diffuse = real3(v_material[1].xyz);
-    t.specular = real3(v_material[2].xyz);
+    t.base = real3(MATERIAL_SLOT(0u).xyz);
+    t.shininess = real(MATERIAL_SLOT(0u).w);
+    t.diffuse = real3(MATERIAL_SLOT(1u).xyz);
+    t.specular = real3(MATERIAL_SLOT(2u).xyz);
     return t;
 }
 #endif

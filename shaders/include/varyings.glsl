@@ -16,6 +16,8 @@
 //   ILLUM_FLAT_MATERIAL  v_material: the draw's material terms (see MaterialTerms in lighting.glsl).
 //   ILLUM_FLAT_LIGHTS=N  v_lights: the N lights of LightBuffer, 4 slots each (flat_light_slot).
 //   ILLUM_EVERY_VARYING  (bench only) position, normal and both colours, as before this interface.
+//   ILLUM_BAKED          no flat inputs: the fragment stage's lights and material are the
+//                        pipeline's specialisation constants (baked.glsl, src/render/baked.rs).
 // Locations are fixed per variable, so every variant of a stage matches its partner by location.
 #ifndef ILLUM_VARYINGS_GLSL
 #define ILLUM_VARYINGS_GLSL
@@ -26,9 +28,8 @@
 #define ILLUM_IO in
 #endif
 
-// Slots of v_material (vec4 each): base colour (emission + k_a * global ambient) and shininess,
-// k_d, k_s and (w) the material index as a float (for the G-buffer).
-#define MATERIAL_SLOTS 3u
+// Slots of v_material (MATERIAL_SLOTS vec4s, from shared.glsl): base colour (emission + k_a *
+// global ambient) and shininess, k_d, k_s and (w) the material index as a float (for the G-buffer).
 // Slots per flat light: LightBuffer's Light as its 4 vec4s (shared.glsl's LIGHT_TEXELS and
 // LIGHT_TEXEL_*: position and range, direction and cutoff, colour and exponent, attenuation and
 // inner cosine), except that a directional light seen by an infinite viewer carries its unit

@@ -28,6 +28,13 @@ pub enum LitInterface {
         /// Lights passed as flat inputs: all the scene's, or 0.
         flat_lights: u32,
     },
+    /// Per fragment with no flat inputs: the normal, the eye-space point where `position`, and the
+    /// scene's lights and material as the pipeline's specialisation constants
+    /// (`src/render/baked.rs`; at most `BAKED_LIGHTS` lights).
+    Baked {
+        /// The eye-space point is interpolated.
+        position: bool,
+    },
     /// The bench's walk back: as `Fragment` with no flat lights, but the material read per
     /// fragment from MaterialBlock.
     MaterialPerFragment {
@@ -50,6 +57,7 @@ impl LitInterface {
             LitInterface::MaterialPerFragment { position } => {
                 format!("p{}_l0_ubo", u32::from(position))
             }
+            LitInterface::Baked { position } => format!("p{}_baked", u32::from(position)),
             LitInterface::EveryVarying => "every".to_string(),
         }
     }
@@ -89,6 +97,7 @@ impl LitInterface {
         let mut all = vec![LitInterface::Gouraud, LitInterface::EveryVarying];
         for position in [false, true] {
             all.push(LitInterface::MaterialPerFragment { position });
+            all.push(LitInterface::Baked { position });
             all.extend(
                 (0..=MAX_FLAT_LIGHTS).map(|flat_lights| LitInterface::Fragment {
                     position,

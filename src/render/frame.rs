@@ -123,6 +123,16 @@ impl PreparedScene {
         (self.extent.width, self.extent.height)
     }
 
+    /// Where its pipeline takes the lights and material from: [`super::Constants::Baked`] only
+    /// where baking was asked for and the scene allows it.
+    pub fn constants(&self) -> super::Constants {
+        if self.key.baked.is_some() {
+            super::Constants::Baked
+        } else {
+            super::Constants::Inputs
+        }
+    }
+
     /// The single-sampled image the pass leaves its colour in, in `TRANSFER_SRC_OPTIMAL` with the
     /// pass's writes made available to transfer reads.
     pub(crate) fn output_image(&self) -> vk::Image {

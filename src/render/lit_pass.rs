@@ -8,6 +8,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use super::baked::BakedConstants;
 use super::specialization::{LightFeatures, Specialization};
 use super::uniforms::DrawPush;
 use crate::gpu::descriptors;
@@ -106,6 +107,9 @@ pub(crate) struct PipelineKey {
     pub(crate) specialization: Specialization,
     pub(crate) depth: DepthMode,
     pub(crate) samples: u32,
+    /// The scene's lights and material baked into the pipeline (`super::baked`), or `None`: flat
+    /// inputs from the buffers.
+    pub(crate) baked: Option<BakedConstants>,
 }
 
 impl PipelineKey {
@@ -129,6 +133,7 @@ impl PipelineKey {
             specialization,
             depth: scene.camera.depth,
             samples: scene.image.samples,
+            baked: None,
         }
     }
 
@@ -266,6 +271,9 @@ pub(crate) fn create_pipeline_with(
         .map(|(spirv, name)| shader::module(device, spirv, name))
         .transpose()?;
     let mut constants = key.specialization.constants().to_vec();
+    if let Some(baked) = &key.baked {
+        constants.extend(baked.constants());
+    }
     if let Some(
         TiledStage::Lit {
             tiles_x,
@@ -458,6 +466,7 @@ fn stage_modules(
         ))
     };
     match key.fragment {
+        FragmentStage::Lit if key.baked.is_some() => interface(LitInterface::Baked { position }),
         FragmentStage::Lit => interface(scene_interface),
         FragmentStage::LitFp16 => Ok((
             scene_interface.vertex()?,

@@ -18,6 +18,7 @@
 // The `testing` feature makes the std140 mirrors, the specialisation and the culling pass public
 // for the integration tests (SPIR-V reflection of the mirrors, the culling pass against its f64
 // rule). They are not part of the API: without the feature they are private.
+mod baked;
 #[cfg(feature = "testing")]
 pub mod cull_pass;
 #[cfg(not(feature = "testing"))]
@@ -57,7 +58,7 @@ pub use frame::{FramePixels, PreparedScene};
 pub use lit_pass::{BenchShaders, ColorTarget};
 pub use live::LiveScene;
 pub use mesh_order::TriangleOrder;
-pub use options::{FrameOptions, FrameShape, Precision};
+pub use options::{Constants, FrameOptions, FrameShape, Precision};
 pub use queue::FrameQueue;
 pub use rendering::{PendingDraw, RenderingDesc};
 pub use specialization::PipelineChoice;
@@ -236,10 +237,14 @@ impl Renderer {
         };
         let mut key = PipelineKey::for_scene(scene, fragment, format.is_8bit());
         key.color = options.color;
-        let key = match options.pipeline {
+        let mut key = match options.pipeline {
             PipelineChoice::Specialized => key,
             PipelineChoice::Generic => key.generic(),
         };
+        let single_pass = options.shape == FrameShape::Auto && !tiled::applies(scene);
+        if options.constants == Constants::Baked && fragment == FragmentStage::Lit && single_pass {
+            key.baked = baked::BakedConstants::for_scene(scene, &key.specialization);
+        }
         let clear = background_clear(scene);
         match options.shape {
             FrameShape::PrePass => {

@@ -33,6 +33,21 @@ pub enum FrameShape {
     BenchShaders(BenchShaders),
 }
 
+/// Where a per-fragment pipeline takes the scene's lights and material from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Constants {
+    /// Flat inputs, which the vertex stage reads from the buffers: one pipeline serves every scene
+    /// of the same shape (light types and counts, features), so a batch of scenes, a moving camera
+    /// or a live scene changes buffers, never pipelines.
+    #[default]
+    Inputs,
+    /// Baked into the pipeline as specialisation constants where the scene allows it (per
+    /// fragment, single pass, at most 4 lights, one material for every draw; else as `Inputs`):
+    /// nothing per triangle or fragment to read, at the price of a pipeline per scene and camera.
+    /// For a scene drawn as it is (`illum render`, `illum bench`).
+    Baked,
+}
+
 /// How [`super::Renderer::prepare_as`] draws a scene. `FrameOptions::default()` is what
 /// [`super::Renderer::prepare`] draws: f32, specialised, on the RGBA32F target, the scene's own
 /// frame shape.
@@ -50,9 +65,21 @@ pub struct FrameOptions {
     pub color: ColorTarget,
     /// The passes of the frame.
     pub shape: FrameShape,
+    /// Flat inputs or baked constants (only the single per-fragment pass bakes).
+    pub constants: Constants,
 }
 
 impl FrameOptions {
+    /// The frame `illum render` draws for output in `format`: the cheapest colour target within
+    /// the contract ([`ColorTarget::for_output`]) and the scene's constants baked.
+    pub fn for_one_scene(format: crate::scene::OutputFormat) -> FrameOptions {
+        FrameOptions {
+            color: ColorTarget::for_output(format),
+            constants: Constants::Baked,
+            ..FrameOptions::default()
+        }
+    }
+
     /// The default frame on the colour target `color`.
     pub fn on(color: ColorTarget) -> FrameOptions {
         FrameOptions {

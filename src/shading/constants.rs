@@ -38,3 +38,14 @@ pub const LIGHT_TEXEL_COLOR: u32 = 2;
 
 /// The texel that holds `attenuation.xyz` and `spot_cos_inner` (`.w`).
 pub const LIGHT_TEXEL_ATTENUATION: u32 = 3;
+
+/// `vec4` slots of a draw's material terms (base colour and shininess; k_d and the material index;
+/// k_s), as flat inputs (`v_material`) or baked constants.
+pub const MATERIAL_SLOTS: u32 = 3;
+
+/// Lights a pipeline with baked scene constants holds at most (`src/render/baked.rs`).
+pub const BAKED_LIGHTS: u32 = 4;
+
+/// The `constant_id` of the first baked scene constant: `BAKED_LIGHTS * LIGHT_TEXELS` light slots,
+/// then `MATERIAL_SLOTS` material slots, four floats each, in order.
+pub const BAKED_FIRST_ID: u32 = 64;
