@@ -1,6 +1,8 @@
-//! Command pools, command buffers, fences and semaphores. Work is recorded into a command buffer from a pool,
-//! submitted with a fence, and the fence is waited before anything the work touched is read on the
-//! host or destroyed. Nothing waits on the whole device.
+//! Command pools, command buffers, fences and semaphores: the building blocks of
+//! [`FrameRing`](super::frame_ring::FrameRing), through which every submission goes. Work is
+//! recorded into a command buffer from a pool, submitted with a fence, and the fence is waited
+//! before anything the work touched is read on the host or destroyed. Nothing waits on the whole
+//! device.
 
 use std::sync::Arc;
 

@@ -1,10 +1,12 @@
 //! Vulkan plumbing, one file per concept: `instance` (loader, validation layer, messenger), `debug`
 //! (the validation counter), `device` (choice, logical device, queue, allocator), `buffer` and `image`
-//! (objects with memory), `handle` (RAII for memory-less objects), `command` (pools, fences), `shader`
-//! (embedded SPIR-V), `render_pass` (render passes and framebuffers from descriptions),
-//! `descriptors` (set layouts, pipeline layouts, one-set pools and their writes), `external` (an engine's objects lent to illum), `pipeline_cache` (the
-//! `VkPipelineCache` persisted on disk), `properties` (physical-device properties beyond
-//! [`DeviceInfo`]), [`loader_lock`] (the process-wide lock around the Vulkan loader's device list).
+//! (objects with memory), `handle` (RAII for memory-less objects), `command` (pools, fences),
+//! `frame_ring` (the ring of command buffers, fences and retained values every submit-and-wait goes
+//! through), `shader` (embedded SPIR-V), `render_pass` (render passes and framebuffers from
+//! descriptions), `descriptors` (set layouts, pipeline layouts, one-set pools and their writes),
+//! `external` (an engine's objects lent to illum), `pipeline_cache` (the `VkPipelineCache` persisted
+//! on disk), `properties` (physical-device properties beyond [`DeviceInfo`]), [`loader_lock`] (the
+//! process-wide lock around the Vulkan loader's device list).
 //!
 //! **Lifetime.** Every object has exactly one owner whose `Drop` destroys it, and holds an
 //! `Arc<Device>`; the device holds the instance. Destruction therefore runs objects → allocator →
@@ -13,8 +15,9 @@
 //!
 //! **Synchronisation.** Devices are created and destroyed holding [`loader_lock::exclusive`], and
 //! object names set holding [`loader_lock::shared`], because the Vulkan loader does not synchronise
-//! the two across threads (see [`loader_lock`]). Work is submitted with a fence per submission and the fence is waited before
-//! the host reads results or frees what the work used; there is no device-wide `wait_idle` except in
+//! the two across threads (see [`loader_lock`]). Work is submitted through a `frame_ring::FrameRing`,
+//! with a fence per slot, and the fence is waited before the host reads results or frees what the
+//! work used; there is no device-wide `wait_idle` except in
 //! the device's own teardown. Host writes to host-coherent mapped memory happen before the submit that
 //! reads them, which makes them visible without barriers.
 //!
@@ -29,6 +32,7 @@ mod debug;
 pub(crate) mod descriptors;
 pub(crate) mod device;
 mod external;
+pub(crate) mod frame_ring;
 pub(crate) mod handle;
 pub(crate) mod image;
 mod instance;

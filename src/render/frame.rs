@@ -1,7 +1,8 @@
 //! A scene prepared for drawing: its GPU data, what draws it (a possibly shared pass — render target
 //! and pipeline — or, culled, a tiled frame), per-draw push constants and host-visible readback
 //! buffers, all created up front so a frame is only record, submit and wait. Its owner keeps it until the fence of the submission that
-//! used it has signalled (`Renderer::draw` waits before returning; `FrameQueue` keeps it in its slot).
+//! used it has signalled (`Renderer::draw` waits before returning; `FrameQueue` and the viewer
+//! retain it in the slot of their `FrameRing` that submitted it).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -14,8 +15,9 @@ use super::lit_pass::{depth_convention, ColorTarget, LitLayout, PipelineKey};
 use super::pass::Pass;
 use super::tiled::TiledFrame;
 use crate::gpu::buffer::{Buffer, BufferDesc};
-use crate::gpu::command::{self, Fence};
+use crate::gpu::command;
 use crate::gpu::device::Device;
+use crate::gpu::frame_ring::FrameRing;
 use crate::scene::Scene;
 use crate::Result;
 
@@ -212,13 +214,12 @@ impl PreparedScene {
     /// Copies colour attachment 0 as last drawn (by any frame, with readback or not) to the host a
     /// band of rows at a time, through one readback buffer of about `band_bytes` (at least a row),
     /// and calls `f` with each band's first row and pixels, top to bottom: host memory in
-    /// proportion to the band, not the image. Each band is one submission of `cmd` on `fence`,
-    /// waited for before `f` sees it; the buffer is freed before returning.
+    /// proportion to the band, not the image. Each band is one frame of `ring`, waited for before
+    /// `f` sees it; the buffer is freed before returning.
     pub(crate) fn stream_rows(
         &self,
         device: &Arc<Device>,
-        cmd: vk::CommandBuffer,
-        fence: &Fence,
+        ring: &mut FrameRing<()>,
         band_bytes: u64,
         f: &mut dyn FnMut(u32, FramePixels<'_>) -> Result<()>,
     ) -> Result<()> {
@@ -239,12 +240,10 @@ impl PreparedScene {
         let mut first_row = 0;
         while first_row < height {
             let rows = band_rows.min(height - first_row);
-            command::begin(device, cmd)?;
-            record_copy(device, cmd, image, (width, first_row, rows), &buffer);
-            record_host_barrier(device, cmd);
-            command::end(device, cmd)?;
-            fence.submit(cmd)?;
-            fence.wait_and_reset()?;
+            ring.run(|cmd| {
+                record_copy(device, cmd, image, (width, first_row, rows), &buffer);
+                record_host_barrier(device, cmd);
+            })?;
             let len = (row_bytes * u64::from(rows)) as usize;
             let bytes = buffer.mapped()?.get(..len).ok_or(crate::Error::Internal(
                 "a row band larger than its readback buffer",

@@ -1,29 +1,29 @@
 //! The renderer's own frames: drawing a prepared scene on illum's queue, one frame at a time or
 //! pipelined, and reading the image back (whole, or a band of rows at a time into an encoder).
 //!
-//! **Lifetime.** The command pool, command buffer and fence are made on the first draw (never for
-//! an engine that lent no queue) and live as long as the renderer; every submission here is waited
-//! on before the call returns, so nothing it used is still pending afterwards.
+//! **Lifetime.** One-frame-at-a-time work (`draw`, `read_rows`) goes through the renderer's
+//! one-slot [`FrameRing`], made on the first draw (never for an engine that lent no queue: the
+//! queue is checked before anything is created) and kept as long as the renderer;
+//! `draw_pipelined` makes a ring of `in_flight` slots for the call. Every submission here is
+//! waited on before the call returns (an error included: the ring's `Drop` waits), so nothing it
+//! used is still pending afterwards.
 
 use std::sync::Arc;
 
+#[cfg(feature = "viewer")]
 use ash::vk;
 
 use super::{FramePixels, PreparedScene, RenderedImage, Renderer};
-use crate::gpu::command::{self, CommandPool, Fence};
 use crate::gpu::device::Device;
+use crate::gpu::frame_ring::FrameRing;
 use crate::Result;
 
 impl Renderer {
     /// One frame: records the pass into the renderer's command buffer (and, with `readback`, the
     /// copy to the host), submits it and waits for its fence.
     pub fn draw(&mut self, prepared: &PreparedScene, readback: bool) -> Result<()> {
-        let commands = HeadlessCommands::get(&mut self.headless, &self.device)?;
-        command::begin(&self.device, commands.cmd)?;
-        prepared.record(&self.device, &self.layout, commands.cmd, readback);
-        command::end(&self.device, commands.cmd)?;
-        commands.fence.submit(commands.cmd)?;
-        commands.fence.wait_and_reset()
+        let ring = renderer_ring(&mut self.headless, &self.device)?;
+        ring.run(|cmd| prepared.record(&self.device, &self.layout, cmd, readback))
     }
 
     /// `frames` frames of `prepared` (no readback) with up to `in_flight` submissions outstanding,
@@ -37,58 +37,24 @@ impl Renderer {
         frames: usize,
         in_flight: usize,
     ) -> Result<Vec<f64>> {
-        let in_flight = in_flight.max(1);
-        let pool = CommandPool::new(&self.device, "pipelined command pool")?;
-        let slots = (0..in_flight)
-            .map(|i| {
-                Ok((
-                    pool.allocate(&format!("pipelined frame {i}"))?,
-                    Fence::new(&self.device, &format!("pipelined fence {i}"))?,
-                    false,
-                ))
-            })
-            .collect::<Result<Vec<_>>>()?;
-        let mut slots = slots;
+        let mut ring = FrameRing::<()>::new(&self.device, in_flight, "pipelined")?;
         let mut intervals = Vec::with_capacity(frames);
         let mut last = None;
-        let mut outcome = Ok(());
-        for frame in 0..frames {
-            let (cmd, fence, pending) = &mut slots[frame % in_flight];
-            if *pending {
-                if let Err(e) = fence.wait_and_reset() {
-                    outcome = Err(e);
-                    *pending = false;
-                    break;
-                }
-                *pending = false;
+        for _ in 0..frames {
+            if ring.reclaim()?.is_some() {
                 let now = std::time::Instant::now();
                 if let Some(previous) = last.replace(now) {
                     intervals.push((now - previous).as_secs_f64() * 1e3);
                 }
             }
-            let step = command::begin(&self.device, *cmd)
-                .map(|()| prepared.record(&self.device, &self.layout, *cmd, false))
-                .and_then(|()| command::end(&self.device, *cmd))
-                .and_then(|()| fence.submit(*cmd));
-            match step {
-                Ok(()) => *pending = true,
-                Err(e) => {
-                    outcome = Err(e);
-                    break;
-                }
-            }
+            let frame = ring.begin()?;
+            prepared.record(&self.device, &self.layout, frame.cmd(), false);
+            frame.submit()?;
         }
-        // Every submission is waited for before the command buffers and fences are dropped, error
-        // or not.
-        for (_, fence, pending) in &mut slots {
-            if *pending {
-                let waited = fence.wait_and_reset();
-                if outcome.is_ok() {
-                    outcome = waited;
-                }
-            }
-        }
-        outcome.map(|()| intervals)
+        // On an error above, the ring's `Drop` waits for every submission before the command
+        // buffers and fences go.
+        ring.wait_idle()?;
+        Ok(intervals)
     }
 
     /// Records `prepared`'s pass into `cmd`, which the caller submits (the viewer's frame); the
@@ -108,8 +74,8 @@ impl Renderer {
         band_bytes: u64,
         f: &mut dyn FnMut(u32, FramePixels<'_>) -> Result<()>,
     ) -> Result<()> {
-        let commands = HeadlessCommands::get(&mut self.headless, &self.device)?;
-        prepared.stream_rows(&self.device, commands.cmd, &commands.fence, band_bytes, f)
+        let ring = renderer_ring(&mut self.headless, &self.device)?;
+        prepared.stream_rows(&self.device, ring, band_bytes, f)
     }
 
     /// The image of the last [`Renderer::draw`] with readback.
@@ -123,37 +89,16 @@ impl Renderer {
     }
 }
 
-/// The command buffer and fence of [`Renderer::draw`], one frame at a time.
-pub(super) struct HeadlessCommands {
-    // Field order is drop order: the fence, then the pool that owns `cmd`'s memory.
-    fence: Fence,
-    _pool: CommandPool,
-    cmd: vk::CommandBuffer,
-}
-
-impl HeadlessCommands {
-    /// The renderer's, made on first use.
-    fn get<'a>(
-        slot: &'a mut Option<HeadlessCommands>,
-        device: &Arc<Device>,
-    ) -> Result<&'a mut HeadlessCommands> {
-        if slot.is_none() {
-            // Refused before anything is made when the engine lent no queue.
-            drop(device.queue()?);
-            *slot = Some(HeadlessCommands::new(device)?);
-        }
-        slot.as_mut()
-            .ok_or(crate::Error::Internal("headless commands just made"))
+/// The renderer's one-slot ring, made on first use; refused before anything is made when the
+/// engine lent no queue.
+fn renderer_ring<'a>(
+    ring: &'a mut Option<FrameRing<()>>,
+    device: &Arc<Device>,
+) -> Result<&'a mut FrameRing<()>> {
+    if ring.is_none() {
+        drop(device.queue()?);
+        *ring = Some(FrameRing::new(device, 1, "renderer")?);
     }
-
-    fn new(device: &Arc<Device>) -> Result<HeadlessCommands> {
-        let pool = CommandPool::new(device, "renderer command pool")?;
-        let cmd = pool.allocate("renderer frame commands")?;
-        let fence = Fence::new(device, "renderer frame fence")?;
-        Ok(HeadlessCommands {
-            fence,
-            _pool: pool,
-            cmd,
-        })
-    }
+    ring.as_mut()
+        .ok_or(crate::Error::Internal("renderer frame ring just made"))
 }

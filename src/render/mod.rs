@@ -3,8 +3,8 @@
 //! `Renderer::prepare` checks the scene against the device's limits (`limits`), uploads it
 //! (`gpu_scene`), and builds its render target (`target`), pipeline (`lit_pass`, specialised for what
 //! the scene uses: `specialization`) and draw list (`frame`). `Renderer::draw` is then one frame: record the render pass (and optionally the
-//! copies of the resolved colour into host-visible buffers plus a transfer-to-host barrier), submit
-//! with a fence, wait for that fence. `Renderer::render` does both and reads the linear RGBA32F
+//! copies of the resolved colour into host-visible buffers plus a transfer-to-host barrier) into
+//! the renderer's one-slot `FrameRing`, submit with its fence, wait for that fence. `Renderer::render` does both and reads the linear RGBA32F
 //! pixels back. `Renderer::gbuffer` runs the same geometry through `gbuffer.frag` to read back what
 //! was shaded at each pixel. Nothing is freed before the fence of the work that used it.
 //!
@@ -62,6 +62,7 @@ pub use specialization::PipelineChoice;
 pub use target_desc::{AttachmentDesc, DepthTest, TargetDesc, TargetViews};
 
 use crate::gpu::device::Device;
+use crate::gpu::frame_ring::FrameRing;
 use crate::gpu::pipeline_cache::PipelineCache;
 use crate::gpu::Context;
 use crate::scene::{OutputFormat, Scene, ShadingRate};
@@ -95,8 +96,9 @@ pub struct RenderedImage {
 /// Drop it only after the GPU has finished every command buffer it recorded into.
 pub struct Renderer {
     // Drop order: command state, caches, then layouts, then the device reference.
-    // Made by the first headless draw: an engine's context without a queue never has one.
-    headless: Option<headless::HeadlessCommands>,
+    // The one-slot ring of `draw` and `read_rows`, made by the first headless draw: an engine's
+    // context without a queue never has one.
+    headless: Option<FrameRing<()>>,
     passes: HashMap<(PipelineKey, u32, u32), Arc<Pass>>,
     // The culled and pre-pass frames' passes and pipelines, shared like `passes`.
     tiled: HashMap<tiled::TiledKey, Arc<tiled::TiledPipelines>>,

@@ -1,39 +1,27 @@
-//! Frames in flight: a ring of command buffers and fences, one per slot, each slot holding the
-//! prepared scene it last submitted until its fence is waited. `reclaim` waits for the oldest slot
-//! only when every slot is busy, so the host prepares and encodes frame N+1.. while the device still
-//! renders frame N; memory is bounded by the slot count.
-
-use std::sync::Arc;
-
-use ash::vk;
+//! Frames in flight: a [`FrameRing`] whose slots each retain the caller's tag and the prepared
+//! scene they last submitted until their fence is waited. `reclaim` waits for the oldest slot only
+//! when every slot is busy, so the host prepares and encodes frame N+1.. while the device still
+//! renders frame N; memory is bounded by the slot count. Dropping the queue waits for every frame
+//! in flight before its scene is freed (the ring's `Drop`).
 
 use super::{FramePixels, PreparedScene, RenderedImage, Renderer};
-use crate::gpu::command::{self, CommandPool, Fence};
-use crate::gpu::device::Device;
+use crate::gpu::frame_ring::FrameRing;
 use crate::gpu::Context;
 use crate::{Error, Result};
-
-struct Slot<T> {
-    cmd: vk::CommandBuffer,
-    fence: Fence,
-    pending: Option<(T, PreparedScene)>,
-}
 
 /// Submits prepared scenes without waiting for them, up to `frames_in_flight` at once, and hands
 /// back each finished frame's image with the caller's tag, in submission order.
 pub struct FrameQueue<T> {
-    // Drop order: slots (waited in Drop), their pool, then the renderer and its caches.
-    slots: Vec<Slot<T>>,
-    _commands: CommandPool,
-    next: usize,
+    // Drop order: the ring (which waits for its slots before their scenes go), then the renderer
+    // and its caches.
+    ring: FrameRing<(T, PreparedScene)>,
     renderer: Renderer,
-    device: Arc<Device>,
 }
 
 impl<T> std::fmt::Debug for FrameQueue<T> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("FrameQueue")
-            .field("frames_in_flight", &self.slots.len())
+            .field("frames_in_flight", &self.ring.slot_count())
             .finish_non_exhaustive()
     }
 }
@@ -41,25 +29,9 @@ impl<T> std::fmt::Debug for FrameQueue<T> {
 impl<T> FrameQueue<T> {
     /// A queue with `frames_in_flight` slots (at least 1) on `context`'s device.
     pub fn new(context: &Context, frames_in_flight: usize) -> Result<FrameQueue<T>> {
-        let device = Arc::clone(&context.device);
         let renderer = Renderer::new(context)?;
-        let commands = CommandPool::new(&device, "frame queue command pool")?;
-        let slots = (0..frames_in_flight.max(1))
-            .map(|i| {
-                Ok(Slot {
-                    cmd: commands.allocate(&format!("frame slot {i} commands"))?,
-                    fence: Fence::new(&device, &format!("frame slot {i} fence"))?,
-                    pending: None,
-                })
-            })
-            .collect::<Result<Vec<_>>>()?;
-        Ok(FrameQueue {
-            slots,
-            _commands: commands,
-            next: 0,
-            renderer,
-            device,
-        })
+        let ring = FrameRing::new(&context.device, frames_in_flight, "frame queue")?;
+        Ok(FrameQueue { ring, renderer })
     }
 
     /// The renderer whose pipelines and meshes the queue's frames share: prepare scenes with it.
@@ -69,16 +41,12 @@ impl<T> FrameQueue<T> {
 
     /// Frames submitted and not yet reclaimed.
     pub fn in_flight(&self) -> usize {
-        self.slots.iter().filter(|s| s.pending.is_some()).count()
+        self.ring.in_flight()
     }
 
     /// If the next slot is busy (every slot is), waits for its frame and returns it; else `None`.
     pub fn reclaim(&mut self) -> Result<Option<(T, RenderedImage)>> {
-        self.reclaim_with(|_, width, height, pixels| RenderedImage {
-            width,
-            height,
-            rgba: pixels.to_linear(),
-        })
+        self.reclaim_with(to_image)
     }
 
     /// [`FrameQueue::reclaim`], handing the frame's tag, size and pixels to `f` where they lie in
@@ -87,41 +55,30 @@ impl<T> FrameQueue<T> {
         &mut self,
         f: impl FnOnce(&T, u32, u32, FramePixels<'_>) -> R,
     ) -> Result<Option<(T, R)>> {
-        let slot = &mut self.slots[self.next];
-        let Some((tag, prepared)) = slot.pending.take() else {
+        let Some(frame) = self.ring.reclaim()?.and_then(|mut done| done.pop()) else {
             return Ok(None);
         };
-        slot.fence.wait_and_reset()?;
-        let (width, height) = prepared.extent();
-        let result = prepared.with_pixels(0, |pixels| f(&tag, width, height, pixels))?;
-        Ok(Some((tag, result)))
+        finish(frame, f).map(Some)
     }
 
     /// Records and submits `prepared` (with readback) in the next slot, which must be free (call
     /// [`FrameQueue::reclaim`] first).
     pub fn submit(&mut self, prepared: PreparedScene, tag: T) -> Result<()> {
-        let slot = &mut self.slots[self.next];
-        if slot.pending.is_some() {
+        if self.ring.next_pending() {
             return Err(Error::Internal(
                 "FrameQueue::submit on a busy slot: reclaim first",
             ));
         }
-        command::begin(&self.device, slot.cmd)?;
-        prepared.record(&self.device, &self.renderer.layout, slot.cmd, true);
-        command::end(&self.device, slot.cmd)?;
-        slot.fence.submit(slot.cmd)?;
-        slot.pending = Some((tag, prepared));
-        self.next = (self.next + 1) % self.slots.len();
-        Ok(())
+        let mut frame = self.ring.begin()?;
+        let renderer = &self.renderer;
+        prepared.record(&renderer.device, &renderer.layout, frame.cmd(), true);
+        frame.retain((tag, prepared));
+        frame.submit()
     }
 
     /// Waits for every frame in flight and returns them in submission order.
     pub fn drain(&mut self) -> Result<Vec<(T, RenderedImage)>> {
-        self.drain_with(|_, width, height, pixels| RenderedImage {
-            width,
-            height,
-            rgba: pixels.to_linear(),
-        })
+        self.drain_with(to_image)
     }
 
     /// [`FrameQueue::drain`] through `f`, as [`FrameQueue::reclaim_with`].
@@ -129,25 +86,29 @@ impl<T> FrameQueue<T> {
         &mut self,
         mut f: impl FnMut(&T, u32, u32, FramePixels<'_>) -> R,
     ) -> Result<Vec<(T, R)>> {
-        let mut done = Vec::new();
-        for _ in 0..self.slots.len() {
-            if let Some(frame) = self.reclaim_with(&mut f)? {
-                done.push(frame);
-            }
-            self.next = (self.next + 1) % self.slots.len();
-        }
-        Ok(done)
+        self.ring
+            .wait_idle()?
+            .into_iter()
+            .map(|frame| finish(frame, &mut f))
+            .collect()
     }
 }
 
-impl<T> Drop for FrameQueue<T> {
-    fn drop(&mut self) {
-        // A prepared scene may be freed only after its submission completed.
-        for slot in &mut self.slots {
-            if let Some(pending) = slot.pending.take() {
-                let _ = slot.fence.wait_and_reset();
-                drop(pending);
-            }
-        }
+/// A finished frame's tag and `f` of its size and pixels.
+fn finish<T, R>(
+    (tag, prepared): (T, PreparedScene),
+    f: impl FnOnce(&T, u32, u32, FramePixels<'_>) -> R,
+) -> Result<(T, R)> {
+    let (width, height) = prepared.extent();
+    let result = prepared.with_pixels(0, |pixels| f(&tag, width, height, pixels))?;
+    Ok((tag, result))
+}
+
+/// The linear RGBA32F image of a frame's pixels.
+fn to_image<T>(_: &T, width: u32, height: u32, pixels: FramePixels<'_>) -> RenderedImage {
+    RenderedImage {
+        width,
+        height,
+        rgba: pixels.to_linear(),
     }
 }

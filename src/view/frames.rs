@@ -1,6 +1,7 @@
-//! Frames in flight: two slots, each with a command buffer, a fence and an "acquired" semaphore, and
-//! the prepared scene its submission reads, held until that fence has signalled (so a camera change
-//! or a reload can replace the scene while the previous frame is still on the GPU).
+//! Frames in flight: a two-slot [`FrameRing`] (command buffer and fence per slot) plus an
+//! "acquired" semaphore per slot; each slot retains the prepared scene its submission reads (and
+//! the capture buffer it writes) until that fence has signalled (so a camera change or a reload
+//! can replace the scene while the previous frame is still on the GPU).
 //!
 //! One frame, in one command buffer: the lit pass into the scene's RGBA32F target (left in
 //! `TRANSFER_SRC_OPTIMAL`, its writes made available to transfer reads by the render pass's external
@@ -17,7 +18,9 @@
 //! later acquire may return another image, or this one with undefined contents. So the frame to
 //! capture copies its swapchain image to a host buffer in the same submission, after the blit and
 //! before the transition to `PRESENT_SRC_KHR`: exactly the bytes then presented. A capture stays with
-//! its slot (the buffer is written by that slot's submission) until it is taken or replaced.
+//! its slot (the buffer is written by that slot's submission) until it is taken or replaced by the
+//! slot's next frame: in the ring while the submission runs, then, once the ring hands it back
+//! after the fence, in `Frames::captures`.
 
 use std::sync::Arc;
 
@@ -25,8 +28,9 @@ use ash::vk;
 
 use super::swapchain::{to_rgba8, Fit, Swapchain};
 use crate::gpu::buffer::{Buffer, BufferDesc};
-use crate::gpu::command::{self, semaphore, CommandPool, Fence};
+use crate::gpu::command::semaphore;
 use crate::gpu::device::Device;
+use crate::gpu::frame_ring::FrameRing;
 use crate::gpu::handle::Owned;
 use crate::render::{PreparedScene, Renderer};
 use crate::Result;
@@ -34,27 +38,15 @@ use crate::Result;
 /// Frames the host may record ahead of the GPU.
 const FRAMES_IN_FLIGHT: usize = 2;
 
-struct Slot {
-    cmd: vk::CommandBuffer,
-    fence: Fence,
-    acquired: Owned<vk::Semaphore>,
-    in_flight: bool,
+/// What a slot's submission uses, retained by the ring until its fence has signalled.
+struct InFlight {
+    /// The slot it was submitted in.
+    slot: usize,
     /// What the submission reads.
-    scene: Option<Arc<PreparedScene>>,
-    /// What it writes for the host: kept past the fence, until taken or until the slot's next frame.
+    _scene: Arc<PreparedScene>,
+    /// What it writes for the host: kept past the fence (in `Frames::captures`), until taken or
+    /// until the slot's next frame.
     capture: Option<PendingCapture>,
-}
-
-impl Slot {
-    /// Waits for the slot's submission, if any, and releases what it used.
-    fn retire(&mut self) -> Result<()> {
-        if self.in_flight {
-            self.fence.wait_and_reset()?;
-            self.in_flight = false;
-        }
-        self.scene = None;
-        Ok(())
-    }
 }
 
 /// A presented image read back to the host: RGBA8, row 0 at the top.
@@ -81,42 +73,46 @@ pub(crate) enum Outcome {
 }
 
 pub(crate) struct Frames {
-    // Drop order: the slots (after `Drop` waited for them), then the pool.
-    slots: Vec<Slot>,
+    // Drop order: the ring (which waits for its slots), then the semaphores its submissions wait
+    // on.
+    ring: FrameRing<InFlight>,
+    /// Per slot: the semaphore its frame's acquire signals and its submission waits for.
+    acquired: Vec<Owned<vk::Semaphore>>,
+    /// Per slot: the capture of its last frame, once the ring handed it back (its fence waited).
+    captures: Vec<Option<PendingCapture>>,
     /// The slot of the last frame drawn with a capture.
     captured: Option<usize>,
-    next: usize,
-    _pool: CommandPool,
     device: Arc<Device>,
 }
 
 impl Frames {
     pub(crate) fn new(device: &Arc<Device>) -> Result<Frames> {
-        let pool = CommandPool::new(device, "viewer command pool")?;
-        let slots = (0..FRAMES_IN_FLIGHT)
-            .map(|i| {
-                Ok(Slot {
-                    cmd: pool.allocate(&format!("viewer frame {i} commands"))?,
-                    fence: Fence::new(device, &format!("viewer frame {i} fence"))?,
-                    acquired: semaphore(device, &format!("viewer frame {i} acquired"))?,
-                    in_flight: false,
-                    scene: None,
-                    capture: None,
-                })
-            })
+        let ring = FrameRing::new(device, FRAMES_IN_FLIGHT, "viewer")?;
+        let acquired = (0..ring.slot_count())
+            .map(|i| semaphore(device, &format!("viewer frame {i} acquired")))
             .collect::<Result<Vec<_>>>()?;
         Ok(Frames {
-            slots,
+            captures: acquired.iter().map(|_| None).collect(),
+            ring,
+            acquired,
             captured: None,
-            next: 0,
-            _pool: pool,
             device: Arc::clone(device),
         })
     }
 
+    /// Keeps the capture of frames the ring handed back (their fences waited) with their slots;
+    /// their scenes go.
+    fn finished(&mut self, done: Vec<InFlight>) {
+        for frame in done {
+            self.captures[frame.slot] = frame.capture;
+        }
+    }
+
     /// Waits for every frame in flight and releases what they used.
     pub(crate) fn wait_all(&mut self) -> Result<()> {
-        self.slots.iter_mut().try_for_each(Slot::retire)
+        let done = self.ring.wait_idle()?;
+        self.finished(done);
+        Ok(())
     }
 
     /// Draws `scene` (prepared at the swapchain's extent) into the next swapchain image and presents
@@ -129,10 +125,13 @@ impl Frames {
         capture: bool,
     ) -> Result<Outcome> {
         let device = Arc::clone(&self.device);
-        let slot_index = self.next;
-        let slot = &mut self.slots[slot_index];
-        slot.retire()?;
-        let (index, fit) = swapchain.acquire(slot.acquired.raw())?;
+        let slot = self.ring.next_slot();
+        // The slot's previous submission has finished before its semaphore is signalled again.
+        if let Some(done) = self.ring.reclaim()? {
+            self.finished(done);
+        }
+        let acquired = self.acquired[slot].raw();
+        let (index, fit) = swapchain.acquire(acquired)?;
         let Some(index) = index else {
             return Ok(Outcome::OutOfDate);
         };
@@ -148,25 +147,33 @@ impl Frames {
             None
         };
 
-        command::begin(&device, slot.cmd)?;
-        renderer.record_prepared(scene, slot.cmd);
-        record_blit(&device, slot.cmd, scene, swapchain, index, pending.as_ref());
-        command::end(&device, slot.cmd)?;
-        slot.fence.submit_with_semaphores(
-            slot.cmd,
-            &[(slot.acquired.raw(), vk::PipelineStageFlags::TRANSFER)],
+        let mut frame = self.ring.begin()?;
+        renderer.record_prepared(scene, frame.cmd());
+        record_blit(
+            &device,
+            frame.cmd(),
+            scene,
+            swapchain,
+            index,
+            pending.as_ref(),
+        );
+        let captures = pending.is_some();
+        frame.retain(InFlight {
+            slot,
+            _scene: Arc::clone(scene),
+            capture: pending,
+        });
+        frame.submit_with_semaphores(
+            &[(acquired, vk::PipelineStageFlags::TRANSFER)],
             &[swapchain.rendered(index)],
         )?;
-        slot.in_flight = true;
-        slot.scene = Some(Arc::clone(scene));
-        // The slot's previous capture, if any, is done with: its fence was waited above.
-        slot.capture = pending;
-        if slot.capture.is_some() {
-            self.captured = Some(slot_index);
-        } else if self.captured == Some(slot_index) {
+        // The slot's previous capture, if any, is replaced: its fence was waited above.
+        self.captures[slot] = None;
+        if captures {
+            self.captured = Some(slot);
+        } else if self.captured == Some(slot) {
             self.captured = None;
         }
-        self.next = (self.next + 1) % self.slots.len();
         let presented = swapchain.present(index)?;
         Ok(Outcome::Presented(if fit == Fit::Good {
             presented
@@ -181,7 +188,7 @@ impl Frames {
         let Some(pending) = self
             .captured
             .take()
-            .and_then(|slot| self.slots[slot].capture.take())
+            .and_then(|slot| self.captures[slot].take())
         else {
             return Ok(None);
         };
@@ -191,14 +198,6 @@ impl Frames {
             height: pending.extent.height,
             rgba: to_rgba8(pending.format, bytes),
         }))
-    }
-}
-
-impl Drop for Frames {
-    fn drop(&mut self) {
-        // Nothing a slot used may go while its submission runs. A failed wait (a lost device) leaves
-        // nothing better to do than to go on destroying.
-        let _ = self.wait_all();
     }
 }
 

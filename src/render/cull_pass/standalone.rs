@@ -1,11 +1,13 @@
 //! The culling pass run alone over a given depth image (upload, one dispatch, readback), for the
-//! tests that hold it to its f64 rule (`reference::culling`). Only with the `testing` feature.
+//! tests that hold it to its f64 rule (`reference::culling`), as one frame of a one-slot
+//! `FrameRing` waited for before the bins are read. Only with the `testing` feature.
 
 use ash::vk;
 
 use crate::gpu::buffer::{Buffer, BufferDesc};
-use crate::gpu::command::{self, CommandPool, Fence};
+use crate::gpu::command;
 use crate::gpu::device::DEPTH_FORMAT;
+use crate::gpu::frame_ring::FrameRing;
 use crate::gpu::image::{subresource_range, Image, ImageDesc};
 use crate::gpu::Context;
 use crate::scene::Scene;
@@ -60,10 +62,11 @@ pub fn bin_depth_image(
     staging.write(depth)?;
     let resources = CullResources::new(device, &pipeline, scene, image.view(), epsilon, true)?;
 
-    let pool = CommandPool::new(device, "cull command pool")?;
-    let cmd = pool.allocate("cull commands")?;
-    let fence = Fence::new(device, "cull fence")?;
-    command::begin(device, cmd)?;
+    // One frame on a one-slot ring, waited for before the bins are read: every object recorded
+    // below outlives that wait (the ring is dropped first).
+    let mut ring = FrameRing::<()>::new(device, 1, "cull")?;
+    let frame = ring.begin()?;
+    let cmd = frame.cmd();
     let range = subresource_range(vk::ImageAspectFlags::DEPTH);
     let to_transfer = vk::ImageMemoryBarrier::default()
         .src_access_mask(vk::AccessFlags::empty())
@@ -143,8 +146,7 @@ pub fn bin_depth_image(
             (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
         );
     }
-    command::end(device, cmd)?;
-    fence.submit(cmd)?;
-    fence.wait_and_reset()?;
+    frame.submit()?;
+    ring.wait_idle()?;
     resources.read(pipeline.shape)
 }
