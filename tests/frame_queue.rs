@@ -7,7 +7,7 @@ mod common;
 use common::scene;
 use illum::gpu::{Context, ContextOptions};
 use illum::render::{FrameQueue, Renderer};
-use illum::scene::OutputFormat;
+use illum::scene::{OutputFormat, Scene};
 
 fn orbit_scene(step: usize) -> String {
     let angle = step as f64 * 0.4;
@@ -20,16 +20,26 @@ fn orbit_scene(step: usize) -> String {
     )
 }
 
-#[test]
-fn frames_in_flight_match_one_at_a_time_renders() {
-    let scenes: Vec<_> = (0..7)
-        .map(|i| scene(&format!("queue_{i}"), &orbit_scene(i)))
-        .collect();
-    let context = Context::new(&ContextOptions {
+/// `count` steps of the orbit, named `{name}_{step}`.
+fn orbit_scenes(name: &str, count: usize) -> Vec<Scene> {
+    (0..count)
+        .map(|i| scene(&format!("{name}_{i}"), &orbit_scene(i)))
+        .collect()
+}
+
+/// A context under the validation layer with synchronisation validation.
+fn validating_context() -> Context {
+    Context::new(&ContextOptions {
         validation: true,
         device: None,
     })
-    .expect("context");
+    .expect("context")
+}
+
+#[test]
+fn frames_in_flight_match_one_at_a_time_renders() {
+    let scenes = orbit_scenes("queue", 7);
+    let context = validating_context();
     let messages = context.validation_messages();
     let expected: Vec<_> = {
         let mut renderer = Renderer::new(&context).expect("renderer");
@@ -65,4 +75,40 @@ fn frames_in_flight_match_one_at_a_time_renders() {
             "frame {index} differs from its one-at-a-time render"
         );
     }
+}
+
+/// A busy slot refuses a submission (and keeps its frame), and a queue dropped with frames still in
+/// flight waits for them before their scenes and command buffers go: no validation message.
+#[test]
+fn a_queue_dropped_with_frames_in_flight_waits_for_them() {
+    let scenes = orbit_scenes("queue_drop", 3);
+    let context = validating_context();
+    let messages = context.validation_messages();
+    {
+        let mut queue = FrameQueue::new(&context, 2).expect("queue");
+        for (index, scene) in scenes.iter().take(2).enumerate() {
+            let prepared = queue
+                .renderer()
+                .prepare(scene, OutputFormat::Rgba8)
+                .expect("prepare");
+            queue.submit(prepared, index).expect("submit");
+        }
+        assert_eq!(queue.in_flight(), 2);
+        let prepared = queue
+            .renderer()
+            .prepare(&scenes[2], OutputFormat::Rgba8)
+            .expect("prepare");
+        assert!(queue.submit(prepared, 2).is_err(), "every slot is busy");
+        assert_eq!(queue.in_flight(), 2);
+        let (tag, size) = queue
+            .reclaim_with(|_, width, height, _| (width, height))
+            .expect("reclaim")
+            .expect("the oldest frame");
+        assert_eq!((tag, size), (0, (64, 48)));
+        assert_eq!(queue.in_flight(), 1);
+        // Dropped here with frame 1 still in flight.
+    }
+    drop(context);
+    assert!(messages.instance_destroyed());
+    assert_eq!(messages.count(), 0, "{:#?}", messages.texts());
 }
