@@ -15,7 +15,6 @@
 //! a light's four std140 texels, the position slot holding the unit halfway vector of a directional
 //! light seen by an infinite viewer with Blinn-Phong; the material's base colour, k_d and k_s.
 
-use super::draws::draws;
 use super::specialization::{Specialization, DYNAMIC_COUNT};
 use super::uniforms::{pack_lights, pack_material, LightStd140};
 use crate::scene::{Scene, ShadingModel};
@@ -52,9 +51,14 @@ impl BakedConstants {
         if total > BAKED_LIGHTS {
             return None;
         }
-        let draws = draws(scene);
-        let material = draws.first().map_or(0, |d| d.material());
-        if draws.iter().any(|d| d.material() != material) {
+        // The materials the draws use: every object's part materials (render::draws makes a draw
+        // per part).
+        let mut used = scene
+            .objects
+            .iter()
+            .flat_map(|o| o.part_materials.iter().copied());
+        let material = used.next().unwrap_or(0);
+        if used.any(|m| m != material) {
             return None;
         }
         let mut slots = [[0f32; 4]; SLOTS];
@@ -81,7 +85,7 @@ impl BakedConstants {
         }
         // lit.vert's material_terms: base = k_a * global ambient (+ emission where a material has
         // it), in f32 as the vertex stage computes it.
-        if let Some(m) = scene.materials.get(material as usize) {
+        if let Some(m) = scene.materials.get(material) {
             let m = pack_material(m);
             let global = scene.shading.ambient.as_vec3().to_array();
             let base: [f32; 3] = std::array::from_fn(|c| {

@@ -23,13 +23,6 @@ pub(crate) struct Draw {
     index_count: u32,
 }
 
-impl Draw {
-    /// The material index this draw is shaded with.
-    pub(crate) fn material(&self) -> u32 {
-        self.push.material
-    }
-}
-
 /// The lit pass's commands inside a begun render pass: pipeline, full-extent viewport and scissor,
 /// descriptor set, then per draw its mesh, cull mode, front face and push constants. Shared by the
 /// headless pass and [`Renderer::record`](super::Renderer::record).
