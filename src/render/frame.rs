@@ -1,8 +1,8 @@
 //! A scene prepared for drawing: its GPU data, what draws it (a possibly shared pass — render target
 //! and pipeline — or, culled, a tiled frame), per-draw push constants and host-visible readback
 //! buffers, all created up front so a frame is only record, submit and wait. Its owner keeps it until the fence of the submission that
-//! used it has signalled (`Renderer::draw` waits before returning; `FrameQueue` and the viewer
-//! retain it in the slot of their `FrameRing` that submitted it).
+//! used it has signalled (`Renderer::draw` waits before returning; `FrameQueue` retains it
+//! in the slot of its `FrameRing` that submitted it).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;

@@ -10,9 +10,6 @@
 
 use std::sync::Arc;
 
-#[cfg(feature = "viewer")]
-use ash::vk;
-
 use super::{FramePixels, PreparedScene, RenderedImage, Renderer};
 use crate::gpu::device::Device;
 use crate::gpu::frame_ring::FrameRing;
@@ -55,13 +52,6 @@ impl Renderer {
         // buffers and fences go.
         ring.wait_idle()?;
         Ok(intervals)
-    }
-
-    /// Records `prepared`'s pass into `cmd`, which the caller submits (the viewer's frame); the
-    /// output image (`PreparedScene::output_image`) is then ready for transfer reads.
-    #[cfg(feature = "viewer")]
-    pub(crate) fn record_prepared(&self, prepared: &PreparedScene, cmd: vk::CommandBuffer) {
-        prepared.record(&self.device, &self.layout, cmd, false);
     }
 
     /// The image of the last [`Renderer::draw`] (with readback or without) copied to the host a

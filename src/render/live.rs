@@ -27,7 +27,7 @@ use super::lit_pass::LitLayout;
 use super::target_desc::DepthTest;
 use super::tiled::TiledDepth;
 use crate::gpu::device::Device;
-use crate::scene::{edit, Camera, Light, Material, Scene, Shading, MAX_LIGHTS};
+use crate::scene::{edit, Camera, Light, Material, OutputFormat, Scene, Shading, MAX_LIGHTS};
 use crate::{Error, Result};
 
 /// A live scene slot's culling objects for one tiled key, and the last frame recorded with them
@@ -57,6 +57,11 @@ pub struct LiveScene {
     records: usize,
     // For the sets a second recording in one frame makes.
     meshes: Vec<Arc<GpuMesh>>,
+    /// The encoding the host turns the colour attachment into, where that is not the attachment's
+    /// own (the viewer blits an RGBA32F target into an 8-bit swapchain image): it, not the colour
+    /// format, decides the clamping of per-vertex colours and the default culling bound, as the
+    /// output format does for a headless render. `None`: the colour format's.
+    pub(crate) output: Option<OutputFormat>,
 }
 
 impl std::fmt::Debug for LiveScene {
@@ -104,6 +109,7 @@ impl LiveScene {
             last_frame: None,
             records: 0,
             meshes,
+            output: None,
         })
     }
 

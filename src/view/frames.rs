@@ -1,18 +1,25 @@
 //! Frames in flight: a two-slot [`FrameRing`] (command buffer and fence per slot) plus an
-//! "acquired" semaphore per slot; each slot retains the prepared scene its submission reads (and
-//! the capture buffer it writes) until that fence has signalled (so a camera change or a reload
-//! can replace the scene while the previous frame is still on the GPU).
+//! "acquired" semaphore per slot; each slot retains the target its submission renders into (and
+//! the capture buffer it writes) until that fence has signalled (so a resize or a reload can
+//! replace the target while the previous frame is still on the GPU).
 //!
-//! One frame, in one command buffer: the lit pass into the scene's RGBA32F target (left in
+//! One frame, in one command buffer: the lit pass of the live scene, recorded by
+//! [`Renderer::record`] as frame `F` into the viewer's RGBA32F target (`super::target`, left in
 //! `TRANSFER_SRC_OPTIMAL`, its writes made available to transfer reads by the render pass's external
 //! dependency), then the swapchain image `UNDEFINED → TRANSFER_DST`, a 1:1 nearest blit that converts
 //! to the swapchain's 8-bit encoding, and `→ PRESENT_SRC_KHR`. The submission waits for the acquire
 //! semaphore at the transfer stage (where the first barrier starts) and signals the image's
 //! "rendered" semaphore, which the present waits for.
 //!
-//! Both slots render into the same RGBA32F target: the next frame's clear is ordered after this
-//! frame's blit by the render pass's external dependency (its source scope includes transfers), so
-//! the GPU serialises the passes while the host records the next frame.
+//! **Frame numbers.** Frame `F` is the `F`-th frame recorded (from 0) and goes to slot `F % 2`:
+//! the ring advances once per submitted frame, as the number does, and waits for the slot's fence
+//! (frame `F − 2`) before recording into it. That is [`Renderer::record`]'s frame rule for a
+//! renderer of [`FRAMES_IN_FLIGHT`] frames in flight: the live scene's uniform slot for `F` and
+//! anything the renderer retired in frame `F − 2` or earlier are no longer read by the GPU.
+//!
+//! Both slots render into the same target: the next frame's clear is ordered after this frame's
+//! blit by the render pass's incoming dependency (its source scope includes transfers), so the GPU
+//! serialises the passes while the host records the next frame.
 //!
 //! **Capture** (`--screenshot`): after a present the image belongs to the presentation engine and a
 //! later acquire may return another image, or this one with undefined contents. So the frame to
@@ -27,23 +34,24 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::swapchain::{to_rgba8, Fit, Swapchain};
+use super::target::ViewTarget;
 use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::command::semaphore;
 use crate::gpu::device::Device;
 use crate::gpu::frame_ring::FrameRing;
 use crate::gpu::handle::Owned;
-use crate::render::{PreparedScene, Renderer};
+use crate::render::{LiveScene, Renderer};
 use crate::Result;
 
-/// Frames the host may record ahead of the GPU.
-const FRAMES_IN_FLIGHT: usize = 2;
+/// Frames the host may record ahead of the GPU (and the viewer's renderer's frames in flight).
+pub(crate) const FRAMES_IN_FLIGHT: usize = 2;
 
 /// What a slot's submission uses, retained by the ring until its fence has signalled.
 struct InFlight {
     /// The slot it was submitted in.
     slot: usize,
-    /// What the submission reads.
-    _scene: Arc<PreparedScene>,
+    /// What the submission renders into and blits from.
+    _target: Arc<ViewTarget>,
     /// What it writes for the host: kept past the fence (in `Frames::captures`), until taken or
     /// until the slot's next frame.
     capture: Option<PendingCapture>,
@@ -82,6 +90,8 @@ pub(crate) struct Frames {
     captures: Vec<Option<PendingCapture>>,
     /// The slot of the last frame drawn with a capture.
     captured: Option<usize>,
+    /// The number of the next frame recorded (see the module's "Frame numbers").
+    frame: u64,
     device: Arc<Device>,
 }
 
@@ -96,12 +106,13 @@ impl Frames {
             ring,
             acquired,
             captured: None,
+            frame: 0,
             device: Arc::clone(device),
         })
     }
 
     /// Keeps the capture of frames the ring handed back (their fences waited) with their slots;
-    /// their scenes go.
+    /// their targets go.
     fn finished(&mut self, done: Vec<InFlight>) {
         for frame in done {
             self.captures[frame.slot] = frame.capture;
@@ -115,12 +126,14 @@ impl Frames {
         Ok(())
     }
 
-    /// Draws `scene` (prepared at the swapchain's extent) into the next swapchain image and presents
-    /// it; with `capture`, also copies the image for [`Frames::take_capture`].
+    /// Draws `scene` into `target` (at the swapchain's extent), blits it into the next swapchain
+    /// image and presents it; with `capture`, also copies the image for [`Frames::take_capture`].
+    /// `renderer` has [`FRAMES_IN_FLIGHT`] frames in flight and records only here.
     pub(crate) fn draw(
         &mut self,
-        renderer: &Renderer,
-        scene: &Arc<PreparedScene>,
+        renderer: &mut Renderer,
+        scene: &mut LiveScene,
+        target: &Arc<ViewTarget>,
         swapchain: &Swapchain,
         capture: bool,
     ) -> Result<Outcome> {
@@ -148,11 +161,26 @@ impl Frames {
         };
 
         let mut frame = self.ring.begin()?;
-        renderer.record_prepared(scene, frame.cmd());
+        // SAFETY: the slot's command buffer is recording, outside a render pass, from the ring's
+        // pool on the context's queue family, and is submitted to its queue below. Frame numbers
+        // increase by one per submitted frame as the ring's slots do, and `begin` waited for this
+        // slot's fence, so frame `self.frame − 2` is complete (the module's "Frame numbers"). The
+        // target's views stay alive in the slot until its fence; `ViewTarget::forget` retires
+        // their framebuffers before a target is let go. The blit below is the pass's only other
+        // use of the target, ordered by the render pass's dependencies.
+        unsafe {
+            renderer.record(
+                frame.cmd(),
+                scene,
+                target.desc(),
+                &target.views(),
+                self.frame,
+            )?;
+        }
         record_blit(
             &device,
             frame.cmd(),
-            scene,
+            target.output_image(),
             swapchain,
             index,
             pending.as_ref(),
@@ -160,13 +188,14 @@ impl Frames {
         let captures = pending.is_some();
         frame.retain(InFlight {
             slot,
-            _scene: Arc::clone(scene),
+            _target: Arc::clone(target),
             capture: pending,
         });
         frame.submit_with_semaphores(
             &[(acquired, vk::PipelineStageFlags::TRANSFER)],
             &[swapchain.rendered(index)],
         )?;
+        self.frame += 1;
         // The slot's previous capture, if any, is replaced: its fence was waited above.
         self.captures[slot] = None;
         if captures {
@@ -237,12 +266,12 @@ fn transition(
         .subresource_range(color_range())
 }
 
-/// Records the blit of the lit pass's output into swapchain image `index`, the optional copy to
-/// `capture`, and the transition to `PRESENT_SRC_KHR`.
+/// Records the blit of the lit pass's output `source` into swapchain image `index`, the optional
+/// copy to `capture`, and the transition to `PRESENT_SRC_KHR`.
 fn record_blit(
     device: &Device,
     cmd: vk::CommandBuffer,
-    scene: &PreparedScene,
+    source: vk::Image,
     swapchain: &Swapchain,
     index: u32,
     capture: Option<&PendingCapture>,
@@ -289,12 +318,12 @@ fn record_blit(
         dst_subresource: color_layers(),
         dst_offsets: [vk::Offset3D::default(), corner],
     };
-    // SAFETY: the source is the pass's single-sampled output in TRANSFER_SRC_OPTIMAL, prepared at the
+    // SAFETY: the source is the pass's single-sampled output in TRANSFER_SRC_OPTIMAL, made at the
     // swapchain's extent (1:1, so NEAREST copies each pixel); the destination was just transitioned.
     unsafe {
         raw.cmd_blit_image(
             cmd,
-            scene.output_image(),
+            source,
             vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
             image,
             vk::ImageLayout::TRANSFER_DST_OPTIMAL,

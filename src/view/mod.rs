@@ -3,22 +3,33 @@
 //! mouse, and the scene reloaded when its file or its meshes change.
 //!
 //! - `surface`: the window and its `VkSurfaceKHR`; `swapchain`: format choice, acquire, present,
-//!   recreation; `frames`: two frames in flight, each recording the lit pass and a blit into the
-//!   acquired image (and, for `--screenshot`, a copy of that image to the host before it is
-//!   presented); `orbit`: the camera maths; `watch`: change detection.
+//!   recreation; `target`: the viewer's RGBA32F colour and depth images at the window's size;
+//!   `frames`: two frames in flight, each recording the lit pass into the target
+//!   (`Renderer::record`) and a blit into the acquired image (and, for `--screenshot`, a copy of
+//!   that image to the host before it is presented); `orbit`: the camera maths; `watch`: change
+//!   detection.
 //! - **Synchronisation.** A frame waits only for the fence of the frame that last used its slot,
-//!   never for the device. Recreating the swapchain (a resize) waits for both frames and for the
-//!   queue, since presents have no fence.
-//! - **Scene changes.** A drag, a zoom, a resize or a reload prepares the scene again
-//!   (`Renderer::prepare`: new uniforms, the pipeline and meshes come from the renderer's caches);
-//!   the previous prepared scene lives on in the slots of the frames still using it.
-//! - **Lifetime.** The window state (frames, then swapchain, then surface and window) goes first,
-//!   then the scene, the renderer and the context, so every Vulkan object precedes its device.
+//!   never for the device; that wait is also what `Renderer::record`'s frame rule asks of its
+//!   frame numbers (`frames`). Recreating the swapchain (a resize) waits for both frames and for
+//!   the queue, since presents have no fence.
+//! - **Scene changes.** A loaded scene is uploaded once, as a `LiveScene` (`Renderer::prepare_live`:
+//!   meshes, and a set of uniforms per frame in flight). A drag, a zoom or `R` moves its camera
+//!   (`LiveScene::set_camera`: the next frame writes its own uniform slot, nothing is created); a
+//!   resize recreates the swapchain and the target, not the scene (the target's size decides the
+//!   projection's aspect). A reload uploads the new scene, after checking it against the device's
+//!   limits at the window's size, and hands the old one to `Renderer::retire`, which keeps it until
+//!   the frames that used it are complete. A target replaced (new size, sample count or depth
+//!   convention) has its framebuffers retired (`Renderer::forget_view`) and lives on in the slots
+//!   of the frames still using it.
+//! - **Lifetime.** The window state (frames, then the target, swapchain, then surface and window)
+//!   goes first, then the scene, the renderer (with what it retired) and the context, so every
+//!   Vulkan object precedes its device.
 
 mod frames;
 mod orbit;
 mod surface;
 mod swapchain;
+mod target;
 mod watch;
 
 use std::path::{Path, PathBuf};
@@ -35,13 +46,14 @@ use winit::window::{Window, WindowId};
 
 use crate::gpu::device::Device;
 use crate::gpu::{Context, ContextOptions, Extensions, ValidationMessages};
-use crate::render::{PreparedScene, Renderer};
+use crate::render::{DepthTest, LiveScene, Renderer};
 use crate::scene::{is_model_path, Camera, ModelOptions, OutputFormat, Scene, SceneLoader};
 use crate::{Error, Result};
-use frames::{Capture, Frames, Outcome};
+use frames::{Capture, Frames, Outcome, FRAMES_IN_FLIGHT};
 use orbit::Orbit;
 use surface::Surface;
 use swapchain::{Fit, Swapchain};
+use target::{TargetShape, ViewTarget};
 use watch::Watcher;
 
 /// How often the scene's files are checked for changes.
@@ -158,6 +170,8 @@ struct Stats {
 /// The window and what presents to it. Field order is drop order.
 struct WindowState {
     frames: Frames,
+    /// The lit pass's target; `None` until the first frame.
+    target: Option<Arc<ViewTarget>>,
     swapchain: Swapchain,
     surface: Surface,
     recreate: bool,
@@ -170,6 +184,7 @@ impl WindowState {
         let swapchain = Swapchain::new(device, &surface, extent_of(size), output, None)?;
         Ok(WindowState {
             frames: Frames::new(device)?,
+            target: None,
             swapchain,
             surface,
             recreate: false,
@@ -189,6 +204,26 @@ impl WindowState {
         self.swapchain = swapchain;
         self.recreate = false;
         Ok(())
+    }
+
+    /// The target for `shape`, made anew (the old one's framebuffers retired) when it differs.
+    fn target(
+        &mut self,
+        device: &Arc<Device>,
+        renderer: &mut Renderer,
+        shape: TargetShape,
+    ) -> Result<Arc<ViewTarget>> {
+        if let Some(target) = &self.target {
+            if target.shape() == shape {
+                return Ok(Arc::clone(target));
+            }
+            target.forget(renderer);
+        }
+        // The frames still using the old target keep it until their fences.
+        self.target = None;
+        let target = Arc::new(ViewTarget::new(device, shape)?);
+        self.target = Some(Arc::clone(&target));
+        Ok(target)
     }
 }
 
@@ -220,8 +255,10 @@ struct Content {
     scene: Scene,
     file_camera: Camera,
     orbit: Option<Orbit>,
-    /// `None` when the scene, camera or size changed since it was prepared.
-    prepared: Option<Arc<PreparedScene>>,
+    /// The scene on the GPU, uploaded on its first frame; its camera is `scene.camera`.
+    live: Option<LiveScene>,
+    /// Whether the orbit changed since the live scene's camera was set.
+    camera_changed: bool,
     watcher: Watcher,
     /// Whether the current scene's first frame was announced.
     announced: bool,
@@ -236,7 +273,8 @@ impl Content {
             file_camera: scene.camera.clone(),
             scene,
             orbit: None,
-            prepared: None,
+            live: None,
+            camera_changed: false,
             announced: false,
         }
     }
@@ -246,30 +284,44 @@ impl Content {
         self.scene.image.format.unwrap_or(OutputFormat::Rgba8)
     }
 
-    /// The scene prepared at `extent` with the current camera.
-    fn prepared(
-        &mut self,
-        renderer: &mut Renderer,
-        extent: vk::Extent2D,
-    ) -> Result<Arc<PreparedScene>> {
-        if let Some(prepared) = &self.prepared {
-            if prepared.extent() == (extent.width, extent.height) {
-                return Ok(Arc::clone(prepared));
-            }
+    /// What the lit pass's target must be at `extent` for this scene.
+    fn target_shape(&self, extent: vk::Extent2D) -> TargetShape {
+        TargetShape {
+            extent,
+            samples: self.scene.image.samples,
+            depth_test: DepthTest::of(self.file_camera.depth),
         }
-        self.scene.image.width = extent.width;
-        self.scene.image.height = extent.height;
-        self.scene.camera = match &self.orbit {
+    }
+
+    /// The live scene with the current camera, uploaded on first use.
+    fn live(&mut self, renderer: &mut Renderer) -> Result<&mut LiveScene> {
+        let camera = match &self.orbit {
             Some(orbit) => orbit.apply(&self.file_camera),
             None => self.file_camera.clone(),
         };
-        let prepared = Arc::new(renderer.prepare(&self.scene, self.output())?);
-        self.prepared = Some(Arc::clone(&prepared));
-        Ok(prepared)
+        if self.live.is_none() {
+            self.scene.camera = camera;
+            let mut live = renderer.prepare_live(&self.scene)?;
+            // Clamped and culled for the swapchain's encoding, as `illum render` for the PNG.
+            live.output = Some(self.output());
+            self.live = Some(live);
+        } else if self.camera_changed {
+            if let Some(live) = &mut self.live {
+                live.set_camera(camera)?;
+            }
+        }
+        self.camera_changed = false;
+        let live = self
+            .live
+            .as_mut()
+            .ok_or(Error::Internal("the viewer's live scene just made"))?;
+        self.scene.camera.clone_from(&live.scene().camera);
+        Ok(live)
     }
 
-    /// Replaces the scene with the file's new contents if they load and prepare; keeps the orbit
-    /// unless the file's camera changed.
+    /// Replaces the scene with the file's new contents if they load, fit the device at `extent`
+    /// and upload; keeps the orbit unless the file's camera changed. The old live scene is
+    /// retired: frames in flight may still read it.
     fn reload(&mut self, renderer: &mut Renderer, extent: vk::Extent2D) -> Result<()> {
         let scene = load(&self.path, &self.model)?;
         let mut next = Content::new(&self.path, &self.model, scene);
@@ -277,13 +329,26 @@ impl Content {
             next.orbit.clone_from(&self.orbit);
         }
         // Fails here, not at the next frame, for what only the device can check (limits).
-        next.prepared(renderer, extent)?;
+        let mut sized = next.scene.clone();
+        sized.image.width = extent.width;
+        sized.image.height = extent.height;
+        renderer.check_limits(&sized)?;
+        next.live(renderer)?;
+        if let Some(live) = self.live.take() {
+            renderer.retire(live);
+        }
         *self = next;
         Ok(())
     }
 
+    /// The camera goes back to the file's.
+    fn reset_camera(&mut self) {
+        self.orbit = None;
+        self.camera_changed = true;
+    }
+
     fn camera_moved(&mut self) -> &mut Orbit {
-        self.prepared = None;
+        self.camera_changed = true;
         let camera = &self.file_camera;
         self.orbit.get_or_insert_with(|| Orbit::new(camera))
     }
@@ -306,7 +371,7 @@ struct App<'a> {
 
 impl<'a> App<'a> {
     fn new(options: &'a ViewOptions, context: Context, scene: Scene) -> Result<App<'a>> {
-        let renderer = Renderer::new(&context)?;
+        let renderer = Renderer::with_frames_in_flight(&context, FRAMES_IN_FLIGHT)?;
         Ok(App {
             window: None,
             content: Content::new(&options.scene, &options.model, scene),
@@ -395,18 +460,20 @@ impl<'a> App<'a> {
             self.stats.recreations += 1;
         }
         let extent = state.swapchain.extent();
-        let prepared = self.content.prepared(&mut self.renderer, extent)?;
+        let shape = self.content.target_shape(extent);
+        let target = state.target(&self.context.device, &mut self.renderer, shape)?;
         let last = self.is_last_frame(extent);
         let ends_by_itself =
             self.options.frames.is_some() || self.options.exit_after_reloads.is_some();
         let capture = self.options.screenshot.is_some() && (last || !ends_by_itself);
         let continuous = self.continuous();
+        let live = self.content.live(&mut self.renderer)?;
         let Some(state) = &mut self.window else {
             return Ok(());
         };
         match state
             .frames
-            .draw(&self.renderer, &prepared, &state.swapchain, capture)?
+            .draw(&mut self.renderer, live, &target, &state.swapchain, capture)?
         {
             Outcome::OutOfDate => {
                 state.recreate = true;
@@ -417,7 +484,7 @@ impl<'a> App<'a> {
         }
         self.stats.presented += 1;
         self.stats.size = (extent.width, extent.height);
-        // The camera `prepared` was made with.
+        // The camera the frame was drawn with.
         self.stats.eye = self
             .content
             .orbit
@@ -494,8 +561,7 @@ impl<'a> App<'a> {
                     Key::Named(NamedKey::Escape) | Key::Character("q") => event_loop.exit(),
                     Key::Character("r") => {
                         // Back to the file's camera.
-                        self.content.orbit = None;
-                        self.content.prepared = None;
+                        self.content.reset_camera();
                         self.request_redraw();
                     }
                     _ => {}
@@ -578,7 +644,11 @@ impl ApplicationHandler for App<'_> {
                 }
             }
         }
-        // The GPU objects go now, in order, while the window system is still up.
+        // The GPU objects go now, in order, while the window system is still up; the renderer
+        // forgets the target's framebuffers first.
+        if let Some(target) = self.window.as_mut().and_then(|w| w.target.take()) {
+            target.forget(&mut self.renderer);
+        }
         self.window = None;
     }
 }

@@ -35,7 +35,7 @@ use crate::render::live::{LiveScene, SlotCulling};
 use crate::render::target_desc::{clamps, encoding, TargetDesc, TargetViews};
 use crate::render::tiled::{self, TiledDepth, TiledKey, TiledMode};
 use crate::render::Renderer;
-use crate::scene::Scene;
+use crate::scene::{OutputFormat, Scene};
 use crate::{Error, Result};
 
 /// Frames in flight of [`Renderer::new`].
@@ -120,6 +120,14 @@ impl Renderer {
             meshes,
             self.embedded.frames_in_flight,
         )
+    }
+
+    /// What [`Renderer::prepare`] refuses of `scene` at its `[image]` size and samples (the
+    /// device's limits), for a host that draws a live scene at that size (the viewer, which
+    /// checks a reloaded scene before it replaces the one shown).
+    #[cfg(feature = "viewer")]
+    pub(crate) fn check_limits(&self, scene: &Scene) -> Result<()> {
+        crate::render::limits::check_limits(&self.device, scene)
     }
 
     /// Records the lit pass of `scene`, as it is now, into the caller's `cmd`, rendering to
@@ -263,11 +271,10 @@ impl Renderer {
             target.shape.samples,
             (&target.depth_test, target.field),
         )?;
-        let key = PipelineKey::for_scene(
-            &scene.scene,
-            FragmentStage::Lit,
-            clamps(target.color_format),
-        );
+        let clamped = scene
+            .output
+            .map_or_else(|| clamps(target.color_format), OutputFormat::is_8bit);
+        let key = PipelineKey::for_scene(&scene.scene, FragmentStage::Lit, clamped);
         let draw_list = draws(&scene.scene);
         drop_stale_culling(&mut scene.culling[slot], frame, n);
         let (pipeline, pipeline_layout, culling) = if tiled::applies(&scene.scene) {
@@ -308,10 +315,8 @@ impl Renderer {
     ) -> Result<(vk::Pipeline, vk::PipelineLayout, usize)> {
         let tiled_key = TiledKey::embedded(&live.scene, key);
         let pipelines = self.tiled_pipelines(&tiled_key)?;
-        let epsilon = live
-            .scene
-            .culling
-            .epsilon_for(encoding(target.color_format));
+        let output = live.output.unwrap_or_else(|| encoding(target.color_format));
+        let epsilon = live.scene.culling.epsilon_for(output);
         let lights = live.slots[slot][record].light_buffer();
         // Objects for this key over this recording's light buffer (a buffer that grew needs new
         // ones) are rewritten: each recording of a frame has its own light buffer, so they were
