@@ -598,8 +598,15 @@ fn view(args: &ViewArgs, gpu: &GpuArgs) -> Result<()> {
     };
     let summary = illum::view::run(&options)?;
     eprintln!(
-        "illum view: {} frames presented, last at {}x{}; {} swapchain recreations, {} reloads",
-        summary.frames, summary.size.0, summary.size.1, summary.recreations, summary.reloads
+        "illum view: {} frames presented, last at {}x{}; {} swapchain recreations, {} reloads, \
+         {} scene uploads, {} targets",
+        summary.frames,
+        summary.size.0,
+        summary.size.1,
+        summary.recreations,
+        summary.reloads,
+        summary.uploads,
+        summary.targets
     );
     if let Some([x, y, z]) = summary.eye {
         // Shortest round-trip formatting: pasted into the scene, it gives this exact view.

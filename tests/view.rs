@@ -307,6 +307,9 @@ fn presents_the_headless_image_and_survives_a_resize() {
         summary_count(&viewer, "frames presented") >= 6,
         "{messages}"
     );
+    // The resize made a target at the new size; the scene was uploaded once.
+    assert!(summary_count(&viewer, "targets") >= 2, "{messages}");
+    assert_eq!(summary_count(&viewer, "scene uploads"), 1, "{messages}");
 
     let mut scene = Scene::load(&scene_path).expect("showcase loads");
     scene.image.width = 360;
@@ -450,6 +453,19 @@ fn orbits_and_zooms_with_the_mouse() {
     viewer.wait_for("camera moved", false);
     xdotool(&xvfb, &["key", "q"]);
     viewer.finish_successfully();
+    // Orbit and zoom moved the live scene's camera: one upload, one target.
+    assert_eq!(
+        summary_count(&viewer, "scene uploads"),
+        1,
+        "{}",
+        viewer.transcript()
+    );
+    assert_eq!(
+        summary_count(&viewer, "targets"),
+        1,
+        "{}",
+        viewer.transcript()
+    );
 
     // The last frame's camera, as the viewer printed it (shortest round-trip decimals).
     let line = viewer
@@ -535,6 +551,13 @@ fn reloads_the_scene_when_its_file_changes() {
     assert_eq!(
         summary_count(&viewer, "reloads"),
         1,
+        "{}",
+        viewer.transcript()
+    );
+    // The first scene and the good edit; the bad edit uploaded nothing.
+    assert_eq!(
+        summary_count(&viewer, "scene uploads"),
+        2,
         "{}",
         viewer.transcript()
     );

@@ -97,6 +97,12 @@ pub struct ViewSummary {
     pub recreations: u64,
     /// Successful reloads.
     pub reloads: u64,
+    /// Scenes uploaded (`Renderer::prepare_live`): the first and one per reload; camera moves and
+    /// resizes upload nothing.
+    pub uploads: u64,
+    /// Lit-pass targets made: the first, and one per size (or sample count, or depth convention)
+    /// drawn at since.
+    pub targets: u64,
     /// The last frame's size in pixels.
     pub size: (u32, u32),
     /// The last frame's eye (world space) when the mouse had moved the camera off the file's.
@@ -149,6 +155,8 @@ pub fn run(options: &ViewOptions) -> Result<ViewSummary> {
         frames: stats.presented,
         recreations: stats.recreations,
         reloads: stats.reloads,
+        uploads: stats.uploads,
+        targets: stats.targets,
         size: stats.size,
         eye: stats.eye.map(|e| e.to_array()),
         messages,
@@ -160,6 +168,8 @@ struct Stats {
     presented: u64,
     recreations: u64,
     reloads: u64,
+    uploads: u64,
+    targets: u64,
     size: (u32, u32),
     eye: Option<glam::DVec3>,
     resize_requested: bool,
@@ -172,6 +182,8 @@ struct WindowState {
     frames: Frames,
     /// The lit pass's target; `None` until the first frame.
     target: Option<Arc<ViewTarget>>,
+    /// Targets made so far.
+    targets: u64,
     swapchain: Swapchain,
     surface: Surface,
     recreate: bool,
@@ -185,6 +197,7 @@ impl WindowState {
         Ok(WindowState {
             frames: Frames::new(device)?,
             target: None,
+            targets: 0,
             swapchain,
             surface,
             recreate: false,
@@ -223,6 +236,7 @@ impl WindowState {
         self.target = None;
         let target = Arc::new(ViewTarget::new(device, shape)?);
         self.target = Some(Arc::clone(&target));
+        self.targets += 1;
         Ok(target)
     }
 }
@@ -259,6 +273,8 @@ struct Content {
     live: Option<LiveScene>,
     /// Whether the orbit changed since the live scene's camera was set.
     camera_changed: bool,
+    /// Live scenes uploaded in this session (carried over reloads).
+    uploads: u64,
     watcher: Watcher,
     /// Whether the current scene's first frame was announced.
     announced: bool,
@@ -275,6 +291,7 @@ impl Content {
             orbit: None,
             live: None,
             camera_changed: false,
+            uploads: 0,
             announced: false,
         }
     }
@@ -305,6 +322,7 @@ impl Content {
             // Clamped and culled for the swapchain's encoding, as `illum render` for the PNG.
             live.output = Some(self.output());
             self.live = Some(live);
+            self.uploads += 1;
         } else if self.camera_changed {
             if let Some(live) = &mut self.live {
                 live.set_camera(camera)?;
@@ -328,6 +346,7 @@ impl Content {
         if next.file_camera == self.file_camera {
             next.orbit.clone_from(&self.orbit);
         }
+        next.uploads = self.uploads;
         // Fails here, not at the next frame, for what only the device can check (limits).
         let mut sized = next.scene.clone();
         sized.image.width = extent.width;
@@ -484,6 +503,8 @@ impl<'a> App<'a> {
         }
         self.stats.presented += 1;
         self.stats.size = (extent.width, extent.height);
+        self.stats.uploads = self.content.uploads;
+        self.stats.targets = state.targets;
         // The camera the frame was drawn with.
         self.stats.eye = self
             .content
