@@ -103,7 +103,9 @@ pub struct Renderer {
     // context without a queue never has one.
     headless: Option<FrameRing<()>>,
     passes: HashMap<(PipelineKey, u32, u32), Arc<Pass>>,
-    // The culled and pre-pass frames' passes and pipelines, shared like `passes`.
+    // The headless culled and pre-pass frames' passes and pipelines, shared like `passes`.
+    tiled_headless: HashMap<tiled::TiledKey, Arc<tiled::HeadlessLit>>,
+    // An engine's culled frames' pre-pass and culling pipelines, shared like `passes`.
     tiled: HashMap<tiled::TiledKey, Arc<tiled::TiledPipelines>>,
     // Render passes, pipelines and framebuffers for the caller's targets (`record`).
     embedded: embed::EmbedState,
@@ -144,6 +146,7 @@ impl Renderer {
         Ok(Renderer {
             headless: None,
             passes: HashMap::new(),
+            tiled_headless: HashMap::new(),
             tiled: HashMap::new(),
             embedded: embed::EmbedState::new(embed::DEFAULT_FRAMES_IN_FLIGHT),
             meshes: MeshCache::default(),
@@ -291,30 +294,30 @@ impl Renderer {
         mode: tiled::TiledMode,
         lights: gpu_scene::LightBuffer,
     ) -> Result<tiled::TiledFrame> {
-        let pipelines = self.tiled_pipelines(&tiled::TiledKey::new(scene, key, mode))?;
+        let tiled_key = tiled::TiledKey::new(scene, key, mode);
+        let (device, layout) = (&self.device, &self.layout);
+        let stats = &mut self.embedded.stats;
+        let lit = cached(&mut self.tiled_headless, &tiled_key, || {
+            let lit = tiled::HeadlessLit::new(device, layout, &tiled_key)?;
+            stats.pipelines_created += lit.graphics_pipelines();
+            Ok(lit)
+        })?;
         let readback = self.tile_readback;
-        tiled::TiledFrame::new(&self.device, pipelines, scene, key, mode, lights, readback)
+        tiled::TiledFrame::new(&self.device, lit, scene, key, mode, lights, readback)
     }
 
-    /// The cached tiled pipelines for `tiled_key`, built on first use.
+    /// The cached pipelines of an engine's tiled frame for `tiled_key`, built on first use.
     fn tiled_pipelines(
         &mut self,
         tiled_key: &tiled::TiledKey,
     ) -> Result<Arc<tiled::TiledPipelines>> {
-        if let Some(pipelines) = self.tiled.get(tiled_key) {
-            return Ok(Arc::clone(pipelines));
-        }
-        if self.tiled.len() >= PASS_CACHE_LIMIT {
-            self.tiled.retain(|_, p| Arc::strong_count(p) > 1);
-        }
-        let pipelines = Arc::new(tiled::TiledPipelines::new(
-            &self.device,
-            &self.layout,
-            tiled_key,
-        )?);
-        self.embedded.stats.pipelines_created += pipelines.graphics_pipelines();
-        self.tiled.insert(*tiled_key, Arc::clone(&pipelines));
-        Ok(pipelines)
+        let (device, layout) = (&self.device, &self.layout);
+        let stats = &mut self.embedded.stats;
+        cached(&mut self.tiled, tiled_key, || {
+            let pipelines = tiled::TiledPipelines::embedded(device, layout, tiled_key)?;
+            stats.pipelines_created += pipelines.graphics_pipelines();
+            Ok(pipelines)
+        })
     }
 
     /// A prepared scene on the cached pass for `key` and the scene's size, with cached meshes.
@@ -444,4 +447,22 @@ fn check_color_target(format: OutputFormat, color: ColorTarget) -> Result<()> {
         });
     }
     Ok(())
+}
+
+/// The value cached for `key`, or, on first use, the one `build` makes, cached; a full cache first
+/// drops the values no frame holds.
+fn cached<K: Copy + Eq + std::hash::Hash, V>(
+    cache: &mut HashMap<K, Arc<V>>,
+    key: &K,
+    build: impl FnOnce() -> Result<V>,
+) -> Result<Arc<V>> {
+    if let Some(value) = cache.get(key) {
+        return Ok(Arc::clone(value));
+    }
+    if cache.len() >= PASS_CACHE_LIMIT {
+        cache.retain(|_, value| Arc::strong_count(value) > 1);
+    }
+    let value = Arc::new(build()?);
+    cache.insert(*key, Arc::clone(&value));
+    Ok(value)
 }

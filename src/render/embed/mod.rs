@@ -33,7 +33,7 @@ use crate::render::draws::{draws, Draw, LitDraws};
 use crate::render::lit_pass::{depth_convention, Attachments, FragmentStage, PipelineKey};
 use crate::render::live::{LiveScene, SlotCulling};
 use crate::render::target_desc::{clamps, encoding, TargetDesc, TargetViews};
-use crate::render::tiled::{self, TiledDepth, TiledKey, TiledMode};
+use crate::render::tiled::{self, TiledDepth, TiledKey};
 use crate::render::Renderer;
 use crate::scene::Scene;
 use crate::{Error, Result};
@@ -327,12 +327,11 @@ impl Renderer {
                 index
             }
             None => {
-                let mode = TiledMode::Culled { epsilon };
                 let depth = TiledDepth::new(
                     &self.device,
                     Arc::clone(&pipelines),
                     &live.scene,
-                    mode,
+                    epsilon,
                     lights,
                     false,
                 )?;

@@ -1,6 +1,7 @@
 //! What a tiled frame records before its lit pass ([`TiledDepth`]): the depth pre-pass's image
-//! and framebuffer and, culled, the culling pass's resources and the lit pass's set 1 over its
-//! tile lists and the light buffer. Dropped once the last frame that used them is complete.
+//! and framebuffer and, culled ([`DepthStage::Culled`]), the culling pass's resources, the view of
+//! the depth aspect it samples, and the lit pass's set 1 over its tile lists and the light buffer.
+//! Dropped once the last frame that used them is complete.
 
 use std::sync::Arc;
 
@@ -14,15 +15,14 @@ use crate::gpu::handle::{destroy_buffer_view, Owned};
 use crate::gpu::image::Image;
 use crate::gpu::properties::physical_properties;
 use crate::gpu::render_pass::create_framebuffer;
-use crate::render::cull_pass::{CullResources, TileBins};
+use crate::render::cull_pass::{CullPipeline, CullResources, TileBins};
 use crate::render::draws::{Draw, LitDraws};
 use crate::render::gpu_scene::{GpuScene, LightBuffer, LightBufferId};
 use crate::scene::Scene;
 use crate::shading::constants::LIGHT_TEXELS;
 use crate::Result;
 
-use super::key::TiledMode;
-use super::pipelines::{TiledPipelines, TILE_SET_BINDINGS};
+use super::pipelines::{CullStage, TiledPipelines, TILE_SET_BINDINGS};
 
 /// One frame's culling data and the lit pass's set 1 over its output.
 pub(super) struct Culling {
@@ -31,14 +31,28 @@ pub(super) struct Culling {
     pub(super) cull: CullResources,
 }
 
+/// What a frame runs between its pre-pass and its lit pass: its pipelines' [`CullStage`].
+pub(super) enum DepthStage {
+    /// Nothing (the pipelines are [`CullStage::PrePassOnly`]).
+    PrePassOnly,
+    /// The culling pass (the pipelines are [`CullStage::Culled`]).
+    Culled {
+        // Field order is drop order: the culling pass's set before the view it samples. Boxed:
+        // the frame's stage is one of two sizes far apart.
+        culling: Box<Culling>,
+        /// The depth aspect alone, which the culling pass samples, where the depth image has a
+        /// stencil aspect too (`None`: it samples the image's own view).
+        _depth_sampled: Option<Owned<vk::ImageView>>,
+    },
+}
+
 /// What a tiled frame records before its lit pass: the depth pre-pass into its own depth image
 /// and, culled, the culling pass and the lit pass's set 1 over its lists. Headless frames
-/// ([`TiledFrame`]) and the caller's frames (`Renderer::record`) share it.
+/// ([`super::TiledFrame`]) and the caller's frames (`Renderer::record`) share it.
 pub(crate) struct TiledDepth {
     // Field order is drop order; the shared pipelines (and render passes) go last.
-    culling: Option<Culling>,
+    stage: DepthStage,
     depth_framebuffer: Owned<vk::Framebuffer>,
-    _depth_sampled: Option<Owned<vk::ImageView>>,
     pub(super) depth: Image,
     pub(super) extent: vk::Extent2D,
     /// The light buffer the tile set views.
@@ -47,15 +61,17 @@ pub(crate) struct TiledDepth {
 }
 
 impl TiledDepth {
-    /// `scene`'s depth and culling objects over `pipelines` (built for `scene`'s [`TiledKey`]);
-    /// `lights` is the scene's light buffer (`GpuScene::light_buffer`), which outlives them. With
-    /// `tile_readback`, a culled frame also gets host-readable copies of its tile lists
-    /// ([`TiledDepth::bins`]); without, it has none and copies nothing to the host.
+    /// `scene`'s depth and culling objects over `pipelines` (built for `scene`'s
+    /// [`super::TiledKey`]), culled where the pipelines are, with the culling budget `epsilon`
+    /// ([`super::TiledMode::epsilon`]); `lights` is the scene's light buffer
+    /// (`GpuScene::light_buffer`), which outlives them. With `tile_readback`, a culled frame also
+    /// gets host-readable copies of its tile lists ([`TiledDepth::bins`]); without, it has none
+    /// and copies nothing to the host.
     pub(crate) fn new(
         device: &Arc<Device>,
         pipelines: Arc<TiledPipelines>,
         scene: &Scene,
-        mode: TiledMode,
+        epsilon: f64,
         lights: LightBuffer,
         tile_readback: bool,
     ) -> Result<TiledDepth> {
@@ -72,9 +88,30 @@ impl TiledDepth {
                 depth_format.aspect(),
             ),
         )?;
-        // The culling pass samples the depth aspect alone.
-        let depth_sampled = depth_format.depth_view(device, &depth)?;
-        let sampled_view = depth_sampled.as_ref().map_or(depth.view(), Owned::raw);
+        let stage = match &pipelines.cull {
+            CullStage::Culled {
+                pipeline,
+                tile_set_layout,
+            } => {
+                // The culling pass samples the depth aspect alone.
+                let depth_sampled = depth_format.depth_view(device, &depth)?;
+                let sampled_view = depth_sampled.as_ref().map_or(depth.view(), Owned::raw);
+                let culling = Culling::new(
+                    device,
+                    (pipeline, tile_set_layout.raw()),
+                    scene,
+                    epsilon,
+                    sampled_view,
+                    lights.raw,
+                    tile_readback,
+                )?;
+                DepthStage::Culled {
+                    culling: Box::new(culling),
+                    _depth_sampled: depth_sampled,
+                }
+            }
+            CullStage::PrePassOnly => DepthStage::PrePassOnly,
+        };
         let depth_framebuffer = create_framebuffer(
             device,
             pipelines.depth_pass.raw(),
@@ -82,27 +119,9 @@ impl TiledDepth {
             extent,
             "depth pre-pass",
         )?;
-        let culling = match (mode, &pipelines.cull_pipeline) {
-            (TiledMode::Culled { epsilon }, Some(_)) => Some(Culling::new(
-                device,
-                &pipelines,
-                scene,
-                epsilon,
-                sampled_view,
-                lights.raw,
-                tile_readback,
-            )?),
-            (TiledMode::PrePass, None) => None,
-            _ => {
-                return Err(crate::Error::Internal(
-                    "tiled pipelines built for another mode",
-                ))
-            }
-        };
         Ok(TiledDepth {
-            culling,
+            stage,
             depth_framebuffer,
-            _depth_sampled: depth_sampled,
             depth,
             extent,
             lights: lights.id,
@@ -124,9 +143,9 @@ impl TiledDepth {
     /// count), for a frame whose camera or lights moved. Only while no pending submission reads
     /// them.
     pub(crate) fn update(&mut self, scene: &Scene, epsilon: f64) -> Result<()> {
-        match &mut self.culling {
-            Some(culling) => culling.cull.update(scene, epsilon),
-            None => Ok(()),
+        match &mut self.stage {
+            DepthStage::Culled { culling, .. } => culling.cull.update(scene, epsilon),
+            DepthStage::PrePassOnly => Ok(()),
         }
     }
 
@@ -170,7 +189,7 @@ impl TiledDepth {
         // SAFETY: as above.
         unsafe { raw.cmd_end_render_pass(cmd) };
 
-        if let (Some(culling), Some(cull)) = (&self.culling, &self.pipelines.cull_pipeline) {
+        if let Some((culling, cull)) = self.culled() {
             culling.cull.record(device, cull, cmd);
             // SAFETY: as above; cmd is outside a render pass for the barrier.
             unsafe {
@@ -187,14 +206,14 @@ impl TiledDepth {
     /// Records the copies of the tile lists and statistics for [`TiledDepth::bins`] (headless
     /// frames; the caller records a transfer → host barrier after them).
     pub(crate) fn record_bins_readback(&self, device: &Device, cmd: vk::CommandBuffer) {
-        if let Some(culling) = &self.culling {
+        if let Some((culling, _)) = self.culled() {
             culling.cull.record_readback(device, cmd);
         }
     }
 
     /// Binds the lit pass's set 1 (tile lists and lights), if culled, inside the lit pass.
     pub(crate) fn bind_tiles(&self, device: &Device, cmd: vk::CommandBuffer) {
-        if let Some(culling) = &self.culling {
+        if let Some((culling, _)) = self.culled() {
             // SAFETY: cmd is recording; the tiled pipeline layout's set 1 is the tile set's
             // layout; the set outlives the submission.
             unsafe {
@@ -213,32 +232,40 @@ impl TiledDepth {
     /// The tile lists and statistics of the last completed frame (its fence waited, and a
     /// host-read barrier recorded after it, as the readback path does); `None` without culling.
     pub(crate) fn bins(&self) -> Option<Result<TileBins>> {
-        let shape = self.pipelines.cull_pipeline.as_ref()?.shape;
-        self.culling.as_ref().map(|c| c.cull.read(shape))
+        self.culled()
+            .map(|(culling, cull)| culling.cull.read(cull.shape))
     }
 
     /// Bytes of host-readable tile-list and statistics copies (0 unless asked for at creation).
     pub(crate) fn bins_readback_bytes(&self) -> u64 {
-        self.culling.as_ref().map_or(0, |c| c.cull.readback_bytes())
+        self.culled()
+            .map_or(0, |(culling, _)| culling.cull.readback_bytes())
+    }
+
+    /// The frame's culling objects and the culling pass they were made for, if culled.
+    /// [`TiledDepth::new`] makes the frame's stage from its pipelines' ([`DepthStage::Culled`]
+    /// from [`CullStage::Culled`]), so the two always agree.
+    fn culled(&self) -> Option<(&Culling, &CullPipeline)> {
+        match (&self.stage, &self.pipelines.cull) {
+            (DepthStage::Culled { culling, .. }, CullStage::Culled { pipeline, .. }) => {
+                Some((culling, pipeline))
+            }
+            _ => None,
+        }
     }
 }
 
 impl Culling {
-    /// `pipelines` are culled ones.
+    /// The objects for `scene` over a culled frame's pipeline and set 1 layout.
     pub(super) fn new(
         device: &Arc<Device>,
-        pipelines: &TiledPipelines,
+        (cull_pipeline, set_layout): (&CullPipeline, vk::DescriptorSetLayout),
         scene: &Scene,
         epsilon: f64,
         depth: vk::ImageView,
         lights: vk::Buffer,
         host_readable: bool,
     ) -> Result<Culling> {
-        let (Some(cull_pipeline), Some(set_layout)) =
-            (&pipelines.cull_pipeline, &pipelines.tile_set_layout)
-        else {
-            return Err(crate::Error::Internal("culling without culled pipelines"));
-        };
         let cull = CullResources::new(device, cull_pipeline, scene, depth, epsilon, host_readable)?;
         // The lit pass reads the scene's light buffer through a texel-buffer view
         // (lit_tiled.frag): four texels per light, and one unused light when there is none.
@@ -256,7 +283,7 @@ impl Culling {
                 ),
             });
         }
-        let tiles = tile_set(device, set_layout.raw(), cull.lists.raw(), lights)?;
+        let tiles = tile_set(device, set_layout, cull.lists.raw(), lights)?;
         Ok(Culling { tiles, cull })
     }
 }

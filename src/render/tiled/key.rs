@@ -32,8 +32,19 @@ pub(crate) enum TiledMode {
     PrePass,
 }
 
-/// What identifies a [`TiledPipelines`]: frames that agree on it share render passes, layouts
-/// and pipelines.
+impl TiledMode {
+    /// The culling budget: the culled frame's, 0 for the pre-pass frame (which culls nothing).
+    pub(crate) fn epsilon(self) -> f64 {
+        match self {
+            TiledMode::Culled { epsilon } => epsilon,
+            TiledMode::PrePass => 0.0,
+        }
+    }
+}
+
+/// What identifies a [`super::TiledPipelines`] (an engine's frame) or a [`super::HeadlessLit`]
+/// (a headless one; the renderer caches the two apart): frames that agree on it share render
+/// passes, layouts and pipelines.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(crate) struct TiledKey {
     pub(super) key: PipelineKey,
@@ -42,9 +53,6 @@ pub(crate) struct TiledKey {
     pub(super) culled: bool,
     /// Point and spot lights: the culling pass's specialisation depends on their number.
     pub(super) cullable: usize,
-    /// Whether the frame has its own lit pass (headless), or the lit pass is the caller's render
-    /// pass (`Renderer::record`), whose pipeline [`TiledPipelines::lit_pipeline_for`] builds.
-    pub(super) headless: bool,
 }
 
 impl TiledKey {
@@ -55,15 +63,12 @@ impl TiledKey {
             height: scene.image.height,
             culled: matches!(mode, TiledMode::Culled { .. }),
             cullable: positional_lights(scene),
-            headless: true,
         }
     }
 
-    /// The key of a culled frame whose lit pass is the caller's (`Renderer::record`).
+    /// The key of a culled frame whose lit pass is the caller's (`Renderer::record`), whose
+    /// pipeline [`super::TiledPipelines::lit_pipeline_for`] builds.
     pub(crate) fn embedded(scene: &Scene, key: &PipelineKey) -> TiledKey {
-        TiledKey {
-            headless: false,
-            ..TiledKey::new(scene, key, TiledMode::Culled { epsilon: 0.0 })
-        }
+        TiledKey::new(scene, key, TiledMode::Culled { epsilon: 0.0 })
     }
 }

@@ -23,11 +23,17 @@
 //! needed.
 //!
 //! **Lifetime.** [`TiledFrame`] owns the scene's objects (images, framebuffers, the culling pass's
-//! buffers and descriptor sets) and holds its [`TiledPipelines`] (render passes, layouts,
-//! pipelines), which the renderer caches and shares between frames of one [`TiledKey`]; the frame
-//! drops its framebuffers before its images and its pipelines last. It lives in a
-//! `PreparedScene`, kept until the fence of the last submission that used it. An engine's
-//! [`TiledDepth`] lives in its `LiveScene`'s frame slot, kept by the frame rule.
+//! buffers and descriptor sets) and holds its [`HeadlessLit`] (the lit render pass and pipeline,
+//! over the [`TiledPipelines`]: the pre-pass render pass, layouts, pipelines), which the renderer
+//! caches and shares between frames of one [`TiledKey`]; the frame drops its framebuffers before
+//! its images and its pipelines last. It lives in a `PreparedScene`, kept until the fence of the
+//! last submission that used it. An engine's [`TiledDepth`] lives in its `LiveScene`'s frame
+//! slot, kept by the frame rule, over [`TiledPipelines`] of their own (no headless lit pass, and
+//! a depth format without stencil).
+//!
+//! Whether a frame culls is in its types: [`pipelines::CullStage`] in the pipelines, and the
+//! matching `depth::DepthStage` (the culling pass's objects and the depth view it samples) in
+//! its [`TiledDepth`].
 //!
 //! Files: `key` (which scenes are tiled, and the key of what frames share), `pipelines` (what
 //! frames of one key share), `depth` (the pre-pass and culling objects a frame records before its
@@ -39,7 +45,7 @@ mod pipelines;
 
 pub(crate) use depth::TiledDepth;
 pub(crate) use key::{applies, TiledKey, TiledMode};
-pub(crate) use pipelines::TiledPipelines;
+pub(crate) use pipelines::{HeadlessLit, TiledPipelines};
 
 use std::sync::Arc;
 
@@ -56,38 +62,33 @@ use crate::gpu::render_pass::create_framebuffer;
 use crate::scene::Scene;
 use crate::Result;
 
-/// One headless tiled frame's GPU objects, over shared [`TiledPipelines`].
+/// One headless tiled frame's GPU objects, over a shared [`HeadlessLit`].
 pub(crate) struct TiledFrame {
     // Field order is drop order: the framebuffer before the images it views and the render pass
-    // (in `depth`'s pipelines) it was made for.
+    // (in `lit`) it was made for.
     lit_framebuffer: Owned<vk::Framebuffer>,
     color: Image,
     depth: TiledDepth,
+    lit: Arc<HeadlessLit>,
 }
 
 impl TiledFrame {
-    /// `scene`'s frame over `pipelines` (built for `TiledKey::new(scene, key, mode)`); `lights` is
-    /// the prepared scene's light buffer, which outlives the frame. `tile_readback`: see
+    /// `scene`'s frame over `lit` (built for `TiledKey::new(scene, key, mode)`); `lights` is the
+    /// prepared scene's light buffer, which outlives the frame. `tile_readback`: see
     /// [`TiledDepth::new`].
     pub(crate) fn new(
         device: &Arc<Device>,
-        pipelines: Arc<TiledPipelines>,
+        lit: Arc<HeadlessLit>,
         scene: &Scene,
         key: &PipelineKey,
         mode: TiledMode,
         lights: LightBuffer,
         tile_readback: bool,
     ) -> Result<TiledFrame> {
-        let extent = pipelines.extent;
-        let lit_pass = pipelines
-            .lit
-            .as_ref()
-            .ok_or(crate::Error::Internal(
-                "tiled pipelines built without their lit pass",
-            ))?
-            .pass
-            .raw();
-        let depth = TiledDepth::new(device, pipelines, scene, mode, lights, tile_readback)?;
+        let extent = lit.tiled.extent;
+        let pipelines = Arc::clone(&lit.tiled);
+        let epsilon = mode.epsilon();
+        let depth = TiledDepth::new(device, pipelines, scene, epsilon, lights, tile_readback)?;
         let color = Image::attachment(
             device,
             "tiled lit colour",
@@ -101,7 +102,7 @@ impl TiledFrame {
         )?;
         let lit_framebuffer = create_framebuffer(
             device,
-            lit_pass,
+            lit.pass.raw(),
             &[color.view(), depth.depth.view()],
             extent,
             "tiled lit pass",
@@ -110,6 +111,7 @@ impl TiledFrame {
             lit_framebuffer,
             color,
             depth,
+            lit,
         })
     }
 
@@ -131,11 +133,7 @@ impl TiledFrame {
         let raw = &device.raw;
         self.depth
             .record(device, cmd, gpu_scene, draws, clear_depth);
-        let pipelines = &self.depth.pipelines;
-        let Some(lit) = &pipelines.lit else {
-            // `TiledFrame::new` checked it is there.
-            return;
-        };
+        let lit = &self.lit;
         let area = vk::Rect2D {
             offset: vk::Offset2D::default(),
             extent: self.depth.extent,
@@ -169,7 +167,7 @@ impl TiledFrame {
             meshes: &gpu_scene.meshes,
             draws,
         }
-        .record_with(device, pipelines.pipeline_layout.raw(), cmd, area.extent);
+        .record_with(device, lit.tiled.pipeline_layout.raw(), cmd, area.extent);
         // SAFETY: as above.
         unsafe { raw.cmd_end_render_pass(cmd) };
     }

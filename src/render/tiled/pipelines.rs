@@ -1,6 +1,8 @@
-//! A tiled frame's shared objects, built once per [`super::TiledKey`]: the depth pre-pass and
-//! headless lit render passes, the depth format, the pipeline layout with set 1, and the
-//! pipelines (the culling pass's included). They outlive every frame that holds them (`Arc`).
+//! A tiled frame's shared objects, built once per [`super::TiledKey`]: the depth pre-pass render
+//! pass, the depth format, the pipeline layout with set 1, and the pipelines, the culling pass's
+//! included where the frame culls ([`CullStage`]) — [`TiledPipelines`]; and, for a headless frame,
+//! its lit render pass and pipeline over them ([`HeadlessLit`]). They outlive every frame that
+//! holds them (`Arc`).
 
 use std::sync::Arc;
 
@@ -25,67 +27,134 @@ use crate::Result;
 
 use super::key::TiledKey;
 
-/// The headless lit pass: its render pass and pipeline.
-pub(super) struct HeadlessLit {
-    // Field order is drop order: the pipeline before its render pass.
-    pub(super) pipeline: Owned<vk::Pipeline>,
-    pub(super) pass: Owned<vk::RenderPass>,
+/// What a tiled frame runs between its depth pre-pass and its lit pass.
+pub(crate) enum CullStage {
+    /// Nothing: the plain depth pre-pass frame ([`super::TiledMode::PrePass`]), whose pipeline
+    /// layout has set 0 alone.
+    PrePassOnly,
+    /// The culling pass, and the layout of the lit pass's set 1 (tile lists and lights).
+    Culled {
+        // Field order is drop order.
+        pipeline: CullPipeline,
+        tile_set_layout: Owned<vk::DescriptorSetLayout>,
+    },
 }
 
-/// The render passes, layouts and pipelines of a tiled frame, built once per [`TiledKey`] and
-/// shared by every frame with that key (the renderer caches them, as it caches `Pass`).
+/// The render pass, layouts and pipelines of a tiled frame before its lit pass, built once per
+/// [`TiledKey`] and shared by every frame with that key (the renderer caches them, as it caches
+/// `Pass`): an engine's frames ([`TiledPipelines::embedded`]) use them as they are, a headless
+/// frame through its [`HeadlessLit`].
 pub(crate) struct TiledPipelines {
-    // Field order is drop order: pipelines before their layouts. No headless lit pass for an
-    // embedded frame.
-    pub(super) lit: Option<HeadlessLit>,
+    // Field order is drop order: pipelines before their layouts.
     pub(super) depth_pipeline: Owned<vk::Pipeline>,
     pub(super) pipeline_layout: Owned<vk::PipelineLayout>,
-    pub(super) cull_pipeline: Option<CullPipeline>,
-    pub(super) tile_set_layout: Option<Owned<vk::DescriptorSetLayout>>,
+    pub(super) cull: CullStage,
     pub(super) depth_pass: Owned<vk::RenderPass>,
     pub(super) depth_format: DepthFormat,
     pub(super) extent: vk::Extent2D,
 }
 
-impl TiledPipelines {
-    /// Graphics pipelines [`TiledPipelines::new`] creates (for the renderer's statistics): the
-    /// depth pre-pass's and, headless, the lit pass's; the culling pass's is a compute pipeline.
-    pub(crate) fn graphics_pipelines(&self) -> u64 {
-        1 + u64::from(self.lit.is_some())
-    }
+/// A headless tiled frame's lit pass: its render pass and pipeline, over the [`TiledPipelines`]
+/// whose layout the pipeline uses and whose pre-pass depth the render pass loads.
+pub(crate) struct HeadlessLit {
+    // Field order is drop order: the pipeline before its render pass and its layout (in `tiled`).
+    pub(super) pipeline: Owned<vk::Pipeline>,
+    pub(super) pass: Owned<vk::RenderPass>,
+    pub(super) tiled: Arc<TiledPipelines>,
+}
 
+impl HeadlessLit {
+    /// The headless frame's pipelines for `tiled`: the depth format has a stencil where the device
+    /// offers one (for the first-drawn rule under EQUAL).
     pub(crate) fn new(
         device: &Arc<Device>,
         layout: &LitLayout,
         tiled: &TiledKey,
+    ) -> Result<HeadlessLit> {
+        let depth_format = DepthFormat::for_device(device)?;
+        let shared = TiledPipelines::new(device, layout, tiled, depth_format)?;
+        let pass = lit_render_pass(device, tiled.key.color.format(), depth_format)?;
+        let stage = match &shared.cull {
+            CullStage::Culled { pipeline, .. } => TiledStage::Lit {
+                tiles_x: shared.extent.width.div_ceil(TILE_SIZE),
+                list_capacity: pipeline.shape.list_capacity,
+            },
+            CullStage::PrePassOnly => TiledStage::EqualLit,
+        };
+        let shape = PassShape {
+            attachments: Attachments::RenderPass(pass.raw()),
+            samples: vk::SampleCountFlags::TYPE_1,
+            color_count: 1,
+            // The lit pass keeps the first fragment per pixel.
+            first_drawn_stencil: depth_format.stencil,
+            depth_compare: None,
+        };
+        let pipeline = create_pipeline_with(
+            device,
+            layout,
+            shared.pipeline_layout.raw(),
+            &shape,
+            &tiled.key,
+            Some(stage),
+        )?;
+        Ok(HeadlessLit {
+            pipeline,
+            pass,
+            tiled: Arc::new(shared),
+        })
+    }
+
+    /// Graphics pipelines [`HeadlessLit::new`] creates (for the renderer's statistics): the lit
+    /// pass's and the depth pre-pass's.
+    pub(crate) fn graphics_pipelines(&self) -> u64 {
+        1 + self.tiled.graphics_pipelines()
+    }
+}
+
+impl TiledPipelines {
+    /// Graphics pipelines [`TiledPipelines::embedded`] creates (for the renderer's statistics):
+    /// the depth pre-pass's; the culling pass's is a compute pipeline.
+    pub(crate) fn graphics_pipelines(&self) -> u64 {
+        1
+    }
+
+    /// The pipelines of an engine's frame for `tiled`, whose lit pass is the engine's (its
+    /// pipeline from [`TiledPipelines::lit_pipeline_for`]) and tests against the engine's own
+    /// depth: no stencil rule to keep, so the depth format is D32_SFLOAT alone.
+    pub(crate) fn embedded(
+        device: &Arc<Device>,
+        layout: &LitLayout,
+        tiled: &TiledKey,
+    ) -> Result<TiledPipelines> {
+        TiledPipelines::new(device, layout, tiled, DepthFormat::DEPTH_ONLY)
+    }
+
+    fn new(
+        device: &Arc<Device>,
+        layout: &LitLayout,
+        tiled: &TiledKey,
+        depth_format: DepthFormat,
     ) -> Result<TiledPipelines> {
         let extent = vk::Extent2D {
             width: tiled.width,
             height: tiled.height,
         };
-        let key = &tiled.key;
-        // The caller's lit pass tests against its own depth: no stencil rule to keep.
-        let depth_format = if tiled.headless {
-            DepthFormat::for_device(device)?
-        } else {
-            DepthFormat::DEPTH_ONLY
-        };
         let depth_pass = depth_render_pass(device, depth_format)?;
-        let (cull_pipeline, tile_set_layout) = if tiled.culled {
-            (
-                Some(CullPipeline::new(
-                    device,
-                    Some(&layout.cache),
-                    tiled.cullable,
-                    extent,
-                )?),
-                Some(tile_set_layout(device)?),
-            )
+        let cull = if tiled.culled {
+            CullStage::Culled {
+                pipeline: CullPipeline::new(device, Some(&layout.cache), tiled.cullable, extent)?,
+                tile_set_layout: tile_set_layout(device)?,
+            }
         } else {
-            (None, None)
+            CullStage::PrePassOnly
         };
         let mut set_layouts = vec![layout.set_layout.raw()];
-        set_layouts.extend(tile_set_layout.as_ref().map(Owned::raw));
+        if let CullStage::Culled {
+            tile_set_layout, ..
+        } = &cull
+        {
+            set_layouts.push(tile_set_layout.raw());
+        }
         let pipeline_layout = descriptors::pipeline_layout(
             device,
             &set_layouts,
@@ -93,50 +162,27 @@ impl TiledPipelines {
             size_of::<crate::render::uniforms::DrawPush>(),
             "tiled pipeline layout",
         )?;
-        let shape = |render_pass: &Owned<vk::RenderPass>, color_count| PassShape {
-            attachments: Attachments::RenderPass(render_pass.raw()),
+        let shape = PassShape {
+            attachments: Attachments::RenderPass(depth_pass.raw()),
             samples: vk::SampleCountFlags::TYPE_1,
-            color_count,
-            // The lit pass (one colour attachment) keeps the first fragment per pixel.
-            first_drawn_stencil: color_count == 1 && depth_format.stencil,
+            color_count: 0,
+            first_drawn_stencil: false,
             depth_compare: None,
         };
         let depth_pipeline = create_pipeline_with(
             device,
             layout,
             pipeline_layout.raw(),
-            &shape(&depth_pass, 0),
-            key,
+            &shape,
+            &tiled.key,
             Some(TiledStage::DepthPrePass {
                 culled: tiled.culled,
             }),
         )?;
-        let lit = if tiled.headless {
-            let pass = lit_render_pass(device, key.color.format(), depth_format)?;
-            let pipeline = create_pipeline_with(
-                device,
-                layout,
-                pipeline_layout.raw(),
-                &shape(&pass, 1),
-                key,
-                Some(match &cull_pipeline {
-                    Some(cull) => TiledStage::Lit {
-                        tiles_x: extent.width.div_ceil(TILE_SIZE),
-                        list_capacity: cull.shape.list_capacity,
-                    },
-                    None => TiledStage::EqualLit,
-                }),
-            )?;
-            Some(HeadlessLit { pipeline, pass })
-        } else {
-            None
-        };
         Ok(TiledPipelines {
-            lit,
             depth_pipeline,
             pipeline_layout,
-            cull_pipeline,
-            tile_set_layout,
+            cull,
             depth_pass,
             depth_format,
             extent,
@@ -153,9 +199,11 @@ impl TiledPipelines {
         attachments: Attachments,
         depth_compare: vk::CompareOp,
     ) -> Result<Owned<vk::Pipeline>> {
-        let cull = self.cull_pipeline.as_ref().ok_or(crate::Error::Internal(
-            "an embedded tiled frame is always culled",
-        ))?;
+        let CullStage::Culled { pipeline: cull, .. } = &self.cull else {
+            return Err(crate::Error::Internal(
+                "an embedded tiled frame is always culled",
+            ));
+        };
         let shape = PassShape {
             attachments,
             samples: vk::SampleCountFlags::TYPE_1,
