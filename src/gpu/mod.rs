@@ -3,7 +3,8 @@
 //! (objects with memory), `handle` (RAII for memory-less objects), `command` (pools, fences),
 //! `frame_ring` (the ring of command buffers, fences and retained values every submit-and-wait goes
 //! through), `shader` (embedded SPIR-V), `render_pass` (render passes and framebuffers from
-//! descriptions), `descriptors` (set layouts, pipeline layouts, one-set pools and their writes),
+//! descriptions), `graphics_pipeline` (graphics pipelines from descriptions, created through the
+//! pipeline cache), `descriptors` (set layouts, pipeline layouts, one-set pools and their writes),
 //! `external` (an engine's objects lent to illum), `pipeline_cache` (the `VkPipelineCache` persisted
 //! on disk), `properties` (physical-device properties beyond [`DeviceInfo`]), [`loader_lock`] (the
 //! process-wide lock around the Vulkan loader's device list).
@@ -33,6 +34,7 @@ pub(crate) mod descriptors;
 pub(crate) mod device;
 mod external;
 pub(crate) mod frame_ring;
+pub(crate) mod graphics_pipeline;
 pub(crate) mod handle;
 pub(crate) mod image;
 mod instance;

@@ -2,7 +2,8 @@
 //! buffer), push constants for per-draw transforms, specialisation constants for what is fixed per
 //! scene (see [`super::specialization`]), depth compare for the depth mode, and dynamic viewport,
 //! scissor, cull mode and front face (mirrored objects flip the front face; culling is per object).
-//! Pipelines are created through the persisted [`PipelineCache`] that [`LitLayout`] owns.
+//! This file says what each pipeline is; `gpu::graphics_pipeline` assembles it and creates it
+//! through the persisted [`PipelineCache`] that [`LitLayout`] owns.
 
 use std::sync::Arc;
 
@@ -13,7 +14,11 @@ use super::specialization::{LightFeatures, Specialization};
 use super::uniforms::DrawPush;
 use crate::gpu::descriptors;
 use crate::gpu::device::Device;
-use crate::gpu::handle::{destroy_pipeline, Owned};
+use crate::gpu::graphics_pipeline::{
+    create_graphics_pipeline, DepthState, GraphicsPipelineDesc, PipelineAttachments, ShaderStage,
+    StencilState,
+};
+use crate::gpu::handle::Owned;
 use crate::gpu::pipeline_cache::PipelineCache;
 use crate::gpu::shader::{self, LitInterface};
 use crate::scene::{DepthMode, Scene, ShadingRate};
@@ -287,32 +292,17 @@ pub(crate) fn create_pipeline_with(
     {
         constants.extend([(20, tiles_x), (21, list_capacity)]);
     }
-    // Every constant is 4 bytes (uint, or bool as VkBool32).
-    let entries: Vec<_> = (0u32..)
-        .zip(&constants)
-        .map(|(slot, &(id, _))| vk::SpecializationMapEntry {
-            constant_id: id,
-            offset: slot * 4,
-            size: 4,
-        })
-        .collect();
-    let data: Vec<u32> = constants.iter().map(|&(_, value)| value).collect();
-    let specialization = vk::SpecializationInfo::default()
-        .map_entries(&entries)
-        .data(bytemuck::cast_slice(&data));
-    let mut stages = vec![vk::PipelineShaderStageCreateInfo::default()
-        .stage(vk::ShaderStageFlags::VERTEX)
-        .module(vert.raw())
-        .name(c"main")
-        .specialization_info(&specialization)];
+    let mut stages = vec![ShaderStage {
+        stage: vk::ShaderStageFlags::VERTEX,
+        module: vert.raw(),
+        constants: &constants,
+    }];
     if let Some(frag) = &frag {
-        stages.push(
-            vk::PipelineShaderStageCreateInfo::default()
-                .stage(vk::ShaderStageFlags::FRAGMENT)
-                .module(frag.raw())
-                .name(c"main")
-                .specialization_info(&specialization),
-        );
+        stages.push(ShaderStage {
+            stage: vk::ShaderStageFlags::FRAGMENT,
+            module: frag.raw(),
+            constants: &constants,
+        });
     }
     let bindings = [vk::VertexInputBindingDescription {
         binding: 0,
@@ -333,19 +323,6 @@ pub(crate) fn create_pipeline_with(
             offset: 12,
         },
     ];
-    let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
-        .vertex_binding_descriptions(&bindings)
-        .vertex_attribute_descriptions(&attributes);
-    let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-    let viewport = vk::PipelineViewportStateCreateInfo::default()
-        .viewport_count(1)
-        .scissor_count(1);
-    let raster = vk::PipelineRasterizationStateCreateInfo::default()
-        .polygon_mode(vk::PolygonMode::FILL)
-        .line_width(1.0);
-    let multisample =
-        vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(target.samples);
     // The tiled lit pass shades exactly the fragments the pre-pass kept (lit.vert's gl_Position
     // products are `precise`, so both passes compute the same depth).
     let (compare, write) = match tiled {
@@ -368,65 +345,50 @@ pub(crate) fn create_pipeline_with(
         .compare_mask(0xff)
         .write_mask(0xff)
         .reference(0);
-    let depth = vk::PipelineDepthStencilStateCreateInfo::default()
-        .depth_test_enable(true)
-        .depth_write_enable(write)
-        .depth_compare_op(compare)
-        .stencil_test_enable(target.first_drawn_stencil)
-        .front(first_only)
-        .back(first_only);
-    let blend_attachments = vec![
-        vk::PipelineColorBlendAttachmentState::default()
-            .color_write_mask(vk::ColorComponentFlags::RGBA);
-        target.color_count
-    ];
-    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
-    let dynamic_states = [
-        vk::DynamicState::VIEWPORT,
-        vk::DynamicState::SCISSOR,
-        vk::DynamicState::CULL_MODE,
-        vk::DynamicState::FRONT_FACE,
-    ];
-    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-    let (render_pass, dynamic_formats) = match target.attachments {
-        Attachments::RenderPass(render_pass) => (render_pass, None),
+    let dynamic_color;
+    let attachments = match target.attachments {
+        Attachments::RenderPass(pass) => PipelineAttachments::RenderPass { pass, subpass: 0 },
         Attachments::Dynamic {
             color,
             depth,
             stencil,
-        } => (vk::RenderPass::null(), Some(([color], depth, stencil))),
+        } => {
+            dynamic_color = [color];
+            PipelineAttachments::Dynamic {
+                colors: &dynamic_color,
+                depth,
+                stencil,
+            }
+        }
     };
-    let mut rendering = vk::PipelineRenderingCreateInfo::default();
-    if let Some((color, depth, stencil)) = &dynamic_formats {
-        rendering = rendering
-            .color_attachment_formats(color)
-            .depth_attachment_format(*depth)
-            .stencil_attachment_format(*stencil);
-    }
-    let mut info = vk::GraphicsPipelineCreateInfo::default()
-        .stages(&stages)
-        .vertex_input_state(&vertex_input)
-        .input_assembly_state(&input_assembly)
-        .viewport_state(&viewport)
-        .rasterization_state(&raster)
-        .multisample_state(&multisample)
-        .depth_stencil_state(&depth)
-        .color_blend_state(&blend)
-        .dynamic_state(&dynamic)
-        .layout(pipeline_layout)
-        .render_pass(render_pass)
-        .subpass(0);
-    if dynamic_formats.is_some() {
-        info = info.push_next(&mut rendering);
-    }
-    // SAFETY: every referenced object is live and the create info points at locals.
-    let pipeline = unsafe { layout.cache.create_graphics(info) }?;
-    Ok(Owned::new(
-        device,
-        pipeline,
-        &format!("lit pipeline {key:?} {tiled:?}"),
-        destroy_pipeline,
-    ))
+    let name = format!("lit pipeline {key:?} {tiled:?}");
+    let desc = GraphicsPipelineDesc {
+        stages: &stages,
+        vertex_bindings: &bindings,
+        vertex_attributes: &attributes,
+        topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+        samples: target.samples,
+        depth: DepthState {
+            test: true,
+            write,
+            compare,
+        },
+        stencil: StencilState {
+            test: target.first_drawn_stencil,
+            ops: first_only,
+        },
+        color_count: target.color_count,
+        dynamic_states: &[
+            vk::DynamicState::VIEWPORT,
+            vk::DynamicState::SCISSOR,
+            vk::DynamicState::CULL_MODE,
+            vk::DynamicState::FRONT_FACE,
+        ],
+        attachments,
+        layout: pipeline_layout,
+        name: &name,
+    };
+    create_graphics_pipeline(device, &layout.cache, &desc)
 }
 
 /// The vertex module and (none for a depth pre-pass) the fragment module of a pipeline.
