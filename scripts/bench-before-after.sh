@@ -5,8 +5,9 @@
 #
 #   bash scripts/bench-before-after.sh [BASE] [ROUNDS] [BENCH...]   # default: HEAD~1 2 culling scaling
 #
-# BASE is checked out into a temporary git worktree and built into this tree's target directory
-# (its dependencies are shared; only illum itself is built twice). Compare the rounds of the same
+# BASE is checked out into a temporary git worktree and built into its own target directory,
+# target/before-after-base (cargo gives a path package the same unit hashes wherever it lies, so two
+# trees in one target directory overwrite each other's build outputs). Compare the rounds of the same
 # bench: on a shared machine only figures taken in the same run mean anything. The worktree is
 # removed at the end.
 set -euo pipefail
@@ -28,11 +29,11 @@ cleanup() { git worktree remove --force "$tree" >/dev/null 2>&1 || rm -rf "$tree
 trap cleanup EXIT
 git worktree add --detach --quiet "$tree" "$base"
 
-# The executables `cargo bench --no-run` builds in DIR, one per named bench, in the order named.
+# The executables `cargo bench --no-run` builds in DIR into TARGET, one per named bench, in order.
 executables() {
-  local dir="$1" args=() name
+  local dir="$1" into="$2" args=() name
   for name in "${benches[@]}"; do args+=(--bench "$name"); done
-  (cd "$dir" && CARGO_TARGET_DIR="$target" cargo bench --no-run --message-format=json "${args[@]}") \
+  (cd "$dir" && CARGO_TARGET_DIR="$into" cargo bench --no-run --message-format=json "${args[@]}") \
     | python3 -c '
 import json, sys
 wanted = sys.argv[1:]
@@ -52,8 +53,10 @@ print("\n".join(found[w] for w in wanted))
 }
 
 echo "bench-before-after: building $base ($(git rev-parse --short "$base")) and the working tree" >&2
-mapfile -t before < <(executables "$tree")
-mapfile -t after < <(executables "$PWD")
+mapfile -t before < <(executables "$tree" "$target/before-after-base")
+mapfile -t after < <(executables "$PWD" "$target")
+[ ${#before[@]} -eq ${#benches[@]} ] && [ ${#after[@]} -eq ${#benches[@]} ] \
+  || { echo "bench-before-after: a build failed" >&2; exit 1; }
 echo "bench-before-after: load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 for round in $(seq 1 "$rounds"); do
   for i in "${!benches[@]}"; do

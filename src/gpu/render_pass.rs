@@ -177,3 +177,67 @@ pub(crate) fn create_framebuffer(
         .map_err(vk_err("vkCreateFramebuffer"))?;
     Ok(Owned::new(device, raw, name, destroy_framebuffer))
 }
+
+/// One instance of a render pass: its framebuffer, the render area (the whole `extent`) and the
+/// clear values of its attachments in attachment order.
+pub(crate) struct PassInstance<'a> {
+    /// The render pass.
+    pub(crate) render_pass: vk::RenderPass,
+    /// A framebuffer made for `render_pass`.
+    pub(crate) framebuffer: vk::Framebuffer,
+    /// The render area, from the origin.
+    pub(crate) extent: vk::Extent2D,
+    /// One value per attachment, in order (ignored for attachments that are not cleared).
+    pub(crate) clears: &'a [vk::ClearValue],
+}
+
+/// The clear values of `colors` colour attachments, then a depth/stencil attachment cleared to
+/// `depth` (stencil 0), then `trailing` attachments that are not cleared (resolves).
+pub(crate) fn clear_values(
+    colors: &[[f32; 4]],
+    depth: f32,
+    trailing: usize,
+) -> Vec<vk::ClearValue> {
+    let mut values: Vec<vk::ClearValue> = colors
+        .iter()
+        .map(|&float32| vk::ClearValue {
+            color: vk::ClearColorValue { float32 },
+        })
+        .collect();
+    values.push(vk::ClearValue {
+        depth_stencil: vk::ClearDepthStencilValue { depth, stencil: 0 },
+    });
+    values.extend(std::iter::repeat_n(vk::ClearValue::default(), trailing));
+    values
+}
+
+/// Records `body` inside `instance` (begin with its clears, inline contents, end): the one place
+/// a render pass instance is begun and ended, for every frame illum records.
+///
+/// # Safety
+/// `cmd` is recording, outside a render pass; the render pass and framebuffer are live and
+/// compatible, and outlive the submission; `body` records only commands valid inside it.
+pub(crate) unsafe fn record_in_pass(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    instance: &PassInstance<'_>,
+    body: impl FnOnce(),
+) {
+    let begin = vk::RenderPassBeginInfo::default()
+        .render_pass(instance.render_pass)
+        .framebuffer(instance.framebuffer)
+        .render_area(vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent: instance.extent,
+        })
+        .clear_values(instance.clears);
+    // SAFETY: the caller's contract above.
+    unsafe {
+        device
+            .raw
+            .cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE)
+    };
+    body();
+    // SAFETY: the pass was begun just above and `body` left it current.
+    unsafe { device.raw.cmd_end_render_pass(cmd) };
+}

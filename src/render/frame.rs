@@ -18,6 +18,7 @@ use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::command;
 use crate::gpu::device::Device;
 use crate::gpu::frame_ring::FrameRing;
+use crate::gpu::render_pass::{clear_values, record_in_pass, PassInstance};
 use crate::scene::Scene;
 use crate::Result;
 
@@ -271,43 +272,28 @@ impl PreparedScene {
         cmd: vk::CommandBuffer,
         pass: &Pass,
     ) {
-        let raw = &device.raw;
-        let mut clear_values: Vec<vk::ClearValue> = self
-            .clear_colors
-            .iter()
-            .map(|&float32| vk::ClearValue {
-                color: vk::ClearColorValue { float32 },
-            })
-            .collect();
-        clear_values.push(vk::ClearValue {
-            depth_stencil: vk::ClearDepthStencilValue {
-                depth: self.clear_depth,
-                stencil: 0,
-            },
-        });
         let target = &pass.target;
         let extent = target.extent;
-        let area = vk::Rect2D {
-            offset: vk::Offset2D::default(),
+        let clears = clear_values(&self.clear_colors, self.clear_depth, 0);
+        let instance = PassInstance {
+            render_pass: target.render_pass.raw(),
+            framebuffer: target.framebuffer.raw(),
             extent,
+            clears: &clears,
         };
-        let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(target.render_pass.raw())
-            .framebuffer(target.framebuffer.raw())
-            .render_area(area)
-            .clear_values(&clear_values);
-        // SAFETY: cmd is recording; every handle is owned by `self` or the renderer and outlives the
-        // submission, whose fence the renderer waits before returning.
-        unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
         let lit = LitDraws {
             pipeline: pass.pipeline.raw(),
             set: self.gpu_scene.set(),
             meshes: &self.gpu_scene.meshes,
             draws: &self.draws,
         };
-        lit.record(device, layout, cmd, extent);
-        // SAFETY: as above.
-        unsafe { raw.cmd_end_render_pass(cmd) };
+        // SAFETY: cmd is recording outside a render pass; every handle is owned by `self` or the
+        // renderer and outlives the submission, whose fence the renderer's ring waits.
+        unsafe {
+            record_in_pass(device, cmd, &instance, || {
+                lit.record(device, layout, cmd, extent)
+            })
+        };
     }
 }
 

@@ -29,6 +29,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::gpu::device::Device;
+use crate::gpu::render_pass::{clear_values, record_in_pass, PassInstance};
 use crate::render::draws::{draws, Draw, LitDraws};
 use crate::render::lit_pass::{depth_convention, Attachments, FragmentStage, PipelineKey};
 use crate::render::live::{LiveScene, SlotCulling};
@@ -200,37 +201,24 @@ impl Renderer {
         };
         let draws = self.prepare_draws(cmd, scene, &draw_target, views.extent, frame)?;
         let background = scene.scene.image.background.as_vec3();
-        let mut clear_values = vec![
-            vk::ClearValue {
-                color: vk::ClearColorValue {
-                    float32: [background.x, background.y, background.z, 1.0],
-                },
-            },
-            vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: target.depth_test.clear_value,
-                    stencil: 0,
-                },
-            },
-        ];
-        if target.resolve.is_some() {
-            clear_values.push(vk::ClearValue::default());
-        }
-        let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(render_pass)
-            .framebuffer(framebuffer)
-            .render_area(vk::Rect2D {
-                offset: vk::Offset2D::default(),
-                extent: views.extent,
-            })
-            .clear_values(&clear_values);
-        let raw = &self.device.raw;
+        let clears = clear_values(
+            &[[background.x, background.y, background.z, 1.0]],
+            target.depth_test.clear_value,
+            usize::from(target.resolve.is_some()),
+        );
+        let instance = PassInstance {
+            render_pass,
+            framebuffer,
+            extent: views.extent,
+            clears: &clears,
+        };
         // SAFETY: by the caller's contract cmd is recording outside a render pass; the render pass
         // and framebuffer are cached here and outlive the frame by the frame rule.
-        unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
-        draws.record(&self.device, cmd, scene);
-        // SAFETY: as above; the render pass was begun just before.
-        unsafe { raw.cmd_end_render_pass(cmd) };
+        unsafe {
+            record_in_pass(&self.device, cmd, &instance, || {
+                draws.record(&self.device, cmd, scene)
+            })
+        };
         Ok(())
     }
 

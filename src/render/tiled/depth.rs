@@ -14,7 +14,7 @@ use crate::gpu::device::Device;
 use crate::gpu::handle::{destroy_buffer_view, Owned};
 use crate::gpu::image::Image;
 use crate::gpu::properties::physical_properties;
-use crate::gpu::render_pass::create_framebuffer;
+use crate::gpu::render_pass::{clear_values, create_framebuffer, record_in_pass, PassInstance};
 use crate::render::cull_pass::{CullPipeline, CullResources, TileBins};
 use crate::render::draws::{Draw, LitDraws};
 use crate::render::gpu_scene::{GpuScene, LightBuffer, LightBufferId};
@@ -159,22 +159,13 @@ impl TiledDepth {
         draws: &[Draw],
         clear_depth: f32,
     ) {
-        let raw = &device.raw;
-        let area = vk::Rect2D {
-            offset: vk::Offset2D::default(),
+        let clears = clear_values(&[], clear_depth, 0);
+        let instance = PassInstance {
+            render_pass: self.pipelines.depth_pass.raw(),
+            framebuffer: self.depth_framebuffer.raw(),
             extent: self.extent,
+            clears: &clears,
         };
-        let depth_clear = [vk::ClearValue {
-            depth_stencil: vk::ClearDepthStencilValue {
-                depth: clear_depth,
-                stencil: 0,
-            },
-        }];
-        let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.pipelines.depth_pass.raw())
-            .framebuffer(self.depth_framebuffer.raw())
-            .render_area(area)
-            .clear_values(&depth_clear);
         let layout = self.pipelines.pipeline_layout.raw();
         let depth_draws = LitDraws {
             pipeline: self.pipelines.depth_pipeline.raw(),
@@ -182,12 +173,13 @@ impl TiledDepth {
             meshes: &gpu_scene.meshes,
             draws,
         };
-        // SAFETY: cmd is recording; every handle is owned by `self` or the scene, which outlive
-        // the submission.
-        unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
-        depth_draws.record_with(device, layout, cmd, self.extent);
-        // SAFETY: as above.
-        unsafe { raw.cmd_end_render_pass(cmd) };
+        // SAFETY: cmd is recording outside a render pass; every handle is owned by `self` or the
+        // scene, which outlive the submission.
+        unsafe {
+            record_in_pass(device, cmd, &instance, || {
+                depth_draws.record_with(device, layout, cmd, self.extent)
+            })
+        };
 
         if let Some((culling, cull)) = self.culled() {
             culling.cull.record(device, cull, cmd);

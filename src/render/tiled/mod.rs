@@ -58,7 +58,7 @@ use super::lit_pass::PipelineKey;
 use crate::gpu::device::Device;
 use crate::gpu::handle::Owned;
 use crate::gpu::image::Image;
-use crate::gpu::render_pass::create_framebuffer;
+use crate::gpu::render_pass::{clear_values, create_framebuffer, record_in_pass, PassInstance};
 use crate::scene::Scene;
 use crate::Result;
 
@@ -130,46 +130,32 @@ impl TiledFrame {
         clear_color: [f32; 4],
         clear_depth: f32,
     ) {
-        let raw = &device.raw;
         self.depth
             .record(device, cmd, gpu_scene, draws, clear_depth);
         let lit = &self.lit;
-        let area = vk::Rect2D {
-            offset: vk::Offset2D::default(),
-            extent: self.depth.extent,
+        let extent = self.depth.extent;
+        // The stencil aspect, if any, starts at 0 (the depth aspect is loaded).
+        let clears = clear_values(&[clear_color], clear_depth, 0);
+        let instance = PassInstance {
+            render_pass: lit.pass.raw(),
+            framebuffer: self.lit_framebuffer.raw(),
+            extent,
+            clears: &clears,
         };
-        let lit_clear = [
-            vk::ClearValue {
-                color: vk::ClearColorValue {
-                    float32: clear_color,
-                },
-            },
-            // The stencil aspect, if any, starts at 0 (the depth aspect is loaded).
-            vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: clear_depth,
-                    stencil: 0,
-                },
-            },
-        ];
-        let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(lit.pass.raw())
-            .framebuffer(self.lit_framebuffer.raw())
-            .render_area(area)
-            .clear_values(&lit_clear);
-        // SAFETY: cmd is recording outside a render pass; every handle is owned by `self` or the
-        // prepared scene, which outlives the submission.
-        unsafe { raw.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE) };
-        self.depth.bind_tiles(device, cmd);
-        LitDraws {
+        let draws = LitDraws {
             pipeline: lit.pipeline.raw(),
             set: gpu_scene.set(),
             meshes: &gpu_scene.meshes,
             draws,
-        }
-        .record_with(device, lit.tiled.pipeline_layout.raw(), cmd, area.extent);
-        // SAFETY: as above.
-        unsafe { raw.cmd_end_render_pass(cmd) };
+        };
+        // SAFETY: cmd is recording outside a render pass; every handle is owned by `self` or the
+        // prepared scene, which outlives the submission.
+        unsafe {
+            record_in_pass(device, cmd, &instance, || {
+                self.depth.bind_tiles(device, cmd);
+                draws.record_with(device, lit.tiled.pipeline_layout.raw(), cmd, extent);
+            })
+        };
     }
 
     /// See [`TiledDepth::bins`].
