@@ -190,7 +190,8 @@ impl TiledPipelines {
     }
 
     /// The culled lit pipeline (`lit_tiled.frag` with the caller's depth test and writes) for the
-    /// caller's single-sample attachments, whose depth attachment the pre-pass never sees.
+    /// caller's single-sample attachments, whose depth attachment the pre-pass never sees (for a
+    /// pre-pass-only key, the scene's own lit pipeline with the caller's depth test).
     pub(crate) fn lit_pipeline_for(
         &self,
         device: &Arc<Device>,
@@ -199,10 +200,15 @@ impl TiledPipelines {
         attachments: Attachments,
         depth_compare: vk::CompareOp,
     ) -> Result<Owned<vk::Pipeline>> {
-        let CullStage::Culled { pipeline: cull, .. } = &self.cull else {
-            return Err(crate::Error::Internal(
-                "an embedded tiled frame is always culled",
-            ));
+        let stage = match &self.cull {
+            CullStage::Culled { pipeline: cull, .. } => Some(TiledStage::LitTested {
+                tiles_x: self.extent.width.div_ceil(TILE_SIZE),
+                list_capacity: cull.shape.list_capacity,
+            }),
+            // An engine's tiled keys are culled; a pre-pass-only one would draw the plain frame:
+            // the scene's own fragment stage against the caller's depth, which the pre-pass never
+            // wrote.
+            CullStage::PrePassOnly => None,
         };
         let shape = PassShape {
             attachments,
@@ -217,10 +223,7 @@ impl TiledPipelines {
             self.pipeline_layout.raw(),
             &shape,
             key,
-            Some(TiledStage::LitTested {
-                tiles_x: self.extent.width.div_ceil(TILE_SIZE),
-                list_capacity: cull.shape.list_capacity,
-            }),
+            stage,
         )
     }
 
