@@ -8,9 +8,9 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::gpu_scene::GpuMesh;
-use super::lit_pass::LitLayout;
 use super::uniforms::{pack_draw, DrawPush};
 use crate::gpu::device::Device;
+use crate::gpu::render_pass::{record_in_pass, PassInstance};
 use crate::scene::{camera::mirrors, Cull, Scene};
 
 /// One indexed draw: a mesh part of an object.
@@ -23,35 +23,44 @@ pub(crate) struct Draw {
     index_count: u32,
 }
 
-/// The lit pass's commands inside a begun render pass: pipeline, full-extent viewport and scissor,
-/// descriptor set, then per draw its mesh, cull mode, front face and push constants. Shared by the
-/// headless pass and [`Renderer::record`](super::Renderer::record).
+/// The one recorder of a lit pass's draws, for every frame illum records: the headless plain
+/// frame, the tiled pre-pass and lit pass, and an engine's or the viewer's frame into the caller's
+/// target (its own render pass instance, or the caller's dynamic-rendering scope). Inside a begun
+/// pass it binds the pipeline, sets the full-extent viewport and scissor, binds set 0 and, for a
+/// culled frame, set 1 (the tile lists), then per draw its mesh, cull mode, front face and push
+/// constants.
 pub(crate) struct LitDraws<'a> {
     pub(crate) pipeline: vk::Pipeline,
+    /// A layout whose set 0 and push range are the lit pass's (and set 1 the tile set's, culled).
+    pub(crate) pipeline_layout: vk::PipelineLayout,
     pub(crate) set: vk::DescriptorSet,
+    /// The culled frame's tile lists and lights, bound at set 1.
+    pub(crate) tile_set: Option<vk::DescriptorSet>,
     pub(crate) meshes: &'a [Arc<GpuMesh>],
     pub(crate) draws: &'a [Draw],
+    pub(crate) extent: vk::Extent2D,
 }
 
 impl LitDraws<'_> {
-    pub(crate) fn record(
+    /// Records the draws in their own instance of `instance`'s render pass.
+    ///
+    /// # Safety
+    /// As [`record_in_pass`]: `cmd` is recording outside a render pass, and every handle here and
+    /// in `instance` outlives the submission.
+    pub(crate) unsafe fn record_in(
         &self,
         device: &Device,
-        layout: &LitLayout,
         cmd: vk::CommandBuffer,
-        extent: vk::Extent2D,
+        instance: &PassInstance<'_>,
     ) {
-        self.record_with(device, layout.pipeline_layout.raw(), cmd, extent);
+        // SAFETY: the caller's contract above; `record` records only commands valid in a pass.
+        unsafe { record_in_pass(device, cmd, instance, || self.record(device, cmd)) };
     }
 
-    /// [`LitDraws::record`] with a pipeline layout whose set 0 and push range are the lit pass's.
-    pub(crate) fn record_with(
-        &self,
-        device: &Device,
-        pipeline_layout: vk::PipelineLayout,
-        cmd: vk::CommandBuffer,
-        extent: vk::Extent2D,
-    ) {
+    /// Records the draws inside a begun render pass or rendering scope compatible with the
+    /// pipeline.
+    pub(crate) fn record(&self, device: &Device, cmd: vk::CommandBuffer) {
+        let (pipeline_layout, extent) = (self.pipeline_layout, self.extent);
         let raw = &device.raw;
         let area = vk::Rect2D {
             offset: vk::Offset2D::default(),
@@ -79,6 +88,16 @@ impl LitDraws<'_> {
                 &[self.set],
                 &[],
             );
+            if let Some(tiles) = self.tile_set {
+                raw.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    pipeline_layout,
+                    1,
+                    &[tiles],
+                    &[],
+                );
+            }
         }
         let mut bound_mesh = None;
         for draw in self.draws {

@@ -18,7 +18,7 @@ use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::command;
 use crate::gpu::device::Device;
 use crate::gpu::frame_ring::FrameRing;
-use crate::gpu::render_pass::{clear_values, record_in_pass, PassInstance};
+use crate::gpu::render_pass::{clear_values, PassInstance};
 use crate::scene::Scene;
 use crate::Result;
 
@@ -283,17 +283,16 @@ impl PreparedScene {
         };
         let lit = LitDraws {
             pipeline: pass.pipeline.raw(),
+            pipeline_layout: layout.pipeline_layout.raw(),
             set: self.gpu_scene.set(),
+            tile_set: None,
             meshes: &self.gpu_scene.meshes,
             draws: &self.draws,
+            extent,
         };
         // SAFETY: cmd is recording outside a render pass; every handle is owned by `self` or the
         // renderer and outlives the submission, whose fence the renderer's ring waits.
-        unsafe {
-            record_in_pass(device, cmd, &instance, || {
-                lit.record(device, layout, cmd, extent)
-            })
-        };
+        unsafe { lit.record_in(device, cmd, &instance) };
     }
 }
 

@@ -64,19 +64,20 @@ pub(crate) struct FrameDraws {
 impl FrameDraws {
     /// Records the draws into `cmd`, inside the caller's render pass instance or rendering scope.
     pub(crate) fn record(&self, device: &Device, cmd: vk::CommandBuffer, scene: &LiveScene) {
-        if let Some(index) = self.culling {
-            scene.culling[self.slot][index]
-                .depth
-                .bind_tiles(device, cmd);
-        }
+        let tile_set = self
+            .culling
+            .and_then(|index| scene.culling[self.slot][index].depth.tile_set());
         let gpu_scene = &scene.slots[self.slot][self.record];
         LitDraws {
             pipeline: self.pipeline,
+            pipeline_layout: self.pipeline_layout,
             set: gpu_scene.set(),
+            tile_set,
             meshes: &gpu_scene.meshes,
             draws: &self.draw_list,
+            extent: self.extent,
         }
-        .record_with(device, self.pipeline_layout, cmd, self.extent);
+        .record(device, cmd);
     }
 }
 

@@ -14,7 +14,7 @@ use crate::gpu::device::Device;
 use crate::gpu::handle::{destroy_buffer_view, Owned};
 use crate::gpu::image::Image;
 use crate::gpu::properties::physical_properties;
-use crate::gpu::render_pass::{clear_values, create_framebuffer, record_in_pass, PassInstance};
+use crate::gpu::render_pass::{clear_values, create_framebuffer, PassInstance};
 use crate::render::cull_pass::{CullPipeline, CullResources, TileBins};
 use crate::render::draws::{Draw, LitDraws};
 use crate::render::gpu_scene::{GpuScene, LightBuffer, LightBufferId};
@@ -166,20 +166,18 @@ impl TiledDepth {
             extent: self.extent,
             clears: &clears,
         };
-        let layout = self.pipelines.pipeline_layout.raw();
         let depth_draws = LitDraws {
             pipeline: self.pipelines.depth_pipeline.raw(),
+            pipeline_layout: self.pipelines.pipeline_layout.raw(),
             set: gpu_scene.set(),
+            tile_set: None,
             meshes: &gpu_scene.meshes,
             draws,
+            extent: self.extent,
         };
         // SAFETY: cmd is recording outside a render pass; every handle is owned by `self` or the
         // scene, which outlive the submission.
-        unsafe {
-            record_in_pass(device, cmd, &instance, || {
-                depth_draws.record_with(device, layout, cmd, self.extent)
-            })
-        };
+        unsafe { depth_draws.record_in(device, cmd, &instance) };
 
         if let Some((culling, cull)) = self.culled() {
             culling.cull.record(device, cull, cmd);
@@ -203,22 +201,10 @@ impl TiledDepth {
         }
     }
 
-    /// Binds the lit pass's set 1 (tile lists and lights), if culled, inside the lit pass.
-    pub(crate) fn bind_tiles(&self, device: &Device, cmd: vk::CommandBuffer) {
-        if let Some((culling, _)) = self.culled() {
-            // SAFETY: cmd is recording; the tiled pipeline layout's set 1 is the tile set's
-            // layout; the set outlives the submission.
-            unsafe {
-                device.raw.cmd_bind_descriptor_sets(
-                    cmd,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    self.pipelines.pipeline_layout.raw(),
-                    1,
-                    &[culling.tiles.set.raw()],
-                    &[],
-                );
-            }
-        }
+    /// The lit pass's set 1 (tile lists and lights) where culled, for [`LitDraws::tile_set`]
+    /// with this frame's pipeline layout (whose set 1 is the tile set's layout).
+    pub(crate) fn tile_set(&self) -> Option<vk::DescriptorSet> {
+        self.culled().map(|(culling, _)| culling.tiles.set.raw())
     }
 
     /// The tile lists and statistics of the last completed frame (its fence waited, and a

@@ -58,7 +58,7 @@ use super::lit_pass::PipelineKey;
 use crate::gpu::device::Device;
 use crate::gpu::handle::Owned;
 use crate::gpu::image::Image;
-use crate::gpu::render_pass::{clear_values, create_framebuffer, record_in_pass, PassInstance};
+use crate::gpu::render_pass::{clear_values, create_framebuffer, PassInstance};
 use crate::scene::Scene;
 use crate::Result;
 
@@ -144,18 +144,16 @@ impl TiledFrame {
         };
         let draws = LitDraws {
             pipeline: lit.pipeline.raw(),
+            pipeline_layout: lit.tiled.pipeline_layout.raw(),
             set: gpu_scene.set(),
+            tile_set: self.depth.tile_set(),
             meshes: &gpu_scene.meshes,
             draws,
+            extent,
         };
         // SAFETY: cmd is recording outside a render pass; every handle is owned by `self` or the
         // prepared scene, which outlives the submission.
-        unsafe {
-            record_in_pass(device, cmd, &instance, || {
-                self.depth.bind_tiles(device, cmd);
-                draws.record_with(device, lit.tiled.pipeline_layout.raw(), cmd, extent);
-            })
-        };
+        unsafe { draws.record_in(device, cmd, &instance) };
     }
 
     /// See [`TiledDepth::bins`].
