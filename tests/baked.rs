@@ -9,8 +9,7 @@ mod common;
 
 use std::path::Path;
 
-use common::scene;
-use illum::gpu::{Context, ContextOptions};
+use common::{scene, with_validated_context};
 use illum::reference::{compare, render_reference_as};
 use illum::render::{ColorTarget, Constants, FrameOptions, Renderer};
 use illum::scene::{OutputFormat, Scene};
@@ -70,14 +69,8 @@ fn scenes() -> Vec<(String, Scene)> {
 
 #[test]
 fn baked_constants_render_what_flat_inputs_render() {
-    let context = Context::new(&ContextOptions {
-        validation: true,
-        device: None,
-    })
-    .expect("a Vulkan device with the validation layer");
-    let messages = context.validation_messages();
-    {
-        let mut renderer = Renderer::new(&context).expect("renderer");
+    with_validated_context(|context| {
+        let mut renderer = Renderer::new(context).expect("renderer");
         let baked = FrameOptions {
             constants: Constants::Baked,
             ..FrameOptions::default()
@@ -119,30 +112,13 @@ fn baked_constants_render_what_flat_inputs_render() {
             assert!(stats.max_lsb <= 1, "{name}: {stats}");
             assert!(stats.compared * 4 >= mask.len(), "{name}: {stats}");
         }
-    }
-    drop(context);
-    assert!(
-        messages.instance_destroyed(),
-        "a GPU object outlived its context"
-    );
-    assert_eq!(
-        messages.count(),
-        0,
-        "validation messages: {:#?}",
-        messages.texts()
-    );
+    });
 }
 
 #[test]
 fn scenes_that_cannot_be_baked_keep_flat_inputs() {
-    let context = Context::new(&ContextOptions {
-        validation: true,
-        device: None,
-    })
-    .expect("a Vulkan device with the validation layer");
-    let messages = context.validation_messages();
-    {
-        let mut renderer = Renderer::new(&context).expect("renderer");
+    with_validated_context(|context| {
+        let mut renderer = Renderer::new(context).expect("renderer");
         let baked = FrameOptions {
             constants: Constants::Baked,
             ..FrameOptions::default()
@@ -150,9 +126,9 @@ fn scenes_that_cannot_be_baked_keep_flat_inputs() {
         let two_materials = scene(
             "baked_two_materials",
             "[materials.a]\ndiffuse = [1, 0, 0]\n[materials.b]\ndiffuse = [0, 0, 1]\n\
-             [[objects]]\nmesh = \"sphere\"\nmaterial = \"a\"\ntranslate = [-1, 0, 0]\nscale = 0.5\n\
-             [[objects]]\nmesh = \"sphere\"\nmaterial = \"b\"\ntranslate = [1, 0, 0]\nscale = 0.5\n\
-             [[lights]]\ntype = \"directional\"\n",
+         [[objects]]\nmesh = \"sphere\"\nmaterial = \"a\"\ntranslate = [-1, 0, 0]\nscale = 0.5\n\
+         [[objects]]\nmesh = \"sphere\"\nmaterial = \"b\"\ntranslate = [1, 0, 0]\nscale = 0.5\n\
+         [[lights]]\ntype = \"directional\"\n",
         );
         let five_lights = scene(
             "baked_five_lights",
@@ -193,7 +169,7 @@ fn scenes_that_cannot_be_baked_keep_flat_inputs() {
                 "baked_moving_light",
                 &format!(
                     "[[objects]]\nmesh = \"sphere\"\n\
-                     [[lights]]\ntype = \"point\"\nposition = [{x}, 2, 3]\n"
+                 [[lights]]\ntype = \"point\"\nposition = [{x}, 2, 3]\n"
                 ),
             )
         };
@@ -218,16 +194,5 @@ fn scenes_that_cannot_be_baked_keep_flat_inputs() {
                 "{constants:?}: pipelines made for two moves of the light"
             );
         }
-    }
-    drop(context);
-    assert!(
-        messages.instance_destroyed(),
-        "a GPU object outlived its context"
-    );
-    assert_eq!(
-        messages.count(),
-        0,
-        "validation messages: {:#?}",
-        messages.texts()
-    );
+    });
 }

@@ -7,8 +7,7 @@
 
 mod common;
 
-use common::scene;
-use illum::gpu::{Context, ContextOptions};
+use common::{scene, with_validated_context};
 use illum::render::Renderer;
 use illum::scene::OutputFormat;
 
@@ -41,53 +40,36 @@ fn freed_driver_memory_is_not_faulted_in_again_every_frame() {
         text += &format!("[[objects]]\nmesh = \"sphere\"\nscale = 0.45\ntranslate = [{x}, 0, 0]\n");
     }
     let scene = scene("host_heap", &text);
-    let context = Context::new(&ContextOptions {
-        validation: true,
-        device: None,
-    })
-    .expect("a Vulkan device");
-    let mut renderer = Renderer::new(&context).expect("renderer");
-    let prepared = renderer
-        .prepare(&scene, OutputFormat::Rgba8)
-        .expect("prepare");
-    let mut faults_per_frame = || {
-        for _ in 0..WARMUP {
-            renderer.draw(&prepared, false).expect("draw");
-        }
-        let before = minor_faults();
-        for _ in 0..FRAMES {
-            renderer.draw(&prepared, false).expect("draw");
-        }
-        (minor_faults() - before) / FRAMES
-    };
-    let by_default = faults_per_frame();
-    assert!(
-        illum::host_heap::keep_freed_memory(),
-        "glibc took the thresholds"
-    );
-    let kept = faults_per_frame();
-    eprintln!("minor faults a frame: {by_default} with glibc's defaults, {kept} kept");
-    assert!(
-        kept < KEPT_FAULTS_PER_FRAME,
-        "{kept} page faults a frame with freed memory kept (bound {KEPT_FAULTS_PER_FRAME})"
-    );
-    // What the setting is for: the defaults fault the driver's memory in every frame.
-    assert!(
-        by_default >= 2 * KEPT_FAULTS_PER_FRAME && by_default >= 4 * kept.max(1),
-        "{by_default} faults a frame by default against {kept} kept: the setting changes nothing"
-    );
-    drop(prepared);
-    drop(renderer);
-    let messages = context.validation_messages();
-    drop(context);
-    assert!(
-        messages.instance_destroyed(),
-        "a GPU object outlived its context (leaked)"
-    );
-    assert_eq!(
-        messages.count(),
-        0,
-        "validation messages: {:#?}",
-        messages.texts()
-    );
+    with_validated_context(|context| {
+        let mut renderer = Renderer::new(context).expect("renderer");
+        let prepared = renderer
+            .prepare(&scene, OutputFormat::Rgba8)
+            .expect("prepare");
+        let mut faults_per_frame = || {
+            for _ in 0..WARMUP {
+                renderer.draw(&prepared, false).expect("draw");
+            }
+            let before = minor_faults();
+            for _ in 0..FRAMES {
+                renderer.draw(&prepared, false).expect("draw");
+            }
+            (minor_faults() - before) / FRAMES
+        };
+        let by_default = faults_per_frame();
+        assert!(
+            illum::host_heap::keep_freed_memory(),
+            "glibc took the thresholds"
+        );
+        let kept = faults_per_frame();
+        eprintln!("minor faults a frame: {by_default} with glibc's defaults, {kept} kept");
+        assert!(
+            kept < KEPT_FAULTS_PER_FRAME,
+            "{kept} page faults a frame with freed memory kept (bound {KEPT_FAULTS_PER_FRAME})"
+        );
+        // What the setting is for: the defaults fault the driver's memory in every frame.
+        assert!(
+            by_default >= 2 * KEPT_FAULTS_PER_FRAME && by_default >= 4 * kept.max(1),
+            "{by_default} faults a frame by default against {kept} kept: the setting changes nothing"
+        );
+    });
 }

@@ -23,19 +23,17 @@ pub fn scene(name: &str, toml: &str) -> Scene {
     Scene::from_str(toml, &path).unwrap_or_else(|e| panic!("test scene {name} is invalid: {e}"))
 }
 
-/// Renders on a fresh validated context and asserts that the layer reported nothing, device
-/// destruction (leak reports) included.
-pub fn render_validated(scene: &Scene, format: OutputFormat) -> RenderedImage {
+/// Runs `f` on a fresh validated context, then destroys the context and asserts that the layer
+/// reported nothing, device destruction (leak reports) included. Everything `f` made on the
+/// context must be dropped by the time it returns.
+pub fn with_validated_context<R>(f: impl FnOnce(&Context) -> R) -> R {
     let context = Context::new(&ContextOptions {
         validation: true,
         device: None,
     })
     .expect("a Vulkan device with the validation layer");
     let messages = context.validation_messages();
-    let image = {
-        let mut renderer = Renderer::new(&context).expect("renderer");
-        renderer.render(scene, format).expect("render")
-    };
+    let result = f(&context);
     drop(context);
     assert!(
         messages.instance_destroyed(),
@@ -47,7 +45,16 @@ pub fn render_validated(scene: &Scene, format: OutputFormat) -> RenderedImage {
         "validation messages: {:#?}",
         messages.texts()
     );
-    image
+    result
+}
+
+/// Renders on a fresh validated context and asserts that the layer reported nothing, device
+/// destruction (leak reports) included.
+pub fn render_validated(scene: &Scene, format: OutputFormat) -> RenderedImage {
+    with_validated_context(|context| {
+        let mut renderer = Renderer::new(context).expect("renderer");
+        renderer.render(scene, format).expect("render")
+    })
 }
 
 /// The outcome of one comparison.
