@@ -1,7 +1,8 @@
 //! Baked scene constants (src/render/baked.rs): a scene whose lights and material are compiled into
 //! its pipeline renders what the flat-input pipeline renders, within the contract: against the f64
-//! reference within 1 LSB (8-bit) away from edges, and against the flat-input frame within 2e-6
-//! relative in f32 (the same equation; only where the constants come from differs). Scenes that
+//! reference within 1 LSB (8-bit) away from edges, and against the flat-input frame within 1e-5
+//! relative in f32 (the same equation; the constants' source and a whole exponent's power differ),
+//! no further from the f64 reference than the flat-input frame. Scenes that
 //! cannot be baked (per vertex, culled, several materials) fall back to flat inputs, and a baked
 //! pipeline is made per scene value, which is why flat inputs stay the default.
 
@@ -51,6 +52,18 @@ fn scenes() -> Vec<(String, Scene)> {
              [[lights]]\ntype = \"point\"\nposition = [1, 2, 3]\n",
         ),
         (
+            "the largest whole exponent a power by squaring takes, and a spot's",
+            "[materials.m]\nspecular = [1, 1, 1]\nshininess = 255\n\
+             [[lights]]\ntype = \"spot\"\nposition = [0, 0, 3]\ndirection = [0, 0, -1]\n\
+             cutoff = 30\nexponent = 64\n",
+        ),
+        (
+            "a fractional and a too large exponent (gallivm's pow)",
+            "[materials.m]\nspecular = [1, 1, 1]\nshininess = 40.5\n\
+             [[lights]]\ntype = \"spot\"\nposition = [0, 0, 3]\ndirection = [0, 0, -1]\n\
+             cutoff = 30\nexponent = 300\n",
+        ),
+        (
             "light along the view direction (no halfway vector)",
             "[materials.m]\nspecular = [1, 1, 1]\nshininess = 30\n\
              [[lights]]\ntype = \"directional\"\ndirection = [0, 0, 1]\n\
@@ -90,9 +103,21 @@ fn baked_constants_render_what_flat_inputs_render() {
                 let relative = f64::from((b - f).abs()) / f64::from(f.abs()).max(1e-3);
                 worst = worst.max(relative);
             }
+            // A baked pipeline's whole exponents are powers by squaring (lighting.glsl's
+            // power_by_squaring, within s·2^-24), flat inputs' gallivm's exp2/log2 pow (a few
+            // 1e-6 at these exponents): the same equation, 1e-5 apart at most (1 LSB is 3.9e-3)...
             assert!(
-                worst <= 2e-6,
+                worst <= 1e-5,
                 "{name}: baked against flat inputs {worst:e} relative"
+            );
+            // ...and the baked frame no further from the f64 reference than the flat one.
+            let reference = render_reference_as(&scene, OutputFormat::Rgba32f);
+            let mask = reference.edge_mask();
+            let baked_error = compare(&baked_frame.rgba, &reference, OutputFormat::Rgba32f, &mask);
+            let flat_error = compare(&flat.rgba, &reference, OutputFormat::Rgba32f, &mask);
+            assert!(
+                baked_error.max_relative <= flat_error.max_relative + 1e-6,
+                "{name}: against f64, baked {baked_error}; flat inputs {flat_error}"
             );
 
             let eight_bit = renderer

@@ -96,10 +96,34 @@ f16vec3 safe_normalize(f16vec3 v) {
 }
 #endif
 
+#ifdef ILLUM_BAKED
+// x^s by squaring, for a whole s in [0, 255]: at most 7 squarings and 8 products, in f32 even in
+// an f16 pipeline (each squaring doubles the relative error), so within about s·2^-24 of x^s;
+// 0^0 = 1 is the empty product.
+real power_by_squaring(real x, real s) {
+    float result = 1.0;
+    float square = float(x);
+    float rest = float(s);
+    for (int bit = 0; bit < 8; ++bit) {
+        result = mod(rest, 2.0) != 0.0 ? result * square : result;
+        square *= square;
+        rest = floor(rest * 0.5);
+    }
+    return real(result);
+}
+#endif
+
 // x^s for x >= 0 with OpenGL's 0^0 = 1 (lavapipe's pow(0, 0) returns 0; pow(0, s > 0) = 0 is
 // defined). Every caller passes x >= 0 or discards the result (a spot's t outside its cone), and
 // only a pipeline with a zero exponent in use (HAS_ZERO_EXPONENT) pays for the rule's select.
 real power_gl(real x, real s) {
+#ifdef ILLUM_BAKED
+    // A baked pipeline's exponents are specialisation constants: this test, the loop and its
+    // selects fold away, leaving only the products (gallivm's pow is two polynomials, exp2 and log2).
+    if (s == floor(s) && s >= real(0.0) && s <= real(255.0)) {
+        return power_by_squaring(x, s);
+    }
+#endif
     real p = pow(x, s);
     if (HAS_ZERO_EXPONENT) {
         p = s == real(0.0) ? real(1.0) : p;
