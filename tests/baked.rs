@@ -80,14 +80,19 @@ fn scenes() -> Vec<(String, Scene)> {
     scenes
 }
 
+/// The default frame, with the scene's constants baked into its pipeline.
+fn baked() -> FrameOptions {
+    FrameOptions {
+        constants: Constants::Baked,
+        ..FrameOptions::default()
+    }
+}
+
 #[test]
 fn baked_constants_render_what_flat_inputs_render() {
     with_validated_context(|context| {
         let mut renderer = Renderer::new(context).expect("renderer");
-        let baked = FrameOptions {
-            constants: Constants::Baked,
-            ..FrameOptions::default()
-        };
+        let baked = baked();
         for (name, scene) in scenes() {
             let prepared = renderer
                 .prepare_as(&scene, OutputFormat::Rgba32f, &baked)
@@ -144,10 +149,7 @@ fn baked_constants_render_what_flat_inputs_render() {
 fn scenes_that_cannot_be_baked_keep_flat_inputs() {
     with_validated_context(|context| {
         let mut renderer = Renderer::new(context).expect("renderer");
-        let baked = FrameOptions {
-            constants: Constants::Baked,
-            ..FrameOptions::default()
-        };
+        let baked = baked();
         let two_materials = scene(
             "baked_two_materials",
             "[materials.a]\ndiffuse = [1, 0, 0]\n[materials.b]\ndiffuse = [0, 0, 1]\n\
