@@ -3,7 +3,7 @@
 super:: and self:: paths, inline crate:: paths; a module's own children are part of it), and the
 rules it must keep. Fails (exit 1), naming each offence, on a circle of files, an import from
 render/ or gpu/ into reference/ (the oracle), an import from scene/ into render/, reference/ or
-shading/, or a file in src/render/ over 600 lines. Usage: check-architecture.py [SRC_DIR]"""
+shading/, or a file in src/ over 600 lines. Usage: check-architecture.py [SRC_DIR]"""
 import os, re, sys
 from collections import defaultdict
 src = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), '..', 'src')
@@ -12,7 +12,8 @@ for root, _, files in os.walk(src):
     for f in files:
         if not f.endswith('.rs'): continue
         p = os.path.join(root, f); rel = os.path.relpath(p, src)[:-3].split(os.sep)
-        if rel[0] == 'bin' or rel == ['main']: continue
+        # The binaries (main.rs and its cli/, bin/) are not modules of the library.
+        if rel[0] in ('bin', 'cli') or rel == ['main']: continue
         if rel[-1] in ('mod', 'lib'): rel = rel[:-1]
         mods[tuple(rel)] = p
 def resolve(path):
@@ -76,7 +77,7 @@ for fr, to in [("render","reference"),("gpu","reference"),("scene","render"),("s
     e = count(fr, to); print(f"{fr} -> {to}: {len(e)}", e)
     failures += len(e)
 MAX_LINES = 600
-for root, _, files in os.walk(os.path.join(src, 'render')):
+for root, _, files in os.walk(src):
     for f in sorted(files):
         if f.endswith('.rs'):
             p = os.path.join(root, f)

@@ -18,8 +18,8 @@ use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
 use super::cache_location::CacheLocation;
 use super::external::{
-    EnabledFeatures, ExternalContext, ExternalPipelineCache, CORE_1_3_COMMANDS,
-    DEBUG_UTILS_COMMANDS,
+    check_external_versions, external_error, version_string, EnabledFeatures, ExternalContext,
+    ExternalPipelineCache,
 };
 use super::instance::Instance;
 use super::loader_lock;
@@ -111,15 +111,6 @@ fn preference(kind: vk::PhysicalDeviceType) -> u32 {
         vk::PhysicalDeviceType::CPU => 4,
         _ => 3,
     }
-}
-
-fn version_string(v: u32) -> String {
-    format!(
-        "{}.{}.{}",
-        vk::api_version_major(v),
-        vk::api_version_minor(v),
-        vk::api_version_patch(v)
-    )
 }
 
 fn sample_counts(flags: vk::SampleCountFlags) -> Vec<u32> {
@@ -520,75 +511,6 @@ impl Device {
         // name is harmless, so the result is ignored.
         let _ = unsafe { debug_utils.set_debug_utils_object_name(&info) };
     }
-}
-
-fn external_error(what: &str, message: String) -> Error {
-    Error::InvalidUse {
-        what: what.to_string(),
-        message,
-    }
-}
-
-/// Vulkan 1.3 on both sides, with Vulkan 1.0 calls only: the physical device's version, then every
-/// 1.3 command illum records, which loads on the device only when the instance's `apiVersion` is
-/// 1.3 or later too (the device's effective version is the lower of the two). Vulkan offers no
-/// query for the instance's own `apiVersion`, and illum makes no 1.1 call before this has passed.
-fn check_external_versions(
-    entry: &ash::Entry,
-    instance: &ash::Instance,
-    physical_device: vk::PhysicalDevice,
-    device: &ash::Device,
-    debug_utils: bool,
-) -> Result<()> {
-    // SAFETY: by `from_external`'s contract the handles are live and belong together.
-    let props = unsafe { instance.get_physical_device_properties(physical_device) };
-    if props.api_version < vk::API_VERSION_1_3 {
-        return Err(external_error(
-            "ExternalContext.physical_device",
-            format!(
-                "supports Vulkan {}; illum needs 1.3",
-                version_string(props.api_version)
-            ),
-        ));
-    }
-    let loads = |name: &CStr| {
-        // A name outside the loader's table makes it look the device up (see `loader_lock`).
-        let _lookup = loader_lock::shared();
-        // SAFETY: as above; the name is NUL-terminated.
-        unsafe { instance.get_device_proc_addr(device.handle(), name.as_ptr()) }.is_some()
-    };
-    if let Some(missing) = CORE_1_3_COMMANDS.iter().find(|name| !loads(name)) {
-        return Err(external_error(
-            "ExternalContext.instance",
-            format!(
-                "{} (Vulkan 1.3) does not load on the device: the instance was created with an \
-                 apiVersion below 1.3 (VkApplicationInfo::apiVersion); illum needs 1.3",
-                missing.to_string_lossy()
-            ),
-        ));
-    }
-    // The device-level query answers for debug-utils commands whether or not the extension is
-    // enabled (the loader has trampolines for them); the instance-level one answers truly.
-    let instance_loads = |name: &CStr| {
-        // SAFETY: as above.
-        unsafe { entry.get_instance_proc_addr(instance.handle(), name.as_ptr()) }.is_some()
-    };
-    if debug_utils {
-        if let Some(missing) = DEBUG_UTILS_COMMANDS
-            .iter()
-            .find(|name| !instance_loads(name))
-        {
-            return Err(external_error(
-                "ExternalContext.debug_utils",
-                format!(
-                    "is true, but {} does not load: the instance was created without \
-                     VK_EXT_debug_utils",
-                    missing.to_string_lossy()
-                ),
-            ));
-        }
-    }
-    Ok(())
 }
 
 impl Drop for Device {

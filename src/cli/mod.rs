@@ -1,0 +1,178 @@
+//! The `illum` command line, a file per command: `render`, `bench`, `batch`, `view` (feature
+//! `viewer`) and `info`. This module holds the parser, the arguments the commands share (the
+//! device, a model file's options) and the checks every command ends with (validation messages).
+
+mod batch;
+mod bench;
+mod info;
+mod render;
+mod view;
+
+use std::path::Path;
+
+use anyhow::{bail, Result};
+use clap::{Args, Parser, Subcommand};
+use illum::gpu::{ContextOptions, ValidationMessages};
+use illum::scene::{is_model_path, CameraChoice, ModelOptions, Scene, SceneLoader};
+
+#[derive(Parser)]
+#[command(
+    name = "illum",
+    version,
+    about = "Render scenes lit by the OpenGL local illumination model with Vulkan"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene file (.toml or .json), or a model file (.gltf, .glb, .obj) in its place, to
+    /// a PNG or OpenEXR image.
+    Render(render::RenderArgs),
+    /// Time a scene in several variants and measure each one's error against the f64 reference.
+    Bench(bench::BenchArgs),
+    /// Render many scenes and sweeps into a folder: frames in flight, encoding on worker threads,
+    /// atomic outputs, resumable and shardable (docs/batch.md).
+    Batch(batch::BatchArgs),
+    /// Show a scene in a window: drag with the left button to orbit, scroll to zoom, R to reset the
+    /// camera, Esc or Q to quit. The scene is reloaded when its file or meshes change. Needs the
+    /// "viewer" feature (cargo build --features viewer).
+    View(view::ViewArgs),
+    /// Show the Vulkan devices, the chosen one, its driver and the limits that matter.
+    Info {
+        #[command(flatten)]
+        gpu: GpuArgs,
+    },
+}
+
+impl Cli {
+    /// Runs the parsed command.
+    pub fn run(&self) -> Result<()> {
+        match &self.command {
+            Command::Render(args) => render::run(args),
+            Command::Bench(args) => bench::run(args),
+            Command::Batch(args) => batch::run(args),
+            Command::View(args) => view::run(args),
+            Command::Info { gpu } => info::run(gpu),
+        }
+    }
+}
+
+/// What a model file in place of a scene needs besides its size.
+#[derive(Args)]
+struct ModelArgs {
+    /// MSAA samples, 1, 2, 4 or 8 (default: the scene's; a model file's is 1).
+    #[arg(long, value_parser = parse_samples)]
+    samples: Option<u32>,
+    /// A model file's camera: `auto` (the auto camera), a glTF camera index, or a camera's name.
+    /// Default: the file's camera of lowest index, else auto.
+    #[arg(long, value_parser = parse_camera)]
+    camera: Option<CameraChoice>,
+}
+
+impl ModelArgs {
+    fn options(&self, size: Option<(u32, u32)>) -> ModelOptions {
+        ModelOptions {
+            size,
+            samples: self.samples,
+            camera: self.camera.clone().unwrap_or_default(),
+        }
+    }
+}
+
+#[derive(Args)]
+struct GpuArgs {
+    /// Run under VK_LAYER_KHRONOS_validation (with synchronisation validation) and fail on any
+    /// error or warning. Also on with ILLUM_VALIDATION=1.
+    #[arg(long)]
+    validate: bool,
+    /// Device index or part of its name (see `illum info`). Also ILLUM_DEVICE. Default: a real GPU,
+    /// else lavapipe.
+    #[arg(long)]
+    device: Option<String>,
+}
+
+impl GpuArgs {
+    fn options(&self) -> ContextOptions {
+        let env = ContextOptions::from_env();
+        ContextOptions {
+            validation: self.validate || env.validation,
+            device: self.device.clone().or(env.device),
+        }
+    }
+}
+
+/// Fails when the validation layer reported anything.
+fn check_validation(messages: &ValidationMessages, when: &str) -> Result<()> {
+    if messages.count() > 0 {
+        let first = messages.texts().into_iter().next().unwrap_or_default();
+        bail!(
+            "the validation layer reported {} error(s) and {} warning(s) {when}; first: {first}",
+            messages.errors(),
+            messages.warnings()
+        );
+    }
+    Ok(())
+}
+
+/// Shows the scene's warnings on stderr.
+fn show_warnings(scene: &Scene) {
+    for warning in &scene.warnings {
+        eprintln!("warning: {warning}");
+    }
+}
+
+/// The scene of `path`: a model file with `options`, or a scene file with `options.size` and
+/// `options.samples` in place of its own.
+fn load_scene(path: &Path, options: &ModelOptions) -> Result<Scene> {
+    let mut loader = SceneLoader::new();
+    let scene = if is_model_path(path) {
+        loader.load_model(path, options)?
+    } else {
+        if options.camera != CameraChoice::Default {
+            bail!(
+                "--camera picks a model file's camera; {} is a scene file: set its [camera] instead",
+                path.display()
+            );
+        }
+        let mut scene = loader.load(path)?;
+        if let Some((width, height)) = options.size {
+            (scene.image.width, scene.image.height) = (width, height);
+        }
+        if let Some(samples) = options.samples {
+            scene.image.samples = samples;
+        }
+        scene
+    };
+    show_warnings(&scene);
+    Ok(scene)
+}
+
+/// `WIDTHxHEIGHT`, both in 1..=16384.
+fn parse_size(text: &str) -> std::result::Result<(u32, u32), String> {
+    let max = illum::scene::MAX_IMAGE_SIZE;
+    let parse = |t: &str| t.trim().parse::<u32>().ok().filter(|&n| n > 0 && n <= max);
+    text.split_once(['x', 'X'])
+        .and_then(|(w, h)| Some((parse(w)?, parse(h)?)))
+        .ok_or_else(|| {
+            format!("\"{text}\" is not WIDTHxHEIGHT with each in 1..={max} (e.g. 800x600)")
+        })
+}
+
+/// An MSAA sample count: 1, 2, 4 or 8.
+fn parse_samples(text: &str) -> std::result::Result<u32, String> {
+    match text.trim().parse::<u32>() {
+        Ok(n @ (1 | 2 | 4 | 8)) => Ok(n),
+        _ => Err(format!("\"{text}\" is not a sample count: 1, 2, 4 or 8")),
+    }
+}
+
+/// `auto`, a camera index, or a camera name.
+fn parse_camera(text: &str) -> std::result::Result<CameraChoice, String> {
+    if text.is_empty() {
+        return Err("give auto, a camera index or a camera name".into());
+    }
+    text.parse().map_err(|e| format!("{e:?}"))
+}
