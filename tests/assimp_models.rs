@@ -2,7 +2,7 @@
 //! without it) collects the OBJ files assimp's users reported — UTF-16 text, missing and misnamed
 //! MTL files, empty materials, `strtod` number forms, vertex colours, concave polygons, long lines,
 //! a last line without a line ending. Of those that have faces, at least 95% must render as model
-//! files (auto camera, default light rig) under validation, each to an image that shows the model.
+//! files (auto camera, light kit) under validation, each to an image that shows the model.
 //! The folder `invalid/` holds files broken on purpose; they must be refused or rendered without a
 //! panic, and do not count.
 

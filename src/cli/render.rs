@@ -14,7 +14,7 @@ use super::{check_validation, load_scene, parse_size, GpuArgs, ModelArgs};
 #[derive(Args)]
 pub(super) struct RenderArgs {
     /// The scene file, or a model file: its lights and camera, else the auto camera and the
-    /// default light rig (docs/scene-format.md).
+    /// light kit (docs/scene-format.md).
     scene: PathBuf,
     /// The output image: .png (rgba8, srgb8) or .exr (rgba32f). Written atomically.
     #[arg(short, long)]

@@ -1,7 +1,7 @@
 //! What the user describes: a scene file (TOML or JSON, schema in `docs/scene-format.md`) parsed with
 //! serde (`schema`), checked value by value (`validate`), with its meshes built in (`mesh`), loaded
 //! from OBJ/MTL (`obj`) or glTF (`gltf`) and resolved with their materials (`resolve`); or a model
-//! file in place of a scene file (`model`: the auto camera and the default light rig). The types here
+//! file in place of a scene file (`model`: the auto camera, the light kit, a grey background). The types here
 //! are the validated scene: every number is finite and in range, every reference resolved, every
 //! transform invertible. What the loaded files had that illum skipped or replaced comes back as
 //! [`Warning`]s on the scene, for the caller to show; the library prints nothing.
@@ -51,7 +51,7 @@ pub struct Scene {
     /// The `[[objects]]` entries, in file order.
     pub objects: Vec<Object>,
     /// The included glTF file's lights, then the `[[lights]]` entries, in file order (world
-    /// space); for a model file without lights, the default light rig.
+    /// space); for a model file without lights, the light kit.
     pub lights: Vec<Light>,
     /// What the loaded files had that illum skipped or replaced (a missing MTL file, ignored
     /// textures), one per message.
@@ -120,13 +120,14 @@ impl SceneLoader {
 
     /// Loads a model file (`.gltf`, `.glb`, `.obj`) as a scene: its geometry and materials, and
     /// for glTF its lights and the camera `options` pick; without a camera the auto camera, without
-    /// lights the default light rig (`model`).
+    /// lights the light kit (`model`).
     pub fn load_model(&mut self, path: &Path, options: &ModelOptions) -> Result<Scene> {
         let name = path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
         let mut raw = schema::RawScene::default();
+        raw.image.background = model::MODEL_BACKGROUND;
         if let Some((width, height)) = options.size {
             raw.image.width = i64::from(width);
             raw.image.height = i64::from(height);

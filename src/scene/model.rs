@@ -1,6 +1,6 @@
 //! A model file (`.gltf`, `.glb`, `.obj`) in place of a scene file: what it brings (geometry,
 //! materials, and for glTF its lights and cameras), and what illum adds when it brings none — the
-//! auto camera that frames the geometry, and the default light rig. Pure functions of the loaded
+//! auto camera that frames the geometry, and the light kit. Pure functions of the loaded
 //! meshes; `validate` assembles the scene.
 //!
 //! - **The auto camera** frames the world-space bounding sphere of all geometry, computed in f64:
@@ -10,9 +10,14 @@
 //!   +Y up and `fov_y` 45°, from the distance at which the sphere, grown by 5%, is tangent to the
 //!   narrower of the vertical and horizontal fields of view: `d = 1.05 r / sin(min(fov_y, fov_x) / 2)`.
 //!   `near = d - 1.05 r` and `far = d + 1.05 r`.
-//! - **The default light rig**, used when the model has no lights: one white directional key light
-//!   from above the camera's left shoulder, travelling along `normalize(F + R - U)` for the
-//!   camera's forward, right and up vectors, with the contract's global ambient (0.2).
+//! - **The light kit**, used when the model has no lights: VTK's `vtkLightKit` with its default
+//!   placements and ratios, as white directional lights fixed to the camera: a key light (0.75,
+//!   elevation 50°, azimuth 10°), a fill light (a third of the key, elevation -75°, azimuth -10°),
+//!   two back lights (the key / 3.5 each, elevation 0°, azimuth ±110°) and a head light (a third of
+//!   the key, from the eye), with the contract's global ambient (0.2). Elevation is measured up
+//!   from the view direction's plane, azimuth from the eye towards the camera's right.
+//! - **The background** of a model file is a neutral grey ([`MODEL_BACKGROUND`]), so that nothing
+//!   dark is lost against black.
 
 use std::path::Path;
 
@@ -30,6 +35,20 @@ pub const AUTO_AZIMUTH_DEG: f64 = 30.0;
 pub const AUTO_ELEVATION_DEG: f64 = 20.0;
 /// The bounding sphere's radius is grown by this factor before it is fitted.
 pub const AUTO_MARGIN: f64 = 1.05;
+
+/// A model file's background (linear RGB): a neutral grey, 51 of 255 in rgba8.
+pub const MODEL_BACKGROUND: [f64; 3] = [0.2, 0.2, 0.2];
+
+/// The light kit's key light intensity; the others are fractions of it (VTK's ratios).
+const KIT_KEY: f64 = 0.75;
+/// The light kit (module doc): (intensity, elevation, azimuth in degrees) of each light.
+const LIGHT_KIT: [(f64, f64, f64); 5] = [
+    (KIT_KEY, 50.0, 10.0),
+    (KIT_KEY / 3.0, -75.0, -10.0),
+    (KIT_KEY / 3.5, 0.0, 110.0),
+    (KIT_KEY / 3.5, 0.0, -110.0),
+    (KIT_KEY / 3.0, 0.0, 0.0),
+];
 
 /// Options for a model file given in place of a scene (`illum render MODEL`).
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -146,12 +165,22 @@ pub fn auto_camera(centre: DVec3, radius: f64, aspect: f64) -> Camera {
     }
 }
 
-/// The default light rig's key light for `camera` (module doc).
-pub fn key_light(camera: &Camera) -> Light {
+/// The light kit for `camera` (module doc): key, fill, two back lights and a head light, each a
+/// directional light placed relative to the camera.
+pub fn light_kit(camera: &Camera) -> Vec<Light> {
     let forward = (camera.target - camera.eye).normalize();
     let right = forward.cross(camera.up).normalize();
     let up = right.cross(forward);
-    Light::directional((forward + right - up).normalize(), DVec3::ONE)
+    LIGHT_KIT
+        .iter()
+        .map(|&(intensity, elevation, azimuth)| {
+            let (el, az) = (elevation.to_radians(), azimuth.to_radians());
+            // Where the light sits, seen from the target: behind the eye at azimuth 0.
+            let toward_light =
+                el.cos() * az.sin() * right + el.sin() * up - el.cos() * az.cos() * forward;
+            Light::directional(-toward_light.normalize(), DVec3::splat(intensity))
+        })
+        .collect()
 }
 
 fn camera_error(path: &Path, choice: &CameraChoice, message: String) -> Error {
@@ -264,14 +293,29 @@ mod tests {
     }
 
     #[test]
-    fn the_key_light_comes_from_above_the_left_shoulder() {
-        let camera = auto_camera(DVec3::ZERO, 1.0, 1.0);
-        let light = key_light(&camera);
+    fn the_light_kit_is_placed_around_the_camera() {
+        let camera = auto_camera(DVec3::new(3.0, -1.0, 2.0), 1.0, 1.0);
+        let kit = light_kit(&camera);
         let view = camera.view();
-        // In eye space the light travels right, down and away from the viewer.
-        let d = view.transform_vector3(light.direction);
-        assert!(d.x > 0.0 && d.y < 0.0 && d.z < 0.0, "{d}");
-        assert!((light.direction.length() - 1.0).abs() < 1e-12);
+        // Eye-space directions the lights travel along.
+        let d: Vec<DVec3> = kit
+            .iter()
+            .map(|l| view.transform_vector3(l.direction))
+            .collect();
+        for light in &kit {
+            assert!((light.direction.length() - 1.0).abs() < 1e-12);
+            assert_eq!(light.kind, super::super::LightKind::Directional);
+        }
+        // The key comes from above and a little to the right, towards the scene (-Z).
+        assert!(d[0].y < 0.0 && d[0].x < 0.0 && d[0].z < 0.0, "{}", d[0]);
+        assert!((d[0].y + 50f64.to_radians().sin()).abs() < 1e-12);
+        // The fill from below, the back lights from behind the model, the head light from the eye.
+        assert!(d[1].y > 0.0 && d[1].z < 0.0, "{}", d[1]);
+        assert!(d[2].z > 0.0 && d[2].x < 0.0 && d[3].z > 0.0 && d[3].x > 0.0);
+        assert!((d[4] - DVec3::NEG_Z).length() < 1e-12, "{}", d[4]);
+        // VTK's ratios: key to fill 3, key to back 3.5, key to head 3.
+        let c: Vec<f64> = kit.iter().map(|l| l.color.x).collect();
+        assert_eq!(c, [0.75, 0.25, 0.75 / 3.5, 0.75 / 3.5, 0.25]);
     }
 
     #[test]

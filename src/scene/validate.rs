@@ -8,7 +8,7 @@
 //!
 //! Meshes and materials are resolved by `resolve`. A model file given in place of a scene (`model`)
 //! is validated here too, as a scene that includes it: with the file's camera or the auto camera,
-//! and the default light rig when it has no lights.
+//! and the light kit when it has no lights.
 
 use std::path::Path;
 
@@ -123,7 +123,7 @@ pub(super) fn validate(
         (None, None) => camera(&check, &RawCamera::default())?,
     };
     if check.model && lights.is_empty() {
-        lights.push(model::key_light(&camera));
+        lights.extend(model::light_kit(&camera));
     }
     Ok(Scene {
         source: path.to_path_buf(),

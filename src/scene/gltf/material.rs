@@ -9,7 +9,9 @@
 //! - `s = clamp(2 / r^4 - 2, 1, 2048)`, `r = roughnessFactor` (the Blinn-Phong exponent whose
 //!   lobe matches a GGX lobe of roughness r)
 //! - `emission = emissiveFactor * emissiveStrength` (KHR_materials_emissive_strength)
-//! - `k_a = k_d`
+//! - `k_a = min(k_d + k_s, 1)`: under a uniform ambient light a surface reflects its albedo, so a
+//!   metal's ambient is its base colour (with `k_a = k_d` a full metal is black outside its
+//!   highlight)
 
 use glam::DVec3;
 
@@ -49,7 +51,7 @@ pub fn blinn_phong(name: &str, f: &PbrFactors) -> Material {
     let shininess = (2.0 / (r2 * r2) - 2.0).clamp(MIN_SHININESS, MAX_SHININESS);
     Material {
         name: name.to_string(),
-        ambient: diffuse,
+        ambient: (diffuse + specular).min(DVec3::ONE),
         diffuse,
         specular,
         shininess,
@@ -227,7 +229,8 @@ mod tests {
     fn a_dielectric_keeps_its_colour_as_diffuse_and_gets_f0_specular() {
         let m = blinn_phong("m", &factors());
         assert_eq!(m.diffuse, DVec3::new(0.8, 0.4, 0.2));
-        assert_eq!(m.ambient, m.diffuse);
+        // k_a = min(k_d + k_s, 1).
+        assert_eq!(m.ambient, DVec3::new(0.8 + 0.04, 0.4 + 0.04, 0.2 + 0.04));
         assert_eq!(m.specular, DVec3::splat(0.04));
         // r = 0.5: 2 / 0.0625 - 2 = 30.
         assert_eq!(m.shininess, 30.0);
@@ -245,6 +248,17 @@ mod tests {
         );
         assert_eq!(m.diffuse, DVec3::ZERO);
         assert_eq!(m.specular, DVec3::new(0.8, 0.4, 0.2));
+        // A metal's ambient is its base colour, not black.
+        assert_eq!(m.ambient, DVec3::new(0.8, 0.4, 0.2));
+        let white = blinn_phong(
+            "m",
+            &PbrFactors {
+                base_color: DVec3::ONE,
+                ..factors()
+            },
+        );
+        // Clamped at 1: a white dielectric's k_d + F0 is 1.04.
+        assert_eq!(white.ambient, DVec3::ONE);
         let half = blinn_phong(
             "m",
             &PbrFactors {
