@@ -63,6 +63,7 @@ fn scene_with_lights(count: usize) -> Scene {
         culling: Culling::default(),
         materials: vec![material],
         meshes: Vec::new(),
+        images: Vec::new(),
         objects: Vec::new(),
         lights,
         warnings: Vec::new(),

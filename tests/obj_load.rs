@@ -97,6 +97,7 @@ fn mtl_parameters_become_materials_with_opengl_defaults_for_missing_ones() {
         specular: DVec3::splat(0.5),
         shininess: 32.0,
         emission: DVec3::new(0.0, 0.05, 0.0),
+        surface: illum::scene::SurfaceMaterial::default(),
     };
     let plain = Material {
         name: "cube.obj:plain".into(),

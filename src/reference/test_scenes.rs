@@ -32,6 +32,7 @@ pub fn material(ambient: f64, diffuse: f64, specular: f64, shininess: f64) -> Ma
         specular: DVec3::splat(specular),
         shininess,
         emission: DVec3::ZERO,
+        surface: crate::scene::SurfaceMaterial::default(),
     }
 }
 
@@ -110,6 +111,7 @@ pub fn scene(
         culling: crate::scene::Culling::default(),
         materials: Vec::new(),
         meshes: Vec::new(),
+        images: Vec::new(),
         objects: Vec::new(),
         lights,
         warnings: Vec::new(),

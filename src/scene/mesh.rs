@@ -26,6 +26,27 @@ pub struct Mesh {
     pub parts: Vec<MeshPart>,
     /// Every edge is shared by exactly two triangles with opposite orientation.
     pub closed: bool,
+    /// What varies over the surface besides the normal: UV sets, colours, tangents.
+    pub attributes: VertexAttributes,
+}
+
+/// A mesh's optional per-vertex attributes, each one per position when present.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct VertexAttributes {
+    /// UV sets 0 and 1 (glTF TEXCOORD_0 and _1, OBJ `vt` flipped to v' = 1 - v); (0, 0) is the
+    /// image's top-left corner.
+    pub uv: [Option<Vec<[f32; 2]>>; 2],
+    /// Linear RGBA vertex colours (glTF COLOR_0, OBJ `v x y z r g b`); they multiply the base colour.
+    pub colors: Option<Vec<[f32; 4]>>,
+    /// Object-space tangents with the bitangent's sign in w (glTF TANGENT, or MikkTSpace).
+    pub tangents: Option<Vec<[f32; 4]>>,
+}
+
+impl VertexAttributes {
+    /// True when the mesh has none.
+    pub fn is_empty(&self) -> bool {
+        self.uv.iter().all(Option::is_none) && self.colors.is_none() && self.tangents.is_none()
+    }
 }
 
 /// A range of [`Mesh::indices`] drawn with one material.
@@ -54,41 +75,64 @@ const SPHERE_RINGS: u32 = 32;
 
 impl Mesh {
     /// The built-in `sphere`: radius 1, centred at the origin, a UV sphere of 64 segments and 32 rings
-    /// whose normals are the (unit) positions. Each pole is one vertex with a triangle fan around it, so
-    /// no triangle is degenerate and the mesh is closed.
+    /// whose normals are the (unit) positions. UVs: `u = phi / 2 pi` around the axis (from +X
+    /// towards -Z, so a map reads left to right seen from outside), `v = theta / pi` from the north
+    /// pole (+Y, the image's top row). The seam is a column of its own (u = 1 beside u = 0, at the
+    /// same points), and each pole is one vertex per segment (the same point, at the segment's
+    /// middle u), so no triangle spans the seam or shares a pole UV; the positions weld into one
+    /// closed surface, with no degenerate triangle.
     pub fn sphere() -> Mesh {
         let mut positions = Vec::new();
         let mut normals = Vec::new();
-        let mut push = |p: DVec3| {
-            // The position is already unit length; normalising in f64 and rounding both from the same
-            // value keeps normal == position exactly.
-            let unit = p.normalize().as_vec3().to_array();
-            positions.push(unit);
-            normals.push(unit);
+        let mut uvs = Vec::new();
+        let mut push = |p: [f32; 3], uv: [f64; 2]| {
+            positions.push(p);
+            normals.push(p);
+            uvs.push([uv[0] as f32, uv[1] as f32]);
         };
-        push(DVec3::Y);
+        // The position is already unit length; normalising in f64 and rounding both from the same
+        // value keeps normal == position exactly.
+        let unit = |p: DVec3| p.normalize().as_vec3().to_array();
+        let (segments, rings) = (f64::from(SPHERE_SEGMENTS), f64::from(SPHERE_RINGS));
+        for seg in 0..SPHERE_SEGMENTS {
+            push(unit(DVec3::Y), [(f64::from(seg) + 0.5) / segments, 0.0]);
+        }
         for ring in 1..SPHERE_RINGS {
-            let theta = std::f64::consts::PI * f64::from(ring) / f64::from(SPHERE_RINGS);
-            for seg in 0..SPHERE_SEGMENTS {
-                let phi = std::f64::consts::TAU * f64::from(seg) / f64::from(SPHERE_SEGMENTS);
+            let theta = std::f64::consts::PI * f64::from(ring) / rings;
+            let v = f64::from(ring) / rings;
+            let mut first = [0.0; 3];
+            for seg in 0..=SPHERE_SEGMENTS {
+                let u = f64::from(seg) / segments;
+                // The seam column repeats the first column's points bit for bit.
+                if seg == SPHERE_SEGMENTS {
+                    push(first, [1.0, v]);
+                    continue;
+                }
+                let phi = std::f64::consts::TAU * u;
                 // z = -sin(theta) sin(phi): walking towards increasing phi and decreasing latitude is
                 // then counter-clockwise seen from outside.
-                push(DVec3::new(
+                let p = unit(DVec3::new(
                     theta.sin() * phi.cos(),
                     theta.cos(),
                     -theta.sin() * phi.sin(),
                 ));
+                if seg == 0 {
+                    first = p;
+                }
+                push(p, [u, v]);
             }
         }
-        push(DVec3::NEG_Y);
+        for seg in 0..SPHERE_SEGMENTS {
+            push(unit(DVec3::NEG_Y), [(f64::from(seg) + 0.5) / segments, 1.0]);
+        }
 
-        let north = 0u32;
-        let south = positions.len() as u32 - 1;
-        let ring_start = |ring: u32| 1 + (ring - 1) * SPHERE_SEGMENTS;
-        let at = |ring: u32, seg: u32| ring_start(ring) + seg % SPHERE_SEGMENTS;
+        let columns = SPHERE_SEGMENTS + 1;
+        let ring_start = |ring: u32| SPHERE_SEGMENTS + (ring - 1) * columns;
+        let at = |ring: u32, seg: u32| ring_start(ring) + seg;
+        let south = |seg: u32| ring_start(SPHERE_RINGS) + seg;
         let mut indices = Vec::new();
         for seg in 0..SPHERE_SEGMENTS {
-            indices.extend([north, at(1, seg), at(1, seg + 1)]);
+            indices.extend([seg, at(1, seg), at(1, seg + 1)]);
         }
         for ring in 1..SPHERE_RINGS - 1 {
             for seg in 0..SPHERE_SEGMENTS {
@@ -99,13 +143,16 @@ impl Mesh {
         }
         let last = SPHERE_RINGS - 1;
         for seg in 0..SPHERE_SEGMENTS {
-            indices.extend([at(last, seg), south, at(last, seg + 1)]);
+            indices.extend([at(last, seg), south(seg), at(last, seg + 1)]);
         }
-        Mesh::builtin("sphere", positions, normals, indices, true)
+        let mut mesh = Mesh::builtin("sphere", positions, normals, indices, true);
+        mesh.attributes.uv[0] = Some(uvs);
+        mesh
     }
 
     /// The built-in `cube`: edge 2, centred at the origin, 24 vertices (4 per face) with flat face
-    /// normals, 12 triangles. Closed: the faces meet at welded positions.
+    /// normals, 12 triangles. Closed: the faces meet at welded positions. Each face maps the whole
+    /// image, upright and unmirrored seen from outside (the face's +V axis is the image's up).
     pub fn cube() -> Mesh {
         // (normal, u, v) with u x v = normal, so n - u - v, n + u - v, n + u + v, n - u + v runs
         // counter-clockwise seen from outside.
@@ -119,20 +166,30 @@ impl Mesh {
         ];
         let mut positions = Vec::with_capacity(24);
         let mut normals = Vec::with_capacity(24);
+        let mut uvs = Vec::with_capacity(24);
         let mut indices = Vec::with_capacity(36);
         for (n, u, v) in faces {
             let base = positions.len() as u32;
-            for corner in [n - u - v, n + u - v, n + u + v, n - u + v] {
+            for (corner, uv) in [
+                (n - u - v, [0.0, 1.0]),
+                (n + u - v, [1.0, 1.0]),
+                (n + u + v, [1.0, 0.0]),
+                (n - u + v, [0.0, 0.0]),
+            ] {
                 positions.push(corner.as_vec3().to_array());
                 normals.push(n.as_vec3().to_array());
+                uvs.push(uv);
             }
             indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
         }
-        Mesh::builtin("cube", positions, normals, indices, true)
+        let mut mesh = Mesh::builtin("cube", positions, normals, indices, true);
+        mesh.attributes.uv[0] = Some(uvs);
+        mesh
     }
 
     /// The built-in `plane`: the square x, z in [-1, 1] at y = 0, normal +Y, two triangles that are
-    /// counter-clockwise seen from +Y. Open, so `cull = "auto"` draws both sides.
+    /// counter-clockwise seen from +Y. Open, so `cull = "auto"` draws both sides. UVs `u = (x + 1) / 2`,
+    /// `v = (z + 1) / 2`: seen from +Y with -Z up, the image upright.
     pub fn plane() -> Mesh {
         let positions = vec![
             [-1.0, 0.0, -1.0],
@@ -142,7 +199,9 @@ impl Mesh {
         ];
         let normals = vec![[0.0, 1.0, 0.0]; 4];
         let indices = vec![0, 1, 2, 0, 2, 3];
-        Mesh::builtin("plane", positions, normals, indices, false)
+        let mut mesh = Mesh::builtin("plane", positions, normals, indices, false);
+        mesh.attributes.uv[0] = Some(vec![[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]]);
+        mesh
     }
 
     /// The built-in mesh called `name` ("sphere", "cube", "plane"), if it is one.
@@ -177,6 +236,7 @@ impl Mesh {
             indices,
             parts,
             closed,
+            attributes: VertexAttributes::default(),
         }
     }
 }
@@ -297,9 +357,24 @@ mod tests {
     #[test]
     fn sphere_is_closed_outward_and_unit() {
         let s = Mesh::sphere();
-        assert_eq!(s.positions.len(), 2 + 31 * 64);
+        // A pole vertex per segment, and a seam column of its own per ring.
+        assert_eq!(s.positions.len(), 2 * 64 + 31 * 65);
         assert_eq!(s.triangle_count(), 2 * 64 + 30 * 64 * 2);
         assert!(s.closed && is_closed(&s.positions, &s.indices));
+        // The positions weld to the 2 + 31 * 64 points of the sphere.
+        let mut distinct: Vec<[u32; 3]> = s.positions.iter().map(weld_key).collect();
+        distinct.sort_unstable();
+        distinct.dedup();
+        assert_eq!(distinct.len(), 2 + 31 * 64);
+        // No triangle spans the seam: its UVs differ by less than a segment and a half.
+        let uv = s.attributes.uv[0].as_ref().map(Vec::as_slice).unwrap_or(&[]);
+        assert_eq!(uv.len(), s.positions.len());
+        for t in s.indices.chunks_exact(3) {
+            let u: Vec<f32> = t.iter().map(|&i| uv[i as usize][0]).collect();
+            let spread = u.iter().copied().fold(f32::MIN, f32::max)
+                - u.iter().copied().fold(f32::MAX, f32::min);
+            assert!(spread <= 1.5 / 64.0, "{t:?}: {u:?}");
+        }
         assert_outward(&s);
         for (p, n) in s.positions.iter().zip(&s.normals) {
             assert_eq!(p, n);
@@ -312,6 +387,23 @@ mod tests {
                 index_count: s.indices.len() as u32
             }]
         );
+    }
+
+    #[test]
+    fn the_cube_and_plane_map_the_image_upright() {
+        // On the +Z face (seen from +Z, +Y up) u grows with x and v falls with y.
+        let c = Mesh::cube();
+        let uv = c.attributes.uv[0].clone().unwrap_or_default();
+        for (i, p) in c.positions.iter().enumerate() {
+            if c.normals[i] == [0.0, 0.0, 1.0] {
+                assert_eq!(uv[i], [(p[0] + 1.0) / 2.0, (1.0 - p[1]) / 2.0]);
+            }
+        }
+        let plane = Mesh::plane();
+        let uv = plane.attributes.uv[0].clone().unwrap_or_default();
+        for (p, t) in plane.positions.iter().zip(&uv) {
+            assert_eq!(*t, [(p[0] + 1.0) / 2.0, (p[2] + 1.0) / 2.0]);
+        }
     }
 
     #[test]

@@ -18,6 +18,9 @@ pub mod model;
 mod obj;
 mod resolve;
 mod schema;
+mod surface;
+mod tangents;
+pub mod texture;
 mod validate;
 
 use std::path::{Path, PathBuf};
@@ -25,7 +28,7 @@ use std::path::{Path, PathBuf};
 use glam::{DMat4, DVec3};
 
 pub use check::{MAX_IMAGE_SIZE, MAX_LIGHTS, MAX_MATERIALS};
-pub use mesh::{Mesh, MeshPart};
+pub use mesh::{Mesh, MeshPart, VertexAttributes};
 pub use model::{is_model_path, CameraChoice, ModelOptions};
 
 use crate::Result;
@@ -48,6 +51,8 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Distinct meshes; objects refer to them by index.
     pub meshes: Vec<Mesh>,
+    /// The images the materials' maps read ([`texture::TextureMap::image`]), each loaded once.
+    pub images: Vec<texture::TextureImage>,
     /// The `[[objects]]` entries, in file order.
     pub objects: Vec<Object>,
     /// The included glTF file's lights, then the `[[lights]]` entries, in file order (world
@@ -319,6 +324,9 @@ pub struct Material {
     pub shininess: f64,
     /// Emitted colour, linear RGB, >= 0.
     pub emission: DVec3,
+    /// What varies over the surface (maps, alpha, the glTF model); its default varies nothing, and
+    /// the constants above are then the whole material.
+    pub surface: SurfaceMaterial,
 }
 
 impl Material {
@@ -331,8 +339,52 @@ impl Material {
             specular: DVec3::ZERO,
             shininess: 0.0,
             emission: DVec3::ZERO,
+            surface: SurfaceMaterial::default(),
         }
     }
+}
+
+/// The part of a material that varies over its surface: its maps, its alpha and, for glTF, the
+/// metallic-roughness mapping evaluated per fragment (`docs/scene-format.md`, "Textures").
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurfaceMaterial {
+    /// The texture maps.
+    pub maps: texture::MaterialMaps,
+    /// How the maps and the mesh's vertex colours become the equation's coefficients.
+    pub kind: MaterialKind,
+    /// The alpha factor (glTF `baseColorFactor.a`; 1 for scene and MTL materials), multiplied by
+    /// the diffuse map's and the vertex colour's alpha.
+    pub alpha: f64,
+    /// Fragments whose alpha is below this are discarded (glTF `alphaMode` MASK); `None`: opaque.
+    pub alpha_cutoff: Option<f64>,
+}
+
+impl Default for SurfaceMaterial {
+    fn default() -> Self {
+        SurfaceMaterial {
+            maps: texture::MaterialMaps::default(),
+            kind: MaterialKind::Phong,
+            alpha: 1.0,
+            alpha_cutoff: None,
+        }
+    }
+}
+
+/// How a material's maps and vertex colours become the equation's coefficients per fragment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MaterialKind {
+    /// OpenGL's material (scene files, MTL): the diffuse map and the vertex colour multiply k_d
+    /// and k_a, the specular map k_s, the emission map the emission.
+    Phong,
+    /// glTF metallic-roughness: the base colour (factor, map, vertex colour), metallic and
+    /// roughness (factors and map) mapped per fragment to k_d, k_s, s and k_a.
+    MetallicRoughness(gltf::PbrFactors),
+    /// KHR_materials_unlit: the base colour (factor, map, vertex colour) plus the emission, no
+    /// lights and no ambient term.
+    Unlit {
+        /// `baseColorFactor.rgb`.
+        base_color: DVec3,
+    },
 }
 
 /// One `[[objects]]` entry.

@@ -23,7 +23,9 @@ use super::mesh::BUILTINS;
 use super::model::is_gltf_path;
 use super::obj::LoadedObj;
 use super::schema::{RawCull, RawMaterial, RawObject};
-use super::{gltf, obj, Cull, Material, Mesh, Object, Warning};
+use super::texture::load::{ImageFiles, SceneImages};
+use super::texture::{MapSlot, TextureImage};
+use super::{gltf, obj, tangents, Cull, Material, Mesh, Object, Warning};
 use crate::{Error, Result};
 
 /// Model files loaded by canonical path, kept across scenes by a [`super::SceneLoader`] so a batch
@@ -32,6 +34,8 @@ use crate::{Error, Result};
 pub(super) struct MeshFiles {
     objs: HashMap<PathBuf, LoadedObj>,
     gltfs: HashMap<PathBuf, Arc<GltfModel>>,
+    /// Image files the scenes' maps name.
+    pub images: ImageFiles,
 }
 
 impl MeshFiles {
@@ -49,7 +53,7 @@ impl MeshFiles {
         if let Some(loaded) = self.objs.get(path) {
             return Ok(loaded.clone());
         }
-        let loaded = obj::load(path).map_err(|message| {
+        let loaded = obj::load(path, &mut self.images).map_err(|message| {
             let shown = format!("{}: ", path.display());
             Error::Model {
                 path: path.to_path_buf(),
@@ -98,6 +102,8 @@ struct Builder<'a> {
     /// Objects with per-part materials; `None` stands for the default material, whose index is
     /// known only once every file has added its materials.
     pending: Vec<(Object, Vec<Option<usize>>)>,
+    /// The images the materials' maps read, each file loaded once per scene.
+    images: &'a mut SceneImages,
     warnings: Vec<Warning>,
 }
 
@@ -124,6 +130,24 @@ impl Builder<'_> {
             path: path.to_path_buf(),
             message: message.clone(),
         }));
+    }
+
+    /// Points `material`'s maps, which index the images of the file it came from (`image_of`), at
+    /// the scene's images, dropping any whose image is gone.
+    fn images_of(
+        &mut self,
+        material: &mut Material,
+        image_of: impl Fn(usize) -> Option<TextureImage>,
+    ) {
+        for slot in MapSlot::ALL {
+            let map = material.surface.maps.get_mut(slot);
+            if let Some(m) = map.as_mut() {
+                match image_of(m.image) {
+                    Some(image) => m.image = self.images.add(image),
+                    None => *map = None,
+                }
+            }
+        }
     }
 
     fn add_mesh(&mut self, key: MeshKey, mesh: Mesh, materials: Vec<Option<usize>>) -> usize {
@@ -156,7 +180,10 @@ impl Builder<'_> {
                     .map_err(|e| self.check.file_error(key, e))?;
                 self.warn(&path, &loaded.warnings);
                 let offset = self.materials.len();
-                self.materials.extend(loaded.materials);
+                for mut material in loaded.materials {
+                    self.images_of(&mut material, |i| loaded.images.get(i).cloned());
+                    self.materials.push(material);
+                }
                 let parts = loaded
                     .part_materials
                     .iter()
@@ -188,7 +215,11 @@ impl Builder<'_> {
             None => {
                 self.warn(path, &model.warnings);
                 let offset = self.materials.len();
-                self.materials.extend(model.materials.iter().cloned());
+                for material in &model.materials {
+                    let mut material = material.clone();
+                    self.images_of(&mut material, |i| model.images.get(i).cloned().flatten());
+                    self.materials.push(material);
+                }
                 self.gltf_materials.insert(path.to_path_buf(), offset);
                 offset
             }
@@ -248,6 +279,7 @@ pub(super) fn objects(
     raw: &[RawObject],
     named: &BTreeMap<String, RawMaterial>,
     materials: &mut Vec<Material>,
+    images: &mut SceneImages,
     files: &mut MeshFiles,
 ) -> Result<Resolved> {
     let mut b = Builder {
@@ -259,6 +291,7 @@ pub(super) fn objects(
         cache: HashMap::new(),
         gltf_materials: HashMap::new(),
         pending: Vec::with_capacity(raw.len()),
+        images,
         warnings: Vec::new(),
     };
     if let Some(path) = include {
@@ -332,12 +365,52 @@ pub(super) fn objects(
                 .collect(),
             ..object
         })
-        .collect();
+        .collect::<Vec<Object>>();
+    let mut meshes = b.meshes;
+    let mut warnings = b.warnings;
+    prepare_surfaces(&mut meshes, &objects, b.materials, &mut warnings);
     Ok(Resolved {
-        meshes: b.meshes,
+        meshes,
         objects,
-        warnings: b.warnings,
+        warnings,
     })
+}
+
+/// What the maps drawn on each mesh need of it: MikkTSpace tangents where a normal map is drawn
+/// on a mesh without tangents, and a warning where a map reads a UV set the mesh lacks (it then
+/// reads the image's corner texel, UV (0, 0), everywhere).
+fn prepare_surfaces(
+    meshes: &mut [Mesh],
+    objects: &[Object],
+    materials: &[Material],
+    warnings: &mut Vec<Warning>,
+) {
+    let mut warned = std::collections::HashSet::new();
+    for object in objects {
+        let mesh = &mut meshes[object.mesh];
+        for &m in &object.part_materials {
+            let Some(material) = materials.get(m) else {
+                continue;
+            };
+            if let Some(normal) = &material.surface.maps.normal {
+                tangents::add_tangents(mesh, normal.uv_set as usize);
+            }
+            for (slot, map) in material.surface.maps.iter() {
+                let set = map.uv_set as usize;
+                if mesh.attributes.uv[set].is_none() && warned.insert((object.mesh, set)) {
+                    warnings.push(Warning {
+                        path: PathBuf::from(&mesh.name),
+                        message: format!(
+                            "material {:?}'s {} reads UV set {set}, which this mesh does not have: \
+                             it reads UV (0, 0) everywhere",
+                            material.name,
+                            slot.key()
+                        ),
+                    });
+                }
+            }
+        }
+    }
 }
 
 fn unknown_material(

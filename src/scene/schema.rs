@@ -167,7 +167,7 @@ pub(super) enum RawRate {
     Vertex,
 }
 
-/// `[materials.NAME]`; the defaults are OpenGL's default material.
+/// `[materials.NAME]`; the defaults are OpenGL's default material, without maps.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub(super) struct RawMaterial {
@@ -176,6 +176,19 @@ pub(super) struct RawMaterial {
     pub specular: [f64; 3],
     pub shininess: f64,
     pub emission: [f64; 3],
+    /// Image paths, relative to the scene file.
+    pub diffuse_map: Option<String>,
+    pub specular_map: Option<String>,
+    pub emission_map: Option<String>,
+    pub normal_map: Option<String>,
+    pub normal_scale: f64,
+    pub occlusion_map: Option<String>,
+    pub occlusion_strength: f64,
+    /// Omitted: opaque.
+    pub alpha_cutoff: Option<f64>,
+    pub uv_set: i64,
+    pub uv_transform: RawUvTransform,
+    pub sampler: RawSampler,
 }
 
 impl Default for RawMaterial {
@@ -186,7 +199,123 @@ impl Default for RawMaterial {
             specular: [0.0; 3],
             shininess: 0.0,
             emission: [0.0; 3],
+            diffuse_map: None,
+            specular_map: None,
+            emission_map: None,
+            normal_map: None,
+            normal_scale: 1.0,
+            occlusion_map: None,
+            occlusion_strength: 1.0,
+            alpha_cutoff: None,
+            uv_set: 0,
+            uv_transform: RawUvTransform::default(),
+            sampler: RawSampler::default(),
         }
+    }
+}
+
+/// `uv_transform`, as KHR_texture_transform (rotation in radians).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(super) struct RawUvTransform {
+    pub offset: [f64; 2],
+    pub rotation: f64,
+    pub scale: [f64; 2],
+}
+
+impl Default for RawUvTransform {
+    fn default() -> Self {
+        RawUvTransform {
+            offset: [0.0; 2],
+            rotation: 0.0,
+            scale: [1.0; 2],
+        }
+    }
+}
+
+/// `sampler`: how every map of the material is sampled.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(super) struct RawSampler {
+    pub wrap: RawWrap,
+    pub filter: RawFilter,
+    pub mipmaps: bool,
+}
+
+impl Default for RawSampler {
+    fn default() -> Self {
+        RawSampler {
+            wrap: RawWrap([RawWrapMode::Repeat; 2]),
+            filter: RawFilter::Linear,
+            mipmaps: true,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub(super) enum RawWrapMode {
+    Repeat,
+    MirroredRepeat,
+    Clamp,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub(super) enum RawFilter {
+    Linear,
+    Nearest,
+}
+
+/// `sampler.wrap`: one mode for both axes, or `[s, t]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct RawWrap(pub [RawWrapMode; 2]);
+
+/// Hand-written for the same reason as [`RawScale`]'s: the message says what was expected.
+impl<'de> Deserialize<'de> for RawWrap {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct WrapVisitor;
+
+        const MODES: &[&str] = &["repeat", "mirrored_repeat", "clamp"];
+
+        fn mode<E: de::Error>(v: &str) -> Result<RawWrapMode, E> {
+            match v {
+                "repeat" => Ok(RawWrapMode::Repeat),
+                "mirrored_repeat" => Ok(RawWrapMode::MirroredRepeat),
+                "clamp" => Ok(RawWrapMode::Clamp),
+                other => Err(de::Error::unknown_variant(other, MODES)),
+            }
+        }
+
+        impl<'de> Visitor<'de> for WrapVisitor {
+            type Value = RawWrap;
+
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str(
+                    "\"repeat\", \"mirrored_repeat\" or \"clamp\", or an array of two of them [s, t]",
+                )
+            }
+
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<RawWrap, E> {
+                Ok(RawWrap([mode(v)?; 2]))
+            }
+
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<RawWrap, A::Error> {
+                let mut modes = [RawWrapMode::Repeat; 2];
+                for (i, slot) in modes.iter_mut().enumerate() {
+                    let text = seq
+                        .next_element::<String>()?
+                        .ok_or_else(|| de::Error::invalid_length(i, &self))?;
+                    *slot = mode(&text)?;
+                }
+                if seq.next_element::<IgnoredAny>()?.is_some() {
+                    return Err(de::Error::invalid_length(3, &self));
+                }
+                Ok(RawWrap(modes))
+            }
+        }
+
+        deserializer.deserialize_any(WrapVisitor)
     }
 }
 

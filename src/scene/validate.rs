@@ -17,6 +17,8 @@ use glam::DVec3;
 use super::check::{num, unit, vec3, Check, MAX_LIGHTS};
 use super::model::{self, CameraChoice, ModelOptions};
 use super::resolve::{self, MeshFiles};
+use super::surface::{self, MapSource};
+use super::texture::load::SceneImages;
 use super::schema::{
     RawCamera, RawCulling, RawDepth, RawFormat, RawImage, RawLight, RawLightKind, RawMaterial,
     RawModel, RawRate, RawScene, RawShading,
@@ -53,11 +55,17 @@ pub(super) fn validate(
     let image = image(&check, &raw.image)?;
     let shading = shading(&check, &raw.shading)?;
     let culling = culling(&check, &raw.culling)?;
-    let mut materials = raw
-        .materials
-        .iter()
-        .map(|(name, m)| material(&check, name, m))
-        .collect::<Result<Vec<_>>>()?;
+    let mut images = SceneImages::default();
+    let mut warnings = Vec::new();
+    let mut materials = Vec::with_capacity(raw.materials.len());
+    for (name, m) in &raw.materials {
+        let mut maps = MapSource {
+            files: &mut files.images,
+            images: &mut images,
+            warnings: &mut warnings,
+        };
+        materials.push(material(&check, name, m, &mut maps)?);
+    }
     if raw.lights.len() > MAX_LIGHTS {
         return Err(too_many_lights(&check, raw.lights.len()));
     }
@@ -85,8 +93,10 @@ pub(super) fn validate(
         &raw.objects,
         &raw.materials,
         &mut materials,
+        &mut images,
         files,
     )?;
+    warnings.extend(resolved.warnings.iter().cloned());
     let included = match &include {
         Some(path) => Some((path, files.gltf(path)?)),
         None => None,
@@ -133,9 +143,10 @@ pub(super) fn validate(
         culling,
         materials,
         meshes: resolved.meshes,
+        images: images.images,
         objects: resolved.objects,
         lights,
-        warnings: resolved.warnings,
+        warnings,
     })
 }
 
@@ -329,7 +340,12 @@ fn material_key(name: &str) -> String {
     }
 }
 
-fn material(check: &Check, name: &str, raw: &RawMaterial) -> Result<Material> {
+fn material(
+    check: &Check,
+    name: &str,
+    raw: &RawMaterial,
+    maps: &mut MapSource,
+) -> Result<Material> {
     let key = |field: &str| format!("{}.{field}", material_key(name));
     Ok(Material {
         name: name.to_string(),
@@ -338,6 +354,7 @@ fn material(check: &Check, name: &str, raw: &RawMaterial) -> Result<Material> {
         specular: check.non_negative3(&key("specular"), raw.specular)?,
         shininess: check.non_negative(&key("shininess"), raw.shininess)?,
         emission: check.non_negative3(&key("emission"), raw.emission)?,
+        surface: surface::material_surface(check, &key, raw, maps)?,
     })
 }
 

@@ -292,6 +292,41 @@ pub(super) fn read_vec3(
         .collect()
 }
 
+/// A vertex attribute of one of `types` as `N` f32 components, every one finite; components the
+/// accessor's type lacks take `fill`'s (a VEC3 colour gets alpha 1).
+pub(super) fn read_floats<const N: usize>(
+    data: &Data,
+    budget: &mut Budget,
+    index: usize,
+    types: &[Type],
+    fill: [f32; N],
+) -> Result<Vec<[f32; N]>, Fail> {
+    let values = read::<N>(data, budget, index, types)?;
+    let (_, a) = accessor(data, index)?;
+    let present = match a.type_ {
+        Checked::Valid(ty) => ty.multiplicity().min(N),
+        Checked::Invalid => 0,
+    };
+    values
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let mut f = fill;
+            for (slot, c) in f.iter_mut().zip(v).take(present) {
+                *slot = *c as f32;
+            }
+            if f.iter().all(|c| c.is_finite()) {
+                Ok(f)
+            } else {
+                Err(Fail::at(
+                    format!("accessors[{index}]"),
+                    format!("element {i} {v:?} is not finite"),
+                ))
+            }
+        })
+        .collect()
+}
+
 /// A `SCALAR` index accessor of unsigned bytes, shorts or ints (glTF allows no other).
 pub(super) fn read_indices(
     data: &Data,

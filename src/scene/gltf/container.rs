@@ -217,7 +217,7 @@ pub(super) fn check_uri(uri: &str) -> Result<(), String> {
 
 /// Decodes `%XX` escapes, refusing a `%` not followed by two hex digits and a result that is not
 /// UTF-8.
-fn percent_decode(uri: &str) -> Result<String, String> {
+pub(super) fn percent_decode(uri: &str) -> Result<String, String> {
     let bytes = uri.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;

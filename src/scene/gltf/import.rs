@@ -9,8 +9,8 @@ use glam::{DMat4, DVec3};
 use gltf::json::validation::Checked;
 
 use super::{
-    accessor, container, material, nodes, primitive, GltfModel, Instance, MeshGroup, PlacedCamera,
-    Projection,
+    accessor, container, material, nodes, primitive, textures, GltfModel, Instance, MeshGroup,
+    PlacedCamera, Projection,
 };
 use crate::scene::{Light, LightKind};
 use crate::{Error, Result};
@@ -60,7 +60,15 @@ fn import(path: &Path) -> Result<GltfModel, Fail> {
         || path.display().to_string(),
         |n| n.to_string_lossy().into(),
     );
-    let materials = material::convert(&loaded.document, &file_name, &mut warnings)?;
+    let base = path.parent().unwrap_or(Path::new(""));
+    let images = textures::images(
+        &loaded.document,
+        &loaded.buffers,
+        base,
+        &file_name,
+        &mut warnings,
+    )?;
+    let materials = material::convert(&loaded.document, &file_name, &images, &mut warnings)?;
     let (_, placed) = nodes::walk(root)?;
 
     let mut skipped = primitive::Skipped::default();
@@ -70,6 +78,7 @@ fn import(path: &Path) -> Result<GltfModel, Fail> {
     let mut model = GltfModel {
         meshes: Vec::new(),
         materials,
+        images,
         instances: Vec::new(),
         lights: Vec::new(),
         cameras: Vec::new(),

@@ -1,6 +1,8 @@
 //! glTF metallic-roughness materials as OpenGL materials (the mapping `docs/scene-format.md`
-//! states), and the warnings for what the mapping leaves out: textures (illum draws none; the
-//! warning names the first one) and alpha (everything is drawn opaque).
+//! states), with their maps (base colour, metallic-roughness, normal, occlusion, emissive), alpha
+//! (MASK discards; BLEND is drawn opaque, with a warning) and KHR_materials_unlit. The constant
+//! mapping below is the whole material where nothing varies over the surface; where a map or a
+//! vertex colour does, the lit pass evaluates the same mapping per fragment.
 //!
 //! - `k_d = baseColor.rgb (1 - metallic)`
 //! - `F0 = min(0.04 specularColorFactor, 1) specularFactor` (KHR_materials_specular; without it
@@ -56,19 +58,24 @@ pub fn blinn_phong(name: &str, f: &PbrFactors) -> Material {
         specular,
         shininess,
         emission: f.emissive * f.emissive_strength,
+        surface: crate::scene::SurfaceMaterial::default(),
     }
 }
 
-/// Every material of the document, mapped, with the warnings about what was ignored.
+/// Every material of the document, mapped, with its maps (reading `images`, the file's images by
+/// index), and the warnings about what was left out.
 #[cfg(feature = "gltf")]
 pub(super) fn convert(
     document: &gltf::Document,
     file_name: &str,
+    images: &[Option<crate::scene::texture::TextureImage>],
     warnings: &mut Vec<String>,
 ) -> Result<Vec<Material>, Fail> {
-    let mut first_texture: Option<String> = None;
-    let mut textured = 0usize;
-    let mut first_alpha: Option<String> = None;
+    use super::textures::map;
+    use crate::scene::{MaterialKind, SurfaceMaterial};
+
+    let mut first_blend: Option<String> = None;
+    let mut first_specular_texture: Option<String> = None;
     let mut out = Vec::new();
     for m in document.materials() {
         let i = m.index().unwrap_or(out.len());
@@ -90,73 +97,121 @@ pub(super) fn convert(
             emissive_strength: m.emissive_strength().map_or(1.0, f64::from),
         };
         check(&at, &factors)?;
+        if !(0.0..=1.0).contains(&alpha) {
+            return Err(Fail::at(
+                format!("{at}.pbrMetallicRoughness.baseColorFactor[3]"),
+                format!("{alpha} is out of range: must be in 0..=1"),
+            ));
+        }
 
-        let textures = [
-            (
-                "pbrMetallicRoughness.baseColorTexture",
-                pbr.base_color_texture().map(|t| t.texture().index()),
-            ),
-            (
-                "pbrMetallicRoughness.metallicRoughnessTexture",
-                pbr.metallic_roughness_texture()
-                    .map(|t| t.texture().index()),
-            ),
-            (
-                "normalTexture",
-                m.normal_texture().map(|t| t.texture().index()),
-            ),
-            (
-                "occlusionTexture",
-                m.occlusion_texture().map(|t| t.texture().index()),
-            ),
-            (
-                "emissiveTexture",
-                m.emissive_texture().map(|t| t.texture().index()),
-            ),
-            (
-                "extensions.KHR_materials_specular.specularTexture",
-                specular
-                    .as_ref()
-                    .and_then(|s| s.specular_texture())
-                    .map(|t| t.texture().index()),
-            ),
-            (
-                "extensions.KHR_materials_specular.specularColorTexture",
-                specular
-                    .as_ref()
-                    .and_then(|s| s.specular_color_texture())
-                    .map(|t| t.texture().index()),
-            ),
-        ];
-        for (key, texture) in textures {
-            if let Some(texture) = texture {
-                textured += 1;
-                first_texture.get_or_insert(format!("{at}.{key} (textures[{texture}])"));
+        let mut surface = SurfaceMaterial {
+            alpha,
+            ..SurfaceMaterial::default()
+        };
+        let maps = &mut surface.maps;
+        const TRANSFORM: &str = "KHR_texture_transform";
+        if let Some(t) = pbr.base_color_texture() {
+            let key = format!("{at}.pbrMetallicRoughness.baseColorTexture");
+            let value = t.extension_value(TRANSFORM);
+            maps.diffuse = map(&key, &t.texture(), t.tex_coord(), value, images, warnings)?;
+        }
+        if let Some(t) = pbr.metallic_roughness_texture() {
+            let key = format!("{at}.pbrMetallicRoughness.metallicRoughnessTexture");
+            let value = t.extension_value(TRANSFORM);
+            maps.metallic_roughness =
+                map(&key, &t.texture(), t.tex_coord(), value, images, warnings)?;
+        }
+        if let Some(t) = m.normal_texture() {
+            let key = format!("{at}.normalTexture");
+            let value = t.extension_value(TRANSFORM);
+            maps.normal = map(&key, &t.texture(), t.tex_coord(), value, images, warnings)?;
+            maps.normal_scale = f64::from(t.scale());
+            if !maps.normal_scale.is_finite() {
+                return Err(Fail::at(format!("{key}.scale"), "must be finite"));
             }
         }
-        if first_alpha.is_none()
-            && (m.alpha_mode() != gltf::material::AlphaMode::Opaque || alpha < 1.0)
-        {
-            first_alpha = Some(format!(
-                "{at} (alphaMode {:?}, alpha {alpha})",
-                m.alpha_mode()
-            ));
+        if let Some(t) = m.occlusion_texture() {
+            let key = format!("{at}.occlusionTexture");
+            let value = t.extension_value(TRANSFORM);
+            maps.occlusion = map(&key, &t.texture(), t.tex_coord(), value, images, warnings)?;
+            maps.occlusion_strength = f64::from(t.strength());
+            if !(0.0..=1.0).contains(&maps.occlusion_strength) {
+                return Err(Fail::at(
+                    format!("{key}.strength"),
+                    format!(
+                        "{} is out of range: must be in 0..=1",
+                        maps.occlusion_strength
+                    ),
+                ));
+            }
+        }
+        if let Some(t) = m.emissive_texture() {
+            let key = format!("{at}.emissiveTexture");
+            let value = t.extension_value(TRANSFORM);
+            maps.emission = map(&key, &t.texture(), t.tex_coord(), value, images, warnings)?;
+        }
+        if let Some(s) = &specular {
+            if first_specular_texture.is_none()
+                && (s.specular_texture().is_some() || s.specular_color_texture().is_some())
+            {
+                first_specular_texture = Some(at.clone());
+            }
+        }
+        match m.alpha_mode() {
+            gltf::material::AlphaMode::Opaque => {}
+            gltf::material::AlphaMode::Mask => {
+                let cutoff = f64::from(m.alpha_cutoff().unwrap_or(0.5));
+                if !(cutoff >= 0.0 && cutoff.is_finite()) {
+                    return Err(Fail::at(
+                        format!("{at}.alphaCutoff"),
+                        format!("{cutoff} is out of range: must be >= 0"),
+                    ));
+                }
+                surface.alpha_cutoff = Some(cutoff);
+            }
+            gltf::material::AlphaMode::Blend => {
+                first_blend.get_or_insert_with(|| match m.name() {
+                    Some(name) => format!("{at} ({name:?})"),
+                    None => at.clone(),
+                });
+            }
         }
         let name = match m.name() {
             Some(name) => format!("{file_name}:{name}"),
             None => format!("{file_name}:{at}"),
         };
-        out.push(blinn_phong(&name, &factors));
+        let unlit = m.extension_value("KHR_materials_unlit").is_some();
+        let mut material = blinn_phong(&name, &factors);
+        if unlit {
+            // c = base + emission: exactly the emission term of a material with no other term.
+            let emission = factors.base_color + material.emission;
+            material = Material {
+                ambient: DVec3::ZERO,
+                diffuse: DVec3::ZERO,
+                specular: DVec3::ZERO,
+                shininess: 0.0,
+                emission,
+                ..material
+            };
+            surface.kind = MaterialKind::Unlit {
+                base_color: factors.base_color,
+            };
+        } else {
+            surface.kind = MaterialKind::MetallicRoughness(factors);
+        }
+        material.surface = surface;
+        out.push(material);
     }
-    if let Some(first) = first_texture {
+    if let Some(first) = first_blend {
         warnings.push(format!(
-            "textures are ignored ({textured} texture reference(s); the first: {first}): the \
-             materials' factors alone are drawn"
+            "alphaMode BLEND is drawn opaque (the first such material: {first}): illum has no \
+             sorted transparent pass"
         ));
     }
-    if let Some(first) = first_alpha {
+    if let Some(first) = first_specular_texture {
         warnings.push(format!(
-            "alpha is ignored (the first translucent material: {first}): everything is drawn opaque"
+            "KHR_materials_specular textures are ignored (the first in {first}): its factors alone \
+             are drawn"
         ));
     }
     Ok(out)

@@ -31,6 +31,8 @@ mod material;
 mod nodes;
 #[cfg(feature = "gltf")]
 mod primitive;
+#[cfg(feature = "gltf")]
+mod textures;
 
 #[cfg(not(feature = "gltf"))]
 use std::path::Path;
@@ -93,8 +95,10 @@ pub(crate) struct PlacedCamera {
 pub(crate) struct GltfModel {
     /// Drawable mesh groups (a glTF mesh gives one or two: culled, double-sided).
     pub meshes: Vec<MeshGroup>,
-    /// One per `materials[]` entry, mapped (`material`).
+    /// One per `materials[]` entry, mapped (`material`); their maps index `images`.
     pub materials: Vec<Material>,
+    /// The images the materials' maps read, by glTF image index (`None`: not read, or left out).
+    pub images: Vec<Option<crate::scene::texture::TextureImage>>,
     /// In the drawn scene's node order.
     pub instances: Vec<Instance>,
     /// KHR_lights_punctual lights, world space, in node order.

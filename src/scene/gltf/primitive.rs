@@ -8,10 +8,12 @@
 use gltf::json::mesh::{Mode, Semantic};
 use gltf::json::validation::Checked;
 
-use super::accessor::{read_indices, read_vec3, Budget, Data};
+use gltf::json::accessor::Type;
+
+use super::accessor::{read_floats, read_indices, read_vec3, Budget, Data};
 use super::{Fail, MeshGroup};
 use crate::scene::mesh::is_closed;
-use crate::scene::{Cull, Mesh, MeshPart};
+use crate::scene::{Cull, Mesh, MeshPart, VertexAttributes};
 
 /// What was skipped while converting, for the warnings.
 #[derive(Debug, Default)]
@@ -58,11 +60,75 @@ fn face_normal(p: &[[f32; 3]], t: [u32; 3]) -> [f32; 3] {
     }
 }
 
+/// A primitive's optional vertex attributes, one per vertex each.
+#[derive(Default)]
+struct Attributes {
+    uv: [Option<Vec<[f32; 2]>>; 2],
+    colors: Option<Vec<[f32; 4]>>,
+    tangents: Option<Vec<[f32; 4]>>,
+}
+
+impl Attributes {
+    /// The attributes of the vertices `corners` (for flat normals: three per triangle).
+    fn gather(&self, corners: impl Iterator<Item = u32> + Clone) -> Attributes {
+        fn pick<T: Copy>(v: &Option<Vec<T>>, c: impl Iterator<Item = u32>) -> Option<Vec<T>> {
+            v.as_ref().map(|v| c.map(|i| v[i as usize]).collect())
+        }
+        Attributes {
+            uv: [
+                pick(&self.uv[0], corners.clone()),
+                pick(&self.uv[1], corners.clone()),
+            ],
+            colors: pick(&self.colors, corners.clone()),
+            // Tangents belong to the shared normals; flat normals get MikkTSpace's instead.
+            tangents: None,
+        }
+    }
+}
+
+/// One attribute of a group's mesh: its values, and whether any primitive had it (the others
+/// get `fill`).
+struct Column<T> {
+    values: Vec<T>,
+    any: bool,
+    all: bool,
+}
+
+impl<T: Copy> Column<T> {
+    fn new() -> Column<T> {
+        Column {
+            values: Vec::new(),
+            any: false,
+            all: true,
+        }
+    }
+
+    fn extend(&mut self, given: Option<Vec<T>>, count: usize, fill: T) {
+        match given {
+            Some(v) => {
+                self.any = true;
+                self.values.extend(v);
+            }
+            None => {
+                self.all = false;
+                self.values.extend(std::iter::repeat_n(fill, count));
+            }
+        }
+    }
+
+    fn finish(self, need_all: bool) -> Option<Vec<T>> {
+        (self.any && (self.all || !need_all)).then_some(self.values)
+    }
+}
+
 /// One group's mesh under construction.
 struct Builder {
     cull: Cull,
     positions: Vec<[f32; 3]>,
     normals: Vec<[f32; 3]>,
+    uv: [Column<[f32; 2]>; 2],
+    colors: Column<[f32; 4]>,
+    tangents: Column<[f32; 4]>,
     indices: Vec<u32>,
     parts: Vec<MeshPart>,
     part_materials: Vec<Option<usize>>,
@@ -74,18 +140,22 @@ impl Builder {
             cull,
             positions: Vec::new(),
             normals: Vec::new(),
+            uv: [Column::new(), Column::new()],
+            colors: Column::new(),
+            tangents: Column::new(),
             indices: Vec::new(),
             parts: Vec::new(),
             part_materials: Vec::new(),
         }
     }
 
-    /// Appends a primitive's vertices (with one normal each) and triangles as one part.
+    /// Appends a primitive's vertices (with one normal each, and its attributes) and triangles as
+    /// one part.
     fn push(
         &mut self,
         at: &str,
-        positions: Vec<[f32; 3]>,
-        normals: Vec<[f32; 3]>,
+        (positions, normals): (Vec<[f32; 3]>, Vec<[f32; 3]>),
+        attributes: Attributes,
         triangles: &[[u32; 3]],
         material: Option<usize>,
     ) -> Result<(), Fail> {
@@ -95,6 +165,12 @@ impl Builder {
         let first_index = u32::try_from(self.indices.len()).map_err(|_| too_big())?;
         let index_count = u32::try_from(triangles.len() * 3).map_err(|_| too_big())?;
         first_index.checked_add(index_count).ok_or_else(too_big)?;
+        let n = positions.len();
+        let [uv0, uv1] = attributes.uv;
+        self.uv[0].extend(uv0, n, [0.0; 2]);
+        self.uv[1].extend(uv1, n, [0.0; 2]);
+        self.colors.extend(attributes.colors, n, [1.0; 4]);
+        self.tangents.extend(attributes.tangents, n, [0.0, 0.0, 0.0, 1.0]);
         self.positions.extend(positions);
         self.normals.extend(normals);
         self.indices
@@ -112,6 +188,13 @@ impl Builder {
             return None;
         }
         let closed = is_closed(&self.positions, &self.indices);
+        let [uv0, uv1] = self.uv;
+        // Tangents only where every primitive gave them; else MikkTSpace makes all of them.
+        let attributes = VertexAttributes {
+            uv: [uv0.finish(false), uv1.finish(false)],
+            colors: self.colors.finish(false),
+            tangents: self.tangents.finish(true),
+        };
         Some(MeshGroup {
             cull: self.cull,
             mesh: Mesh {
@@ -121,6 +204,7 @@ impl Builder {
                 indices: self.indices,
                 parts: self.parts,
                 closed,
+                attributes,
             },
             part_materials: self.part_materials,
         })
@@ -197,6 +281,7 @@ pub(super) fn convert(
             .and_then(|m| data.root.materials.get(m))
             .is_some_and(|m| m.double_sided);
         let group = &mut groups[usize::from(double_sided)];
+        let attributes = read_attributes(data, budget, &at, &attribute, vertices)?;
         match attribute(Semantic::Normals) {
             Some(normal) => {
                 let normals = read_vec3(data, budget, normal)?;
@@ -209,7 +294,7 @@ pub(super) fn convert(
                         ),
                     ));
                 }
-                group.push(&at, positions, normals, &tris, material)?;
+                group.push(&at, (positions, normals), attributes, &tris, material)?;
             }
             None => {
                 // Flat: three vertices of its own per triangle, with its face normal.
@@ -225,7 +310,15 @@ pub(super) fn convert(
                 let flat: Vec<[u32; 3]> = (0..tris.len() as u32)
                     .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
                     .collect();
-                group.push(&at, flat_positions, flat_normals, &flat, material)?;
+                let corners = tris.iter().flatten().copied();
+                let flat_attributes = attributes.gather(corners);
+                group.push(
+                    &at,
+                    (flat_positions, flat_normals),
+                    flat_attributes,
+                    &flat,
+                    material,
+                )?;
             }
         }
     }
@@ -237,6 +330,46 @@ pub(super) fn convert(
     .into_iter()
     .flatten()
     .collect())
+}
+
+/// TEXCOORD_0 and _1, COLOR_0 and TANGENT of a primitive of `vertices` vertices, each checked to
+/// have one value per vertex. `attribute` finds an accessor by semantic.
+fn read_attributes(
+    data: &Data,
+    budget: &mut Budget,
+    at: &str,
+    attribute: &dyn Fn(Semantic) -> Option<usize>,
+    vertices: usize,
+) -> Result<Attributes, Fail> {
+    let counted = |name: &str, n: usize| {
+        if n == vertices {
+            Ok(())
+        } else {
+            Err(Fail::at(
+                format!("{at}.attributes.{name}"),
+                format!("{n} values for {vertices} positions: every vertex needs one"),
+            ))
+        }
+    };
+    let mut out = Attributes::default();
+    for set in 0..2 {
+        if let Some(a) = attribute(Semantic::TexCoords(set)) {
+            let uv = read_floats(data, budget, a, &[Type::Vec2], [0.0; 2])?;
+            counted(&format!("TEXCOORD_{set}"), uv.len())?;
+            out.uv[set as usize] = Some(uv);
+        }
+    }
+    if let Some(a) = attribute(Semantic::Colors(0)) {
+        let colors = read_floats(data, budget, a, &[Type::Vec3, Type::Vec4], [1.0; 4])?;
+        counted("COLOR_0", colors.len())?;
+        out.colors = Some(colors);
+    }
+    if let Some(a) = attribute(Semantic::Tangents) {
+        let tangents = read_floats(data, budget, a, &[Type::Vec4], [0.0; 4])?;
+        counted("TANGENT", tangents.len())?;
+        out.tangents = Some(tangents);
+    }
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -9,17 +9,17 @@
 //!   for its longest `strtod` prefix (`3.1+e2` is 3.1, `1.#INF` is 1, `0x1p3` is 8); a token with no
 //!   number at all is an error naming the line.
 //! - **OBJ statements.** `v` keeps x, y, z (divided by a fourth value w when there is one and it is
-//!   not 0); `vn` keeps three values; texture coordinates are dropped (illum draws no textures), so
-//!   faces become `v` or `v//vn` references with absolute indices. A face vertex outside the
+//!   not 0), and a colour `x y z r g b` (every vertex gets one when any has one: white for the
+//!   rest); `vn` keeps three values, `vt` two; faces become `v`, `v/vt`, `v//vn` or `v/vt/vn`
+//!   references with absolute indices (when any face vertex has a `vt`, an added first `vt 0 0`
+//!   serves those without). A face vertex outside the
 //!   vertices read so far is an error naming the line; a normal reference outside the normals is
 //!   dropped (the face's model then gets generated normals). Faces with fewer than three vertices,
 //!   `l` and `p` are counted and dropped. `mtllib` names are collected for the loader, which lists
 //!   them first so that a late `mtllib` still serves every `usemtl`. An empty `usemtl` selects the
 //!   default material. Other statements (`s`, curves, surfaces) are dropped.
-//! - **MTL statements.** `Ka`/`Kd`/`Ks`/`Ke` with one value mean grey (`Ks 0` is `Ks 0 0 0`), as
-//!   the MTL format defines; `spectral` and `xyz` colours, texture maps, `illum` and other
-//!   statements illum does not use are dropped; a material with an empty name is dropped (its
-//!   `usemtl` gets the default material).
+//!
+//! MTL text is rewritten by `super::mtl` with the same line and number rules.
 
 /// The material name an empty `usemtl` becomes: no MTL file can define it (an MTL material of this
 /// name is dropped), so the range gets the default material.
@@ -64,7 +64,7 @@ fn lossy(bytes: &[u8]) -> (String, bool) {
 
 /// Logical lines with their 1-based first physical line: `\n`, `\r\n` or `\r` end a line, and a
 /// trailing `\` joins the next one.
-fn logical_lines(text: &str) -> Vec<(usize, String)> {
+pub(super) fn logical_lines(text: &str) -> Vec<(usize, String)> {
     let unified = text.replace("\r\n", "\n").replace('\r', "\n");
     let mut out: Vec<(usize, String)> = Vec::new();
     let mut pending: Option<(usize, String)> = None;
@@ -206,7 +206,7 @@ fn hex_prefix(text: &str) -> Option<(usize, f64)> {
 
 /// A number token as `tobj` can parse it: the token itself when Rust reads it, else its `strtod`
 /// reading. `None` when it holds no number.
-fn number(token: &str) -> Option<String> {
+pub(super) fn number(token: &str) -> Option<String> {
     if token.parse::<f32>().is_ok() {
         return Some(token.to_string());
     }
@@ -219,14 +219,14 @@ fn number(token: &str) -> Option<String> {
 }
 
 /// The numbers of a statement's arguments, or an error naming the line.
-fn numbers(line: usize, keyword: &str, args: &[&str]) -> Result<Vec<String>, String> {
+pub(super) fn numbers(line: usize, keyword: &str, args: &[&str]) -> Result<Vec<String>, String> {
     args.iter()
         .map(|t| number(t).ok_or_else(|| format!("line {line}: {keyword}: {t:?} is not a number")))
         .collect()
 }
 
 /// Statement keyword and arguments, with a comment cut off for statements that carry numbers.
-fn split(line: &str) -> Option<(&str, Vec<&str>)> {
+pub(super) fn split(line: &str) -> Option<(&str, Vec<&str>)> {
     let mut words = line.split_whitespace();
     let keyword = words.next()?;
     let mut args = Vec::new();
@@ -258,12 +258,22 @@ pub(super) struct CleanObj {
     pub warnings: Vec<String>,
 }
 
+/// One output line of [`clean_obj`], kept apart until the whole file is read: `v` lines gain
+/// colours, and face vertices a texture coordinate, only once it is known whether any has one.
+enum Line {
+    Text(String),
+    Vertex([String; 3], Option<[String; 3]>),
+    /// Face vertices as (v, vt, vn), absolute indices.
+    Face(Vec<(u64, Option<u64>, Option<u64>)>),
+}
+
 /// Rewrites OBJ text (see the module doc).
 pub(super) fn clean_obj(text: &str) -> Result<CleanObj, String> {
     let mut out = CleanObj::default();
-    let (mut positions, mut normals) = (0u64, 0u64);
+    let (mut positions, mut normals, mut texcoords) = (0u64, 0u64, 0u64);
     let mut dropped_normals = 0usize;
     let mut zero_w = 0usize;
+    let mut lines: Vec<Line> = Vec::new();
     for (line, content) in logical_lines(text) {
         let Some((keyword, args)) = split(&content) else {
             continue;
@@ -277,6 +287,9 @@ pub(super) fn clean_obj(text: &str) -> Result<CleanObj, String> {
                         values.len()
                     ));
                 }
+                // x y z r g b: a vertex colour (the common extension); x y z w: a weight.
+                let color = (values.len() >= 6)
+                    .then(|| [values[3].clone(), values[4].clone(), values[5].clone()]);
                 if values.len() == 4 {
                     // A weight: x/w, y/w, z/w in f32, as tobj would compute it.
                     let parsed: Vec<f32> = values
@@ -293,7 +306,8 @@ pub(super) fn clean_obj(text: &str) -> Result<CleanObj, String> {
                     }
                 }
                 values.truncate(3);
-                out.body += &format!("v {}\n", values.join(" "));
+                let [x, y, z] = [values[0].clone(), values[1].clone(), values[2].clone()];
+                lines.push(Line::Vertex([x, y, z], color));
                 positions += 1;
             }
             "vn" => {
@@ -304,36 +318,41 @@ pub(super) fn clean_obj(text: &str) -> Result<CleanObj, String> {
                         values.len()
                     ));
                 }
-                out.body += &format!("vn {}\n", values[..3].join(" "));
+                lines.push(Line::Text(format!("vn {}", values[..3].join(" "))));
                 normals += 1;
+            }
+            "vt" => {
+                let mut values = numbers(line, keyword, &args)?;
+                if values.is_empty() {
+                    return Err(format!("line {line}: vt needs a coordinate"));
+                }
+                values.resize(2, "0".to_string());
+                lines.push(Line::Text(format!("vt {} {}", values[0], values[1])));
+                texcoords += 1;
             }
             "f" | "fo" => {
                 let mut refs = Vec::with_capacity(args.len());
                 let mut all_normals = true;
                 for arg in &args {
-                    let (v, n) = face_ref(line, arg, positions, normals)?;
+                    let (v, t, n) = face_ref(line, arg, positions, texcoords, normals)?;
                     all_normals &= n.is_some();
-                    refs.push((v, n));
+                    refs.push((v, t, n));
                 }
                 if refs.len() < 3 {
                     out.points_and_lines += 1;
                     continue;
                 }
-                if !all_normals && refs.iter().any(|(_, n)| n.is_some()) {
+                if !all_normals && refs.iter().any(|(_, _, n)| n.is_some()) {
                     dropped_normals += 1;
                 }
-                let vertices: Vec<String> = refs
-                    .iter()
-                    .map(|&(v, n)| match n {
-                        Some(n) if all_normals => format!("{v}//{n}"),
-                        _ => v.to_string(),
-                    })
-                    .collect();
-                out.body += &format!("f {}\n", vertices.join(" "));
+                if !all_normals {
+                    refs.iter_mut().for_each(|r| r.2 = None);
+                }
+                lines.push(Line::Face(refs));
                 out.faces += 1;
             }
             "l" | "p" => out.points_and_lines += 1,
-            "o" | "g" => out.body += &format!("{}\n", content.trim()),
+            "o" | "g" => lines.push(Line::Text(content.trim().to_string())),
             "mtllib" => {
                 let rest = content.trim_start()[keyword.len()..].trim();
                 if !rest.is_empty() {
@@ -343,14 +362,62 @@ pub(super) fn clean_obj(text: &str) -> Result<CleanObj, String> {
             "usemtl" => {
                 let name = content.trim_start()[keyword.len()..].trim();
                 if name.is_empty() {
-                    out.body += &format!("usemtl {EMPTY_MATERIAL}\n");
+                    lines.push(Line::Text(format!("usemtl {EMPTY_MATERIAL}")));
                 } else {
                     out.usemtl.push((line, name.to_string()));
-                    out.body += &format!("usemtl {name}\n");
+                    lines.push(Line::Text(format!("usemtl {name}")));
                 }
             }
             _ => {}
         }
+    }
+    // tobj reads colours only when every `v` has one, and texture coordinates per face vertex:
+    // vertices without a colour get white (it multiplies), face vertices without a `vt` get the
+    // added first `vt 0 0`, so that every vertex carries one.
+    let colors = lines
+        .iter()
+        .filter(|l| matches!(l, Line::Vertex(_, Some(_))))
+        .count();
+    let uncoloured = positions as usize - colors;
+    if colors > 0 && uncoloured > 0 {
+        out.warnings.push(format!(
+            "{uncoloured} vertex/vertices without a colour beside {colors} with one: they get white"
+        ));
+    }
+    let textured = lines.iter().any(|l| match l {
+        Line::Face(refs) => refs.iter().any(|r| r.1.is_some()),
+        _ => false,
+    });
+    if textured {
+        out.body += "vt 0 0\n";
+    }
+    let white = || ["1".to_string(), "1".to_string(), "1".to_string()];
+    for line in lines {
+        match line {
+            Line::Text(text) => out.body += &text,
+            Line::Vertex(xyz, color) => {
+                out.body += &format!("v {}", xyz.join(" "));
+                if colors > 0 {
+                    out.body += &format!(" {}", color.unwrap_or_else(white).join(" "));
+                }
+            }
+            Line::Face(refs) => {
+                let vertices: Vec<String> = refs
+                    .iter()
+                    .map(|&(v, t, n)| {
+                        let t = textured.then(|| t.map_or(1, |t| t + 1));
+                        match (t, n) {
+                            (Some(t), Some(n)) => format!("{v}/{t}/{n}"),
+                            (Some(t), None) => format!("{v}/{t}"),
+                            (None, Some(n)) => format!("{v}//{n}"),
+                            (None, None) => v.to_string(),
+                        }
+                    })
+                    .collect();
+                out.body += &format!("f {}", vertices.join(" "));
+            }
+        }
+        out.body.push('\n');
     }
     if dropped_normals > 0 {
         out.warnings.push(format!(
@@ -366,13 +433,15 @@ pub(super) fn clean_obj(text: &str) -> Result<CleanObj, String> {
 }
 
 /// One face vertex `v`, `v/vt`, `v//vn` or `v/vt/vn` as absolute indices: the vertex (an error when
-/// it is outside the `positions` read so far) and the normal, if it refers to one of `normals`.
+/// it is outside the `positions` read so far), and the texture coordinate and normal, if they
+/// refer to one of the `texcoords` and `normals` read so far.
 fn face_ref(
     line: usize,
     arg: &str,
     positions: u64,
+    texcoords: u64,
     normals: u64,
-) -> Result<(u64, Option<u64>), String> {
+) -> Result<(u64, Option<u64>, Option<u64>), String> {
     let mut parts = arg.split('/');
     let resolve = |text: &str, count: u64| -> Option<u64> {
         let i: i64 = text.parse().ok()?;
@@ -389,62 +458,9 @@ fn face_ref(
             "line {line}: face vertex {arg:?} is out of bounds: {positions} vertices (v) precede it"
         )
     })?;
-    let _texcoord = parts.next();
+    let t = parts.next().and_then(|t| resolve(t, texcoords));
     let n = parts.next().and_then(|n| resolve(n, normals));
-    Ok((v, n))
-}
-
-/// Rewrites MTL text (see the module doc); also returns what was dropped, for the user.
-pub(super) fn clean_mtl(text: &str) -> Result<(String, Vec<String>), String> {
-    let mut out = String::new();
-    let mut warnings = Vec::new();
-    let mut skipping = false;
-    for (line, content) in logical_lines(text) {
-        let Some((keyword, args)) = split(&content) else {
-            continue;
-        };
-        if keyword == "newmtl" {
-            let name = content.trim_start()[keyword.len()..].trim();
-            skipping = name.is_empty() || name == EMPTY_MATERIAL;
-            if name == EMPTY_MATERIAL {
-                warnings.push(format!("line {line}: material {name:?} ignored (reserved)"));
-            }
-            if !skipping {
-                out += &format!("newmtl {name}\n");
-            }
-            continue;
-        }
-        if skipping {
-            continue;
-        }
-        match keyword {
-            "Ka" | "Kd" | "Ks" | "Ke" => {
-                if args
-                    .first()
-                    .is_some_and(|a| *a == "spectral" || *a == "xyz")
-                {
-                    continue;
-                }
-                let values = numbers(line, keyword, &args)?;
-                let rgb = match values.as_slice() {
-                    [] => continue,
-                    [grey] => [grey.clone(), grey.clone(), grey.clone()],
-                    [r, g] => [r.clone(), g.clone(), r.clone()],
-                    [r, g, b, ..] => [r.clone(), g.clone(), b.clone()],
-                };
-                out += &format!("{keyword} {}\n", rgb.join(" "));
-            }
-            "Ns" | "Ni" | "d" => {
-                // `d -halo 0.5`: the value is the last argument.
-                let Some(last) = args.last() else { continue };
-                let value = number(last)
-                    .ok_or_else(|| format!("line {line}: {keyword}: {last:?} is not a number"))?;
-                out += &format!("{keyword} {value}\n");
-            }
-            _ => {}
-        }
-    }
-    Ok((out, warnings))
+    Ok((v, t, n))
 }
 
 #[cfg(test)]
@@ -515,11 +531,13 @@ mod tests {
                     usemtl \nf 1/1/1 2/1/1 3/1/1\nusemtl red\nf -3 -2 -1 1\nl 1 2\np 1\nf 1 2\n\
                     s off\nf 1//7 2//1 3//1\n";
         let clean = clean_obj(text).expect("clean");
+        // The `vt` is kept (v = 0 filled in), behind the added first `vt 0 0`, which the face
+        // vertices without one read.
         assert_eq!(
             clean.body,
             format!(
-                "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nusemtl {EMPTY_MATERIAL}\n\
-                 f 1//1 2//1 3//1\nusemtl red\nf 1 2 3 1\nf 1 2 3\n"
+                "vt 0 0\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.5 0\nvn 0 0 1\nusemtl {EMPTY_MATERIAL}\n\
+                 f 1/2/1 2/2/1 3/2/1\nusemtl red\nf 1/1 2/1 3/1 1/1\nf 1/1 2/1 3/1\n"
             )
         );
         assert_eq!(clean.mtllibs, ["a.mtl"]);
@@ -545,19 +563,5 @@ mod tests {
             error.contains("line 3") && error.contains("3 coordinates"),
             "{error}"
         );
-    }
-
-    #[test]
-    fn mtl_greys_and_empty_materials() {
-        let (text, warnings) = clean_mtl(
-            "newmtl \nKd 1 0 0\nnewmtl m\nKs 0\nKa 0.1 0.2\nKd spectral x.rfl\nd -halo 0.5\n\
-             illum 2\nmap_Kd \nNs 10\n",
-        )
-        .expect("clean");
-        assert_eq!(text, "newmtl m\nKs 0 0 0\nKa 0.1 0.2 0.1\nd 0.5\nNs 10\n");
-        assert!(warnings.is_empty());
-        assert!(clean_mtl("newmtl m\nKd red\n")
-            .unwrap_err()
-            .contains("line 2"));
     }
 }

@@ -19,6 +19,8 @@
 //! come back on [`LoadedObj::warnings`], without the file (the caller knows it).
 
 mod clean;
+mod maps;
+mod mtl;
 
 use std::collections::HashSet;
 use std::fs;
@@ -27,7 +29,9 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 
 use super::mesh::{area_weighted_normals, is_closed};
-use super::{Material, Mesh, MeshPart};
+use super::texture::load::ImageFiles;
+use super::texture::TextureImage;
+use super::{Material, Mesh, MeshPart, VertexAttributes};
 
 /// A loaded OBJ file.
 #[derive(Debug, Clone)]
@@ -39,6 +43,8 @@ pub(super) struct LoadedObj {
     pub part_materials: Vec<Option<usize>>,
     /// What the file had that illum replaced or could not use, one message each.
     pub warnings: Vec<String>,
+    /// The images the materials' maps read (their [`crate::scene::texture::TextureMap::image`]).
+    pub images: Vec<TextureImage>,
 }
 
 /// Reads a file of the OBJ family and decodes it, noting lossy decoding in `warnings`.
@@ -68,8 +74,9 @@ fn mtl_files(dir: &Path, argument: &str) -> Vec<PathBuf> {
         .collect()
 }
 
-/// Loads `path` (and its MTL libraries, relative to its folder).
-pub(super) fn load(path: &Path) -> Result<LoadedObj, String> {
+/// Loads `path` (and its MTL libraries, relative to its folder, and their maps' images, read
+/// through `image_files`).
+pub(super) fn load(path: &Path, image_files: &mut ImageFiles) -> Result<LoadedObj, String> {
     let shown = path.display();
     let mut warnings = Vec::new();
     let text = read_text(path, "OBJ file", &mut warnings)?;
@@ -89,13 +96,18 @@ pub(super) fn load(path: &Path) -> Result<LoadedObj, String> {
     // The MTL libraries, read and rewritten here; tobj gets them by their index.
     let dir = path.parent().unwrap_or(Path::new(""));
     let mut libraries: Vec<String> = Vec::new();
+    // Every map statement, with the folder its file is relative to.
+    let mut maps: Vec<(PathBuf, mtl::MtlMap)> = Vec::new();
     for argument in &cleaned.mtllibs {
         for file in mtl_files(dir, argument) {
             let mut mtl_warnings = Vec::new();
             match read_text(&file, "MTL file", &mut mtl_warnings) {
                 Ok(mtl) => {
-                    let (mtl, dropped) = clean::clean_mtl(&mtl)
+                    let cleaned = mtl::clean_mtl(&mtl)
                         .map_err(|e| format!("{}: {e} (mtllib of {shown})", file.display()))?;
+                    let (mtl, dropped) = (cleaned.text, cleaned.warnings);
+                    let mtl_dir = file.parent().unwrap_or(Path::new("")).to_path_buf();
+                    maps.extend(cleaned.maps.into_iter().map(|m| (mtl_dir.clone(), m)));
                     // Checked here so that a failure names the file (tobj reports a bare error).
                     tobj::load_mtl_buf(&mut mtl.as_bytes())
                         .map_err(|e| format!("cannot parse MTL file {}: {e}", file.display()))?;
@@ -154,11 +166,18 @@ pub(super) fn load(path: &Path) -> Result<LoadedObj, String> {
     let file_name = path
         .file_name()
         .map_or_else(|| shown.to_string(), |n| n.to_string_lossy().into());
-    let materials = materials
+    let mut materials = materials
         .iter()
         .map(|m| convert_material(m, &file_name))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|message| format!("{shown}: {message}"))?;
+    let images = maps::attach(
+        &mut materials,
+        &file_name,
+        &maps,
+        image_files,
+        &mut warnings,
+    )?;
 
     let (mesh, part_materials) = assemble(&models, path)?;
     if part_materials
@@ -176,6 +195,7 @@ pub(super) fn load(path: &Path) -> Result<LoadedObj, String> {
         materials,
         part_materials,
         warnings,
+        images,
     })
 }
 
@@ -211,6 +231,7 @@ fn convert_material(m: &tobj::Material, file_name: &str) -> Result<Material, Str
         specular: colour("Ks", m.specular, defaults.specular)?,
         shininess,
         emission: colour("Ke", m.emissive, defaults.emission)?,
+        surface: crate::scene::SurfaceMaterial::default(),
     })
 }
 
@@ -227,6 +248,9 @@ fn assemble(models: &[tobj::Model], path: &Path) -> Result<(Mesh, Vec<Option<usi
     let shown = path.display();
     let mut positions: Vec<[f32; 3]> = Vec::new();
     let mut normals: Vec<[f32; 3]> = Vec::new();
+    // Per vertex; `None` until a model has them (then the vertices before get the neutral value).
+    let mut uvs: Option<Vec<[f32; 2]>> = None;
+    let mut colors: Option<Vec<[f32; 4]>> = None;
     let mut indices: Vec<u32> = Vec::new();
     let mut parts = Vec::new();
     let mut part_materials = Vec::new();
@@ -276,6 +300,26 @@ fn assemble(models: &[tobj::Model], path: &Path) -> Result<(Mesh, Vec<Option<usi
             normals.resize(normals.len() + vertex_count, [0.0; 3]);
         }
 
+        // `vt` with v flipped (OBJ's v points up the image, illum's down), as every OBJ reader does.
+        if m.texcoords.len() == 2 * vertex_count {
+            let uv = uvs.get_or_insert_with(|| vec![[0.0; 2]; positions.len() - vertex_count]);
+            uv.extend(m.texcoords.chunks_exact(2).map(|t| [t[0], 1.0 - t[1]]));
+        } else if let Some(uv) = uvs.as_mut() {
+            uv.resize(positions.len(), [0.0; 2]);
+        }
+        if let Some(bad) = m.vertex_color.chunks_exact(3).find(|c| !c.iter().all(|v| v.is_finite())) {
+            return Err(format!(
+                "{shown}: object {}: a vertex colour is not finite: [{}, {}, {}]",
+                model.name, bad[0], bad[1], bad[2]
+            ));
+        }
+        if m.vertex_color.len() == 3 * vertex_count {
+            let c = colors.get_or_insert_with(|| vec![[1.0; 4]; positions.len() - vertex_count]);
+            c.extend(m.vertex_color.chunks_exact(3).map(|c| [c[0], c[1], c[2], 1.0]));
+        } else if let Some(c) = colors.as_mut() {
+            c.resize(positions.len(), [1.0; 4]);
+        }
+
         let first_index = indices.len() as u32;
         for &i in &m.indices {
             if i as usize >= vertex_count {
@@ -309,6 +353,11 @@ fn assemble(models: &[tobj::Model], path: &Path) -> Result<(Mesh, Vec<Option<usi
         indices,
         parts,
         closed,
+        attributes: VertexAttributes {
+            uv: [uvs, None],
+            colors,
+            tangents: None,
+        },
     };
     Ok((mesh, part_materials))
 }

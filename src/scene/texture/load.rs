@@ -1,0 +1,115 @@
+//! Reading the images that maps name: image files (scene files, MTL), each read once per
+//! [`crate::scene::SceneLoader`], and the per-scene list the maps index ([`SceneImages`]).
+//! A file that is not there is not an error: the caller warns and leaves the map out, as for a
+//! missing MTL file. One that cannot be read or is not a PNG or JPEG is an error naming it.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use super::TextureImage;
+use crate::scene::MAX_IMAGE_SIZE;
+
+/// Most bytes one image file may hold; larger ones are refused before they are read.
+pub(crate) const MAX_IMAGE_FILE_BYTES: u64 = 256 << 20;
+
+/// Why an image could not be had.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) enum ImageFail {
+    /// The file does not exist: warn, and leave the map out.
+    Missing(String),
+    /// The file exists but is not a usable image: an error.
+    Bad(String),
+}
+
+/// An image from its encoded bytes: the header must be a PNG or JPEG within `MAX_IMAGE_SIZE`.
+pub(crate) fn from_encoded(name: String, encoded: Arc<[u8]>) -> Result<TextureImage, String> {
+    let reader = image::ImageReader::new(std::io::Cursor::new(&encoded[..]))
+        .with_guessed_format()
+        .map_err(|e| format!("cannot read the image: {e}"))?;
+    match reader.format() {
+        Some(image::ImageFormat::Png | image::ImageFormat::Jpeg) => {}
+        Some(other) => {
+            return Err(format!(
+                "{other:?} images are not supported: maps are PNG or JPEG"
+            ))
+        }
+        None => return Err("not a PNG or JPEG image".to_string()),
+    }
+    let (width, height) = reader
+        .into_dimensions()
+        .map_err(|e| format!("cannot read the image header: {e}"))?;
+    if width == 0 || height == 0 || width > MAX_IMAGE_SIZE || height > MAX_IMAGE_SIZE {
+        return Err(format!(
+            "the image is {width} x {height} texels: each side must be in 1..={MAX_IMAGE_SIZE}"
+        ));
+    }
+    Ok(TextureImage {
+        name,
+        encoded,
+        width,
+        height,
+    })
+}
+
+/// Reads the image file at `path` (a regular file of at most [`MAX_IMAGE_FILE_BYTES`]).
+pub(crate) fn read_file(path: &Path) -> Result<TextureImage, ImageFail> {
+    let shown = path.display().to_string();
+    let metadata = match std::fs::metadata(path) {
+        Ok(metadata) => metadata,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(ImageFail::Missing(format!("{shown}: no such file")))
+        }
+        Err(e) => return Err(ImageFail::Bad(format!("{shown}: {e}"))),
+    };
+    if !metadata.is_file() {
+        return Err(ImageFail::Bad(format!("{shown}: not a regular file")));
+    }
+    if metadata.len() > MAX_IMAGE_FILE_BYTES {
+        return Err(ImageFail::Bad(format!(
+            "{shown}: {} bytes, more than an image file may have ({} MiB)",
+            metadata.len(),
+            MAX_IMAGE_FILE_BYTES >> 20
+        )));
+    }
+    let bytes = std::fs::read(path).map_err(|e| ImageFail::Bad(format!("{shown}: {e}")))?;
+    from_encoded(shown.clone(), bytes.into()).map_err(|e| ImageFail::Bad(format!("{shown}: {e}")))
+}
+
+/// Image files read by canonical path, kept across scenes by a [`crate::scene::SceneLoader`].
+#[derive(Debug, Default)]
+pub(crate) struct ImageFiles {
+    files: HashMap<PathBuf, Result<TextureImage, ImageFail>>,
+}
+
+impl ImageFiles {
+    /// The image file at `path` (made canonical when it exists), read once.
+    pub(crate) fn get(&mut self, path: &Path) -> Result<TextureImage, ImageFail> {
+        let key = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+        self.files
+            .entry(key)
+            .or_insert_with(|| read_file(path))
+            .clone()
+    }
+}
+
+/// The images of one scene, in the order the maps index them, each file once.
+#[derive(Debug, Default)]
+pub(crate) struct SceneImages {
+    pub(crate) images: Vec<TextureImage>,
+    by_name: HashMap<String, usize>,
+}
+
+impl SceneImages {
+    /// The index of `image` in this scene, added on first use (by name: the file's path, or the
+    /// model file and image index).
+    pub(crate) fn add(&mut self, image: TextureImage) -> usize {
+        if let Some(&index) = self.by_name.get(&image.name) {
+            return index;
+        }
+        self.images.push(image);
+        let index = self.images.len() - 1;
+        self.by_name.insert(self.images[index].name.clone(), index);
+        index
+    }
+}
