@@ -33,6 +33,9 @@ const SHARED: &[(&str, u32)] = &[
     ("MATERIAL_SLOTS", shared::MATERIAL_SLOTS),
     ("BAKED_LIGHTS", shared::BAKED_LIGHTS),
     ("BAKED_FIRST_ID", shared::BAKED_FIRST_ID),
+    ("SURFACE_SLOTS", shared::SURFACE_SLOTS),
+    ("MATERIAL_SET", shared::MATERIAL_SET),
+    ("SURFACE_FIRST_ID", shared::SURFACE_FIRST_ID),
 ];
 
 /// Fails the build if `constants.rs` declares a constant that [`SHARED`] does not write.
@@ -149,7 +152,32 @@ fn lit_interfaces() -> Vec<(String, Macros)> {
         interfaces.push((format!("p{p}_baked"), baked));
     }
     interfaces.push(("every".to_string(), vec![flag("ILLUM_EVERY_VARYING")]));
+    // Textured: the point always, the vertex colour and the tangent where the scene needs them.
+    for color in [false, true] {
+        for tangent in [false, true] {
+            for lights in 0..=MAX_FLAT_LIGHTS {
+                let mut macros = vec![flag("ILLUM_POSITION"), flag("ILLUM_TEXTURED")];
+                if color {
+                    macros.push(flag("ILLUM_VERTEX_COLOR"));
+                }
+                if tangent {
+                    macros.push(flag("ILLUM_TANGENT"));
+                }
+                macros.push(("ILLUM_FLAT_LIGHTS", lights.to_string()));
+                let name = format!("t{}{}_l{lights}", u32::from(color), u32::from(tangent));
+                interfaces.push((name, macros));
+            }
+        }
+    }
     interfaces
+}
+
+/// The G-buffer pass of a textured scene (`gbuffer_textured.frag.spv`): every surface varying.
+fn gbuffer_textured() -> Macros {
+    ["ILLUM_TEXTURED", "ILLUM_VERTEX_COLOR", "ILLUM_TANGENT"]
+        .into_iter()
+        .map(|name| (name, "1".to_string()))
+        .collect()
 }
 
 fn stage_of(path: &Path) -> Option<shaderc::ShaderKind> {
@@ -219,7 +247,8 @@ fn main() {
                 let output = format!("lit_{name}.{extension}");
                 lit_modules.push(output.clone());
                 builds.push((file, output, macros.clone()));
-                if extension == "frag" && name != "gouraud" {
+                // The fp16 variant is the bench's, for untextured scenes.
+                if extension == "frag" && name != "gouraud" && !name.starts_with('t') {
                     let output = format!("lit_{name}_fp16.frag");
                     let mut macros = macros;
                     macros.push(("ILLUM_FP16", "1".to_string()));
@@ -233,6 +262,13 @@ fn main() {
                 lit_modules.push(output.clone());
                 builds.push((file, output, vec![("WALK_STEP", step.to_string())]));
             }
+        } else if stem == "gbuffer" {
+            builds.push((file, file_name.clone(), Vec::new()));
+            builds.push((
+                file,
+                "gbuffer_textured.frag".to_string(),
+                gbuffer_textured(),
+            ));
         } else {
             builds.push((file, file_name, Vec::new()));
         }

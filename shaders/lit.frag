@@ -25,6 +25,12 @@ void main() {
 #else
     vec3 p = vec3(0.0); // unused: an infinite viewer and only directional lights
 #endif
+#if defined(ILLUM_TEXTURED)
+    vec4 base = base_texel();
+    alpha_test(base);
+    MaterialTerms m = surface_terms(base);
+    vec3 color = illuminate(p, surface_normal(), m);
+#else
 #if defined(ILLUM_FLAT_MATERIAL) || defined(ILLUM_BAKED)
     MaterialTerms m = flat_material();
 #else
@@ -32,6 +38,7 @@ void main() {
 #endif
     // Renormalised after interpolation; drawn back faces are lit with the flipped normal.
     vec3 color = illuminate(p, fragment_normal(v_normal), m);
+#endif
 #ifdef ILLUM_EVERY_VARYING
     // Read (at no cost to the result) so that the colours stay in this stage's interface.
     if (VERTEX_RATE) {

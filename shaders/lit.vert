@@ -10,6 +10,26 @@
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
+#ifdef ILLUM_TEXTURED
+// The mesh's surface attributes (binding 1, src/render/gpu_scene.rs's SurfaceVertex).
+layout(location = 2) in vec2 in_uv0;
+layout(location = 3) in vec2 in_uv1;
+#ifdef ILLUM_VERTEX_COLOR
+layout(location = 4) in vec4 in_color;
+#endif
+#ifdef ILLUM_TANGENT
+layout(location = 5) in vec4 in_tangent;
+#endif
+
+// UV channel `k` of material `s`: its set, transformed (KHR_texture_transform's affine map, which
+// commutes with interpolation, so it is applied here once per vertex).
+vec2 channel(SurfaceMaterial s, uint k) {
+    vec4 u = k == 0u ? s.channel0_u : s.channel1_u;
+    vec4 v = k == 0u ? s.channel0_v : s.channel1_v;
+    vec2 uv = u.w == 0.0 ? in_uv0 : in_uv1;
+    return vec2(dot(u.xy, uv) + u.z, dot(v.xy, uv) + v.z);
+}
+#endif
 
 void main() {
     // The tiled frame draws the geometry twice (depth pre-pass, then the lit pass with depth compare
@@ -39,6 +59,30 @@ void main() {
 #ifdef ILLUM_EVERY_VARYING
     v_front_color = vec3(0.0);
     v_back_color = vec3(0.0);
+#endif
+#ifdef ILLUM_TEXTURED
+    SurfaceMaterial sm = surface_block.surfaces[draw.material];
+    // Phong's ambient term k_a c_a is formed here; the glTF mapping forms k_a per fragment, so it
+    // gets c_a alone.
+    bool phong = sm.emission_kind.w == SURFACE_PHONG;
+    vec3 ambient = phong ? sm.ambient_shininess.rgb * frame.global_ambient : frame.global_ambient;
+    v_surface[0] = vec4(ambient, sm.ambient_shininess.w);
+    v_surface[1] = sm.diffuse_metallic;
+    v_surface[2] = sm.specular_roughness;
+    v_surface[3] = sm.emission_kind;
+    v_surface[4] = sm.params;
+    v_surface[5] = vec4(float(sm.channels.x), float(draw.material), 0.0, 0.0);
+    v_uv = vec4(channel(sm, 0u), channel(sm, 1u));
+#ifdef ILLUM_VERTEX_COLOR
+    v_color = in_color;
+#endif
+#ifdef ILLUM_TANGENT
+    // A tangent moves with the surface (the model-view itself, not the normal matrix); a mirroring
+    // transform reverses the frame's handedness, so its sign goes into w.
+    mat3 linear = mat3(draw.model_view);
+    float mirrored = determinant(linear) < 0.0 ? -1.0 : 1.0;
+    v_tangent = vec4(linear * in_tangent.xyz, in_tangent.w * mirrored);
+#endif
 #endif
 #ifdef ILLUM_FLAT_MATERIAL
     MaterialTerms m = material_terms(material_block.materials[draw.material]);

@@ -88,6 +88,56 @@ layout(std140, set = 0, binding = 2) uniform MaterialBlock {
     Material materials[MAX_MATERIALS];
 } material_block;
 
+#ifdef ILLUM_TEXTURED
+// A textured pipeline (varyings.glsl's ILLUM_TEXTURED): which maps some material of the scene has
+// (a draw whose material lacks one samples the 1x1 white texture bound in its place, which
+// multiplies by exactly 1) and which kinds of material occur (src/render/specialization.rs,
+// SurfaceFeatures). Their ids start at SURFACE_FIRST_ID (shared.glsl).
+#include "shared.glsl"
+layout(constant_id = 32) const bool HAS_DIFFUSE_MAP = true;
+layout(constant_id = 33) const bool HAS_SPECULAR_MAP = true;
+layout(constant_id = 34) const bool HAS_EMISSION_MAP = true;
+layout(constant_id = 35) const bool HAS_NORMAL_MAP = true;
+layout(constant_id = 36) const bool HAS_OCCLUSION_MAP = true;
+layout(constant_id = 37) const bool HAS_METALLIC_ROUGHNESS_MAP = true;
+layout(constant_id = 38) const bool HAS_ALPHA_CUTOFF = true;
+layout(constant_id = 39) const bool HAS_PHONG_SURFACE = true;
+layout(constant_id = 40) const bool HAS_PBR_SURFACE = true;
+layout(constant_id = 41) const bool HAS_UNLIT_SURFACE = true;
+
+// SurfaceMaterial.emission_kind.w: how the maps become the equation's coefficients.
+#define SURFACE_PHONG 0.0
+#define SURFACE_PBR 1.0
+#define SURFACE_UNLIT 2.0
+
+// A material as a textured pipeline reads it (src/render/uniforms.rs, SurfaceStd140).
+struct SurfaceMaterial {
+    vec4 ambient_shininess;  // Phong: k_a and s
+    vec4 diffuse_metallic;   // Phong: k_d; glTF: the base colour factor; w: metallic
+    vec4 specular_roughness; // Phong: k_s; glTF: F0; w: roughness
+    vec4 emission_kind;      // the emission (strength included); w: SURFACE_*
+    vec4 params;             // normal scale (0 without a normal map), occlusion strength (0
+                             // without an occlusion map), alpha cutoff (-1: opaque), alpha factor
+    vec4 channel0_u;         // UV channel 0: u' = dot(xy, uv) + z, of UV set w
+    vec4 channel0_v;         //   v' = dot(xy, uv) + z
+    vec4 channel1_u;         // UV channel 1, likewise
+    vec4 channel1_v;
+    uvec4 channels;          // x: bit k set where map binding k + 1 reads channel 1
+};
+
+layout(std140, set = MATERIAL_SET, binding = 0) uniform SurfaceBlock {
+    SurfaceMaterial surfaces[MAX_MATERIALS];
+} surface_block;
+
+// The draw's maps, in MapSlot order (src/scene/texture): sRGB views for the colour maps.
+layout(set = MATERIAL_SET, binding = 1) uniform sampler2D diffuse_map;
+layout(set = MATERIAL_SET, binding = 2) uniform sampler2D specular_map;
+layout(set = MATERIAL_SET, binding = 3) uniform sampler2D emission_map;
+layout(set = MATERIAL_SET, binding = 4) uniform sampler2D normal_map;
+layout(set = MATERIAL_SET, binding = 5) uniform sampler2D occlusion_map;
+layout(set = MATERIAL_SET, binding = 6) uniform sampler2D metallic_roughness_map;
+#endif
+
 layout(push_constant, std430) uniform DrawBlock {
     mat4 model_view;    // camera-relative, composed in f64 on the CPU
     mat3 normal_matrix; // inverse transpose of model_view's upper 3x3

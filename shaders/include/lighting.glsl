@@ -172,6 +172,122 @@ MaterialTerms flat_material() {
 }
 #endif
 
+#if defined(ILLUM_TEXTURED) && !defined(ILLUM_VERTEX_STAGE)
+// A textured draw's material per fragment (shared/scene-format.md, "Textures" and the glTF
+// mapping): its maps sampled at the fragment's UVs, times its factors and the vertex colour. The
+// flat slots are lit.vert's v_surface (blocks.glsl's SurfaceMaterial, with Phong's k_a c_a formed).
+// Map slot k (binding k + 1) reads UV channel (channels >> k) & 1.
+vec2 map_uv(uint slot) {
+    uint channels = uint(v_surface[5].x);
+    return ((channels >> slot) & 1u) != 0u ? v_uv.zw : v_uv.xy;
+}
+
+vec4 vertex_color() {
+#ifdef ILLUM_VERTEX_COLOR
+    return v_color;
+#else
+    return vec4(1.0);
+#endif
+}
+
+// The base (diffuse) map's texel, white without one.
+vec4 base_texel() {
+    return HAS_DIFFUSE_MAP ? texture(diffuse_map, map_uv(0u)) : vec4(1.0);
+}
+
+// alphaMode MASK: a fragment whose alpha (factor, base map, vertex colour) is below the cutoff is
+// discarded; an opaque material's cutoff is -1.
+void alpha_test(vec4 base) {
+    if (HAS_ALPHA_CUTOFF) {
+        float alpha = v_surface[4].w * base.a * vertex_color().a;
+        if (alpha < v_surface[4].z) {
+            discard;
+        }
+    }
+}
+
+// The equation's coefficients at this fragment. Each kind of material the scene has is computed
+// and the draw's kind selected (a select per term, no branch: see the top of this file).
+MaterialTerms surface_terms(vec4 base) {
+    vec3 tint = base.rgb * vertex_color().rgb;
+    float kind = v_surface[3].w;
+    vec3 emission = v_surface[3].rgb;
+    if (HAS_EMISSION_MAP) {
+        emission *= texture(emission_map, map_uv(2u)).rgb;
+    }
+    float ao = 1.0;
+    if (HAS_OCCLUSION_MAP) {
+        // A material without an occlusion map has strength 0: exactly 1.
+        ao = 1.0 + v_surface[4].y * (texture(occlusion_map, map_uv(4u)).r - 1.0);
+    }
+    MaterialTerms t;
+    t.base = real3(0.0);
+    t.shininess = real(0.0);
+    t.diffuse = real3(0.0);
+    t.specular = real3(0.0);
+    if (HAS_PHONG_SURFACE) {
+        vec3 specular = v_surface[2].rgb;
+        if (HAS_SPECULAR_MAP) {
+            specular *= texture(specular_map, map_uv(1u)).rgb;
+        }
+        t.base = real3(emission + v_surface[0].rgb * tint * ao);
+        t.shininess = real(v_surface[0].w);
+        t.diffuse = real3(v_surface[1].rgb * tint);
+        t.specular = real3(specular);
+    }
+    if (HAS_PBR_SURFACE) {
+        vec3 color = v_surface[1].rgb * tint;
+        float metallic = v_surface[1].w;
+        float roughness = v_surface[2].w;
+        if (HAS_METALLIC_ROUGHNESS_MAP) {
+            vec4 mr = texture(metallic_roughness_map, map_uv(5u));
+            metallic *= mr.b;
+            roughness *= mr.g;
+        }
+        vec3 kd = color * (1.0 - metallic);
+        vec3 ks = mix(v_surface[2].rgb, color, metallic);
+        float r2 = roughness * roughness;
+        // r = 0 gives 2 / 0 = inf, which the clamp takes to 2048.
+        float shininess = clamp(2.0 / (r2 * r2) - 2.0, 1.0, 2048.0);
+        vec3 ka = min(kd + ks, vec3(1.0));
+        bool pbr = kind == SURFACE_PBR;
+        t.base = pbr ? real3(emission + ka * v_surface[0].rgb * ao) : t.base;
+        t.shininess = pbr ? real(shininess) : t.shininess;
+        t.diffuse = pbr ? real3(kd) : t.diffuse;
+        t.specular = pbr ? real3(ks) : t.specular;
+    }
+    if (HAS_UNLIT_SURFACE) {
+        // The base colour plus the emission, and no term that a light or the ambient adds.
+        bool unlit = kind == SURFACE_UNLIT;
+        t.base = unlit ? real3(emission + v_surface[1].rgb * tint) : t.base;
+        t.diffuse = unlit ? real3(0.0) : t.diffuse;
+        t.specular = unlit ? real3(0.0) : t.specular;
+    }
+    return t;
+}
+
+// The shading normal: the interpolated normal renormalised, perturbed by the normal map as
+// normalize(T t.x s + B t.y s + N t.z) with t = 2 texel - 1, s the normal scale (0 for a
+// material without a normal map, which leaves N) and B = w (N x T), then flipped with the
+// whole frame on a drawn back face.
+vec3 surface_normal() {
+    vec3 n = normalize(v_normal);
+#ifdef ILLUM_TANGENT
+    if (HAS_NORMAL_MAP) {
+        vec3 t = texture(normal_map, map_uv(3u)).xyz * 2.0 - 1.0;
+        t.xy *= v_surface[4].x;
+        vec3 tangent = v_tangent.xyz;
+        vec3 bitangent = v_tangent.w * cross(n, tangent);
+        n = normalize(tangent * t.x + bitangent * t.y + n * t.z);
+    }
+#endif
+    if (TWO_SIDED) {
+        n = gl_FrontFacing ? n : -n;
+    }
+    return n;
+}
+#endif
+
 // What every light sees of the surface point: eye-space position, unit (or zero) normal, view vector.
 struct Surface {
     real3 p;

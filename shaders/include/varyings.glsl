@@ -18,6 +18,10 @@
 //   ILLUM_EVERY_VARYING  (bench only) position, normal and both colours, as before this interface.
 //   ILLUM_BAKED          no flat inputs: the fragment stage's lights and material are the
 //                        pipeline's specialisation constants (baked.glsl, src/render/baked.rs).
+//   ILLUM_TEXTURED       a scene whose materials vary over the surface: v_surface (the draw's
+//                        material, flat) in place of v_material, and v_uv, the two UV channels.
+//   ILLUM_VERTEX_COLOR   (textured) v_color, the mesh's vertex colour.
+//   ILLUM_TANGENT        (textured) v_tangent, the eye-space tangent and handedness.
 // Locations are fixed per variable, so every variant of a stage matches its partner by location.
 #ifndef ILLUM_VARYINGS_GLSL
 #define ILLUM_VARYINGS_GLSL
@@ -50,8 +54,22 @@ layout(location = 0) ILLUM_IO vec3 v_position;
 #ifdef ILLUM_FLAT_MATERIAL
 layout(location = 4) flat ILLUM_IO vec4 v_material[MATERIAL_SLOTS];
 #endif
+#ifdef ILLUM_TEXTURED
+layout(location = 4) flat ILLUM_IO vec4 v_surface[SURFACE_SLOTS];
+layout(location = 10) ILLUM_IO vec4 v_uv;
+#ifdef ILLUM_VERTEX_COLOR
+layout(location = 11) ILLUM_IO vec4 v_color;
+#endif
+#ifdef ILLUM_TANGENT
+layout(location = 12) ILLUM_IO vec4 v_tangent;
+#endif
+// src/gpu/shader.rs's flat_light_capacity mirrors these first light locations.
+#define FIRST_LIGHT_LOCATION 13
+#else
+#define FIRST_LIGHT_LOCATION 7
+#endif
 #if defined(ILLUM_FLAT_LIGHTS) && ILLUM_FLAT_LIGHTS > 0
-layout(location = 7) flat ILLUM_IO vec4 v_lights[ILLUM_FLAT_LIGHTS * LIGHT_SLOTS];
+layout(location = FIRST_LIGHT_LOCATION) flat ILLUM_IO vec4 v_lights[ILLUM_FLAT_LIGHTS * LIGHT_SLOTS];
 #endif
 
 #endif

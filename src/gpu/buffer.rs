@@ -110,6 +110,24 @@ impl Buffer {
         Ok(())
     }
 
+    /// Copies `bytes` into a host-visible buffer from byte `offset` on (see [`Buffer::write`]).
+    pub(crate) fn write_at(&mut self, offset: u64, bytes: &[u8]) -> Result<()> {
+        let slice = self
+            .allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .ok_or(Error::Internal(
+                "write to a buffer that is not host-visible",
+            ))?;
+        let start = usize::try_from(offset).map_err(|_| Error::Internal("offset past usize"))?;
+        let target = start
+            .checked_add(bytes.len())
+            .and_then(|end| slice.get_mut(start..end))
+            .ok_or(Error::Internal("write of more data than the buffer holds"))?;
+        target.copy_from_slice(bytes);
+        Ok(())
+    }
+
     /// The mapped contents of a host-visible buffer, valid after the writing GPU work's fence has
     /// signalled and a transfer-to-host barrier was recorded.
     pub(crate) fn mapped(&self) -> Result<&[u8]> {

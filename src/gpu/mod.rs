@@ -43,6 +43,7 @@ pub mod pipeline_cache;
 pub(crate) mod properties;
 pub(crate) mod render_pass;
 pub mod shader;
+pub(crate) mod texture;
 
 use std::ffi::CStr;
 use std::sync::Arc;

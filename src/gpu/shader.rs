@@ -44,6 +44,18 @@ pub enum LitInterface {
     /// The bench's walk back: the interface before flat inputs, every varying (point, normal and
     /// both colours) written and declared, material and lights read per fragment.
     EveryVarying,
+    /// Per fragment, for a scene whose materials vary over the surface (maps, vertex colours):
+    /// the point, the normal, the draw's material as flat inputs (`v_surface`), the two UV
+    /// channels, the vertex colour where `color`, the tangent where `tangent` (a normal map), and
+    /// the first `flat_lights` lights as flat inputs.
+    Textured {
+        /// The vertex colour is interpolated.
+        color: bool,
+        /// The tangent is interpolated.
+        tangent: bool,
+        /// Lights passed as flat inputs: all the scene's, or 0.
+        flat_lights: u32,
+    },
 }
 
 impl LitInterface {
@@ -59,7 +71,17 @@ impl LitInterface {
             }
             LitInterface::Baked { position } => format!("p{}_baked", u32::from(position)),
             LitInterface::EveryVarying => "every".to_string(),
+            LitInterface::Textured {
+                color,
+                tangent,
+                flat_lights,
+            } => format!("t{}{}_l{flat_lights}", u32::from(color), u32::from(tangent)),
         }
+    }
+
+    /// Whether this is a textured interface.
+    pub fn is_textured(self) -> bool {
+        matches!(self, LitInterface::Textured { .. })
     }
 
     fn module(self, suffix: &str) -> Result<&'static [u8]> {
@@ -85,9 +107,13 @@ impl LitInterface {
 
     /// SPIR-V of lit.frag for this interface with the equation in float16 arithmetic, for devices
     /// with `shaderFloat16`; Gouraud's fragment stage does no arithmetic, so it is its f32 module.
+    /// Textured interfaces have none (the fp16 variant is the bench's, for untextured scenes).
     pub fn fragment_fp16(self) -> Result<&'static [u8]> {
         match self {
             LitInterface::Gouraud => self.fragment(),
+            LitInterface::Textured { .. } => Err(crate::Error::Internal(
+                "no fp16 build of a textured interface",
+            )),
             _ => self.module("_fp16.frag"),
         }
     }
@@ -105,6 +131,17 @@ impl LitInterface {
                 }),
             );
         }
+        for color in [false, true] {
+            for tangent in [false, true] {
+                all.extend(
+                    (0..=MAX_FLAT_LIGHTS).map(|flat_lights| LitInterface::Textured {
+                        color,
+                        tangent,
+                        flat_lights,
+                    }),
+                );
+            }
+        }
         all
     }
 }
@@ -114,10 +151,23 @@ impl LitInterface {
 /// `max_components / 4` locations (the smaller of `maxVertexOutputComponents` and
 /// `maxFragmentInputComponents`; at least 64, so at least 2 lights).
 pub fn flat_light_capacity(max_components: u32) -> u32 {
-    // varyings.glsl: the first flat light's location, and one slot per texel of the std140 Light.
-    const FIRST_LIGHT_LOCATION: u32 = 7;
+    flat_lights_from(max_components, FIRST_LIGHT_LOCATION)
+}
+
+/// [`flat_light_capacity`] for a textured interface, whose lights start after its surface
+/// varyings.
+pub fn textured_flat_light_capacity(max_components: u32) -> u32 {
+    flat_lights_from(max_components, FIRST_TEXTURED_LIGHT_LOCATION)
+}
+
+/// varyings.glsl's first flat light location (`FIRST_LIGHT_LOCATION`), untextured and textured.
+const FIRST_LIGHT_LOCATION: u32 = 7;
+const FIRST_TEXTURED_LIGHT_LOCATION: u32 = 13;
+
+fn flat_lights_from(max_components: u32, first: u32) -> u32 {
+    // One slot per texel of the std140 Light.
     const LIGHT_SLOTS: u32 = crate::shading::constants::LIGHT_TEXELS;
-    ((max_components / 4).saturating_sub(FIRST_LIGHT_LOCATION) / LIGHT_SLOTS).min(MAX_FLAT_LIGHTS)
+    ((max_components / 4).saturating_sub(first) / LIGHT_SLOTS).min(MAX_FLAT_LIGHTS)
 }
 
 /// The vertex stage of the G-buffer and tiled passes (gbuffer.frag and lit_tiled.frag declare
@@ -144,6 +194,16 @@ pub fn walk_frag(step: u32) -> Option<&'static [u8]> {
 
 /// SPIR-V of the G-buffer pass's fragment stage (`shaders/gbuffer.frag`).
 pub const GBUFFER_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/gbuffer.frag.spv"));
+/// SPIR-V of the G-buffer pass of a textured scene (`shaders/gbuffer.frag` with ILLUM_TEXTURED).
+pub const GBUFFER_TEXTURED_FRAG: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/gbuffer_textured.frag.spv"));
+
+/// The vertex stage of a textured scene's G-buffer pass: every surface varying, no flat lights.
+pub const TEXTURED_GBUFFER: LitInterface = LitInterface::Textured {
+    color: true,
+    tangent: true,
+    flat_lights: 0,
+};
 
 /// SPIR-V of the tiled lit pass's fragment stage (`shaders/lit_tiled.frag`).
 pub const LIT_TILED_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit_tiled.frag.spv"));

@@ -44,7 +44,11 @@ impl BakedConstants {
     ) -> Option<BakedConstants> {
         let l = &specialization.lights;
         let counts = [l.directional, l.point, l.spot];
-        if specialization.vertex_rate || counts.contains(&DYNAMIC_COUNT) {
+        // A textured material's terms are per fragment: there is nothing to bake.
+        if specialization.vertex_rate
+            || counts.contains(&DYNAMIC_COUNT)
+            || specialization.surface.textured
+        {
             return None;
         }
         let total: u32 = counts.iter().sum();

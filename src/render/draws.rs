@@ -12,6 +12,7 @@ use super::uniforms::{pack_draw, DrawPush};
 use crate::gpu::device::Device;
 use crate::gpu::render_pass::{record_in_pass, PassInstance};
 use crate::scene::{camera::mirrors, Cull, Scene};
+use crate::shading::constants::MATERIAL_SET;
 
 /// One indexed draw: a mesh part of an object.
 pub(crate) struct Draw {
@@ -39,6 +40,9 @@ pub(crate) struct LitDraws<'a> {
     pub(crate) meshes: &'a [Arc<GpuMesh>],
     pub(crate) draws: &'a [Draw],
     pub(crate) extent: vk::Extent2D,
+    /// A textured scene's material sets by material index, bound at `MATERIAL_SET` per draw (its
+    /// pipeline layout is the textured one); empty for an untextured scene.
+    pub(crate) material_sets: &'a [vk::DescriptorSet],
 }
 
 impl LitDraws<'_> {
@@ -100,14 +104,32 @@ impl LitDraws<'_> {
             }
         }
         let mut bound_mesh = None;
+        let mut bound_material = None;
         for draw in self.draws {
             let buffers = &self.meshes[draw.mesh];
             // SAFETY: as above; the push range matches the pipeline layout.
             unsafe {
                 if bound_mesh != Some(draw.mesh) {
                     raw.cmd_bind_vertex_buffers(cmd, 0, &[buffers.vertices.raw()], &[0]);
+                    if let Some(surface) = &buffers.surface {
+                        raw.cmd_bind_vertex_buffers(cmd, 1, &[surface.raw()], &[0]);
+                    }
                     raw.cmd_bind_index_buffer(cmd, buffers.indices.raw(), 0, vk::IndexType::UINT32);
                     bound_mesh = Some(draw.mesh);
+                }
+                let material = draw.push.material as usize;
+                if let Some(&set) = self.material_sets.get(material) {
+                    if bound_material != Some(material) {
+                        raw.cmd_bind_descriptor_sets(
+                            cmd,
+                            vk::PipelineBindPoint::GRAPHICS,
+                            pipeline_layout,
+                            MATERIAL_SET,
+                            &[set],
+                            &[],
+                        );
+                        bound_material = Some(material);
+                    }
                 }
                 raw.cmd_set_cull_mode(cmd, draw.cull);
                 raw.cmd_set_front_face(cmd, draw.front);
@@ -141,6 +163,14 @@ pub(crate) fn draws(scene: &Scene) -> Vec<Draw> {
         };
         let mesh = &scene.meshes[object.mesh];
         for (part, &material) in mesh.parts.iter().zip(&object.part_materials) {
+            // A material whose constant alpha is below its cutoff draws nothing.
+            if scene
+                .materials
+                .get(material)
+                .is_some_and(|m| super::surface::masked_out(m, mesh))
+            {
+                continue;
+            }
             draws.push(Draw {
                 mesh: object.mesh,
                 cull,

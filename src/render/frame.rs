@@ -283,12 +283,13 @@ impl PreparedScene {
         };
         let lit = LitDraws {
             pipeline: pass.pipeline.raw(),
-            pipeline_layout: layout.pipeline_layout.raw(),
+            pipeline_layout: layout.for_key(&self.key),
             set: self.gpu_scene.set(),
             tile_set: None,
             meshes: &self.gpu_scene.meshes,
             draws: &self.draws,
             extent,
+            material_sets: self.gpu_scene.material_sets(),
         };
         // SAFETY: cmd is recording outside a render pass; every handle is owned by `self` or the
         // renderer and outlives the submission, whose fence the renderer's ring waits.

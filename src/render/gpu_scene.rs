@@ -13,8 +13,9 @@ use ash::vk;
 use glam::DMat4;
 
 use super::lit_pass::BINDINGS;
-use super::lit_pass::{LitLayout, Vertex};
+use super::lit_pass::{LitLayout, SurfaceVertex, Vertex};
 use super::mesh_order::TriangleOrder;
+use super::textures::{SceneTextures, TextureCache};
 use super::uniforms::{pack_frame, pack_lights, pack_material, MaterialStd140, MAX_MATERIALS};
 use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::descriptors::{Descriptor, DescriptorSet};
@@ -25,7 +26,36 @@ use crate::Result;
 
 pub(crate) struct GpuMesh {
     pub(crate) vertices: Buffer,
+    /// The second vertex stream of a textured scene's meshes (binding 1).
+    pub(crate) surface: Option<Buffer>,
     pub(crate) indices: Buffer,
+}
+
+/// `mesh`'s surface attributes as binding 1's records, each attribute's neutral value where the
+/// mesh has none (UV 0, white, a zero tangent).
+fn surface_vertices(mesh: &Mesh) -> Vec<SurfaceVertex> {
+    let a = &mesh.attributes;
+    (0..mesh.positions.len())
+        .map(|i| {
+            let uv = |set: usize| a.uv[set].as_ref().and_then(|v| v.get(i)).copied();
+            SurfaceVertex {
+                uv0: uv(0).unwrap_or([0.0; 2]),
+                uv1: uv(1).unwrap_or([0.0; 2]),
+                color: a
+                    .colors
+                    .as_ref()
+                    .and_then(|c| c.get(i))
+                    .copied()
+                    .unwrap_or([1.0; 4]),
+                tangent: a
+                    .tangents
+                    .as_ref()
+                    .and_then(|t| t.get(i))
+                    .copied()
+                    .unwrap_or([0.0; 4]),
+            }
+        })
+        .collect()
 }
 
 impl GpuMesh {
@@ -34,6 +64,7 @@ impl GpuMesh {
         mesh: &Mesh,
         order: TriangleOrder,
         model_view: Option<&DMat4>,
+        textured: bool,
     ) -> Result<GpuMesh> {
         let vertices: Vec<Vertex> = mesh
             .positions
@@ -50,6 +81,21 @@ impl GpuMesh {
             ),
         )?;
         vertex_buffer.write(&vertices)?;
+        let surface = if textured {
+            let records = surface_vertices(mesh);
+            let mut buffer = Buffer::new(
+                device,
+                &BufferDesc::upload(
+                    &format!("{} surface attributes", mesh.name),
+                    std::mem::size_of_val(records.as_slice()) as u64,
+                    vk::BufferUsageFlags::VERTEX_BUFFER,
+                ),
+            )?;
+            buffer.write(&records)?;
+            Some(buffer)
+        } else {
+            None
+        };
         let mut index_buffer = Buffer::new(
             device,
             &BufferDesc::upload(
@@ -61,14 +107,16 @@ impl GpuMesh {
         index_buffer.write(&super::mesh_order::ordered_indices(mesh, order, model_view))?;
         Ok(GpuMesh {
             vertices: vertex_buffer,
+            surface,
             indices: index_buffer,
         })
     }
 }
 
-/// A cached mesh's identity: name, vertex and index counts, a hash of the data, the triangle order
-/// and (for a view-dependent order) a hash of the model-view.
-type MeshKey = (String, usize, usize, u64, TriangleOrder, u64);
+/// A cached mesh's identity: name, vertex and index counts, a hash of the data (the surface
+/// attributes included), the triangle order, (for a view-dependent order) a hash of the
+/// model-view, and whether it carries the surface stream.
+type MeshKey = (String, usize, usize, u64, TriangleOrder, u64, bool);
 
 /// GPU meshes by content (name, sizes and a hash of the data) and triangle order, kept while some
 /// frame may use them.
@@ -103,11 +151,15 @@ impl MeshCache {
         device: &Arc<Device>,
         mesh: &Mesh,
         model_view: Option<&DMat4>,
+        textured: bool,
     ) -> Result<Arc<GpuMesh>> {
         let mut hasher = std::collections::hash_map::DefaultHasher::new();
         bytemuck::cast_slice::<_, u8>(&mesh.positions).hash(&mut hasher);
         bytemuck::cast_slice::<_, u8>(&mesh.normals).hash(&mut hasher);
         mesh.indices.hash(&mut hasher);
+        if textured {
+            bytemuck::cast_slice::<_, u8>(&surface_vertices(mesh)).hash(&mut hasher);
+        }
         let key = (
             mesh.name.clone(),
             mesh.positions.len(),
@@ -115,6 +167,7 @@ impl MeshCache {
             hasher.finish(),
             self.order,
             view_key(self.order, model_view),
+            textured,
         );
         if let Some(cached) = self.meshes.get(&key) {
             return Ok(Arc::clone(cached));
@@ -122,7 +175,9 @@ impl MeshCache {
         if self.meshes.len() >= MESH_CACHE_LIMIT {
             self.meshes.retain(|_, m| Arc::strong_count(m) > 1);
         }
-        let uploaded = Arc::new(GpuMesh::new(device, mesh, self.order, model_view)?);
+        let uploaded = Arc::new(GpuMesh::new(
+            device, mesh, self.order, model_view, textured,
+        )?);
         self.meshes.insert(key, Arc::clone(&uploaded));
         Ok(uploaded)
     }
@@ -156,6 +211,11 @@ impl LightBufferId {
 
 pub(crate) struct GpuScene {
     pub(crate) meshes: Vec<Arc<GpuMesh>>,
+    /// A textured scene's material sets and what they bind, shared by a live scene's slots: held
+    /// here so that they live as long as the sets are bound.
+    _textures: Option<Arc<SceneTextures>>,
+    /// Every material's set (empty for an untextured scene), by material index.
+    material_sets: Vec<vk::DescriptorSet>,
     // The set (with its pool) goes before the buffers it points at.
     set: DescriptorSet,
     frame: Buffer,
@@ -165,12 +225,14 @@ pub(crate) struct GpuScene {
 }
 
 impl GpuScene {
-    /// `meshes` holds the GPU copy of each of `scene.meshes`, in order.
+    /// `meshes` holds the GPU copy of each of `scene.meshes`, in order; `textures` a textured
+    /// scene's material sets ([`GpuScene::textures`]).
     pub(crate) fn new(
         device: &Arc<Device>,
         layout: &LitLayout,
         scene: &Scene,
         meshes: Vec<Arc<GpuMesh>>,
+        textures: Option<Arc<SceneTextures>>,
     ) -> Result<GpuScene> {
         let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
         let frame_data = [pack_frame(scene)];
@@ -215,8 +277,13 @@ impl GpuScene {
         // SAFETY: the set is new, so no command buffer uses it; the buffers are live.
         unsafe { set.write(device, &set_contents(&frame, &lights, &materials)) };
 
+        let material_sets = textures
+            .as_deref()
+            .map_or_else(Vec::new, SceneTextures::sets);
         Ok(GpuScene {
             meshes,
+            _textures: textures,
+            material_sets,
             set,
             frame,
             lights,
@@ -236,6 +303,28 @@ impl GpuScene {
     /// The set that binds the frame, light and material buffers (set 0 of every lit pipeline).
     pub(crate) fn set(&self) -> vk::DescriptorSet {
         self.set.raw()
+    }
+
+    /// The material sets of `scene` where it is drawn textured ([`SurfaceFeatures::of_scene`]),
+    /// its maps uploaded through `cache`; `None` for an untextured scene.
+    ///
+    /// [`SurfaceFeatures::of_scene`]: super::surface::SurfaceFeatures::of_scene
+    pub(crate) fn textures(
+        device: &Arc<Device>,
+        layout: &LitLayout,
+        scene: &Scene,
+        cache: &mut TextureCache,
+    ) -> Result<Option<Arc<SceneTextures>>> {
+        if !super::surface::SurfaceFeatures::of_scene(scene).textured {
+            return Ok(None);
+        }
+        let textures = SceneTextures::new(device, layout.material_set_layout.raw(), scene, cache)?;
+        Ok(Some(Arc::new(textures)))
+    }
+
+    /// A textured scene's material sets by material index; empty for an untextured one.
+    pub(crate) fn material_sets(&self) -> &[vk::DescriptorSet] {
+        &self.material_sets
     }
 
     /// Rewrites the uniform blocks from `scene` (same meshes; at most `MAX_LIGHTS` lights and

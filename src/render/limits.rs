@@ -51,6 +51,20 @@ pub(crate) fn check_limits(device: &Device, scene: &Scene) -> Result<()> {
             ),
         ));
     }
+    // Only the images some map reads (a scene's images are all read, but check what is drawn).
+    let max_texture = info.max_image_dimension_2d;
+    for image in &scene.images {
+        if image.width > max_texture || image.height > max_texture {
+            return Err(refuse(
+                &format!("image {}", image.name),
+                format!(
+                    "a {} x {} texture exceeds the device limit {max_texture} \
+                     (maxImageDimension2D)",
+                    image.width, image.height
+                ),
+            ));
+        }
+    }
     let max_storage = physical_properties(device).limits.max_storage_buffer_range;
     if let Err(message) = lights_fit(scene.lights.len(), max_storage) {
         return Err(refuse("lights", message));

@@ -32,6 +32,17 @@ pub(crate) struct Vertex {
     pub(crate) normal: [f32; 3],
 }
 
+/// A textured scene's second vertex stream (binding 1): the UV sets, the vertex colour and the
+/// tangent, each its neutral value (0, white, 0) where the mesh has none.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct SurfaceVertex {
+    pub(crate) uv0: [f32; 2],
+    pub(crate) uv1: [f32; 2],
+    pub(crate) color: [f32; 4],
+    pub(crate) tangent: [f32; 4],
+}
+
 /// Which fragment stage a pipeline runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(crate) enum FragmentStage {
@@ -169,7 +180,13 @@ pub(crate) const BINDINGS: [vk::DescriptorType; 3] = [
 /// Descriptor-set and pipeline layouts and the pipeline cache, shared by every specialisation.
 pub(crate) struct LitLayout {
     pub(crate) pipeline_layout: Owned<vk::PipelineLayout>,
+    /// A textured pipeline's: set 0, an empty set 1 (the culled frame's tile set elsewhere), and
+    /// the material set at `MATERIAL_SET`.
+    pub(crate) textured_layout: Owned<vk::PipelineLayout>,
     pub(crate) set_layout: Owned<vk::DescriptorSetLayout>,
+    /// A material's surface block and maps (`super::textures::MATERIAL_BINDINGS`).
+    pub(crate) material_set_layout: Owned<vk::DescriptorSetLayout>,
+    _empty_set_layout: Owned<vk::DescriptorSetLayout>,
     pub(crate) cache: PipelineCache,
 }
 
@@ -186,12 +203,42 @@ impl LitLayout {
             size_of::<DrawPush>(),
             "lit pipeline layout",
         )?;
+        let material_set_layout = descriptors::set_layout(
+            device,
+            &super::textures::MATERIAL_BINDINGS,
+            stages,
+            "material set layout",
+        )?;
+        let empty_set_layout = descriptors::set_layout(device, &[], stages, "empty set layout")?;
+        let textured_layout = descriptors::pipeline_layout(
+            device,
+            &[
+                set_layout.raw(),
+                empty_set_layout.raw(),
+                material_set_layout.raw(),
+            ],
+            stages,
+            size_of::<DrawPush>(),
+            "textured pipeline layout",
+        )?;
         let cache = PipelineCache::new(device, &device.pipeline_cache)?;
         Ok(LitLayout {
             pipeline_layout,
+            textured_layout,
             set_layout,
+            material_set_layout,
+            _empty_set_layout: empty_set_layout,
             cache,
         })
+    }
+
+    /// The pipeline layout of a plain pass drawn with `key`: the textured one for a textured key.
+    pub(crate) fn for_key(&self, key: &PipelineKey) -> vk::PipelineLayout {
+        if key.specialization.surface.textured {
+            self.textured_layout.raw()
+        } else {
+            self.pipeline_layout.raw()
+        }
     }
 }
 
@@ -230,14 +277,7 @@ pub(crate) fn create_pipeline_for(
     target: &PassShape,
     key: &PipelineKey,
 ) -> Result<Owned<vk::Pipeline>> {
-    create_pipeline_with(
-        device,
-        layout,
-        layout.pipeline_layout.raw(),
-        target,
-        key,
-        None,
-    )
+    create_pipeline_with(device, layout, layout.for_key(key), target, key, None)
 }
 
 /// The two pipelines of a tiled (culled) frame (`super::tiled`), besides the usual ones.
@@ -270,12 +310,15 @@ pub(crate) fn create_pipeline_with(
     key: &PipelineKey,
     tiled: Option<TiledStage>,
 ) -> Result<Owned<vk::Pipeline>> {
-    let (vert, frag) = stage_modules(device, key, tiled)?;
+    let (vert, frag, vertex_interface) = stage_modules(device, key, tiled)?;
     let vert = shader::module(device, vert, "lit.vert")?;
     let frag = frag
         .map(|(spirv, name)| shader::module(device, spirv, name))
         .transpose()?;
     let mut constants = key.specialization.constants().to_vec();
+    if key.specialization.surface.textured {
+        constants.extend(key.specialization.surface.constants());
+    }
     if let Some(baked) = &key.baked {
         constants.extend(baked.constants());
     }
@@ -304,25 +347,7 @@ pub(crate) fn create_pipeline_with(
             constants: &constants,
         });
     }
-    let bindings = [vk::VertexInputBindingDescription {
-        binding: 0,
-        stride: size_of::<Vertex>() as u32,
-        input_rate: vk::VertexInputRate::VERTEX,
-    }];
-    let attributes = [
-        vk::VertexInputAttributeDescription {
-            location: 0,
-            binding: 0,
-            format: vk::Format::R32G32B32_SFLOAT,
-            offset: 0,
-        },
-        vk::VertexInputAttributeDescription {
-            location: 1,
-            binding: 0,
-            format: vk::Format::R32G32B32_SFLOAT,
-            offset: 12,
-        },
-    ];
+    let (bindings, attributes) = vertex_input(vertex_interface);
     // The tiled lit pass shades exactly the fragments the pre-pass kept (lit.vert's gl_Position
     // products are `precise`, so both passes compute the same depth).
     let (compare, write) = match tiled {
@@ -391,8 +416,54 @@ pub(crate) fn create_pipeline_with(
     create_graphics_pipeline(device, &layout.cache, &desc)
 }
 
-/// The vertex module and (none for a depth pre-pass) the fragment module of a pipeline.
-type StageModules = (&'static [u8], Option<(&'static [u8], &'static str)>);
+/// The vertex module and (none for a depth pre-pass) the fragment module of a pipeline, and the
+/// interface the vertex module was built for (which decides its vertex inputs).
+type StageModules = (
+    &'static [u8],
+    Option<(&'static [u8], &'static str)>,
+    Option<LitInterface>,
+);
+
+/// The vertex streams a vertex stage of `interface` reads: binding 0's position and normal, and
+/// for a textured interface binding 1's UV sets, and the colour and tangent where it carries them.
+fn vertex_input(
+    interface: Option<LitInterface>,
+) -> (
+    Vec<vk::VertexInputBindingDescription>,
+    Vec<vk::VertexInputAttributeDescription>,
+) {
+    let attribute = |location, binding, format, offset| vk::VertexInputAttributeDescription {
+        location,
+        binding,
+        format,
+        offset,
+    };
+    let mut bindings = vec![vk::VertexInputBindingDescription {
+        binding: 0,
+        stride: size_of::<Vertex>() as u32,
+        input_rate: vk::VertexInputRate::VERTEX,
+    }];
+    let rgb = vk::Format::R32G32B32_SFLOAT;
+    let mut attributes = vec![attribute(0, 0, rgb, 0), attribute(1, 0, rgb, 12)];
+    if let Some(LitInterface::Textured { color, tangent, .. }) = interface {
+        bindings.push(vk::VertexInputBindingDescription {
+            binding: 1,
+            stride: size_of::<SurfaceVertex>() as u32,
+            input_rate: vk::VertexInputRate::VERTEX,
+        });
+        let rg = vk::Format::R32G32_SFLOAT;
+        let rgba = vk::Format::R32G32B32A32_SFLOAT;
+        attributes.push(attribute(2, 1, rg, 0));
+        attributes.push(attribute(3, 1, rg, 8));
+        if color {
+            attributes.push(attribute(4, 1, rgba, 16));
+        }
+        if tangent {
+            attributes.push(attribute(5, 1, rgba, 32));
+        }
+    }
+    (bindings, attributes)
+}
 
 /// Which builds of the shaders a pipeline for `key` (and `tiled`) runs.
 fn stage_modules(
@@ -403,17 +474,26 @@ fn stage_modules(
     let scene_interface = key
         .specialization
         .interface(device.info.max_stage_io_components);
+    let position_and_material = Some(shader::POSITION_AND_MATERIAL);
     let tiled_vertex = shader::POSITION_AND_MATERIAL.vertex()?;
+    if tiled.is_some() && key.specialization.surface.textured {
+        return Err(crate::Error::Internal(
+            "textured scenes are drawn by the single lit pass",
+        ));
+    }
     match tiled {
         Some(TiledStage::Lit { .. } | TiledStage::LitTested { .. }) => {
             return Ok((
                 tiled_vertex,
                 Some((shader::LIT_TILED_FRAG, "lit_tiled.frag")),
+                position_and_material,
             ))
         }
-        Some(TiledStage::DepthPrePass { culled: true }) => return Ok((tiled_vertex, None)),
+        Some(TiledStage::DepthPrePass { culled: true }) => {
+            return Ok((tiled_vertex, None, position_and_material))
+        }
         Some(TiledStage::DepthPrePass { culled: false }) => {
-            return Ok((scene_interface.vertex()?, None))
+            return Ok((scene_interface.vertex()?, None, Some(scene_interface)))
         }
         Some(TiledStage::EqualLit) | None => {}
     }
@@ -425,6 +505,7 @@ fn stage_modules(
         Ok((
             interface.vertex()?,
             Some((interface.fragment()?, "lit.frag")),
+            Some(interface),
         ))
     };
     match key.fragment {
@@ -433,11 +514,22 @@ fn stage_modules(
         FragmentStage::LitFp16 => Ok((
             scene_interface.vertex()?,
             Some((scene_interface.fragment_fp16()?, "lit_fp16.frag")),
+            Some(scene_interface),
         )),
-        FragmentStage::GBuffer => Ok((tiled_vertex, Some((shader::GBUFFER_FRAG, "gbuffer.frag")))),
+        FragmentStage::GBuffer if key.specialization.surface.textured => Ok((
+            shader::TEXTURED_GBUFFER.vertex()?,
+            Some((shader::GBUFFER_TEXTURED_FRAG, "gbuffer_textured.frag")),
+            Some(shader::TEXTURED_GBUFFER),
+        )),
+        FragmentStage::GBuffer => Ok((
+            tiled_vertex,
+            Some((shader::GBUFFER_FRAG, "gbuffer.frag")),
+            position_and_material,
+        )),
         FragmentStage::Bench(BenchShaders::Glmark2) => Ok((
             shader::GLMARK2_VERT,
             Some((shader::GLMARK2_FRAG, "glmark2.frag")),
+            None,
         )),
         FragmentStage::Bench(BenchShaders::Walk(step)) => {
             let vertex = LitInterface::Fragment {
@@ -447,7 +539,7 @@ fn stage_modules(
             let frag = shader::walk_frag(step).ok_or(crate::Error::Internal(
                 "a walk step between 1 and WALK_STEPS",
             ))?;
-            Ok((vertex.vertex()?, Some((frag, "walk.frag"))))
+            Ok((vertex.vertex()?, Some((frag, "walk.frag")), Some(vertex)))
         }
         FragmentStage::Bench(BenchShaders::BufferLights) => interface(LitInterface::Fragment {
             position,

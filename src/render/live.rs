@@ -25,6 +25,7 @@ use glam::DMat4;
 use super::gpu_scene::{GpuMesh, GpuScene};
 use super::lit_pass::LitLayout;
 use super::target_desc::DepthTest;
+use super::textures::SceneTextures;
 use super::tiled::TiledDepth;
 use crate::gpu::device::Device;
 use crate::scene::{edit, Camera, Light, Material, OutputFormat, Scene, Shading, MAX_LIGHTS};
@@ -57,6 +58,8 @@ pub struct LiveScene {
     records: usize,
     // For the sets a second recording in one frame makes.
     meshes: Vec<Arc<GpuMesh>>,
+    /// A textured scene's material sets, shared by every slot.
+    textures: Option<Arc<SceneTextures>>,
     /// The encoding the host turns the colour attachment into, where that is not the attachment's
     /// own (the viewer blits an RGBA32F target into an 8-bit swapchain image): it, not the colour
     /// format, decides the clamping of per-vertex colours and the default culling bound, as the
@@ -97,10 +100,14 @@ impl LiveScene {
         layout: &LitLayout,
         scene: &Scene,
         meshes: Vec<Arc<GpuMesh>>,
+        textures: Option<Arc<SceneTextures>>,
         frames_in_flight: usize,
     ) -> Result<LiveScene> {
         let slots = (0..frames_in_flight)
-            .map(|_| Ok(vec![GpuScene::new(device, layout, scene, meshes.clone())?]))
+            .map(|_| {
+                let slot = GpuScene::new(device, layout, scene, meshes.clone(), textures.clone());
+                Ok(vec![slot?])
+            })
             .collect::<Result<Vec<_>>>()?;
         Ok(LiveScene {
             scene: scene.clone(),
@@ -109,6 +116,7 @@ impl LiveScene {
             last_frame: None,
             records: 0,
             meshes,
+            textures,
             output: None,
         })
     }
@@ -225,7 +233,13 @@ impl LiveScene {
             0
         };
         if record == self.slots[slot].len() {
-            let set = GpuScene::new(device, layout, &self.scene, self.meshes.clone())?;
+            let set = GpuScene::new(
+                device,
+                layout,
+                &self.scene,
+                self.meshes.clone(),
+                self.textures.clone(),
+            )?;
             self.slots[slot].push(set);
         }
         self.slots[slot][record].update(&self.scene)?;

@@ -40,8 +40,10 @@ mod rendering;
 pub mod specialization;
 #[cfg(not(feature = "testing"))]
 mod specialization;
+pub(crate) mod surface;
 mod target;
 mod target_desc;
+mod textures;
 mod tiled;
 #[cfg(feature = "testing")]
 pub mod uniforms;
@@ -110,6 +112,8 @@ pub struct Renderer {
     // Render passes, pipelines and framebuffers for the caller's targets (`record`).
     embedded: embed::EmbedState,
     meshes: MeshCache,
+    // The textured scenes' textures and samplers, by content.
+    textures: textures::TextureCache,
     // Whether culled scenes prepared from now on copy their tile lists to the host.
     tile_readback: bool,
     layout: LitLayout,
@@ -150,6 +154,7 @@ impl Renderer {
             tiled: HashMap::new(),
             embedded: embed::EmbedState::new(embed::DEFAULT_FRAMES_IN_FLIGHT),
             meshes: MeshCache::default(),
+            textures: textures::TextureCache::default(),
             tile_readback: false,
             layout,
             device,
@@ -216,6 +221,12 @@ impl Renderer {
                     "the depth pre-pass frame is per-fragment and single-sample only",
                 ))
             }
+            FrameShape::PrePass if surface::SurfaceFeatures::of_scene(scene).textured => {
+                return Err(refuse(
+                    "FrameShape::PrePass".to_string(),
+                    "the depth pre-pass frame draws untextured scenes only",
+                ))
+            }
             FrameShape::PrePass => {}
             FrameShape::BenchShaders(shaders) if !plain || !bench_shaders_apply(scene, shaders) => {
                 return Err(refuse(
@@ -231,6 +242,12 @@ impl Renderer {
         let fragment = match (options.shape, options.precision) {
             (FrameShape::BenchShaders(shaders), _) => FragmentStage::Bench(shaders),
             (_, Precision::F32) => FragmentStage::Lit,
+            (_, Precision::F16) if surface::SurfaceFeatures::of_scene(scene).textured => {
+                return Err(refuse(
+                    "Precision::F16".to_string(),
+                    "the fp16 variant draws untextured scenes only",
+                ))
+            }
             (_, Precision::F16) if self.device.info.shader_float16 => FragmentStage::LitFp16,
             (_, Precision::F16) => {
                 return Err(crate::Error::DeviceLimit {
@@ -357,8 +374,10 @@ impl Renderer {
         )
     }
 
-    /// `scene`'s uniforms and descriptor set over its cached meshes.
+    /// `scene`'s uniforms and descriptor set over its cached meshes (and a textured scene's maps).
     fn gpu_scene(&mut self, scene: &Scene) -> Result<GpuScene> {
+        let textures = GpuScene::textures(&self.device, &self.layout, scene, &mut self.textures)?;
+        let textured = textures.is_some();
         let meshes = scene
             .meshes
             .iter()
@@ -366,10 +385,11 @@ impl Renderer {
             .map(|(i, m)| {
                 let first_user = scene.objects.iter().position(|o| o.mesh == i);
                 let model_view = first_user.map(|o| scene.model_view(o));
-                self.meshes.get(&self.device, m, model_view.as_ref())
+                self.meshes
+                    .get(&self.device, m, model_view.as_ref(), textured)
             })
             .collect::<Result<Vec<_>>>()?;
-        GpuScene::new(&self.device, &self.layout, scene, meshes)
+        GpuScene::new(&self.device, &self.layout, scene, meshes, textures)
     }
 
     /// The cache pipelines are created through (persisted on disk, see
@@ -383,18 +403,36 @@ impl Renderer {
         check_limits(&self.device, scene)?;
         let mut key = PipelineKey::for_scene(scene, FragmentStage::GBuffer, false);
         key.samples = 1;
-        let attachments = [
+        let textured = key.specialization.surface.textured;
+        let mut attachments = vec![
             ("g-buffer position", [0.0; 4]),
             ("g-buffer normal", [0.0; 4]),
         ];
+        if textured {
+            attachments.extend([
+                ("g-buffer uv", [0.0; 4]),
+                ("g-buffer colour", [0.0; 4]),
+                ("g-buffer tangent", [0.0; 4]),
+            ]);
+        }
         let prepared = self.prepare_pass(scene, &key, &attachments)?;
         self.draw(&prepared, true)?;
         let (width, height) = prepared.extent();
+        let surface = if textured {
+            Some(GBufferSurface {
+                uv: prepared.read(2)?,
+                color: prepared.read(3)?,
+                tangent: prepared.read(4)?,
+            })
+        } else {
+            None
+        };
         Ok(GBuffer {
             width,
             height,
             position: prepared.read(0)?,
             normal_material: prepared.read(1)?,
+            surface,
         })
     }
 }
@@ -408,8 +446,23 @@ pub struct GBuffer {
     pub height: u32,
     /// Per pixel: eye-space position xyz, and w = 1 where a surface covers the pixel centre, else 0.
     pub position: Vec<f32>,
-    /// Per pixel: the shading normal xyz (renormalised, flipped on back faces) and the material index.
+    /// Per pixel: the shading normal xyz (renormalised, flipped on back faces) and the material
+    /// index. For a textured scene it is the normal before the normal map.
     pub normal_material: Vec<f32>,
+    /// What a textured scene's materials read at each pixel; `None` for an untextured scene.
+    pub surface: Option<GBufferSurface>,
+}
+
+/// The surface varyings of a textured scene's G-buffer, per pixel (RGBA f32 each), as the lit
+/// pass interpolates them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GBufferSurface {
+    /// UV channel 0 (xy) and 1 (zw), transformed.
+    pub uv: Vec<f32>,
+    /// The vertex colour (white where the mesh has none).
+    pub color: Vec<f32>,
+    /// The eye-space tangent (xyz) and the bitangent's sign (w), as interpolated.
+    pub tangent: Vec<f32>,
 }
 
 /// Whether [`Renderer::prepare_as`] with [`FrameShape::BenchShaders`] draws `scene` with `shaders`: every substitute

@@ -10,7 +10,8 @@
 //! the term it removes is exactly zero or one for every light and material, so the specialised and the
 //! generic pipelines compute the same values.
 
-use crate::gpu::shader::{flat_light_capacity, LitInterface};
+use super::surface::SurfaceFeatures;
+use crate::gpu::shader::{flat_light_capacity, textured_flat_light_capacity, LitInterface};
 use crate::scene::{Cull, LightKind, Scene, ShadingModel};
 use crate::shading::{eye_lights, EyeLight};
 
@@ -178,6 +179,8 @@ pub struct Specialization {
     /// Some object is drawn two-sided (`cull = "none"`): back faces are shaded, with the flipped
     /// normal (per fragment) or the back colour (Gouraud).
     pub two_sided: bool,
+    /// What the materials vary over the surface; [`SurfaceFeatures::NONE`]: untextured.
+    pub surface: SurfaceFeatures,
 }
 
 impl Specialization {
@@ -191,6 +194,11 @@ impl Specialization {
             clamp_vertex_color,
             lights: LightFeatures::of_scene(scene),
             two_sided: scene.objects.iter().any(|o| o.cull == Cull::None),
+            surface: if vertex_rate {
+                SurfaceFeatures::NONE
+            } else {
+                SurfaceFeatures::of_scene(scene)
+            },
         }
     }
 
@@ -228,6 +236,17 @@ impl Specialization {
             return LitInterface::Gouraud;
         }
         let l = &self.lights;
+        if self.surface.textured {
+            let counts = [l.directional, l.point, l.spot];
+            let total: u32 = counts.iter().sum();
+            let fits = !counts.contains(&DYNAMIC_COUNT)
+                && total <= textured_flat_light_capacity(max_stage_io_components);
+            return LitInterface::Textured {
+                color: self.surface.vertex_color,
+                tangent: self.surface.tangent(),
+                flat_lights: if fits { total } else { 0 },
+            };
+        }
         // DYNAMIC_COUNT is non-zero: the generic pipeline keeps the point.
         let position = self.local_viewer || l.point != 0 || l.spot != 0;
         let counts = [l.directional, l.point, l.spot];

@@ -92,6 +92,41 @@ pub struct MaterialStd140 {
     pub _pad2: f32,
 }
 
+/// `SurfaceMaterial` (std140 array element of a textured pipeline's `SurfaceBlock`, set
+/// `MATERIAL_SET` binding 0): a material as the textured pass reads it (blocks.glsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct SurfaceStd140 {
+    /// Phong: k_a and s.
+    pub ambient_shininess: [f32; 4],
+    /// Phong: k_d; glTF: the base colour factor; w: metallic.
+    pub diffuse_metallic: [f32; 4],
+    /// Phong: k_s; glTF: F0; w: roughness.
+    pub specular_roughness: [f32; 4],
+    /// The emission; w: the kind ([`SURFACE_PHONG`], [`SURFACE_PBR`], [`SURFACE_UNLIT`]).
+    pub emission_kind: [f32; 4],
+    /// Normal scale (0 without a normal map), occlusion strength (0 without an occlusion map),
+    /// alpha cutoff (-1: opaque), alpha factor.
+    pub params: [f32; 4],
+    /// UV channel 0: `u' = dot(xy, uv) + z`, of UV set `w`.
+    pub channel0_u: [f32; 4],
+    /// UV channel 0: `v' = dot(xy, uv) + z`.
+    pub channel0_v: [f32; 4],
+    /// UV channel 1's `u'`.
+    pub channel1_u: [f32; 4],
+    /// UV channel 1's `v'`.
+    pub channel1_v: [f32; 4],
+    /// x: bit k set where map binding k + 1 reads channel 1.
+    pub channels: [u32; 4],
+}
+
+/// `SurfaceStd140::emission_kind[3]` of an OpenGL material.
+pub const SURFACE_PHONG: f32 = 0.0;
+/// Of a glTF metallic-roughness material.
+pub const SURFACE_PBR: f32 = 1.0;
+/// Of a KHR_materials_unlit material.
+pub const SURFACE_UNLIT: f32 = 2.0;
+
 /// `DrawBlock` push constants (std430).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
@@ -141,6 +176,12 @@ const _: () = {
     assert!(offset_of!(DrawPush, two_sided) == 116);
     // The minimum maxPushConstantsSize every Vulkan device offers.
     assert!(size_of::<DrawPush>() <= 128);
+    assert!(size_of::<SurfaceStd140>() == 160);
+    assert!(offset_of!(SurfaceStd140, params) == 64);
+    assert!(offset_of!(SurfaceStd140, channel0_u) == 80);
+    assert!(offset_of!(SurfaceStd140, channels) == 144);
+    // The surface block of MAX_MATERIALS fits the 64 KiB maxUniformBufferRange of lavapipe.
+    assert!(size_of::<SurfaceStd140>() * MAX_MATERIALS <= 65536);
 };
 
 fn vec3(v: DVec3) -> [f32; 3] {
@@ -244,6 +285,84 @@ pub fn pack_material(material: &Material) -> MaterialStd140 {
         specular: vec3(material.specular),
         emission: vec3(material.emission),
         ..Default::default()
+    }
+}
+
+/// One material as a textured pipeline reads it (blocks.glsl's `SurfaceMaterial`): its factors
+/// by kind, its map parameters (zero where it has no such map, which leaves the term exact), and
+/// its two UV channels ([`crate::scene::texture::MaterialMaps::uv_channels`]).
+pub fn pack_surface(material: &Material) -> SurfaceStd140 {
+    use crate::scene::MaterialKind;
+    let with = |v: DVec3, w: f64| {
+        let [x, y, z] = vec3(v);
+        [x, y, z, w as f32]
+    };
+    let s = &material.surface;
+    let (ambient_shininess, diffuse_metallic, specular_roughness, emission_kind) = match s.kind {
+        MaterialKind::Phong => (
+            with(material.ambient, material.shininess),
+            with(material.diffuse, 0.0),
+            with(material.specular, 0.0),
+            with(material.emission, f64::from(SURFACE_PHONG)),
+        ),
+        MaterialKind::MetallicRoughness(f) => (
+            [0.0; 4],
+            with(f.base_color, f.metallic),
+            with(f.f0(), f.roughness),
+            with(f.emissive * f.emissive_strength, f64::from(SURFACE_PBR)),
+        ),
+        MaterialKind::Unlit {
+            base_color,
+            emission,
+        } => (
+            [0.0; 4],
+            with(base_color, 0.0),
+            [0.0; 4],
+            with(emission, f64::from(SURFACE_UNLIT)),
+        ),
+    };
+    let maps = &s.maps;
+    let params = [
+        if maps.normal.is_some() {
+            maps.normal_scale as f32
+        } else {
+            0.0
+        },
+        if maps.occlusion.is_some() {
+            maps.occlusion_strength as f32
+        } else {
+            0.0
+        },
+        s.alpha_cutoff.map_or(-1.0, |c| c as f32),
+        s.alpha as f32,
+    ];
+    let uv = maps.uv_channels();
+    let rows = |k: usize| {
+        let (set, transform) = uv.channels[k];
+        let [u, v] = transform.rows();
+        (
+            [u[0] as f32, u[1] as f32, u[2] as f32, set as f32],
+            [v[0] as f32, v[1] as f32, v[2] as f32, 0.0],
+        )
+    };
+    let (channel0_u, channel0_v) = rows(0);
+    let (channel1_u, channel1_v) = rows(1);
+    let bits = uv
+        .reads_second
+        .iter()
+        .enumerate()
+        .fold(0u32, |acc, (k, &second)| acc | (u32::from(second) << k));
+    SurfaceStd140 {
+        ambient_shininess,
+        diffuse_metallic,
+        specular_roughness,
+        emission_kind,
+        params,
+        channel0_u,
+        channel0_v,
+        channel1_u,
+        channel1_v,
+        channels: [bits, 0, 0, 0],
     }
 }
 

@@ -367,7 +367,7 @@ mod tests {
         distinct.dedup();
         assert_eq!(distinct.len(), 2 + 31 * 64);
         // No triangle spans the seam: its UVs differ by less than a segment and a half.
-        let uv = s.attributes.uv[0].as_ref().map(Vec::as_slice).unwrap_or(&[]);
+        let uv = s.attributes.uv[0].as_deref().unwrap_or(&[]);
         assert_eq!(uv.len(), s.positions.len());
         for t in s.indices.chunks_exact(3) {
             let u: Vec<f32> = t.iter().map(|&i| uv[i as usize][0]).collect();

@@ -380,10 +380,13 @@ pub enum MaterialKind {
     /// roughness (factors and map) mapped per fragment to k_d, k_s, s and k_a.
     MetallicRoughness(gltf::PbrFactors),
     /// KHR_materials_unlit: the base colour (factor, map, vertex colour) plus the emission, no
-    /// lights and no ambient term.
+    /// lights and no ambient term. The material's constant `emission` is their sum, the whole
+    /// colour where nothing varies.
     Unlit {
         /// `baseColorFactor.rgb`.
         base_color: DVec3,
+        /// `emissiveFactor * emissiveStrength`.
+        emission: DVec3,
     },
 }
 

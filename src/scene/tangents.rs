@@ -86,10 +86,12 @@ pub(super) fn add_tangents(mesh: &mut Mesh, uv_set: usize) {
             Some(first) if first.map(f32::to_bits) == t.map(f32::to_bits) => {}
             Some(_) => {
                 let next = (old + copies.len()) as u32;
-                let copy = *splits.entry((*index, t.map(f32::to_bits))).or_insert_with(|| {
-                    copies.push(*index);
-                    next
-                });
+                let copy = *splits
+                    .entry((*index, t.map(f32::to_bits)))
+                    .or_insert_with(|| {
+                        copies.push(*index);
+                        next
+                    });
                 *index = copy;
                 if copy == next {
                     per_vertex.push(Some(t));
@@ -137,7 +139,9 @@ mod tests {
             assert!(t[3] == 1.0 || t[3] == -1.0);
         }
         // On the +Z face u grows with +X (T), and B = w (N x T) points to the image's top, +Y.
-        let front = (0..24).find(|&i| cube.normals[i] == [0.0, 0.0, 1.0]).unwrap_or(0);
+        let front = (0..24)
+            .find(|&i| cube.normals[i] == [0.0, 0.0, 1.0])
+            .unwrap_or(0);
         let t = tangents[front];
         let t3 = glam::Vec3::new(t[0], t[1], t[2]);
         assert!((t3 - glam::Vec3::X).length() < 1e-5, "{t:?}");

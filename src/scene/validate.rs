@@ -17,12 +17,12 @@ use glam::DVec3;
 use super::check::{num, unit, vec3, Check, MAX_LIGHTS};
 use super::model::{self, CameraChoice, ModelOptions};
 use super::resolve::{self, MeshFiles};
-use super::surface::{self, MapSource};
-use super::texture::load::SceneImages;
 use super::schema::{
     RawCamera, RawCulling, RawDepth, RawFormat, RawImage, RawLight, RawLightKind, RawMaterial,
     RawModel, RawRate, RawScene, RawShading,
 };
+use super::surface::{self, MapSource};
+use super::texture::load::SceneImages;
 use super::{
     Camera, Culling, DepthMode, ImageSettings, Light, LightKind, Material, OutputFormat, Scene,
     Shading, ShadingModel, ShadingRate,
@@ -135,6 +135,7 @@ pub(super) fn validate(
     if check.model && lights.is_empty() {
         lights.extend(model::light_kit(&camera));
     }
+    surface_warnings(path, &shading, &materials, &mut warnings);
     Ok(Scene {
         source: path.to_path_buf(),
         image,
@@ -148,6 +149,42 @@ pub(super) fn validate(
         lights,
         warnings,
     })
+}
+
+/// What the maps of `materials` cannot do here: per-vertex shading samples nothing, and a pass
+/// interpolates two UV channels per material.
+fn surface_warnings(
+    path: &Path,
+    shading: &Shading,
+    materials: &[Material],
+    warnings: &mut Vec<super::Warning>,
+) {
+    let mut warn = |message: String| {
+        warnings.push(super::Warning {
+            path: path.to_path_buf(),
+            message,
+        })
+    };
+    let mapped = materials.iter().filter(|m| !m.surface.maps.is_empty());
+    if shading.rate == ShadingRate::Vertex {
+        if let Some(first) = mapped.clone().next() {
+            warn(format!(
+                "shading.rate = \"vertex\" evaluates the equation at the vertices, where there are \
+                 no texels: the texture maps are left out (the first material with maps: {:?})",
+                first.name
+            ));
+        }
+    }
+    for material in mapped {
+        if let Some(slot) = material.surface.maps.uv_channels().unmatched {
+            warn(format!(
+                "material {:?}: its {} reads a third combination of UV set and transform (a pass \
+                 interpolates two per material): it reads the first map's",
+                material.name,
+                slot.key()
+            ));
+        }
+    }
 }
 
 fn too_many_lights(check: &Check, count: usize) -> Error {

@@ -49,3 +49,17 @@ pub const BAKED_LIGHTS: u32 = 4;
 /// The `constant_id` of the first baked scene constant: `BAKED_LIGHTS * LIGHT_TEXELS` light slots,
 /// then `MATERIAL_SLOTS` material slots, four floats each, in order.
 pub const BAKED_FIRST_ID: u32 = 64;
+
+/// Flat `vec4` slots of a textured draw's material (`v_surface`): the ambient term and shininess,
+/// k_d or the base colour and metallic, k_s or F0 and roughness, the emission and the material's
+/// kind, the map parameters (normal scale, occlusion strength, alpha cutoff, alpha factor), and
+/// which UV channel each map reads with the material index.
+pub const SURFACE_SLOTS: u32 = 6;
+
+/// The descriptor set of a textured pipeline that holds the draw's material (its surface block and
+/// its maps).
+pub const MATERIAL_SET: u32 = 2;
+
+/// The `constant_id` of a textured pipeline's first surface constant (`HAS_DIFFUSE_MAP` and on,
+/// `src/render/specialization.rs`).
+pub const SURFACE_FIRST_ID: u32 = 32;

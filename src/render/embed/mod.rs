@@ -76,6 +76,7 @@ impl FrameDraws {
             meshes: &gpu_scene.meshes,
             draws: &self.draw_list,
             extent: self.extent,
+            material_sets: gpu_scene.material_sets(),
         }
         .record(device, cmd);
     }
@@ -110,16 +111,24 @@ impl Renderer {
     /// buffers per frame in flight) for [`Renderer::record`]. The scene's `[image]` size and
     /// samples are ignored there: the target decides them.
     pub fn prepare_live(&mut self, scene: &Scene) -> Result<LiveScene> {
+        let textures = super::gpu_scene::GpuScene::textures(
+            &self.device,
+            &self.layout,
+            scene,
+            &mut self.textures,
+        )?;
+        let textured = textures.is_some();
         let meshes = scene
             .meshes
             .iter()
-            .map(|m| self.meshes.get(&self.device, m, None))
+            .map(|m| self.meshes.get(&self.device, m, None, textured))
             .collect::<Result<Vec<_>>>()?;
         LiveScene::new(
             &self.device,
             &self.layout,
             scene,
             meshes,
+            textures,
             self.embedded.frames_in_flight,
         )
     }
@@ -274,7 +283,7 @@ impl Renderer {
             let pipeline =
                 self.embedded
                     .pipeline(&self.device, &self.layout, key, target, frame)?;
-            (pipeline, self.layout.pipeline_layout.raw(), None)
+            (pipeline, self.layout.for_key(&key), None)
         };
         Ok(FrameDraws {
             pipeline,

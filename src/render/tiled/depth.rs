@@ -174,6 +174,8 @@ impl TiledDepth {
             meshes: &gpu_scene.meshes,
             draws,
             extent: self.extent,
+            // Culled and pre-pass frames draw untextured scenes only.
+            material_sets: &[],
         };
         // SAFETY: cmd is recording outside a render pass; every handle is owned by `self` or the
         // scene, which outlive the submission.

@@ -12,6 +12,8 @@ pub(crate) fn applies(scene: &Scene) -> bool {
         && scene.shading.rate == ShadingRate::Fragment
         && scene.image.samples == 1
         && positional_lights(scene) >= scene.culling.min_lights.max(1)
+        // The culled lit pass has no textured build yet: a textured scene shades every light.
+        && !crate::render::surface::SurfaceFeatures::of_scene(scene).textured
 }
 
 /// The scene's point and spot lights: the culling pass's lights (`shading::culling::CullLights`).

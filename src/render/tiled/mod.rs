@@ -150,6 +150,8 @@ impl TiledFrame {
             meshes: &gpu_scene.meshes,
             draws,
             extent,
+            // Culled and pre-pass frames draw untextured scenes only.
+            material_sets: &[],
         };
         // SAFETY: cmd is recording outside a render pass; every handle is owned by `self` or the
         // prepared scene, which outlives the submission.

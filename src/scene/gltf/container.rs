@@ -13,14 +13,16 @@ use gltf::json;
 use super::Fail;
 
 /// Extensions a file may require: KHR_lights_punctual (lights), KHR_materials_specular and
-/// KHR_materials_emissive_strength (material factors), and KHR_materials_ior, which only changes
-/// what illum does not model. Anything else required (Draco, meshopt, mesh quantization, texture
+/// KHR_materials_emissive_strength (material factors), KHR_texture_transform (map UVs),
+/// KHR_materials_unlit, and KHR_materials_ior, which only changes what illum does not model. Anything else required (Draco, meshopt, mesh quantization, texture
 /// transforms...) changes the geometry or appearance in ways illum cannot draw.
-pub(super) const SUPPORTED_REQUIRED: [&str; 4] = [
+pub(super) const SUPPORTED_REQUIRED: [&str; 6] = [
     "KHR_lights_punctual",
     "KHR_materials_specular",
     "KHR_materials_emissive_strength",
     "KHR_materials_ior",
+    "KHR_texture_transform",
+    "KHR_materials_unlit",
 ];
 
 /// The GLB magic and the chunk types of the glTF 2.0 binary container.

@@ -44,10 +44,17 @@ pub struct PbrFactors {
 const MIN_SHININESS: f64 = 1.0;
 const MAX_SHININESS: f64 = 2048.0;
 
+impl PbrFactors {
+    /// The dielectric reflectance `F0 = min(0.04 specularColorFactor, 1) specularFactor`.
+    pub fn f0(&self) -> DVec3 {
+        (0.04 * self.specular_color).min(DVec3::ONE) * self.specular
+    }
+}
+
 /// The Blinn-Phong material of `factors` (the module doc's mapping), named `name`.
 pub fn blinn_phong(name: &str, f: &PbrFactors) -> Material {
     let diffuse = f.base_color * (1.0 - f.metallic);
-    let f0 = (0.04 * f.specular_color).min(DVec3::ONE) * f.specular;
+    let f0 = f.f0();
     let specular = f0.lerp(f.base_color, f.metallic);
     let r2 = f.roughness * f.roughness;
     let shininess = (2.0 / (r2 * r2) - 2.0).clamp(MIN_SHININESS, MAX_SHININESS);
@@ -184,7 +191,8 @@ pub(super) fn convert(
         let mut material = blinn_phong(&name, &factors);
         if unlit {
             // c = base + emission: exactly the emission term of a material with no other term.
-            let emission = factors.base_color + material.emission;
+            let own_emission = material.emission;
+            let emission = factors.base_color + own_emission;
             material = Material {
                 ambient: DVec3::ZERO,
                 diffuse: DVec3::ZERO,
@@ -195,6 +203,7 @@ pub(super) fn convert(
             };
             surface.kind = MaterialKind::Unlit {
                 base_color: factors.base_color,
+                emission: own_emission,
             };
         } else {
             surface.kind = MaterialKind::MetallicRoughness(factors);

@@ -170,7 +170,8 @@ impl Builder {
         self.uv[0].extend(uv0, n, [0.0; 2]);
         self.uv[1].extend(uv1, n, [0.0; 2]);
         self.colors.extend(attributes.colors, n, [1.0; 4]);
-        self.tangents.extend(attributes.tangents, n, [0.0, 0.0, 0.0, 1.0]);
+        self.tangents
+            .extend(attributes.tangents, n, [0.0, 0.0, 0.0, 1.0]);
         self.positions.extend(positions);
         self.normals.extend(normals);
         self.indices

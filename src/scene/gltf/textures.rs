@@ -215,7 +215,8 @@ pub(super) fn map(
         })?,
         None => RawTransform::default(),
     };
-    let finite = raw.offset.iter().chain(&raw.scale).all(|v| v.is_finite()) && raw.rotation.is_finite();
+    let finite =
+        raw.offset.iter().chain(&raw.scale).all(|v| v.is_finite()) && raw.rotation.is_finite();
     if !finite {
         return Err(Fail::at(
             format!("{at}.extensions.KHR_texture_transform"),

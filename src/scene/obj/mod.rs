@@ -307,7 +307,11 @@ fn assemble(models: &[tobj::Model], path: &Path) -> Result<(Mesh, Vec<Option<usi
         } else if let Some(uv) = uvs.as_mut() {
             uv.resize(positions.len(), [0.0; 2]);
         }
-        if let Some(bad) = m.vertex_color.chunks_exact(3).find(|c| !c.iter().all(|v| v.is_finite())) {
+        if let Some(bad) = m
+            .vertex_color
+            .chunks_exact(3)
+            .find(|c| !c.iter().all(|v| v.is_finite()))
+        {
             return Err(format!(
                 "{shown}: object {}: a vertex colour is not finite: [{}, {}, {}]",
                 model.name, bad[0], bad[1], bad[2]
@@ -315,7 +319,11 @@ fn assemble(models: &[tobj::Model], path: &Path) -> Result<(Mesh, Vec<Option<usi
         }
         if m.vertex_color.len() == 3 * vertex_count {
             let c = colors.get_or_insert_with(|| vec![[1.0; 4]; positions.len() - vertex_count]);
-            c.extend(m.vertex_color.chunks_exact(3).map(|c| [c[0], c[1], c[2], 1.0]));
+            c.extend(
+                m.vertex_color
+                    .chunks_exact(3)
+                    .map(|c| [c[0], c[1], c[2], 1.0]),
+            );
         } else if let Some(c) = colors.as_mut() {
             c.resize(positions.len(), [1.0; 4]);
         }

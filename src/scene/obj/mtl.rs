@@ -119,7 +119,9 @@ fn map_statement(
         return Ok(None);
     }
     if !map.offset.iter().chain(&map.scale).all(|v| v.is_finite()) || !map.bump.is_finite() {
-        return Err(format!("line {line}: {keyword}: its options must be finite"));
+        return Err(format!(
+            "line {line}: {keyword}: its options must be finite"
+        ));
     }
     map.file = file;
     Ok(Some(map))
@@ -209,7 +211,10 @@ mod tests {
              illum 2\nmap_Kd \nNs 10\n",
         )
         .expect("clean");
-        assert_eq!(mtl.text, "newmtl m\nKs 0 0 0\nKa 0.1 0.2 0.1\nd 0.5\nNs 10\n");
+        assert_eq!(
+            mtl.text,
+            "newmtl m\nKs 0 0 0\nKa 0.1 0.2 0.1\nd 0.5\nNs 10\n"
+        );
         assert!(mtl.warnings.is_empty() && mtl.maps.is_empty());
         assert!(clean_mtl("newmtl m\nKd red\n")
             .err()
@@ -229,11 +234,18 @@ mod tests {
             ("map_Kd", "My Albedo.png", [0.5, 0.25], [2.0, 2.0], true)
         );
         assert_eq!(
-            (mtl.maps[1].keyword, mtl.maps[1].bump, mtl.maps[1].file.as_str()),
+            (
+                mtl.maps[1].keyword,
+                mtl.maps[1].bump,
+                mtl.maps[1].file.as_str()
+            ),
             ("bump", 0.3, "n.png")
         );
         assert_eq!(mtl.maps[2].keyword, "norm");
-        assert_eq!((mtl.maps[3].keyword, mtl.maps[3].material.as_str()), ("map_Ke", "a"));
+        assert_eq!(
+            (mtl.maps[3].keyword, mtl.maps[3].material.as_str()),
+            ("map_Ke", "a")
+        );
         assert!(clean_mtl("newmtl a\nmap_Kd -bm\n").is_err());
     }
 }

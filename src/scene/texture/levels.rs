@@ -119,7 +119,10 @@ fn downsample(above: &Level, srgb: bool) -> Level {
                         .sum();
                     rgba.push(linear_to_srgb(sum / 4.0));
                 } else {
-                    let sum: u32 = corners.iter().map(|&(x, y)| u32::from(texel(x, y, c))).sum();
+                    let sum: u32 = corners
+                        .iter()
+                        .map(|&(x, y)| u32::from(texel(x, y, c)))
+                        .sum();
                     rgba.push(((sum + 2) / 4) as u8);
                 }
             }
@@ -151,7 +154,9 @@ mod tests {
         let base = Level {
             width: 5,
             height: 2,
-            rgba: (0..5 * 2).flat_map(|i| [0, 255, (i * 20) as u8, 255]).collect(),
+            rgba: (0..5 * 2)
+                .flat_map(|i| [0, 255, (i * 20) as u8, 255])
+                .collect(),
         };
         let chain = mip_chain(base, true);
         let sizes: Vec<(u32, u32)> = chain.iter().map(|l| (l.width, l.height)).collect();

@@ -224,7 +224,55 @@ impl MapSlot {
     }
 }
 
+/// A UV channel: a UV set and the transform applied to it.
+pub type UvChannel = (u32, UvTransform);
+
+/// How a material's maps share the two UV channels a textured pass interpolates: channel 0 is the
+/// first map's (set, transform) in [`MapSlot`] order, channel 1 the first that differs; each map
+/// reads the channel equal to its own. A map that matches neither (a third combination) reads
+/// channel 0, and `uv_channels` says so by returning it in the third place.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UvChannels {
+    /// The two channels (the second repeats the first when one suffices).
+    pub channels: [UvChannel; 2],
+    /// Per [`MapSlot`] (binding order), whether that map reads channel 1.
+    pub reads_second: [bool; 6],
+    /// The first map that could not be given its own channel, if any.
+    pub unmatched: Option<MapSlot>,
+}
+
 impl MaterialMaps {
+    /// The material's UV channels (see [`UvChannels`]).
+    pub fn uv_channels(&self) -> UvChannels {
+        let mut channels: Vec<UvChannel> = Vec::new();
+        let mut reads_second = [false; 6];
+        let mut unmatched = None;
+        for (k, slot) in MapSlot::ALL.into_iter().enumerate() {
+            let Some(map) = self.get(slot) else { continue };
+            let own = (map.uv_set, map.transform);
+            match channels.iter().position(|c| *c == own) {
+                Some(i) => reads_second[k] = i == 1,
+                None if channels.len() < 2 => {
+                    channels.push(own);
+                    reads_second[k] = channels.len() == 2;
+                }
+                None => {
+                    unmatched.get_or_insert(slot);
+                }
+            }
+        }
+        let first = channels
+            .first()
+            .copied()
+            .unwrap_or((0, UvTransform::default()));
+        let second = channels.get(1).copied().unwrap_or(first);
+        UvChannels {
+            channels: [first, second],
+            reads_second,
+            unmatched,
+        }
+    }
+
     /// The map in `slot`.
     pub fn get(&self, slot: MapSlot) -> Option<&TextureMap> {
         match slot {
