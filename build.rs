@@ -203,6 +203,9 @@ fn main() {
 
     let compiler =
         shaderc::Compiler::new().unwrap_or_else(|| fail("shaderc: cannot create a compiler"));
+    // The `testing` feature also builds each per-fragment lit.frag with a planted fault
+    // (shaders/include/lighting.glsl, `SPECULAR_EXPONENT`) for `illum check`'s own test.
+    let planted = std::env::var_os("CARGO_FEATURE_TESTING").is_some();
     let mut builds: Vec<(&PathBuf, String, Macros)> = Vec::new();
     let mut lit_modules = Vec::new();
     for file in files.iter().filter(|f| stage_of(f).is_some()) {
@@ -219,6 +222,13 @@ fn main() {
                 let output = format!("lit_{name}.{extension}");
                 lit_modules.push(output.clone());
                 builds.push((file, output, macros.clone()));
+                if extension == "frag" && name != "gouraud" && planted {
+                    let output = format!("lit_{name}_planted.frag");
+                    let mut macros = macros.clone();
+                    macros.push(("ILLUM_PLANTED_SPECULAR_EXPONENT", "1".to_string()));
+                    lit_modules.push(output.clone());
+                    builds.push((file, output, macros));
+                }
                 if extension == "frag" && name != "gouraud" {
                     let output = format!("lit_{name}_fp16.frag");
                     let mut macros = macros;

@@ -128,6 +128,16 @@ pub enum Error {
         message: String,
     },
 
+    /// Two images cannot be compared (`illum compare`, [`crate::compare`]): one cannot be read or
+    /// decoded, or their sizes differ. `what` names the file or both sizes.
+    #[error("{what}: {message}")]
+    Compare {
+        /// The image file, or both images.
+        what: String,
+        /// What is wrong.
+        message: String,
+    },
+
     /// The window system failed (`illum view`): the event loop, the window, its handles, or a
     /// surface the device cannot present to.
     #[error("{what}: {message}")]

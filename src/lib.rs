@@ -11,6 +11,10 @@
 //! - [`output`]: 8-bit/sRGB/float conversion and atomic PNG/EXR writing.
 //! - [`bench`](mod@bench): speed against error, per variant, against the f64 reference.
 //! - [`batch`]: planning `illum batch`: sweep files, jobs and their output names, shards.
+//! - `compare` (feature `compare`): images against images or against the f64 reference, by
+//!   per-channel tolerance and FLIP, with the artifacts a failing CI job keeps.
+//! - `check` (feature `compare`): `illum check`, a device's conformance to the lighting model on
+//!   bundled hard cases.
 //! - [`host_heap`]: keeping freed host memory for the next frame, which a software driver needs.
 //! - `view` (feature `viewer`): `illum view`, the scene in a window with an orbit camera and reload.
 #![warn(missing_docs)]
@@ -18,6 +22,10 @@
 
 pub mod batch;
 pub mod bench;
+#[cfg(feature = "compare")]
+pub mod check;
+#[cfg(feature = "compare")]
+pub mod compare;
 mod error;
 pub mod gpu;
 pub mod host_heap;

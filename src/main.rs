@@ -20,7 +20,7 @@ fn main() -> ExitCode {
     // rather than fault it in again each frame (src/host_heap.rs).
     illum::host_heap::keep_freed_memory();
     match cli::Cli::parse().run() {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(error) => {
             eprintln!("error: {error:#}");
             ExitCode::FAILURE

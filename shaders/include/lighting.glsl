@@ -179,6 +179,15 @@ struct Surface {
     real3 e;
 };
 
+// A fault planted on purpose, for the test that `illum check` catches a wrong shader: modules built
+// with ILLUM_PLANTED_SPECULAR_EXPONENT (build.rs builds them only under the `testing` feature, as
+// lit_*_planted.frag) raise the specular term to the shininess plus one. No other module has it.
+#ifdef ILLUM_PLANTED_SPECULAR_EXPONENT
+#define SPECULAR_EXPONENT(s) ((s) + real(1.0))
+#else
+#define SPECULAR_EXPONENT(s) (s)
+#endif
+
 // One light's diffuse and specular terms, given its unit direction, the unit halfway vector h
 // (Blinn-Phong; unused otherwise) and its factor (attenuation and cone). `ok` is false where the
 // contract says the light adds nothing (d = 0, outside the cone, no halfway vector); the [n.L > 0]
@@ -190,10 +199,10 @@ real3 light_terms(Surface s, MaterialTerms m, real3 to_light, real3 h, real fact
     if (HAS_SPECULAR) {
         if (SHADING_MODEL == MODEL_BLINN_PHONG) {
             real n_dot_h = max(dot(s.n, h), real(0.0));
-            term += m.specular * power_gl(n_dot_h, m.shininess);
+            term += m.specular * power_gl(n_dot_h, SPECULAR_EXPONENT(m.shininess));
         } else if (SHADING_MODEL == MODEL_PHONG) {
             real3 r = real(2.0) * n_dot_l * s.n - to_light;
-            term += m.specular * power_gl(max(dot(r, s.e), real(0.0)), m.shininess);
+            term += m.specular * power_gl(max(dot(r, s.e), real(0.0)), SPECULAR_EXPONENT(m.shininess));
         }
     }
     return ok && n_dot_l > real(0.0) ? factor * real3(LIGHT_COLOR(i)) * term : real3(0.0);

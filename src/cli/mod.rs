@@ -1,14 +1,18 @@
 //! The `illum` command line, a file per command: `render`, `bench`, `batch`, `view` (feature
-//! `viewer`) and `info`. This module holds the parser, the arguments the commands share (the
+//! `viewer`), `info`, `compare` and `check`. This module holds the parser, the arguments the commands share (the
 //! device, a model file's options) and the checks every command ends with (validation messages).
 
 mod batch;
 mod bench;
+mod check;
+mod compare;
 mod info;
+mod reference;
 mod render;
 mod view;
 
 use std::path::Path;
+use std::process::ExitCode;
 
 use anyhow::{bail, Result};
 use clap::{Args, Parser, Subcommand};
@@ -45,17 +49,26 @@ enum Command {
         #[command(flatten)]
         gpu: GpuArgs,
     },
+    /// Compare an image with an expected one (PNG or OpenEXR, any pairing) within a tolerance;
+    /// exit 0 when it passes, 1 when it fails, 2 for bad input.
+    Compare(compare::CompareArgs),
+    /// Check a Vulkan device against the lighting model: render the bundled hard cases (or the
+    /// given scenes) under validation and hold each to the f64 reference; exit 1 on any failure.
+    Check(check::CheckArgs),
 }
 
 impl Cli {
-    /// Runs the parsed command.
-    pub fn run(&self) -> Result<()> {
+    /// Runs the parsed command: its exit status, or an error (status 1).
+    pub fn run(&self) -> Result<ExitCode> {
+        let done = |()| ExitCode::SUCCESS;
         match &self.command {
-            Command::Render(args) => render::run(args),
-            Command::Bench(args) => bench::run(args),
-            Command::Batch(args) => batch::run(args),
-            Command::View(args) => view::run(args),
-            Command::Info { gpu } => info::run(gpu),
+            Command::Render(args) => render::run(args).map(done),
+            Command::Bench(args) => bench::run(args).map(done),
+            Command::Batch(args) => batch::run(args).map(done),
+            Command::View(args) => view::run(args).map(done),
+            Command::Info { gpu } => info::run(gpu).map(done),
+            Command::Compare(args) => Ok(compare::run(args)),
+            Command::Check(args) => Ok(check::run(args)),
         }
     }
 }

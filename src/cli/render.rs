@@ -17,8 +17,17 @@ pub(super) struct RenderArgs {
     /// default light rig (docs/scene-format.md).
     scene: PathBuf,
     /// The output image: .png (rgba8, srgb8) or .exr (rgba32f). Written atomically.
-    #[arg(short, long)]
-    output: PathBuf,
+    #[arg(short, long, required_unless_present = "reference")]
+    output: Option<PathBuf>,
+    /// Also write the f64 reference image (the ray cast: the contract's equation in f64 at each
+    /// pixel centre): .exr (values rounded to f32, unclamped) or .png (8-bit). Without -o, only
+    /// this is written, and no GPU is needed.
+    #[arg(long, value_name = "REF")]
+    reference: Option<PathBuf>,
+    /// Write the render's error against the f64 reference as a PNG heat map (8-bit LSB: black 0,
+    /// green 1, red to yellow from 2; blue: left out at edges) and print the figures.
+    #[arg(long, value_name = "ERR.png", requires = "output")]
+    error_map: Option<PathBuf>,
     /// The image size, WIDTHxHEIGHT (default: the scene's; a model file's is 640x480).
     #[arg(long, value_parser = parse_size)]
     size: Option<(u32, u32)>,
@@ -30,8 +39,13 @@ pub(super) struct RenderArgs {
 
 pub(super) fn run(args: &RenderArgs) -> Result<()> {
     let scene = load_scene(&args.scene, &args.model.options(args.size))?;
-    let output = args.output.as_path();
-    let format = illum::output::format_for_path(output, scene.image.format)?;
+    let format = super::reference::render_format(&scene, args.output.as_deref())?;
+    if let Some(path) = &args.reference {
+        super::reference::write_reference(&scene, format, path)?;
+    }
+    let Some(output) = args.output.as_deref() else {
+        return Ok(());
+    };
     let options = args.gpu.options();
     let messages: Arc<ValidationMessages>;
     {
@@ -44,11 +58,16 @@ pub(super) fn run(args: &RenderArgs) -> Result<()> {
         let prepared = renderer.prepare_as(&scene, format, &FrameOptions::for_one_scene(format))?;
         // The frame stays on the GPU; the host holds a band of rows at a time (docs/performance.md,
         // "Host memory").
-        renderer.draw(&prepared, false)?;
+        // The error map needs the whole frame at once: drawn with readback.
+        renderer.draw(&prepared, args.error_map.is_some())?;
         check_validation(&messages, "while rendering; no image was written")?;
         let written = write_rows(output, &mut renderer, &prepared, format, &messages);
         check_validation(&messages, "while reading back; no image was written")?;
         written?;
+        if let Some(path) = &args.error_map {
+            let image = renderer.read(&prepared)?;
+            super::reference::write_error_map(&scene, format, &image.rgba, path)?;
+        }
     }
     // The device is gone now, so leaked objects have been reported too.
     check_validation(&messages, "at shutdown")?;

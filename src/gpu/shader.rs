@@ -80,6 +80,12 @@ impl LitInterface {
 
     /// SPIR-V of lit.frag for this interface.
     pub fn fragment(self) -> Result<&'static [u8]> {
+        #[cfg(feature = "testing")]
+        if PLANTED_SPECULAR_EXPONENT.load(std::sync::atomic::Ordering::Relaxed) {
+            if let Ok(planted) = self.module("_planted.frag") {
+                return Ok(planted);
+            }
+        }
         self.module(".frag")
     }
 
@@ -107,6 +113,20 @@ impl LitInterface {
         }
         all
     }
+}
+
+#[cfg(feature = "testing")]
+static PLANTED_SPECULAR_EXPONENT: std::sync::atomic::AtomicBool =
+    std::sync::atomic::AtomicBool::new(false);
+
+/// Test-only (feature `testing`): pipelines created from now on in this process run per-fragment
+/// lit.frag modules with a planted fault, the specular exponent off by one (shininess + 1), built
+/// by build.rs only under this feature; `false` goes back to the real modules. Renderers cache
+/// pipelines, so switch before making one. The Gouraud (per-vertex), fp16 and culled stages keep
+/// their real code. For the test that `illum check` catches a wrong shader.
+#[cfg(feature = "testing")]
+pub fn plant_specular_exponent_error(on: bool) {
+    PLANTED_SPECULAR_EXPONENT.store(on, std::sync::atomic::Ordering::Relaxed);
 }
 
 /// Lights a device can take as flat inputs, at most [`MAX_FLAT_LIGHTS`]: the per-fragment
