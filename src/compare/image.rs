@@ -144,12 +144,12 @@ impl Image {
     }
 
     /// RGB bytes as a display shows the image, what FLIP compares and the artifacts show: an 8-bit
-    /// image's own bytes; a float image clamped, sRGB-encoded and rounded (linear values, as an
-    /// EXR holds them). Alpha is left out. NaN shows as 0.
-    pub(crate) fn display_rgb8(&self) -> Vec<u8> {
+    /// image's own bytes; a float image clamped and rounded, and sRGB-encoded first when `encode`
+    /// (linear values, as an EXR holds them). Alpha is left out. NaN shows as 0.
+    pub(crate) fn display_rgb8(&self, encode: bool) -> Vec<u8> {
         let format = match self.depth {
-            Depth::Eight => OutputFormat::Rgba8,
-            Depth::Float => OutputFormat::Srgb8,
+            Depth::Float if encode => OutputFormat::Srgb8,
+            _ => OutputFormat::Rgba8,
         };
         self.rgba
             .chunks_exact(4)

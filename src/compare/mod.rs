@@ -176,8 +176,8 @@ pub fn compare_ignoring(
         maps: Maps {
             states,
             flip: flip.map,
-            actual_rgb8: actual.display_rgb8(),
-            expected_rgb8: expected.display_rgb8(),
+            actual_rgb8: actual.display_rgb8(flip::display_encoding(actual, expected)),
+            expected_rgb8: expected.display_rgb8(flip::display_encoding(actual, expected)),
         },
     })
 }

@@ -151,8 +151,8 @@ pub const MASK_NON_FINITE: [u8; 4] = [255, 0, 255, 255];
 
 impl Report {
     /// Writes into `dir` (created if needed), each file atomically: `actual.png` and
-    /// `expected.png` (as a display shows them: 8-bit images as stored, float images clamped and
-    /// sRGB-encoded), `difference.png` (FLIP's error map in the magma colour map, as wgpu writes
+    /// `expected.png` (as FLIP saw them: 8-bit images as stored; float images clamped and
+    /// rounded, and sRGB-encoded when both are float), `difference.png` (FLIP's error map in the magma colour map, as wgpu writes
     /// it), `mask.png` (green within tolerance, red over it, blue ignored, magenta non-finite) and
     /// `report.json` (every figure of this report).
     pub fn write_artifacts(&self, dir: &Path) -> Result<()> {

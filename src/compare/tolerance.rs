@@ -108,14 +108,14 @@ impl FromStr for MaxFailing {
                 .map(MaxFailing::Pixels)
                 .map_err(|_| bad());
         }
-        let (number, scale) = match t.strip_suffix('%') {
-            Some(n) => (n.trim(), 0.01),
+        let (number, per) = match t.strip_suffix('%') {
+            Some(n) => (n.trim(), 100.0),
             None => (t.as_str(), 1.0),
         };
         number
             .parse::<f64>()
             .ok()
-            .map(|v| v * scale)
+            .map(|v| v / per)
             .filter(|v| (0.0..=1.0).contains(v))
             .map(MaxFailing::Fraction)
             .ok_or_else(bad)
