@@ -120,7 +120,10 @@ fn check(args: &CheckArgs) -> Result<bool> {
     }
     let shutdown = messages.count() - rows.iter().map(|r| r.validation_messages).sum::<usize>();
     if shutdown > 0 {
-        println!("FAIL the validation layer reported {shutdown} message(s) outside the cases (at shutdown: a leak?)");
+        println!(
+            "FAIL the validation layer reported {shutdown} message(s) outside the rows above \
+             (at shutdown, a leak; or in a case that could not run)"
+        );
     }
     let passed = rows.len() - failed.len();
     println!("{passed} of {} case(s) passed", rows.len() + errors.len());

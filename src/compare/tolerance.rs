@@ -141,7 +141,8 @@ impl FromStr for FlipPercentile {
         let (p, max) = text.split_once(':').ok_or_else(bad)?;
         let percentile = p.trim().parse::<f64>().map_err(|_| bad())?;
         let max = max.trim().parse::<f64>().map_err(|_| bad())?;
-        if !(percentile > 0.0 && percentile <= 100.0) || !(0.0..=1.0).contains(&max) {
+        let in_range = percentile > 0.0 && percentile <= 100.0 && (0.0..=1.0).contains(&max);
+        if !in_range {
             return Err(bad());
         }
         Ok(FlipPercentile { percentile, max })
