@@ -37,6 +37,17 @@ pub(super) fn write_reference(scene: &Scene, format: OutputFormat, path: &Path) 
     Ok(())
 }
 
+/// Fails unless `path` is a PNG: checked before anything is rendered.
+pub(super) fn check_error_map_path(path: &Path) -> Result<()> {
+    if !path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        bail!("{}: the error map is a PNG: name it .png", path.display());
+    }
+    Ok(())
+}
+
 /// Writes the heat map of `rgba` (the render, linear f32) against the f64 reference, in 8-bit LSB
 /// of `format` (black 0, green 1, red to yellow from 2; blue where the edge mask leaves a pixel
 /// out), and prints the error figures.
@@ -46,12 +57,7 @@ pub(super) fn write_error_map(
     rgba: &[f32],
     path: &Path,
 ) -> Result<()> {
-    if !path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
-    {
-        bail!("{}: the error map is a PNG: name it .png", path.display());
-    }
+    check_error_map_path(path)?;
     let reference: ReferenceImage = render_reference_as(scene, format);
     let mask = reference.edge_mask();
     let stats = compare(rgba, &reference, format, &mask);

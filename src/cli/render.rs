@@ -40,6 +40,9 @@ pub(super) struct RenderArgs {
 pub(super) fn run(args: &RenderArgs) -> Result<()> {
     let scene = load_scene(&args.scene, &args.model.options(args.size))?;
     let format = super::reference::render_format(&scene, args.output.as_deref())?;
+    if let Some(path) = &args.error_map {
+        super::reference::check_error_map_path(path)?;
+    }
     if let Some(path) = &args.reference {
         super::reference::write_reference(&scene, format, path)?;
     }
