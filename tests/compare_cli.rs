@@ -148,12 +148,21 @@ fn a_shifted_edge_passes_with_the_edge_mask_and_fails_without() {
     assert_eq!(mask.get_pixel(19, 7).0, MASK_WITHIN);
     assert_eq!(mask.get_pixel(21, 7).0, MASK_WITHIN);
 
-    let out_dir = f.path("with");
+    // A step above the edge's (190 LSB = 0.745) masks nothing.
     let out = illum(&[
         "compare",
         path_str(&actual),
         path_str(&expected),
+        "--edge-mask=0.8",
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+
+    let out_dir = f.path("with");
+    let out = illum(&[
+        "compare",
         "--edge-mask",
+        path_str(&actual),
+        path_str(&expected),
         "--out",
         path_str(&out_dir),
     ]);

@@ -27,7 +27,8 @@ pub(super) struct CompareArgs {
     border: u32,
     /// Leave out the pixels at a step of the expected image: where a neighbour (3x3) differs in a
     /// channel by more than STEP (default 0.05, about 13 LSB), so a shifted edge passes.
-    #[arg(long, value_name = "STEP", num_args = 0..=1, default_missing_value = "0.05", value_parser = parse_step)]
+    /// Written `--edge-mask=STEP`, so that an image path after it is not taken for STEP.
+    #[arg(long, value_name = "STEP", num_args = 0..=1, require_equals = true, default_missing_value = "0.05", value_parser = parse_step)]
     edge_mask: Option<f64>,
     /// The largest mean FLIP error allowed (NVIDIA FLIP, as wgpu's image tests use it).
     #[arg(long, value_parser = parse_unit)]
