@@ -25,6 +25,8 @@ void main() {
     vec3 n = safe_normalize(v_normal);
     out_position = vec4(v_position, 1.0);
 #ifdef ILLUM_TEXTURED
+    // w = 2 marks a back face: the reference flips the whole tangent frame there, as lit.frag does.
+    out_position.w = gl_FrontFacing ? 1.0 : 2.0;
     alpha_test(base_texel());
     out_normal_material = vec4(gl_FrontFacing ? n : -n, v_surface[5].y);
     out_uv = v_uv;

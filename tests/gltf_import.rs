@@ -107,8 +107,8 @@ fn missing_normals_are_flat_and_trs_is_composed_in_f64() {
         DVec3::Y,
     );
     assert!(s.objects[0].transform.abs_diff_eq(expected, 1e-15));
-    // No lights: the default rig; no camera: the auto camera.
-    assert_eq!(s.lights.len(), 1);
+    // No lights: the light kit (key, fill, two back, head); no camera: the auto camera.
+    assert_eq!(s.lights.len(), 5);
     assert_eq!(s.lights[0].kind, LightKind::Directional);
     assert_eq!(s.camera.fov_y_deg, 45.0);
     assert_eq!(s.camera.target.y, 1.0, "framed at the cube's centre");
@@ -241,7 +241,8 @@ fn materials_follow_the_metallic_roughness_mapping() {
     assert_eq!(gold.shininess, 510.0);
     let specular = by_name("materials.glb:materials[1]");
     assert_eq!(specular.diffuse, DVec3::splat(0.5));
-    assert_eq!(specular.ambient, specular.diffuse);
+    // k_a = min(k_d + k_s, 1).
+    assert_eq!(specular.ambient, DVec3::new(0.7, 0.6, 0.5));
     // min(0.04 * [10, 5, 0], 1) * 0.5; roughness 1: shininess clamped to 1.
     assert_eq!(specular.specular, DVec3::new(0.2, 0.1, 0.0));
     assert_eq!(specular.shininess, 1.0);
@@ -256,11 +257,14 @@ fn materials_follow_the_metallic_roughness_mapping() {
         Material::opengl_default("default")
     );
     let messages: Vec<&str> = s.warnings.iter().map(|w| w.message.as_str()).collect();
-    assert_eq!(messages.len(), 2, "{messages:?}");
+    // The texture is read (the decal's base colour map); BLEND is drawn opaque, with a warning.
+    assert_eq!(messages.len(), 1, "{messages:?}");
     assert!(
-        messages[0].contains("materials[3].pbrMetallicRoughness.baseColorTexture (textures[0])")
+        messages[0].contains("alphaMode BLEND") && messages[0].contains("materials[3]"),
+        "{messages:?}"
     );
-    assert!(messages[1].contains("alpha is ignored") && messages[1].contains("materials[3]"));
+    let decal = by_name("materials.glb:decal");
+    assert!(decal.surface.maps.diffuse.is_some());
     assert!(s.warnings.iter().all(|w| w.path.ends_with("materials.glb")));
 }
 

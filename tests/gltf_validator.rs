@@ -1,7 +1,8 @@
 //! The glTF files the project writes are valid glTF 2.0 by the Khronos glTF-Validator (npm
 //! `gltf-validator`, run with node through scripts/gltf-validate.cjs; scripts/setup.sh installs it
 //! into target/tools/gltf-validator). Every fixture of tests/common/gltf_fixtures.rs is checked in
-//! each form it is written in (`data:` URI, external `.bin`, `.glb`), and so is the README's model,
+//! each form it is written in (`data:` URI, external `.bin`, `.glb`), every textured fixture of
+//! tests/common/texture_fixtures.rs with its images, and so is the README's model,
 //! examples/models/showcase.gltf, which must also be exactly what the fixture writes. A missing
 //! validator fails the test; it never skips.
 
@@ -9,6 +10,8 @@
 mod gltf_fixtures;
 #[path = "common/gltf_writer.rs"]
 mod gltf_writer;
+#[path = "common/texture_fixtures.rs"]
+mod texture_fixtures;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -60,11 +63,23 @@ fn every_file_the_tests_write_is_valid_gltf() {
             files.push(form.write(&gltf, dir.path(), &stem));
         }
     }
+    // The texture oracle's files (tests/textures.rs), in the image storage each is tested with.
+    for (name, fixture, images) in texture_fixtures::all() {
+        files.push(fixture.write(dir.path(), name, images));
+    }
     files.push(showcase_path());
     let reports = validate(&files);
+    // The one warning a file may have on purpose: the fixture that tests MikkTSpace tangents has
+    // a normal map and no TANGENT, which the validator notes as runtime-generated tangent space.
+    let expected = |r: &Report| {
+        r.file.ends_with("normal_map_mikktspace.gltf")
+            && r.errors == 0
+            && r.warnings == 1
+            && r.messages[0].starts_with("MESH_PRIMITIVE_GENERATED_TANGENT_SPACE")
+    };
     let bad: Vec<&Report> = reports
         .iter()
-        .filter(|r| r.errors > 0 || r.warnings > 0)
+        .filter(|r| (r.errors > 0 || r.warnings > 0) && !expected(r))
         .collect();
     let flagged: Vec<String> = bad
         .iter()

@@ -17,14 +17,16 @@ pub mod culling;
 mod gbuffer;
 mod raycast;
 mod shading;
+mod surface;
 #[cfg(test)]
 mod test_scenes;
+pub mod texture;
 mod triangles;
 
 use glam::DVec3;
 
 pub use compare::{compare, save_failure_artifacts, write_error_heatmap, ErrorStats, WorstPixel};
-pub use gbuffer::shade_gbuffer;
+pub use gbuffer::{shade_gbuffer, shade_textured_gbuffer, SurfaceBuffers};
 pub use raycast::{render_reference, render_reference_as};
 pub use shading::{range_window, shade, smooth_cone, LightState};
 
