@@ -7,7 +7,9 @@
 use std::mem::{offset_of, size_of};
 
 use illum::gpu::shader::LitInterface;
-use illum::render::uniforms::{DrawPush, FrameStd140, LightStd140, MaterialStd140, MAX_MATERIALS};
+use illum::render::uniforms::{
+    DrawPush, FrameStd140, LightStd140, MaterialStd140, SurfaceStd140, MAX_MATERIALS,
+};
 use spirq::prelude::*;
 use spirq::ty::{AccessType, DescriptorType};
 use spirq::ty::{StructType, Type};
@@ -44,6 +46,27 @@ const MATERIAL: Members = &[
     ("_pad1", offset_of!(MaterialStd140, _pad1)),
     ("emission", offset_of!(MaterialStd140, emission)),
     ("_pad2", offset_of!(MaterialStd140, _pad2)),
+];
+const SURFACE: Members = &[
+    (
+        "ambient_shininess",
+        offset_of!(SurfaceStd140, ambient_shininess),
+    ),
+    (
+        "diffuse_metallic",
+        offset_of!(SurfaceStd140, diffuse_metallic),
+    ),
+    (
+        "specular_roughness",
+        offset_of!(SurfaceStd140, specular_roughness),
+    ),
+    ("emission_kind", offset_of!(SurfaceStd140, emission_kind)),
+    ("params", offset_of!(SurfaceStd140, params)),
+    ("channel0_u", offset_of!(SurfaceStd140, channel0_u)),
+    ("channel0_v", offset_of!(SurfaceStd140, channel0_v)),
+    ("channel1_u", offset_of!(SurfaceStd140, channel1_u)),
+    ("channel1_v", offset_of!(SurfaceStd140, channel1_v)),
+    ("channels", offset_of!(SurfaceStd140, channels)),
 ];
 const DRAW: Members = &[
     ("model_view", offset_of!(DrawPush, model_view)),
@@ -112,13 +135,22 @@ fn check_matrices(what: &str, ty: &StructType) {
 
 /// The block type at set 0, `binding`, checked to have descriptor type `want`.
 fn descriptor(entry: &EntryPoint, binding: u32, want: &DescriptorType) -> Option<Type> {
+    descriptor_in(entry, 0, binding, want)
+}
+
+fn descriptor_in(
+    entry: &EntryPoint,
+    set: u32,
+    binding: u32,
+    want: &DescriptorType,
+) -> Option<Type> {
     entry.vars.iter().find_map(|var| match var {
         Variable::Descriptor {
             desc_bind,
             desc_ty,
             ty,
             ..
-        } if desc_bind.set() == 0 && desc_bind.bind() == binding => {
+        } if desc_bind.set() == set && desc_bind.bind() == binding => {
             assert_eq!(desc_ty, want, "binding {binding}: descriptor type");
             Some(ty.clone())
         }
@@ -195,6 +227,23 @@ fn check_stage_blocks(stage: &str, spirv: &[u8], all: bool) -> usize {
             &material,
             MATERIAL,
             size_of::<MaterialStd140>(),
+        );
+    }
+
+    // A textured build's SurfaceBlock, at the material set (MATERIAL_SET = 2) binding 0.
+    if let Some(surfaces) = descriptor_in(&entry, 2, 0, &uniform) {
+        let (surface, count, stride) = array_member(as_struct(&surfaces));
+        assert_eq!(count, Some(MAX_MATERIALS as u32), "{stage}: MAX_MATERIALS");
+        assert_eq!(
+            stride,
+            Some(size_of::<SurfaceStd140>()),
+            "{stage}: SurfaceMaterial array stride"
+        );
+        check_struct(
+            &format!("{stage} SurfaceMaterial"),
+            &surface,
+            SURFACE,
+            size_of::<SurfaceStd140>(),
         );
     }
 
@@ -281,13 +330,63 @@ fn fp16_fragment_stage_blocks_match_rust() {
 fn every_lit_build_reflects_and_its_blocks_match_rust() {
     for interface in LitInterface::all() {
         let stage = format!("{interface:?}");
-        let builds = [
-            ("vert", interface.vertex()),
-            ("frag", interface.fragment()),
-            ("fp16 frag", interface.fragment_fp16()),
-        ];
+        let mut builds = vec![("vert", interface.vertex()), ("frag", interface.fragment())];
+        // The fp16 variant is the bench's, for untextured scenes: textured builds have none.
+        if !interface.is_textured() {
+            builds.push(("fp16 frag", interface.fragment_fp16()));
+        }
         for (kind, spirv) in builds {
             check_stage_blocks(&format!("{stage} {kind}"), spirv.expect("built"), false);
+        }
+    }
+}
+
+/// Samplers, and the interface locations of the surface varyings (vertex inputs 2 to 5, fragment
+/// inputs 10 to 12), that a build declares.
+fn surface_interface(
+    spirv: &[u8],
+    input_locations: std::ops::RangeInclusive<u32>,
+) -> (usize, usize) {
+    let entry = reflect(spirv);
+    let samplers = entry
+        .vars
+        .iter()
+        .filter(|v| {
+            matches!(v, Variable::Descriptor { desc_ty, .. }
+                if *desc_ty == DescriptorType::CombinedImageSampler())
+        })
+        .count();
+    let inputs = entry
+        .vars
+        .iter()
+        .filter(|v| {
+            matches!(v, Variable::Input { location, .. }
+                if input_locations.contains(&location.loc()))
+        })
+        .count();
+    (samplers, inputs)
+}
+
+/// A scene pays only for what it uses: no untextured build declares a sampler, a UV vertex
+/// input or a surface varying, and every textured build declares its maps and UVs.
+#[test]
+fn untextured_builds_declare_no_sampler_and_no_surface_varying() {
+    for interface in LitInterface::all() {
+        let vertex = interface.vertex().expect("built");
+        let fragment = interface.fragment().expect("built");
+        let (_, uv_inputs) = surface_interface(vertex, 2..=5);
+        let (samplers, surface_inputs) = surface_interface(fragment, 10..=12);
+        if let LitInterface::Textured { tangent, .. } = interface {
+            // The normal map is read only where the interface carries the tangent.
+            let maps = if tangent { 6 } else { 5 };
+            assert_eq!(samplers, maps, "{interface:?}: the maps");
+            assert!(uv_inputs >= 2 && surface_inputs >= 1, "{interface:?}");
+        } else {
+            assert_eq!(
+                (samplers, uv_inputs, surface_inputs),
+                (0, 0, 0),
+                "{interface:?} declares texture state"
+            );
         }
     }
 }

@@ -145,3 +145,211 @@ fn every_textured_fixture_is_within_one_lsb_of_the_f64_reference() {
     }
     assert!(failures.is_empty(), "{failures:#?}");
 }
+
+/// Writes `png` bytes to `dir/name`.
+fn write_png(dir: &Path, name: &str, bytes: &[u8]) {
+    std::fs::write(dir.join(name), bytes).expect("write image");
+}
+
+/// Asserts one scene file's render within 1 LSB of the reference, with the maps mattering.
+fn assert_scene_within_one_lsb(name: &str, dir: &Path, toml: &str) {
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, toml).expect("write scene");
+    let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert!(scene.warnings.is_empty(), "{name}: {:?}", scene.warnings);
+    let o = against_reference(name, &scene);
+    assert!(
+        o.max_lsb <= 1 && o.compared * 4 >= o.total && o.changed * 10 >= o.compared,
+        "{name}: max {} LSB over {} of {} pixels; the maps change {}",
+        o.max_lsb,
+        o.compared,
+        o.total,
+        o.changed
+    );
+}
+
+/// The scene-file keys: every map of an OpenGL material, the sampler (nearest, per-axis wrap),
+/// the UV transform and the alpha cutoff, on the built-in plane turned to face the camera.
+#[test]
+fn scene_file_maps_are_within_one_lsb() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write_png(d, "albedo.png", &texture_fixtures::palette());
+    write_png(
+        d,
+        "spec.png",
+        &texture_fixtures::png(2, 2, |x, y| {
+            [(x * 200 + 40) as u8, (y * 200 + 40) as u8, 90, 255]
+        }),
+    );
+    write_png(
+        d,
+        "glow.png",
+        &texture_fixtures::png(4, 4, |x, _| [0, (x * 40) as u8, (x * 20) as u8, 255]),
+    );
+    write_png(
+        d,
+        "normal.png",
+        &texture_fixtures::png(4, 4, |x, y| {
+            [(90 + x * 25) as u8, (170 - y * 25) as u8, 240, 255]
+        }),
+    );
+    write_png(
+        d,
+        "ao.png",
+        &texture_fixtures::png(4, 4, |x, y| [((x * 4 + y) * 15) as u8, 0, 0, 255]),
+    );
+    write_png(
+        d,
+        "holes.png",
+        &texture_fixtures::png(4, 4, |x, y| {
+            [180, 160, 140, if (x + y) % 2 == 0 { 255 } else { 0 }]
+        }),
+    );
+    let common = "[image]\nwidth = 64\nheight = 64\n[camera]\neye = [0, 0, 2.6]\nfov_y = 50\n\
+                  [[lights]]\ntype = \"directional\"\ndirection = [-0.3, -0.4, -1]\n\
+                  [[lights]]\ntype = \"point\"\nposition = [0.5, 0.8, 1.5]\ncolor = [0.6, 0.6, 0.6]\n";
+    let plane = "[[objects]]\nmesh = \"plane\"\nmaterial = \"m\"\nrotate = [90, 0, 0]\n";
+    assert_scene_within_one_lsb(
+        "every_map",
+        d,
+        &format!(
+            "{common}{plane}[materials.m]\nambient = [0.3, 0.3, 0.3]\ndiffuse = [0.9, 0.8, 0.7]\n\
+             specular = [0.8, 0.8, 0.8]\nshininess = 24\nemission = [0.5, 0.5, 0.5]\n\
+             diffuse_map = \"albedo.png\"\nspecular_map = \"spec.png\"\nemission_map = \"glow.png\"\n\
+             normal_map = \"normal.png\"\nnormal_scale = 0.7\nocclusion_map = \"ao.png\"\n\
+             occlusion_strength = 0.6\nsampler = {{ filter = \"nearest\", wrap = [\"repeat\", \"clamp\"] }}\n\
+             uv_transform = {{ offset = [0.1, -0.2], rotation = 0.3, scale = [1.4, 1.1] }}\n"
+        ),
+    );
+    assert_scene_within_one_lsb(
+        "alpha_cutoff",
+        d,
+        &format!(
+            "{common}{plane}cull = \"none\"\n[materials.m]\ndiffuse_map = \"holes.png\"\n\
+             alpha_cutoff = 0.5\nsampler = {{ filter = \"nearest\" }}\n"
+        ),
+    );
+}
+
+/// MTL's map statements: map_Kd with -o and -s, map_Ks, map_Ke, bump with -bm, and map_d on the
+/// diffuse map's own file (its alpha cut at 0.5), on an OBJ quad with `vt` coordinates.
+#[test]
+fn mtl_maps_are_within_one_lsb() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    // The palette's colours with every other texel cut out.
+    write_png(
+        d,
+        "albedo.png",
+        &texture_fixtures::png(4, 4, |x, y| {
+            let alpha = if (x + y) % 2 == 0 { 255 } else { 0 };
+            [
+                (x * 60 + 20) as u8,
+                (y * 60 + 30) as u8,
+                ((x + y) * 25 + 40) as u8,
+                alpha,
+            ]
+        }),
+    );
+    write_png(
+        d,
+        "bump.png",
+        &texture_fixtures::png(4, 4, |x, y| {
+            [(100 + x * 20) as u8, (160 - y * 20) as u8, 235, 255]
+        }),
+    );
+    write_png(
+        d,
+        "glow.png",
+        &texture_fixtures::png(2, 2, |x, y| [(x * 90) as u8, 0, (y * 90) as u8, 255]),
+    );
+    std::fs::write(
+        d.join("quad.obj"),
+        "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
+         vn 0 0 1\nusemtl m\nf 1/1/1 2/2/1 3/3/1 4/4/1\n",
+    )
+    .expect("write OBJ");
+    std::fs::write(
+        d.join("quad.mtl"),
+        "newmtl m\nKd 0.9 0.9 0.9\nKs 0.6 0.6 0.6\nNs 16\nKe 0.4 0.4 0.4\n\
+         map_Kd -o 0.25 0 -s 1.5 1.5 albedo.png\nmap_Ks glow.png\nmap_Ke -clamp on glow.png\n\
+         map_d -o 0.25 0 -s 1.5 1.5 albedo.png\nbump -bm 0.6 bump.png\n",
+    )
+    .expect("write MTL");
+    assert_scene_within_one_lsb(
+        "mtl",
+        d,
+        "[image]\nwidth = 64\nheight = 64\n[camera]\neye = [0, 0, 2.6]\nfov_y = 50\n\
+         [[lights]]\ntype = \"directional\"\ndirection = [-0.3, -0.4, -1]\n\
+         [[objects]]\nmesh = \"quad.obj\"\n",
+    );
+}
+
+/// Minified, mipmapped sampling: a plane seen at a grazing angle, its map (a 64x64 pattern of
+/// smooth stripes) tiled eight times, trilinear. Vulkan lets the implementation choose the level
+/// of detail, so the render is held to a bound measured against the reference (whose level of
+/// detail comes from its own finite differences) rather than to 1 LSB: on lavapipe, measured
+/// 2026-12-22, p99 3 LSB and max 4 LSB; held to p99 <= 4 and max <= 8.
+#[test]
+fn minified_mipmapped_sampling_is_within_its_measured_bound() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    write_png(
+        d,
+        "stripes.png",
+        &texture_fixtures::png(64, 64, |x, y| {
+            let s = |t: f64| ((t * std::f64::consts::TAU).sin() * 0.5 + 0.5) * 255.0;
+            let (u, v) = (f64::from(x) / 64.0, f64::from(y) / 64.0);
+            [
+                s(u * 2.0) as u8,
+                s(v * 3.0) as u8,
+                s((u + v) * 1.5) as u8,
+                255,
+            ]
+        }),
+    );
+    let toml =
+        "[image]\nwidth = 96\nheight = 64\n[camera]\neye = [0, 0.35, 3]\ntarget = [0, 0, -2]\n\
+                fov_y = 50\n[[lights]]\ntype = \"directional\"\ndirection = [0, -1, -0.2]\n\
+                [[objects]]\nmesh = \"plane\"\nscale = 4\nmaterial = \"m\"\n[materials.m]\n\
+                diffuse_map = \"stripes.png\"\nuv_transform = { scale = [8, 8] }\n";
+    let path = d.join("minified.toml");
+    std::fs::write(&path, toml).expect("write scene");
+    let scene = Scene::load(&path).expect("scene");
+    let format = OutputFormat::Rgba8;
+    let (image, gbuffer) = with_validated_context(|context| {
+        let mut renderer = Renderer::new(context).expect("renderer");
+        let image = renderer.render(&scene, format).expect("render");
+        (image, renderer.gbuffer(&scene).expect("G-buffer"))
+    });
+    let surface = gbuffer.surface.as_ref().expect("textured");
+    let buffers = SurfaceBuffers {
+        width: gbuffer.width as usize,
+        uv: &surface.uv,
+        color: &surface.color,
+        tangent: &surface.tangent,
+    };
+    let truth = shade_textured_gbuffer(
+        &scene,
+        &gbuffer.position,
+        &gbuffer.normal_material,
+        &buffers,
+    )
+    .expect("reference");
+    let reference = render_reference_as(&scene, format).with_colors(&truth);
+    let mask: Vec<bool> = reference
+        .edge_mask()
+        .iter()
+        .zip(&truth)
+        .map(|(&edge, t)| edge || t.is_none())
+        .collect();
+    let stats = compare(&image.rgba, &reference, format, &mask);
+    println!("minified: {stats}; p99 {} LSB", stats.p99_lsb);
+    let compared = mask.iter().filter(|m| !**m).count();
+    assert!(compared * 3 >= truth.len(), "{compared} pixels compared");
+    assert!(
+        stats.p99_lsb <= 4 && stats.max_lsb <= 8,
+        "minified sampling beyond its bound: {stats}"
+    );
+}
