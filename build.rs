@@ -250,6 +250,14 @@ fn main() {
                 let output = format!("lit_{name}.{extension}");
                 lit_modules.push(output.clone());
                 builds.push((file, output, macros.clone()));
+                // Every vertex stage also reads its transforms per instance (ILLUM_INSTANCED).
+                if extension == "vert" {
+                    let output = format!("lit_{name}_inst.vert");
+                    let mut macros = macros.clone();
+                    macros.push(("ILLUM_INSTANCED", "1".to_string()));
+                    lit_modules.push(output.clone());
+                    builds.push((file, output, macros));
+                }
                 // Textured interfaces have neither: the planted fault and the fp16 variant are
                 // for the untextured scenes of `illum check` and the bench.
                 let textured = name.starts_with('t');

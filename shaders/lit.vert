@@ -10,6 +10,17 @@
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
+#ifdef ILLUM_INSTANCED
+// Instanced draws (src/render/instances.rs): each instance's camera-relative model-view and normal
+// matrix from binding 2, in place of the push constants' (which still give the material).
+layout(location = 6) in mat4 in_model_view;
+layout(location = 10) in mat3 in_normal_matrix;
+#define MODEL_VIEW in_model_view
+#define NORMAL_MATRIX in_normal_matrix
+#else
+#define MODEL_VIEW draw.model_view
+#define NORMAL_MATRIX draw.normal_matrix
+#endif
 #ifdef ILLUM_TEXTURED
 // The mesh's surface attributes (binding 1, src/render/gpu_scene.rs's SurfaceVertex).
 layout(location = 2) in vec2 in_uv0;
@@ -36,8 +47,8 @@ void main() {
     // EQUAL), so both pipelines must compute bit-identical positions: `precise` forbids contracting
     // these products into FMAs differently per pipeline. (`invariant gl_Position` would say the same,
     // but validation layer 1.3.239's SPIR-V validator warns about Invariant on gl_PerVertex's member.)
-    precise vec4 eye = draw.model_view * vec4(in_position, 1.0);
-    vec3 n = safe_normalize(draw.normal_matrix * in_normal);
+    precise vec4 eye = MODEL_VIEW * vec4(in_position, 1.0);
+    vec3 n = safe_normalize(NORMAL_MATRIX * in_normal);
 #ifdef ILLUM_GOURAUD
     MaterialTerms m = material_terms(material_block.materials[draw.material]);
     vec3 front = illuminate(eye.xyz, n, m);
@@ -79,7 +90,7 @@ void main() {
 #ifdef ILLUM_TANGENT
     // A tangent moves with the surface (the model-view itself, not the normal matrix); a mirroring
     // transform reverses the frame's handedness, so its sign goes into w.
-    mat3 linear = mat3(draw.model_view);
+    mat3 linear = mat3(MODEL_VIEW);
     float mirrored = determinant(linear) < 0.0 ? -1.0 : 1.0;
     v_tangent = vec4(linear * in_tangent.xyz, in_tangent.w * mirrored);
 #endif

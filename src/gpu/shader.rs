@@ -100,6 +100,12 @@ impl LitInterface {
         self.module(".vert")
     }
 
+    /// SPIR-V of lit.vert for this interface, reading each instance's transforms from binding 2
+    /// (`ILLUM_INSTANCED`).
+    pub fn vertex_instanced(self) -> Result<&'static [u8]> {
+        self.module("_inst.vert")
+    }
+
     /// SPIR-V of lit.frag for this interface.
     pub fn fragment(self) -> Result<&'static [u8]> {
         #[cfg(feature = "testing")]

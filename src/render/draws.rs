@@ -14,7 +14,7 @@ use crate::gpu::render_pass::{record_in_pass, PassInstance};
 use crate::scene::{camera::mirrors, Cull, Scene};
 use crate::shading::constants::MATERIAL_SET;
 
-/// One indexed draw: a mesh part of an object.
+/// One indexed draw: a mesh part of an object, or of a run of objects drawn as its instances.
 pub(crate) struct Draw {
     mesh: usize,
     cull: vk::CullModeFlags,
@@ -22,6 +22,10 @@ pub(crate) struct Draw {
     push: DrawPush,
     first_index: u32,
     index_count: u32,
+    /// The run's first object (its entry in the instance stream) and its length; (0, 1) for a
+    /// draw that reads its transforms from the push constants.
+    first_instance: u32,
+    instance_count: u32,
 }
 
 /// The one recorder of a lit pass's draws, for every frame illum records: the headless plain
@@ -43,6 +47,8 @@ pub(crate) struct LitDraws<'a> {
     /// A textured scene's material sets by material index, bound at `MATERIAL_SET` per draw (its
     /// pipeline layout is the textured one); empty for an untextured scene.
     pub(crate) material_sets: &'a [vk::DescriptorSet],
+    /// An instanced scene's per-instance transforms, bound at binding 2 (`super::instances`).
+    pub(crate) instances: Option<vk::Buffer>,
 }
 
 impl LitDraws<'_> {
@@ -103,6 +109,10 @@ impl LitDraws<'_> {
                 );
             }
         }
+        if let Some(instances) = self.instances {
+            // SAFETY: as above; the pipeline reads binding 2 per instance.
+            unsafe { raw.cmd_bind_vertex_buffers(cmd, 2, &[instances], &[0]) };
+        }
         let mut bound_mesh = None;
         let mut bound_material = None;
         for draw in self.draws {
@@ -140,16 +150,31 @@ impl LitDraws<'_> {
                     0,
                     bytemuck::bytes_of(&draw.push),
                 );
-                raw.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, 0, 0);
+                raw.cmd_draw_indexed(
+                    cmd,
+                    draw.index_count,
+                    draw.instance_count,
+                    draw.first_index,
+                    0,
+                    draw.first_instance,
+                );
             }
         }
     }
 }
 
-/// The draw list: per object, its cull mode and front face, and one push-constant block per part.
-pub(crate) fn draws(scene: &Scene) -> Vec<Draw> {
+/// The draw list: per object, its cull mode and front face, and one push-constant block per part;
+/// with `instanced`, per run of objects that repeat one draw (`super::instances::runs`), one draw
+/// per part with the run's objects as its instances.
+pub(crate) fn draws(scene: &Scene, instanced: bool) -> Vec<Draw> {
+    let runs = if instanced {
+        super::instances::runs(scene)
+    } else {
+        (0..scene.objects.len()).map(|i| (i, 1)).collect()
+    };
     let mut draws = Vec::new();
-    for (index, object) in scene.objects.iter().enumerate() {
+    for (index, count) in runs {
+        let object = &scene.objects[index];
         let (cull, two_sided) = match object.cull {
             Cull::Back => (vk::CullModeFlags::BACK, false),
             Cull::None => (vk::CullModeFlags::NONE, true),
@@ -178,6 +203,8 @@ pub(crate) fn draws(scene: &Scene) -> Vec<Draw> {
                 push: pack_draw(scene, index, material, two_sided),
                 first_index: part.first_index,
                 index_count: part.index_count,
+                first_instance: if instanced { index as u32 } else { 0 },
+                instance_count: count as u32,
             });
         }
     }

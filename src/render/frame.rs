@@ -114,7 +114,7 @@ impl PreparedScene {
             key: *key,
             extent,
             gpu_scene,
-            draws: draws(scene),
+            draws: draws(scene, key.instanced),
             clear_colors,
             clear_depth,
             drawn: AtomicBool::new(false),
@@ -290,6 +290,10 @@ impl PreparedScene {
             draws: &self.draws,
             extent,
             material_sets: self.gpu_scene.material_sets(),
+            instances: self
+                .gpu_scene
+                .instance_buffer()
+                .filter(|_| self.key.instanced),
         };
         // SAFETY: cmd is recording outside a render pass; every handle is owned by `self` or the
         // renderer and outlives the submission, whose fence the renderer's ring waits.

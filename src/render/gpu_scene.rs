@@ -12,6 +12,7 @@ use std::sync::Arc;
 use ash::vk;
 use glam::DMat4;
 
+use super::instances::pack_instances;
 use super::lit_pass::BINDINGS;
 use super::lit_pass::{LitLayout, SurfaceVertex, Vertex};
 use super::mesh_order::TriangleOrder;
@@ -216,6 +217,8 @@ pub(crate) struct GpuScene {
     _textures: Option<Arc<SceneTextures>>,
     /// Every material's set (empty for an untextured scene), by material index.
     material_sets: Vec<vk::DescriptorSet>,
+    /// An instanced scene's per-object transforms (binding 2, `super::instances`).
+    instances: Option<Buffer>,
     // The set (with its pool) goes before the buffers it points at.
     set: DescriptorSet,
     frame: Buffer,
@@ -280,10 +283,26 @@ impl GpuScene {
         let material_sets = textures
             .as_deref()
             .map_or_else(Vec::new, SceneTextures::sets);
+        let instances = if super::plan::instanced(scene) {
+            let data = pack_instances(scene);
+            let mut buffer = Buffer::new(
+                device,
+                &BufferDesc::upload(
+                    "instance transforms",
+                    size_of_val(data.as_slice()) as u64,
+                    vk::BufferUsageFlags::VERTEX_BUFFER,
+                ),
+            )?;
+            buffer.write(&data)?;
+            Some(buffer)
+        } else {
+            None
+        };
         Ok(GpuScene {
             meshes,
             _textures: textures,
             material_sets,
+            instances,
             set,
             frame,
             lights,
@@ -322,6 +341,11 @@ impl GpuScene {
         Ok(Some(Arc::new(textures)))
     }
 
+    /// An instanced scene's per-object transforms (binding 2).
+    pub(crate) fn instance_buffer(&self) -> Option<vk::Buffer> {
+        self.instances.as_ref().map(Buffer::raw)
+    }
+
     /// A textured scene's material sets by material index; empty for an untextured one.
     pub(crate) fn material_sets(&self) -> &[vk::DescriptorSet] {
         &self.material_sets
@@ -333,6 +357,10 @@ impl GpuScene {
     /// still reading these buffers is pending (the per-frame slot rule of `live`).
     pub(crate) fn update(&mut self, scene: &Scene) -> Result<()> {
         self.frame.write(&[pack_frame(scene)])?;
+        if let Some(instances) = self.instances.as_mut() {
+            // Camera-relative: they move with the camera, like the push constants.
+            instances.write(&pack_instances(scene))?;
+        }
         let lights = pack_lights(&eye_lights(scene));
         let bytes = size_of_val(lights.as_slice()) as u64;
         if bytes > self.lights.size() {

@@ -126,6 +126,8 @@ pub(crate) struct PipelineKey {
     /// The scene's lights and material baked into the pipeline (`super::baked`), or `None`: flat
     /// inputs from the buffers.
     pub(crate) baked: Option<BakedConstants>,
+    /// The vertex stage reads each instance's transforms from binding 2 (`super::instances`).
+    pub(crate) instanced: bool,
 }
 
 impl PipelineKey {
@@ -150,6 +152,7 @@ impl PipelineKey {
             depth: scene.camera.depth,
             samples: scene.image.samples,
             baked: None,
+            instanced: super::plan::instanced(scene),
         }
     }
 
@@ -311,6 +314,15 @@ pub(crate) fn create_pipeline_with(
     tiled: Option<TiledStage>,
 ) -> Result<Owned<vk::Pipeline>> {
     let (vert, frag, vertex_interface) = stage_modules(device, key, tiled)?;
+    let vert = match (key.instanced, vertex_interface) {
+        (true, Some(interface)) if tiled.is_none() => interface.vertex_instanced()?,
+        (true, _) => {
+            return Err(crate::Error::Internal(
+                "instanced draws are the single lit pass's, with a lit.vert build",
+            ))
+        }
+        (false, _) => vert,
+    };
     let vert = shader::module(device, vert, "lit.vert")?;
     let frag = frag
         .map(|(spirv, name)| shader::module(device, spirv, name))
@@ -347,7 +359,10 @@ pub(crate) fn create_pipeline_with(
             constants: &constants,
         });
     }
-    let (bindings, attributes) = vertex_input(vertex_interface);
+    let (mut bindings, mut attributes) = vertex_input(vertex_interface);
+    if key.instanced {
+        instance_input(&mut bindings, &mut attributes);
+    }
     // The tiled lit pass shades exactly the fragments the pre-pass kept (lit.vert's gl_Position
     // products are `precise`, so both passes compute the same depth).
     let (compare, write) = match tiled {
@@ -423,6 +438,35 @@ type StageModules = (
     Option<(&'static [u8], &'static str)>,
     Option<LitInterface>,
 );
+
+/// Binding 2 of an instanced pipeline: per instance its model-view (locations 6 to 9) and normal
+/// matrix (10 to 12), as `super::instances::InstanceData` lays them out.
+fn instance_input(
+    bindings: &mut Vec<vk::VertexInputBindingDescription>,
+    attributes: &mut Vec<vk::VertexInputAttributeDescription>,
+) {
+    bindings.push(vk::VertexInputBindingDescription {
+        binding: 2,
+        stride: size_of::<super::instances::InstanceData>() as u32,
+        input_rate: vk::VertexInputRate::INSTANCE,
+    });
+    for column in 0..4u32 {
+        attributes.push(vk::VertexInputAttributeDescription {
+            location: 6 + column,
+            binding: 2,
+            format: vk::Format::R32G32B32A32_SFLOAT,
+            offset: 16 * column,
+        });
+    }
+    for column in 0..3u32 {
+        attributes.push(vk::VertexInputAttributeDescription {
+            location: 10 + column,
+            binding: 2,
+            format: vk::Format::R32G32B32_SFLOAT,
+            offset: 64 + 12 * column,
+        });
+    }
+}
 
 /// The vertex streams a vertex stage of `interface` reads: binding 0's position and normal, and
 /// for a textured interface binding 1's UV sets, and the colour and tangent where it carries them.

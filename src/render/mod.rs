@@ -28,12 +28,14 @@ mod embed;
 mod frame;
 mod gpu_scene;
 mod headless;
+mod instances;
 mod limits;
 mod lit_pass;
 mod live;
 mod mesh_order;
 mod options;
 mod pass;
+mod plan;
 mod queue;
 mod rendering;
 #[cfg(feature = "testing")]
@@ -259,6 +261,8 @@ impl Renderer {
         };
         let mut key = PipelineKey::for_scene(scene, fragment, format.is_8bit());
         key.color = options.color;
+        // The pre-pass frame and the bench's substitute shaders draw object by object.
+        key.instanced &= options.shape == FrameShape::Auto;
         let mut key = match options.pipeline {
             PipelineChoice::Specialized => key,
             PipelineChoice::Generic => key.generic(),

@@ -137,14 +137,26 @@ pub(super) fn vec3(v: DVec3) -> String {
 
 /// M = T * Rz * Ry * Rx * S (angles in degrees), composed in f64, and checked to be invertible.
 pub(super) fn transform(check: &Check, i: usize, raw: &RawObject) -> Result<DMat4> {
-    let translate = check.finite3(&format!("objects[{i}].translate"), raw.translate)?;
-    let rotate = check.finite3(&format!("objects[{i}].rotate"), raw.rotate)?;
-    let scale_key = format!("objects[{i}].scale");
-    let written = match raw.scale {
+    let placement = (raw.translate, raw.rotate, raw.scale);
+    placed(check, &format!("objects[{i}]"), placement)
+}
+
+/// The transform `T * Rz * Ry * Rx * S` of a placement (translate, rotate in degrees, scale) whose
+/// keys are under `at` (an object, or one of its instances), checked to be invertible in f64.
+pub(super) fn placed(
+    check: &Check,
+    at: &str,
+    (translate, rotate, scale): ([f64; 3], [f64; 3], RawScale),
+) -> Result<DMat4> {
+    let translate = check.finite3(&format!("{at}.translate"), translate)?;
+    let rotate = check.finite3(&format!("{at}.rotate"), rotate)?;
+    let scale_key = format!("{at}.scale");
+    let raw_scale = scale;
+    let written = match raw_scale {
         RawScale::Uniform(s) => num(s),
         RawScale::PerAxis(xyz) => vec3(DVec3::from_array(xyz)),
     };
-    let scale = DVec3::from_array(raw.scale.per_axis());
+    let scale = DVec3::from_array(raw_scale.per_axis());
     if !scale.is_finite() {
         return Err(check.error(
             &scale_key,

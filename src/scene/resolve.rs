@@ -17,7 +17,7 @@ use std::sync::Arc;
 
 use glam::DMat4;
 
-use super::check::{transform, Check, MAX_MATERIALS};
+use super::check::{placed, transform, Check, MAX_MATERIALS};
 use super::gltf::GltfModel;
 use super::mesh::BUILTINS;
 use super::model::is_gltf_path;
@@ -305,7 +305,32 @@ pub(super) fn objects(
         .collect();
     for (i, o) in raw.iter().enumerate() {
         let key = format!("objects[{i}].mesh");
-        let transform = transform(check, i, o)?;
+        let object_transform = transform(check, i, o)?;
+        // Each instance is the object once more, under its own placement.
+        let placements = match &o.instances {
+            None => vec![object_transform],
+            Some(list) => list
+                .iter()
+                .enumerate()
+                .map(|(k, instance)| {
+                    let at = format!("objects[{i}].instances[{k}]");
+                    let local = placed(
+                        check,
+                        &at,
+                        (instance.translate, instance.rotate, instance.scale),
+                    )?;
+                    let world = object_transform * local;
+                    if gltf::drawable(&world) {
+                        Ok(world)
+                    } else {
+                        Err(check.error(
+                            format!("{at}.scale"),
+                            "the instance's transform under the object's cannot be inverted in f64",
+                        ))
+                    }
+                })
+                .collect::<Result<Vec<_>>>()?,
+        };
         if o.mesh.is_empty() {
             return Err(check.error(
                 key,
@@ -321,7 +346,9 @@ pub(super) fn objects(
         };
         if is_gltf_path(Path::new(&o.mesh)) {
             let path = scene_relative(check, &o.mesh);
-            b.gltf_objects(&key, &path, transform, material, o.cull)?;
+            for transform in placements {
+                b.gltf_objects(&key, &path, transform, material, o.cull)?;
+            }
             continue;
         }
         let mesh = b.simple_mesh(&key, &o.mesh)?;
@@ -334,7 +361,9 @@ pub(super) fn objects(
             RawCull::Auto | RawCull::None => Cull::None,
             RawCull::Back => Cull::Back,
         };
-        b.push_object(mesh, transform, cull, parts);
+        for transform in placements {
+            b.push_object(mesh, transform, cull, parts.clone());
+        }
     }
 
     let from_scene = named.len();

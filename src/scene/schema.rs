@@ -335,6 +335,22 @@ pub(super) struct RawObject {
     pub scale: RawScale,
     #[serde(default)]
     pub cull: RawCull,
+    /// Copies of the object, each placed by its own transform under the object's (drawn as
+    /// instances of one mesh).
+    #[serde(default)]
+    pub instances: Option<Vec<RawInstance>>,
+}
+
+/// One of `objects[].instances`: a placement under the object's transform.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawInstance {
+    #[serde(default)]
+    pub translate: [f64; 3],
+    #[serde(default)]
+    pub rotate: [f64; 3],
+    #[serde(default)]
+    pub scale: RawScale,
 }
 
 impl RawObject {
@@ -347,6 +363,7 @@ impl RawObject {
             rotate: [0.0; 3],
             scale: RawScale::default(),
             cull: RawCull::default(),
+            instances: None,
         }
     }
 }

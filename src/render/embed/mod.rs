@@ -77,6 +77,7 @@ impl FrameDraws {
             draws: &self.draw_list,
             extent: self.extent,
             material_sets: gpu_scene.material_sets(),
+            instances: gpu_scene.instance_buffer(),
         }
         .record(device, cmd);
     }
@@ -273,7 +274,7 @@ impl Renderer {
             .output
             .map_or_else(|| clamps(target.color_format), OutputFormat::is_8bit);
         let key = PipelineKey::for_scene(&scene.scene, FragmentStage::Lit, clamped);
-        let draw_list = draws(&scene.scene);
+        let draw_list = draws(&scene.scene, key.instanced && !tiled::applies(&scene.scene));
         drop_stale_culling(&mut scene.culling[slot], frame, n);
         let (pipeline, pipeline_layout, culling) = if tiled::applies(&scene.scene) {
             let (pipeline, layout, index) =

@@ -176,6 +176,7 @@ impl TiledDepth {
             extent: self.extent,
             // Culled and pre-pass frames draw untextured scenes only.
             material_sets: &[],
+            instances: None,
         };
         // SAFETY: cmd is recording outside a render pass; every handle is owned by `self` or the
         // scene, which outlive the submission.

@@ -2,28 +2,10 @@
 //! ([`TiledKey`]): frames that agree on it share render passes, layouts and pipelines.
 
 use crate::render::lit_pass::PipelineKey;
-use crate::scene::{LightKind, Scene, ShadingRate};
+use crate::scene::Scene;
 
-/// Whether `scene` is drawn culled: culling enabled, per-fragment shading, one sample, and at least
-/// `culling.min_lights` point or spot lights (and at least one; lights of infinite range count,
-/// they are bound like the others but never dropped).
-pub(crate) fn applies(scene: &Scene) -> bool {
-    scene.culling.enabled
-        && scene.shading.rate == ShadingRate::Fragment
-        && scene.image.samples == 1
-        && positional_lights(scene) >= scene.culling.min_lights.max(1)
-        // The culled lit pass has no textured build yet: a textured scene shades every light.
-        && !crate::render::surface::SurfaceFeatures::of_scene(scene).textured
-}
-
-/// The scene's point and spot lights: the culling pass's lights (`shading::culling::CullLights`).
-fn positional_lights(scene: &Scene) -> usize {
-    scene
-        .lights
-        .iter()
-        .filter(|l| l.kind != LightKind::Directional)
-        .count()
-}
+pub(crate) use crate::render::plan::culled as applies;
+use crate::render::plan::positional_lights;
 
 /// What a tiled frame does between its depth pre-pass and its lit pass.
 #[derive(Debug, Clone, Copy, PartialEq)]

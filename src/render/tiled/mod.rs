@@ -152,6 +152,7 @@ impl TiledFrame {
             extent,
             // Culled and pre-pass frames draw untextured scenes only.
             material_sets: &[],
+            instances: None,
         };
         // SAFETY: cmd is recording outside a render pass; every handle is owned by `self` or the
         // prepared scene, which outlives the submission.

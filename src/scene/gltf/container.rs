@@ -14,15 +14,18 @@ use super::Fail;
 
 /// Extensions a file may require: KHR_lights_punctual (lights), KHR_materials_specular and
 /// KHR_materials_emissive_strength (material factors), KHR_texture_transform (map UVs),
-/// KHR_materials_unlit, and KHR_materials_ior, which only changes what illum does not model. Anything else required (Draco, meshopt, mesh quantization, texture
+/// KHR_materials_unlit, KHR_mesh_quantization (integer attributes, which the accessor reader takes
+/// in every component type), EXT_mesh_gpu_instancing, and KHR_materials_ior, which only changes what illum does not model. Anything else required (Draco, meshopt, mesh quantization, texture
 /// transforms...) changes the geometry or appearance in ways illum cannot draw.
-pub(super) const SUPPORTED_REQUIRED: [&str; 6] = [
+pub(super) const SUPPORTED_REQUIRED: [&str; 8] = [
     "KHR_lights_punctual",
     "KHR_materials_specular",
     "KHR_materials_emissive_strength",
     "KHR_materials_ior",
     "KHR_texture_transform",
     "KHR_materials_unlit",
+    "KHR_mesh_quantization",
+    "EXT_mesh_gpu_instancing",
 ];
 
 /// The GLB magic and the chunk types of the glTF 2.0 binary container.

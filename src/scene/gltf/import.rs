@@ -9,8 +9,8 @@ use glam::{DMat4, DVec3};
 use gltf::json::validation::Checked;
 
 use super::{
-    accessor, container, material, nodes, primitive, textures, GltfModel, Instance, MeshGroup,
-    PlacedCamera, Projection,
+    accessor, container, instancing, material, nodes, primitive, textures, GltfModel, Instance,
+    MeshGroup, PlacedCamera, Projection,
 };
 use crate::scene::{Light, LightKind};
 use crate::{Error, Result};
@@ -89,7 +89,6 @@ fn import(path: &Path) -> Result<GltfModel, Fail> {
     for p in &placed {
         let node = &root.nodes[p.node];
         skinned += usize::from(node.skin.is_some() && node.mesh.is_some());
-        let usable = super::drawable(&p.world);
         if let Some(mesh) = node.mesh {
             let m = mesh.value();
             let groups = match converted.entry(m) {
@@ -105,15 +104,22 @@ fn import(path: &Path) -> Result<GltfModel, Fail> {
                     entry.insert((first..meshes.len()).collect())
                 }
             };
-            if usable {
+            // EXT_mesh_gpu_instancing: the mesh once per instance, under the node.
+            let placements = match instancing::instances(&data, &mut budget, p.node)? {
+                Some(local) => local.iter().map(|m| p.world * *m).collect(),
+                None => vec![p.world],
+            };
+            for world in placements {
+                if !super::drawable(&world) {
+                    singular.push(p.node);
+                    continue;
+                }
                 for &g in groups.iter() {
                     model.instances.push(Instance {
                         mesh: g,
-                        transform: p.world,
+                        transform: world,
                     });
                 }
-            } else {
-                singular.push(p.node);
             }
         }
         if let Some(light) = node

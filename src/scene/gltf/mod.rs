@@ -26,6 +26,8 @@ mod accessor;
 mod container;
 #[cfg(feature = "gltf")]
 mod import;
+#[cfg(feature = "gltf")]
+mod instancing;
 mod material;
 #[cfg(feature = "gltf")]
 mod nodes;
