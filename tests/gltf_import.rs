@@ -21,8 +21,8 @@ use serde_json::json;
 /// to the validator (tests/gltf_validator.rs checks the fixtures themselves).
 const INVALID_ON_PURPOSE: &[&str] = &[
     "draco",
-    "meshopt",
-    "quantized",
+    "basisu",
+    "spec_gloss",
     "index_range",
     "outside",
     "cycle",
@@ -494,8 +494,8 @@ fn unsupported_required_extensions_are_refused_by_name() {
     let dir = tempfile::tempdir().expect("temp dir");
     for (name, extension) in [
         ("draco", "KHR_draco_mesh_compression"),
-        ("meshopt", "EXT_meshopt_compression"),
-        ("quantized", "KHR_mesh_quantization"),
+        ("basisu", "KHR_texture_basisu"),
+        ("spec_gloss", "KHR_materials_pbrSpecularGlossiness"),
     ] {
         let mut g = fixtures::cube_flat();
         g.doc["extensionsUsed"] = json!([extension]);
@@ -508,10 +508,22 @@ fn unsupported_required_extensions_are_refused_by_name() {
             &[extension, "does not support"],
         );
     }
-    // KHR_materials_specular may be required (the crate's own list lacks it).
-    let mut g = fixtures::materials();
-    g.doc["extensionsRequired"] = json!(["KHR_materials_specular"]);
-    assert!(Scene::load(&write(dir.path(), "specular_required", &g, Form::Glb)).is_ok());
+    // KHR_materials_specular may be required (the crate's own list lacks it), and so may what
+    // illum draws: texture transforms, unlit materials, quantized, compressed and instanced meshes.
+    for extension in [
+        "KHR_materials_specular",
+        "KHR_texture_transform",
+        "KHR_materials_unlit",
+        "KHR_mesh_quantization",
+        "EXT_meshopt_compression",
+        "EXT_mesh_gpu_instancing",
+    ] {
+        let mut g = fixtures::materials();
+        g.doc["extensionsRequired"] = json!([extension]);
+        let name = format!("{extension}_required");
+        let loaded = Scene::load(&write(dir.path(), &name, &g, Form::Glb));
+        assert!(loaded.is_ok(), "{extension}: {loaded:?}");
+    }
 }
 
 #[test]

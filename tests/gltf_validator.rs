@@ -2,10 +2,13 @@
 //! `gltf-validator`, run with node through scripts/gltf-validate.cjs; scripts/setup.sh installs it
 //! into target/tools/gltf-validator). Every fixture of tests/common/gltf_fixtures.rs is checked in
 //! each form it is written in (`data:` URI, external `.bin`, `.glb`), every textured fixture of
-//! tests/common/texture_fixtures.rs with its images, and so is the README's model,
+//! tests/common/texture_fixtures.rs with its images, the geometry extensions' files of
+//! tests/common/extension_fixtures.rs, and so is the README's model,
 //! examples/models/showcase.gltf, which must also be exactly what the fixture writes. A missing
 //! validator fails the test; it never skips.
 
+#[path = "common/extension_fixtures.rs"]
+mod extension_fixtures;
 #[path = "common/gltf_fixtures.rs"]
 mod gltf_fixtures;
 #[path = "common/gltf_writer.rs"]
@@ -66,6 +69,13 @@ fn every_file_the_tests_write_is_valid_gltf() {
     // The texture oracle's files (tests/textures.rs), in the image storage each is tested with.
     for (name, fixture, images) in texture_fixtures::all() {
         files.push(fixture.write(dir.path(), name, images));
+    }
+    // The geometry extensions' files (tests/gltf_extensions.rs) and their plain twins.
+    for (name, extended, plain) in extension_fixtures::all() {
+        for form in [Form::Embedded, Form::Glb] {
+            files.push(form.write(&extended, dir.path(), &format!("{name}_ext_{form:?}")));
+            files.push(form.write(&plain, dir.path(), &format!("{name}_plain_{form:?}")));
+        }
     }
     files.push(showcase_path());
     let reports = validate(&files);

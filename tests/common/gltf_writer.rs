@@ -201,7 +201,15 @@ impl Gltf {
             if let Some(uri) = uri {
                 buffer["uri"] = json!(uri);
             }
-            doc["buffers"] = json!([buffer]);
+            // Buffers after the file's own (`extraBuffers`, e.g. a meshopt fallback) follow it.
+            let extra = doc
+                .as_object_mut()
+                .and_then(|o| o.remove("extraBuffers"))
+                .and_then(|v| v.as_array().cloned())
+                .unwrap_or_default();
+            let mut buffers = vec![buffer];
+            buffers.extend(extra);
+            doc["buffers"] = json!(buffers);
         }
         doc
     }

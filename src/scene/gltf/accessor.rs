@@ -51,6 +51,9 @@ impl Budget {
 pub(super) struct Data<'a> {
     pub root: &'a Root,
     pub buffers: &'a [Vec<u8>],
+    /// Per buffer view, its decoded bytes where it is compressed (EXT_meshopt_compression), which
+    /// stand in for the view's range of its buffer.
+    pub decoded: &'a [Option<Vec<u8>>],
 }
 
 fn component_size(c: ComponentType) -> u64 {
@@ -133,12 +136,16 @@ fn view_range<'a>(
             format!("{stride} is smaller than the {size}-byte elements read through it"),
         ));
     }
-    let buffer = data
-        .buffers
-        .get(v.buffer.value())
-        .ok_or_else(|| Fail::at(format!("bufferViews[{view}].buffer"), "no such buffer"))?;
-    let view_start = v.byte_offset.map_or(0, |o| o.0);
-    let view_length = v.byte_length.0;
+    let (buffer, view_start, view_length) = match data.decoded.get(view) {
+        Some(Some(decoded)) => (decoded, 0, decoded.len() as u64),
+        _ => (
+            data.buffers
+                .get(v.buffer.value())
+                .ok_or_else(|| Fail::at(format!("bufferViews[{view}].buffer"), "no such buffer"))?,
+            v.byte_offset.map_or(0, |o| o.0),
+            v.byte_length.0,
+        ),
+    };
     let view_end = view_start
         .checked_add(view_length)
         .filter(|&end| end <= buffer.len() as u64)

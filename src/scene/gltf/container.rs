@@ -15,9 +15,10 @@ use super::Fail;
 /// Extensions a file may require: KHR_lights_punctual (lights), KHR_materials_specular and
 /// KHR_materials_emissive_strength (material factors), KHR_texture_transform (map UVs),
 /// KHR_materials_unlit, KHR_mesh_quantization (integer attributes, which the accessor reader takes
-/// in every component type), EXT_mesh_gpu_instancing, and KHR_materials_ior, which only changes what illum does not model. Anything else required (Draco, meshopt, mesh quantization, texture
+/// in every component type), EXT_mesh_gpu_instancing, EXT_meshopt_compression (decoded with
+/// `meshopt`), and KHR_materials_ior, which only changes what illum does not model. Anything else required (Draco, meshopt, mesh quantization, texture
 /// transforms...) changes the geometry or appearance in ways illum cannot draw.
-pub(super) const SUPPORTED_REQUIRED: [&str; 8] = [
+pub(super) const SUPPORTED_REQUIRED: [&str; 9] = [
     "KHR_lights_punctual",
     "KHR_materials_specular",
     "KHR_materials_emissive_strength",
@@ -26,6 +27,7 @@ pub(super) const SUPPORTED_REQUIRED: [&str; 8] = [
     "KHR_materials_unlit",
     "KHR_mesh_quantization",
     "EXT_mesh_gpu_instancing",
+    "EXT_meshopt_compression",
 ];
 
 /// The GLB magic and the chunk types of the glTF 2.0 binary container.
@@ -81,6 +83,11 @@ pub(super) fn load(path: &Path) -> Result<Loaded, Fail> {
     let mut buffers = Vec::with_capacity(document.buffers().len());
     for buffer in document.buffers() {
         let at = format!("buffers[{}]", buffer.index());
+        if super::meshopt::is_fallback(document.as_json(), buffer.index()) {
+            // EXT_meshopt_compression's fallback: its views are decoded from another buffer.
+            buffers.push(Vec::new());
+            continue;
+        }
         let external =
             matches!(buffer.source(), gltf::buffer::Source::Uri(uri) if !uri.starts_with("data:"));
         let data = gltf::buffer::Data::from_source_and_blob(buffer.source(), Some(base), &mut blob)

@@ -9,8 +9,8 @@ use glam::{DMat4, DVec3};
 use gltf::json::validation::Checked;
 
 use super::{
-    accessor, container, instancing, material, nodes, primitive, textures, GltfModel, Instance,
-    MeshGroup, PlacedCamera, Projection,
+    accessor, container, instancing, material, meshopt, nodes, primitive, textures, GltfModel,
+    Instance, MeshGroup, PlacedCamera, Projection,
 };
 use crate::scene::{Light, LightKind};
 use crate::{Error, Result};
@@ -50,9 +50,11 @@ pub(crate) fn load(path: &Path) -> Result<GltfModel> {
 fn import(path: &Path) -> Result<GltfModel, Fail> {
     let loaded = container::load(path)?;
     let root = loaded.document.as_json();
+    let decoded = meshopt::decode_views(root, &loaded.buffers)?;
     let data = accessor::Data {
         root,
         buffers: &loaded.buffers,
+        decoded: &decoded,
     };
     let mut budget = accessor::Budget::for_bytes(loaded.bytes_read);
     let mut warnings = Vec::new();

@@ -30,6 +30,8 @@ mod import;
 mod instancing;
 mod material;
 #[cfg(feature = "gltf")]
+mod meshopt;
+#[cfg(feature = "gltf")]
 mod nodes;
 #[cfg(feature = "gltf")]
 mod primitive;
