@@ -60,12 +60,12 @@ pub fn meshopt_cube() -> Gltf {
     // Buffer 0 (the file's own buffer): the two compressed streams, 4-byte aligned.
     let vertex_at = g.bin.len();
     g.bin.extend_from_slice(&vertex_stream);
-    while g.bin.len() % 4 != 0 {
+    while !g.bin.len().is_multiple_of(4) {
         g.bin.push(0);
     }
     let index_at = g.bin.len();
     g.bin.extend_from_slice(&index_stream);
-    while g.bin.len() % 4 != 0 {
+    while !g.bin.len().is_multiple_of(4) {
         g.bin.push(0);
     }
     let vertex_bytes = vertices.len() * 24;
