@@ -17,7 +17,8 @@ use serde::Serialize;
 
 use crate::gpu::Context;
 use crate::reference::{
-    compare, render_reference_as, shade_gbuffer, write_error_heatmap, ErrorStats,
+    compare, render_reference_as, shade_gbuffer, shade_textured_gbuffer, write_error_heatmap,
+    ErrorStats, SurfaceBuffers,
 };
 use crate::render::{
     bench_shaders_apply, ColorTarget, FrameOptions, FrameShape, Precision, Renderer,
@@ -227,7 +228,8 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
     }
 
     let mut variants = Vec::new();
-    let mut truths: Vec<(ShadingModel, crate::reference::ReferenceImage)> = Vec::new();
+    let mut truths: Vec<(ShadingModel, Option<&str>, crate::reference::ReferenceImage)> =
+        Vec::new();
     if let Some(unknown) = options.only.iter().find(|o| {
         *o != "walk"
             && !VARIANTS
@@ -262,10 +264,16 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
         let shaders_refused = variant
             .shaders
             .is_some_and(|shaders| !bench_shaders_apply(&varied, shaders));
+        // The pre-pass and fp16 frames draw untextured scenes; texture variants need textures.
+        let textured = crate::render::is_textured(scene);
+        let texture_mismatch = (textured
+            && (variant.pre_pass || variant.precision == Precision::F16))
+            || (variant.textured && !textured);
         if fp16_missing
             || unorm_mismatch
             || no_pre_pass
             || shaders_refused
+            || texture_mismatch
             || !info.sample_counts.contains(&varied.image.samples)
         {
             continue;
@@ -316,20 +324,23 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
                 }
                 let image = renderer.read(&prepared)?;
                 // Truth: the variant's model per fragment, at the points the GPU rasterised. Only
-                // the model differs between variants' truths, so each model's is evaluated once.
+                // the model differs between variants' truths (and for a texture variant, its
+                // sampling, with a G-buffer of its own), so each is evaluated once.
                 let model = varied.shading.model;
-                let truth = match truths.iter().position(|(m, _)| *m == model) {
-                    Some(i) => &truths[i].1,
+                let tag = variant.textured.then_some(variant.name);
+                let truth = match truths.iter().position(|(m, t, _)| *m == model && *t == tag) {
+                    Some(i) => &truths[i].2,
                     None => {
                         let mut truth_scene = varied.clone();
                         truth_scene.shading.rate = ShadingRate::Fragment;
-                        let colors = shade_gbuffer(
-                            &truth_scene,
-                            &gbuffer.position,
-                            &gbuffer.normal_material,
-                        );
-                        truths.push((model, reference.with_colors(&colors)));
-                        &truths[truths.len() - 1].1
+                        let own = match variant.textured {
+                            true => Some(renderer.gbuffer(&truth_scene)?),
+                            false => None,
+                        };
+                        let points = own.as_ref().unwrap_or(gbuffer);
+                        let colors = truth_at(&truth_scene, points)?;
+                        truths.push((model, tag, reference.with_colors(&colors)));
+                        &truths[truths.len() - 1].2
                     }
                 };
                 let stats = compare(&image.rgba, truth, format, mask);
@@ -383,6 +394,32 @@ pub fn run(context: &Context, scene: &Scene, options: &BenchOptions) -> Result<B
         pipelined_fps: pipelined_ms.map(|ms| 1e3 / ms),
         variants,
     })
+}
+
+/// The f64 colour at each G-buffer point of `scene` (its textured materials sampled where the
+/// G-buffer has their varyings; a scene whose maps were taken off shades the unmapped materials).
+fn truth_at(scene: &Scene, gbuffer: &crate::render::GBuffer) -> Result<Vec<Option<glam::DVec3>>> {
+    match &gbuffer.surface {
+        Some(surface) if crate::render::is_textured(scene) => {
+            let buffers = SurfaceBuffers {
+                width: gbuffer.width as usize,
+                uv: &surface.uv,
+                color: &surface.color,
+                tangent: &surface.tangent,
+            };
+            shade_textured_gbuffer(scene, &gbuffer.position, &gbuffer.normal_material, &buffers)
+                .map_err(|message| crate::Error::SceneValue {
+                    path: scene.source.clone(),
+                    key: "images".to_string(),
+                    message,
+                })
+        }
+        _ => Ok(shade_gbuffer(
+            scene,
+            &gbuffer.position,
+            &gbuffer.normal_material,
+        )),
+    }
 }
 
 #[cfg(test)]

@@ -3,6 +3,7 @@
 use crate::render::{
     BenchShaders, ColorTarget, Constants, PipelineChoice, Precision, TriangleOrder,
 };
+use crate::scene::texture::{Filter, MapSlot};
 use crate::scene::{Cull, DepthMode, Scene, ShadingModel, ShadingRate};
 
 /// A variant: a name, how it changes the scene, the fragment arithmetic and the pipeline.
@@ -27,6 +28,9 @@ pub(super) struct Variant {
     /// A step of the walk from glmark2's shaders (docs/performance.md): run only when named, or
     /// all of them with `--variant walk`.
     pub(super) walk: bool,
+    /// Changes how a textured scene's maps are sampled: runs only for textured scenes, with a
+    /// G-buffer and a reference of its own.
+    pub(super) textured: bool,
 }
 
 fn baseline(scene: &mut Scene) {
@@ -47,6 +51,7 @@ const AS_GIVEN: Variant = Variant {
     constants: Constants::Baked,
     shaders: None,
     walk: false,
+    textured: false,
     apply: |_| {},
 };
 
@@ -205,7 +210,59 @@ pub(super) const VARIANTS: &[Variant] = &[
         apply: |s| culled(s, 2.0 / 255.0),
         ..AS_GIVEN
     },
+    // A textured scene's maps: their cost (the same scene without them), and their filters.
+    Variant {
+        name: "textures off",
+        apply: untextured,
+        textured: true,
+        ..AS_GIVEN
+    },
+    Variant {
+        name: "nearest filtering",
+        apply: |s| sampled(s, Some(Filter::Nearest), None),
+        textured: true,
+        ..AS_GIVEN
+    },
+    Variant {
+        name: "no mipmaps",
+        apply: |s| sampled(s, None, None),
+        textured: true,
+        ..AS_GIVEN
+    },
+    Variant {
+        name: "nearest mipmaps",
+        apply: |s| sampled(s, None, Some(Filter::Nearest)),
+        textured: true,
+        ..AS_GIVEN
+    },
 ];
+
+/// `scene` without what varies over its surfaces: no maps, no vertex colours, no alpha test.
+fn untextured(scene: &mut Scene) {
+    for m in &mut scene.materials {
+        m.surface.maps = Default::default();
+        m.surface.alpha_cutoff = None;
+    }
+    for mesh in &mut scene.meshes {
+        mesh.attributes.colors = None;
+    }
+}
+
+/// Every map sampled with `filter` (magnified and minified; `None`: as it is) and the mipmap mode
+/// `mipmap` (`None`: the base level only).
+fn sampled(scene: &mut Scene, filter: Option<Filter>, mipmap: Option<Filter>) {
+    for m in &mut scene.materials {
+        for slot in MapSlot::ALL {
+            if let Some(map) = m.surface.maps.get_mut(slot) {
+                if let Some(filter) = filter {
+                    map.sampler.mag = filter;
+                    map.sampler.min = filter;
+                }
+                map.sampler.mipmap = mipmap;
+            }
+        }
+    }
+}
 
 fn culled(scene: &mut Scene, epsilon: f64) {
     baseline(scene);

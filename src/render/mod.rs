@@ -489,6 +489,12 @@ pub fn bench_shaders_apply(scene: &Scene, shaders: BenchShaders) -> bool {
     }
 }
 
+/// Whether `scene` is drawn textured: some draw's material varies over its surface (maps, vertex
+/// colours, a varying alpha test), so its pipelines sample and its G-buffer carries the UVs.
+pub fn is_textured(scene: &Scene) -> bool {
+    surface::SurfaceFeatures::of_scene(scene).textured
+}
+
 /// The lit pass's clear colour: the scene's background, opaque.
 fn background_clear(scene: &Scene) -> [f32; 4] {
     let background = scene.image.background.as_vec3();
