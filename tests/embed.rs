@@ -366,3 +366,40 @@ fn culled_live_scene_whose_light_buffer_keeps_growing() {
         );
     }
 }
+
+/// A textured scene (examples/textured.toml: diffuse and normal maps, a nearest-filtered floor)
+/// embedded as any other: its maps uploaded on the engine's queue, its material sets bound per
+/// draw inside the engine's pass, every frame within 1 LSB of the headless render away from edges.
+#[test]
+fn a_textured_scene_embedded_matches_its_headless_render() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/textured.toml");
+    let scene = Scene::load(&path).expect("examples/textured.toml");
+    assert!(illum::render::is_textured(&scene));
+    let run = embed::run(&scene, 2, |_, _| Ok(())).expect("embedded run");
+    assert_no_messages(&run);
+    let headless = common::render_validated(&scene, OutputFormat::Rgba8);
+    let expected = quantize_image(&headless.rgba, OutputFormat::Rgba8);
+    let mask = render_reference_as(&scene, OutputFormat::Rgba8).edge_mask();
+    for (frame, image) in run.frames.iter().enumerate() {
+        let lsb = pixel_lsb(image, &expected);
+        let compared: Vec<u8> = lsb
+            .iter()
+            .zip(&mask)
+            .filter(|(_, &edge)| !edge)
+            .map(|(&d, _)| d)
+            .collect();
+        let worst = compared.iter().copied().max().unwrap_or(0);
+        println!(
+            "frame {frame}: max {worst} LSB over {} pixels",
+            compared.len()
+        );
+        assert!(
+            worst <= 1,
+            "frame {frame}: {worst} LSB from the headless render"
+        );
+        assert!(
+            compared.len() * 2 >= lsb.len(),
+            "frame {frame}: too few pixels compared"
+        );
+    }
+}
