@@ -353,3 +353,44 @@ fn minified_mipmapped_sampling_is_within_its_measured_bound() {
         "minified sampling beyond its bound: {stats}"
     );
 }
+
+/// A missing map file is a warning naming the file (the map left out, the scene drawn); a file
+/// that is not a PNG or JPEG, and an image larger than 16384 texels on a side, are errors naming
+/// the file, the key and the limit.
+#[test]
+fn missing_broken_and_oversized_maps() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let d = dir.path();
+    let scene = |map: &str| {
+        let toml = format!(
+            "[materials.m]\ndiffuse_map = \"{map}\"\n[[objects]]\nmesh = \"plane\"\nmaterial = \"m\"\n"
+        );
+        let path = d.join("scene.toml");
+        std::fs::write(&path, toml).expect("write scene");
+        Scene::load(&path)
+    };
+    let missing = scene("gone.png").expect("a missing map is not an error");
+    assert_eq!(missing.warnings.len(), 1, "{:?}", missing.warnings);
+    let warning = missing.warnings[0].to_string();
+    assert!(
+        warning.contains("materials.m.diffuse_map") && warning.contains("gone.png"),
+        "{warning}"
+    );
+    assert!(missing.materials[0].surface.maps.diffuse.is_none());
+    std::fs::write(d.join("text.png"), "not an image").expect("write");
+    let broken = scene("text.png").expect_err("not an image").to_string();
+    assert!(
+        broken.contains("materials.m.diffuse_map") && broken.contains("text.png"),
+        "{broken}"
+    );
+    write_png(
+        d,
+        "wide.png",
+        &texture_fixtures::png(16385, 1, |_, _| [9, 9, 9, 255]),
+    );
+    let wide = scene("wide.png").expect_err("too wide").to_string();
+    assert!(
+        wide.contains("wide.png") && wide.contains("16385 x 1") && wide.contains("16384"),
+        "{wide}"
+    );
+}
