@@ -52,6 +52,12 @@ pub enum Error {
         source: std::io::Error,
     },
 
+    /// A referenced file was refused or could not be read ([`crate::input`]): not a regular file,
+    /// outside the confinement folder, over the byte budget.
+    /// (A file that cannot be opened or read at all is [`Error::Io`].)
+    #[error(transparent)]
+    Read(crate::input::ReadError),
+
     /// The output image could not be encoded or written.
     #[error("{}: {message}", path.display())]
     Output {
@@ -137,6 +143,15 @@ pub enum Error {
         /// The window system's or Vulkan's message.
         message: String,
     },
+}
+
+impl From<crate::input::ReadError> for Error {
+    fn from(error: crate::input::ReadError) -> Error {
+        match error {
+            crate::input::ReadError::Io { path, source } => Error::Io { path, source },
+            refused => Error::Read(refused),
+        }
+    }
 }
 
 /// `at: ` for a non-empty element path.

@@ -11,6 +11,7 @@
 //! - [`output`]: 8-bit/sRGB/float conversion and atomic PNG/EXR writing.
 //! - [`bench`](mod@bench): speed against error, per variant, against the f64 reference.
 //! - [`batch`]: planning `illum batch`: sweep files, jobs and their output names, shards.
+//! - [`input`]: the one reader of referenced files (regular files only, a byte budget, `--confine`).
 //! - [`host_heap`]: keeping freed host memory for the next frame, which a software driver needs.
 //! - `view` (feature `viewer`): `illum view`, the scene in a window with an orbit camera and reload.
 #![warn(missing_docs)]
@@ -21,6 +22,7 @@ pub mod bench;
 mod error;
 pub mod gpu;
 pub mod host_heap;
+pub mod input;
 pub mod output;
 pub mod reference;
 pub mod render;

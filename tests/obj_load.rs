@@ -329,7 +329,11 @@ fn load_errors_name_the_file_and_the_reason() {
     mesh_error(
         &f,
         &object("folder"),
-        &["cannot read OBJ file", "folder", "Is a directory"],
+        &[
+            "cannot read OBJ file",
+            "folder",
+            "is a folder, not a regular file",
+        ],
     );
     mesh_error(&f, &object("nan.obj"), &["nan.obj", "non-finite position"]);
     mesh_error(&f, &object("empty.obj"), &["empty.obj", "no faces"]);

@@ -11,16 +11,14 @@ use std::path::Path;
 
 use serde_json::{Map, Number, Value};
 
+use crate::input::ReadPolicy;
 use crate::scene::OutputFormat;
 use crate::{Error, Result};
 
-/// Reads a scene (or sweep) file into a document value: JSON when the extension is `.json` (any case),
-/// TOML otherwise.
-pub(crate) fn read_document(path: &Path) -> Result<Value> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+/// Reads a scene (or sweep) file under `policy` into a document value: JSON when the extension is
+/// `.json` (any case), TOML otherwise.
+pub(crate) fn read_document(path: &Path, policy: &ReadPolicy) -> Result<Value> {
+    let text = crate::input::read_text(path, policy)?;
     parse_document(&text, path)
 }
 

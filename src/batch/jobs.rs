@@ -210,10 +210,7 @@ fn classify(path: &Path) -> Result<Input> {
     if crate::scene::is_model_path(path) {
         return Ok(Input::Scene(None));
     }
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = crate::input::read_text(path, &crate::input::ReadPolicy::default())?;
     if document::is_json(path) {
         let doc = serde_json::from_str::<Value>(&text).ok();
         return Ok(Input::Scene(doc.as_ref().and_then(document::format_of)));

@@ -14,6 +14,7 @@ use serde::Deserialize;
 use serde_json::Value;
 
 use super::document::{self, KeyPath};
+use crate::input::ReadPolicy;
 use crate::scene::{OutputFormat, Scene, SceneLoader};
 use crate::{Error, Result};
 
@@ -196,17 +197,24 @@ pub struct Sweep {
 impl Sweep {
     /// Reads a sweep file and its base scene.
     pub fn load(path: &Path) -> Result<Sweep> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Sweep::from_str(&text, path)
+        Sweep::load_with(path, &ReadPolicy::default())
+    }
+
+    /// Reads a sweep file and its base scene under `policy`.
+    pub fn load_with(path: &Path, policy: &ReadPolicy) -> Result<Sweep> {
+        let text = crate::input::read_text(path, policy)?;
+        Sweep::from_str_with(&text, path, policy)
     }
 
     /// Parses sweep text; `path` names it in messages and is the base for the `base` path.
     pub fn from_str(text: &str, path: &Path) -> Result<Sweep> {
+        Sweep::from_str_with(text, path, &ReadPolicy::default())
+    }
+
+    /// [`Sweep::from_str`], reading the base scene under `policy`.
+    pub fn from_str_with(text: &str, path: &Path, policy: &ReadPolicy) -> Result<Sweep> {
         Sweep::parse(text, path, |base_path| {
-            document::read_document(base_path).map_err(|e| match e {
+            document::read_document(base_path, policy).map_err(|e| match e {
                 Error::Io { path: p, source } => value_err(
                     path,
                     "sweep.base".into(),

@@ -28,6 +28,7 @@ pub use check::{MAX_IMAGE_SIZE, MAX_LIGHTS, MAX_MATERIALS};
 pub use mesh::{Mesh, MeshPart};
 pub use model::{is_model_path, CameraChoice, ModelOptions};
 
+use crate::input::ReadPolicy;
 use crate::Result;
 
 /// A validated scene, ready to render.
@@ -100,9 +101,22 @@ pub struct SceneLoader {
 }
 
 impl SceneLoader {
-    /// A loader with an empty mesh cache.
+    /// A loader with an empty mesh cache, reading files under the default [`ReadPolicy`].
     pub fn new() -> SceneLoader {
         SceneLoader::default()
+    }
+
+    /// A loader that reads every file (scene files, model files and everything they reference)
+    /// under `policy`: confinement and the per-file byte budget.
+    pub fn with_policy(policy: ReadPolicy) -> SceneLoader {
+        let mut loader = SceneLoader::default();
+        loader.files.policy = policy;
+        loader
+    }
+
+    /// How this loader reads files.
+    pub fn policy(&self) -> &ReadPolicy {
+        &self.files.policy
     }
 
     /// Reads, parses and validates a scene file, or loads a model file in its place, like
@@ -111,10 +125,7 @@ impl SceneLoader {
         if is_model_path(path) {
             return self.load_model(path, &ModelOptions::default());
         }
-        let text = std::fs::read_to_string(path).map_err(|source| crate::Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::input::read_text(path, &self.files.policy)?;
         self.from_str(&text, path)
     }
 

@@ -24,12 +24,15 @@ use super::model::is_gltf_path;
 use super::obj::LoadedObj;
 use super::schema::{RawCull, RawMaterial, RawObject};
 use super::{gltf, obj, Cull, Material, Mesh, Object, Warning};
+use crate::input::ReadPolicy;
 use crate::{Error, Result};
 
 /// Model files loaded by canonical path, kept across scenes by a [`super::SceneLoader`] so a batch
 /// of scenes sharing a mesh reads and checks it once.
 #[derive(Debug, Default)]
 pub(super) struct MeshFiles {
+    /// How every file is read.
+    pub policy: ReadPolicy,
     objs: HashMap<PathBuf, LoadedObj>,
     gltfs: HashMap<PathBuf, Arc<GltfModel>>,
 }
@@ -40,7 +43,7 @@ impl MeshFiles {
         if let Some(model) = self.gltfs.get(path) {
             return Ok(Arc::clone(model));
         }
-        let model = Arc::new(gltf::load(path)?);
+        let model = Arc::new(gltf::load(path, &self.policy)?);
         self.gltfs.insert(path.to_path_buf(), Arc::clone(&model));
         Ok(model)
     }
@@ -49,7 +52,7 @@ impl MeshFiles {
         if let Some(loaded) = self.objs.get(path) {
             return Ok(loaded.clone());
         }
-        let loaded = obj::load(path).map_err(|message| {
+        let loaded = obj::load(path, &self.policy).map_err(|message| {
             let shown = format!("{}: ", path.display());
             Error::Model {
                 path: path.to_path_buf(),

@@ -73,7 +73,7 @@ fn dependencies(scene: &Scene) -> Vec<PathBuf> {
             continue;
         }
         let folder = obj.parent().unwrap_or(Path::new(""));
-        if let Ok(text) = std::fs::read_to_string(obj) {
+        if let Ok(text) = crate::input::read_text(obj, &crate::input::ReadPolicy::default()) {
             paths.extend(mtl_libraries(&text).map(|name| folder.join(name)));
         }
         paths.push(obj.to_path_buf());

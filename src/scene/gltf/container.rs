@@ -2,15 +2,17 @@
 //! before the `gltf` crate sees it: a GLB container is split here (the crate's own GLB reader
 //! computes with the header's length unchecked), required extensions are checked against what
 //! illum supports, and every buffer URI is checked (percent-encoding, scheme, absolute paths)
-//! because the crate panics on a percent-encoding that does not decode to UTF-8. Buffers are then
-//! loaded with the crate (`data:` URIs decoded, relative paths read from the file's folder, the
-//! GLB binary chunk); images are never read.
+//! because the crate panics on a percent-encoding that does not decode to UTF-8. The file and its
+//! external buffers are read by [`crate::input::read_referenced`] (regular files only, confinement,
+//! at most `byteLength` bytes of a buffer and the per-file budget); `data:` URIs and the GLB binary
+//! chunk are decoded by the crate. Images are never read.
 
 use std::path::Path;
 
 use gltf::json;
 
 use super::Fail;
+use crate::input::{read_referenced, ReadPolicy};
 
 /// Extensions a file may require: KHR_lights_punctual (lights), KHR_materials_specular and
 /// KHR_materials_emissive_strength (material factors), and KHR_materials_ior, which only changes
@@ -38,10 +40,11 @@ pub(super) struct Loaded {
     pub bytes_read: u64,
 }
 
-/// Reads and validates `path` (.gltf or .glb; the content decides, not the extension).
-pub(super) fn load(path: &Path) -> Result<Loaded, Fail> {
-    let bytes =
-        std::fs::read(path).map_err(|e| Fail::file(format!("cannot read glTF file: {e}")))?;
+/// Reads and validates `path` (.gltf or .glb; the content decides, not the extension), reading
+/// it and its buffers under `policy`.
+pub(super) fn load(path: &Path, policy: &ReadPolicy) -> Result<Loaded, Fail> {
+    let bytes = read_referenced(path, policy, None)
+        .map_err(|e| Fail::file(format!("cannot read glTF file: {}", e.reason())))?;
     let (json_bytes, blob) = if bytes.starts_with(GLB_MAGIC) {
         split_glb(&bytes)?
     } else {
@@ -76,13 +79,24 @@ pub(super) fn load(path: &Path) -> Result<Loaded, Fail> {
     let mut buffers = Vec::with_capacity(document.buffers().len());
     for buffer in document.buffers() {
         let at = format!("buffers[{}]", buffer.index());
-        let external =
-            matches!(buffer.source(), gltf::buffer::Source::Uri(uri) if !uri.starts_with("data:"));
-        let data = gltf::buffer::Data::from_source_and_blob(buffer.source(), Some(base), &mut blob)
-            .map_err(|e| Fail::at(at.clone(), format!("cannot load the buffer: {e}")))?;
-        if external {
-            bytes_read += data.len() as u64;
-        }
+        let data = match buffer.source() {
+            gltf::buffer::Source::Uri(uri) if !uri.starts_with("data:") => {
+                // Checked above: a relative path whose percent-encoding decodes.
+                let relative = percent_decode(uri).map_err(|m| Fail::at(format!("{at}.uri"), m))?;
+                let file = base.join(relative);
+                let data =
+                    read_referenced(&file, policy, Some(buffer.length() as u64)).map_err(|e| {
+                        Fail::at(format!("{at}.uri"), format!("cannot load the buffer: {e}"))
+                    })?;
+                bytes_read += data.len() as u64;
+                data
+            }
+            source => {
+                gltf::buffer::Data::from_source_and_blob(source, Some(base), &mut blob)
+                    .map_err(|e| Fail::at(at.clone(), format!("cannot load the buffer: {e}")))?
+                    .0
+            }
+        };
         if data.len() < buffer.length() {
             return Err(Fail::at(
                 format!("{at}.byteLength"),
@@ -93,7 +107,7 @@ pub(super) fn load(path: &Path) -> Result<Loaded, Fail> {
                 ),
             ));
         }
-        buffers.push(data.0);
+        buffers.push(data);
     }
     Ok(Loaded {
         document,

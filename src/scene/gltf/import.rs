@@ -12,6 +12,7 @@ use super::{
     accessor, container, material, nodes, primitive, GltfModel, Instance, MeshGroup, PlacedCamera,
     Projection,
 };
+use crate::input::ReadPolicy;
 use crate::scene::{Light, LightKind};
 use crate::{Error, Result};
 
@@ -42,13 +43,13 @@ impl Fail {
     }
 }
 
-/// Imports `path`.
-pub(crate) fn load(path: &Path) -> Result<GltfModel> {
-    import(path).map_err(|fail| fail.into_error(path))
+/// Imports `path`, reading it and its buffers under `policy`.
+pub(crate) fn load(path: &Path, policy: &ReadPolicy) -> Result<GltfModel> {
+    import(path, policy).map_err(|fail| fail.into_error(path))
 }
 
-fn import(path: &Path) -> Result<GltfModel, Fail> {
-    let loaded = container::load(path)?;
+fn import(path: &Path, policy: &ReadPolicy) -> Result<GltfModel, Fail> {
+    let loaded = container::load(path, policy)?;
     let root = loaded.document.as_json();
     let data = accessor::Data {
         root,

@@ -129,7 +129,7 @@ pub(crate) fn drawable(world: &DMat4) -> bool {
 
 /// Without the `gltf` feature, every glTF file is refused, by name.
 #[cfg(not(feature = "gltf"))]
-pub(crate) fn load(path: &Path) -> Result<GltfModel> {
+pub(crate) fn load(path: &Path, _policy: &crate::input::ReadPolicy) -> Result<GltfModel> {
     Err(Error::Model {
         path: path.to_path_buf(),
         at: String::new(),

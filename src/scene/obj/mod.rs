@@ -12,7 +12,9 @@
 //!   missing one takes OpenGL's default for that parameter. (tobj 4 parses `Ke` into `emissive`.) They are
 //!   named `"<obj file name>:<mtl name>"`.
 //! - A `mtllib` that cannot be read, and a `usemtl` naming a material no MTL defines, are warnings:
-//!   the ranges they leave without a material get the scene's default material. A value that is not
+//!   the ranges they leave without a material get the scene's default material. One that the read
+//!   policy refuses ([`crate::input`]: not a regular file, outside `--confine`, over the budget) is
+//!   an error. A value that is not
 //!   a number, or out of range, in an MTL file that was read is an error naming the MTL file.
 //!
 //! Errors are returned as messages that name the file; `validate` attaches the scene key. Warnings
@@ -21,13 +23,13 @@
 mod clean;
 
 use std::collections::HashSet;
-use std::fs;
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
 use super::mesh::{area_weighted_normals, is_closed};
 use super::{Material, Mesh, MeshPart};
+use crate::input::{read_referenced, ReadError, ReadPolicy};
 
 /// A loaded OBJ file.
 #[derive(Debug, Clone)]
@@ -41,10 +43,15 @@ pub(super) struct LoadedObj {
     pub warnings: Vec<String>,
 }
 
-/// Reads a file of the OBJ family and decodes it, noting lossy decoding in `warnings`.
-fn read_text(path: &Path, what: &str, warnings: &mut Vec<String>) -> Result<String, String> {
-    let bytes =
-        fs::read(path).map_err(|e| format!("cannot read {what} {}: {e}", path.display()))?;
+/// Reads a file of the OBJ family under `policy` and decodes it, noting lossy decoding in
+/// `warnings`.
+fn read_text(
+    path: &Path,
+    what: &str,
+    policy: &ReadPolicy,
+    warnings: &mut Vec<String>,
+) -> Result<String, ReadError> {
+    let bytes = read_referenced(path, policy, None)?;
     let (text, replaced) = clean::decode(&bytes);
     if replaced {
         warnings.push(format!(
@@ -68,11 +75,12 @@ fn mtl_files(dir: &Path, argument: &str) -> Vec<PathBuf> {
         .collect()
 }
 
-/// Loads `path` (and its MTL libraries, relative to its folder).
-pub(super) fn load(path: &Path) -> Result<LoadedObj, String> {
+/// Loads `path` (and its MTL libraries, relative to its folder), reading them under `policy`.
+pub(super) fn load(path: &Path, policy: &ReadPolicy) -> Result<LoadedObj, String> {
     let shown = path.display();
     let mut warnings = Vec::new();
-    let text = read_text(path, "OBJ file", &mut warnings)?;
+    let text = read_text(path, "OBJ file", policy, &mut warnings)
+        .map_err(|e| format!("cannot read OBJ file {e}"))?;
     let cleaned = clean::clean_obj(&text).map_err(|e| format!("{shown}: {e}"))?;
     warnings.extend(cleaned.warnings.iter().cloned());
     if cleaned.faces == 0 {
@@ -92,7 +100,7 @@ pub(super) fn load(path: &Path) -> Result<LoadedObj, String> {
     for argument in &cleaned.mtllibs {
         for file in mtl_files(dir, argument) {
             let mut mtl_warnings = Vec::new();
-            match read_text(&file, "MTL file", &mut mtl_warnings) {
+            match read_text(&file, "MTL file", policy, &mut mtl_warnings) {
                 Ok(mtl) => {
                     let (mtl, dropped) = clean::clean_mtl(&mtl)
                         .map_err(|e| format!("{}: {e} (mtllib of {shown})", file.display()))?;
@@ -107,9 +115,13 @@ pub(super) fn load(path: &Path) -> Result<LoadedObj, String> {
                     );
                     libraries.push(mtl);
                 }
-                Err(message) => warnings.push(format!(
-                    "{message} (mtllib of {shown}): its materials fall back to the default material"
+                // A file that cannot be read is one people forget to copy; one the policy refuses
+                // (a device, a FIFO, outside --confine, over the budget) is not an accident.
+                Err(e @ ReadError::Io { .. }) => warnings.push(format!(
+                    "cannot read MTL file {e} (mtllib of {shown}): its materials fall back to the \
+                     default material"
                 )),
+                Err(e) => return Err(format!("{shown}: mtllib: refused MTL file {e}")),
             }
         }
     }
