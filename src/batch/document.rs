@@ -12,7 +12,7 @@ use std::path::Path;
 use serde_json::{Map, Number, Value};
 
 use crate::input::ReadPolicy;
-use crate::scene::OutputFormat;
+use crate::scene::{syntax, OutputFormat};
 use crate::{Error, Result};
 
 /// Reads a scene (or sweep) file under `policy` into a document value: JSON when the extension is
@@ -26,12 +26,13 @@ pub(crate) fn read_document(path: &Path, policy: &ReadPolicy) -> Result<Value> {
 pub(crate) fn parse_document(text: &str, path: &Path) -> Result<Value> {
     let syntax = |message: String| Error::SceneSyntax {
         path: path.to_path_buf(),
-        message: message.trim_end().to_string(),
+        message,
     };
     if is_json(path) {
-        return serde_json::from_str(text).map_err(|e| syntax(e.to_string()));
+        return serde_json::from_str(text).map_err(|e| syntax(syntax::json_error(text, &e)));
     }
-    let table: toml::Table = toml::from_str(text).map_err(|e| syntax(e.to_string()))?;
+    let table: toml::Table =
+        toml::from_str(text).map_err(|e| syntax(syntax::toml_error(text, &e)))?;
     toml_to_json(toml::Value::Table(table), &mut String::new()).map_err(|(key, message)| {
         Error::SceneValue {
             path: path.to_path_buf(),

@@ -15,7 +15,7 @@ use serde_json::Value;
 
 use super::document::{self, KeyPath};
 use crate::input::ReadPolicy;
-use crate::scene::{OutputFormat, Scene, SceneLoader};
+use crate::scene::{syntax, OutputFormat, Scene, SceneLoader};
 use crate::{Error, Result};
 
 /// The most frames a sweep may have: frame numbers then fit the five digits of `<stem>_<frame:05>`,
@@ -233,7 +233,7 @@ impl Sweep {
     ) -> Result<Sweep> {
         let raw: RawFile = toml::from_str(text).map_err(|e| Error::SceneSyntax {
             path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
+            message: syntax::toml_error(text, &e),
         })?;
         let raw = raw.sweep;
         let frames = usize::try_from(raw.frames)

@@ -8,12 +8,13 @@ mod info;
 mod render;
 mod view;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 use clap::{Args, Parser, Subcommand};
 use illum::gpu::{ContextOptions, ValidationMessages};
-use illum::scene::{is_model_path, CameraChoice, ModelOptions, Scene, SceneLoader};
+use illum::input::ReadPolicy;
+use illum::scene::{is_model_path, Budgets, CameraChoice, ModelOptions, Scene, SceneLoader};
 
 #[derive(Parser)]
 #[command(
@@ -82,6 +83,79 @@ impl ModelArgs {
     }
 }
 
+/// How input files are read and what a scene may cost (docs/untrusted-input.md): for files the
+/// operator did not write.
+#[derive(Args)]
+struct InputArgs {
+    /// Refuse every file that resolves, symlinks followed, outside DIR: the scene or model itself
+    /// and everything it names (meshes, includes, buffers, MTL files, a sweep's base).
+    #[arg(long, value_name = "DIR")]
+    confine: Option<PathBuf>,
+    /// The most bytes read from one file [default: 2G]. Takes a number with an optional K, M or
+    /// G suffix (powers of 1024).
+    #[arg(long, value_name = "BYTES", value_parser = parse_bytes)]
+    max_file_bytes: Option<u64>,
+    /// The most bytes of mesh data decoded from one model file [default: 2G].
+    #[arg(long, value_name = "BYTES", value_parser = parse_bytes)]
+    max_decoded_bytes: Option<u64>,
+    /// The most triangles one frame draws, each mesh counted once per placement [default:
+    /// 100000000].
+    #[arg(long, value_name = "N")]
+    max_triangles: Option<u64>,
+}
+
+impl InputArgs {
+    fn policy(&self) -> Result<ReadPolicy> {
+        let mut policy = ReadPolicy::new();
+        if let Some(bytes) = self.max_file_bytes {
+            policy = policy.with_max_file_bytes(bytes);
+        }
+        if let Some(dir) = &self.confine {
+            policy = policy.confined(dir)?;
+        }
+        Ok(policy)
+    }
+
+    fn budgets(&self) -> Budgets {
+        let default = Budgets::default();
+        Budgets {
+            max_decoded_bytes: self.max_decoded_bytes.unwrap_or(default.max_decoded_bytes),
+            max_triangles: self.max_triangles.unwrap_or(default.max_triangles),
+        }
+    }
+
+    fn loader(&self) -> Result<SceneLoader> {
+        Ok(SceneLoader::with_policy(self.policy()?).with_budgets(self.budgets()))
+    }
+}
+
+/// A byte count: digits with an optional K, M, G or T suffix (powers of 1024; `B`, `iB` allowed).
+fn parse_bytes(text: &str) -> std::result::Result<u64, String> {
+    let t = text.trim();
+    let t = t
+        .strip_suffix("iB")
+        .or_else(|| t.strip_suffix('B'))
+        .unwrap_or(t);
+    let (digits, shift) = match t.char_indices().last() {
+        Some((i, c)) if c.is_ascii_alphabetic() => {
+            let shift = match c.to_ascii_uppercase() {
+                'K' => 10,
+                'M' => 20,
+                'G' => 30,
+                'T' => 40,
+                _ => return Err(format!("\"{text}\" is not a byte count (e.g. 512M, 4G)")),
+            };
+            (&t[..i], shift)
+        }
+        _ => (t, 0),
+    };
+    digits
+        .parse::<u64>()
+        .ok()
+        .and_then(|n| n.checked_mul(1u64 << shift))
+        .ok_or_else(|| format!("\"{text}\" is not a byte count (e.g. 512M, 4G)"))
+}
+
 #[derive(Args)]
 struct GpuArgs {
     /// Run under VK_LAYER_KHRONOS_validation (with synchronisation validation) and fail on any
@@ -125,9 +199,9 @@ fn show_warnings(scene: &Scene) {
 }
 
 /// The scene of `path`: a model file with `options`, or a scene file with `options.size` and
-/// `options.samples` in place of its own.
-fn load_scene(path: &Path, options: &ModelOptions) -> Result<Scene> {
-    let mut loader = SceneLoader::new();
+/// `options.samples` in place of its own, read under `input`.
+fn load_scene(path: &Path, options: &ModelOptions, input: &InputArgs) -> Result<Scene> {
+    let mut loader = input.loader()?;
     let scene = if is_model_path(path) {
         loader.load_model(path, options)?
     } else {
@@ -175,4 +249,21 @@ fn parse_camera(text: &str) -> std::result::Result<CameraChoice, String> {
         return Err("give auto, a camera index or a camera name".into());
     }
     text.parse().map_err(|e| format!("{e:?}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_bytes;
+
+    #[test]
+    fn byte_counts_take_binary_suffixes() {
+        assert_eq!(parse_bytes("1024"), Ok(1024));
+        assert_eq!(parse_bytes("4K"), Ok(4096));
+        assert_eq!(parse_bytes("2G"), Ok(2 << 30));
+        assert_eq!(parse_bytes("512MiB"), Ok(512 << 20));
+        assert_eq!(parse_bytes("3 GB".replace(' ', "").as_str()), Ok(3 << 30));
+        for bad in ["", "G", "12Q", "-1", "99999999999T"] {
+            assert!(parse_bytes(bad).is_err(), "{bad}");
+        }
+    }
 }

@@ -9,7 +9,7 @@ use illum::gpu::{Context, ValidationMessages};
 use illum::render::{FrameOptions, FramePixels, PreparedScene, Renderer};
 use illum::scene::OutputFormat;
 
-use super::{check_validation, load_scene, parse_size, GpuArgs, ModelArgs};
+use super::{check_validation, load_scene, parse_size, GpuArgs, InputArgs, ModelArgs};
 
 #[derive(Args)]
 pub(super) struct RenderArgs {
@@ -25,11 +25,13 @@ pub(super) struct RenderArgs {
     #[command(flatten)]
     model: ModelArgs,
     #[command(flatten)]
+    input: InputArgs,
+    #[command(flatten)]
     gpu: GpuArgs,
 }
 
 pub(super) fn run(args: &RenderArgs) -> Result<()> {
-    let scene = load_scene(&args.scene, &args.model.options(args.size))?;
+    let scene = load_scene(&args.scene, &args.model.options(args.size), &args.input)?;
     let output = args.output.as_path();
     let format = illum::output::format_for_path(output, scene.image.format)?;
     let options = args.gpu.options();

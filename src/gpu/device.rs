@@ -475,7 +475,7 @@ impl Device {
                 allocation_scheme: gpu_allocator::vulkan::AllocationScheme::GpuAllocatorManaged,
             })
             .map_err(|source| Error::Allocation {
-                what: name.to_string(),
+                what: format!("{name} ({} bytes)", requirements.size),
                 source,
             })
     }

@@ -66,15 +66,56 @@ pub(crate) fn ordered_indices(
 }
 
 /// The mesh's indices in GPU order: each part's range reordered in place, ranges unchanged.
+///
+/// Each part is optimised over its own vertices only: meshoptimizer's passes take time and
+/// memory in the vertex count they are given, so handing every part the whole mesh made a file
+/// of many small parts (an OBJ of 40,000 `o` groups) quadratic.
 pub(crate) fn gpu_indices(mesh: &Mesh) -> Vec<u32> {
     let mut indices = mesh.indices.clone();
     for part in &mesh.parts {
         let start = part.first_index as usize;
         let range = &mut indices[start..start + part.index_count as usize];
-        meshopt::optimize_vertex_cache_in_place(range, mesh.positions.len());
-        meshopt::optimize_overdraw_in_place_decoder(range, &mesh.positions, OVERDRAW_THRESHOLD);
+        let mut part = Local::of(range, &mesh.positions);
+        meshopt::optimize_vertex_cache_in_place(&mut part.indices, part.positions.len());
+        meshopt::optimize_overdraw_in_place_decoder(
+            &mut part.indices,
+            &part.positions,
+            OVERDRAW_THRESHOLD,
+        );
+        for (slot, &i) in range.iter_mut().zip(&part.indices) {
+            *slot = part.used[i as usize];
+        }
     }
     indices
+}
+
+/// A part renumbered over the vertices it uses.
+struct Local {
+    /// The part's indices into `used` (and `positions`).
+    indices: Vec<u32>,
+    /// The mesh's vertices the part uses, ascending.
+    used: Vec<u32>,
+    /// Their positions.
+    positions: Vec<[f32; 3]>,
+}
+
+impl Local {
+    fn of(range: &[u32], positions: &[[f32; 3]]) -> Local {
+        let mut used = range.to_vec();
+        used.sort_unstable();
+        used.dedup();
+        let indices = range
+            .iter()
+            // Every index of `range` is in `used`, so the search finds it.
+            .map(|i| used.binary_search(i).unwrap_or_else(|at| at) as u32)
+            .collect();
+        let positions = used.iter().map(|&i| positions[i as usize]).collect();
+        Local {
+            indices,
+            used,
+            positions,
+        }
+    }
 }
 
 #[cfg(test)]

@@ -72,7 +72,7 @@ use crate::scene::{OutputFormat, Scene, ShadingRate};
 use crate::Result;
 use frame::Drawing;
 use gpu_scene::{GpuScene, MeshCache};
-use limits::check_limits;
+use limits::{check_image_memory, check_limits};
 use lit_pass::{FragmentStage, LitLayout, PipelineKey};
 use pass::Pass;
 
@@ -194,6 +194,16 @@ impl Renderer {
         format: OutputFormat,
         options: &FrameOptions,
     ) -> Result<PreparedScene> {
+        self.prepare_unnamed(scene, format, options)
+            .map_err(|e| limits::name_allocation(e, scene))
+    }
+
+    fn prepare_unnamed(
+        &mut self,
+        scene: &Scene,
+        format: OutputFormat,
+        options: &FrameOptions,
+    ) -> Result<PreparedScene> {
         let refuse = |what: String, message: &str| crate::Error::InvalidUse {
             what,
             message: message.to_string(),
@@ -228,6 +238,7 @@ impl Renderer {
         }
         check_color_target(format, options.color)?;
         check_limits(&self.device, scene)?;
+        check_image_memory(&self.device, scene, options.color)?;
         let fragment = match (options.shape, options.precision) {
             (FrameShape::BenchShaders(shaders), _) => FragmentStage::Bench(shaders),
             (_, Precision::F32) => FragmentStage::Lit,

@@ -9,22 +9,27 @@
 //! **Lifetime.** A `Scene` is plain owned data (`Clone`), independent of any device; meshes are
 //! loaded once per file and shared between the objects that use them.
 
+mod budget;
 pub mod camera;
 mod check;
 pub(crate) mod edit;
+mod finite;
 pub mod gltf;
 mod mesh;
 pub mod model;
 mod obj;
 mod resolve;
 mod schema;
+pub(crate) mod syntax;
 mod validate;
 
 use std::path::{Path, PathBuf};
 
 use glam::{DMat4, DVec3};
 
+pub use budget::Budgets;
 pub use check::{MAX_IMAGE_SIZE, MAX_LIGHTS, MAX_MATERIALS};
+pub use finite::MAX_EYE_COORDINATE;
 pub use mesh::{Mesh, MeshPart};
 pub use model::{is_model_path, CameraChoice, ModelOptions};
 
@@ -114,9 +119,20 @@ impl SceneLoader {
         loader
     }
 
+    /// This loader, holding its scenes to `budgets`.
+    pub fn with_budgets(mut self, budgets: Budgets) -> SceneLoader {
+        self.files.budgets = budgets;
+        self
+    }
+
     /// How this loader reads files.
     pub fn policy(&self) -> &ReadPolicy {
         &self.files.policy
+    }
+
+    /// The budgets this loader holds its scenes to.
+    pub fn budgets(&self) -> Budgets {
+        self.files.budgets
     }
 
     /// Reads, parses and validates a scene file, or loads a model file in its place, like

@@ -17,6 +17,7 @@ use std::sync::Arc;
 
 use glam::DMat4;
 
+use super::budget::{mesh_bytes, Budgets};
 use super::check::{transform, Check, MAX_MATERIALS};
 use super::gltf::GltfModel;
 use super::mesh::BUILTINS;
@@ -33,6 +34,8 @@ use crate::{Error, Result};
 pub(super) struct MeshFiles {
     /// How every file is read.
     pub policy: ReadPolicy,
+    /// What a scene may cost.
+    pub budgets: Budgets,
     objs: HashMap<PathBuf, LoadedObj>,
     gltfs: HashMap<PathBuf, Arc<GltfModel>>,
 }
@@ -43,7 +46,7 @@ impl MeshFiles {
         if let Some(model) = self.gltfs.get(path) {
             return Ok(Arc::clone(model));
         }
-        let model = Arc::new(gltf::load(path, &self.policy)?);
+        let model = Arc::new(gltf::load(path, &self.policy, &self.budgets)?);
         self.gltfs.insert(path.to_path_buf(), Arc::clone(&model));
         Ok(model)
     }
@@ -60,6 +63,20 @@ impl MeshFiles {
                 message: message.strip_prefix(&shown).unwrap_or(&message).to_string(),
             }
         })?;
+        let bytes = mesh_bytes(&loaded.mesh);
+        if bytes > self.budgets.max_decoded_bytes {
+            return Err(Error::Model {
+                path: path.to_path_buf(),
+                at: String::new(),
+                message: format!(
+                    "its mesh takes {bytes} bytes ({} vertices, {} indices), more than the budget \
+                     of {} bytes of mesh data per file (--max-decoded-bytes raises it)",
+                    loaded.mesh.positions.len(),
+                    loaded.mesh.indices.len(),
+                    self.budgets.max_decoded_bytes
+                ),
+            });
+        }
         self.objs.insert(path.to_path_buf(), loaded.clone());
         Ok(loaded)
     }

@@ -16,6 +16,7 @@ use std::path::Path;
 use serde::de::{self, Deserializer, IgnoredAny, SeqAccess, Visitor};
 use serde::Deserialize;
 
+use super::syntax;
 use crate::{Error, Result};
 
 /// A whole scene file.
@@ -358,14 +359,13 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<RawScene> {
         .extension()
         .is_some_and(|ext| ext.eq_ignore_ascii_case("json"));
     let parsed = if is_json {
-        serde_json::from_str(text).map_err(|e| e.to_string())
+        serde_json::from_str(text).map_err(|e| syntax::json_error(text, &e))
     } else {
-        toml::from_str(text).map_err(|e| e.to_string())
+        toml::from_str(text).map_err(|e| syntax::toml_error(text, &e))
     };
     parsed.map_err(|message| Error::SceneSyntax {
         path: path.to_path_buf(),
-        // toml's report ends with a newline; the error is printed as one message.
-        message: message.trim_end().to_string(),
+        message,
     })
 }
 
@@ -374,7 +374,7 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<RawScene> {
 pub(super) fn from_value(value: serde_json::Value, path: &Path) -> Result<RawScene> {
     serde_json::from_value(value).map_err(|e| Error::SceneSyntax {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        message: syntax::shorten(&e.to_string(), syntax::MAX_MESSAGE),
     })
 }
 

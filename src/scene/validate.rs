@@ -21,6 +21,7 @@ use super::schema::{
     RawCamera, RawCulling, RawDepth, RawFormat, RawImage, RawLight, RawLightKind, RawMaterial,
     RawModel, RawRate, RawScene, RawShading,
 };
+use super::{budget, finite};
 use super::{
     Camera, Culling, DepthMode, ImageSettings, Light, LightKind, Material, OutputFormat, Scene,
     Shading, ShadingModel, ShadingRate,
@@ -87,6 +88,22 @@ pub(super) fn validate(
         &mut materials,
         files,
     )?;
+    let triangles = budget::drawn_triangles(&resolved.meshes, &resolved.objects);
+    let max_triangles = files.budgets.max_triangles;
+    if triangles > max_triangles {
+        return Err(check.error(
+            if include.is_some() && raw.objects.is_empty() {
+                "include"
+            } else {
+                "objects"
+            },
+            format!(
+                "{triangles} triangles drawn per frame ({} objects, each mesh counted once per \
+                 placement) exceed the budget of {max_triangles} (--max-triangles raises it)",
+                resolved.objects.len()
+            ),
+        ));
+    }
     let included = match &include {
         Some(path) => Some((path, files.gltf(path)?)),
         None => None,
@@ -125,7 +142,8 @@ pub(super) fn validate(
     if check.model && lights.is_empty() {
         lights.push(model::key_light(&camera));
     }
-    Ok(Scene {
+    let from_include = included.as_ref().map_or(0, |(_, m)| m.lights.len());
+    let scene = Scene {
         source: path.to_path_buf(),
         image,
         camera,
@@ -136,7 +154,9 @@ pub(super) fn validate(
         objects: resolved.objects,
         lights,
         warnings: resolved.warnings,
-    })
+    };
+    finite::check(&check, &scene, from_include)?;
+    Ok(scene)
 }
 
 fn too_many_lights(check: &Check, count: usize) -> Error {
@@ -155,7 +175,23 @@ fn auto_camera(
     let aspect = f64::from(image.width) / f64::from(image.height);
     match model::bounding_sphere(&resolved.meshes, &resolved.objects) {
         Some((centre, radius)) if centre.is_finite() && radius.is_finite() => {
-            Ok(model::auto_camera(centre, radius, aspect))
+            let camera = model::auto_camera(centre, radius, aspect);
+            // The far side of the sphere, in eye space, is the camera's far plane.
+            let reach = camera.far.unwrap_or(f64::INFINITY);
+            if reach.is_nan() || reach > finite::MAX_EYE_COORDINATE {
+                return Err(check.error(
+                    "camera",
+                    format!(
+                        "the geometry's bounding sphere (radius {}) is too large for the auto \
+                         camera: framing it puts its far side {} from the camera, beyond the {} \
+                         the shaders' f32 arithmetic allows in eye space",
+                        num(radius),
+                        num(reach),
+                        num(finite::MAX_EYE_COORDINATE)
+                    ),
+                ));
+            }
+            Ok(camera)
         }
         _ => Err(check.error(
             "camera",

@@ -5,6 +5,13 @@
 //! accessor, never a panic; and memory is allocated only for elements whose bytes are present,
 //! except for accessors without a buffer view (zeros, then sparse values), which draw on a budget
 //! proportional to the bytes of the file ([`Budget`]).
+//!
+//! [`Reader`] decodes each accessor once per import and shares it (primitives often share their
+//! POSITION or indices), and counts every decoded byte, the accessors' and the meshes' built from
+//! them, against the per-file decoded-bytes budget (`--max-decoded-bytes`).
+
+use std::collections::HashMap;
+use std::sync::Arc;
 
 use gltf::json::accessor::{ComponentType, Type};
 use gltf::json::validation::Checked;
@@ -269,11 +276,7 @@ fn read<const N: usize>(
 }
 
 /// A `VEC3` accessor (positions, normals) as f32, every component finite.
-pub(super) fn read_vec3(
-    data: &Data,
-    budget: &mut Budget,
-    index: usize,
-) -> Result<Vec<[f32; 3]>, Fail> {
+fn read_vec3(data: &Data, budget: &mut Budget, index: usize) -> Result<Vec<[f32; 3]>, Fail> {
     let values = read::<3>(data, budget, index, &[Type::Vec3])?;
     values
         .iter()
@@ -293,11 +296,7 @@ pub(super) fn read_vec3(
 }
 
 /// A `SCALAR` index accessor of unsigned bytes, shorts or ints (glTF allows no other).
-pub(super) fn read_indices(
-    data: &Data,
-    budget: &mut Budget,
-    index: usize,
-) -> Result<Vec<u32>, Fail> {
+fn read_indices(data: &Data, budget: &mut Budget, index: usize) -> Result<Vec<u32>, Fail> {
     let (at, a) = accessor(data, index)?;
     match a.component_type {
         Checked::Valid(c)
@@ -323,5 +322,70 @@ fn accessor<'a>(data: &Data<'a>, index: usize) -> Result<(String, &'a gltf::json
     match data.root.accessors.get(index) {
         Some(a) => Ok((at, a)),
         None => Err(Fail::at(&at, "no such accessor")),
+    }
+}
+
+/// The accessors of one import, each decoded at most once and shared, with the budgets of the
+/// import: zero-filled elements ([`Budget`]) and decoded bytes.
+pub(super) struct Reader<'a> {
+    pub data: Data<'a>,
+    budget: Budget,
+    decoded_left: u64,
+    decoded_limit: u64,
+    vec3: HashMap<usize, Arc<[[f32; 3]]>>,
+    indices: HashMap<usize, Arc<[u32]>>,
+}
+
+impl<'a> Reader<'a> {
+    /// A reader of `data`, whose file's bytes are `bytes_read`, allowed `max_decoded_bytes`.
+    pub fn new(data: Data<'a>, bytes_read: u64, max_decoded_bytes: u64) -> Reader<'a> {
+        Reader {
+            data,
+            budget: Budget::for_bytes(bytes_read),
+            decoded_left: max_decoded_bytes,
+            decoded_limit: max_decoded_bytes,
+            vec3: HashMap::new(),
+            indices: HashMap::new(),
+        }
+    }
+
+    /// Counts `bytes` more decoded for `at` (an accessor, or a mesh being built) against the
+    /// budget.
+    pub fn decoded(&mut self, at: &str, bytes: u64) -> Result<(), Fail> {
+        if bytes > self.decoded_left {
+            return Err(Fail::at(
+                at,
+                format!(
+                    "decoding would take more than the budget of {} bytes of mesh data per file \
+                     ({} decoded so far; --max-decoded-bytes raises it)",
+                    self.decoded_limit,
+                    self.decoded_limit - self.decoded_left
+                ),
+            ));
+        }
+        self.decoded_left -= bytes;
+        Ok(())
+    }
+
+    /// [`read_vec3`], decoded once.
+    pub fn vec3(&mut self, index: usize) -> Result<Arc<[[f32; 3]]>, Fail> {
+        if let Some(values) = self.vec3.get(&index) {
+            return Ok(Arc::clone(values));
+        }
+        let values: Arc<[[f32; 3]]> = read_vec3(&self.data, &mut self.budget, index)?.into();
+        self.decoded(&format!("accessors[{index}]"), size_of_val(&*values) as u64)?;
+        self.vec3.insert(index, Arc::clone(&values));
+        Ok(values)
+    }
+
+    /// [`read_indices`], decoded once.
+    pub fn indices(&mut self, index: usize) -> Result<Arc<[u32]>, Fail> {
+        if let Some(values) = self.indices.get(&index) {
+            return Ok(Arc::clone(values));
+        }
+        let values: Arc<[u32]> = read_indices(&self.data, &mut self.budget, index)?.into();
+        self.decoded(&format!("accessors[{index}]"), size_of_val(&*values) as u64)?;
+        self.indices.insert(index, Arc::clone(&values));
+        Ok(values)
     }
 }

@@ -9,11 +9,11 @@ use glam::{DMat4, DVec3};
 use gltf::json::validation::Checked;
 
 use super::{
-    accessor, container, material, nodes, primitive, GltfModel, Instance, MeshGroup, PlacedCamera,
-    Projection,
+    accessor, container, declared, material, nodes, primitive, GltfModel, Instance, MeshGroup,
+    PlacedCamera, Projection,
 };
 use crate::input::ReadPolicy;
-use crate::scene::{Light, LightKind};
+use crate::scene::{Budgets, Light, LightKind};
 use crate::{Error, Result};
 
 #[derive(Debug, Clone)]
@@ -43,19 +43,19 @@ impl Fail {
     }
 }
 
-/// Imports `path`, reading it and its buffers under `policy`.
-pub(crate) fn load(path: &Path, policy: &ReadPolicy) -> Result<GltfModel> {
-    import(path, policy).map_err(|fail| fail.into_error(path))
+/// Imports `path`, reading it and its buffers under `policy`, within `budgets`.
+pub(crate) fn load(path: &Path, policy: &ReadPolicy, budgets: &Budgets) -> Result<GltfModel> {
+    import(path, policy, budgets).map_err(|fail| fail.into_error(path))
 }
 
-fn import(path: &Path, policy: &ReadPolicy) -> Result<GltfModel, Fail> {
+fn import(path: &Path, policy: &ReadPolicy, budgets: &Budgets) -> Result<GltfModel, Fail> {
     let loaded = container::load(path, policy)?;
     let root = loaded.document.as_json();
     let data = accessor::Data {
         root,
         buffers: &loaded.buffers,
     };
-    let mut budget = accessor::Budget::for_bytes(loaded.bytes_read);
+    let mut reader = accessor::Reader::new(data, loaded.bytes_read, budgets.max_decoded_bytes);
     let mut warnings = Vec::new();
     let file_name = path.file_name().map_or_else(
         || path.display().to_string(),
@@ -63,6 +63,7 @@ fn import(path: &Path, policy: &ReadPolicy) -> Result<GltfModel, Fail> {
     );
     let materials = material::convert(&loaded.document, &file_name, &mut warnings)?;
     let (_, placed) = nodes::walk(root)?;
+    declared::check_triangles(root, &placed, budgets.max_triangles)?;
 
     let mut skipped = primitive::Skipped::default();
     let mut meshes: Vec<MeshGroup> = Vec::new();
@@ -91,7 +92,7 @@ fn import(path: &Path, policy: &ReadPolicy) -> Result<GltfModel, Fail> {
                         Some(name) => format!("{file_name}:{name}"),
                         None => format!("{file_name}:meshes[{m}]"),
                     };
-                    let groups = primitive::convert(&data, &mut budget, m, &name, &mut skipped)?;
+                    let groups = primitive::convert(&mut reader, m, &name, &mut skipped)?;
                     let first = meshes.len();
                     meshes.extend(groups);
                     entry.insert((first..meshes.len()).collect())
@@ -217,6 +218,22 @@ fn light_at(root: &gltf::json::Root, index: usize, world: &DMat4) -> Result<Opti
         return Err(Fail::at(
             format!("{at}.intensity"),
             format!("{intensity} is out of range: must be >= 0"),
+        ));
+    }
+    // Each is finite; the product the GPU receives must be too.
+    if !(color * intensity)
+        .to_array()
+        .iter()
+        .all(|&c| (c as f32).is_finite())
+    {
+        return Err(Fail::at(
+            &at,
+            format!(
+                "color {:?} times intensity {intensity} is not finite once rounded to f32 for \
+                 the GPU (largest {:e})",
+                light.color,
+                f32::MAX
+            ),
         ));
     }
     let range = match light.range.map(f64::from) {

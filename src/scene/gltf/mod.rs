@@ -25,6 +25,8 @@ mod accessor;
 #[cfg(feature = "gltf")]
 mod container;
 #[cfg(feature = "gltf")]
+mod declared;
+#[cfg(feature = "gltf")]
 mod import;
 mod material;
 #[cfg(feature = "gltf")]
@@ -129,7 +131,11 @@ pub(crate) fn drawable(world: &DMat4) -> bool {
 
 /// Without the `gltf` feature, every glTF file is refused, by name.
 #[cfg(not(feature = "gltf"))]
-pub(crate) fn load(path: &Path, _policy: &crate::input::ReadPolicy) -> Result<GltfModel> {
+pub(crate) fn load(
+    path: &Path,
+    _policy: &crate::input::ReadPolicy,
+    _budgets: &crate::scene::Budgets,
+) -> Result<GltfModel> {
     Err(Error::Model {
         path: path.to_path_buf(),
         at: String::new(),

@@ -67,19 +67,7 @@ fn check_acyclic(parent: &[Option<usize>]) -> Result<(), Fail> {
                 break;
             }
             if seen_from[n] == start {
-                let cycle: Vec<String> = chain
-                    .iter()
-                    .skip_while(|&&m| m != n)
-                    .map(|m| format!("nodes[{m}]"))
-                    .collect();
-                return Err(Fail::at(
-                    format!("nodes[{n}]"),
-                    format!(
-                        "the node hierarchy has a cycle ({} -> nodes[{n}], each the parent of the \
-                         one before)",
-                        cycle.join(" -> ")
-                    ),
-                ));
+                return Err(cycle_error(&chain, n));
             }
             seen_from[n] = start;
             chain.push(n);
@@ -90,6 +78,32 @@ fn check_acyclic(parent: &[Option<usize>]) -> Result<(), Fail> {
         }
     }
     Ok(())
+}
+
+/// Nodes of a cycle shown in its message; the rest are counted.
+const CYCLE_SHOWN: usize = 6;
+
+/// The cycle through `n` that `chain` (a walk up parent links) closed: its first nodes and its
+/// length, so a cycle of 100,000 nodes is a short message.
+fn cycle_error(chain: &[usize], n: usize) -> Fail {
+    let cycle: Vec<usize> = chain.iter().copied().skip_while(|&m| m != n).collect();
+    let mut shown: Vec<String> = cycle
+        .iter()
+        .take(CYCLE_SHOWN)
+        .map(|m| format!("nodes[{m}]"))
+        .collect();
+    if cycle.len() > CYCLE_SHOWN {
+        shown.push(format!("… {} more", cycle.len() - CYCLE_SHOWN));
+    }
+    shown.push(format!("nodes[{n}]"));
+    Fail::at(
+        format!("nodes[{n}]"),
+        format!(
+            "the node hierarchy has a cycle of {} node(s) ({}, each the parent of the one before)",
+            cycle.len(),
+            shown.join(" -> ")
+        ),
+    )
 }
 
 /// A node's local transform: its matrix, or T * R * S, in f64.
@@ -209,5 +223,23 @@ mod tests {
         // A chain of a million nodes: no stack to overflow, linear time.
         let deep: Vec<Option<usize>> = (0..1_000_000usize).map(|i| i.checked_sub(1)).collect();
         assert!(check_acyclic(&deep).is_ok());
+    }
+
+    #[test]
+    fn a_long_cycle_is_a_short_message() {
+        let n = 100_000;
+        let ring: Vec<Option<usize>> = (0..n).map(|i| Some((i + 1) % n)).collect();
+        let fail = check_acyclic(&ring).unwrap_err();
+        assert!(fail.message.len() < 200, "{}", fail.message);
+        assert_eq!(
+            fail.message,
+            "the node hierarchy has a cycle of 100000 node(s) (nodes[0] -> nodes[1] -> nodes[2] \
+             -> nodes[3] -> nodes[4] -> nodes[5] -> … 99994 more -> nodes[0], each the parent of \
+             the one before)"
+        );
+        let two = check_acyclic(&chain(&[(0, 1), (1, 0)], 2)).unwrap_err();
+        assert!(two
+            .message
+            .contains("a cycle of 2 node(s) (nodes[0] -> nodes[1] -> nodes[0]"));
     }
 }

@@ -3,12 +3,17 @@
 //! from NORMAL or, without it, flat (each triangle gets its own three vertices with its face
 //! normal, as the glTF specification requires). Primitives are grouped by face culling, which
 //! comes from their material's `doubleSided`: one [`MeshGroup`] for the culled primitives and one
-//! for the two-sided ones, each primitive a part of its group's mesh.
+//! for the two-sided ones, each primitive a part of its group's mesh. Primitives of a group that
+//! draw the same vertices (the same attribute accessors) share one copy of them in its mesh, so a
+//! file cannot multiply one accessor's vertices by its primitive count; every byte a group grows by
+//! is counted against the decoded-bytes budget.
+
+use std::collections::HashMap;
 
 use gltf::json::mesh::{Mode, Semantic};
 use gltf::json::validation::Checked;
 
-use super::accessor::{read_indices, read_vec3, Budget, Data};
+use super::accessor::Reader;
 use super::{Fail, MeshGroup};
 use crate::scene::mesh::is_closed;
 use crate::scene::{Cull, Mesh, MeshPart};
@@ -58,6 +63,10 @@ fn face_normal(p: &[[f32; 3]], t: [u32; 3]) -> [f32; 3] {
     }
 }
 
+/// What makes two primitives' vertices the same: their attribute accessors (and, for flat
+/// normals, which are made per triangle, their indices and mode too).
+type VertexKey = (Vec<(String, usize)>, Option<(Option<usize>, u32)>);
+
 /// One group's mesh under construction.
 struct Builder {
     cull: Cull,
@@ -66,7 +75,13 @@ struct Builder {
     indices: Vec<u32>,
     parts: Vec<MeshPart>,
     part_materials: Vec<Option<usize>>,
+    /// Where each set of vertices already in `positions` starts.
+    shared: HashMap<VertexKey, u32>,
 }
+
+/// Bytes of one vertex (position and normal) and of one index.
+const VERTEX_BYTES: u64 = 24;
+const INDEX_BYTES: u64 = 4;
 
 impl Builder {
     fn new(cull: Cull) -> Builder {
@@ -77,26 +92,44 @@ impl Builder {
             indices: Vec::new(),
             parts: Vec::new(),
             part_materials: Vec::new(),
+            shared: HashMap::new(),
         }
     }
 
-    /// Appends a primitive's vertices (with one normal each) and triangles as one part.
+    /// Where the vertices of `key` start, if this group holds them already.
+    fn shared_base(&self, key: &VertexKey) -> Option<u32> {
+        self.shared.get(key).copied()
+    }
+
+    /// Appends a primitive's triangles as one part over the vertices of `key`: those already in
+    /// the group, else `vertices()` (positions, one normal each), appended and counted.
     fn push(
         &mut self,
+        reader: &mut Reader,
         at: &str,
-        positions: Vec<[f32; 3]>,
-        normals: Vec<[f32; 3]>,
+        key: VertexKey,
+        vertices: impl FnOnce() -> (Vec<[f32; 3]>, Vec<[f32; 3]>),
         triangles: &[[u32; 3]],
         material: Option<usize>,
     ) -> Result<(), Fail> {
         let too_big = || Fail::at(at, "the mesh has more than 2^32 vertices or indices");
-        let base = u32::try_from(self.positions.len()).map_err(|_| too_big())?;
-        u32::try_from(self.positions.len() + positions.len()).map_err(|_| too_big())?;
+        let base = match self.shared_base(&key) {
+            Some(base) => base,
+            None => {
+                let (positions, normals) = vertices();
+                let base = u32::try_from(self.positions.len()).map_err(|_| too_big())?;
+                u32::try_from(self.positions.len() + positions.len()).map_err(|_| too_big())?;
+                reader.decoded(at, positions.len() as u64 * VERTEX_BYTES)?;
+                self.positions.extend(positions);
+                self.normals.extend(normals);
+                self.shared.insert(key, base);
+                base
+            }
+        };
         let first_index = u32::try_from(self.indices.len()).map_err(|_| too_big())?;
         let index_count = u32::try_from(triangles.len() * 3).map_err(|_| too_big())?;
         first_index.checked_add(index_count).ok_or_else(too_big)?;
-        self.positions.extend(positions);
-        self.normals.extend(normals);
+        reader.decoded(at, u64::from(index_count) * INDEX_BYTES)?;
         self.indices
             .extend(triangles.iter().flatten().map(|&i| base + i));
         self.parts.push(MeshPart {
@@ -129,13 +162,13 @@ impl Builder {
 
 /// Converts mesh `index`: its drawable primitives in (at most) two groups, culled first.
 pub(super) fn convert(
-    data: &Data,
-    budget: &mut Budget,
+    reader: &mut Reader,
     index: usize,
     mesh_name: &str,
     skipped: &mut Skipped,
 ) -> Result<Vec<MeshGroup>, Fail> {
-    let Some(mesh) = data.root.meshes.get(index) else {
+    let root = reader.data.root;
+    let Some(mesh) = root.meshes.get(index) else {
         return Err(Fail::at(format!("meshes[{index}]"), "no such mesh"));
     };
     let mut groups = [Builder::new(Cull::Back), Builder::new(Cull::None)];
@@ -165,11 +198,11 @@ pub(super) fn convert(
         if primitive.targets.as_ref().is_some_and(|t| !t.is_empty()) {
             skipped.morph_targets += 1;
         }
-        let positions = read_vec3(data, budget, position)?;
+        let positions = reader.vec3(position)?;
         let vertices = positions.len();
-        let indices = match primitive.indices {
+        let indices: std::sync::Arc<[u32]> = match primitive.indices {
             Some(accessor) => {
-                let indices = read_indices(data, budget, accessor.value())?;
+                let indices = reader.indices(accessor.value())?;
                 if let Some((i, &bad)) = indices
                     .iter()
                     .enumerate()
@@ -186,7 +219,7 @@ pub(super) fn convert(
                 }
                 indices
             }
-            None => (0..vertices as u32).collect(),
+            None => (0..vertices as u32).collect::<Vec<u32>>().into(),
         };
         if mode == Mode::Triangles {
             skipped.stray_indices += indices.len() % 3;
@@ -194,12 +227,17 @@ pub(super) fn convert(
         let tris = triangles(mode, &indices);
         let material = primitive.material.map(|m| m.value());
         let double_sided = material
-            .and_then(|m| data.root.materials.get(m))
+            .and_then(|m| root.materials.get(m))
             .is_some_and(|m| m.double_sided);
         let group = &mut groups[usize::from(double_sided)];
+        let attributes: Vec<(String, usize)> = primitive
+            .attributes
+            .iter()
+            .map(|(semantic, a)| (format!("{semantic:?}"), a.value()))
+            .collect();
         match attribute(Semantic::Normals) {
             Some(normal) => {
-                let normals = read_vec3(data, budget, normal)?;
+                let normals = reader.vec3(normal)?;
                 if normals.len() != vertices {
                     return Err(Fail::at(
                         format!("{at}.attributes.NORMAL"),
@@ -209,23 +247,29 @@ pub(super) fn convert(
                         ),
                     ));
                 }
-                group.push(&at, positions, normals, &tris, material)?;
+                let vertices = || (positions.to_vec(), normals.to_vec());
+                group.push(reader, &at, (attributes, None), vertices, &tris, material)?;
             }
             None => {
                 // Flat: three vertices of its own per triangle, with its face normal.
-                let mut flat_positions = Vec::with_capacity(tris.len() * 3);
-                let mut flat_normals = Vec::with_capacity(tris.len() * 3);
-                for &t in &tris {
-                    let n = face_normal(&positions, t);
-                    for i in t {
-                        flat_positions.push(positions[i as usize]);
-                        flat_normals.push(n);
+                let flat_vertices = || {
+                    let mut flat_positions = Vec::with_capacity(tris.len() * 3);
+                    let mut flat_normals = Vec::with_capacity(tris.len() * 3);
+                    for &t in &tris {
+                        let n = face_normal(&positions, t);
+                        for i in t {
+                            flat_positions.push(positions[i as usize]);
+                            flat_normals.push(n);
+                        }
                     }
-                }
+                    (flat_positions, flat_normals)
+                };
                 let flat: Vec<[u32; 3]> = (0..tris.len() as u32)
                     .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
                     .collect();
-                group.push(&at, flat_positions, flat_normals, &flat, material)?;
+                let indices_key = primitive.indices.map(|i| i.value());
+                let key = (attributes, Some((indices_key, mode.as_gl_enum())));
+                group.push(reader, &at, key, flat_vertices, &flat, material)?;
             }
         }
     }
