@@ -140,8 +140,8 @@ fn render_only(dir: &Path, sweep: &str, frames: usize) -> (f64, RenderedImage) {
     let mut queue: FrameQueue<usize> = FrameQueue::new(&context, 3).expect("queue");
     let mut last = None;
     let start = Instant::now();
-    for job in &batch.jobs {
-        let scene = batch.source.scene_for(job, &mut loader).expect("scene");
+    for job in batch.jobs() {
+        let scene = batch.source.scene_for(&job, &mut loader).expect("scene");
         let prepared = queue
             .renderer()
             .prepare_as(

@@ -391,6 +391,27 @@ def nonfinite_in_exr(path):
                 bad += 1
     return bad
 
+def any_image(d):
+    for root, _, files in os.walk(d):
+        if any(f.endswith((".png", ".exr")) and not f.startswith(".") for f in files):
+            return True
+    return False
+
+def group_hwm_kib(pid):
+    """The largest VmHWM among the process `pid` and its children (GNU time runs illum)."""
+    best, todo = 0, [pid]
+    while todo:
+        p = todo.pop()
+        try:
+            for line in open(f"/proc/{p}/status"):
+                if line.startswith("VmHWM:"):
+                    best = max(best, int(line.split()[1]))
+            for task in os.listdir(f"/proc/{p}/task"):
+                todo += [int(c) for c in open(f"/proc/{p}/task/{task}/children").read().split()]
+        except (OSError, ValueError):
+            pass
+    return best
+
 def run_case(illum, name, build, timeout, limit_gb):
     d = tempfile.mkdtemp(prefix="illum-case-")
     try:
@@ -404,21 +425,29 @@ def run_case(illum, name, build, timeout, limit_gb):
             resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
         start = time.monotonic()
         # Its own process group, so that a case past its time is ended whole, by the group's id.
-        p = subprocess.Popen(cmd, cwd=d, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        errors = open(os.path.join(d, ".stderr"), "wb")
+        p = subprocess.Popen(cmd, cwd=d, stdout=subprocess.DEVNULL, stderr=errors,
                              preexec_fn=cap, start_new_session=True)
-        try:
-            _, err = p.communicate(timeout=timeout)
-            status = str(p.returncode)
-        except subprocess.TimeoutExpired:
+        first_image, peak_kib = None, 0
+        while p.poll() is None and time.monotonic() - start < timeout:
+            time.sleep(0.05)
+            if first_image is None and any_image(d):
+                first_image = time.monotonic() - start
+            peak_kib = max(peak_kib, group_hwm_kib(p.pid))
+        if p.poll() is None:
             os.killpg(p.pid, signal.SIGKILL)
-            _, err = p.communicate()
+            p.wait()
             status = "timeout"
-        message = err.decode(errors="replace")
+        else:
+            status = str(p.returncode)
+        errors.close()
+        message = open(os.path.join(d, ".stderr"), "rb").read().decode(errors="replace")
         seconds = time.monotonic() - start
         try:
             rss = int(open(stats).read().split()[-1]) // 1024
         except (OSError, ValueError, IndexError):
-            rss = None
+            # Killed at the limit: the largest peak seen while it ran.
+            rss = peak_kib // 1024 if peak_kib else None
         outputs = 0
         for root, _, files in os.walk(d):
             outputs += sum(1 for f in files if f.endswith((".png", ".exr")) and not f.startswith("."))
@@ -426,7 +455,7 @@ def run_case(illum, name, build, timeout, limit_gb):
         lines = [l for l in message.splitlines() if l.strip() and not l.startswith("Command ")]
         errors = [l for l in lines if l.startswith("error")]
         shown = (errors or lines or [""])[0]
-        return status, seconds, rss, outputs, nonfinite, len(message), shown
+        return status, seconds, rss, outputs, first_image, nonfinite, len(message), shown
     finally:
         shutil.rmtree(d, ignore_errors=True)
 
@@ -438,18 +467,19 @@ def main():
     parser.add_argument("--memory-gb", type=int, default=6)
     args = parser.parse_args()
     illum = os.path.abspath(args.illum)
-    print("| case | exit | s | peak RSS MiB | images | non-finite | message bytes | message |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| case | exit | s | peak RSS MiB | images | first image s | non-finite | message bytes | message |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name, klass, build in case_list():
         if args.only and not any(o in name for o in args.only):
             continue
-        status, seconds, rss, outputs, nonfinite, length, shown = run_case(
+        status, seconds, rss, outputs, first, nonfinite, length, shown = run_case(
             illum, name, build, args.timeout, args.memory_gb)
         shown = shown.replace("|", "\\|")
         if len(shown) > 200:
             shown = shown[:200] + "…"
         print(f"| {name} | {status} | {seconds:.1f} | {rss if rss is not None else '?'} | {outputs} | "
-              f"{'' if nonfinite is None else nonfinite} | {length} | {shown} |", flush=True)
+              f"{'' if first is None else f'{first:.1f}'} | {'' if nonfinite is None else nonfinite} | "
+              f"{length} | {shown} |", flush=True)
 
 if __name__ == "__main__":
     main()

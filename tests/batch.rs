@@ -187,8 +187,8 @@ fn assert_same_as_single_renders(inputs: &[PathBuf], out: &Path) {
     {
         let mut renderer = Renderer::new(&context).expect("renderer");
         let mut loader = SceneLoader::new();
-        for job in &batch.jobs {
-            let scene = batch.source.scene_for(job, &mut loader).expect("scene");
+        for job in batch.jobs() {
+            let scene = batch.source.scene_for(&job, &mut loader).expect("scene");
             let format = OutputFormat::Rgba8;
             let single = renderer
                 .render_as(

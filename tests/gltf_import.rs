@@ -541,16 +541,17 @@ fn bad_indices_accessors_and_hierarchies_are_refused_by_element() {
         &["lie outside bufferViews[0]"],
     );
 
-    // A view-less accessor claiming 2^30 zeros in a file of a few hundred bytes.
+    // A view-less accessor claiming 2^27 zeros in a file of a few hundred bytes (2^30 would be
+    // refused sooner, by the drawn-triangles budget: tests/fuzz_import.rs).
     let mut g = fixtures::sparse();
-    g.doc["accessors"][1]["count"] = json!(1 << 30);
+    g.doc["accessors"][1]["count"] = json!(1 << 27);
     refused(
         dir.path(),
         "claim",
         &g,
         "accessors[1]",
         &[
-            "1073741824 elements without a bufferView",
+            "134217728 elements without a bufferView",
             "exceed what this file's size allows",
         ],
     );

@@ -128,6 +128,17 @@ enum Segment {
     Index(usize),
 }
 
+/// What [`KeyPath::swap`] changed, to put back.
+#[derive(Debug)]
+pub(crate) enum Undo {
+    /// The value at the path was replaced: this was there.
+    Replaced(Value),
+    /// The key of segment `.0` was added to the table its first `.0` segments lead to.
+    Added(usize),
+    /// What the first `.0` segments lead to was null and became a table.
+    Tabled(usize),
+}
+
 /// A path to one value in a scene document: names separated by `.`, each optionally followed by
 /// `[i]` array indices. A name is bare (`A-Z a-z 0-9 _ -`) or quoted (`"brushed steel"`).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -188,18 +199,33 @@ impl KeyPath {
 
     /// Sets the value at this path. Missing tables and keys are created (a base scene may leave
     /// `camera.eye` out); array entries are not: an index must exist in the document.
+    #[cfg(test)]
     pub fn set(&self, doc: &mut Value, value: Value) -> Result<(), String> {
+        self.swap(doc, value).map(drop)
+    }
+
+    /// [`KeyPath::set`], returning how to put the document back ([`KeyPath::undo`]): a sweep
+    /// frame edits its base in place and restores it, rather than cloning it.
+    pub(crate) fn swap(&self, doc: &mut Value, value: Value) -> Result<Undo, String> {
         self.check_no_created_index(doc)?;
+        // The first change that creates something; below it everything is new.
+        let mut created: Option<Undo> = None;
         let mut node = doc;
         for (i, seg) in self.segments.iter().enumerate() {
             node = match seg {
                 Segment::Key(name) => {
                     // Null: created by the previous step (or a JSON null, which means absent too).
                     if node.is_null() {
+                        created.get_or_insert(Undo::Tabled(i));
                         *node = Value::Object(Map::new());
                     }
                     match node {
-                        Value::Object(map) => map.entry(name.clone()).or_insert(Value::Null),
+                        Value::Object(map) => {
+                            if !map.contains_key(name.as_str()) {
+                                created.get_or_insert(Undo::Added(i));
+                            }
+                            map.entry(name.clone()).or_insert(Value::Null)
+                        }
                         other => {
                             return Err(format!(
                                 "`{}` is {}, not a table",
@@ -229,8 +255,35 @@ impl KeyPath {
                 },
             };
         }
-        *node = value;
-        Ok(())
+        let old = std::mem::replace(node, value);
+        Ok(created.unwrap_or(Undo::Replaced(old)))
+    }
+
+    /// Puts back what [`KeyPath::swap`] changed; swaps are undone in the reverse order.
+    pub(crate) fn undo(&self, doc: &mut Value, undo: Undo) {
+        let depth = match &undo {
+            Undo::Replaced(_) => self.segments.len(),
+            Undo::Added(d) | Undo::Tabled(d) => *d,
+        };
+        let mut node = doc;
+        for seg in &self.segments[..depth] {
+            let next = match seg {
+                Segment::Key(name) => node.get_mut(name.as_str()),
+                Segment::Index(index) => node.get_mut(*index),
+            };
+            let Some(next) = next else { return };
+            node = next;
+        }
+        match undo {
+            Undo::Replaced(old) => *node = old,
+            Undo::Added(d) => {
+                if let (Value::Object(map), Some(Segment::Key(name))) = (node, self.segments.get(d))
+                {
+                    map.remove(name.as_str());
+                }
+            }
+            Undo::Tabled(_) => *node = Value::Null,
+        }
     }
 
     /// Past the first absent key everything is created, which works for names only: an index there
@@ -374,6 +427,39 @@ mod tests {
         assert_eq!(doc["lights"][1]["position"], json!([4, 5, 6]));
         assert_eq!(doc["lights"][0], json!({ "type": "point" }));
         assert_eq!(doc["materials"]["brushed steel"]["shininess"], json!(32));
+    }
+
+    #[test]
+    fn swaps_undone_in_reverse_give_back_the_document() {
+        let original = json!({
+            "camera": {"eye": [0, 0, 5]},
+            "lights": [{"type": "point"}, {"type": "spot"}],
+            "shading": null
+        });
+        let mut doc = original.clone();
+        let edits = [
+            ("camera.eye", json!([1, 2, 3])),
+            ("camera.fov_y", json!(30)),
+            ("lights[1].position", json!([0, 1, 0])),
+            ("shading.ambient", json!([0.1, 0.1, 0.1])),
+            ("materials.gold.shininess", json!(64)),
+            ("materials.gold.diffuse", json!([1, 0.8, 0])),
+        ];
+        let mut undos = Vec::new();
+        for (key, value) in &edits {
+            let path = KeyPath::parse(key).unwrap();
+            let undo = path.swap(&mut doc, value.clone()).unwrap();
+            undos.push((path, undo));
+        }
+        let mut expected = original.clone();
+        for (key, value) in &edits {
+            set(&mut expected, key, value.clone()).unwrap();
+        }
+        assert_eq!(doc, expected);
+        for (path, undo) in undos.into_iter().rev() {
+            path.undo(&mut doc, undo);
+        }
+        assert_eq!(doc, original);
     }
 
     #[test]

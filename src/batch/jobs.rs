@@ -2,52 +2,161 @@
 //! them) expanded into jobs, one per image, each with its place in the whole batch and its output
 //! path; and the [`JobSource`] that gives a job its scene when it is rendered.
 //!
-//! Planning reads every input once: a `.toml` file is a sweep when it has a top-level `sweep` table
-//! (a scene cannot: its schema rejects the key), and a scene's `image.format` is peeked at to pick
-//! the extension. Scenes are not validated while planning: a broken scene is one failed job when it
-//! is rendered, not a batch that cannot start. Sweeps are checked as a whole, since their frame
-//! count is part of the plan.
+//! Planning reads every input once (through [`crate::input`]): a `.toml` file is a sweep when it
+//! has a top-level `sweep` table (a scene cannot: its schema rejects the key), and a scene's
+//! `image.format` is peeked at to pick the extension. Scenes are not validated while planning: a
+//! broken scene is one failed job when it is rendered, not a batch that cannot start. Sweeps are
+//! checked as a whole, since their frame count is part of the plan.
+//!
+//! **Streaming.** A plan holds its inputs, not its jobs: a job is made when it is asked for
+//! ([`Batch::job`], [`Batch::shard_jobs`]), so planning takes time and memory in the number of
+//! inputs, whatever their frame count, and a shard walks only its own jobs. Two inputs whose
+//! images would share a name are found by their names' patterns (`stem.ext`, `stem_NNNNN.ext`),
+//! not by listing every name. The frames this process renders (its shard's share) are held to a
+//! budget ([`PlanOptions::max_frames`], `--max-frames`), checked input by input, so a batch of a
+//! billion frames is refused after reading the inputs that exceed it.
 
 use std::collections::HashMap;
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 use serde_json::Value;
 
 use super::document;
-use super::sweep::Sweep;
+pub use super::job::Job;
+use super::shard::Shard;
+use super::sweep::{SharedBase, Sweep};
+use crate::input::ReadPolicy;
 use crate::scene::{OutputFormat, Scene, SceneLoader};
 use crate::{Error, Result};
 
-/// One image to render.
+/// How a batch is planned.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Job {
-    /// Position in the whole batch (before sharding), from 0.
-    pub index: usize,
-    /// The scene file, or the sweep file for a frame of a sweep.
-    pub input: PathBuf,
-    /// The sweep frame, from 0; `None` for a scene file.
-    pub frame: Option<usize>,
-    /// `OUT/<stem>.<ext>`, or `OUT/<stem>_<frame:05>.<ext>` for a sweep frame.
-    pub output: PathBuf,
+pub struct PlanOptions {
+    /// How inputs (and the sweeps' base scenes) are read.
+    pub policy: ReadPolicy,
+    /// The shard this process renders, whose share the budget holds.
+    pub shard: Shard,
+    /// The most frames this process may render (its shard's share); `None`: no limit.
+    pub max_frames: Option<usize>,
 }
 
-impl Job {
-    /// The input, with the frame for a sweep (`orbit.toml frame 42`), for messages.
-    pub fn describe(&self) -> String {
-        match self.frame {
-            Some(frame) => format!("{} frame {frame}", self.input.display()),
-            None => self.input.display().to_string(),
+impl PlanOptions {
+    /// The default frame budget: a million frames, whose records (about 300 bytes each, with the
+    /// manifest's) fit a 24 GB machine many times over.
+    pub const DEFAULT_MAX_FRAMES: usize = 1_000_000;
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        PlanOptions {
+            policy: ReadPolicy::default(),
+            shard: Shard::WHOLE,
+            max_frames: Some(PlanOptions::DEFAULT_MAX_FRAMES),
         }
     }
 }
 
-/// A planned batch: every job, and what produces their scenes.
+/// One input of a plan: where its jobs start and what names them.
+#[derive(Debug)]
+struct Planned {
+    path: PathBuf,
+    stem: OsString,
+    /// The batch index of its first job.
+    first: usize,
+    /// `Some` for a sweep: its frame count.
+    frames: Option<usize>,
+    /// The extension of every image, or `None` when a sweep varies it frame by frame.
+    ext: Option<&'static str>,
+}
+
+/// A planned batch: its inputs, from which each job is made on demand, and what produces their
+/// scenes.
 #[derive(Debug)]
 pub struct Batch {
-    /// Every job, in batch order.
-    pub jobs: Vec<Job>,
+    inputs: Vec<Planned>,
+    total: usize,
+    out_dir: PathBuf,
+    ext_for: fn(Option<OutputFormat>) -> &'static str,
     /// Builds each job's scene.
     pub source: JobSource,
+}
+
+impl Batch {
+    /// Jobs in the whole batch.
+    pub fn len(&self) -> usize {
+        self.total
+    }
+
+    /// Whether the batch has no job.
+    pub fn is_empty(&self) -> bool {
+        self.total == 0
+    }
+
+    /// The job at `index` in the whole batch.
+    pub fn job(&self, index: usize) -> Option<Job> {
+        if index >= self.total {
+            return None;
+        }
+        let at = self.inputs.partition_point(|p| p.first <= index) - 1;
+        let planned = &self.inputs[at];
+        let frame = planned.frames.map(|_| index - planned.first);
+        let ext = planned.ext.unwrap_or_else(|| {
+            let format = frame.and_then(|f| self.source.sweep(&planned.path)?.format(f));
+            (self.ext_for)(format)
+        });
+        let mut name = planned.stem.clone();
+        if let Some(frame) = frame {
+            name.push(format!("_{frame:05}"));
+        }
+        name.push(".");
+        name.push(ext);
+        Some(Job {
+            index,
+            input: planned.path.clone(),
+            frame,
+            output: self.out_dir.join(name),
+        })
+    }
+
+    /// Every job, in batch order, made one at a time.
+    pub fn jobs(&self) -> impl Iterator<Item = Job> + '_ {
+        (0..self.total).filter_map(|i| self.job(i))
+    }
+
+    /// The jobs of `shard`, in batch order: every `shard.count`-th from `shard.index`.
+    pub fn shard_jobs(&self, shard: Shard) -> impl Iterator<Item = Job> + '_ {
+        shard.indices(self.total).filter_map(|i| self.job(i))
+    }
+
+    /// How many jobs `shard` renders.
+    pub fn share(&self, shard: Shard) -> usize {
+        shard.share(self.total)
+    }
+
+    /// The extension of frame `frame` of input `at` (a sweep's frame, or the scene's image).
+    fn ext_of(&self, at: usize, frame: usize) -> &'static str {
+        let planned = &self.inputs[at];
+        planned.ext.unwrap_or_else(|| {
+            let format = self
+                .source
+                .sweep(&planned.path)
+                .and_then(|s| s.format(frame));
+            (self.ext_for)(format)
+        })
+    }
+
+    /// The job of input `at`, frame `frame` (0 for a scene).
+    fn job_of(&self, at: usize, frame: usize) -> Job {
+        let index = self.inputs[at].first + frame;
+        self.job(index).unwrap_or_else(|| Job {
+            index,
+            input: self.inputs[at].path.clone(),
+            frame: Some(frame),
+            output: PathBuf::new(),
+        })
+    }
 }
 
 /// Produces a job's scene on demand: a scene file is loaded, a sweep frame is built from its sweep
@@ -87,56 +196,158 @@ pub fn default_ext(format: Option<OutputFormat>) -> &'static str {
     }
 }
 
-/// Plans a batch: expands `inputs` ([`expand`]), reads each, and gives every image a job with its
-/// output in `out_dir`, named with the extension `ext_for` picks for its `image.format` (usually
-/// [`default_ext`]). Two jobs writing the same file are an error naming both.
+/// Plans a batch with the default [`PlanOptions`] but no frame budget: [`plan_with`].
 pub fn plan(
     inputs: &[String],
     out_dir: &Path,
-    ext_for: impl Fn(Option<OutputFormat>) -> &'static str,
+    ext_for: fn(Option<OutputFormat>) -> &'static str,
 ) -> Result<Batch> {
-    let mut jobs = Vec::new();
-    let mut sweeps = HashMap::new();
-    let mut by_output: HashMap<PathBuf, usize> = HashMap::new();
+    let options = PlanOptions {
+        max_frames: None,
+        ..PlanOptions::default()
+    };
+    plan_with(inputs, out_dir, ext_for, &options)
+}
+
+/// Plans a batch: expands `inputs` ([`expand`]), reads each, and gives every image a job with its
+/// output in `out_dir`, named with the extension `ext_for` picks for its `image.format` (usually
+/// [`default_ext`]). Two jobs writing the same file are an error naming both; so is a share of
+/// the batch over `options.max_frames`, as soon as the inputs read exceed it.
+pub fn plan_with(
+    inputs: &[String],
+    out_dir: &Path,
+    ext_for: fn(Option<OutputFormat>) -> &'static str,
+    options: &PlanOptions,
+) -> Result<Batch> {
+    let mut batch = Batch {
+        inputs: Vec::new(),
+        total: 0,
+        out_dir: out_dir.to_path_buf(),
+        ext_for,
+        source: JobSource::default(),
+    };
+    let mut names = Names::default();
+    let mut bases: HashMap<PathBuf, SharedBase> = HashMap::new();
     for path in expand(inputs)? {
         let stem = path.file_stem().ok_or_else(|| Error::Batch {
             what: path.display().to_string(),
             message: "has no file name".into(),
         })?;
-        let mut add = |frame: Option<usize>, format: Option<OutputFormat>| -> Result<()> {
-            let mut name = stem.to_os_string();
-            if let Some(frame) = frame {
-                name.push(format!("_{frame:05}"));
-            }
-            name.push(".");
-            name.push(ext_for(format));
-            let job = Job {
-                index: jobs.len(),
-                input: path.clone(),
-                frame,
-                output: out_dir.join(name),
-            };
-            if let Some(&other) = by_output.get(&job.output) {
-                return Err(duplicate(&jobs[other], &job));
-            }
-            by_output.insert(job.output.clone(), job.index);
-            jobs.push(job);
-            Ok(())
-        };
-        match classify(&path)? {
-            Input::Scene(format) => add(None, format)?,
+        let (frames, ext) = match classify(&path, &options.policy, &mut bases)? {
+            Input::Scene(format) => (None, Some(ext_for(format))),
             Input::Sweep(sweep) => {
-                for frame in 0..sweep.frames() {
-                    add(Some(frame), sweep.format(frame))?;
-                }
-                sweeps.insert(path.clone(), sweep);
+                let ext = (!sweep.varies_image()).then(|| ext_for(sweep.format(0)));
+                let frames = sweep.frames();
+                batch.source.sweeps.insert(path.clone(), sweep);
+                (Some(frames), ext)
+            }
+        };
+        let count = frames.unwrap_or(1);
+        batch.inputs.push(Planned {
+            path: path.clone(),
+            stem: stem.to_os_string(),
+            first: batch.total,
+            frames,
+            ext,
+        });
+        batch.total = batch
+            .total
+            .checked_add(count)
+            .ok_or_else(|| budget_err(&path, usize::MAX, 0, options.shard))?;
+        names.add(&batch, batch.inputs.len() - 1)?;
+        if let Some(max) = options.max_frames {
+            if batch.share(options.shard) > max {
+                return Err(budget_err(&path, batch.total, max, options.shard));
             }
         }
     }
-    Ok(Batch {
-        jobs,
-        source: JobSource { sweeps },
-    })
+    Ok(batch)
+}
+
+fn budget_err(path: &Path, total: usize, max: usize, shard: Shard) -> Error {
+    let share = shard.share(total);
+    let whose = if shard == Shard::WHOLE {
+        String::new()
+    } else {
+        format!(", {share} of them shard {shard}'s")
+    };
+    Error::Batch {
+        what: path.display().to_string(),
+        message: format!(
+            "brings the batch to {total} frames{whose}, more than the budget of {max} frames a \
+             process renders (--max-frames raises it, or split the batch with --shard)"
+        ),
+    }
+}
+
+/// The output names planned so far, by pattern: `stem.ext` for a scene, `stem_NNNNN.ext` for a
+/// sweep's frames. A name is keyed by its bytes, so non-UTF-8 names compare exactly.
+#[derive(Debug, Default)]
+struct Names {
+    /// A scene's `stem.ext` and its input.
+    scenes: HashMap<(Vec<u8>, &'static str), usize>,
+    /// Scenes whose stem reads `T_NNNNN`, by `T`: (frame N, extension, input).
+    frame_like: HashMap<Vec<u8>, Vec<(usize, &'static str, usize)>>,
+    /// Sweeps by stem.
+    sweeps: HashMap<Vec<u8>, Vec<usize>>,
+}
+
+impl Names {
+    /// Adds input `at` of `batch`, refusing a name an earlier input writes too.
+    fn add(&mut self, batch: &Batch, at: usize) -> Result<()> {
+        let planned = &batch.inputs[at];
+        let stem = planned.stem.as_encoded_bytes().to_vec();
+        let Some(frames) = planned.frames else {
+            let ext = planned.ext.unwrap_or("");
+            if let Some(&other) = self.scenes.get(&(stem.clone(), ext)) {
+                return Err(duplicate(&batch.job_of(other, 0), &batch.job_of(at, 0)));
+            }
+            if let Some((prefix, frame)) = frame_name(&stem) {
+                for &sweep in self.sweeps.get(prefix).into_iter().flatten() {
+                    let in_range = batch.inputs[sweep].frames.is_some_and(|f| frame < f);
+                    if in_range && batch.ext_of(sweep, frame) == ext {
+                        return Err(duplicate(&batch.job_of(sweep, frame), &batch.job_of(at, 0)));
+                    }
+                }
+                self.frame_like
+                    .entry(prefix.to_vec())
+                    .or_default()
+                    .push((frame, ext, at));
+            }
+            self.scenes.insert((stem, ext), at);
+            return Ok(());
+        };
+        for &(frame, ext, scene) in self.frame_like.get(&stem).into_iter().flatten() {
+            if frame < frames && batch.ext_of(at, frame) == ext {
+                return Err(duplicate(&batch.job_of(scene, 0), &batch.job_of(at, frame)));
+            }
+        }
+        for &other in self.sweeps.get(&stem).into_iter().flatten() {
+            let shared = frames.min(batch.inputs[other].frames.unwrap_or(0));
+            // Both fixed: frame 0 decides; a sweep that varies its format is walked.
+            let clash = (0..shared).find(|&f| batch.ext_of(other, f) == batch.ext_of(at, f));
+            if let Some(frame) = clash {
+                return Err(duplicate(
+                    &batch.job_of(other, frame),
+                    &batch.job_of(at, frame),
+                ));
+            }
+        }
+        self.sweeps.entry(stem).or_default().push(at);
+        Ok(())
+    }
+}
+
+/// `T` and `N` of a stem `T_NNNNN` (five digits), the form of a sweep frame's name.
+fn frame_name(stem: &[u8]) -> Option<(&[u8], usize)> {
+    let split = stem.len().checked_sub(6)?;
+    let (prefix, tail) = stem.split_at(split);
+    let digits = tail.strip_prefix(b"_")?;
+    if !digits.iter().all(u8::is_ascii_digit) {
+        return None;
+    }
+    let frame = std::str::from_utf8(digits).ok()?.parse().ok()?;
+    Some((prefix, frame))
 }
 
 fn duplicate(first: &Job, second: &Job) -> Error {
@@ -204,13 +415,18 @@ enum Input {
     Sweep(Sweep),
 }
 
-/// Reads an input to tell a sweep from a scene, and a scene's format. A model file (`.gltf`,
-/// `.glb`, `.obj`) is a scene of the default format, checked when its job loads it.
-fn classify(path: &Path) -> Result<Input> {
+/// Reads an input under `policy` to tell a sweep from a scene, and a scene's format. A model file
+/// (`.gltf`, `.glb`, `.obj`) is a scene of the default format, checked when its job loads it.
+/// Sweeps over one base read and parse it once (`bases`).
+fn classify(
+    path: &Path,
+    policy: &ReadPolicy,
+    bases: &mut HashMap<PathBuf, SharedBase>,
+) -> Result<Input> {
     if crate::scene::is_model_path(path) {
         return Ok(Input::Scene(None));
     }
-    let text = crate::input::read_text(path, &crate::input::ReadPolicy::default())?;
+    let text = crate::input::read_text(path, policy)?;
     if document::is_json(path) {
         let doc = serde_json::from_str::<Value>(&text).ok();
         return Ok(Input::Scene(doc.as_ref().and_then(document::format_of)));
@@ -220,7 +436,15 @@ fn classify(path: &Path) -> Result<Input> {
         return Ok(Input::Scene(None));
     };
     if table.contains_key("sweep") {
-        return Ok(Input::Sweep(Sweep::from_str(&text, path)?));
+        let sweep = Sweep::parse_shared(&text, path, |base_path| {
+            if let Some(base) = bases.get(base_path) {
+                return Ok(Arc::clone(base));
+            }
+            let base = Arc::new(Mutex::new(Sweep::read_base(path, base_path, policy)?));
+            bases.insert(base_path.to_path_buf(), Arc::clone(&base));
+            Ok(base)
+        })?;
+        return Ok(Input::Sweep(sweep));
     }
     let format = table
         .get("image")
@@ -231,247 +455,4 @@ fn classify(path: &Path) -> Result<Input> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use std::fs;
-
-    /// A scratch folder with the given files (relative path, contents).
-    fn folder(files: &[(&str, &str)]) -> tempfile::TempDir {
-        let dir = tempfile::tempdir().unwrap();
-        for (rel, text) in files {
-            let path = dir.path().join(rel);
-            fs::create_dir_all(path.parent().unwrap()).unwrap();
-            fs::write(path, text).unwrap();
-        }
-        dir
-    }
-
-    fn input(dir: &tempfile::TempDir, rel: &str) -> String {
-        dir.path().join(rel).to_string_lossy().into_owned()
-    }
-
-    /// The outputs' file names.
-    fn names(batch: &Batch) -> Vec<String> {
-        let name = |j: &Job| j.output.file_name().unwrap().to_string_lossy().into_owned();
-        batch.jobs.iter().map(name).collect()
-    }
-
-    const SCENE: &str = "[[objects]]\nmesh = \"sphere\"\n";
-    const HDR: &str = "[image]\nformat = \"rgba32f\"\n[[objects]]\nmesh = \"sphere\"\n";
-
-    #[test]
-    fn scenes_are_named_by_stem_with_the_format_extension() {
-        let dir = folder(&[
-            ("a.toml", SCENE),
-            (
-                "b.json",
-                r#"{"image": {"format": "rgba32f"}, "objects": [{"mesh": "cube"}]}"#,
-            ),
-            ("c.toml", HDR),
-            ("d.toml", "[image]\nformat = \"srgb8\"\n"),
-        ]);
-        let inputs: Vec<String> = ["a.toml", "b.json", "c.toml", "d.toml"]
-            .iter()
-            .map(|f| input(&dir, f))
-            .collect();
-        let out = Path::new("renders");
-        let batch = plan(&inputs, out, default_ext).unwrap();
-        assert_eq!(names(&batch), ["a.png", "b.exr", "c.exr", "d.png"]);
-        for (i, job) in batch.jobs.iter().enumerate() {
-            assert_eq!((job.index, job.frame), (i, None));
-            assert_eq!(job.input, Path::new(&inputs[i]));
-            assert_eq!(job.output.parent(), Some(out));
-        }
-        let always_tiff = plan(&inputs[..1], out, |_| "tiff").unwrap();
-        assert_eq!(names(&always_tiff), ["a.tiff"]);
-    }
-
-    #[test]
-    fn sweeps_give_one_job_per_frame_numbered_in_five_digits() {
-        let dir = folder(&[
-            ("scenes/base.toml", SCENE),
-            ("scenes/hdr.toml", HDR),
-            ("first.toml", SCENE),
-            (
-                "sweeps/orbit.toml",
-                "[sweep]\nbase = \"../scenes/base.toml\"\nframes = 50\n",
-            ),
-            (
-                "sweeps/hdr.toml",
-                "[sweep]\nbase = \"../scenes/hdr.toml\"\nframes = 2\n",
-            ),
-        ]);
-        let inputs = [
-            input(&dir, "first.toml"),
-            input(&dir, "sweeps/orbit.toml"),
-            input(&dir, "sweeps/hdr.toml"),
-        ];
-        let batch = plan(&inputs, Path::new("out"), default_ext).unwrap();
-        let names = names(&batch);
-        assert_eq!(names.len(), 1 + 50 + 2);
-        assert_eq!(names[0], "first.png");
-        assert_eq!(names[1], "orbit_00000.png");
-        assert_eq!(names[1 + 42], "orbit_00042.png");
-        assert_eq!(names[50], "orbit_00049.png");
-        assert_eq!(names[51..], ["hdr_00000.exr", "hdr_00001.exr"]);
-        let job = &batch.jobs[43];
-        assert_eq!((job.index, job.frame), (43, Some(42)));
-        assert_eq!(job.input, Path::new(&inputs[1]));
-        assert_eq!(job.describe(), format!("{} frame 42", inputs[1]));
-        assert_eq!(batch.source.sweep(&job.input).map(Sweep::frames), Some(50));
-    }
-
-    #[test]
-    fn a_swept_format_changes_the_extension_per_frame() {
-        let sweep = "[sweep]\nbase = \"base.toml\"\nframes = 3\n\
-                     [[sweep.vary]]\nkey = \"image.format\"\nvalues = [\"rgba8\", \"rgba32f\"]\n";
-        let dir = folder(&[("base.toml", SCENE), ("s.toml", sweep)]);
-        let batch = plan(&[input(&dir, "s.toml")], Path::new("o"), default_ext).unwrap();
-        assert_eq!(names(&batch), ["s_00000.png", "s_00001.exr", "s_00002.png"]);
-    }
-
-    #[test]
-    fn globs_expand_sorted_and_must_match() {
-        let dir = folder(&[
-            ("scenes/b.toml", SCENE),
-            ("scenes/a.toml", SCENE),
-            ("scenes/c.json", "{}"),
-            ("scenes/.hidden.toml", SCENE),
-            ("scenes/sub.toml/x.toml", SCENE), // a folder that matches is skipped
-            ("z.toml", SCENE),
-        ]);
-        let inputs = [
-            input(&dir, "z.toml"),
-            input(&dir, "scenes/*.toml"),
-            input(&dir, "scenes/?.json"),
-        ];
-        let batch = plan(&inputs, Path::new("o"), default_ext).unwrap();
-        assert_eq!(names(&batch), ["z.png", "a.png", "b.png", "c.png"]);
-        assert_eq!(batch.jobs[1].input, dir.path().join("scenes/a.toml"));
-
-        let none = input(&dir, "scenes/*.obj");
-        let err = plan(std::slice::from_ref(&none), Path::new("o"), default_ext).unwrap_err();
-        assert_eq!(err.to_string(), format!("{none}: matches no files"));
-        let bad = input(&dir, "scenes/[.toml");
-        let err = plan(std::slice::from_ref(&bad), Path::new("o"), default_ext).unwrap_err();
-        assert!(
-            err.to_string()
-                .starts_with(&format!("{bad}: is not a valid pattern")),
-            "{err}"
-        );
-    }
-
-    #[test]
-    fn missing_files_are_errors_and_broken_scenes_fail_only_their_job() {
-        let dir = folder(&[
-            ("broken.toml", "[camera\n"),
-            ("fov.toml", "[camera]\nfov_y = 400\n"),
-        ]);
-        let missing = input(&dir, "missing.toml");
-        let err = plan(std::slice::from_ref(&missing), Path::new("o"), default_ext).unwrap_err();
-        assert!(
-            matches!(&err, Error::Io { path, .. } if path == Path::new(&missing)),
-            "{err}"
-        );
-
-        let inputs = [input(&dir, "broken.toml"), input(&dir, "fov.toml")];
-        let batch = plan(&inputs, Path::new("o"), default_ext).unwrap();
-        assert_eq!(names(&batch), ["broken.png", "fov.png"]);
-        let mut loader = SceneLoader::new();
-        let syntax = batch
-            .source
-            .scene_for(&batch.jobs[0], &mut loader)
-            .unwrap_err();
-        assert!(syntax.to_string().contains("TOML parse error"), "{syntax}");
-        let value = batch
-            .source
-            .scene_for(&batch.jobs[1], &mut loader)
-            .unwrap_err();
-        assert!(value.to_string().contains("camera.fov_y: 400"), "{value}");
-    }
-
-    #[test]
-    fn two_jobs_writing_one_file_are_an_error_naming_both() {
-        let dir = folder(&[
-            ("x/a.toml", SCENE),
-            ("y/a.toml", SCENE),
-            ("s.toml", "[sweep]\nbase = \"x/a.toml\"\nframes = 3\n"),
-            ("s_00002.toml", SCENE),
-        ]);
-        let (xa, ya) = (input(&dir, "x/a.toml"), input(&dir, "y/a.toml"));
-        let err = plan(&[xa.clone(), ya.clone()], Path::new("o"), default_ext).unwrap_err();
-        assert_eq!(
-            err.to_string(),
-            format!(
-                "{}: written by both {xa} and {ya} (each input's file name names its images: rename one)",
-                Path::new("o/a.png").display()
-            )
-        );
-        let (s, s2) = (input(&dir, "s.toml"), input(&dir, "s_00002.toml"));
-        let err = plan(&[s.clone(), s2.clone()], Path::new("o"), default_ext).unwrap_err();
-        assert!(
-            err.to_string()
-                .contains(&format!("both {s} frame 2 and {s2}")),
-            "{err}"
-        );
-        let err = plan(&[xa.clone(), xa.clone()], Path::new("o"), default_ext).unwrap_err();
-        assert!(
-            err.to_string().contains(&format!("{xa} is given twice")),
-            "{err}"
-        );
-    }
-
-    #[test]
-    fn the_source_builds_each_frames_scene() {
-        let sweep = "[sweep]\nbase = \"base.toml\"\nframes = 3\n\
-                     [[sweep.vary]]\nkey = \"camera.eye\"\nrange = [[0, 0, 4], [0, 0, 8]]\n";
-        let dir = folder(&[("base.toml", SCENE), ("s.toml", sweep)]);
-        let batch = plan(
-            &[input(&dir, "s.toml"), input(&dir, "base.toml")],
-            Path::new("o"),
-            default_ext,
-        )
-        .unwrap();
-        let mut loader = SceneLoader::new();
-        let eyes: Vec<f64> = batch
-            .jobs
-            .iter()
-            .map(|job| {
-                batch
-                    .source
-                    .scene_for(job, &mut loader)
-                    .unwrap()
-                    .camera
-                    .eye
-                    .z
-            })
-            .collect();
-        assert_eq!(eyes, [4.0, 6.0, 8.0, 5.0]);
-
-        let stray = Job {
-            index: 0,
-            input: dir.path().join("base.toml"),
-            frame: Some(0),
-            output: PathBuf::from("o/x.png"),
-        };
-        let err = batch.source.scene_for(&stray, &mut loader).unwrap_err();
-        assert!(
-            err.to_string().ends_with("is not a sweep of this batch"),
-            "{err}"
-        );
-    }
-
-    #[test]
-    fn an_invalid_sweep_stops_the_plan() {
-        let dir = folder(&[
-            ("base.toml", SCENE),
-            ("s.toml", "[sweep]\nbase = \"base.toml\"\nframes = 0\n"),
-        ]);
-        let err = plan(&[input(&dir, "s.toml")], Path::new("o"), default_ext).unwrap_err();
-        assert!(
-            err.to_string()
-                .ends_with("sweep.frames: 0 is out of range: must be 1..=100000"),
-            "{err}"
-        );
-    }
-}
+mod tests;

@@ -22,13 +22,14 @@
 
 mod document;
 mod encode;
+mod job;
 mod jobs;
 mod run;
 mod shard;
 mod sweep;
 
 pub use encode::{EncodePool, EncodeResult, EncodeTask, Pixels};
-pub use jobs::{default_ext, expand, plan, Batch, Job, JobSource};
+pub use jobs::{default_ext, expand, plan, plan_with, Batch, Job, JobSource, PlanOptions};
 pub use run::{peak_rss_kib, run, BatchOptions, BatchSummary, FrameRecord, FrameStatus};
 pub use shard::Shard;
 pub use sweep::{Sweep, MAX_FRAMES};

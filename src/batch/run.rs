@@ -4,6 +4,7 @@
 //! `resume`, outputs that already exist (always complete: every write is a rename) are skipped. A
 //! stop request (Ctrl-C) ends the batch after the frames already in flight.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -11,7 +12,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::encode::{EncodePool, EncodeResult, EncodeTask, Pixels};
-use super::jobs::Job;
+use super::job::Job;
 use crate::gpu::Context;
 use crate::output::{format_for_path, quantize_image};
 use crate::render::{FrameOptions, FramePixels, FrameQueue};
@@ -27,6 +28,9 @@ pub struct BatchOptions {
     pub encoders: usize,
     /// Skip jobs whose output already exists.
     pub resume: bool,
+    /// Keep every job's record for [`BatchSummary::frames`] (the manifest). Without it the
+    /// summary counts, and memory stays flat however many jobs the batch has.
+    pub records: bool,
 }
 
 /// What happened to one job.
@@ -81,7 +85,7 @@ pub struct BatchSummary {
     pub fps: f64,
     /// Peak resident set size of the process (VmHWM), KiB, where the OS reports it.
     pub peak_rss_kib: Option<u64>,
-    /// One record per job, in order.
+    /// One record per job, in order ([`BatchOptions::records`]; empty without it).
     pub frames: Vec<FrameRecord>,
 }
 
@@ -101,6 +105,7 @@ fn is_complete(path: &Path) -> bool {
 struct InFlight {
     pos: usize,
     format: OutputFormat,
+    output: PathBuf,
 }
 
 /// A finished frame's pixels as the encoders take them. 8-bit formats are quantised straight from
@@ -122,20 +127,51 @@ fn take_pixels(
     (width, height, pixels)
 }
 
-/// The records, and when each job started, reported to `on_record` as each is decided.
+/// The records of the jobs not yet decided, and the outcomes so far, reported to `on_record` as
+/// each is decided. Only undecided jobs (at most the frames in flight and the encoders' queue) are
+/// held, unless every record is kept for the manifest.
 struct Ledger<'a> {
-    records: Vec<FrameRecord>,
-    starts: Vec<Option<Instant>>,
+    pending: HashMap<usize, (FrameRecord, Option<Instant>)>,
+    kept: Option<Vec<FrameRecord>>,
+    counts: [usize; 4],
     on_record: &'a mut dyn FnMut(&FrameRecord),
 }
 
+fn slot(status: FrameStatus) -> usize {
+    match status {
+        FrameStatus::Written => 0,
+        FrameStatus::Skipped => 1,
+        FrameStatus::Failed => 2,
+        FrameStatus::Cancelled => 3,
+    }
+}
+
 impl Ledger<'_> {
+    fn open(&mut self, pos: usize, job: &Job, started: Option<Instant>) {
+        let record = FrameRecord {
+            index: job.index,
+            input: job.input.clone(),
+            frame: job.frame,
+            output: job.output.clone(),
+            status: FrameStatus::Cancelled,
+            ms: None,
+            error: None,
+        };
+        self.pending.insert(pos, (record, started));
+    }
+
     fn decide(&mut self, pos: usize, status: FrameStatus, error: Option<String>) {
-        let record = &mut self.records[pos];
+        let Some((mut record, started)) = self.pending.remove(&pos) else {
+            return;
+        };
         record.status = status;
-        record.ms = self.starts[pos].map(|s| s.elapsed().as_secs_f64() * 1e3);
+        record.ms = started.map(|s| s.elapsed().as_secs_f64() * 1e3);
         record.error = error;
-        (self.on_record)(record);
+        self.counts[slot(status)] += 1;
+        (self.on_record)(&record);
+        if let Some(kept) = &mut self.kept {
+            kept.push(record);
+        }
     }
 
     fn encoded(&mut self, result: EncodeResult) {
@@ -146,42 +182,32 @@ impl Ledger<'_> {
     }
 }
 
-/// Runs `jobs` in order. `scene_for` builds each job's scene (a scene file, or a sweep frame);
-/// `on_record` sees every record as it is decided (for progress). Returns the summary; `Err` only
-/// when the device itself fails.
+/// Runs `jobs` (`count` of them) in order. `scene_for` builds each job's scene (a scene file, or
+/// a sweep frame); `on_record` sees every record as it is decided (for progress). Returns the
+/// summary; `Err` only when the device itself fails. Jobs are taken from the iterator one at a
+/// time, so a batch of any length starts at once.
 pub fn run(
     context: &Context,
-    jobs: &[Job],
+    jobs: &mut dyn Iterator<Item = Job>,
+    count: usize,
     scene_for: &mut dyn FnMut(&Job) -> Result<Scene>,
     options: &BatchOptions,
     stop: &AtomicBool,
     on_record: &mut dyn FnMut(&FrameRecord),
 ) -> Result<BatchSummary> {
     let started = Instant::now();
-    let records = jobs
-        .iter()
-        .map(|job| FrameRecord {
-            index: job.index,
-            input: job.input.clone(),
-            frame: job.frame,
-            output: job.output.clone(),
-            status: FrameStatus::Cancelled,
-            ms: None,
-            error: None,
-        })
-        .collect();
     let mut ledger = Ledger {
-        records,
-        starts: vec![None; jobs.len()],
+        pending: HashMap::new(),
+        kept: options.records.then(Vec::new),
+        counts: [0; 4],
         on_record,
     };
     let pool = EncodePool::new(options.encoders, options.encoders.max(1) * 2)?;
     let mut queue: FrameQueue<InFlight> = FrameQueue::new(context, options.frames_in_flight)?;
     let send = |pool: &EncodePool, done: InFlight, (width, height, pixels): (u32, u32, Pixels)| {
-        let output = jobs[done.pos].output.clone();
         let task = EncodeTask {
             id: done.pos,
-            output,
+            output: done.output,
             width,
             height,
             pixels,
@@ -192,16 +218,23 @@ pub fn run(
             .map_err(|_| crate::Error::Internal("the encoder pool stopped"))
     };
 
-    for (pos, job) in jobs.iter().enumerate() {
+    let mut pos = 0usize;
+    for job in &mut *jobs {
         if stop.load(Ordering::SeqCst) {
+            // This job and the rest are cancelled.
+            ledger.open(pos, &job, None);
+            ledger.decide(pos, FrameStatus::Cancelled, None);
+            pos += 1;
             break;
         }
         if options.resume && is_complete(&job.output) {
+            ledger.open(pos, &job, None);
             ledger.decide(pos, FrameStatus::Skipped, None);
+            pos += 1;
             continue;
         }
-        ledger.starts[pos] = Some(Instant::now());
-        let prepared = scene_for(job).and_then(|scene| {
+        ledger.open(pos, &job, Some(Instant::now()));
+        let prepared = scene_for(&job).and_then(|scene| {
             let format = format_for_path(&job.output, scene.image.format)?;
             let color = crate::render::ColorTarget::for_output(format);
             Ok((
@@ -215,13 +248,23 @@ pub fn run(
             Ok(p) => p,
             Err(error) => {
                 ledger.decide(pos, FrameStatus::Failed, Some(error.to_string()));
+                pos += 1;
                 continue;
             }
         };
         if let Some((done, pixels)) = queue.reclaim_with(take_pixels)? {
             send(&pool, done, pixels)?;
         }
-        queue.submit(prepared, InFlight { pos, format })?;
+        let output = job.output;
+        queue.submit(
+            prepared,
+            InFlight {
+                pos,
+                format,
+                output,
+            },
+        )?;
+        pos += 1;
         for result in pool.ready() {
             ledger.encoded(result);
         }
@@ -233,20 +276,29 @@ pub fn run(
     for result in pool.finish() {
         ledger.encoded(result);
     }
+    // Jobs never started (a stop): each is recorded when records are kept, else only counted.
+    if ledger.kept.is_some() {
+        for job in jobs {
+            ledger.open(pos, &job, None);
+            ledger.decide(pos, FrameStatus::Cancelled, None);
+            pos += 1;
+        }
+    }
+    let not_started = count.saturating_sub(pos);
 
-    let records = ledger.records;
-    let count = |status| records.iter().filter(|r| r.status == status).count();
     let seconds = started.elapsed().as_secs_f64();
-    let written = count(FrameStatus::Written);
+    let [written, skipped, failed, cancelled] = ledger.counts;
+    let mut frames = ledger.kept.unwrap_or_default();
+    frames.sort_by_key(|r| r.index);
     Ok(BatchSummary {
-        jobs: jobs.len(),
+        jobs: count,
         written,
-        skipped: count(FrameStatus::Skipped),
-        failed: count(FrameStatus::Failed),
-        cancelled: count(FrameStatus::Cancelled),
+        skipped,
+        failed,
+        cancelled: cancelled + if options.records { 0 } else { not_started },
         seconds,
         fps: written as f64 / seconds.max(1e-9),
         peak_rss_kib: peak_rss_kib(),
-        frames: records,
+        frames,
     })
 }

@@ -8,13 +8,15 @@
 //! at most one job. It is also stable: appending inputs to a batch moves no existing job to another
 //! shard.
 //!
-//! Every shard plans the whole batch the same way (sorted globs, inputs in order), so the shards
-//! agree on the indices without talking to each other.
+//! Every shard reads the whole batch's inputs the same way (sorted globs, inputs in order), so the
+//! shards agree on the indices without talking to each other; a shard then makes only its own
+//! jobs ([`super::Batch::shard_jobs`]), so its planning takes time in its share and the number of
+//! inputs, not in the whole batch's frames.
 
 use std::fmt;
 use std::str::FromStr;
 
-use super::jobs::Job;
+use super::job::Job;
 use crate::{Error, Result};
 
 /// Shard `index` of `count` (0-based: `0 <= index < count`).
@@ -137,6 +139,25 @@ impl Shard {
     /// Whether the job at `index` in the whole batch is this shard's.
     pub fn contains(&self, index: usize) -> bool {
         self.count > 0 && index % self.count == self.index
+    }
+
+    /// How many of a batch of `total` jobs are this shard's.
+    pub fn share(&self, total: usize) -> usize {
+        if self.count == 0 || self.index >= total {
+            0
+        } else {
+            (total - self.index - 1) / self.count + 1
+        }
+    }
+
+    /// The batch indices of this shard's jobs in a batch of `total`, in order.
+    pub fn indices(&self, total: usize) -> impl Iterator<Item = usize> {
+        let (start, step) = if self.count == 0 {
+            (total, 1)
+        } else {
+            (self.index, self.count)
+        };
+        (start..total).step_by(step)
     }
 
     /// This shard's jobs, in batch order. Membership is by [`Job::index`], not by position in

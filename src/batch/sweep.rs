@@ -3,17 +3,22 @@
 //! value, in order, then validated as a scene.
 //!
 //! Loading a sweep reads the base scene once and checks the sweep itself (generators, lengths,
-//! finiteness, and the key paths by building frame 0's document); the frames' scenes are validated
-//! only when asked for, so a 10,000-frame sweep costs one frame's work up front.
+//! finiteness, and the key paths by building frame 0's document), in time linear in the file; the
+//! frames' scenes are validated only when asked for, so a 10,000-frame sweep costs one frame's work
+//! up front. A frame's scene is read from the base document itself, its keys set in place and put
+//! back afterwards, so a frame never copies a large base; a frame's output format needs only the
+//! `[image]` keys.
 
+use std::collections::HashMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 use serde_json::Value;
 
-use super::document::{self, KeyPath};
+use super::document::{self, KeyPath, Undo};
 use crate::input::ReadPolicy;
 use crate::scene::{syntax, OutputFormat, Scene, SceneLoader};
 use crate::{Error, Result};
@@ -182,12 +187,23 @@ struct Vary {
     generator: Generator,
 }
 
+/// A base scene document, shared by the sweeps over it.
+pub(crate) type SharedBase = Arc<Mutex<Value>>;
+
+/// The document, locked. A panic while the lock was held cannot leave a frame's edits behind:
+/// they are put back before any code that could panic runs on the document.
+fn lock(base: &SharedBase) -> MutexGuard<'_, Value> {
+    base.lock().unwrap_or_else(|p| p.into_inner())
+}
+
 /// A loaded sweep: its base scene document and its overrides, checked.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Sweep {
     path: PathBuf,
     base_path: PathBuf,
-    base: Value,
+    /// Edited in place while a frame's scene is read from it, and put back (hence the lock);
+    /// shared by the sweeps of a batch over one base.
+    base: SharedBase,
     frames: usize,
     vary: Vec<Vary>,
     /// Whether some key lies in `[image]`, so that the format may change from frame to frame.
@@ -214,22 +230,40 @@ impl Sweep {
     /// [`Sweep::from_str`], reading the base scene under `policy`.
     pub fn from_str_with(text: &str, path: &Path, policy: &ReadPolicy) -> Result<Sweep> {
         Sweep::parse(text, path, |base_path| {
-            document::read_document(base_path, policy).map_err(|e| match e {
-                Error::Io { path: p, source } => value_err(
-                    path,
-                    "sweep.base".into(),
-                    format!("cannot read {}: {source}", p.display()),
-                ),
-                other => other,
-            })
+            Sweep::read_base(path, base_path, policy)
+        })
+    }
+
+    /// Reads the base scene `base_path` of the sweep `path` under `policy`; an unreadable one is
+    /// an error at `sweep.base`.
+    pub(crate) fn read_base(path: &Path, base_path: &Path, policy: &ReadPolicy) -> Result<Value> {
+        document::read_document(base_path, policy).map_err(|e| match e {
+            Error::Io { path: p, source } => value_err(
+                path,
+                "sweep.base".into(),
+                format!("cannot read {}: {source}", p.display()),
+            ),
+            other => other,
         })
     }
 
     /// Parses sweep text with the base document from `read_base` (given the base's path).
-    fn parse(
+    pub(crate) fn parse(
         text: &str,
         path: &Path,
         read_base: impl FnOnce(&Path) -> Result<Value>,
+    ) -> Result<Sweep> {
+        Sweep::parse_shared(text, path, |base_path| {
+            read_base(base_path).map(|base| Arc::new(Mutex::new(base)))
+        })
+    }
+
+    /// [`Sweep::parse`] over a base document that other sweeps may share: each frame's edits to
+    /// it are put back before its lock is released.
+    pub(crate) fn parse_shared(
+        text: &str,
+        path: &Path,
+        read_base: impl FnOnce(&Path) -> Result<SharedBase>,
     ) -> Result<Sweep> {
         let raw: RawFile = toml::from_str(text).map_err(|e| Error::SceneSyntax {
             path: path.to_path_buf(),
@@ -247,16 +281,19 @@ impl Sweep {
                 )
             })?;
         let mut vary: Vec<Vary> = Vec::with_capacity(raw.vary.len());
+        // Linear in the file: lines are counted from the previous table on, keys looked up.
+        let mut varied: HashMap<String, usize> = HashMap::with_capacity(raw.vary.len());
+        let (mut counted_to, mut line) = (0usize, 1usize);
         for (i, table) in raw.vary.into_iter().enumerate() {
-            let start = table.span().start.min(text.len());
-            let line = text.as_bytes()[..start]
+            let start = table.span().start.min(text.len()).max(counted_to);
+            line += text.as_bytes()[counted_to..start]
                 .iter()
                 .filter(|&&b| b == b'\n')
-                .count()
-                + 1;
+                .count();
+            counted_to = start;
             let name = format!("sweep.vary[{i}]");
             let entry = parse_vary(table.into_inner(), &name, frames, path, line)?;
-            if let Some(j) = vary.iter().position(|v| v.key == entry.key) {
+            if let Some(j) = varied.insert(entry.key.to_string(), i) {
                 return Err(value_err(
                     path,
                     format!("sweep.vary[{i}]"),
@@ -269,7 +306,8 @@ impl Sweep {
         let dir = path.parent().unwrap_or(Path::new(""));
         let base_path = dir.join(&raw.base);
         let base = read_base(&base_path)?;
-        if base.get("sweep").is_some() {
+        let is_sweep = lock(&base).get("sweep").is_some();
+        if is_sweep {
             return Err(value_err(
                 path,
                 "sweep.base".into(),
@@ -308,8 +346,17 @@ impl Sweep {
         self.frames
     }
 
-    /// The scene document of one frame: the base with every key set to its value at `frame`.
-    pub fn document(&self, frame: usize) -> Result<Value> {
+    /// The base document, locked (a frame's keys are set in it only while the lock is held).
+    fn base(&self) -> MutexGuard<'_, Value> {
+        lock(&self.base)
+    }
+
+    /// Whether some key lies in `[image]`, so that the output format may change by frame.
+    pub(crate) fn varies_image(&self) -> bool {
+        self.varies_image
+    }
+
+    fn check_frame(&self, frame: usize) -> Result<()> {
         if frame >= self.frames {
             return Err(value_err(
                 &self.path,
@@ -317,37 +364,81 @@ impl Sweep {
                 format!("out of range: the sweep has {} frames", self.frames),
             ));
         }
-        let mut doc = self.base.clone();
-        for (i, v) in self.vary.iter().enumerate() {
-            let key = || format!("sweep.vary[{i}]");
-            let value = v
-                .generator
-                .value(frame, self.frames)
-                .map_err(|m| value_err(&self.path, key(), format!("frame {frame}: {m}")))?;
-            v.key
-                .set(&mut doc, value)
-                .map_err(|m| value_err(&self.path, key(), m))?;
-        }
+        Ok(())
+    }
+
+    /// The scene document of one frame: the base with every key set to its value at `frame` (a
+    /// copy of the base; [`Sweep::scene`] needs none).
+    pub fn document(&self, frame: usize) -> Result<Value> {
+        self.check_frame(frame)?;
+        let mut doc = self.base().clone();
+        self.apply(&mut doc, frame, |_| true)?;
         Ok(doc)
     }
 
-    /// The validated scene of one frame. An invalid one is an error naming the sweep file and the
-    /// frame, followed by the scene's own message.
-    pub fn scene(&self, frame: usize, loader: &mut SceneLoader) -> Result<Scene> {
-        let doc = self.document(frame)?;
-        loader
-            .from_value(doc, &self.base_path)
-            .map_err(|e| value_err(&self.path, format!("frame {frame}"), e.to_string()))
+    /// Sets, in `doc`, every key that `keep` selects to its value at `frame`, returning how to
+    /// undo each (in order); on an error nothing is left changed.
+    fn apply(
+        &self,
+        doc: &mut Value,
+        frame: usize,
+        keep: impl Fn(&Vary) -> bool,
+    ) -> Result<Vec<(usize, Undo)>> {
+        let mut undos = Vec::new();
+        for (i, v) in self.vary.iter().enumerate().filter(|(_, v)| keep(v)) {
+            let key = || format!("sweep.vary[{i}]");
+            let swapped = v
+                .generator
+                .value(frame, self.frames)
+                .map_err(|m| value_err(&self.path, key(), format!("frame {frame}: {m}")))
+                .and_then(|value| {
+                    v.key
+                        .swap(doc, value)
+                        .map_err(|m| value_err(&self.path, key(), m))
+                });
+            match swapped {
+                Ok(undo) => undos.push((i, undo)),
+                Err(e) => {
+                    self.undo(doc, undos);
+                    return Err(e);
+                }
+            }
+        }
+        Ok(undos)
     }
 
-    /// The `image.format` of one frame, found without validating the scene (`None`: omitted, or a
-    /// frame whose document fails, which then fails when its scene is asked for).
-    pub fn format(&self, frame: usize) -> Option<OutputFormat> {
-        if self.varies_image {
-            document::format_of(&self.document(frame).ok()?)
-        } else {
-            document::format_of(&self.base)
+    fn undo(&self, doc: &mut Value, undos: Vec<(usize, Undo)>) {
+        for (i, undo) in undos.into_iter().rev() {
+            self.vary[i].key.undo(doc, undo);
         }
+    }
+
+    /// The validated scene of one frame. An invalid one is an error naming the sweep file and the
+    /// frame, followed by the scene's own message. The base is not copied: the frame's keys are
+    /// set in it while the scene is read from it, then put back.
+    pub fn scene(&self, frame: usize, loader: &mut SceneLoader) -> Result<Scene> {
+        self.check_frame(frame)?;
+        let mut base = self.base();
+        let undos = self.apply(&mut base, frame, |_| true)?;
+        let scene = loader.from_value_ref(&base, &self.base_path);
+        self.undo(&mut base, undos);
+        drop(base);
+        scene.map_err(|e| value_err(&self.path, format!("frame {frame}"), e.to_string()))
+    }
+
+    /// The `image.format` of one frame, found without validating the scene and from the
+    /// `[image]` keys alone (`None`: omitted, or a frame whose keys fail, which then fails when its
+    /// scene is asked for).
+    pub fn format(&self, frame: usize) -> Option<OutputFormat> {
+        let base = self.base();
+        if !self.varies_image {
+            return document::format_of(&base);
+        }
+        let mut image = serde_json::json!({ "image": base.get("image").cloned() });
+        drop(base);
+        self.apply(&mut image, frame, |v| v.key.table() == "image")
+            .ok()
+            .and_then(|_| document::format_of(&image))
     }
 }
 

@@ -9,7 +9,7 @@ use clap::Args;
 use illum::batch::{FrameStatus, Shard};
 use illum::gpu::Context;
 
-use super::{check_validation, GpuArgs};
+use super::{check_validation, GpuArgs, InputArgs};
 
 #[derive(Args)]
 pub(super) struct BatchArgs {
@@ -40,6 +40,11 @@ pub(super) struct BatchArgs {
     /// Encoder threads (default: the number of cores).
     #[arg(long)]
     encoders: Option<usize>,
+    /// The most frames this process renders (its shard's share), checked while planning.
+    #[arg(long, value_name = "N", default_value_t = illum::batch::PlanOptions::DEFAULT_MAX_FRAMES)]
+    max_frames: usize,
+    #[command(flatten)]
+    input: InputArgs,
     #[command(flatten)]
     gpu: GpuArgs,
 }
@@ -48,8 +53,18 @@ pub(super) fn run(args: &BatchArgs) -> Result<()> {
     let gpu = &args.gpu;
     let explicit = args.shard.as_deref().map(Shard::parse).transpose()?;
     let shard = Shard::from_env(explicit, args.shard_count)?;
-    let planned = illum::batch::plan(&args.inputs, &args.out, illum::batch::default_ext)?;
-    let jobs = shard.select(planned.jobs);
+    let plan_options = illum::batch::PlanOptions {
+        policy: args.input.policy()?,
+        shard,
+        max_frames: Some(args.max_frames),
+    };
+    let planned = illum::batch::plan_with(
+        &args.inputs,
+        &args.out,
+        illum::batch::default_ext,
+        &plan_options,
+    )?;
+    let share = planned.share(shard);
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     if args.resume {
@@ -67,7 +82,7 @@ pub(super) fn run(args: &BatchArgs) -> Result<()> {
     .context("cannot install the Ctrl-C handler")?;
 
     // Hidden when stderr is not a terminal.
-    let bar = indicatif::ProgressBar::new(jobs.len() as u64);
+    let bar = indicatif::ProgressBar::new(share as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "{bar:40} {pos}/{len} frames  {per_sec}  ETA {eta}  {msg}",
@@ -80,9 +95,9 @@ pub(super) fn run(args: &BatchArgs) -> Result<()> {
             .encoders
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get())),
         resume: args.resume,
+        records: args.json.is_some(),
     };
-    let mut loader = illum::scene::SceneLoader::new();
-    let source = planned.source;
+    let mut loader = args.input.loader()?;
     let messages;
     let summary = {
         let context = Context::new(&gpu.options()).context("cannot set up Vulkan")?;
@@ -90,7 +105,7 @@ pub(super) fn run(args: &BatchArgs) -> Result<()> {
         // Each warning once per batch: scenes sharing a mesh file would repeat its warnings.
         let mut warned = std::collections::HashSet::new();
         let mut scene_for = |job: &illum::batch::Job| {
-            let scene = source.scene_for(job, &mut loader)?;
+            let scene = planned.source.scene_for(job, &mut loader)?;
             for warning in &scene.warnings {
                 if warned.insert(warning.clone()) {
                     bar.suspend(|| eprintln!("warning: {warning}"));
@@ -108,7 +123,8 @@ pub(super) fn run(args: &BatchArgs) -> Result<()> {
         };
         illum::batch::run(
             &context,
-            &jobs,
+            &mut planned.shard_jobs(shard),
+            share,
             &mut scene_for,
             &options,
             &stop,

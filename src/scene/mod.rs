@@ -179,6 +179,12 @@ impl SceneLoader {
     /// JSON file read with serde and then edited). `path` names it in messages and is the base for
     /// relative mesh paths.
     pub fn from_value(&mut self, value: serde_json::Value, path: &Path) -> Result<Scene> {
+        self.from_value_ref(&value, path)
+    }
+
+    /// [`SceneLoader::from_value`] for a document the caller keeps (a sweep's base, edited in
+    /// place for each frame).
+    pub fn from_value_ref(&mut self, value: &serde_json::Value, path: &Path) -> Result<Scene> {
         let raw = schema::from_value(value, path)?;
         validate::validate(raw, path, &mut self.files, validate::Source::SceneFile)
     }

@@ -371,8 +371,8 @@ pub(super) fn parse(text: &str, path: &Path) -> Result<RawScene> {
 
 /// Reads a scene document that is already a value (a sweep's base with overrides applied). Errors
 /// name the file; a value has no lines, so the message names the key instead.
-pub(super) fn from_value(value: serde_json::Value, path: &Path) -> Result<RawScene> {
-    serde_json::from_value(value).map_err(|e| Error::SceneSyntax {
+pub(super) fn from_value(value: &serde_json::Value, path: &Path) -> Result<RawScene> {
+    RawScene::deserialize(value).map_err(|e| Error::SceneSyntax {
         path: path.to_path_buf(),
         message: syntax::shorten(&e.to_string(), syntax::MAX_MESSAGE),
     })
