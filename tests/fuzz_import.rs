@@ -10,12 +10,22 @@
 //! for glTF a JSON value anywhere in the document replaced by an extreme number, a wrong type or
 //! another part of the document; GLB files get the same JSON mutations re-packed, or header and
 //! chunk lengths changed. A failing case is saved under target/test-artifacts/fuzz/ with its seed.
+//!
+//! Then the hostile classes of issue 19, each input built here (tests/common/hostile.rs): special
+//! files (devices, FIFOs, folders, links to them) as buffers, meshes, MTL files, includes, scene
+//! files and batch inputs; escapes from a confinement folder; reads past a declared length; shared
+//! accessors, one mesh under 200,000 nodes and the decoded and drawn budgets; batch plans of 1e7
+//! frames, a shard of 1e6 and sweeps of 20,000 keys; OBJ files of 40,000 groups; values that
+//! overflow f32; and inputs whose messages used to be megabytes. Each must be refused with its
+//! message or load, under the same watchdog and heap meter.
 //! This file holds one test so that the allocator counts only its work.
 
 #[path = "common/gltf_fixtures.rs"]
 mod gltf_fixtures;
 #[path = "common/gltf_writer.rs"]
 mod gltf_writer;
+#[path = "common/hostile.rs"]
+mod hostile;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::{Path, PathBuf};
@@ -75,7 +85,9 @@ static LAST_PANIC: std::sync::Mutex<String> = std::sync::Mutex::new(String::new(
 
 /// Cases per format, and the time all of them may take.
 const CASES_PER_FORMAT: u64 = 800;
-const TIME_LIMIT: Duration = Duration::from_secs(30);
+const TIME_LIMIT: Duration = Duration::from_secs(90);
+/// The watchdog's number for hostile case `i` (mutation cases are numbered by their seed).
+const HOSTILE: u64 = 0xdead_0000;
 /// A case's peak heap growth may be this much plus `BYTES_FACTOR` times its input's bytes.
 const BASE_ALLOWANCE: usize = 16 << 20;
 const BYTES_FACTOR: usize = 512;
@@ -387,6 +399,8 @@ struct Outcome {
     slowest: (Duration, String),
     per_format: Vec<(&'static str, Duration)>,
     failures: Vec<String>,
+    hostile: usize,
+    slowest_hostile: (Duration, String),
 }
 
 fn save(format: &Format, case: &Case, label: &str) -> PathBuf {
@@ -409,6 +423,8 @@ fn fuzz(current: Arc<AtomicUsize>) -> Outcome {
         slowest: (Duration::ZERO, String::new()),
         per_format: Vec::new(),
         failures: Vec::new(),
+        hostile: 0,
+        slowest_hostile: (Duration::ZERO, String::new()),
     };
     // The meter measures: a 40 MiB allocation shows as at least that much growth.
     let baseline = LIVE.load(Ordering::SeqCst);
@@ -495,6 +511,40 @@ fn fuzz(current: Arc<AtomicUsize>) -> Outcome {
             .per_format
             .push((format.name, format_start.elapsed()));
     }
+    for (i, case) in hostile::cases().iter().enumerate() {
+        current.store((HOSTILE + i as u64) as usize, Ordering::SeqCst);
+        let dir = hostile::folder(root.path(), i);
+        let baseline = LIVE.load(Ordering::SeqCst);
+        PEAK.store(baseline, Ordering::SeqCst);
+        let start = Instant::now();
+        let result =
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| hostile::check(case, &dir)));
+        let elapsed = start.elapsed();
+        let grown = PEAK.load(Ordering::SeqCst).saturating_sub(baseline);
+        outcome.hostile += 1;
+        match result {
+            Ok((bytes, verdict)) => {
+                if let Err(why) = verdict {
+                    outcome
+                        .failures
+                        .push(format!("hostile case {:?}: {why}", case.name));
+                }
+                if grown > BASE_ALLOWANCE + BYTES_FACTOR * bytes {
+                    outcome.failures.push(format!(
+                        "hostile case {:?}: heap grew by {grown} bytes for {bytes} bytes of input",
+                        case.name
+                    ));
+                }
+            }
+            Err(_) => outcome
+                .failures
+                .push(format!("hostile case {:?}: panicked", case.name)),
+        }
+        if elapsed > outcome.slowest_hostile.0 {
+            outcome.slowest_hostile = (elapsed, case.name.to_string());
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
     std::panic::set_hook(previous_hook);
     outcome
 }
@@ -513,10 +563,14 @@ fn mutated_inputs_never_panic_hang_or_allocate_beyond_their_bytes() {
         Ok(outcome) => outcome,
         Err(mpsc::RecvTimeoutError::Timeout) => {
             let _ = std::panic::take_hook();
-            panic!(
-                "the fuzz run took over {TIME_LIMIT:?}; it was at case seed {:#x}",
-                current.load(Ordering::SeqCst)
-            )
+            let at = current.load(Ordering::SeqCst) as u64;
+            let case = match at.checked_sub(HOSTILE) {
+                Some(i) => hostile::cases()
+                    .get(i as usize)
+                    .map_or(String::new(), |c| format!(" (hostile case {:?})", c.name)),
+                None => String::new(),
+            };
+            panic!("the fuzz run took over {TIME_LIMIT:?}; it was at case seed {at:#x}{case}")
         }
         Err(mpsc::RecvTimeoutError::Disconnected) => {
             let _ = std::panic::take_hook();
@@ -540,7 +594,12 @@ fn mutated_inputs_never_panic_hang_or_allocate_beyond_their_bytes() {
         outcome.worst_ratio.1
     );
     println!("per format: {:?}", outcome.per_format);
+    println!(
+        "{} hostile cases; slowest {:?} ({})",
+        outcome.hostile, outcome.slowest_hostile.0, outcome.slowest_hostile.1
+    );
     assert!(outcome.failures.is_empty(), "{:#?}", outcome.failures);
+    assert_eq!(outcome.hostile, hostile::cases().len());
     assert_eq!(outcome.cases, 5 * CASES_PER_FORMAT);
     // The mutations reach past the parsers: some cases still load, most do not.
     assert!(

@@ -102,3 +102,28 @@ fn has_memory_budget(device: &Device) -> bool {
         })
     })
 }
+
+/// `maxResourceSize` of an optimally tiled 2D image of `format` with `usage`
+/// (`vkGetPhysicalDeviceImageFormatProperties`), or `None` where the device does not offer the
+/// combination (which image creation then reports).
+pub(crate) fn max_image_resource_size(
+    device: &Device,
+    format: vk::Format,
+    usage: vk::ImageUsageFlags,
+) -> Option<u64> {
+    // SAFETY: as above; plain query.
+    let properties = unsafe {
+        device
+            .instance
+            .raw
+            .get_physical_device_image_format_properties(
+                device.physical,
+                format,
+                vk::ImageType::TYPE_2D,
+                vk::ImageTiling::OPTIMAL,
+                usage,
+                vk::ImageCreateFlags::empty(),
+            )
+    };
+    properties.ok().map(|p| p.max_resource_size)
+}

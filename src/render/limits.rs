@@ -2,8 +2,10 @@
 //! scene file, the key, the value and the Vulkan limit; and the GPU memory its image needs
 //! ([`check_image_memory`]), checked against the device's heaps before anything is allocated.
 
-use crate::gpu::device::Device;
-use crate::gpu::properties::{memory_heaps, physical_properties, Heap};
+use ash::vk;
+
+use crate::gpu::device::{Device, DEPTH_FORMAT};
+use crate::gpu::properties::{max_image_resource_size, memory_heaps, physical_properties, Heap};
 use crate::scene::Scene;
 use crate::{Error, Result};
 
@@ -126,6 +128,30 @@ fn host_available() -> Option<u64> {
 /// reports, so for it the host's available memory counts where it is larger.
 pub(crate) fn check_image_memory(device: &Device, scene: &Scene, color: ColorTarget) -> Result<()> {
     let need = ImageMemory::of(scene, color.bytes_per_pixel(), 1);
+    let image = &scene.image;
+    // One image may be no larger than the device allows for its format (`maxResourceSize`).
+    let attachment = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+    let depth_usage = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
+    for (what, format, usage, bytes) in [
+        ("colour", color.format(), attachment, need.color),
+        ("depth", DEPTH_FORMAT, depth_usage, need.depth),
+    ] {
+        let Some(max) = max_image_resource_size(device, format, usage) else {
+            continue;
+        };
+        if bytes > max {
+            return Err(Error::DeviceLimit {
+                path: scene.source.clone(),
+                key: "image".to_string(),
+                message: format!(
+                    "{}x{} at {} sample(s): its {what} attachment ({format:?}) takes {bytes} \
+                     bytes, more than the device's limit of {max} bytes for one image \
+                     (maxResourceSize) on {}: lower image.width, image.height or image.samples",
+                    image.width, image.height, image.samples, device.info.name
+                ),
+            });
+        }
+    }
     let (local, host) = memory_heaps(device);
     let cpu = device.info.kind == "CPU";
     let usable = |heap: &Heap| {
@@ -148,7 +174,6 @@ pub(crate) fn check_image_memory(device: &Device, scene: &Scene, color: ColorTar
             }
             (None, false) => format!("heap {}", heap.index),
         };
-        let image = &scene.image;
         Err(Error::DeviceLimit {
             path: scene.source.clone(),
             key: "image".to_string(),

@@ -234,16 +234,30 @@ fn brightest(check: &Check, scene: &Scene, light_key: &dyn Fn(usize) -> String) 
         return Ok(());
     };
     for (i, &peak) in peaks.iter().enumerate() {
-        if peak > F32_MAX || peak * reflect > F32_MAX {
-            let light = &scene.lights[i];
+        let light = &scene.lights[i];
+        let what = format!(
+            "{} with attenuation {}",
+            vec3(light.color),
+            vec3(light.attenuation)
+        );
+        let key = format!("{}.color", light_key(i));
+        if peak > F32_MAX {
             return Err(check.error(
-                format!("{}.color", light_key(i)),
+                key,
                 format!(
-                    "{} with attenuation {} can add {:e} to a pixel (times k_d + k_s = {} of the \
-                     brightest material), beyond the f32 range of the GPU's arithmetic ({:e})",
-                    vec3(light.color),
-                    vec3(light.attenuation),
-                    peak * reflect.max(1.0),
+                    "{what} reaches {peak:e} (colour / k_c) at the light, beyond the f32 range of \
+                     the GPU's arithmetic ({:e})",
+                    f32::MAX
+                ),
+            ));
+        }
+        if peak * reflect > F32_MAX {
+            return Err(check.error(
+                key,
+                format!(
+                    "{what} adds up to {:e} to a pixel of the brightest material (k_d + k_s = {}), \
+                     beyond the f32 range of the GPU's arithmetic ({:e})",
+                    peak * reflect,
                     num(reflect),
                     f32::MAX
                 ),
