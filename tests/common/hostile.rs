@@ -731,6 +731,26 @@ fn finite_cases() -> Vec<Case> {
 fn message_cases() -> Vec<Case> {
     vec![
         Case {
+            // Found by fuzz/'s glTF target: the gltf crate's validation indexed the accessors
+            // with POSITION unchecked, and panicked.
+            name: "POSITION naming an accessor that does not exist",
+            run: Box::new(|dir| {
+                let mut doc: serde_json::Value =
+                    serde_json::from_str(&triangle("b.bin")).expect("JSON");
+                doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(7);
+                let bytes =
+                    write(dir, "b.bin", triangle_bin()) + write(dir, "m.gltf", doc.to_string());
+                (bytes, load(&dir.join("m.gltf"), &mut SceneLoader::new()))
+            }),
+            expect: Expect::Refused(
+                &[
+                    "meshes[0].primitives[0].attributes.POSITION",
+                    "accessors[7] does not exist",
+                ],
+                300,
+            ),
+        },
+        Case {
             name: "a 100,000-node cycle is a short message",
             run: Box::new(|dir| {
                 let mut doc: serde_json::Value =

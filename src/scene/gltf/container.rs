@@ -71,6 +71,7 @@ pub(super) fn load(path: &Path, policy: &ReadPolicy) -> Result<Loaded, Fail> {
             check_uri(uri).map_err(|message| Fail::at(format!("buffers[{i}].uri"), message))?;
         }
     }
+    check_positions(&root)?;
     let document = gltf::Document::from_json(root).map_err(validation_failure)?;
 
     let base = path.parent().unwrap_or(Path::new(""));
@@ -114,6 +115,31 @@ pub(super) fn load(path: &Path, policy: &ReadPolicy) -> Result<Loaded, Fail> {
         buffers,
         bytes_read,
     })
+}
+
+/// Every primitive's POSITION names an accessor that exists: the crate's validation indexes the
+/// accessors with it unchecked (gltf-json 1.4.1, `primitive_validate_hook`), and panics otherwise
+/// (found by `fuzz/`'s glTF target).
+fn check_positions(root: &json::Root) -> Result<(), Fail> {
+    use json::validation::Checked;
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (k, primitive) in mesh.primitives.iter().enumerate() {
+            let position = primitive
+                .attributes
+                .get(&Checked::Valid(json::mesh::Semantic::Positions));
+            if let Some(index) = position.filter(|a| a.value() >= root.accessors.len()) {
+                return Err(Fail::at(
+                    format!("meshes[{m}].primitives[{k}].attributes.POSITION"),
+                    format!(
+                        "accessors[{}] does not exist (the file has {} accessors)",
+                        index.value(),
+                        root.accessors.len()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// `asset.version` must be 2.x: glTF 1.0 files parse as JSON but mean something else.
