@@ -34,17 +34,19 @@ pub(crate) fn optimal_tiling_supports(
     properties.optimal_tiling_features.contains(features)
 }
 
-/// A memory heap: its size, and (with VK_EXT_memory_budget) what the process may still use of it.
+/// A memory heap: its size, and (with VK_EXT_memory_budget) how much of it the process may use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct Heap {
     pub index: usize,
     pub size: u64,
-    /// `heapBudget - heapUsage`, where the device offers VK_EXT_memory_budget.
+    /// `heapBudget`, where the device offers VK_EXT_memory_budget: what this process may use of
+    /// the heap, given what other processes use (its own allocations, such as a batch's cached
+    /// targets, are part of it, not taken from it).
     pub available: Option<u64>,
 }
 
 impl Heap {
-    /// What may be allocated from it: the budget's remainder where known, else its size.
+    /// What may be allocated from it: the budget where known, else its size.
     pub fn usable(&self) -> u64 {
         self.available.unwrap_or(self.size)
     }
@@ -67,8 +69,7 @@ pub(crate) fn memory_heaps(device: &Device) -> (Option<Heap>, Option<Heap>) {
     let heap = |index: usize| Heap {
         index,
         size: props.memory_heaps[index].size,
-        available: budget_ext
-            .then(|| budget.heap_budget[index].saturating_sub(budget.heap_usage[index])),
+        available: budget_ext.then(|| budget.heap_budget[index]),
     };
     let largest = |wanted: vk::MemoryPropertyFlags| {
         props.memory_types[..props.memory_type_count as usize]

@@ -123,8 +123,8 @@ fn host_available() -> Option<u64> {
 
 /// Refuses a scene whose image needs more memory than the device's heaps can give: the
 /// device-local heap for the attachments, the host-visible heap for the readback (the same heap
-/// on a device with one), each heap's VK_EXT_memory_budget remainder where the device offers the
-/// extension, else its size. A CPU device (lavapipe) allocates host memory past the heap size it
+/// on a device with one), each heap's VK_EXT_memory_budget `heapBudget` where the device offers
+/// the extension, else its size. A CPU device (lavapipe) allocates host memory past the heap size it
 /// reports, so for it the host's available memory counts where it is larger.
 pub(crate) fn check_image_memory(device: &Device, scene: &Scene, color: ColorTarget) -> Result<()> {
     let need = ImageMemory::of(scene, color.bytes_per_pixel(), 1);
@@ -170,7 +170,7 @@ pub(crate) fn check_image_memory(device: &Device, scene: &Scene, color: ColorTar
         let of = match (heap.available, cpu) {
             (_, true) => "the host's available memory".to_string(),
             (Some(_), false) => {
-                format!("the VK_EXT_memory_budget remainder of heap {}", heap.index)
+                format!("the VK_EXT_memory_budget of heap {}", heap.index)
             }
             (None, false) => format!("heap {}", heap.index),
         };

@@ -229,9 +229,10 @@ fn light_at(root: &gltf::json::Root, index: usize, world: &DMat4) -> Result<Opti
         return Err(Fail::at(
             &at,
             format!(
-                "color {:?} times intensity {intensity} is not finite once rounded to f32 for \
-                 the GPU (largest {:e})",
+                "color {:?} times intensity {:e} is not finite once rounded to f32 for the GPU \
+                 (largest {:e})",
                 light.color,
+                light.intensity,
                 f32::MAX
             ),
         ));
