@@ -12,8 +12,9 @@ use super::uniforms::{pack_draw, DrawPush};
 use crate::gpu::device::Device;
 use crate::gpu::render_pass::{record_in_pass, PassInstance};
 use crate::scene::{camera::mirrors, Cull, Scene};
+use crate::shading::constants::MATERIAL_SET;
 
-/// One indexed draw: a mesh part of an object.
+/// One indexed draw: a mesh part of an object, or of a run of objects drawn as its instances.
 pub(crate) struct Draw {
     mesh: usize,
     cull: vk::CullModeFlags,
@@ -21,6 +22,10 @@ pub(crate) struct Draw {
     push: DrawPush,
     first_index: u32,
     index_count: u32,
+    /// The run's first object (its entry in the instance stream) and its length; (0, 1) for a
+    /// draw that reads its transforms from the push constants.
+    first_instance: u32,
+    instance_count: u32,
 }
 
 /// The one recorder of a lit pass's draws, for every frame illum records: the headless plain
@@ -39,6 +44,11 @@ pub(crate) struct LitDraws<'a> {
     pub(crate) meshes: &'a [Arc<GpuMesh>],
     pub(crate) draws: &'a [Draw],
     pub(crate) extent: vk::Extent2D,
+    /// A textured scene's material sets by material index, bound at `MATERIAL_SET` per draw (its
+    /// pipeline layout is the textured one); empty for an untextured scene.
+    pub(crate) material_sets: &'a [vk::DescriptorSet],
+    /// An instanced scene's per-instance transforms, bound at binding 2 (`super::instances`).
+    pub(crate) instances: Option<vk::Buffer>,
 }
 
 impl LitDraws<'_> {
@@ -99,15 +109,37 @@ impl LitDraws<'_> {
                 );
             }
         }
+        if let Some(instances) = self.instances {
+            // SAFETY: as above; the pipeline reads binding 2 per instance.
+            unsafe { raw.cmd_bind_vertex_buffers(cmd, 2, &[instances], &[0]) };
+        }
         let mut bound_mesh = None;
+        let mut bound_material = None;
         for draw in self.draws {
             let buffers = &self.meshes[draw.mesh];
             // SAFETY: as above; the push range matches the pipeline layout.
             unsafe {
                 if bound_mesh != Some(draw.mesh) {
                     raw.cmd_bind_vertex_buffers(cmd, 0, &[buffers.vertices.raw()], &[0]);
+                    if let Some(surface) = &buffers.surface {
+                        raw.cmd_bind_vertex_buffers(cmd, 1, &[surface.raw()], &[0]);
+                    }
                     raw.cmd_bind_index_buffer(cmd, buffers.indices.raw(), 0, vk::IndexType::UINT32);
                     bound_mesh = Some(draw.mesh);
+                }
+                let material = draw.push.material as usize;
+                if let Some(&set) = self.material_sets.get(material) {
+                    if bound_material != Some(material) {
+                        raw.cmd_bind_descriptor_sets(
+                            cmd,
+                            vk::PipelineBindPoint::GRAPHICS,
+                            pipeline_layout,
+                            MATERIAL_SET,
+                            &[set],
+                            &[],
+                        );
+                        bound_material = Some(material);
+                    }
                 }
                 raw.cmd_set_cull_mode(cmd, draw.cull);
                 raw.cmd_set_front_face(cmd, draw.front);
@@ -118,16 +150,31 @@ impl LitDraws<'_> {
                     0,
                     bytemuck::bytes_of(&draw.push),
                 );
-                raw.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, 0, 0);
+                raw.cmd_draw_indexed(
+                    cmd,
+                    draw.index_count,
+                    draw.instance_count,
+                    draw.first_index,
+                    0,
+                    draw.first_instance,
+                );
             }
         }
     }
 }
 
-/// The draw list: per object, its cull mode and front face, and one push-constant block per part.
-pub(crate) fn draws(scene: &Scene) -> Vec<Draw> {
+/// The draw list: per object, its cull mode and front face, and one push-constant block per part;
+/// with `instanced`, per run of objects that repeat one draw (`super::instances::runs`), one draw
+/// per part with the run's objects as its instances.
+pub(crate) fn draws(scene: &Scene, instanced: bool) -> Vec<Draw> {
+    let runs = if instanced {
+        super::instances::runs(scene)
+    } else {
+        (0..scene.objects.len()).map(|i| (i, 1)).collect()
+    };
     let mut draws = Vec::new();
-    for (index, object) in scene.objects.iter().enumerate() {
+    for (index, count) in runs {
+        let object = &scene.objects[index];
         let (cull, two_sided) = match object.cull {
             Cull::Back => (vk::CullModeFlags::BACK, false),
             Cull::None => (vk::CullModeFlags::NONE, true),
@@ -141,6 +188,14 @@ pub(crate) fn draws(scene: &Scene) -> Vec<Draw> {
         };
         let mesh = &scene.meshes[object.mesh];
         for (part, &material) in mesh.parts.iter().zip(&object.part_materials) {
+            // A material whose constant alpha is below its cutoff draws nothing.
+            if scene
+                .materials
+                .get(material)
+                .is_some_and(|m| super::surface::masked_out(m, mesh))
+            {
+                continue;
+            }
             draws.push(Draw {
                 mesh: object.mesh,
                 cull,
@@ -148,6 +203,8 @@ pub(crate) fn draws(scene: &Scene) -> Vec<Draw> {
                 push: pack_draw(scene, index, material, two_sided),
                 first_index: part.first_index,
                 index_count: part.index_count,
+                first_instance: if instanced { index as u32 } else { 0 },
+                instance_count: count as u32,
             });
         }
     }

@@ -1,7 +1,7 @@
 //! What the user describes: a scene file (TOML or JSON, schema in `docs/scene-format.md`) parsed with
 //! serde (`schema`), checked value by value (`validate`), with its meshes built in (`mesh`), loaded
 //! from OBJ/MTL (`obj`) or glTF (`gltf`) and resolved with their materials (`resolve`); or a model
-//! file in place of a scene file (`model`: the auto camera and the default light rig). The types here
+//! file in place of a scene file (`model`: the auto camera, the light kit, a grey background). The types here
 //! are the validated scene: every number is finite and in range, every reference resolved, every
 //! transform invertible. What the loaded files had that illum skipped or replaced comes back as
 //! [`Warning`]s on the scene, for the caller to show; the library prints nothing.
@@ -20,7 +20,10 @@ pub mod model;
 mod obj;
 mod resolve;
 mod schema;
+mod surface;
 pub(crate) mod syntax;
+mod tangents;
+pub mod texture;
 mod validate;
 
 use std::path::{Path, PathBuf};
@@ -30,7 +33,7 @@ use glam::{DMat4, DVec3};
 pub use budget::Budgets;
 pub use check::{MAX_IMAGE_SIZE, MAX_LIGHTS, MAX_MATERIALS};
 pub use finite::MAX_EYE_COORDINATE;
-pub use mesh::{Mesh, MeshPart};
+pub use mesh::{Mesh, MeshPart, VertexAttributes};
 pub use model::{is_model_path, CameraChoice, ModelOptions};
 
 use crate::input::ReadPolicy;
@@ -54,10 +57,12 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Distinct meshes; objects refer to them by index.
     pub meshes: Vec<Mesh>,
+    /// The images the materials' maps read ([`texture::TextureMap::image`]), each loaded once.
+    pub images: Vec<texture::TextureImage>,
     /// The `[[objects]]` entries, in file order.
     pub objects: Vec<Object>,
     /// The included glTF file's lights, then the `[[lights]]` entries, in file order (world
-    /// space); for a model file without lights, the default light rig.
+    /// space); for a model file without lights, the light kit.
     pub lights: Vec<Light>,
     /// What the loaded files had that illum skipped or replaced (a missing MTL file, ignored
     /// textures), one per message.
@@ -115,6 +120,7 @@ impl SceneLoader {
     /// under `policy`: confinement and the per-file byte budget.
     pub fn with_policy(policy: ReadPolicy) -> SceneLoader {
         let mut loader = SceneLoader::default();
+        loader.files.images.policy = policy.clone();
         loader.files.policy = policy;
         loader
     }
@@ -147,13 +153,14 @@ impl SceneLoader {
 
     /// Loads a model file (`.gltf`, `.glb`, `.obj`) as a scene: its geometry and materials, and
     /// for glTF its lights and the camera `options` pick; without a camera the auto camera, without
-    /// lights the default light rig (`model`).
+    /// lights the light kit (`model`).
     pub fn load_model(&mut self, path: &Path, options: &ModelOptions) -> Result<Scene> {
         let name = path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
         let mut raw = schema::RawScene::default();
+        raw.image.background = model::MODEL_BACKGROUND;
         if let Some((width, height)) = options.size {
             raw.image.width = i64::from(width);
             raw.image.height = i64::from(height);
@@ -351,6 +358,9 @@ pub struct Material {
     pub shininess: f64,
     /// Emitted colour, linear RGB, >= 0.
     pub emission: DVec3,
+    /// What varies over the surface (maps, alpha, the glTF model); its default varies nothing, and
+    /// the constants above are then the whole material.
+    pub surface: SurfaceMaterial,
 }
 
 impl Material {
@@ -363,8 +373,55 @@ impl Material {
             specular: DVec3::ZERO,
             shininess: 0.0,
             emission: DVec3::ZERO,
+            surface: SurfaceMaterial::default(),
         }
     }
+}
+
+/// The part of a material that varies over its surface: its maps, its alpha and, for glTF, the
+/// metallic-roughness mapping evaluated per fragment (`docs/scene-format.md`, "Textures").
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurfaceMaterial {
+    /// The texture maps.
+    pub maps: texture::MaterialMaps,
+    /// How the maps and the mesh's vertex colours become the equation's coefficients.
+    pub kind: MaterialKind,
+    /// The alpha factor (glTF `baseColorFactor.a`; 1 for scene and MTL materials), multiplied by
+    /// the diffuse map's and the vertex colour's alpha.
+    pub alpha: f64,
+    /// Fragments whose alpha is below this are discarded (glTF `alphaMode` MASK); `None`: opaque.
+    pub alpha_cutoff: Option<f64>,
+}
+
+impl Default for SurfaceMaterial {
+    fn default() -> Self {
+        SurfaceMaterial {
+            maps: texture::MaterialMaps::default(),
+            kind: MaterialKind::Phong,
+            alpha: 1.0,
+            alpha_cutoff: None,
+        }
+    }
+}
+
+/// How a material's maps and vertex colours become the equation's coefficients per fragment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MaterialKind {
+    /// OpenGL's material (scene files, MTL): the diffuse map and the vertex colour multiply k_d
+    /// and k_a, the specular map k_s, the emission map the emission.
+    Phong,
+    /// glTF metallic-roughness: the base colour (factor, map, vertex colour), metallic and
+    /// roughness (factors and map) mapped per fragment to k_d, k_s, s and k_a.
+    MetallicRoughness(gltf::PbrFactors),
+    /// KHR_materials_unlit: the base colour (factor, map, vertex colour) plus the emission, no
+    /// lights and no ambient term. The material's constant `emission` is their sum, the whole
+    /// colour where nothing varies.
+    Unlit {
+        /// `baseColorFactor.rgb`.
+        base_color: DVec3,
+        /// `emissiveFactor * emissiveStrength`.
+        emission: DVec3,
+    },
 }
 
 /// One `[[objects]]` entry.

@@ -18,13 +18,15 @@ use std::sync::Arc;
 use glam::DMat4;
 
 use super::budget::{mesh_bytes, Budgets};
-use super::check::{transform, Check, MAX_MATERIALS};
+use super::check::{placed, transform, Check, MAX_MATERIALS};
 use super::gltf::GltfModel;
 use super::mesh::BUILTINS;
 use super::model::is_gltf_path;
 use super::obj::LoadedObj;
 use super::schema::{RawCull, RawMaterial, RawObject};
-use super::{gltf, obj, Cull, Material, Mesh, Object, Warning};
+use super::texture::load::{ImageFiles, SceneImages};
+use super::texture::{MapSlot, TextureImage};
+use super::{gltf, obj, tangents, Cull, Material, Mesh, Object, Warning};
 use crate::input::ReadPolicy;
 use crate::{Error, Result};
 
@@ -38,6 +40,8 @@ pub(super) struct MeshFiles {
     pub budgets: Budgets,
     objs: HashMap<PathBuf, LoadedObj>,
     gltfs: HashMap<PathBuf, Arc<GltfModel>>,
+    /// Image files the scenes' maps name.
+    pub images: ImageFiles,
 }
 
 impl MeshFiles {
@@ -55,7 +59,7 @@ impl MeshFiles {
         if let Some(loaded) = self.objs.get(path) {
             return Ok(loaded.clone());
         }
-        let loaded = obj::load(path, &self.policy).map_err(|message| {
+        let loaded = obj::load(path, &self.policy, &mut self.images).map_err(|message| {
             let shown = format!("{}: ", path.display());
             Error::Model {
                 path: path.to_path_buf(),
@@ -118,6 +122,8 @@ struct Builder<'a> {
     /// Objects with per-part materials; `None` stands for the default material, whose index is
     /// known only once every file has added its materials.
     pending: Vec<(Object, Vec<Option<usize>>)>,
+    /// The images the materials' maps read, each file loaded once per scene.
+    images: &'a mut SceneImages,
     warnings: Vec<Warning>,
 }
 
@@ -144,6 +150,24 @@ impl Builder<'_> {
             path: path.to_path_buf(),
             message: message.clone(),
         }));
+    }
+
+    /// Points `material`'s maps, which index the images of the file it came from (`image_of`), at
+    /// the scene's images, dropping any whose image is gone.
+    fn images_of(
+        &mut self,
+        material: &mut Material,
+        image_of: impl Fn(usize) -> Option<TextureImage>,
+    ) {
+        for slot in MapSlot::ALL {
+            let map = material.surface.maps.get_mut(slot);
+            if let Some(m) = map.as_mut() {
+                match image_of(m.image) {
+                    Some(image) => m.image = self.images.add(image),
+                    None => *map = None,
+                }
+            }
+        }
     }
 
     fn add_mesh(&mut self, key: MeshKey, mesh: Mesh, materials: Vec<Option<usize>>) -> usize {
@@ -176,7 +200,10 @@ impl Builder<'_> {
                     .map_err(|e| self.check.file_error(key, e))?;
                 self.warn(&path, &loaded.warnings);
                 let offset = self.materials.len();
-                self.materials.extend(loaded.materials);
+                for mut material in loaded.materials {
+                    self.images_of(&mut material, |i| loaded.images.get(i).cloned());
+                    self.materials.push(material);
+                }
                 let parts = loaded
                     .part_materials
                     .iter()
@@ -208,7 +235,11 @@ impl Builder<'_> {
             None => {
                 self.warn(path, &model.warnings);
                 let offset = self.materials.len();
-                self.materials.extend(model.materials.iter().cloned());
+                for material in &model.materials {
+                    let mut material = material.clone();
+                    self.images_of(&mut material, |i| model.images.get(i).cloned().flatten());
+                    self.materials.push(material);
+                }
                 self.gltf_materials.insert(path.to_path_buf(), offset);
                 offset
             }
@@ -268,6 +299,7 @@ pub(super) fn objects(
     raw: &[RawObject],
     named: &BTreeMap<String, RawMaterial>,
     materials: &mut Vec<Material>,
+    images: &mut SceneImages,
     files: &mut MeshFiles,
 ) -> Result<Resolved> {
     let mut b = Builder {
@@ -279,6 +311,7 @@ pub(super) fn objects(
         cache: HashMap::new(),
         gltf_materials: HashMap::new(),
         pending: Vec::with_capacity(raw.len()),
+        images,
         warnings: Vec::new(),
     };
     if let Some(path) = include {
@@ -292,7 +325,32 @@ pub(super) fn objects(
         .collect();
     for (i, o) in raw.iter().enumerate() {
         let key = format!("objects[{i}].mesh");
-        let transform = transform(check, i, o)?;
+        let object_transform = transform(check, i, o)?;
+        // Each instance is the object once more, under its own placement.
+        let placements = match &o.instances {
+            None => vec![object_transform],
+            Some(list) => list
+                .iter()
+                .enumerate()
+                .map(|(k, instance)| {
+                    let at = format!("objects[{i}].instances[{k}]");
+                    let local = placed(
+                        check,
+                        &at,
+                        (instance.translate, instance.rotate, instance.scale),
+                    )?;
+                    let world = object_transform * local;
+                    if gltf::drawable(&world) {
+                        Ok(world)
+                    } else {
+                        Err(check.error(
+                            format!("{at}.scale"),
+                            "the instance's transform under the object's cannot be inverted in f64",
+                        ))
+                    }
+                })
+                .collect::<Result<Vec<_>>>()?,
+        };
         if o.mesh.is_empty() {
             return Err(check.error(
                 key,
@@ -308,7 +366,9 @@ pub(super) fn objects(
         };
         if is_gltf_path(Path::new(&o.mesh)) {
             let path = scene_relative(check, &o.mesh);
-            b.gltf_objects(&key, &path, transform, material, o.cull)?;
+            for transform in placements {
+                b.gltf_objects(&key, &path, transform, material, o.cull)?;
+            }
             continue;
         }
         let mesh = b.simple_mesh(&key, &o.mesh)?;
@@ -321,7 +381,9 @@ pub(super) fn objects(
             RawCull::Auto | RawCull::None => Cull::None,
             RawCull::Back => Cull::Back,
         };
-        b.push_object(mesh, transform, cull, parts);
+        for transform in placements {
+            b.push_object(mesh, transform, cull, parts.clone());
+        }
     }
 
     let from_scene = named.len();
@@ -352,12 +414,52 @@ pub(super) fn objects(
                 .collect(),
             ..object
         })
-        .collect();
+        .collect::<Vec<Object>>();
+    let mut meshes = b.meshes;
+    let mut warnings = b.warnings;
+    prepare_surfaces(&mut meshes, &objects, b.materials, &mut warnings);
     Ok(Resolved {
-        meshes: b.meshes,
+        meshes,
         objects,
-        warnings: b.warnings,
+        warnings,
     })
+}
+
+/// What the maps drawn on each mesh need of it: MikkTSpace tangents where a normal map is drawn
+/// on a mesh without tangents, and a warning where a map reads a UV set the mesh lacks (it then
+/// reads the image's corner texel, UV (0, 0), everywhere).
+fn prepare_surfaces(
+    meshes: &mut [Mesh],
+    objects: &[Object],
+    materials: &[Material],
+    warnings: &mut Vec<Warning>,
+) {
+    let mut warned = std::collections::HashSet::new();
+    for object in objects {
+        let mesh = &mut meshes[object.mesh];
+        for &m in &object.part_materials {
+            let Some(material) = materials.get(m) else {
+                continue;
+            };
+            if let Some(normal) = &material.surface.maps.normal {
+                tangents::add_tangents(mesh, normal.uv_set as usize);
+            }
+            for (slot, map) in material.surface.maps.iter() {
+                let set = map.uv_set as usize;
+                if mesh.attributes.uv[set].is_none() && warned.insert((object.mesh, set)) {
+                    warnings.push(Warning {
+                        path: PathBuf::from(&mesh.name),
+                        message: format!(
+                            "material {:?}'s {} reads UV set {set}, which this mesh does not have: \
+                             it reads UV (0, 0) everywhere",
+                            material.name,
+                            slot.key()
+                        ),
+                    });
+                }
+            }
+        }
+    }
 }
 
 fn unknown_material(

@@ -8,7 +8,7 @@
 //!
 //! Meshes and materials are resolved by `resolve`. A model file given in place of a scene (`model`)
 //! is validated here too, as a scene that includes it: with the file's camera or the auto camera,
-//! and the default light rig when it has no lights.
+//! and the light kit when it has no lights.
 
 use std::path::Path;
 
@@ -21,6 +21,8 @@ use super::schema::{
     RawCamera, RawCulling, RawDepth, RawFormat, RawImage, RawLight, RawLightKind, RawMaterial,
     RawModel, RawRate, RawScene, RawShading,
 };
+use super::surface::{self, MapSource};
+use super::texture::load::SceneImages;
 use super::{budget, finite};
 use super::{
     Camera, Culling, DepthMode, ImageSettings, Light, LightKind, Material, OutputFormat, Scene,
@@ -54,11 +56,17 @@ pub(super) fn validate(
     let image = image(&check, &raw.image)?;
     let shading = shading(&check, &raw.shading)?;
     let culling = culling(&check, &raw.culling)?;
-    let mut materials = raw
-        .materials
-        .iter()
-        .map(|(name, m)| material(&check, name, m))
-        .collect::<Result<Vec<_>>>()?;
+    let mut images = SceneImages::default();
+    let mut warnings = Vec::new();
+    let mut materials = Vec::with_capacity(raw.materials.len());
+    for (name, m) in &raw.materials {
+        let mut maps = MapSource {
+            files: &mut files.images,
+            images: &mut images,
+            warnings: &mut warnings,
+        };
+        materials.push(material(&check, name, m, &mut maps)?);
+    }
     if raw.lights.len() > MAX_LIGHTS {
         return Err(too_many_lights(&check, raw.lights.len()));
     }
@@ -86,6 +94,7 @@ pub(super) fn validate(
         &raw.objects,
         &raw.materials,
         &mut materials,
+        &mut images,
         files,
     )?;
     let triangles = budget::drawn_triangles(&resolved.meshes, &resolved.objects);
@@ -104,6 +113,7 @@ pub(super) fn validate(
             ),
         ));
     }
+    warnings.extend(resolved.warnings.iter().cloned());
     let included = match &include {
         Some(path) => Some((path, files.gltf(path)?)),
         None => None,
@@ -140,8 +150,9 @@ pub(super) fn validate(
         (None, None) => camera(&check, &RawCamera::default())?,
     };
     if check.model && lights.is_empty() {
-        lights.push(model::key_light(&camera));
+        lights.extend(model::light_kit(&camera));
     }
+    surface_warnings(path, &shading, &materials, &mut warnings);
     let from_include = included.as_ref().map_or(0, |(_, m)| m.lights.len());
     let scene = Scene {
         source: path.to_path_buf(),
@@ -151,12 +162,49 @@ pub(super) fn validate(
         culling,
         materials,
         meshes: resolved.meshes,
+        images: images.images,
         objects: resolved.objects,
         lights,
-        warnings: resolved.warnings,
+        warnings,
     };
     finite::check(&check, &scene, from_include)?;
     Ok(scene)
+}
+
+/// What the maps of `materials` cannot do here: per-vertex shading samples nothing, and a pass
+/// interpolates two UV channels per material.
+fn surface_warnings(
+    path: &Path,
+    shading: &Shading,
+    materials: &[Material],
+    warnings: &mut Vec<super::Warning>,
+) {
+    let mut warn = |message: String| {
+        warnings.push(super::Warning {
+            path: path.to_path_buf(),
+            message,
+        })
+    };
+    let mapped = materials.iter().filter(|m| !m.surface.maps.is_empty());
+    if shading.rate == ShadingRate::Vertex {
+        if let Some(first) = mapped.clone().next() {
+            warn(format!(
+                "shading.rate = \"vertex\" evaluates the equation at the vertices, where there are \
+                 no texels: the texture maps are left out (the first material with maps: {:?})",
+                first.name
+            ));
+        }
+    }
+    for material in mapped {
+        if let Some(slot) = material.surface.maps.uv_channels().unmatched {
+            warn(format!(
+                "material {:?}: its {} reads a third combination of UV set and transform (a pass \
+                 interpolates two per material): it reads the first map's",
+                material.name,
+                slot.key()
+            ));
+        }
+    }
 }
 
 fn too_many_lights(check: &Check, count: usize) -> Error {
@@ -365,7 +413,12 @@ fn material_key(name: &str) -> String {
     }
 }
 
-fn material(check: &Check, name: &str, raw: &RawMaterial) -> Result<Material> {
+fn material(
+    check: &Check,
+    name: &str,
+    raw: &RawMaterial,
+    maps: &mut MapSource,
+) -> Result<Material> {
     let key = |field: &str| format!("{}.{field}", material_key(name));
     Ok(Material {
         name: name.to_string(),
@@ -374,6 +427,7 @@ fn material(check: &Check, name: &str, raw: &RawMaterial) -> Result<Material> {
         specular: check.non_negative3(&key("specular"), raw.specular)?,
         shininess: check.non_negative(&key("shininess"), raw.shininess)?,
         emission: check.non_negative3(&key("emission"), raw.emission)?,
+        surface: surface::material_surface(check, &key, raw, maps)?,
     })
 }
 

@@ -298,6 +298,39 @@ pub fn cases() -> Vec<Case> {
             }),
             expect: Expect::Refused(&["a.toml", "is a FIFO"], 200),
         },
+        Case {
+            name: "a texture map that is a FIFO",
+            run: Box::new(|dir| {
+                fifo(&dir.join("albedo.png"));
+                let text = format!(
+                    "[materials.m]\ndiffuse_map = \"albedo.png\"\n[[objects]]\nmesh = \"sphere\"\n\
+                     material = \"m\"\n{LIGHT}"
+                );
+                let bytes = write(dir, "s.toml", text);
+                (bytes, load(&dir.join("s.toml"), &mut SceneLoader::new()))
+            }),
+            expect: Expect::Refused(&["albedo.png", "is a FIFO (named pipe)"], 400),
+        },
+        Case {
+            name: "--confine: a texture map outside the folder",
+            run: Box::new(|dir| {
+                let mut bytes = write(dir, "albedo.png", b"not read");
+                let text = format!(
+                    "[materials.m]\ndiffuse_map = \"../albedo.png\"\n[[objects]]\nmesh = \"sphere\"\n\
+                     material = \"m\"\n{LIGHT}"
+                );
+                bytes += write(dir, "up/s.toml", text);
+                let policy = ReadPolicy::new().confined(&dir.join("up")).expect("folder");
+                (
+                    bytes,
+                    load(
+                        &dir.join("up/s.toml"),
+                        &mut SceneLoader::with_policy(policy),
+                    ),
+                )
+            }),
+            expect: Expect::Refused(&["albedo.png", "outside the confinement folder"], 400),
+        },
         // Confinement.
         Case {
             name: "--confine: ../secret.bin",

@@ -58,6 +58,9 @@ impl Budget {
 pub(super) struct Data<'a> {
     pub root: &'a Root,
     pub buffers: &'a [Vec<u8>],
+    /// Per buffer view, its decoded bytes where it is compressed (EXT_meshopt_compression), which
+    /// stand in for the view's range of its buffer.
+    pub decoded: &'a [Option<Vec<u8>>],
 }
 
 fn component_size(c: ComponentType) -> u64 {
@@ -140,12 +143,16 @@ fn view_range<'a>(
             format!("{stride} is smaller than the {size}-byte elements read through it"),
         ));
     }
-    let buffer = data
-        .buffers
-        .get(v.buffer.value())
-        .ok_or_else(|| Fail::at(format!("bufferViews[{view}].buffer"), "no such buffer"))?;
-    let view_start = v.byte_offset.map_or(0, |o| o.0);
-    let view_length = v.byte_length.0;
+    let (buffer, view_start, view_length) = match data.decoded.get(view) {
+        Some(Some(decoded)) => (decoded, 0, decoded.len() as u64),
+        _ => (
+            data.buffers
+                .get(v.buffer.value())
+                .ok_or_else(|| Fail::at(format!("bufferViews[{view}].buffer"), "no such buffer"))?,
+            v.byte_offset.map_or(0, |o| o.0),
+            v.byte_length.0,
+        ),
+    };
     let view_end = view_start
         .checked_add(view_length)
         .filter(|&end| end <= buffer.len() as u64)
@@ -295,6 +302,41 @@ fn read_vec3(data: &Data, budget: &mut Budget, index: usize) -> Result<Vec<[f32;
         .collect()
 }
 
+/// A vertex attribute of one of `types` as `N` f32 components, every one finite; components the
+/// accessor's type lacks take `fill`'s (a VEC3 colour gets alpha 1).
+pub(super) fn read_floats<const N: usize>(
+    data: &Data,
+    budget: &mut Budget,
+    index: usize,
+    types: &[Type],
+    fill: [f32; N],
+) -> Result<Vec<[f32; N]>, Fail> {
+    let values = read::<N>(data, budget, index, types)?;
+    let (_, a) = accessor(data, index)?;
+    let present = match a.type_ {
+        Checked::Valid(ty) => ty.multiplicity().min(N),
+        Checked::Invalid => 0,
+    };
+    values
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let mut f = fill;
+            for (slot, c) in f.iter_mut().zip(v).take(present) {
+                *slot = *c as f32;
+            }
+            if f.iter().all(|c| c.is_finite()) {
+                Ok(f)
+            } else {
+                Err(Fail::at(
+                    format!("accessors[{index}]"),
+                    format!("element {i} {v:?} is not finite"),
+                ))
+            }
+        })
+        .collect()
+}
+
 /// A `SCALAR` index accessor of unsigned bytes, shorts or ints (glTF allows no other).
 fn read_indices(data: &Data, budget: &mut Budget, index: usize) -> Result<Vec<u32>, Fail> {
     let (at, a) = accessor(data, index)?;
@@ -329,7 +371,8 @@ fn accessor<'a>(data: &Data<'a>, index: usize) -> Result<(String, &'a gltf::json
 /// import: zero-filled elements ([`Budget`]) and decoded bytes.
 pub(super) struct Reader<'a> {
     pub data: Data<'a>,
-    budget: Budget,
+    /// Zero-filled elements (for the readers outside this cache: instancing).
+    pub budget: Budget,
     decoded_left: u64,
     decoded_limit: u64,
     vec3: HashMap<usize, Arc<[[f32; 3]]>>,

@@ -15,14 +15,21 @@ use super::Fail;
 use crate::input::{read_referenced, ReadPolicy};
 
 /// Extensions a file may require: KHR_lights_punctual (lights), KHR_materials_specular and
-/// KHR_materials_emissive_strength (material factors), and KHR_materials_ior, which only changes
-/// what illum does not model. Anything else required (Draco, meshopt, mesh quantization, texture
+/// KHR_materials_emissive_strength (material factors), KHR_texture_transform (map UVs),
+/// KHR_materials_unlit, KHR_mesh_quantization (integer attributes, which the accessor reader takes
+/// in every component type), EXT_mesh_gpu_instancing, EXT_meshopt_compression (decoded with
+/// `meshopt`), and KHR_materials_ior, which only changes what illum does not model. Anything else required (Draco, meshopt, mesh quantization, texture
 /// transforms...) changes the geometry or appearance in ways illum cannot draw.
-pub(super) const SUPPORTED_REQUIRED: [&str; 4] = [
+pub(super) const SUPPORTED_REQUIRED: [&str; 9] = [
     "KHR_lights_punctual",
     "KHR_materials_specular",
     "KHR_materials_emissive_strength",
     "KHR_materials_ior",
+    "KHR_texture_transform",
+    "KHR_materials_unlit",
+    "KHR_mesh_quantization",
+    "EXT_mesh_gpu_instancing",
+    "EXT_meshopt_compression",
 ];
 
 /// The GLB magic and the chunk types of the glTF 2.0 binary container.
@@ -80,6 +87,11 @@ pub(super) fn load(path: &Path, policy: &ReadPolicy) -> Result<Loaded, Fail> {
     let mut buffers = Vec::with_capacity(document.buffers().len());
     for buffer in document.buffers() {
         let at = format!("buffers[{}]", buffer.index());
+        if super::meshopt::is_fallback(document.as_json(), buffer.index()) {
+            // EXT_meshopt_compression's fallback: its views are decoded from another buffer.
+            buffers.push(Vec::new());
+            continue;
+        }
         let data = match buffer.source() {
             gltf::buffer::Source::Uri(uri) if !uri.starts_with("data:") => {
                 // Checked above: a relative path whose percent-encoding decodes.
@@ -257,7 +269,7 @@ pub(super) fn check_uri(uri: &str) -> Result<(), String> {
 
 /// Decodes `%XX` escapes, refusing a `%` not followed by two hex digits and a result that is not
 /// UTF-8.
-fn percent_decode(uri: &str) -> Result<String, String> {
+pub(super) fn percent_decode(uri: &str) -> Result<String, String> {
     let bytes = uri.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;

@@ -1,6 +1,6 @@
 //! What a document says its drawn scene costs, from the JSON alone, before any accessor is
 //! decoded: the triangles of every mesh placement (by each primitive's declared index or vertex
-//! count and mode). A file that puts one large mesh under many nodes is refused here, in time
+//! count and mode; a node with EXT_mesh_gpu_instancing places its mesh once per instance). A file that puts one large mesh under many nodes is refused here, in time
 //! proportional to its JSON, when it exceeds the drawn-triangles budget (`--max-triangles`).
 
 use std::collections::HashMap;
@@ -40,6 +40,28 @@ fn mesh_triangles(root: &Root, index: usize) -> u64 {
         .fold(0u64, u64::saturating_add)
 }
 
+/// How many times node `node` draws its mesh: its EXT_mesh_gpu_instancing instances (the count of
+/// its attributes' accessors, the largest), else once.
+fn instances(root: &Root, node: usize) -> u64 {
+    let Some(attributes) = root
+        .nodes
+        .get(node)
+        .and_then(|n| n.extensions.as_ref())
+        .and_then(|e| e.others.get("EXT_mesh_gpu_instancing"))
+        .and_then(|v| v.get("attributes"))
+        .and_then(|a| a.as_object())
+    else {
+        return 1;
+    };
+    attributes
+        .values()
+        .filter_map(|index| index.as_u64())
+        .filter_map(|index| root.accessors.get(index as usize))
+        .map(|a| a.count.0)
+        .max()
+        .unwrap_or(1)
+}
+
 /// Refuses a drawn scene whose placements declare more than `max` triangles.
 pub(super) fn check_triangles(root: &Root, placed: &[Placed], max: u64) -> Result<(), Fail> {
     let mut per_mesh: HashMap<usize, u64> = HashMap::new();
@@ -54,13 +76,14 @@ pub(super) fn check_triangles(root: &Root, placed: &[Placed], max: u64) -> Resul
         }
         let m = mesh.value();
         let triangles = *per_mesh.entry(m).or_insert_with(|| mesh_triangles(root, m));
-        total = total.saturating_add(triangles);
-        placements += 1;
+        let copies = instances(root, p.node);
+        total = total.saturating_add(triangles.saturating_mul(copies));
+        placements = placements.saturating_add(copies as usize);
     }
     if total > max {
         return Err(Fail::file(format!(
             "the drawn scene declares {total} triangles ({placements} mesh placements, each \
-             mesh counted once per node), more than the budget of {max} triangles a frame \
+             mesh counted once per node and instance), more than the budget of {max} triangles a frame \
              (--max-triangles raises it)"
         )));
     }

@@ -9,8 +9,8 @@ use glam::{DMat4, DVec3};
 use gltf::json::validation::Checked;
 
 use super::{
-    accessor, container, declared, material, nodes, primitive, GltfModel, Instance, MeshGroup,
-    PlacedCamera, Projection,
+    accessor, container, declared, instancing, material, meshopt, nodes, primitive, textures,
+    GltfModel, Instance, MeshGroup, PlacedCamera, Projection,
 };
 use crate::input::ReadPolicy;
 use crate::scene::{Budgets, Light, LightKind};
@@ -51,9 +51,11 @@ pub(crate) fn load(path: &Path, policy: &ReadPolicy, budgets: &Budgets) -> Resul
 fn import(path: &Path, policy: &ReadPolicy, budgets: &Budgets) -> Result<GltfModel, Fail> {
     let loaded = container::load(path, policy)?;
     let root = loaded.document.as_json();
+    let decoded = meshopt::decode_views(root, &loaded.buffers)?;
     let data = accessor::Data {
         root,
         buffers: &loaded.buffers,
+        decoded: &decoded,
     };
     let mut reader = accessor::Reader::new(data, loaded.bytes_read, budgets.max_decoded_bytes);
     let mut warnings = Vec::new();
@@ -61,7 +63,15 @@ fn import(path: &Path, policy: &ReadPolicy, budgets: &Budgets) -> Result<GltfMod
         || path.display().to_string(),
         |n| n.to_string_lossy().into(),
     );
-    let materials = material::convert(&loaded.document, &file_name, &mut warnings)?;
+    let base = path.parent().unwrap_or(Path::new(""));
+    let images = textures::images(
+        &loaded.document,
+        &loaded.buffers,
+        (base, policy),
+        &file_name,
+        &mut warnings,
+    )?;
+    let materials = material::convert(&loaded.document, &file_name, &images, &mut warnings)?;
     let (_, placed) = nodes::walk(root)?;
     declared::check_triangles(root, &placed, budgets.max_triangles)?;
 
@@ -72,6 +82,7 @@ fn import(path: &Path, policy: &ReadPolicy, budgets: &Budgets) -> Result<GltfMod
     let mut model = GltfModel {
         meshes: Vec::new(),
         materials,
+        images,
         instances: Vec::new(),
         lights: Vec::new(),
         cameras: Vec::new(),
@@ -82,7 +93,6 @@ fn import(path: &Path, policy: &ReadPolicy, budgets: &Budgets) -> Result<GltfMod
     for p in &placed {
         let node = &root.nodes[p.node];
         skinned += usize::from(node.skin.is_some() && node.mesh.is_some());
-        let usable = super::drawable(&p.world);
         if let Some(mesh) = node.mesh {
             let m = mesh.value();
             let groups = match converted.entry(m) {
@@ -98,15 +108,23 @@ fn import(path: &Path, policy: &ReadPolicy, budgets: &Budgets) -> Result<GltfMod
                     entry.insert((first..meshes.len()).collect())
                 }
             };
-            if usable {
+            // EXT_mesh_gpu_instancing: the mesh once per instance, under the node.
+            let placements = match instancing::instances(&reader.data, &mut reader.budget, p.node)?
+            {
+                Some(local) => local.iter().map(|m| p.world * *m).collect(),
+                None => vec![p.world],
+            };
+            for world in placements {
+                if !super::drawable(&world) {
+                    singular.push(p.node);
+                    continue;
+                }
                 for &g in groups.iter() {
                     model.instances.push(Instance {
                         mesh: g,
-                        transform: p.world,
+                        transform: world,
                     });
                 }
-            } else {
-                singular.push(p.node);
             }
         }
         if let Some(light) = node

@@ -9,14 +9,17 @@
 //! is counted against the decoded-bytes budget.
 
 use std::collections::HashMap;
+use std::sync::Arc;
 
 use gltf::json::mesh::{Mode, Semantic};
 use gltf::json::validation::Checked;
 
-use super::accessor::Reader;
+use gltf::json::accessor::Type;
+
+use super::accessor::{read_floats, Budget, Data, Reader};
 use super::{Fail, MeshGroup};
 use crate::scene::mesh::is_closed;
-use crate::scene::{Cull, Mesh, MeshPart};
+use crate::scene::{Cull, Mesh, MeshPart, VertexAttributes};
 
 /// What was skipped while converting, for the warnings.
 #[derive(Debug, Default)]
@@ -63,15 +66,94 @@ fn face_normal(p: &[[f32; 3]], t: [u32; 3]) -> [f32; 3] {
     }
 }
 
+/// A primitive's optional vertex attributes, one per vertex each.
+#[derive(Default)]
+struct Attributes {
+    uv: [Option<Vec<[f32; 2]>>; 2],
+    colors: Option<Vec<[f32; 4]>>,
+    tangents: Option<Vec<[f32; 4]>>,
+}
+
+impl Attributes {
+    /// The attributes of the vertices `corners` (for flat normals: three per triangle).
+    fn gather(&self, corners: impl Iterator<Item = u32> + Clone) -> Attributes {
+        fn pick<T: Copy>(v: &Option<Vec<T>>, c: impl Iterator<Item = u32>) -> Option<Vec<T>> {
+            v.as_ref().map(|v| c.map(|i| v[i as usize]).collect())
+        }
+        Attributes {
+            uv: [
+                pick(&self.uv[0], corners.clone()),
+                pick(&self.uv[1], corners.clone()),
+            ],
+            colors: pick(&self.colors, corners.clone()),
+            // Tangents belong to the shared normals; flat normals get MikkTSpace's instead.
+            tangents: None,
+        }
+    }
+}
+
+/// One attribute of a group's mesh: its values, and whether any primitive had it (the others
+/// get `fill`).
+struct Column<T> {
+    values: Vec<T>,
+    any: bool,
+    all: bool,
+}
+
+impl<T: Copy> Column<T> {
+    fn new() -> Column<T> {
+        Column {
+            values: Vec::new(),
+            any: false,
+            all: true,
+        }
+    }
+
+    fn extend(&mut self, given: Option<Vec<T>>, count: usize, fill: T) {
+        match given {
+            Some(v) => {
+                self.any = true;
+                self.values.extend(v);
+            }
+            None => {
+                self.all = false;
+                self.values.extend(std::iter::repeat_n(fill, count));
+            }
+        }
+    }
+
+    fn finish(self, need_all: bool) -> Option<Vec<T>> {
+        (self.any && (self.all || !need_all)).then_some(self.values)
+    }
+}
+
 /// What makes two primitives' vertices the same: their attribute accessors (and, for flat
 /// normals, which are made per triangle, their indices and mode too).
 type VertexKey = (Vec<(String, usize)>, Option<(Option<usize>, u32)>);
+
+/// Bytes of one vertex's position and normal, and of one index, as the budget counts them.
+const VERTEX_BYTES: u64 = 24;
+const INDEX_BYTES: u64 = 4;
+
+impl Attributes {
+    /// Bytes of the attributes given, for the budget.
+    fn bytes(&self) -> u64 {
+        let len = |n: Option<usize>, size: usize| n.map_or(0, |n| (n * size) as u64);
+        len(self.uv[0].as_ref().map(Vec::len), 8)
+            + len(self.uv[1].as_ref().map(Vec::len), 8)
+            + len(self.colors.as_ref().map(Vec::len), 16)
+            + len(self.tangents.as_ref().map(Vec::len), 16)
+    }
+}
 
 /// One group's mesh under construction.
 struct Builder {
     cull: Cull,
     positions: Vec<[f32; 3]>,
     normals: Vec<[f32; 3]>,
+    uv: [Column<[f32; 2]>; 2],
+    colors: Column<[f32; 4]>,
+    tangents: Column<[f32; 4]>,
     indices: Vec<u32>,
     parts: Vec<MeshPart>,
     part_materials: Vec<Option<usize>>,
@@ -79,16 +161,15 @@ struct Builder {
     shared: HashMap<VertexKey, u32>,
 }
 
-/// Bytes of one vertex (position and normal) and of one index.
-const VERTEX_BYTES: u64 = 24;
-const INDEX_BYTES: u64 = 4;
-
 impl Builder {
     fn new(cull: Cull) -> Builder {
         Builder {
             cull,
             positions: Vec::new(),
             normals: Vec::new(),
+            uv: [Column::new(), Column::new()],
+            colors: Column::new(),
+            tangents: Column::new(),
             indices: Vec::new(),
             parts: Vec::new(),
             part_materials: Vec::new(),
@@ -101,31 +182,43 @@ impl Builder {
         self.shared.get(key).copied()
     }
 
-    /// Appends a primitive's triangles as one part over the vertices of `key`: those already in
-    /// the group, else `vertices()` (positions, one normal each), appended and counted.
-    fn push(
+    /// Appends the vertices of `key` (with one normal each, and their attributes), counted
+    /// against the budget; returns where they start.
+    fn add_vertices(
         &mut self,
         reader: &mut Reader,
         at: &str,
         key: VertexKey,
-        vertices: impl FnOnce() -> (Vec<[f32; 3]>, Vec<[f32; 3]>),
+        (positions, normals): (Vec<[f32; 3]>, Vec<[f32; 3]>),
+        attributes: Attributes,
+    ) -> Result<u32, Fail> {
+        let too_big = || Fail::at(at, "the mesh has more than 2^32 vertices or indices");
+        let base = u32::try_from(self.positions.len()).map_err(|_| too_big())?;
+        u32::try_from(self.positions.len() + positions.len()).map_err(|_| too_big())?;
+        let n = positions.len();
+        reader.decoded(at, n as u64 * VERTEX_BYTES + attributes.bytes())?;
+        let [uv0, uv1] = attributes.uv;
+        self.uv[0].extend(uv0, n, [0.0; 2]);
+        self.uv[1].extend(uv1, n, [0.0; 2]);
+        self.colors.extend(attributes.colors, n, [1.0; 4]);
+        self.tangents
+            .extend(attributes.tangents, n, [0.0, 0.0, 0.0, 1.0]);
+        self.positions.extend(positions);
+        self.normals.extend(normals);
+        self.shared.insert(key, base);
+        Ok(base)
+    }
+
+    /// Appends `triangles` over the vertices starting at `base` as one part.
+    fn add_part(
+        &mut self,
+        reader: &mut Reader,
+        at: &str,
+        base: u32,
         triangles: &[[u32; 3]],
         material: Option<usize>,
     ) -> Result<(), Fail> {
         let too_big = || Fail::at(at, "the mesh has more than 2^32 vertices or indices");
-        let base = match self.shared_base(&key) {
-            Some(base) => base,
-            None => {
-                let (positions, normals) = vertices();
-                let base = u32::try_from(self.positions.len()).map_err(|_| too_big())?;
-                u32::try_from(self.positions.len() + positions.len()).map_err(|_| too_big())?;
-                reader.decoded(at, positions.len() as u64 * VERTEX_BYTES)?;
-                self.positions.extend(positions);
-                self.normals.extend(normals);
-                self.shared.insert(key, base);
-                base
-            }
-        };
         let first_index = u32::try_from(self.indices.len()).map_err(|_| too_big())?;
         let index_count = u32::try_from(triangles.len() * 3).map_err(|_| too_big())?;
         first_index.checked_add(index_count).ok_or_else(too_big)?;
@@ -145,6 +238,13 @@ impl Builder {
             return None;
         }
         let closed = is_closed(&self.positions, &self.indices);
+        let [uv0, uv1] = self.uv;
+        // Tangents only where every primitive gave them; else MikkTSpace makes all of them.
+        let attributes = VertexAttributes {
+            uv: [uv0.finish(false), uv1.finish(false)],
+            colors: self.colors.finish(false),
+            tangents: self.tangents.finish(true),
+        };
         Some(MeshGroup {
             cull: self.cull,
             mesh: Mesh {
@@ -154,6 +254,7 @@ impl Builder {
                 indices: self.indices,
                 parts: self.parts,
                 closed,
+                attributes,
             },
             part_materials: self.part_materials,
         })
@@ -200,7 +301,7 @@ pub(super) fn convert(
         }
         let positions = reader.vec3(position)?;
         let vertices = positions.len();
-        let indices: std::sync::Arc<[u32]> = match primitive.indices {
+        let indices: Arc<[u32]> = match primitive.indices {
             Some(accessor) => {
                 let indices = reader.indices(accessor.value())?;
                 if let Some((i, &bad)) = indices
@@ -230,46 +331,75 @@ pub(super) fn convert(
             .and_then(|m| root.materials.get(m))
             .is_some_and(|m| m.double_sided);
         let group = &mut groups[usize::from(double_sided)];
-        let attributes: Vec<(String, usize)> = primitive
+        let accessors: Vec<(String, usize)> = primitive
             .attributes
             .iter()
             .map(|(semantic, a)| (format!("{semantic:?}"), a.value()))
             .collect();
         match attribute(Semantic::Normals) {
             Some(normal) => {
-                let normals = reader.vec3(normal)?;
-                if normals.len() != vertices {
-                    return Err(Fail::at(
-                        format!("{at}.attributes.NORMAL"),
-                        format!(
-                            "{} normals for {vertices} positions: every vertex needs one",
-                            normals.len()
-                        ),
-                    ));
-                }
-                let vertices = || (positions.to_vec(), normals.to_vec());
-                group.push(reader, &at, (attributes, None), vertices, &tris, material)?;
+                let key = (accessors, None);
+                let base = match group.shared_base(&key) {
+                    Some(base) => base,
+                    None => {
+                        let normals = reader.vec3(normal)?;
+                        if normals.len() != vertices {
+                            return Err(Fail::at(
+                                format!("{at}.attributes.NORMAL"),
+                                format!(
+                                    "{} normals for {vertices} positions: every vertex needs one",
+                                    normals.len()
+                                ),
+                            ));
+                        }
+                        let attributes = read_attributes(
+                            &reader.data,
+                            &mut reader.budget,
+                            &at,
+                            &attribute,
+                            vertices,
+                        )?;
+                        let vertices = (positions.to_vec(), normals.to_vec());
+                        group.add_vertices(reader, &at, key, vertices, attributes)?
+                    }
+                };
+                group.add_part(reader, &at, base, &tris, material)?;
             }
             None => {
                 // Flat: three vertices of its own per triangle, with its face normal.
-                let flat_vertices = || {
-                    let mut flat_positions = Vec::with_capacity(tris.len() * 3);
-                    let mut flat_normals = Vec::with_capacity(tris.len() * 3);
-                    for &t in &tris {
-                        let n = face_normal(&positions, t);
-                        for i in t {
-                            flat_positions.push(positions[i as usize]);
-                            flat_normals.push(n);
+                let key = (
+                    accessors,
+                    Some((primitive.indices.map(|i| i.value()), mode.as_gl_enum())),
+                );
+                let base = match group.shared_base(&key) {
+                    Some(base) => base,
+                    None => {
+                        let attributes = read_attributes(
+                            &reader.data,
+                            &mut reader.budget,
+                            &at,
+                            &attribute,
+                            vertices,
+                        )?;
+                        let mut flat_positions = Vec::with_capacity(tris.len() * 3);
+                        let mut flat_normals = Vec::with_capacity(tris.len() * 3);
+                        for &t in &tris {
+                            let n = face_normal(&positions, t);
+                            for i in t {
+                                flat_positions.push(positions[i as usize]);
+                                flat_normals.push(n);
+                            }
                         }
+                        let corners = tris.iter().flatten().copied();
+                        let flat_attributes = attributes.gather(corners);
+                        let vertices = (flat_positions, flat_normals);
+                        group.add_vertices(reader, &at, key, vertices, flat_attributes)?
                     }
-                    (flat_positions, flat_normals)
                 };
                 let flat: Vec<[u32; 3]> = (0..tris.len() as u32)
                     .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
                     .collect();
-                let indices_key = primitive.indices.map(|i| i.value());
-                let key = (attributes, Some((indices_key, mode.as_gl_enum())));
-                group.push(reader, &at, key, flat_vertices, &flat, material)?;
+                group.add_part(reader, &at, base, &flat, material)?;
             }
         }
     }
@@ -281,6 +411,46 @@ pub(super) fn convert(
     .into_iter()
     .flatten()
     .collect())
+}
+
+/// TEXCOORD_0 and _1, COLOR_0 and TANGENT of a primitive of `vertices` vertices, each checked to
+/// have one value per vertex. `attribute` finds an accessor by semantic.
+fn read_attributes(
+    data: &Data,
+    budget: &mut Budget,
+    at: &str,
+    attribute: &dyn Fn(Semantic) -> Option<usize>,
+    vertices: usize,
+) -> Result<Attributes, Fail> {
+    let counted = |name: &str, n: usize| {
+        if n == vertices {
+            Ok(())
+        } else {
+            Err(Fail::at(
+                format!("{at}.attributes.{name}"),
+                format!("{n} values for {vertices} positions: every vertex needs one"),
+            ))
+        }
+    };
+    let mut out = Attributes::default();
+    for set in 0..2 {
+        if let Some(a) = attribute(Semantic::TexCoords(set)) {
+            let uv = read_floats(data, budget, a, &[Type::Vec2], [0.0; 2])?;
+            counted(&format!("TEXCOORD_{set}"), uv.len())?;
+            out.uv[set as usize] = Some(uv);
+        }
+    }
+    if let Some(a) = attribute(Semantic::Colors(0)) {
+        let colors = read_floats(data, budget, a, &[Type::Vec3, Type::Vec4], [1.0; 4])?;
+        counted("COLOR_0", colors.len())?;
+        out.colors = Some(colors);
+    }
+    if let Some(a) = attribute(Semantic::Tangents) {
+        let tangents = read_floats(data, budget, a, &[Type::Vec4], [0.0; 4])?;
+        counted("TANGENT", tangents.len())?;
+        out.tangents = Some(tangents);
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
