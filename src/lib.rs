@@ -11,6 +11,7 @@
 //! - [`output`]: 8-bit/sRGB/float conversion and atomic PNG/EXR writing.
 //! - [`bench`](mod@bench): speed against error, per variant, against the f64 reference.
 //! - [`batch`]: planning `illum batch`: sweep files, jobs and their output names, shards.
+//! - [`input`]: the one reader of referenced files (regular files only, a byte budget, `--confine`).
 //! - `compare` (feature `compare`): images against images or against the f64 reference, by
 //!   per-channel tolerance and FLIP, with the artifacts a failing CI job keeps.
 //! - `check` (feature `compare`): `illum check`, a device's conformance to the lighting model on
@@ -29,6 +30,7 @@ pub mod compare;
 mod error;
 pub mod gpu;
 pub mod host_heap;
+pub mod input;
 pub mod output;
 pub mod reference;
 pub mod render;

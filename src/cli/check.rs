@@ -14,7 +14,7 @@ use illum::gpu::{Context, ContextOptions};
 use illum::render::Renderer;
 use illum::scene::ModelOptions;
 
-use super::load_scene;
+use super::{load_scene, InputArgs};
 
 #[derive(Args)]
 pub(super) struct CheckArgs {
@@ -66,7 +66,7 @@ fn check(args: &CheckArgs) -> Result<bool> {
             .map(|path| {
                 Ok(Case {
                     name: path.display().to_string(),
-                    scene: load_scene(path, &ModelOptions::default())?,
+                    scene: load_scene(path, &ModelOptions::default(), &InputArgs::default())?,
                 })
             })
             .collect::<Result<Vec<_>>>()?

@@ -9,7 +9,7 @@ use illum::gpu::{Context, ValidationMessages};
 use illum::render::{FrameOptions, FramePixels, PreparedScene, Renderer};
 use illum::scene::OutputFormat;
 
-use super::{check_validation, load_scene, parse_size, GpuArgs, ModelArgs};
+use super::{check_validation, load_scene, parse_size, GpuArgs, InputArgs, ModelArgs};
 
 #[derive(Args)]
 pub(super) struct RenderArgs {
@@ -34,11 +34,13 @@ pub(super) struct RenderArgs {
     #[command(flatten)]
     model: ModelArgs,
     #[command(flatten)]
+    input: InputArgs,
+    #[command(flatten)]
     gpu: GpuArgs,
 }
 
 pub(super) fn run(args: &RenderArgs) -> Result<()> {
-    let scene = load_scene(&args.scene, &args.model.options(args.size))?;
+    let scene = load_scene(&args.scene, &args.model.options(args.size), &args.input)?;
     let format = super::reference::render_format(&scene, args.output.as_deref())?;
     if let Some(path) = &args.error_map {
         super::reference::check_error_map_path(path)?;

@@ -179,7 +179,7 @@ pub struct Specialization {
     /// Some object is drawn two-sided (`cull = "none"`): back faces are shaded, with the flipped
     /// normal (per fragment) or the back colour (Gouraud).
     pub two_sided: bool,
-    /// What the materials vary over the surface; [`SurfaceFeatures::NONE`]: untextured.
+    /// What the materials vary over the surface; `SurfaceFeatures::NONE`: untextured.
     pub surface: SurfaceFeatures,
 }
 

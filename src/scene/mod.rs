@@ -9,9 +9,11 @@
 //! **Lifetime.** A `Scene` is plain owned data (`Clone`), independent of any device; meshes are
 //! loaded once per file and shared between the objects that use them.
 
+mod budget;
 pub mod camera;
 mod check;
 pub(crate) mod edit;
+mod finite;
 pub mod gltf;
 mod mesh;
 pub mod model;
@@ -19,6 +21,7 @@ mod obj;
 mod resolve;
 mod schema;
 mod surface;
+pub(crate) mod syntax;
 mod tangents;
 pub mod texture;
 mod validate;
@@ -27,10 +30,13 @@ use std::path::{Path, PathBuf};
 
 use glam::{DMat4, DVec3};
 
+pub use budget::Budgets;
 pub use check::{MAX_IMAGE_SIZE, MAX_LIGHTS, MAX_MATERIALS};
+pub use finite::MAX_EYE_COORDINATE;
 pub use mesh::{Mesh, MeshPart, VertexAttributes};
 pub use model::{is_model_path, CameraChoice, ModelOptions};
 
+use crate::input::ReadPolicy;
 use crate::Result;
 
 /// A validated scene, ready to render.
@@ -105,9 +111,34 @@ pub struct SceneLoader {
 }
 
 impl SceneLoader {
-    /// A loader with an empty mesh cache.
+    /// A loader with an empty mesh cache, reading files under the default [`ReadPolicy`].
     pub fn new() -> SceneLoader {
         SceneLoader::default()
+    }
+
+    /// A loader that reads every file (scene files, model files and everything they reference)
+    /// under `policy`: confinement and the per-file byte budget.
+    pub fn with_policy(policy: ReadPolicy) -> SceneLoader {
+        let mut loader = SceneLoader::default();
+        loader.files.images.policy = policy.clone();
+        loader.files.policy = policy;
+        loader
+    }
+
+    /// This loader, holding its scenes to `budgets`.
+    pub fn with_budgets(mut self, budgets: Budgets) -> SceneLoader {
+        self.files.budgets = budgets;
+        self
+    }
+
+    /// How this loader reads files.
+    pub fn policy(&self) -> &ReadPolicy {
+        &self.files.policy
+    }
+
+    /// The budgets this loader holds its scenes to.
+    pub fn budgets(&self) -> Budgets {
+        self.files.budgets
     }
 
     /// Reads, parses and validates a scene file, or loads a model file in its place, like
@@ -116,10 +147,7 @@ impl SceneLoader {
         if is_model_path(path) {
             return self.load_model(path, &ModelOptions::default());
         }
-        let text = std::fs::read_to_string(path).map_err(|source| crate::Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::input::read_text(path, &self.files.policy)?;
         self.from_str(&text, path)
     }
 
@@ -158,6 +186,12 @@ impl SceneLoader {
     /// JSON file read with serde and then edited). `path` names it in messages and is the base for
     /// relative mesh paths.
     pub fn from_value(&mut self, value: serde_json::Value, path: &Path) -> Result<Scene> {
+        self.from_value_ref(&value, path)
+    }
+
+    /// [`SceneLoader::from_value`] for a document the caller keeps (a sweep's base, edited in
+    /// place for each frame).
+    pub fn from_value_ref(&mut self, value: &serde_json::Value, path: &Path) -> Result<Scene> {
         let raw = schema::from_value(value, path)?;
         validate::validate(raw, path, &mut self.files, validate::Source::SceneFile)
     }

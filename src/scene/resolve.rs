@@ -17,6 +17,7 @@ use std::sync::Arc;
 
 use glam::DMat4;
 
+use super::budget::{mesh_bytes, Budgets};
 use super::check::{placed, transform, Check, MAX_MATERIALS};
 use super::gltf::GltfModel;
 use super::mesh::BUILTINS;
@@ -26,12 +27,17 @@ use super::schema::{RawCull, RawMaterial, RawObject};
 use super::texture::load::{ImageFiles, SceneImages};
 use super::texture::{MapSlot, TextureImage};
 use super::{gltf, obj, tangents, Cull, Material, Mesh, Object, Warning};
+use crate::input::ReadPolicy;
 use crate::{Error, Result};
 
 /// Model files loaded by canonical path, kept across scenes by a [`super::SceneLoader`] so a batch
 /// of scenes sharing a mesh reads and checks it once.
 #[derive(Debug, Default)]
 pub(super) struct MeshFiles {
+    /// How every file is read.
+    pub policy: ReadPolicy,
+    /// What a scene may cost.
+    pub budgets: Budgets,
     objs: HashMap<PathBuf, LoadedObj>,
     gltfs: HashMap<PathBuf, Arc<GltfModel>>,
     /// Image files the scenes' maps name.
@@ -44,7 +50,7 @@ impl MeshFiles {
         if let Some(model) = self.gltfs.get(path) {
             return Ok(Arc::clone(model));
         }
-        let model = Arc::new(gltf::load(path)?);
+        let model = Arc::new(gltf::load(path, &self.policy, &self.budgets)?);
         self.gltfs.insert(path.to_path_buf(), Arc::clone(&model));
         Ok(model)
     }
@@ -53,7 +59,7 @@ impl MeshFiles {
         if let Some(loaded) = self.objs.get(path) {
             return Ok(loaded.clone());
         }
-        let loaded = obj::load(path, &mut self.images).map_err(|message| {
+        let loaded = obj::load(path, &self.policy, &mut self.images).map_err(|message| {
             let shown = format!("{}: ", path.display());
             Error::Model {
                 path: path.to_path_buf(),
@@ -61,6 +67,20 @@ impl MeshFiles {
                 message: message.strip_prefix(&shown).unwrap_or(&message).to_string(),
             }
         })?;
+        let bytes = mesh_bytes(&loaded.mesh);
+        if bytes > self.budgets.max_decoded_bytes {
+            return Err(Error::Model {
+                path: path.to_path_buf(),
+                at: String::new(),
+                message: format!(
+                    "its mesh takes {bytes} bytes ({} vertices, {} indices), more than the budget \
+                     of {} bytes of mesh data per file (--max-decoded-bytes raises it)",
+                    loaded.mesh.positions.len(),
+                    loaded.mesh.indices.len(),
+                    self.budgets.max_decoded_bytes
+                ),
+            });
+        }
         self.objs.insert(path.to_path_buf(), loaded.clone());
         Ok(loaded)
     }

@@ -9,10 +9,11 @@ use glam::{DMat4, DVec3};
 use gltf::json::validation::Checked;
 
 use super::{
-    accessor, container, instancing, material, meshopt, nodes, primitive, textures, GltfModel,
-    Instance, MeshGroup, PlacedCamera, Projection,
+    accessor, container, declared, instancing, material, meshopt, nodes, primitive, textures,
+    GltfModel, Instance, MeshGroup, PlacedCamera, Projection,
 };
-use crate::scene::{Light, LightKind};
+use crate::input::ReadPolicy;
+use crate::scene::{Budgets, Light, LightKind};
 use crate::{Error, Result};
 
 #[derive(Debug, Clone)]
@@ -42,13 +43,13 @@ impl Fail {
     }
 }
 
-/// Imports `path`.
-pub(crate) fn load(path: &Path) -> Result<GltfModel> {
-    import(path).map_err(|fail| fail.into_error(path))
+/// Imports `path`, reading it and its buffers under `policy`, within `budgets`.
+pub(crate) fn load(path: &Path, policy: &ReadPolicy, budgets: &Budgets) -> Result<GltfModel> {
+    import(path, policy, budgets).map_err(|fail| fail.into_error(path))
 }
 
-fn import(path: &Path) -> Result<GltfModel, Fail> {
-    let loaded = container::load(path)?;
+fn import(path: &Path, policy: &ReadPolicy, budgets: &Budgets) -> Result<GltfModel, Fail> {
+    let loaded = container::load(path, policy)?;
     let root = loaded.document.as_json();
     let decoded = meshopt::decode_views(root, &loaded.buffers)?;
     let data = accessor::Data {
@@ -56,7 +57,7 @@ fn import(path: &Path) -> Result<GltfModel, Fail> {
         buffers: &loaded.buffers,
         decoded: &decoded,
     };
-    let mut budget = accessor::Budget::for_bytes(loaded.bytes_read);
+    let mut reader = accessor::Reader::new(data, loaded.bytes_read, budgets.max_decoded_bytes);
     let mut warnings = Vec::new();
     let file_name = path.file_name().map_or_else(
         || path.display().to_string(),
@@ -66,12 +67,13 @@ fn import(path: &Path) -> Result<GltfModel, Fail> {
     let images = textures::images(
         &loaded.document,
         &loaded.buffers,
-        base,
+        (base, policy),
         &file_name,
         &mut warnings,
     )?;
     let materials = material::convert(&loaded.document, &file_name, &images, &mut warnings)?;
     let (_, placed) = nodes::walk(root)?;
+    declared::check_triangles(root, &placed, budgets.max_triangles)?;
 
     let mut skipped = primitive::Skipped::default();
     let mut meshes: Vec<MeshGroup> = Vec::new();
@@ -100,14 +102,15 @@ fn import(path: &Path) -> Result<GltfModel, Fail> {
                         Some(name) => format!("{file_name}:{name}"),
                         None => format!("{file_name}:meshes[{m}]"),
                     };
-                    let groups = primitive::convert(&data, &mut budget, m, &name, &mut skipped)?;
+                    let groups = primitive::convert(&mut reader, m, &name, &mut skipped)?;
                     let first = meshes.len();
                     meshes.extend(groups);
                     entry.insert((first..meshes.len()).collect())
                 }
             };
             // EXT_mesh_gpu_instancing: the mesh once per instance, under the node.
-            let placements = match instancing::instances(&data, &mut budget, p.node)? {
+            let placements = match instancing::instances(&reader.data, &mut reader.budget, p.node)?
+            {
                 Some(local) => local.iter().map(|m| p.world * *m).collect(),
                 None => vec![p.world],
             };
@@ -233,6 +236,23 @@ fn light_at(root: &gltf::json::Root, index: usize, world: &DMat4) -> Result<Opti
         return Err(Fail::at(
             format!("{at}.intensity"),
             format!("{intensity} is out of range: must be >= 0"),
+        ));
+    }
+    // Each is finite; the product the GPU receives must be too.
+    if !(color * intensity)
+        .to_array()
+        .iter()
+        .all(|&c| (c as f32).is_finite())
+    {
+        return Err(Fail::at(
+            &at,
+            format!(
+                "color {:?} times intensity {:e} is not finite once rounded to f32 for the GPU \
+                 (largest {:e})",
+                light.color,
+                light.intensity,
+                f32::MAX
+            ),
         ));
     }
     let range = match light.range.map(f64::from) {

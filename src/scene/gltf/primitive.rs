@@ -3,14 +3,20 @@
 //! from NORMAL or, without it, flat (each triangle gets its own three vertices with its face
 //! normal, as the glTF specification requires). Primitives are grouped by face culling, which
 //! comes from their material's `doubleSided`: one [`MeshGroup`] for the culled primitives and one
-//! for the two-sided ones, each primitive a part of its group's mesh.
+//! for the two-sided ones, each primitive a part of its group's mesh. Primitives of a group that
+//! draw the same vertices (the same attribute accessors) share one copy of them in its mesh, so a
+//! file cannot multiply one accessor's vertices by its primitive count; every byte a group grows by
+//! is counted against the decoded-bytes budget.
+
+use std::collections::HashMap;
+use std::sync::Arc;
 
 use gltf::json::mesh::{Mode, Semantic};
 use gltf::json::validation::Checked;
 
 use gltf::json::accessor::Type;
 
-use super::accessor::{read_floats, read_indices, read_vec3, Budget, Data};
+use super::accessor::{read_floats, Budget, Data, Reader};
 use super::{Fail, MeshGroup};
 use crate::scene::mesh::is_closed;
 use crate::scene::{Cull, Mesh, MeshPart, VertexAttributes};
@@ -121,6 +127,25 @@ impl<T: Copy> Column<T> {
     }
 }
 
+/// What makes two primitives' vertices the same: their attribute accessors (and, for flat
+/// normals, which are made per triangle, their indices and mode too).
+type VertexKey = (Vec<(String, usize)>, Option<(Option<usize>, u32)>);
+
+/// Bytes of one vertex's position and normal, and of one index, as the budget counts them.
+const VERTEX_BYTES: u64 = 24;
+const INDEX_BYTES: u64 = 4;
+
+impl Attributes {
+    /// Bytes of the attributes given, for the budget.
+    fn bytes(&self) -> u64 {
+        let len = |n: Option<usize>, size: usize| n.map_or(0, |n| (n * size) as u64);
+        len(self.uv[0].as_ref().map(Vec::len), 8)
+            + len(self.uv[1].as_ref().map(Vec::len), 8)
+            + len(self.colors.as_ref().map(Vec::len), 16)
+            + len(self.tangents.as_ref().map(Vec::len), 16)
+    }
+}
+
 /// One group's mesh under construction.
 struct Builder {
     cull: Cull,
@@ -132,6 +157,8 @@ struct Builder {
     indices: Vec<u32>,
     parts: Vec<MeshPart>,
     part_materials: Vec<Option<usize>>,
+    /// Where each set of vertices already in `positions` starts.
+    shared: HashMap<VertexKey, u32>,
 }
 
 impl Builder {
@@ -146,26 +173,30 @@ impl Builder {
             indices: Vec::new(),
             parts: Vec::new(),
             part_materials: Vec::new(),
+            shared: HashMap::new(),
         }
     }
 
-    /// Appends a primitive's vertices (with one normal each, and its attributes) and triangles as
-    /// one part.
-    fn push(
+    /// Where the vertices of `key` start, if this group holds them already.
+    fn shared_base(&self, key: &VertexKey) -> Option<u32> {
+        self.shared.get(key).copied()
+    }
+
+    /// Appends the vertices of `key` (with one normal each, and their attributes), counted
+    /// against the budget; returns where they start.
+    fn add_vertices(
         &mut self,
+        reader: &mut Reader,
         at: &str,
+        key: VertexKey,
         (positions, normals): (Vec<[f32; 3]>, Vec<[f32; 3]>),
         attributes: Attributes,
-        triangles: &[[u32; 3]],
-        material: Option<usize>,
-    ) -> Result<(), Fail> {
+    ) -> Result<u32, Fail> {
         let too_big = || Fail::at(at, "the mesh has more than 2^32 vertices or indices");
         let base = u32::try_from(self.positions.len()).map_err(|_| too_big())?;
         u32::try_from(self.positions.len() + positions.len()).map_err(|_| too_big())?;
-        let first_index = u32::try_from(self.indices.len()).map_err(|_| too_big())?;
-        let index_count = u32::try_from(triangles.len() * 3).map_err(|_| too_big())?;
-        first_index.checked_add(index_count).ok_or_else(too_big)?;
         let n = positions.len();
+        reader.decoded(at, n as u64 * VERTEX_BYTES + attributes.bytes())?;
         let [uv0, uv1] = attributes.uv;
         self.uv[0].extend(uv0, n, [0.0; 2]);
         self.uv[1].extend(uv1, n, [0.0; 2]);
@@ -174,6 +205,24 @@ impl Builder {
             .extend(attributes.tangents, n, [0.0, 0.0, 0.0, 1.0]);
         self.positions.extend(positions);
         self.normals.extend(normals);
+        self.shared.insert(key, base);
+        Ok(base)
+    }
+
+    /// Appends `triangles` over the vertices starting at `base` as one part.
+    fn add_part(
+        &mut self,
+        reader: &mut Reader,
+        at: &str,
+        base: u32,
+        triangles: &[[u32; 3]],
+        material: Option<usize>,
+    ) -> Result<(), Fail> {
+        let too_big = || Fail::at(at, "the mesh has more than 2^32 vertices or indices");
+        let first_index = u32::try_from(self.indices.len()).map_err(|_| too_big())?;
+        let index_count = u32::try_from(triangles.len() * 3).map_err(|_| too_big())?;
+        first_index.checked_add(index_count).ok_or_else(too_big)?;
+        reader.decoded(at, u64::from(index_count) * INDEX_BYTES)?;
         self.indices
             .extend(triangles.iter().flatten().map(|&i| base + i));
         self.parts.push(MeshPart {
@@ -214,13 +263,13 @@ impl Builder {
 
 /// Converts mesh `index`: its drawable primitives in (at most) two groups, culled first.
 pub(super) fn convert(
-    data: &Data,
-    budget: &mut Budget,
+    reader: &mut Reader,
     index: usize,
     mesh_name: &str,
     skipped: &mut Skipped,
 ) -> Result<Vec<MeshGroup>, Fail> {
-    let Some(mesh) = data.root.meshes.get(index) else {
+    let root = reader.data.root;
+    let Some(mesh) = root.meshes.get(index) else {
         return Err(Fail::at(format!("meshes[{index}]"), "no such mesh"));
     };
     let mut groups = [Builder::new(Cull::Back), Builder::new(Cull::None)];
@@ -250,11 +299,11 @@ pub(super) fn convert(
         if primitive.targets.as_ref().is_some_and(|t| !t.is_empty()) {
             skipped.morph_targets += 1;
         }
-        let positions = read_vec3(data, budget, position)?;
+        let positions = reader.vec3(position)?;
         let vertices = positions.len();
-        let indices = match primitive.indices {
+        let indices: Arc<[u32]> = match primitive.indices {
             Some(accessor) => {
-                let indices = read_indices(data, budget, accessor.value())?;
+                let indices = reader.indices(accessor.value())?;
                 if let Some((i, &bad)) = indices
                     .iter()
                     .enumerate()
@@ -271,7 +320,7 @@ pub(super) fn convert(
                 }
                 indices
             }
-            None => (0..vertices as u32).collect(),
+            None => (0..vertices as u32).collect::<Vec<u32>>().into(),
         };
         if mode == Mode::Triangles {
             skipped.stray_indices += indices.len() % 3;
@@ -279,47 +328,78 @@ pub(super) fn convert(
         let tris = triangles(mode, &indices);
         let material = primitive.material.map(|m| m.value());
         let double_sided = material
-            .and_then(|m| data.root.materials.get(m))
+            .and_then(|m| root.materials.get(m))
             .is_some_and(|m| m.double_sided);
         let group = &mut groups[usize::from(double_sided)];
-        let attributes = read_attributes(data, budget, &at, &attribute, vertices)?;
+        let accessors: Vec<(String, usize)> = primitive
+            .attributes
+            .iter()
+            .map(|(semantic, a)| (format!("{semantic:?}"), a.value()))
+            .collect();
         match attribute(Semantic::Normals) {
             Some(normal) => {
-                let normals = read_vec3(data, budget, normal)?;
-                if normals.len() != vertices {
-                    return Err(Fail::at(
-                        format!("{at}.attributes.NORMAL"),
-                        format!(
-                            "{} normals for {vertices} positions: every vertex needs one",
-                            normals.len()
-                        ),
-                    ));
-                }
-                group.push(&at, (positions, normals), attributes, &tris, material)?;
+                let key = (accessors, None);
+                let base = match group.shared_base(&key) {
+                    Some(base) => base,
+                    None => {
+                        let normals = reader.vec3(normal)?;
+                        if normals.len() != vertices {
+                            return Err(Fail::at(
+                                format!("{at}.attributes.NORMAL"),
+                                format!(
+                                    "{} normals for {vertices} positions: every vertex needs one",
+                                    normals.len()
+                                ),
+                            ));
+                        }
+                        let attributes = read_attributes(
+                            &reader.data,
+                            &mut reader.budget,
+                            &at,
+                            &attribute,
+                            vertices,
+                        )?;
+                        let vertices = (positions.to_vec(), normals.to_vec());
+                        group.add_vertices(reader, &at, key, vertices, attributes)?
+                    }
+                };
+                group.add_part(reader, &at, base, &tris, material)?;
             }
             None => {
                 // Flat: three vertices of its own per triangle, with its face normal.
-                let mut flat_positions = Vec::with_capacity(tris.len() * 3);
-                let mut flat_normals = Vec::with_capacity(tris.len() * 3);
-                for &t in &tris {
-                    let n = face_normal(&positions, t);
-                    for i in t {
-                        flat_positions.push(positions[i as usize]);
-                        flat_normals.push(n);
+                let key = (
+                    accessors,
+                    Some((primitive.indices.map(|i| i.value()), mode.as_gl_enum())),
+                );
+                let base = match group.shared_base(&key) {
+                    Some(base) => base,
+                    None => {
+                        let attributes = read_attributes(
+                            &reader.data,
+                            &mut reader.budget,
+                            &at,
+                            &attribute,
+                            vertices,
+                        )?;
+                        let mut flat_positions = Vec::with_capacity(tris.len() * 3);
+                        let mut flat_normals = Vec::with_capacity(tris.len() * 3);
+                        for &t in &tris {
+                            let n = face_normal(&positions, t);
+                            for i in t {
+                                flat_positions.push(positions[i as usize]);
+                                flat_normals.push(n);
+                            }
+                        }
+                        let corners = tris.iter().flatten().copied();
+                        let flat_attributes = attributes.gather(corners);
+                        let vertices = (flat_positions, flat_normals);
+                        group.add_vertices(reader, &at, key, vertices, flat_attributes)?
                     }
-                }
+                };
                 let flat: Vec<[u32; 3]> = (0..tris.len() as u32)
                     .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
                     .collect();
-                let corners = tris.iter().flatten().copied();
-                let flat_attributes = attributes.gather(corners);
-                group.push(
-                    &at,
-                    (flat_positions, flat_normals),
-                    flat_attributes,
-                    &flat,
-                    material,
-                )?;
+                group.add_part(reader, &at, base, &flat, material)?;
             }
         }
     }

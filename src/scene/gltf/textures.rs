@@ -13,6 +13,7 @@ use gltf::texture::{MagFilter, MinFilter, WrappingMode};
 
 use super::container::{check_uri, percent_decode};
 use super::Fail;
+use crate::input::ReadPolicy;
 use crate::scene::texture::load::{self, ImageFail};
 use crate::scene::texture::{Filter, Sampler, TextureImage, TextureMap, UvTransform, Wrap};
 
@@ -24,7 +25,7 @@ pub(super) const UV_SETS: u32 = 2;
 pub(super) fn images(
     document: &gltf::Document,
     buffers: &[Vec<u8>],
-    base: &Path,
+    (base, policy): (&Path, &ReadPolicy),
     file_name: &str,
     warnings: &mut Vec<String>,
 ) -> Result<Vec<Option<TextureImage>>, Fail> {
@@ -51,7 +52,7 @@ pub(super) fn images(
             out.push(None);
             continue;
         }
-        match image_at(&image, buffers, base, file_name) {
+        match image_at(&image, buffers, (base, policy), file_name) {
             Ok(image) => out.push(Some(image)),
             Err(ImageFail::Missing(message)) => {
                 missing.push(message);
@@ -75,7 +76,7 @@ pub(super) fn images(
 fn image_at(
     image: &gltf::Image,
     buffers: &[Vec<u8>],
-    base: &Path,
+    (base, policy): (&Path, &ReadPolicy),
     file_name: &str,
 ) -> Result<TextureImage, ImageFail> {
     let at = format!("images[{}]", image.index());
@@ -134,7 +135,7 @@ fn image_at(
                 return Err(not_decoded("image/webp"));
             }
             let path = base.join(&decoded);
-            load::read_file(&path).map_err(|fail| match fail {
+            load::read_file(&path, policy).map_err(|fail| match fail {
                 ImageFail::Missing(m) => ImageFail::Missing(format!("{at} ({decoded}): {m}")),
                 ImageFail::Bad(m) => ImageFail::Bad(m),
             })

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::TextureImage;
+use crate::input::{read_referenced, ReadError, ReadPolicy};
 use crate::scene::MAX_IMAGE_SIZE;
 
 /// Most bytes one image file may hold; larger ones are refused before they are read.
@@ -52,33 +53,27 @@ pub(crate) fn from_encoded(name: String, encoded: Arc<[u8]>) -> Result<TextureIm
     })
 }
 
-/// Reads the image file at `path` (a regular file of at most [`MAX_IMAGE_FILE_BYTES`]).
-pub(crate) fn read_file(path: &Path) -> Result<TextureImage, ImageFail> {
+/// Reads the image file at `path` under `policy` ([`crate::input`]: a regular file, inside
+/// `--confine`, of at most [`MAX_IMAGE_FILE_BYTES`] or the policy's budget if smaller).
+pub(crate) fn read_file(path: &Path, policy: &ReadPolicy) -> Result<TextureImage, ImageFail> {
     let shown = path.display().to_string();
-    let metadata = match std::fs::metadata(path) {
-        Ok(metadata) => metadata,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+    let budget = policy.max_file_bytes().min(MAX_IMAGE_FILE_BYTES);
+    let capped = policy.clone().with_max_file_bytes(budget);
+    let bytes = match read_referenced(path, &capped, None) {
+        Ok(bytes) => bytes,
+        Err(ReadError::Io { source, .. }) if source.kind() == std::io::ErrorKind::NotFound => {
             return Err(ImageFail::Missing(format!("{shown}: no such file")))
         }
-        Err(e) => return Err(ImageFail::Bad(format!("{shown}: {e}"))),
+        Err(e) => return Err(ImageFail::Bad(e.to_string())),
     };
-    if !metadata.is_file() {
-        return Err(ImageFail::Bad(format!("{shown}: not a regular file")));
-    }
-    if metadata.len() > MAX_IMAGE_FILE_BYTES {
-        return Err(ImageFail::Bad(format!(
-            "{shown}: {} bytes, more than an image file may have ({} MiB)",
-            metadata.len(),
-            MAX_IMAGE_FILE_BYTES >> 20
-        )));
-    }
-    let bytes = std::fs::read(path).map_err(|e| ImageFail::Bad(format!("{shown}: {e}")))?;
     from_encoded(shown.clone(), bytes.into()).map_err(|e| ImageFail::Bad(format!("{shown}: {e}")))
 }
 
 /// Image files read by canonical path, kept across scenes by a [`crate::scene::SceneLoader`].
 #[derive(Debug, Default)]
 pub(crate) struct ImageFiles {
+    /// How the files are read (the loader's policy).
+    pub(crate) policy: ReadPolicy,
     files: HashMap<PathBuf, Result<TextureImage, ImageFail>>,
 }
 
@@ -86,9 +81,10 @@ impl ImageFiles {
     /// The image file at `path` (made canonical when it exists), read once.
     pub(crate) fn get(&mut self, path: &Path) -> Result<TextureImage, ImageFail> {
         let key = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+        let policy = &self.policy;
         self.files
             .entry(key)
-            .or_insert_with(|| read_file(path))
+            .or_insert_with(|| read_file(path, policy))
             .clone()
     }
 }
