@@ -53,6 +53,7 @@ fn scene_with_lights(count: usize) -> Scene {
             far: None,
             depth: DepthMode::Reversed,
             depth_explicit: false,
+            matrices: None,
         },
         shading: Shading {
             model: ShadingModel::BlinnPhong,

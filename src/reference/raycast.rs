@@ -118,14 +118,24 @@ impl Frame<'_> {
     fn cast_band(&self, rows: Range<usize>, out: &mut [Option<Hit>]) {
         let width = self.scene.image.width as usize;
         let (near, far) = (self.scene.camera.near, self.scene.camera.far);
+        // A host's projection clips where its depth leaves 0..=1 (an oblique near plane too).
+        let planes = self.scene.camera.depth_planes();
+        let accepted = |depth: f64, ray: DVec3| match &planes {
+            None => depth >= near && far.is_none_or(|far| depth <= far),
+            Some(planes) => {
+                let point = (ray * (depth / -ray.z)).extend(1.0);
+                planes.iter().all(|plane| plane.dot(point) >= 0.0)
+            }
+        };
         for (index, triangle) in self.triangles.iter().enumerate() {
             let [x0, y0, x1, y1] = triangle.bounds;
             for y in y0.max(rows.start)..=y1.min(rows.end - 1) {
                 for x in x0..=x1 {
-                    let Some((depth, u, v)) = triangle.intersect(self.rays[y * width + x]) else {
+                    let ray = self.rays[y * width + x];
+                    let Some((depth, u, v)) = triangle.intersect(ray) else {
                         continue;
                     };
-                    if !(depth >= near && far.is_none_or(|far| depth <= far)) {
+                    if !accepted(depth, ray) {
                         continue;
                     }
                     let slot = &mut out[(y - rows.start) * width + x];
@@ -517,5 +527,57 @@ mod tests {
             (hits as f64 - disc).abs() < 0.02 * disc,
             "{hits} pixels, disc {disc}"
         );
+    }
+
+    #[test]
+    fn a_hosts_matrices_of_the_camera_cast_the_same_image_and_an_oblique_plane_clips() {
+        let transform = DMat4::from_translation(DVec3::new(-0.7, 0.5, 0.0));
+        let items = vec![item(
+            quad(0.5),
+            transform,
+            Cull::Back,
+            material(0.2, 0.8, 0.3, 8.0),
+        )];
+        let s = lit_scene(items);
+        let look_at = render_reference(&s);
+        let mut hosted = s.clone();
+        let camera = &s.camera;
+        let projection = camera.projection(s.aspect());
+        hosted.camera =
+            crate::scene::Camera::from_matrices(camera.view(), projection, camera.depth);
+        let image = render_reference(&hosted);
+        for (a, b) in look_at.pixels.iter().zip(&image.pixels) {
+            assert_eq!(a.surface.is_some(), b.surface.is_some());
+            assert!((a.color - b.color).abs().max_element() < 1e-9);
+        }
+        // A near plane tilted so that it cuts the quad (at depth 5): left of x = -0.7 is clipped.
+        // Reversed-Z: the near plane is depth 1, w - z_clip = -z - near >= 0. Subtracting c·x from
+        // z_clip tilts it to c·x - z - near >= 0, through (-0.7, 0, -5) for this c.
+        assert_eq!(
+            (camera.depth, camera.far),
+            (crate::scene::DepthMode::Reversed, None)
+        );
+        let mut oblique = projection;
+        let c = (5.0 - camera.near) / 0.7;
+        oblique.x_axis.z = -c;
+        hosted.camera = crate::scene::Camera::from_matrices(camera.view(), oblique, camera.depth);
+        let clipped = render_reference(&hosted);
+        let mut kept = (0, 0);
+        for y in 0..SIZE {
+            for x in 0..SIZE {
+                let d = s.camera.eye_ray(f64::from(x), f64::from(y), SIZE, SIZE);
+                let hit = d * (5.0 / -d.z);
+                if (hit.x + 0.7).abs() < 1e-3 {
+                    continue;
+                }
+                let i = (y * SIZE + x) as usize;
+                let covered = look_at.pixels[i].surface.is_some();
+                let drawn = clipped.pixels[i].surface.is_some();
+                assert_eq!(drawn, covered && hit.x > -0.7, "pixel ({x}, {y})");
+                kept.0 += usize::from(covered);
+                kept.1 += usize::from(drawn);
+            }
+        }
+        assert!(kept.1 > 0 && kept.1 < kept.0, "{kept:?}");
     }
 }

@@ -106,6 +106,7 @@ pub fn scene(
             far: None,
             depth: DepthMode::Reversed,
             depth_explicit: false,
+            matrices: None,
         },
         shading,
         culling: crate::scene::Culling::default(),

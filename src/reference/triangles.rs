@@ -1,7 +1,7 @@
 //! Triangles in eye space for the ray cast: transformed from the f32 mesh in f64, culled, bounded
 //! on screen, and the ray operations on them (Möller–Trumbore and attribute interpolation).
 
-use glam::{DMat4, DVec2, DVec3};
+use glam::{DMat4, DVec2, DVec3, DVec4};
 
 use super::{shade, EyeLight};
 use crate::scene::camera::{mirrors, normal_matrix};
@@ -71,9 +71,11 @@ pub(super) fn setup_triangles(
                 if object.cull == Cull::Back && !front {
                     continue;
                 }
-                let Some(bounds) =
-                    screen_bounds(&v, camera.near, camera.far, &projection, width, height)
-                else {
+                let bounds = match camera.depth_planes() {
+                    None => screen_bounds(&v, camera.near, camera.far, &projection, width, height),
+                    Some(planes) => clipped_bounds(&v, &planes, &projection, width, height),
+                };
+                let Some(bounds) = bounds else {
                     continue;
                 };
                 let n = ids.map(|i| vertex_normals[i]);
@@ -133,11 +135,49 @@ fn screen_bounds(
             clipped.push(a + (b - a) * t);
         }
     }
+    pixel_bounds(&clipped, projection, width, height)
+}
+
+/// [`screen_bounds`] for a host's projection: the triangle clipped to each of the half-spaces
+/// `plane · (p, 1) >= 0` (its depth range, `Camera::depth_planes`), then projected.
+fn clipped_bounds(
+    v: &[DVec3; 3],
+    planes: &[DVec4; 2],
+    projection: &DMat4,
+    width: u32,
+    height: u32,
+) -> Option<[usize; 4]> {
+    let mut polygon: Vec<DVec3> = v.to_vec();
+    for plane in planes {
+        let side = |p: DVec3| plane.dot(p.extend(1.0));
+        let mut clipped = Vec::with_capacity(polygon.len() + 1);
+        for (i, &a) in polygon.iter().enumerate() {
+            let b = polygon[(i + 1) % polygon.len()];
+            let (fa, fb) = (side(a), side(b));
+            if fa >= 0.0 {
+                clipped.push(a);
+            }
+            if (fa >= 0.0) != (fb >= 0.0) {
+                clipped.push(a + (b - a) * (fa / (fa - fb)));
+            }
+        }
+        polygon = clipped;
+    }
+    pixel_bounds(&polygon, projection, width, height)
+}
+
+/// The pixel bounds of a clipped polygon's projection (see [`screen_bounds`]).
+fn pixel_bounds(
+    clipped: &[DVec3],
+    projection: &DMat4,
+    width: u32,
+    height: u32,
+) -> Option<[usize; 4]> {
     if clipped.is_empty() {
         return None;
     }
     let (mut lo, mut hi) = (DVec2::INFINITY, DVec2::NEG_INFINITY);
-    for p in clipped {
+    for &p in clipped {
         let clip = *projection * p.extend(1.0);
         // Vulkan NDC is Y-down, so NDC -1 is row 0, as in the image.
         let ndc = clip.truncate().truncate() / clip.w;

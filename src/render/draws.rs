@@ -180,8 +180,9 @@ pub(crate) fn draws(scene: &Scene, instanced: bool) -> Vec<Draw> {
             Cull::None => (vk::CullModeFlags::NONE, true),
         };
         // The projection flips Y, which keeps counter-clockwise front faces counter-clockwise in
-        // framebuffer space; a mirroring transform reverses them.
-        let front = if mirrors(&scene.model_view(index)) {
+        // framebuffer space; a mirroring transform reverses them, and so does a host's projection
+        // that does not flip Y.
+        let front = if mirrors(&scene.model_view(index)) != scene.camera.projection_mirrors() {
             vk::FrontFace::CLOCKWISE
         } else {
             vk::FrontFace::COUNTER_CLOCKWISE

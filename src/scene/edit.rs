@@ -187,10 +187,61 @@ pub(crate) fn camera(path: &Path, camera: &Camera) -> Result<Camera> {
             ));
         }
     }
+    if let Some(matrices) = &camera.matrices {
+        matrices_in_range(&check, matrices)?;
+    }
     Ok(Camera {
         up,
         ..camera.clone()
     })
+}
+
+/// A host's matrices: finite, a rigid view (lighting is in eye space, which must keep the world's
+/// lengths and angles), and a perspective projection centred on the eye (clip w = -s·z, s > 0)
+/// that is invertible.
+fn matrices_in_range(check: &Check, matrices: &super::CameraMatrices) -> Result<()> {
+    let (view, projection) = (&matrices.view, &matrices.projection);
+    if !view.is_finite() {
+        return Err(check.error("camera.matrices.view", "is not finite".to_string()));
+    }
+    if !projection.is_finite() {
+        return Err(check.error("camera.matrices.projection", "is not finite".to_string()));
+    }
+    let rotation = DMat3::from_mat4(*view);
+    let drift = (rotation.transpose() * rotation - DMat3::IDENTITY)
+        .to_cols_array()
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let last_row = view.row(3);
+    if drift > 1e-6 || rotation.determinant() < 0.0 || last_row != glam::DVec4::W {
+        return Err(check.error(
+            "camera.matrices.view",
+            format!(
+                "is not rigid (rotation drift {drift:.1e}, allowed 1e-6; determinant {:.6}; last \
+                 row {last_row}): lighting is evaluated in eye space, so the view may only rotate \
+                 and translate",
+                rotation.determinant()
+            ),
+        ));
+    }
+    let w_row = projection.row(3);
+    let determinant = projection.determinant();
+    if w_row.x != 0.0 || w_row.y != 0.0 || w_row.w != 0.0 || w_row.z >= 0.0 {
+        return Err(check.error(
+            "camera.matrices.projection",
+            format!(
+                "has clip w row {w_row}: it must be (0, 0, -s, 0) with s > 0, a perspective \
+                 projection centred on the eye"
+            ),
+        ));
+    }
+    if !(determinant.is_finite() && determinant.abs() > 1e-300) {
+        return Err(check.error(
+            "camera.matrices.projection",
+            format!("is not invertible (determinant {determinant:e})"),
+        ));
+    }
+    Ok(())
 }
 
 /// The `[shading]` settings.

@@ -11,6 +11,7 @@
 
 mod budget;
 pub mod camera;
+pub use camera::CameraMatrices;
 mod check;
 pub(crate) mod edit;
 mod finite;
@@ -264,6 +265,11 @@ pub struct Camera {
     /// caller's target, the target's convention decides, and one that contradicts an explicit
     /// `depth` is an error.
     pub depth_explicit: bool,
+    /// The host's own view and projection matrices (jittered TAA, oblique clip planes, VR eyes).
+    /// When set they replace what `eye`, `target`, `up`, `fov_y_deg`, `near` and `far` would
+    /// make; [`Camera::from_matrices`] fills those from the matrices for what reads them. Scene
+    /// files never set it.
+    pub matrices: Option<CameraMatrices>,
 }
 
 /// Depth convention of the raster pass.

@@ -162,6 +162,7 @@ pub fn auto_camera(centre: DVec3, radius: f64, aspect: f64) -> Camera {
         far: Some(distance + r),
         depth: DepthMode::Reversed,
         depth_explicit: false,
+        matrices: None,
     }
 }
 
@@ -234,6 +235,7 @@ pub(super) fn gltf_camera(
             far,
             depth: DepthMode::Reversed,
             depth_explicit: false,
+            matrices: None,
         })),
         Projection::Orthographic => Err(Error::Model {
             path: path.to_path_buf(),

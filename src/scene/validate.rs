@@ -356,6 +356,7 @@ fn camera(check: &Check, raw: &RawCamera) -> Result<Camera> {
         far,
         depth,
         depth_explicit: raw.depth.is_some(),
+        matrices: None,
     })
 }
 

@@ -106,6 +106,7 @@ mod tests {
             far: None,
             depth: DepthMode::Reversed,
             depth_explicit: false,
+            matrices: None,
         }
     }
 
