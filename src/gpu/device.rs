@@ -50,6 +50,8 @@ pub struct DeviceInfo {
     pub max_framebuffer_width: u32,
     /// `maxFramebufferHeight`, pixels.
     pub max_framebuffer_height: u32,
+    /// `maxColorAttachments`.
+    pub max_color_attachments: u32,
     /// `maxUniformBufferRange`, bytes.
     pub max_uniform_buffer_range: u32,
     /// `maxPushConstantsSize`, bytes.
@@ -169,6 +171,7 @@ fn describe(instance: &Instance, index: usize, physical: vk::PhysicalDevice) -> 
         max_image_dimension_2d: limits.max_image_dimension2_d,
         max_framebuffer_width: limits.max_framebuffer_width,
         max_framebuffer_height: limits.max_framebuffer_height,
+        max_color_attachments: limits.max_color_attachments,
         max_uniform_buffer_range: limits.max_uniform_buffer_range,
         max_push_constants_size: limits.max_push_constants_size,
         sample_counts: sample_counts(

@@ -88,6 +88,9 @@ pub(crate) struct GraphicsPipelineDesc<'a> {
     pub(crate) stencil: StencilState,
     /// The number of colour attachments.
     pub(crate) color_count: usize,
+    /// The one colour attachment the pipeline writes, the others masked off (a caller's scope
+    /// with several); `None`: every one.
+    pub(crate) written_color: Option<usize>,
     /// The state set by commands instead of by the pipeline.
     pub(crate) dynamic_states: &'a [vk::DynamicState],
     /// The render pass, or the dynamic-rendering formats, the pipeline is for.
@@ -162,11 +165,16 @@ pub(crate) fn create_graphics_pipeline(
         .stencil_test_enable(desc.stencil.test)
         .front(desc.stencil.ops)
         .back(desc.stencil.ops);
-    let blend_attachments = vec![
-        vk::PipelineColorBlendAttachmentState::default()
-            .color_write_mask(vk::ColorComponentFlags::RGBA);
-        desc.color_count
-    ];
+    let blend_attachments: Vec<_> = (0..desc.color_count)
+        .map(|index| {
+            let written = desc.written_color.is_none_or(|w| w == index);
+            vk::PipelineColorBlendAttachmentState::default().color_write_mask(if written {
+                vk::ColorComponentFlags::RGBA
+            } else {
+                vk::ColorComponentFlags::empty()
+            })
+        })
+        .collect();
     let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
     let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(desc.dynamic_states);
     let mut rendering = vk::PipelineRenderingCreateInfo::default();

@@ -39,6 +39,7 @@ pub(crate) mod handle;
 pub(crate) mod image;
 mod instance;
 pub mod loader_lock;
+mod output_location;
 pub mod pipeline_cache;
 pub(crate) mod properties;
 pub(crate) mod render_pass;

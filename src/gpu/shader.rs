@@ -252,3 +252,32 @@ pub(crate) fn module(
         .map_err(vk_err("vkCreateShaderModule"))?;
     Ok(Owned::new(device, raw, name, destroy_shader_module))
 }
+
+/// [`module`] with the fragment shader's one colour output moved to `location` (the attachment
+/// illum writes in a scope with several; see [`super::output_location`]). Location 0 is the
+/// SPIR-V as built.
+pub(crate) fn module_writing(
+    device: &Arc<Device>,
+    spirv: &[u8],
+    name: &str,
+    location: u32,
+) -> Result<Owned<vk::ShaderModule>> {
+    if location == 0 {
+        return module(device, spirv, name);
+    }
+    let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
+        .map_err(|_| crate::Error::Internal("embedded SPIR-V is not a whole number of words"))?;
+    let words = super::output_location::with_output_location(&words, location)?;
+    module(device, bytemuck::cast_slice(&words), name)
+}
+
+/// Every lit fragment build (the lit pass's, the tiled pass's), for tests of what is done to them.
+#[cfg(test)]
+pub(crate) fn lit_fragment_modules() -> Vec<(&'static [u8], &'static str)> {
+    LIT_MODULES
+        .iter()
+        .filter(|(name, _)| name.starts_with("lit_") && name.ends_with(".frag"))
+        .map(|&(name, spirv)| (spirv, name))
+        .chain([(LIT_TILED_FRAG, "lit_tiled.frag")])
+        .collect()
+}

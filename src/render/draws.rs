@@ -14,6 +14,28 @@ use crate::gpu::render_pass::{record_in_pass, PassInstance};
 use crate::scene::{camera::mirrors, Cull, Scene};
 use crate::shading::constants::MATERIAL_SET;
 
+/// Where a recording draws: its viewport (depth range 0..=1) and scissor, in pixels of the
+/// attachments.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct ViewArea {
+    pub(crate) viewport: vk::Rect2D,
+    pub(crate) scissor: vk::Rect2D,
+}
+
+impl ViewArea {
+    /// The whole of an `extent`-sized target.
+    pub(crate) fn full(extent: vk::Extent2D) -> ViewArea {
+        let rect = vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent,
+        };
+        ViewArea {
+            viewport: rect,
+            scissor: rect,
+        }
+    }
+}
+
 /// One indexed draw: a mesh part of an object, or of a run of objects drawn as its instances.
 pub(crate) struct Draw {
     mesh: usize,
@@ -31,7 +53,7 @@ pub(crate) struct Draw {
 /// The one recorder of a lit pass's draws, for every frame illum records: the headless plain
 /// frame, the tiled pre-pass and lit pass, and an engine's or the viewer's frame into the caller's
 /// target (its own render pass instance, or the caller's dynamic-rendering scope). Inside a begun
-/// pass it binds the pipeline, sets the full-extent viewport and scissor, binds set 0 and, for a
+/// pass it binds the pipeline, sets the viewport and scissor, binds set 0 and, for a
 /// culled frame, set 1 (the tile lists), then per draw its mesh, cull mode, front face and push
 /// constants.
 pub(crate) struct LitDraws<'a> {
@@ -43,7 +65,7 @@ pub(crate) struct LitDraws<'a> {
     pub(crate) tile_set: Option<vk::DescriptorSet>,
     pub(crate) meshes: &'a [Arc<GpuMesh>],
     pub(crate) draws: &'a [Draw],
-    pub(crate) extent: vk::Extent2D,
+    pub(crate) area: ViewArea,
     /// A textured scene's material sets by material index, bound at `MATERIAL_SET` per draw (its
     /// pipeline layout is the textured one); empty for an untextured scene.
     pub(crate) material_sets: &'a [vk::DescriptorSet],
@@ -70,17 +92,14 @@ impl LitDraws<'_> {
     /// Records the draws inside a begun render pass or rendering scope compatible with the
     /// pipeline.
     pub(crate) fn record(&self, device: &Device, cmd: vk::CommandBuffer) {
-        let (pipeline_layout, extent) = (self.pipeline_layout, self.extent);
+        let pipeline_layout = self.pipeline_layout;
         let raw = &device.raw;
-        let area = vk::Rect2D {
-            offset: vk::Offset2D::default(),
-            extent,
-        };
+        let rect = self.area.viewport;
         let viewport = vk::Viewport {
-            x: 0.0,
-            y: 0.0,
-            width: extent.width as f32,
-            height: extent.height as f32,
+            x: rect.offset.x as f32,
+            y: rect.offset.y as f32,
+            width: rect.extent.width as f32,
+            height: rect.extent.height as f32,
             min_depth: 0.0,
             max_depth: 1.0,
         };
@@ -89,7 +108,7 @@ impl LitDraws<'_> {
         unsafe {
             raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline);
             raw.cmd_set_viewport(cmd, 0, &[viewport]);
-            raw.cmd_set_scissor(cmd, 0, &[area]);
+            raw.cmd_set_scissor(cmd, 0, &[self.area.scissor]);
             raw.cmd_bind_descriptor_sets(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,

@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::draws::{draws, Draw, LitDraws};
+use super::draws::{draws, Draw, LitDraws, ViewArea};
 use super::gpu_scene::GpuScene;
 use super::lit_pass::{depth_convention, ColorTarget, LitLayout, PipelineKey};
 use super::pass::Pass;
@@ -288,7 +288,7 @@ impl PreparedScene {
             tile_set: None,
             meshes: &self.gpu_scene.meshes,
             draws: &self.draws,
-            extent,
+            area: ViewArea::full(extent),
             material_sets: self.gpu_scene.material_sets(),
             instances: self
                 .gpu_scene

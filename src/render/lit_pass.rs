@@ -250,10 +250,11 @@ impl LitLayout {
 pub(crate) enum Attachments {
     /// A render pass, or one compatible with it (subpass 0).
     RenderPass(vk::RenderPass),
-    /// A caller's dynamic-rendering scope (`VkPipelineRenderingCreateInfo`): one colour
-    /// attachment, and the depth and stencil formats (`UNDEFINED` when absent).
+    /// A caller's dynamic-rendering scope (`VkPipelineRenderingCreateInfo`): its colour
+    /// attachments (illum writes one), and the depth and stencil formats (`UNDEFINED` when
+    /// absent).
     Dynamic {
-        color: vk::Format,
+        colors: super::rendering::ColorAttachments,
         depth: vk::Format,
         stencil: vk::Format,
     },
@@ -324,8 +325,14 @@ pub(crate) fn create_pipeline_with(
         (false, _) => vert,
     };
     let vert = shader::module(device, vert, "lit.vert")?;
+    // In a scope with several colour attachments the fragment output moves to illum's.
+    let (color_count, written_color) = match target.attachments {
+        Attachments::Dynamic { colors, .. } => (colors.formats().len(), Some(colors.illum())),
+        Attachments::RenderPass(_) => (target.color_count, None),
+    };
+    let location = written_color.unwrap_or(0) as u32;
     let frag = frag
-        .map(|(spirv, name)| shader::module(device, spirv, name))
+        .map(|(spirv, name)| shader::module_writing(device, spirv, name, location))
         .transpose()?;
     let mut constants = key.specialization.constants().to_vec();
     if key.specialization.surface.textured {
@@ -385,17 +392,17 @@ pub(crate) fn create_pipeline_with(
         .compare_mask(0xff)
         .write_mask(0xff)
         .reference(0);
-    let dynamic_color;
+    let dynamic_colors;
     let attachments = match target.attachments {
         Attachments::RenderPass(pass) => PipelineAttachments::RenderPass { pass, subpass: 0 },
         Attachments::Dynamic {
-            color,
+            colors,
             depth,
             stencil,
         } => {
-            dynamic_color = [color];
+            dynamic_colors = colors;
             PipelineAttachments::Dynamic {
-                colors: &dynamic_color,
+                colors: dynamic_colors.formats(),
                 depth,
                 stencil,
             }
@@ -417,7 +424,8 @@ pub(crate) fn create_pipeline_with(
             test: target.first_drawn_stencil,
             ops: first_only,
         },
-        color_count: target.color_count,
+        color_count: if frag.is_some() { color_count } else { 0 },
+        written_color,
         dynamic_states: &[
             vk::DynamicState::VIEWPORT,
             vk::DynamicState::SCISSOR,

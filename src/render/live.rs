@@ -126,6 +126,15 @@ impl LiveScene {
         &self.scene
     }
 
+    /// The colour `illum render` clears to: the scene's `[image] background`, linear, alpha 1.
+    /// Clear the scope's colour attachment (or the view's rectangle of it) to this for an image
+    /// that matches the headless render; for an `_SRGB` attachment the device encodes it, as for
+    /// every colour illum writes.
+    pub fn clear_color(&self) -> [f32; 4] {
+        let b = self.scene.image.background;
+        [b.x as f32, b.y as f32, b.z as f32, 1.0]
+    }
+
     /// Replaces light `index` (a move, a new colour, even a new type). Checked as the scene file
     /// would be (finite, in range); the direction is normalised.
     pub fn set_light(&mut self, index: usize, light: Light) -> Result<()> {
@@ -194,20 +203,14 @@ impl LiveScene {
         Ok(())
     }
 
-    /// Writes the uniform set of this recording of `frame` from the current scene, for the
-    /// target (the target, not the file, decides the size, and with it the projection's aspect,
-    /// the sample count and the depth convention), and returns the slot's index and the set's
-    /// index in it. A scene file that set `camera.depth` to the other convention than the target's
-    /// (named `field`) is refused.
-    pub(crate) fn write_slot(
+    /// Takes the target's sample count and depth convention (what the pipeline is specialised
+    /// on); a scene file that set `camera.depth` to the other convention than the target's (named
+    /// `field`) is refused.
+    pub(crate) fn adopt_target(
         &mut self,
-        device: &Arc<Device>,
-        layout: &LitLayout,
-        frame: u64,
-        extent: ash::vk::Extent2D,
         samples: u32,
         (depth_test, field): (&DepthTest, &str),
-    ) -> Result<(usize, usize)> {
+    ) -> Result<()> {
         let camera = &mut self.scene.camera;
         if camera.depth_explicit && camera.depth != depth_test.mode {
             return Err(invalid(
@@ -223,9 +226,27 @@ impl LiveScene {
             ));
         }
         camera.depth = depth_test.mode;
+        self.scene.image.samples = samples;
+        Ok(())
+    }
+
+    /// Writes the uniform set of this recording of `frame` from the current scene, for the
+    /// target (the target, not the file, decides the size, and with it the projection's aspect,
+    /// the sample count and the depth convention), and returns the slot's index and the set's
+    /// index in it. A scene file that set `camera.depth` to the other convention than the target's
+    /// (named `field`) is refused.
+    pub(crate) fn write_slot(
+        &mut self,
+        device: &Arc<Device>,
+        layout: &LitLayout,
+        frame: u64,
+        extent: ash::vk::Extent2D,
+        samples: u32,
+        (depth_test, field): (&DepthTest, &str),
+    ) -> Result<(usize, usize)> {
+        self.adopt_target(samples, (depth_test, field))?;
         self.scene.image.width = extent.width;
         self.scene.image.height = extent.height;
-        self.scene.image.samples = samples;
         let slot = (frame % self.slots.len() as u64) as usize;
         let record = if self.last_frame == Some(frame) {
             self.records

@@ -51,6 +51,7 @@ mod tiled;
 pub mod uniforms;
 #[cfg(not(feature = "testing"))]
 mod uniforms;
+mod views;
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -64,9 +65,10 @@ pub use live::LiveScene;
 pub use mesh_order::TriangleOrder;
 pub use options::{Constants, FrameOptions, FrameShape, Precision};
 pub use queue::FrameQueue;
-pub use rendering::{PendingDraw, RenderingDesc};
+pub use rendering::RenderingDesc;
 pub use specialization::PipelineChoice;
 pub use target_desc::{AttachmentDesc, DepthTest, TargetDesc, TargetViews};
+pub use views::{PreparedView, View, ViewCamera};
 
 use crate::gpu::device::Device;
 use crate::gpu::frame_ring::FrameRing;

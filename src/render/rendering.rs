@@ -1,12 +1,12 @@
 //! Drawing inside the caller's dynamic-rendering scope (`vkCmdBeginRendering`, Vulkan 1.3):
-//! [`RenderingDesc`] says what the scope's attachments are, [`Renderer::prepare_frame`] records
-//! what must come before the scope and returns a [`PendingDraw`], and [`PendingDraw::draw`]
-//! records the draws inside it.
+//! [`RenderingDesc`] says what the scope's attachments are, [`Renderer::prepare_view`] records
+//! what must come before the scope and returns a [`PreparedView`](super::PreparedView), and
+//! [`PreparedView::draw`](super::PreparedView::draw) records the draws inside it (`views`).
 //!
 //! **Two steps, because of culling.** A culled scene's depth pre-pass and culling compute pass
 //! cannot run inside a rendering scope (a compute dispatch and another rendering instance are not
-//! allowed there), so they are recorded by `prepare_frame`, outside it. The `PendingDraw` borrows
-//! the scene until it is drawn, so nothing can change between the two.
+//! allowed there), so they are recorded by `prepare_view`, outside it. The prepared view holds
+//! what it binds, so the scene may change after it is prepared without changing what it draws.
 //!
 //! **Synchronisation.** illum records no barrier on the caller's attachments: the caller begins
 //! and ends the scope and orders every other use of its images with it (layout transitions
@@ -18,12 +18,75 @@
 
 use ash::vk;
 
-use super::embed::{DrawTarget, FrameDraws};
+use super::embed::DrawTarget;
 use super::lit_pass::Attachments;
-use super::live::LiveScene;
 use super::target_desc::{check_format, check_samples, has_stencil, invalid, DepthTest, ShapeKey};
 use super::Renderer;
 use crate::Result;
+
+/// Colour attachments a rendering scope may have (the most any Vulkan device offers in practice;
+/// the device's `maxColorAttachments` is checked too).
+pub const MAX_COLOR_ATTACHMENTS: usize = 8;
+
+/// The colour attachments of a rendering scope, in order, and the one illum writes. The others
+/// are left as they are: illum's pipelines write nothing to them (colour write mask 0), which is
+/// what an engine's G-buffer or ID targets expect while another renderer draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ColorAttachments {
+    formats: [vk::Format; MAX_COLOR_ATTACHMENTS],
+    count: u8,
+    illum: u8,
+}
+
+impl ColorAttachments {
+    /// One colour attachment, illum's.
+    pub fn single(format: vk::Format) -> ColorAttachments {
+        let mut formats = [vk::Format::UNDEFINED; MAX_COLOR_ATTACHMENTS];
+        formats[0] = format;
+        ColorAttachments {
+            formats,
+            count: 1,
+            illum: 0,
+        }
+    }
+
+    /// `formats` in the scope's order (`UNDEFINED` for a location the scope leaves unbound), with
+    /// illum writing `formats[illum]`.
+    pub fn new(formats: &[vk::Format], illum: usize) -> Result<ColorAttachments> {
+        if formats.is_empty() || formats.len() > MAX_COLOR_ATTACHMENTS || illum >= formats.len() {
+            return Err(invalid(
+                "ColorAttachments",
+                format!(
+                    "{} attachment(s) with illum's at {illum}: must be 1..={MAX_COLOR_ATTACHMENTS} \
+                     attachments and an index among them",
+                    formats.len()
+                ),
+            ));
+        }
+        let mut all = [vk::Format::UNDEFINED; MAX_COLOR_ATTACHMENTS];
+        all[..formats.len()].copy_from_slice(formats);
+        Ok(ColorAttachments {
+            formats: all,
+            count: formats.len() as u8,
+            illum: illum as u8,
+        })
+    }
+
+    /// The formats, in the scope's order.
+    pub fn formats(&self) -> &[vk::Format] {
+        &self.formats[..usize::from(self.count)]
+    }
+
+    /// The index of the attachment illum writes.
+    pub fn illum(&self) -> usize {
+        usize::from(self.illum)
+    }
+
+    /// The format of the attachment illum writes.
+    pub fn illum_format(&self) -> vk::Format {
+        self.formats[self.illum()]
+    }
+}
 
 /// The attachments of the caller's rendering scope, as [`vkCmdBeginRendering`] will bind them:
 /// pipelines are built for these formats and this sample count
@@ -35,8 +98,9 @@ pub struct RenderingDesc {
     /// Samples of the colour and depth attachments (1, 2, 4 or 8, offered by the device for both).
     /// A resolve is the scope's own business.
     pub samples: u32,
-    /// The format of the scope's one colour attachment.
-    pub color_format: vk::Format,
+    /// The scope's colour attachments and the one illum writes ([`ColorAttachments::single`] for
+    /// a scope with one).
+    pub colors: ColorAttachments,
     /// The format of the scope's depth attachment.
     pub depth_format: vk::Format,
     /// The format of the scope's stencil attachment: `UNDEFINED` (the default) when the scope
@@ -55,14 +119,14 @@ impl RenderingDesc {
     ) -> RenderingDesc {
         RenderingDesc {
             samples: 1,
-            color_format,
+            colors: ColorAttachments::single(color_format),
             depth_format,
             stencil_format: vk::Format::UNDEFINED,
             depth_test,
         }
     }
 
-    fn check(&self, renderer: &Renderer) -> Result<()> {
+    pub(crate) fn check(&self, renderer: &Renderer) -> Result<()> {
         let device = &renderer.device;
         if !device.features.dynamic_rendering {
             return Err(invalid(
@@ -73,12 +137,28 @@ impl RenderingDesc {
             ));
         }
         check_samples(device, "RenderingDesc.samples", self.samples)?;
-        check_format(
-            device,
-            "RenderingDesc.color_format",
-            self.color_format,
-            vk::FormatFeatureFlags::COLOR_ATTACHMENT,
-        )?;
+        let max = device.info.max_color_attachments as usize;
+        if self.colors.formats().len() > max {
+            return Err(invalid(
+                "RenderingDesc.colors",
+                format!(
+                    "{} colour attachments exceed maxColorAttachments ({max}) of {}",
+                    self.colors.formats().len(),
+                    device.info.name
+                ),
+            ));
+        }
+        for (index, &format) in self.colors.formats().iter().enumerate() {
+            if format == vk::Format::UNDEFINED && index != self.colors.illum() {
+                continue;
+            }
+            check_format(
+                device,
+                &format!("RenderingDesc.colors[{index}]"),
+                format,
+                vk::FormatFeatureFlags::COLOR_ATTACHMENT,
+            )?;
+        }
         check_format(
             device,
             "RenderingDesc.depth_format",
@@ -99,119 +179,53 @@ impl RenderingDesc {
         self.depth_test.check("RenderingDesc.depth_test")
     }
 
-    fn draw_target(&self) -> DrawTarget {
+    pub(crate) fn draw_target(&self) -> DrawTarget {
+        let color = self.colors.illum_format();
         DrawTarget {
             shape: ShapeKey {
-                color: self.color_format,
+                color,
                 depth: self.depth_format,
                 resolve: None,
                 samples: self.samples,
                 compare: self.depth_test.compare_op,
                 dynamic_stencil: Some(self.stencil_format),
+                colors: self.colors,
             },
             attachments: Attachments::Dynamic {
-                color: self.color_format,
+                colors: self.colors,
                 depth: self.depth_format,
                 stencil: self.stencil_format,
             },
-            color_format: self.color_format,
+            color_format: color,
             depth_test: self.depth_test,
             field: "RenderingDesc.depth_test",
         }
     }
-}
 
-/// A frame of a scene prepared by [`Renderer::prepare_frame`], to be drawn inside the caller's
-/// rendering scope by [`PendingDraw::draw`]. It borrows the renderer and the scene, so neither
-/// changes in between.
-#[must_use = "a prepared frame draws nothing until PendingDraw::draw is recorded"]
-pub struct PendingDraw<'a> {
-    renderer: &'a Renderer,
-    scene: &'a LiveScene,
-    draws: FrameDraws,
-}
-
-impl std::fmt::Debug for PendingDraw<'_> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("PendingDraw")
-            .field("scene", &self.scene)
-            .finish_non_exhaustive()
+    /// What a secondary command buffer that records illum's draws inside this scope inherits
+    /// (`VkCommandBufferInheritanceRenderingInfo`): chain [`SecondaryInheritance::info`] into its
+    /// `VkCommandBufferInheritanceInfo`, begin it with `RENDER_PASS_CONTINUE`, and begin the
+    /// scope with `CONTENTS_SECONDARY_COMMAND_BUFFERS`.
+    pub fn inheritance(&self) -> SecondaryInheritance {
+        SecondaryInheritance { desc: *self }
     }
 }
 
-impl PendingDraw<'_> {
-    /// Records the scene's draws into `cmd`, inside the caller's rendering scope. Viewport and
-    /// scissor are the whole extent given to `prepare_frame`.
-    ///
-    /// **State left bound in `cmd`**: as [`Renderer::record`] lists (graphics pipeline,
-    /// descriptor sets, vertex and index buffers, viewport, scissor, cull mode, front face, push
-    /// constants).
-    ///
-    /// # Safety
-    /// `cmd` is the command buffer given to `prepare_frame`, now inside a rendering scope begun
-    /// with `vkCmdBeginRendering` whose attachments are exactly the [`RenderingDesc`]'s (one
-    /// colour attachment, the depth attachment, the stencil attachment where its format says so,
-    /// that sample count), with a render area covering the extent, and no secondary command
-    /// buffers (`VK_RENDERING_CONTENTS_SECONDARY_COMMAND_BUFFERS_BIT` not set).
-    pub unsafe fn draw(self, cmd: vk::CommandBuffer) {
-        self.draws.record(&self.renderer.device, cmd, self.scene);
-    }
+/// The inheritance of a secondary command buffer drawn inside a [`RenderingDesc`]'s scope; it
+/// owns the formats the Vulkan structure points at.
+#[derive(Debug, Clone, Copy)]
+pub struct SecondaryInheritance {
+    desc: RenderingDesc,
 }
 
-impl Renderer {
-    /// Prepares frame `frame` of `scene` for drawing inside the caller's dynamic-rendering scope
-    /// (described by `target`, of size `extent`): writes the scene's uniforms for this frame,
-    /// finds or builds the pipeline for the scope's formats, and, for a scene drawn culled (see
-    /// [`Renderer::record`]), records the depth pre-pass, the culling pass and the barrier that
-    /// makes the tile lists visible to the fragment stage. Then begin the scope and call
-    /// [`PendingDraw::draw`].
-    ///
-    /// ```text
-    /// let pending = unsafe { renderer.prepare_frame(cmd, &mut scene, &desc, extent, frame) }?;
-    /// device.cmd_begin_rendering(cmd, &rendering_info);   // the caller's scope
-    /// unsafe { pending.draw(cmd) };
-    /// device.cmd_end_rendering(cmd);
-    /// ```
-    ///
-    /// Needs [`EnabledFeatures::dynamic_rendering`](crate::gpu::EnabledFeatures) (an error naming
-    /// it otherwise).
-    ///
-    /// # Safety
-    /// As [`Renderer::record`]'s, except for the render pass: `cmd` is recording outside any
-    /// render pass instance or rendering scope; the frame rule holds; the caller synchronises every
-    /// use of its own attachments with the scope it begins.
-    pub unsafe fn prepare_frame<'a>(
-        &'a mut self,
-        cmd: vk::CommandBuffer,
-        scene: &'a mut LiveScene,
-        target: &RenderingDesc,
-        extent: vk::Extent2D,
-        frame: u64,
-    ) -> Result<PendingDraw<'a>> {
-        target.check(self)?;
-        let vk::Extent2D { width, height } = extent;
-        let info = &self.device.info;
-        if width == 0
-            || height == 0
-            || width > info.max_framebuffer_width
-            || height > info.max_framebuffer_height
-        {
-            return Err(invalid(
-                "extent",
-                format!(
-                    "{width}x{height} is out of range: must be 1..={} x 1..={} \
-                     (maxFramebufferWidth, maxFramebufferHeight of {})",
-                    info.max_framebuffer_width, info.max_framebuffer_height, info.name
-                ),
-            ));
-        }
-        self.check_slots(scene)?;
-        self.embedded.begin(frame)?;
-        let draws = self.prepare_draws(cmd, scene, &target.draw_target(), extent, frame)?;
-        Ok(PendingDraw {
-            renderer: self,
-            scene,
-            draws,
-        })
+impl SecondaryInheritance {
+    /// The structure to chain into `VkCommandBufferInheritanceInfo` (it borrows `self`).
+    pub fn info(&self) -> vk::CommandBufferInheritanceRenderingInfo<'_> {
+        let desc = &self.desc;
+        vk::CommandBufferInheritanceRenderingInfo::default()
+            .color_attachment_formats(desc.colors.formats())
+            .depth_attachment_format(desc.depth_format)
+            .stencil_attachment_format(desc.stencil_format)
+            .rasterization_samples(vk::SampleCountFlags::from_raw(desc.samples))
     }
 }

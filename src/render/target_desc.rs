@@ -249,6 +249,7 @@ impl TargetDesc {
             samples: self.samples,
             compare: self.depth_test.compare_op,
             dynamic_stencil: None,
+            colors: crate::render::rendering::ColorAttachments::single(self.color.format),
         }
     }
 }
@@ -306,6 +307,9 @@ pub(crate) struct ShapeKey {
     pub(crate) compare: vk::CompareOp,
     /// `Some(stencil format)` for a dynamic-rendering scope, `None` for a render pass.
     pub(crate) dynamic_stencil: Option<vk::Format>,
+    /// Every colour attachment of a dynamic-rendering scope and the one illum writes; `color`
+    /// alone for a render pass.
+    pub(crate) colors: crate::render::rendering::ColorAttachments,
 }
 
 fn is_float(format: vk::Format) -> bool {

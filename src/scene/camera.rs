@@ -202,7 +202,7 @@ mod tests {
                         .all(|f| f.dot(DVec4::new(0.0, 0.0, z, 1.0)) >= 0.0)
                 };
                 assert!(inside(-0.1001) && !inside(-0.0999));
-                assert_eq!(inside(-39.99), true);
+                assert!(inside(-39.99));
                 assert_eq!(inside(-40.01), far.is_none());
                 assert!(!from.projection_mirrors() && !camera.projection_mirrors());
             }

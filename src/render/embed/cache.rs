@@ -35,6 +35,21 @@ pub struct RendererStats {
     pub framebuffers_created: u64,
     /// Framebuffers alive now (cached or waiting for their last frame to complete).
     pub framebuffers_alive: usize,
+    /// Graphics pipelines created while preparing or recording the current frame (the last frame
+    /// number given to [`Renderer::record`](crate::render::Renderer::record) or
+    /// [`Renderer::prepare_view`](crate::render::Renderer::prepare_view)): the hitches. Not
+    /// counted: those [`Renderer::warm`](crate::render::Renderer::warm) builds.
+    pub frame_pipelines_created: u64,
+    /// Graphics pipelines [`Renderer::warm`](crate::render::Renderer::warm) created.
+    pub pipelines_warmed: u64,
+    /// Recordings of the current frame drawn with a warmed pipeline whose light counts are read
+    /// at run time, because the pipeline specialised for the scene's present lights was not
+    /// built (a light came or went since the last warm-up).
+    pub frame_fallback_draws: u64,
+    /// Render pass instances illum recorded into callers' command buffers, over all frames: its
+    /// own ([`Renderer::record`](crate::render::Renderer::record)) and a culled scene's depth
+    /// pre-pass.
+    pub render_passes_recorded: u64,
 }
 
 /// A culled lit pipeline for a caller's render pass, and the tiled pipelines whose layout (set 1:
@@ -77,6 +92,19 @@ pub(crate) struct DrawTarget {
     pub(crate) field: &'static str,
 }
 
+impl DrawTarget {
+    /// A [`TargetDesc`]'s, drawn in `render_pass` (made for it).
+    pub(crate) fn for_pass(target: &TargetDesc, render_pass: vk::RenderPass) -> DrawTarget {
+        DrawTarget {
+            shape: target.shape(),
+            attachments: Attachments::RenderPass(render_pass),
+            color_format: target.color.format,
+            depth_test: target.depth_test,
+            field: "TargetDesc.depth_test",
+        }
+    }
+}
+
 /// The renderer's state for [`Renderer::record`].
 pub(crate) struct EmbedState {
     pub(super) frames_in_flight: usize,
@@ -105,6 +133,11 @@ impl EmbedState {
         }
     }
 
+    /// The last frame begun (0 before the first).
+    pub(crate) fn current_frame(&self) -> u64 {
+        self.frame.unwrap_or(0)
+    }
+
     /// Starts recording `frame`: checks the numbering and destroys what is now known complete.
     pub(crate) fn begin(&mut self, frame: u64) -> Result<()> {
         if let Some(last) = self.frame {
@@ -114,6 +147,10 @@ impl EmbedState {
                     message: format!("{frame} is before the last recorded frame {last}: frame numbers must not decrease"),
                 });
             }
+        }
+        if self.frame != Some(frame) {
+            self.stats.frame_pipelines_created = 0;
+            self.stats.frame_fallback_draws = 0;
         }
         self.frame = Some(frame);
         let n = self.frames_in_flight;
@@ -165,8 +202,20 @@ impl EmbedState {
             .framebuffers
             .get_mut(&key)
             .ok_or(Error::Internal("framebuffer missing from its cache"))?;
-        entry.last_frame = frame;
+        entry.last_frame = entry.last_frame.max(frame);
         Ok(entry.value.raw())
+    }
+
+    /// The pipeline cached for `key` in `target`, marked used by `frame`; `None` if none is built.
+    pub(super) fn cached_pipeline(
+        &mut self,
+        key: &PipelineKey,
+        target: &DrawTarget,
+        frame: u64,
+    ) -> Option<vk::Pipeline> {
+        let entry = self.pipelines.get_mut(&(*key, target.shape))?;
+        entry.last_frame = entry.last_frame.max(frame);
+        Some(entry.value.raw())
     }
 
     pub(super) fn pipeline(
@@ -205,7 +254,7 @@ impl EmbedState {
             .pipelines
             .get_mut(&cache_key)
             .ok_or(Error::Internal("pipeline missing from its cache"))?;
-        entry.last_frame = frame;
+        entry.last_frame = entry.last_frame.max(frame);
         Ok(entry.value.raw())
     }
 
@@ -252,7 +301,7 @@ impl EmbedState {
             .tiled_lit
             .get_mut(&cache_key)
             .ok_or(Error::Internal("culled pipeline missing from its cache"))?;
-        entry.last_frame = frame;
+        entry.last_frame = entry.last_frame.max(frame);
         Ok(entry.value.pipeline.raw())
     }
 

@@ -20,6 +20,7 @@
 //! Files: `cache` (what is kept between frames, and when it is destroyed); the recording is here.
 
 mod cache;
+mod warm;
 
 pub use cache::RendererStats;
 pub(crate) use cache::{DrawTarget, EmbedState};
@@ -30,8 +31,9 @@ use ash::vk;
 
 use crate::gpu::device::Device;
 use crate::gpu::render_pass::{clear_values, record_in_pass, PassInstance};
-use crate::render::draws::{draws, Draw, LitDraws};
-use crate::render::lit_pass::{depth_convention, Attachments, FragmentStage, PipelineKey};
+use crate::render::draws::{draws, Draw, LitDraws, ViewArea};
+use crate::render::gpu_scene::GpuMesh;
+use crate::render::lit_pass::{depth_convention, FragmentStage, PipelineKey};
 use crate::render::live::{LiveScene, SlotCulling};
 use crate::render::target_desc::{clamps, encoding, TargetDesc, TargetViews};
 use crate::render::tiled::{self, TiledDepth, TiledKey};
@@ -49,35 +51,35 @@ fn drop_stale_culling(entries: &mut Vec<SlotCulling>, frame: u64, frames_in_flig
     entries.retain(|e| e.last_frame.saturating_add(frames_in_flight as u64) >= frame);
 }
 
-/// One recording's draws, once the work before the caller's pass is recorded.
+/// One recording's draws, once the work before the caller's pass is recorded: every handle they
+/// bind, resolved, so that recording them borrows nothing (several can wait for one scope).
 pub(crate) struct FrameDraws {
     pipeline: vk::Pipeline,
     pipeline_layout: vk::PipelineLayout,
-    slot: usize,
-    record: usize,
-    // The index of the culling objects in the slot's list, for a culled scene.
-    culling: Option<usize>,
+    set: vk::DescriptorSet,
+    tile_set: Option<vk::DescriptorSet>,
+    // Held so that a mesh the cache lets go of lives until these draws are recorded; the
+    // submission is covered by the frame rule, which keeps the scene's slot alive.
+    meshes: Vec<Arc<GpuMesh>>,
+    material_sets: Vec<vk::DescriptorSet>,
+    instances: Option<vk::Buffer>,
     draw_list: Vec<Draw>,
-    extent: vk::Extent2D,
+    pub(crate) area: ViewArea,
 }
 
 impl FrameDraws {
     /// Records the draws into `cmd`, inside the caller's render pass instance or rendering scope.
-    pub(crate) fn record(&self, device: &Device, cmd: vk::CommandBuffer, scene: &LiveScene) {
-        let tile_set = self
-            .culling
-            .and_then(|index| scene.culling[self.slot][index].depth.tile_set());
-        let gpu_scene = &scene.slots[self.slot][self.record];
+    pub(crate) fn record(&self, device: &Device, cmd: vk::CommandBuffer) {
         LitDraws {
             pipeline: self.pipeline,
             pipeline_layout: self.pipeline_layout,
-            set: gpu_scene.set(),
-            tile_set,
-            meshes: &gpu_scene.meshes,
+            set: self.set,
+            tile_set: self.tile_set,
+            meshes: &self.meshes,
             draws: &self.draw_list,
-            extent: self.extent,
-            material_sets: gpu_scene.material_sets(),
-            instances: gpu_scene.instance_buffer(),
+            area: self.area,
+            material_sets: &self.material_sets,
+            instances: self.instances,
         }
         .record(device, cmd);
     }
@@ -203,14 +205,14 @@ impl Renderer {
         let framebuffer =
             self.embedded
                 .framebuffer(&self.device, render_pass, target, views, frame)?;
-        let draw_target = DrawTarget {
-            shape: target.shape(),
-            attachments: Attachments::RenderPass(render_pass),
-            color_format: target.color.format,
-            depth_test: target.depth_test,
-            field: "TargetDesc.depth_test",
-        };
-        let draws = self.prepare_draws(cmd, scene, &draw_target, views.extent, frame)?;
+        let draw_target = DrawTarget::for_pass(target, render_pass);
+        let draws = self.prepare_draws(
+            cmd,
+            scene,
+            &draw_target,
+            ViewArea::full(views.extent),
+            frame,
+        )?;
         let background = scene.scene.image.background.as_vec3();
         let clears = clear_values(
             &[[background.x, background.y, background.z, 1.0]],
@@ -223,11 +225,12 @@ impl Renderer {
             extent: views.extent,
             clears: &clears,
         };
+        self.embedded.stats.render_passes_recorded += 1;
         // SAFETY: by the caller's contract cmd is recording outside a render pass; the render pass
         // and framebuffer are cached here and outlive the frame by the frame rule.
         unsafe {
             record_in_pass(&self.device, cmd, &instance, || {
-                draws.record(&self.device, cmd, scene)
+                draws.record(&self.device, cmd)
             })
         };
         Ok(())
@@ -257,9 +260,10 @@ impl Renderer {
         cmd: vk::CommandBuffer,
         scene: &mut LiveScene,
         target: &DrawTarget,
-        extent: vk::Extent2D,
+        area: ViewArea,
         frame: u64,
     ) -> Result<FrameDraws> {
+        let extent = area.viewport.extent;
         let n = self.embedded.frames_in_flight;
         target.depth_test.check(target.field)?;
         let (slot, record) = scene.write_slot(
@@ -276,25 +280,50 @@ impl Renderer {
         let key = PipelineKey::for_scene(&scene.scene, FragmentStage::Lit, clamped);
         let draw_list = draws(&scene.scene, key.instanced && !tiled::applies(&scene.scene));
         drop_stale_culling(&mut scene.culling[slot], frame, n);
-        let (pipeline, pipeline_layout, culling) = if tiled::applies(&scene.scene) {
-            let (pipeline, layout, index) =
-                self.record_culling(cmd, scene, (slot, record), &key, target, &draw_list, frame)?;
-            (pipeline, layout, Some(index))
+        let built_before = self.embedded.stats.pipelines_created;
+        let chosen = if tiled::applies(&scene.scene) {
+            self.record_culling(cmd, scene, (slot, record), &key, target, &draw_list, frame)
+                .map(|(pipeline, layout, index)| (pipeline, layout, Some(index)))
         } else {
-            let pipeline =
-                self.embedded
-                    .pipeline(&self.device, &self.layout, key, target, frame)?;
-            (pipeline, self.layout.for_key(&key), None)
+            self.lit_pipeline(key, target, frame)
+                .map(|pipeline| (pipeline, self.layout.for_key(&key), None))
         };
+        let built = self.embedded.stats.pipelines_created - built_before;
+        self.embedded.stats.frame_pipelines_created += built;
+        let (pipeline, pipeline_layout, culling) = chosen?;
+        let tile_set = culling.and_then(|index| scene.culling[slot][index].depth.tile_set());
+        let gpu_scene = &scene.slots[slot][record];
         Ok(FrameDraws {
             pipeline,
             pipeline_layout,
-            slot,
-            record,
-            culling,
+            set: gpu_scene.set(),
+            tile_set,
+            meshes: gpu_scene.meshes.clone(),
+            material_sets: gpu_scene.material_sets().to_vec(),
+            instances: gpu_scene.instance_buffer(),
             draw_list,
-            extent,
+            area,
         })
+    }
+
+    /// The lit pipeline for `key` in `target`: the one specialised for the scene's lights if it is
+    /// built; else a warmed one whose light counts are read at run time (a light came or went
+    /// since [`Renderer::warm`]), which draws the same image; else the specialised one, built now.
+    fn lit_pipeline(
+        &mut self,
+        key: PipelineKey,
+        target: &DrawTarget,
+        frame: u64,
+    ) -> Result<vk::Pipeline> {
+        if let Some(pipeline) = self.embedded.cached_pipeline(&key, target, frame) {
+            return Ok(pipeline);
+        }
+        if let Some(pipeline) = self.embedded.cached_pipeline(&key.generic(), target, frame) {
+            self.embedded.stats.frame_fallback_draws += 1;
+            return Ok(pipeline);
+        }
+        self.embedded
+            .pipeline(&self.device, &self.layout, key, target, frame)
     }
 
     /// A culled frame's work before the caller's pass: the slot's depth pre-pass and culling
@@ -356,6 +385,7 @@ impl Renderer {
             frame,
         )?;
         let (clear, _) = depth_convention(key.depth);
+        self.embedded.stats.render_passes_recorded += 1;
         live.culling[slot][index].depth.record(
             &self.device,
             cmd,

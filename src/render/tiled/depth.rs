@@ -16,7 +16,7 @@ use crate::gpu::image::Image;
 use crate::gpu::properties::physical_properties;
 use crate::gpu::render_pass::{clear_values, create_framebuffer, PassInstance};
 use crate::render::cull_pass::{CullPipeline, CullResources, TileBins};
-use crate::render::draws::{Draw, LitDraws};
+use crate::render::draws::{Draw, LitDraws, ViewArea};
 use crate::render::gpu_scene::{GpuScene, LightBuffer, LightBufferId};
 use crate::scene::Scene;
 use crate::shading::constants::LIGHT_TEXELS;
@@ -173,7 +173,7 @@ impl TiledDepth {
             tile_set: None,
             meshes: &gpu_scene.meshes,
             draws,
-            extent: self.extent,
+            area: ViewArea::full(self.extent),
             // Culled and pre-pass frames draw untextured scenes only.
             material_sets: &[],
             instances: None,

@@ -52,7 +52,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::cull_pass::TileBins;
-use super::draws::{Draw, LitDraws};
+use super::draws::{Draw, LitDraws, ViewArea};
 use super::gpu_scene::{GpuScene, LightBuffer};
 use super::lit_pass::PipelineKey;
 use crate::gpu::device::Device;
@@ -149,7 +149,7 @@ impl TiledFrame {
             tile_set: self.depth.tile_set(),
             meshes: &gpu_scene.meshes,
             draws,
-            extent,
+            area: ViewArea::full(extent),
             // Culled and pre-pass frames draw untextured scenes only.
             material_sets: &[],
             instances: None,
