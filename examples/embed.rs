@@ -248,6 +248,7 @@ fn render(
             features: EnabledFeatures {
                 dynamic_rendering: options.dynamic_rendering,
                 shader_float16: false,
+                independent_blend: false,
             },
             ..ExternalContext::new(
                 host.entry.clone(),

@@ -43,6 +43,9 @@ pub use error::{Error, Result};
 
 /// The `ash` illum is built with: an engine embedding illum passes handles of this version.
 pub use ash;
+/// The `glam` whose types illum's API takes and returns (scene, camera and light vectors and
+/// matrices): an engine builds them with this version.
+pub use glam;
 /// The `gpu-allocator` illum is built with: an engine embedding illum shares an allocator of this
 /// version.
 pub use gpu_allocator;

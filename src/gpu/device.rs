@@ -126,6 +126,7 @@ struct Candidate {
     physical: vk::PhysicalDevice,
     maintenance4: bool,
     dynamic_rendering: bool,
+    independent_blend: bool,
     queue_family: u32,
     info: DeviceInfo,
     kind: vk::PhysicalDeviceType,
@@ -161,6 +162,7 @@ fn describe(instance: &Instance, index: usize, physical: vk::PhysicalDevice) -> 
         .push_next(&mut features13);
     // SAFETY: as above.
     unsafe { raw.get_physical_device_features2(physical, &mut features2) };
+    let features10 = features2.features;
     let info = DeviceInfo {
         index,
         name: c_str(&props.device_name),
@@ -186,6 +188,7 @@ fn describe(instance: &Instance, index: usize, physical: vk::PhysicalDevice) -> 
         physical,
         maintenance4: features13.maintenance4 == vk::TRUE,
         dynamic_rendering: features13.dynamic_rendering == vk::TRUE,
+        independent_blend: features10.independent_blend == vk::TRUE,
         queue_family,
         info,
         kind: props.device_type,
@@ -266,9 +269,13 @@ impl Device {
         let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
             .maintenance4(chosen.maintenance4)
             .dynamic_rendering(chosen.dynamic_rendering);
+        // independentBlend: a scope with several colour attachments, illum writing one.
+        let features10 =
+            vk::PhysicalDeviceFeatures::default().independent_blend(chosen.independent_blend);
         let extension_ptrs: Vec<_> = extensions.iter().map(|e| e.as_ptr()).collect();
         let create_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
+            .enabled_features(&features10)
             .enabled_extension_names(&extension_ptrs)
             .push_next(&mut features12)
             .push_next(&mut features13);
@@ -314,6 +321,7 @@ impl Device {
         let features = EnabledFeatures {
             dynamic_rendering: chosen.dynamic_rendering,
             shader_float16: chosen.info.shader_float16,
+            independent_blend: chosen.independent_blend,
         };
         let device = Device {
             raw,
@@ -396,6 +404,12 @@ impl Device {
                 "shaderFloat16",
                 features.shader_float16,
                 candidate.info.shader_float16,
+            ),
+            (
+                "independent_blend",
+                "independentBlend",
+                features.independent_blend,
+                candidate.independent_blend,
             ),
         ];
         for (field, vulkan_name, declared, offered) in offered {

@@ -35,10 +35,14 @@ use crate::{Error, Result};
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 pub struct EnabledFeatures {
     /// `VkPhysicalDeviceVulkan13Features::dynamicRendering`: drawing inside the engine's
-    /// `vkCmdBeginRendering` scope ([`Renderer::prepare_frame`](crate::render::Renderer::prepare_frame)).
+    /// `vkCmdBeginRendering` scope ([`Renderer::prepare_view`](crate::render::Renderer::prepare_view)).
     pub dynamic_rendering: bool,
     /// `VkPhysicalDeviceVulkan12Features::shaderFloat16`: the fp16 variant of `illum bench`.
     pub shader_float16: bool,
+    /// `VkPhysicalDeviceFeatures::independentBlend`: a rendering scope with several colour
+    /// attachments ([`ColorAttachments`](crate::render::ColorAttachments)), where illum writes
+    /// one and masks the others off.
+    pub independent_blend: bool,
 }
 
 /// The `VkPipelineCache` illum creates its pipelines through on an engine's device.

@@ -65,7 +65,7 @@ pub use live::LiveScene;
 pub use mesh_order::TriangleOrder;
 pub use options::{Constants, FrameOptions, FrameShape, Precision};
 pub use queue::FrameQueue;
-pub use rendering::RenderingDesc;
+pub use rendering::{ColorAttachments, RenderingDesc, SecondaryInheritance, MAX_COLOR_ATTACHMENTS};
 pub use specialization::PipelineChoice;
 pub use target_desc::{AttachmentDesc, DepthTest, TargetDesc, TargetViews};
 pub use views::{PreparedView, View, ViewCamera};

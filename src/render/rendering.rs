@@ -137,6 +137,17 @@ impl RenderingDesc {
             ));
         }
         check_samples(device, "RenderingDesc.samples", self.samples)?;
+        if self.colors.formats().len() > 1 && !device.features.independent_blend {
+            return Err(invalid(
+                "RenderingDesc.colors",
+                format!(
+                    "has {} colour attachments: illum writes one and masks the others off, which \
+                     needs the device created with independentBlend \
+                     (ExternalContext.features.independent_blend)",
+                    self.colors.formats().len()
+                ),
+            ));
+        }
         let max = device.info.max_color_attachments as usize;
         if self.colors.formats().len() > max {
             return Err(invalid(
