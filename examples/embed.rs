@@ -21,7 +21,7 @@ use std::sync::{Arc, Mutex};
 
 use anyhow::{anyhow, Context as _};
 use illum::ash::vk;
-use illum::gpu::{Context, EnabledFeatures, ExternalContext};
+use illum::gpu::{Context, DeviceAllocator, EnabledFeatures, ExternalContext, GpuAllocator};
 use illum::gpu_allocator::vulkan::{
     Allocation, AllocationCreateDesc, AllocationScheme, Allocator, AllocatorCreateDesc,
 };
@@ -243,7 +243,10 @@ fn render(
     let context = unsafe {
         Context::from_external(ExternalContext {
             queue: options.lend_queue.then(|| Arc::clone(&host.queue)),
-            allocator: options.lend_allocator.then(|| Arc::clone(&*host.allocator)),
+            allocator: options.lend_allocator.then(|| {
+                Arc::new(GpuAllocator::new(Arc::clone(&*host.allocator)))
+                    as Arc<dyn DeviceAllocator>
+            }),
             debug_utils: true,
             features: EnabledFeatures {
                 dynamic_rendering: options.dynamic_rendering,

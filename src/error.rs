@@ -86,7 +86,7 @@ pub enum Error {
         /// The resource the memory was for.
         what: String,
         /// The allocator's error.
-        source: gpu_allocator::AllocationError,
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
 
     /// The validation layer was requested but is not installed.

@@ -39,6 +39,18 @@ pub(super) fn run(gpu: &GpuArgs) -> Result<()> {
     println!("  maxPushConstantsSize: {}", chosen.max_push_constants_size);
     let samples: Vec<String> = chosen.sample_counts.iter().map(u32::to_string).collect();
     println!("  MSAA sample counts:   {}", samples.join(", "));
+    for (index, flags) in chosen.memory_types.iter().enumerate() {
+        println!("  memory type {index}:        {flags:?}");
+    }
+    // Where illum's buffers go (StaticMemory::Auto; gpu-allocator picks the type for each use).
+    let meshes = if chosen.unified_memory {
+        "host-visible, written in place (unified memory: every device-local type is host-visible)"
+    } else {
+        "device-local, through a staging copy"
+    };
+    println!("  meshes:               {meshes}");
+    println!("  uniforms, lights:     host-visible (written every frame)");
+    println!("  textures, images:     device-local");
     println!(
         "  validation:           {}",
         if context.validation() { "on" } else { "off" }

@@ -3,9 +3,8 @@
 
 use std::sync::Arc;
 
+use super::memory::{BoundMemory, MemoryUse};
 use ash::vk;
-use gpu_allocator::vulkan::Allocation;
-use gpu_allocator::MemoryLocation;
 
 use super::device::Device;
 use crate::error::vk_err;
@@ -17,7 +16,7 @@ pub(crate) struct BufferDesc<'a> {
     pub(crate) name: &'a str,
     pub(crate) size: vk::DeviceSize,
     pub(crate) usage: vk::BufferUsageFlags,
-    pub(crate) location: MemoryLocation,
+    pub(crate) location: MemoryUse,
 }
 
 impl<'a> BufferDesc<'a> {
@@ -27,7 +26,7 @@ impl<'a> BufferDesc<'a> {
             name,
             size,
             usage,
-            location: MemoryLocation::CpuToGpu,
+            location: MemoryUse::Upload,
         }
     }
 
@@ -37,7 +36,7 @@ impl<'a> BufferDesc<'a> {
             name,
             size,
             usage: vk::BufferUsageFlags::TRANSFER_DST,
-            location: MemoryLocation::GpuToCpu,
+            location: MemoryUse::Readback,
         }
     }
 }
@@ -45,7 +44,7 @@ impl<'a> BufferDesc<'a> {
 pub(crate) struct Buffer {
     device: Arc<Device>,
     raw: vk::Buffer,
-    allocation: Option<Allocation>,
+    allocation: Option<BoundMemory>,
     size: vk::DeviceSize,
 }
 
@@ -71,7 +70,7 @@ impl Buffer {
         unsafe {
             device
                 .raw
-                .bind_buffer_memory(raw, allocation.memory(), allocation.offset())
+                .bind_buffer_memory(raw, allocation.block.memory, allocation.block.offset)
         }
         .map_err(vk_err("vkBindBufferMemory"))?;
         buffer.allocation = Some(allocation);
@@ -99,7 +98,7 @@ impl Buffer {
         let slice = self
             .allocation
             .as_mut()
-            .and_then(|a| a.mapped_slice_mut())
+            .and_then(BoundMemory::bytes_mut)
             .ok_or(Error::Internal(
                 "write to a buffer that is not host-visible",
             ))?;
@@ -115,7 +114,7 @@ impl Buffer {
         let slice = self
             .allocation
             .as_mut()
-            .and_then(|a| a.mapped_slice_mut())
+            .and_then(BoundMemory::bytes_mut)
             .ok_or(Error::Internal(
                 "write to a buffer that is not host-visible",
             ))?;
@@ -133,7 +132,7 @@ impl Buffer {
     pub(crate) fn mapped(&self) -> Result<&[u8]> {
         self.allocation
             .as_ref()
-            .and_then(|a| a.mapped_slice())
+            .and_then(BoundMemory::bytes)
             .map(|s| &s[..(self.size as usize).min(s.len())])
             .ok_or(Error::Internal("read of a buffer that is not host-visible"))
     }
@@ -144,8 +143,7 @@ impl Drop for Buffer {
         // SAFETY: the owner guarantees the GPU no longer uses the buffer (its fence has signalled).
         unsafe { self.device.raw.destroy_buffer(self.raw, None) };
         if let Some(allocation) = self.allocation.take() {
-            // A failed free leaks a sub-allocation; nothing better can be done in Drop.
-            let _ = self.device.allocator().free(allocation);
+            self.device.free(allocation);
         }
     }
 }

@@ -23,6 +23,7 @@ use super::external::{
 };
 use super::instance::Instance;
 use super::loader_lock;
+use super::memory::{BoundMemory, DeviceAllocator, GpuAllocator, MemoryRequest, MemoryUse};
 use crate::error::vk_err;
 use crate::{Error, Result};
 
@@ -52,6 +53,12 @@ pub struct DeviceInfo {
     pub max_framebuffer_height: u32,
     /// `maxColorAttachments`.
     pub max_color_attachments: u32,
+    /// Every device-local memory type is also host-visible (lavapipe, integrated GPUs): meshes
+    /// written in place are in device-local memory already (see
+    /// [`StaticMemory`](crate::render::StaticMemory)).
+    pub unified_memory: bool,
+    /// The property flags of each memory type, in the device's order.
+    pub memory_types: Vec<vk::MemoryPropertyFlags>,
     /// `maxUniformBufferRange`, bytes.
     pub max_uniform_buffer_range: u32,
     /// `maxPushConstantsSize`, bytes.
@@ -74,7 +81,7 @@ pub(crate) struct Device {
     // None: an engine's device whose queue illum was not given; illum then never submits.
     queue: Option<Arc<Mutex<vk::Queue>>>,
     pub(crate) queue_family: u32,
-    allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
+    allocator: ManuallyDrop<Arc<dyn DeviceAllocator>>,
     debug_utils: Option<ash::ext::debug_utils::Device>,
     pub(crate) info: DeviceInfo,
     // The optional features enabled on the device (by illum, or as the engine declared them).
@@ -120,6 +127,27 @@ fn sample_counts(flags: vk::SampleCountFlags) -> Vec<u32> {
         .into_iter()
         .filter(|&n| flags.contains(vk::SampleCountFlags::from_raw(n)))
         .collect()
+}
+
+/// The property flags of `physical`'s memory types.
+fn memory_types(
+    instance: &ash::Instance,
+    physical: vk::PhysicalDevice,
+) -> Vec<vk::MemoryPropertyFlags> {
+    // SAFETY: `physical` was enumerated from this instance; plain query.
+    let props = unsafe { instance.get_physical_device_memory_properties(physical) };
+    props.memory_types[..props.memory_type_count as usize]
+        .iter()
+        .map(|t| t.property_flags)
+        .collect()
+}
+
+/// Whether every device-local memory type of `physical` is also host-visible.
+fn unified_memory(instance: &ash::Instance, physical: vk::PhysicalDevice) -> bool {
+    memory_types(instance, physical)
+        .iter()
+        .filter(|t| t.contains(vk::MemoryPropertyFlags::DEVICE_LOCAL))
+        .all(|t| t.contains(vk::MemoryPropertyFlags::HOST_VISIBLE))
 }
 
 struct Candidate {
@@ -174,6 +202,8 @@ fn describe(instance: &Instance, index: usize, physical: vk::PhysicalDevice) -> 
         max_framebuffer_width: limits.max_framebuffer_width,
         max_framebuffer_height: limits.max_framebuffer_height,
         max_color_attachments: limits.max_color_attachments,
+        unified_memory: unified_memory(raw, physical),
+        memory_types: memory_types(raw, physical),
         max_uniform_buffer_range: limits.max_uniform_buffer_range,
         max_push_constants_size: limits.max_push_constants_size,
         sample_counts: sample_counts(
@@ -310,7 +340,7 @@ impl Device {
                 unsafe { raw.destroy_device(None) };
                 return Err(Error::Allocation {
                     what: "the allocator".to_string(),
-                    source,
+                    source: Box::new(source),
                 });
             }
         };
@@ -329,7 +359,9 @@ impl Device {
             physical: chosen.physical,
             queue: Some(Arc::new(Mutex::new(queue))),
             queue_family: chosen.queue_family,
-            allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
+            allocator: ManuallyDrop::new(Arc::new(GpuAllocator::new(Arc::new(Mutex::new(
+                allocator,
+            ))))),
             debug_utils,
             info: chosen.info,
             features,
@@ -426,9 +458,9 @@ impl Device {
         }
         // What the device offers is not what the engine enabled, which cannot be queried.
         candidate.info.shader_float16 = features.shader_float16;
-        let allocator = match allocator {
+        let allocator: Arc<dyn DeviceAllocator> = match allocator {
             Some(lent) => lent,
-            None => Arc::new(Mutex::new(
+            None => Arc::new(GpuAllocator::new(Arc::new(Mutex::new(
                 Allocator::new(&AllocatorCreateDesc {
                     instance: instance.raw.clone(),
                     device: device.clone(),
@@ -439,9 +471,9 @@ impl Device {
                 })
                 .map_err(|source| Error::Allocation {
                     what: "illum's allocator on the engine's device".to_string(),
-                    source,
+                    source: Box::new(source),
                 })?,
-            )),
+            )))),
         };
         let pipeline_cache = match pipeline_cache {
             ExternalPipelineCache::None => CacheLocation::Off,
@@ -467,34 +499,44 @@ impl Device {
         }))
     }
 
-    /// The allocator, locked. A poisoned lock only means another thread panicked mid-call; the
-    /// allocator's state is still consistent, so carry on.
-    pub(crate) fn allocator(&self) -> MutexGuard<'_, Allocator> {
-        self.allocator
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner())
-    }
-
-    /// Memory for a buffer (`linear`) or an optimally tiled image with `requirements`, named `name`.
+    /// Memory for a buffer (`linear`) or an optimally tiled image with `requirements`, named
+    /// `name`, from the device's allocator; mapped for the host uses.
     pub(crate) fn allocate(
         &self,
         name: &str,
         requirements: vk::MemoryRequirements,
-        location: gpu_allocator::MemoryLocation,
+        usage: MemoryUse,
         linear: bool,
-    ) -> Result<gpu_allocator::vulkan::Allocation> {
-        self.allocator()
-            .allocate(&gpu_allocator::vulkan::AllocationCreateDesc {
+    ) -> Result<BoundMemory> {
+        let failed = |source| Error::Allocation {
+            what: format!("{name} ({} bytes)", requirements.size),
+            source,
+        };
+        let block = self
+            .allocator
+            .allocate(&MemoryRequest {
                 name,
                 requirements,
-                location,
+                usage,
                 linear,
-                allocation_scheme: gpu_allocator::vulkan::AllocationScheme::GpuAllocatorManaged,
             })
-            .map_err(|source| Error::Allocation {
-                what: format!("{name} ({} bytes)", requirements.size),
-                source,
-            })
+            .map_err(failed)?;
+        let mapped = match usage {
+            MemoryUse::DeviceLocal => None,
+            MemoryUse::Upload | MemoryUse::Readback => match self.allocator.map(&block) {
+                Ok(pointer) => Some(pointer),
+                Err(source) => {
+                    self.allocator.free(block);
+                    return Err(failed(source));
+                }
+            },
+        };
+        Ok(BoundMemory::new(block, mapped))
+    }
+
+    /// Returns memory taken by [`Device::allocate`] (the GPU is done with its resource).
+    pub(crate) fn free(&self, memory: BoundMemory) {
+        self.allocator.free(memory.block);
     }
 
     /// The graphics queue, locked for submission; an error for an engine's device given without one.

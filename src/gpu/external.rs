@@ -23,8 +23,8 @@ use std::ffi::CStr;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
+use super::memory::DeviceAllocator;
 use ash::vk;
-use gpu_allocator::vulkan::Allocator;
 
 use super::loader_lock;
 use crate::{Error, Result};
@@ -85,10 +85,12 @@ pub struct ExternalContext {
     /// they return [`Error::InvalidUse`](crate::Error::InvalidUse), illum never touches a queue
     /// and creates no command pool, command buffer or fence of its own.
     pub queue: Option<Arc<Mutex<vk::Queue>>>,
-    /// The engine's allocator, created on `device`: illum allocates its buffers and images from it
-    /// and frees them when they are dropped. `None`: illum creates an allocator of its own on
-    /// `device` and drops it with the last illum object.
-    pub allocator: Option<Arc<Mutex<Allocator>>>,
+    /// The engine's allocator, on `device`, behind the small [`DeviceAllocator`] trait
+    /// (allocate, map, free; [`GpuAllocator`](super::GpuAllocator) wraps a gpu-allocator
+    /// `Allocator`): illum allocates
+    /// its buffers and images from it and frees them when they are dropped. `None`: illum creates
+    /// a gpu-allocator `Allocator` of its own on `device` and drops it with the last illum object.
+    pub allocator: Option<Arc<dyn DeviceAllocator>>,
     /// Whether the instance was created with `VK_EXT_debug_utils`: illum then gives its objects
     /// debug names (`lit pipeline ...`, `light block`, ...), so validation messages point at them.
     pub debug_utils: bool,

@@ -2,9 +2,8 @@
 
 use std::sync::Arc;
 
+use super::memory::{BoundMemory, MemoryUse};
 use ash::vk;
-use gpu_allocator::vulkan::Allocation;
-use gpu_allocator::MemoryLocation;
 
 use super::device::Device;
 use crate::error::vk_err;
@@ -25,7 +24,7 @@ pub(crate) struct Image {
     device: Arc<Device>,
     raw: vk::Image,
     view: vk::ImageView,
-    allocation: Option<Allocation>,
+    allocation: Option<BoundMemory>,
 }
 
 impl Image {
@@ -77,13 +76,12 @@ impl Image {
         };
         // SAFETY: `raw` is a live image of this device.
         let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
-        let allocation =
-            device.allocate(desc.name, requirements, MemoryLocation::GpuOnly, false)?;
+        let allocation = device.allocate(desc.name, requirements, MemoryUse::DeviceLocal, false)?;
         // SAFETY: the allocation satisfies the image's requirements and is bound once.
         unsafe {
             device
                 .raw
-                .bind_image_memory(raw, allocation.memory(), allocation.offset())
+                .bind_image_memory(raw, allocation.block.memory, allocation.block.offset)
         }
         .map_err(vk_err("vkBindImageMemory"))?;
         image.allocation = Some(allocation);
@@ -130,7 +128,7 @@ impl Drop for Image {
             self.device.raw.destroy_image(self.raw, None);
         }
         if let Some(allocation) = self.allocation.take() {
-            let _ = self.device.allocator().free(allocation);
+            self.device.free(allocation);
         }
     }
 }

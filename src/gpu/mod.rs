@@ -39,11 +39,13 @@ pub(crate) mod handle;
 pub(crate) mod image;
 mod instance;
 pub mod loader_lock;
+pub mod memory;
 mod output_location;
 pub mod pipeline_cache;
 pub(crate) mod properties;
 pub(crate) mod render_pass;
 pub mod shader;
+pub(crate) mod staged;
 pub(crate) mod texture;
 
 use std::ffi::CStr;
@@ -52,6 +54,7 @@ use std::sync::Arc;
 pub use debug::ValidationMessages;
 pub use device::DeviceInfo;
 pub use external::{EnabledFeatures, ExternalContext, ExternalPipelineCache};
+pub use memory::{DeviceAllocator, GpuAllocator, MemoryBlock, MemoryRequest, MemoryUse};
 
 use crate::Result;
 

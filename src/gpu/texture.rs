@@ -16,13 +16,12 @@
 use std::sync::Arc;
 
 use ash::vk;
-use gpu_allocator::vulkan::Allocation;
-use gpu_allocator::MemoryLocation;
 
 use super::buffer::{Buffer, BufferDesc};
 use super::device::Device;
 use super::frame_ring::FrameRing;
 use super::handle::{destroy_sampler, Owned};
+use super::memory::{BoundMemory, MemoryUse};
 use crate::error::vk_err;
 use crate::scene::texture::{Filter, Level, Sampler, Wrap};
 use crate::{Error, Result};
@@ -35,7 +34,7 @@ pub(crate) struct Texture {
     device: Arc<Device>,
     raw: vk::Image,
     view: vk::ImageView,
-    allocation: Option<Allocation>,
+    allocation: Option<BoundMemory>,
     levels: u32,
     /// Bytes of device memory it takes.
     pub(crate) bytes: u64,
@@ -78,12 +77,12 @@ impl Texture {
         };
         // SAFETY: `raw` is a live image of this device.
         let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
-        let allocation = device.allocate(name, requirements, MemoryLocation::GpuOnly, false)?;
+        let allocation = device.allocate(name, requirements, MemoryUse::DeviceLocal, false)?;
         // SAFETY: the allocation satisfies the image's requirements and is bound once.
         unsafe {
             device
                 .raw
-                .bind_image_memory(raw, allocation.memory(), allocation.offset())
+                .bind_image_memory(raw, allocation.block.memory, allocation.block.offset)
         }
         .map_err(vk_err("vkBindImageMemory"))?;
         texture.bytes = requirements.size;
@@ -131,7 +130,7 @@ impl Drop for Texture {
             self.device.raw.destroy_image(self.raw, None);
         }
         if let Some(allocation) = self.allocation.take() {
-            let _ = self.device.allocator().free(allocation);
+            self.device.free(allocation);
         }
     }
 }
@@ -182,7 +181,7 @@ impl Uploader {
                     name: "texture staging",
                     size: STAGING_BYTES,
                     usage: vk::BufferUsageFlags::TRANSFER_SRC,
-                    location: MemoryLocation::CpuToGpu,
+                    location: MemoryUse::Upload,
                 },
             )?,
             used: 0,

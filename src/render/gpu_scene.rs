@@ -21,6 +21,7 @@ use super::uniforms::{pack_frame, pack_lights, pack_material, MaterialStd140, MA
 use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::descriptors::{Descriptor, DescriptorSet};
 use crate::gpu::device::Device;
+use crate::gpu::staged::{StagedUploads, StaticMemory};
 use crate::scene::{Mesh, Scene};
 use crate::shading::eye_lights;
 use crate::Result;
@@ -60,64 +61,94 @@ fn surface_vertices(mesh: &Mesh) -> Vec<SurfaceVertex> {
 }
 
 impl GpuMesh {
+    /// The mesh's buffers, in host-visible memory written in place, or with `staged` in
+    /// device-local memory through a staging copy (waited for before this returns). Returns the
+    /// bytes staged.
     pub(crate) fn new(
         device: &Arc<Device>,
         mesh: &Mesh,
         order: TriangleOrder,
         model_view: Option<&DMat4>,
-        textured: bool,
-    ) -> Result<GpuMesh> {
+        (textured, staged): (bool, bool),
+    ) -> Result<(GpuMesh, u64)> {
         let vertices: Vec<Vertex> = mesh
             .positions
             .iter()
             .zip(&mesh.normals)
             .map(|(&position, &normal)| Vertex { position, normal })
             .collect();
-        let mut vertex_buffer = Buffer::new(
-            device,
-            &BufferDesc::upload(
-                &format!("{} vertices", mesh.name),
-                std::mem::size_of_val(vertices.as_slice()) as u64,
+        let records = textured.then(|| surface_vertices(mesh));
+        let indices = super::mesh_order::ordered_indices(mesh, order, model_view);
+        let streams: [(String, vk::BufferUsageFlags, Option<&[u8]>); 3] = [
+            (
+                format!("{} vertices", mesh.name),
                 vk::BufferUsageFlags::VERTEX_BUFFER,
+                Some(bytemuck::cast_slice(&vertices)),
             ),
-        )?;
-        vertex_buffer.write(&vertices)?;
-        let surface = if textured {
-            let records = surface_vertices(mesh);
-            let mut buffer = Buffer::new(
-                device,
-                &BufferDesc::upload(
-                    &format!("{} surface attributes", mesh.name),
-                    std::mem::size_of_val(records.as_slice()) as u64,
-                    vk::BufferUsageFlags::VERTEX_BUFFER,
-                ),
-            )?;
-            buffer.write(&records)?;
-            Some(buffer)
-        } else {
-            None
-        };
-        let mut index_buffer = Buffer::new(
-            device,
-            &BufferDesc::upload(
-                &format!("{} indices", mesh.name),
-                std::mem::size_of_val(mesh.indices.as_slice()) as u64,
+            (
+                format!("{} surface attributes", mesh.name),
+                vk::BufferUsageFlags::VERTEX_BUFFER,
+                records.as_deref().map(bytemuck::cast_slice),
+            ),
+            (
+                format!("{} indices", mesh.name),
                 vk::BufferUsageFlags::INDEX_BUFFER,
+                Some(bytemuck::cast_slice(&indices)),
             ),
-        )?;
-        index_buffer.write(&super::mesh_order::ordered_indices(mesh, order, model_view))?;
-        Ok(GpuMesh {
-            vertices: vertex_buffer,
-            surface,
-            indices: index_buffer,
-        })
+        ];
+        let total = streams
+            .iter()
+            .flat_map(|s| s.2)
+            .map(|b| b.len() as u64)
+            .sum();
+        let mut uploads = staged
+            .then(|| StagedUploads::new(device, total))
+            .transpose()?;
+        let mut buffers = Vec::new();
+        for (name, usage, bytes) in streams {
+            let Some(bytes) = bytes else {
+                buffers.push(None);
+                continue;
+            };
+            let buffer = match &mut uploads {
+                Some(uploads) => uploads.buffer(&name, usage, bytes)?,
+                None => {
+                    let size = bytes.len() as u64;
+                    let mut buffer = Buffer::new(device, &BufferDesc::upload(&name, size, usage))?;
+                    buffer.write(bytes)?;
+                    buffer
+                }
+            };
+            buffers.push(Some(buffer));
+        }
+        let staged_bytes = uploads.map(StagedUploads::finish).transpose()?.unwrap_or(0);
+        let mut buffers = buffers.into_iter();
+        let mut next = || buffers.next().flatten();
+        let (vertices, surface, indices) = (next(), next(), next());
+        Ok((
+            GpuMesh {
+                vertices: vertices.ok_or(crate::Error::Internal("a mesh has vertices"))?,
+                surface,
+                indices: indices.ok_or(crate::Error::Internal("a mesh has indices"))?,
+            },
+            staged_bytes,
+        ))
     }
 }
 
 /// A cached mesh's identity: name, vertex and index counts, a hash of the data (the surface
 /// attributes included), the triangle order, (for a view-dependent order) a hash of the
 /// model-view, and whether it carries the surface stream.
-type MeshKey = (String, usize, usize, u64, TriangleOrder, u64, bool);
+type MeshKey = (
+    String,
+    usize,
+    usize,
+    u64,
+    TriangleOrder,
+    u64,
+    bool,
+    StaticMemory,
+);
 
 /// GPU meshes by content (name, sizes and a hash of the data) and triangle order, kept while some
 /// frame may use them.
@@ -126,6 +157,10 @@ pub(crate) struct MeshCache {
     meshes: HashMap<MeshKey, Arc<GpuMesh>>,
     /// The order new uploads get (`Renderer::set_triangle_order`).
     pub(crate) order: TriangleOrder,
+    /// Where new uploads go (`Renderer::set_static_memory`).
+    pub(crate) placement: StaticMemory,
+    /// Bytes uploaded to device-local memory through a staging copy so far.
+    pub(crate) staged_bytes: u64,
 }
 
 /// The part of a mesh's cache key that a view-dependent order adds: the model-view's bits.
@@ -169,6 +204,7 @@ impl MeshCache {
             self.order,
             view_key(self.order, model_view),
             textured,
+            self.placement,
         );
         if let Some(cached) = self.meshes.get(&key) {
             return Ok(Arc::clone(cached));
@@ -176,9 +212,14 @@ impl MeshCache {
         if self.meshes.len() >= MESH_CACHE_LIMIT {
             self.meshes.retain(|_, m| Arc::strong_count(m) > 1);
         }
-        let uploaded = Arc::new(GpuMesh::new(
-            device, mesh, self.order, model_view, textured,
-        )?);
+        let staged = match self.placement {
+            StaticMemory::HostVisible => false,
+            StaticMemory::DeviceLocal => true,
+            StaticMemory::Auto => !device.info.unified_memory && device.queue().is_ok(),
+        };
+        let (mesh, bytes) = GpuMesh::new(device, mesh, self.order, model_view, (textured, staged))?;
+        self.staged_bytes += bytes;
+        let uploaded = Arc::new(mesh);
         self.meshes.insert(key, Arc::clone(&uploaded));
         Ok(uploaded)
     }

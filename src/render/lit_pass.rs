@@ -9,6 +9,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use super::attachments::{Attachments, PassShape};
 use super::baked::BakedConstants;
 use super::specialization::{LightFeatures, Specialization};
 use super::uniforms::DrawPush;
@@ -243,35 +244,6 @@ impl LitLayout {
             self.pipeline_layout.raw()
         }
     }
-}
-
-/// How a pipeline's attachments are given.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Attachments {
-    /// A render pass, or one compatible with it (subpass 0).
-    RenderPass(vk::RenderPass),
-    /// A caller's dynamic-rendering scope (`VkPipelineRenderingCreateInfo`): its colour
-    /// attachments (illum writes one), and the depth and stencil formats (`UNDEFINED` when
-    /// absent).
-    Dynamic {
-        colors: super::rendering::ColorAttachments,
-        depth: vk::Format,
-        stencil: vk::Format,
-    },
-}
-
-/// What a pipeline is built against: its attachments, its sample count and number of colour
-/// attachments, and the depth test where the caller's target states it.
-pub(crate) struct PassShape {
-    pub(crate) attachments: Attachments,
-    pub(crate) samples: vk::SampleCountFlags,
-    pub(crate) color_count: usize,
-    /// The depth attachment has a stencil aspect that the pass uses to keep only the first
-    /// fragment per pixel (the EQUAL passes of `super::tiled`).
-    pub(crate) first_drawn_stencil: bool,
-    /// The caller's compare op (its target's [`DepthTest`](super::DepthTest)); `None`: the
-    /// key's depth convention's.
-    pub(crate) depth_compare: Option<vk::CompareOp>,
 }
 
 /// Builds the lit pipeline for `key` against the render pass `pass` describes.

@@ -18,6 +18,7 @@
 // The `testing` feature makes the std140 mirrors, the specialisation and the culling pass public
 // for the integration tests (SPIR-V reflection of the mirrors, the culling pass against its f64
 // rule). They are not part of the API: without the feature they are private.
+mod attachments;
 mod baked;
 #[cfg(feature = "testing")]
 pub mod cull_pass;
@@ -58,6 +59,8 @@ use std::sync::Arc;
 
 use ash::vk;
 
+pub use crate::gpu::staged::StaticMemory;
+pub use attachments::{ColorAttachments, MAX_COLOR_ATTACHMENTS};
 pub use embed::RendererStats;
 pub use frame::{FramePixels, PreparedScene};
 pub use lit_pass::{BenchShaders, ColorTarget};
@@ -65,7 +68,7 @@ pub use live::LiveScene;
 pub use mesh_order::TriangleOrder;
 pub use options::{Constants, FrameOptions, FrameShape, Precision};
 pub use queue::FrameQueue;
-pub use rendering::{ColorAttachments, RenderingDesc, SecondaryInheritance, MAX_COLOR_ATTACHMENTS};
+pub use rendering::{RenderingDesc, SecondaryInheritance};
 pub use specialization::PipelineChoice;
 pub use target_desc::{AttachmentDesc, DepthTest, TargetDesc, TargetViews};
 pub use views::{PreparedView, View, ViewCamera};
@@ -137,6 +140,13 @@ impl Renderer {
     /// are uploaded again). [`TriangleOrder::Optimized`] by default.
     pub fn set_triangle_order(&mut self, order: TriangleOrder) {
         self.meshes.order = order;
+    }
+
+    /// Where the meshes uploaded from now on live ([`StaticMemory::Auto`] by default: device-local
+    /// through a staging copy on a discrete GPU, host-visible on unified memory). Meshes already
+    /// cached elsewhere are uploaded again when a scene uses them.
+    pub fn set_static_memory(&mut self, placement: StaticMemory) {
+        self.meshes.placement = placement;
     }
 
     /// Whether culled scenes prepared from now on also copy their tile lists and statistics to

@@ -18,75 +18,11 @@
 
 use ash::vk;
 
+use super::attachments::{Attachments, ColorAttachments};
 use super::embed::DrawTarget;
-use super::lit_pass::Attachments;
 use super::target_desc::{check_format, check_samples, has_stencil, invalid, DepthTest, ShapeKey};
 use super::Renderer;
 use crate::Result;
-
-/// Colour attachments a rendering scope may have (the most any Vulkan device offers in practice;
-/// the device's `maxColorAttachments` is checked too).
-pub const MAX_COLOR_ATTACHMENTS: usize = 8;
-
-/// The colour attachments of a rendering scope, in order, and the one illum writes. The others
-/// are left as they are: illum's pipelines write nothing to them (colour write mask 0), which is
-/// what an engine's G-buffer or ID targets expect while another renderer draws.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct ColorAttachments {
-    formats: [vk::Format; MAX_COLOR_ATTACHMENTS],
-    count: u8,
-    illum: u8,
-}
-
-impl ColorAttachments {
-    /// One colour attachment, illum's.
-    pub fn single(format: vk::Format) -> ColorAttachments {
-        let mut formats = [vk::Format::UNDEFINED; MAX_COLOR_ATTACHMENTS];
-        formats[0] = format;
-        ColorAttachments {
-            formats,
-            count: 1,
-            illum: 0,
-        }
-    }
-
-    /// `formats` in the scope's order (`UNDEFINED` for a location the scope leaves unbound), with
-    /// illum writing `formats[illum]`.
-    pub fn new(formats: &[vk::Format], illum: usize) -> Result<ColorAttachments> {
-        if formats.is_empty() || formats.len() > MAX_COLOR_ATTACHMENTS || illum >= formats.len() {
-            return Err(invalid(
-                "ColorAttachments",
-                format!(
-                    "{} attachment(s) with illum's at {illum}: must be 1..={MAX_COLOR_ATTACHMENTS} \
-                     attachments and an index among them",
-                    formats.len()
-                ),
-            ));
-        }
-        let mut all = [vk::Format::UNDEFINED; MAX_COLOR_ATTACHMENTS];
-        all[..formats.len()].copy_from_slice(formats);
-        Ok(ColorAttachments {
-            formats: all,
-            count: formats.len() as u8,
-            illum: illum as u8,
-        })
-    }
-
-    /// The formats, in the scope's order.
-    pub fn formats(&self) -> &[vk::Format] {
-        &self.formats[..usize::from(self.count)]
-    }
-
-    /// The index of the attachment illum writes.
-    pub fn illum(&self) -> usize {
-        usize::from(self.illum)
-    }
-
-    /// The format of the attachment illum writes.
-    pub fn illum_format(&self) -> vk::Format {
-        self.formats[self.illum()]
-    }
-}
 
 /// The attachments of the caller's rendering scope, as [`vkCmdBeginRendering`] will bind them:
 /// pipelines are built for these formats and this sample count

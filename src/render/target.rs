@@ -13,7 +13,8 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::lit_pass::{Attachments, ColorTarget, PassShape};
+use super::attachments::{Attachments, PassShape};
+use super::lit_pass::ColorTarget;
 use crate::gpu::device::{Device, DEPTH_FORMAT};
 use crate::gpu::handle::Owned;
 use crate::gpu::image::Image;

@@ -249,7 +249,7 @@ impl TargetDesc {
             samples: self.samples,
             compare: self.depth_test.compare_op,
             dynamic_stencil: None,
-            colors: crate::render::rendering::ColorAttachments::single(self.color.format),
+            colors: crate::render::attachments::ColorAttachments::single(self.color.format),
         }
     }
 }
@@ -309,7 +309,7 @@ pub(crate) struct ShapeKey {
     pub(crate) dynamic_stencil: Option<vk::Format>,
     /// Every colour attachment of a dynamic-rendering scope and the one illum writes; `color`
     /// alone for a render pass.
-    pub(crate) colors: crate::render::rendering::ColorAttachments,
+    pub(crate) colors: crate::render::attachments::ColorAttachments,
 }
 
 fn is_float(format: vk::Format) -> bool {

@@ -5,8 +5,8 @@
 use std::mem::size_of;
 use std::sync::Arc;
 
+use crate::gpu::memory::MemoryUse;
 use ash::vk;
-use gpu_allocator::MemoryLocation;
 
 use crate::error::vk_err;
 use crate::gpu::buffer::{Buffer, BufferDesc};
@@ -71,7 +71,7 @@ impl CullResources {
                     usage: storage
                         | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER
                         | vk::BufferUsageFlags::TRANSFER_SRC,
-                    location: MemoryLocation::GpuOnly,
+                    location: MemoryUse::DeviceLocal,
                 },
             )
         };

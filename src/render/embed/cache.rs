@@ -10,7 +10,8 @@ use ash::vk;
 
 use crate::gpu::device::Device;
 use crate::gpu::handle::Owned;
-use crate::render::lit_pass::{create_pipeline_for, Attachments, PassShape, PipelineKey};
+use crate::render::attachments::{Attachments, PassShape};
+use crate::render::lit_pass::{create_pipeline_for, PipelineKey};
 use crate::render::live::LiveScene;
 use crate::render::target_desc::{
     create_framebuffer, create_render_pass, DepthTest, ShapeKey, TargetDesc, TargetViews,
@@ -50,6 +51,9 @@ pub struct RendererStats {
     /// own ([`Renderer::record`](crate::render::Renderer::record)) and a culled scene's depth
     /// pre-pass.
     pub render_passes_recorded: u64,
+    /// Bytes of mesh data uploaded to device-local memory through a staging copy
+    /// ([`StaticMemory`](crate::render::StaticMemory)), over the renderer's life.
+    pub static_bytes_staged: u64,
 }
 
 /// A culled lit pipeline for a caller's render pass, and the tiled pipelines whose layout (set 1:

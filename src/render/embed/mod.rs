@@ -106,6 +106,7 @@ impl Renderer {
     pub fn stats(&self) -> RendererStats {
         RendererStats {
             framebuffers_alive: self.embedded.framebuffers_alive(),
+            static_bytes_staged: self.meshes.staged_bytes,
             ..self.embedded.stats
         }
     }

@@ -18,10 +18,9 @@ use crate::gpu::render_pass::{
     attachment, color_to_transfer, create_render_pass, incoming, outgoing, RenderPassDesc,
     ATTACHMENT_ACCESS, ATTACHMENT_WRITES, FRAGMENT_TESTS,
 };
+use crate::render::attachments::{Attachments, PassShape};
 use crate::render::cull_pass::CullPipeline;
-use crate::render::lit_pass::{
-    create_pipeline_with, Attachments, LitLayout, PassShape, PipelineKey, TiledStage,
-};
+use crate::render::lit_pass::{create_pipeline_with, LitLayout, PipelineKey, TiledStage};
 use crate::shading::constants::TILE_SIZE;
 use crate::Result;
 

@@ -1,6 +1,7 @@
 //! The engine's own Vulkan objects, none of them illum's: an instance with the validation layer,
 //! synchronisation validation and its own messenger; a Vulkan 1.3 device with dynamic rendering
-//! and its queue; a gpu-allocator `Allocator`; a window's attachments (any colour formats, a depth
+//! and its queue; a gpu-allocator `Allocator`, lent to illum through illum's `DeviceAllocator`
+//! trait by the engine's own implementation ([`EngineMemory`]); a window's attachments (any colour formats, a depth
 //! buffer) with their readbacks; command buffers and a fence per frame in flight.
 
 use std::ffi::{c_void, CStr};
@@ -626,5 +627,87 @@ impl Window {
             color.destroy(engine);
         }
         self.depth.destroy(engine);
+    }
+}
+
+/// The engine's memory as illum sees it: its own implementation of illum's `DeviceAllocator`
+/// (not illum's `GpuAllocator`), over the engine's gpu-allocator, counting what illum holds.
+pub struct EngineMemory {
+    allocator: Arc<Mutex<Allocator>>,
+    live: Mutex<std::collections::HashMap<u64, Allocation>>,
+    next: std::sync::atomic::AtomicU64,
+    /// Blocks allocated for illum so far.
+    pub allocated: std::sync::atomic::AtomicU64,
+}
+
+impl EngineMemory {
+    pub fn new(engine: &Engine) -> EngineMemory {
+        EngineMemory {
+            allocator: Arc::clone(&engine.allocator),
+            live: Mutex::new(Default::default()),
+            next: 1.into(),
+            allocated: 0.into(),
+        }
+    }
+
+    /// Blocks illum holds now.
+    pub fn live(&self) -> usize {
+        self.live.lock().map(|l| l.len()).unwrap_or(usize::MAX)
+    }
+}
+
+type BoxError = Box<dyn std::error::Error + Send + Sync>;
+
+impl illum::gpu::DeviceAllocator for EngineMemory {
+    fn allocate(
+        &self,
+        request: &illum::gpu::MemoryRequest<'_>,
+    ) -> Result<illum::gpu::MemoryBlock, BoxError> {
+        use illum::gpu::MemoryUse;
+        let location = match request.usage {
+            MemoryUse::DeviceLocal => MemoryLocation::GpuOnly,
+            MemoryUse::Upload => MemoryLocation::CpuToGpu,
+            MemoryUse::Readback => MemoryLocation::GpuToCpu,
+        };
+        let allocation = self
+            .allocator
+            .lock()
+            .map_err(|_| "allocator lock")?
+            .allocate(&AllocationCreateDesc {
+                name: request.name,
+                requirements: request.requirements,
+                location,
+                linear: request.linear,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })?;
+        let tag = self.next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let block = illum::gpu::MemoryBlock {
+            // SAFETY: the memory stays allocated until `free` takes the block back.
+            memory: unsafe { allocation.memory() },
+            offset: allocation.offset(),
+            size: allocation.size(),
+            properties: allocation.memory_properties(),
+            tag,
+        };
+        self.live
+            .lock()
+            .map_err(|_| "live lock")?
+            .insert(tag, allocation);
+        self.allocated
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Ok(block)
+    }
+
+    fn map(&self, block: &illum::gpu::MemoryBlock) -> Result<std::ptr::NonNull<u8>, BoxError> {
+        let live = self.live.lock().map_err(|_| "live lock")?;
+        let allocation = live.get(&block.tag).ok_or("not an engine block")?;
+        Ok(allocation.mapped_ptr().ok_or("not host-visible")?.cast())
+    }
+
+    fn free(&self, block: illum::gpu::MemoryBlock) {
+        let allocation = self.live.lock().ok().and_then(|mut l| l.remove(&block.tag));
+        if let (Some(allocation), Ok(mut allocator)) = (allocation, self.allocator.lock()) {
+            let _ = allocator.free(allocation);
+        }
     }
 }

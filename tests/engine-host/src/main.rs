@@ -24,12 +24,13 @@ use std::process::ExitCode;
 use std::sync::Arc;
 
 use anyhow::{anyhow, bail};
-use engine::{Engine, Window, DEPTH_FORMAT, FRAMES_IN_FLIGHT};
+use engine::{Engine, EngineMemory, Window, DEPTH_FORMAT, FRAMES_IN_FLIGHT};
 use illum::ash::vk;
 use illum::glam::{DMat4, DVec3};
-use illum::gpu::{Context, ContextOptions, EnabledFeatures, ExternalContext};
+use illum::gpu::{Context, ContextOptions, DeviceAllocator, EnabledFeatures, ExternalContext};
 use illum::render::{
-    ColorAttachments, DepthTest, LiveScene, PreparedView, Renderer, RenderingDesc, View,
+    ColorAttachments, DepthTest, LiveScene, PreparedView, Renderer, RenderingDesc, StaticMemory,
+    View,
 };
 use illum::scene::{Camera, DepthMode, Light, OutputFormat, Scene};
 
@@ -255,13 +256,14 @@ fn run(engine: &Engine, mode: Mode) -> anyhow::Result<(Vec<Shot>, bool)> {
     let city_base = Scene::from_str(CITY, "city.toml".as_ref())?;
     let map_base = Scene::from_str(MAP, "map.toml".as_ref())?;
 
-    // illum on the engine's device, queue and allocator.
+    // illum on the engine's device, queue and memory.
+    let memory = Arc::new(EngineMemory::new(engine));
     // SAFETY: live handles that belong together, for Vulkan 1.3 with dynamic rendering; the
     // engine outlives illum's objects (dropped below, after the last fence).
     let context = unsafe {
         Context::from_external(ExternalContext {
             queue: Some(Arc::clone(&engine.queue)),
-            allocator: Some(Arc::clone(&*engine.allocator)),
+            allocator: Some(Arc::clone(&memory) as Arc<dyn DeviceAllocator>),
             debug_utils: true,
             features: EnabledFeatures {
                 dynamic_rendering: true,
@@ -278,6 +280,8 @@ fn run(engine: &Engine, mode: Mode) -> anyhow::Result<(Vec<Shot>, bool)> {
         })
     }?;
     let mut renderer = Renderer::with_frames_in_flight(&context, FRAMES_IN_FLIGHT)?;
+    // The discrete GPU's path on any device: meshes in device-local memory, copied once.
+    renderer.set_static_memory(StaticMemory::DeviceLocal);
     let mut city = renderer.prepare_live(&city_base)?;
     let mut map = renderer.prepare_live(&map_base)?;
     let mut desc = RenderingDesc::new(ILLUM_FORMAT, DEPTH_FORMAT, DepthTest::reversed());
@@ -438,11 +442,21 @@ fn run(engine: &Engine, mode: Mode) -> anyhow::Result<(Vec<Shot>, bool)> {
     if stats.pipelines_created != stats.pipelines_warmed {
         bail!("pipelines built outside the warm-up: {stats:?}");
     }
+    if stats.static_bytes_staged == 0 {
+        bail!("the meshes were not staged into device-local memory: {stats:?}");
+    }
     if stats.render_passes_recorded != 0 {
         bail!("a scope with no culled scene records no render pass of illum's: {stats:?}");
     }
     // Every fence has been waited: illum's objects go, then the engine's.
     drop((city, map, renderer, context));
+    let lent = memory.allocated.load(std::sync::atomic::Ordering::Relaxed);
+    if lent == 0 || memory.live() != 0 {
+        bail!(
+            "illum took {lent} blocks of the engine's memory and still holds {}",
+            memory.live()
+        );
+    }
     if let Some(window) = window {
         window.destroy(engine);
     }
@@ -549,7 +563,7 @@ fn illum_context(engine: &Engine, independent_blend: bool) -> anyhow::Result<Con
     Ok(unsafe {
         Context::from_external(ExternalContext {
             queue: Some(Arc::clone(&engine.queue)),
-            allocator: Some(Arc::clone(&*engine.allocator)),
+            allocator: Some(Arc::new(EngineMemory::new(engine)) as Arc<dyn DeviceAllocator>),
             debug_utils: true,
             features: EnabledFeatures {
                 dynamic_rendering: true,
