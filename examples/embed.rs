@@ -44,7 +44,7 @@ pub enum DrawPath {
     /// illum's own render pass instance ([`Renderer::record`]).
     RenderPass,
     /// The engine's `vkCmdBeginRendering` scope ([`Renderer::prepare_frame`], then
-    /// [`illum::render::PendingDraw::draw`]).
+    /// [`illum::render::PreparedView::draw`]).
     Dynamic,
 }
 

@@ -295,7 +295,7 @@ impl Device {
         let mut features12 = vk::PhysicalDeviceVulkan12Features::default()
             .shader_float16(chosen.info.shader_float16);
         // dynamicRendering: an engine may record illum into its own rendering scope on a context
-        // illum made (`Renderer::prepare_frame`).
+        // illum made (`Renderer::prepare_view`).
         let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
             .maintenance4(chosen.maintenance4)
             .dynamic_rendering(chosen.dynamic_rendering);
