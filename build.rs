@@ -172,6 +172,15 @@ fn lit_interfaces() -> Vec<(String, Macros)> {
     interfaces
 }
 
+/// Whether lit interface `name` also has builds with the extra outputs (`ILLUM_AOV`):
+/// `src/gpu/shader.rs`'s `LitInterface::aov` maps every interface a scene with AOVs is drawn with
+/// onto one of these.
+fn has_aov_build(name: &str) -> bool {
+    name == "gouraud"
+        || (name.starts_with("p1_l") && !name.ends_with("_ubo"))
+        || name.starts_with('t')
+}
+
 /// The G-buffer pass of a textured scene (`gbuffer_textured.frag.spv`): every surface varying.
 fn gbuffer_textured() -> Macros {
     ["ILLUM_TEXTURED", "ILLUM_VERTEX_COLOR", "ILLUM_TANGENT"]
@@ -250,6 +259,22 @@ fn main() {
                 let output = format!("lit_{name}.{extension}");
                 lit_modules.push(output.clone());
                 builds.push((file, output, macros.clone()));
+                // The extra outputs (shaders/include/aov.glsl) are built for the interfaces a
+                // scene that asks for them is drawn with: Gouraud's, and per fragment those with
+                // the point (an AOV build carries it always) or textured.
+                if has_aov_build(&name) {
+                    let mut aov = macros.clone();
+                    aov.push(("ILLUM_AOV", "1".to_string()));
+                    let output = format!("lit_{name}_aov.{extension}");
+                    lit_modules.push(output.clone());
+                    builds.push((file, output, aov.clone()));
+                    if extension == "vert" {
+                        let output = format!("lit_{name}_aov_inst.vert");
+                        aov.push(("ILLUM_INSTANCED", "1".to_string()));
+                        lit_modules.push(output.clone());
+                        builds.push((file, output, aov));
+                    }
+                }
                 // Every vertex stage also reads its transforms per instance (ILLUM_INSTANCED).
                 if extension == "vert" {
                     let output = format!("lit_{name}_inst.vert");

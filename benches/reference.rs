@@ -43,6 +43,7 @@ fn scene_with_lights(count: usize) -> Scene {
             format: None,
             samples: 1,
             background: DVec3::ZERO,
+            outputs: illum::scene::Outputs::default(),
         },
         camera: Camera {
             eye: DVec3::new(0.0, 0.0, 5.0),

@@ -9,7 +9,11 @@
 // flat inputs (ILLUM_FLAT_LIGHTS=N) or, without, read from LightBuffer; or with ILLUM_BAKED, the
 // lights and material as the pipeline's specialisation constants. The bench builds it without
 // ILLUM_FLAT_MATERIAL too (the material read per fragment) and with ILLUM_EVERY_VARYING.
+// With ILLUM_AOV it also writes the extra outputs the pipeline asks for (aov.glsl).
 #include "lighting.glsl"
+#ifdef ILLUM_AOV
+#include "aov.glsl"
+#endif
 
 layout(location = 0) out vec4 out_color;
 
@@ -47,4 +51,7 @@ void main() {
 #endif
 #endif
     out_color = vec4(color, 1.0);
+#ifdef ILLUM_AOV
+    write_aovs(v_position);
+#endif
 }

@@ -132,6 +132,20 @@ void main() {
     }
 #endif
 #endif
+#ifdef ILLUM_AOV
+    // The extra outputs' inputs (aov.glsl): gl_InstanceIndex is the object's index in the scene,
+    // as the draws of a scene with AOVs number their instances (src/render/draws.rs).
+#if defined(ILLUM_GOURAUD) || !defined(ILLUM_POSITION)
+    v_position = eye.xyz;
+#endif
+#ifdef ILLUM_GOURAUD
+    v_normal = n;
+#endif
+    v_ids = uvec2(uint(gl_InstanceIndex) + 1u, draw.material + 1u);
+#ifdef ILLUM_TEXTURED
+    v_aov_uv = in_uv0;
+#endif
+#endif
     precise vec4 clip = frame.projection * eye;
     gl_Position = clip;
 }

@@ -22,6 +22,9 @@
 //                        material, flat) in place of v_material, and v_uv, the two UV channels.
 //   ILLUM_VERTEX_COLOR   (textured) v_color, the mesh's vertex colour.
 //   ILLUM_TANGENT        (textured) v_tangent, the eye-space tangent and handedness.
+//   ILLUM_AOV            the extra outputs (aov.glsl): also the point and the normal (Gouraud
+//                        too), v_ids (flat: the object and material, each plus 1) after the
+//                        flat lights, and for a textured interface v_aov_uv (UV set 0) after it.
 // Locations are fixed per variable, so every variant of a stage matches its partner by location.
 #ifndef ILLUM_VARYINGS_GLSL
 #define ILLUM_VARYINGS_GLSL
@@ -45,10 +48,10 @@
 layout(location = 2) ILLUM_IO vec3 v_front_color;
 layout(location = 3) ILLUM_IO vec3 v_back_color;
 #endif
-#if !defined(ILLUM_GOURAUD) || defined(ILLUM_EVERY_VARYING)
+#if !defined(ILLUM_GOURAUD) || defined(ILLUM_EVERY_VARYING) || defined(ILLUM_AOV)
 layout(location = 1) ILLUM_IO vec3 v_normal;
 #endif
-#if defined(ILLUM_POSITION) || defined(ILLUM_EVERY_VARYING)
+#if defined(ILLUM_POSITION) || defined(ILLUM_EVERY_VARYING) || defined(ILLUM_AOV)
 layout(location = 0) ILLUM_IO vec3 v_position;
 #endif
 #ifdef ILLUM_FLAT_MATERIAL
@@ -70,6 +73,16 @@ layout(location = 12) ILLUM_IO vec4 v_tangent;
 #endif
 #if defined(ILLUM_FLAT_LIGHTS) && ILLUM_FLAT_LIGHTS > 0
 layout(location = FIRST_LIGHT_LOCATION) flat ILLUM_IO vec4 v_lights[ILLUM_FLAT_LIGHTS * LIGHT_SLOTS];
+#define AOV_LOCATION (FIRST_LIGHT_LOCATION + ILLUM_FLAT_LIGHTS * LIGHT_SLOTS)
+#else
+#define AOV_LOCATION FIRST_LIGHT_LOCATION
+#endif
+#ifdef ILLUM_AOV
+// src/gpu/shader.rs's aov_locations mirrors these.
+layout(location = AOV_LOCATION) flat ILLUM_IO uvec2 v_ids;
+#ifdef ILLUM_TEXTURED
+layout(location = AOV_LOCATION + 1) ILLUM_IO vec2 v_aov_uv;
+#endif
 #endif
 
 #endif

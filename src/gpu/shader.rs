@@ -130,6 +130,23 @@ impl LitInterface {
         }
     }
 
+    /// SPIR-V of lit.vert for this interface with the extra outputs' varyings (`ILLUM_AOV`,
+    /// `shaders/include/aov.glsl`), read per vertex or, `instanced`, per instance. Built for
+    /// Gouraud's, the per-fragment interfaces with the point and the textured ones: those the lit
+    /// pass's specialisation picks for a scene with AOVs.
+    pub fn aov_vertex(self, instanced: bool) -> Result<&'static [u8]> {
+        self.module(if instanced {
+            "_aov_inst.vert"
+        } else {
+            "_aov.vert"
+        })
+    }
+
+    /// SPIR-V of lit.frag for this interface that also writes the extra outputs (`ILLUM_AOV`).
+    pub fn aov_fragment(self) -> Result<&'static [u8]> {
+        self.module("_aov.frag")
+    }
+
     /// Every interface build.rs builds.
     pub fn all() -> Vec<LitInterface> {
         let mut all = vec![LitInterface::Gouraud, LitInterface::EveryVarying];
@@ -184,6 +201,16 @@ pub fn flat_light_capacity(max_components: u32) -> u32 {
 /// varyings.
 pub fn textured_flat_light_capacity(max_components: u32) -> u32 {
     flat_lights_from(max_components, FIRST_TEXTURED_LIGHT_LOCATION)
+}
+
+/// [`flat_light_capacity`] for an interface with the extra outputs' varyings (`ILLUM_AOV`): one
+/// location more after the lights (`v_ids`), two for a textured one (and `v_aov_uv`).
+pub fn aov_flat_light_capacity(max_components: u32, textured: bool) -> u32 {
+    if textured {
+        flat_lights_from(max_components, FIRST_TEXTURED_LIGHT_LOCATION + 2)
+    } else {
+        flat_lights_from(max_components, FIRST_LIGHT_LOCATION + 1)
+    }
 }
 
 /// varyings.glsl's first flat light location (`FIRST_LIGHT_LOCATION`), untextured and textured.

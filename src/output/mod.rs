@@ -11,6 +11,7 @@
 //! A PNG can also be written from rows that arrive a band at a time ([`write_rgba8_rows`], the
 //! same bytes as [`write_rgba8`]), so a large image is encoded without a whole copy of its pixels.
 
+pub mod aov;
 mod atomic;
 mod png_rows;
 

@@ -307,6 +307,7 @@ mod tests {
                         front: true,
                         normal: DVec3::Z,
                         position: DVec3::NEG_Z,
+                        uv: glam::DVec2::ZERO,
                         lights: Vec::new(),
                         crease: false,
                     }),

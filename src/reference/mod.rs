@@ -27,7 +27,7 @@ use glam::DVec3;
 
 pub use compare::{compare, save_failure_artifacts, write_error_heatmap, ErrorStats, WorstPixel};
 pub use gbuffer::{shade_gbuffer, shade_textured_gbuffer, SurfaceBuffers};
-pub use raycast::{render_reference, render_reference_as};
+pub use raycast::{render_reference, render_reference_as, render_reference_at};
 pub use shading::{range_window, shade, smooth_cone, LightState};
 
 /// The eye-space lights, shared with the GPU path (`crate::shading`); re-exported for the oracle's
@@ -72,6 +72,9 @@ pub struct Surface {
     pub normal: DVec3,
     /// The eye-space point.
     pub position: DVec3,
+    /// The mesh's UV set 0 at the point, interpolated in f64 from its f32 vertex UVs; zero where
+    /// the mesh has none.
+    pub uv: glam::DVec2,
     /// Per light, the state the equation reached (empty for per-vertex shading, whose colour is
     /// interpolated and so has no per-pixel discontinuities).
     pub lights: Vec<LightState>,
@@ -300,6 +303,7 @@ mod tests {
             transform: DMat4::IDENTITY,
             cull: Cull::Back,
             part_materials: vec![0, 1],
+            ids: crate::scene::ObjectIds::single(0),
         });
         let image = render_reference(&s);
         let mask = image.edge_mask();

@@ -24,6 +24,17 @@ pub fn render_reference(scene: &Scene) -> ReferenceImage {
 /// Renders `scene` in f64 as it will be written in `format`. The format matters only for per-vertex
 /// shading, whose vertex colours are clamped to [0, 1] for the 8-bit formats, as on the GPU.
 pub fn render_reference_as(scene: &Scene, format: OutputFormat) -> ReferenceImage {
+    render_reference_at(scene, format, (0.0, 0.0))
+}
+
+/// [`render_reference_as`] with each pixel's ray moved `offset` pixels (x right, y down) from its
+/// centre: the reference at one sample position of a multisampled pixel (Vulkan's standard 4x
+/// sample 0, for example, is at (0.375, 0.125) from the pixel's corner: offset (-0.125, -0.375)).
+pub fn render_reference_at(
+    scene: &Scene,
+    format: OutputFormat,
+    (dx, dy): (f64, f64),
+) -> ReferenceImage {
     let (width, height) = (scene.image.width, scene.image.height);
     let background = ReferencePixel {
         color: scene.image.background,
@@ -43,7 +54,7 @@ pub fn render_reference_as(scene: &Scene, format: OutputFormat) -> ReferenceImag
         .flat_map(|y| (0..width).map(move |x| (x, y)))
         .map(|(x, y)| {
             let camera = &scene.camera;
-            camera.eye_ray(f64::from(x), f64::from(y), width, height)
+            camera.eye_ray(f64::from(x) + dx, f64::from(y) + dy, width, height)
         })
         .collect();
     let frame = Frame {
@@ -183,6 +194,7 @@ impl Frame<'_> {
                 front: t.front,
                 normal,
                 position,
+                uv: w[0] * t.uv[0] + w[1] * t.uv[1] + w[2] * t.uv[2],
                 lights,
                 crease: self.next_to_crease(hits, hit, normal, index),
             }),

@@ -96,6 +96,7 @@ pub fn scene(
             format: None,
             samples: 1,
             background: DVec3::new(0.1, 0.2, 0.3),
+            outputs: crate::scene::Outputs::default(),
         },
         camera: Camera {
             eye: DVec3::new(0.0, 0.0, 5.0),
@@ -124,6 +125,7 @@ pub fn scene(
             transform: item.transform,
             cull: item.cull,
             part_materials: vec![index],
+            ids: crate::scene::ObjectIds::single(index),
         });
     }
     scene

@@ -20,6 +20,8 @@ pub(super) struct Triangle {
     pub(super) e2: DVec3,
     /// Unit or zero eye-space vertex normals.
     pub(super) n: [DVec3; 3],
+    /// The vertices' UV set 0 (zero where the mesh has none).
+    pub(super) uv: [DVec2; 3],
     /// Per-vertex shading: the vertex colours for this triangle's facing.
     pub(super) colors: Option<[DVec3; 3]>,
     /// Inclusive pixel bounds: x0, y0, x1, y1.
@@ -77,6 +79,12 @@ pub(super) fn setup_triangles(
                     continue;
                 };
                 let n = ids.map(|i| vertex_normals[i]);
+                let uv_set = mesh.attributes.uv[0].as_deref();
+                let uv = ids.map(|i| {
+                    uv_set.and_then(|set| set.get(i)).map_or(DVec2::ZERO, |t| {
+                        DVec2::new(f64::from(t[0]), f64::from(t[1]))
+                    })
+                });
                 let colors = gouraud.then(|| {
                     let m = &scene.materials[material];
                     [0, 1, 2].map(|k| {
@@ -98,6 +106,7 @@ pub(super) fn setup_triangles(
                     e1,
                     e2,
                     n,
+                    uv,
                     colors,
                     bounds,
                 });

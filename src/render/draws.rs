@@ -167,6 +167,14 @@ impl LitDraws<'_> {
 /// with `instanced`, per run of objects that repeat one draw (`super::instances::runs`), one draw
 /// per part with the run's objects as its instances.
 pub(crate) fn draws(scene: &Scene, instanced: bool) -> Vec<Draw> {
+    draws_numbered(scene, instanced, false)
+}
+
+/// [`draws`], and with `by_object` every draw's first instance the object's index in the scene
+/// (an instanced run's already is), so that `gl_InstanceIndex` names the object: the draws of a
+/// scene with extra outputs (`super::aov`), whose pipelines read no per-instance binding unless
+/// `instanced`.
+pub(crate) fn draws_numbered(scene: &Scene, instanced: bool, by_object: bool) -> Vec<Draw> {
     let runs = if instanced {
         super::instances::runs(scene)
     } else {
@@ -203,7 +211,11 @@ pub(crate) fn draws(scene: &Scene, instanced: bool) -> Vec<Draw> {
                 push: pack_draw(scene, index, material, two_sided),
                 first_index: part.first_index,
                 index_count: part.index_count,
-                first_instance: if instanced { index as u32 } else { 0 },
+                first_instance: if instanced || by_object {
+                    index as u32
+                } else {
+                    0
+                },
                 instance_count: count as u32,
             });
         }

@@ -9,7 +9,8 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::draws::{draws, Draw, LitDraws};
+use super::aov::{AovDecoder, AovSlot, SlotWords};
+use super::draws::{draws_numbered, Draw, LitDraws};
 use super::gpu_scene::GpuScene;
 use super::lit_pass::{depth_convention, ColorTarget, LitLayout, PipelineKey};
 use super::pass::Pass;
@@ -53,6 +54,9 @@ pub struct PreparedScene {
     // First in drop order: the tiled frame's descriptors view `gpu_scene`'s light buffer.
     drawing: Drawing,
     readbacks: Vec<Buffer>,
+    /// The extra outputs' readbacks (attachment index, slot, buffer) and their decoder; `None`
+    /// for a scene with none.
+    aovs: Option<(Vec<(usize, AovSlot, Buffer)>, AovDecoder)>,
     key: PipelineKey,
     extent: vk::Extent2D,
     gpu_scene: GpuScene,
@@ -88,13 +92,20 @@ impl PreparedScene {
             width: scene.image.width,
             height: scene.image.height,
         };
-        let color_count = match &drawing {
-            Drawing::Pass(pass) => pass.target.color_count,
-            Drawing::Tiled(_) => 1,
-        };
-        if clear_colors.len() != color_count {
+        let mut clear_colors = clear_colors;
+        let mut aov_slots = Vec::new();
+        if let Drawing::Pass(pass) = &drawing {
+            for (attachment, slot) in pass.target.aov_attachments() {
+                aov_slots.push((attachment, slot));
+                clear_colors.push(slot.clear());
+            }
+        }
+        let color_count = clear_colors.len() - aov_slots.len();
+        if key.aov.any() != !aov_slots.is_empty()
+            || matches!(drawing, Drawing::Tiled(_)) && color_count != 1
+        {
             return Err(crate::Error::Internal(
-                "a clear colour per colour attachment",
+                "a clear colour per colour attachment, and extra outputs only on a pass",
             ));
         }
         let pixel_bytes =
@@ -107,14 +118,30 @@ impl PreparedScene {
                 )
             })
             .collect::<Result<Vec<_>>>()?;
+        let pixels = u64::from(extent.width) * u64::from(extent.height);
+        let aovs = if aov_slots.is_empty() {
+            None
+        } else {
+            let buffers = aov_slots
+                .into_iter()
+                .map(|(attachment, slot)| {
+                    let bytes = pixels * 4 * slot.words() as u64;
+                    let name = format!("{} readback", slot.name());
+                    let desc = BufferDesc::readback(&name, bytes);
+                    Ok((attachment, slot, Buffer::new(device, &desc)?))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            Some((buffers, AovDecoder::new(scene)))
+        };
         let (clear_depth, _) = depth_convention(key.depth);
         Ok(PreparedScene {
             drawing,
             readbacks,
+            aovs,
             key: *key,
             extent,
             gpu_scene,
-            draws: draws(scene, key.instanced),
+            draws: draws_numbered(scene, key.instanced, key.aov.any()),
             clear_colors,
             clear_depth,
             drawn: AtomicBool::new(false),
@@ -178,12 +205,46 @@ impl PreparedScene {
         };
         self.record_pass(device, layout, cmd, pass);
         if readback {
+            let whole = (extent.width, 0, extent.height);
             for (index, buffer) in self.readbacks.iter().enumerate() {
                 let image = pass.target.output_image(index);
-                record_copy(device, cmd, image, (extent.width, 0, extent.height), buffer);
+                record_copy(device, cmd, image, whole, buffer);
+            }
+            for (index, _, buffer) in self.aovs.iter().flat_map(|(b, _)| b) {
+                record_copy(device, cmd, pass.target.output_image(*index), whole, buffer);
             }
             record_host_barrier(device, cmd);
         }
+    }
+
+    /// The extra outputs its scene asked for (`image.outputs`), as last drawn with readback;
+    /// `None` for a scene that asked for none.
+    pub fn aovs(&self) -> Result<Option<crate::output::aov::AovImages>> {
+        let Some((buffers, decoder)) = &self.aovs else {
+            return Ok(None);
+        };
+        let mut words = Vec::with_capacity(buffers.len());
+        for (_, slot, buffer) in buffers {
+            let bytes = buffer.mapped()?;
+            // Mapped allocations are at least 4-byte aligned; a copy covers any other case.
+            let values: std::borrow::Cow<'_, [u32]> = match bytemuck::try_cast_slice(bytes) {
+                Ok(values) => values.into(),
+                Err(_) => bytes
+                    .chunks_exact(4)
+                    .map(|c| u32::from_ne_bytes([c[0], c[1], c[2], c[3]]))
+                    .collect::<Vec<_>>()
+                    .into(),
+            };
+            words.push((*slot, values));
+        }
+        let slots: Vec<SlotWords<'_>> = words
+            .iter()
+            .map(|(slot, values)| SlotWords {
+                slot: *slot,
+                words: values,
+            })
+            .collect();
+        Ok(Some(decoder.decode(self.extent(), &slots)))
     }
 
     /// What the culling pass kept per tile in the last frame drawn with readback; `None` when the
@@ -199,7 +260,13 @@ impl PreparedScene {
     /// Bytes of host-visible memory this scene holds for readback: its colour attachments' copies,
     /// plus, culled with tile readback asked for, the tile lists' and statistics' copies.
     pub fn host_readback_bytes(&self) -> u64 {
-        let images: u64 = self.readbacks.iter().map(Buffer::size).sum();
+        let images: u64 = self.readbacks.iter().map(Buffer::size).sum::<u64>()
+            + self
+                .aovs
+                .iter()
+                .flat_map(|(b, _)| b)
+                .map(|(_, _, b)| b.size())
+                .sum::<u64>();
         let bins = match &self.drawing {
             Drawing::Tiled(tiled) => tiled.bins_readback_bytes(),
             Drawing::Pass(_) => 0,

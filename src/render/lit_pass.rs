@@ -9,7 +9,9 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use super::aov::AovTargets;
 use super::baked::BakedConstants;
+pub use super::color_target::ColorTarget;
 use super::specialization::{LightFeatures, Specialization};
 use super::uniforms::DrawPush;
 use crate::gpu::descriptors;
@@ -77,44 +79,6 @@ pub enum BenchShaders {
     EveryVarying,
 }
 
-/// The lit colour attachment's format.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum ColorTarget {
-    /// RGBA32F: the unquantised frame is read back and the host quantises it in f64 (the default;
-    /// what the accuracy figures and the f32 readback rely on).
-    #[default]
-    Float32,
-    /// R8G8B8A8_UNORM, for `rgba8` output: the GPU clamps and rounds each channel, a quarter of the
-    /// bytes per pixel to clear, write and read back (on lavapipe, whose clear copies wide pixels
-    /// one at a time, the cheaper target). The read-back image holds k / 255.
-    Unorm8,
-}
-
-impl ColorTarget {
-    /// The cheapest target that renders `format` within the contract's 1 LSB: `Unorm8` for
-    /// `rgba8`, else `Float32` (sRGB encoding and rgba32f stay on the host, in f64).
-    pub fn for_output(format: crate::scene::OutputFormat) -> ColorTarget {
-        match format {
-            crate::scene::OutputFormat::Rgba8 => ColorTarget::Unorm8,
-            _ => ColorTarget::Float32,
-        }
-    }
-
-    pub(crate) fn format(self) -> vk::Format {
-        match self {
-            ColorTarget::Float32 => vk::Format::R32G32B32A32_SFLOAT,
-            ColorTarget::Unorm8 => vk::Format::R8G8B8A8_UNORM,
-        }
-    }
-
-    pub(crate) fn bytes_per_pixel(self) -> u64 {
-        match self {
-            ColorTarget::Float32 => 16,
-            ColorTarget::Unorm8 => 4,
-        }
-    }
-}
-
 /// What the pipeline is specialised on; equal keys can share a pipeline.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(crate) struct PipelineKey {
@@ -128,6 +92,8 @@ pub(crate) struct PipelineKey {
     pub(crate) baked: Option<BakedConstants>,
     /// The vertex stage reads each instance's transforms from binding 2 (`super::instances`).
     pub(crate) instanced: bool,
+    /// The extra outputs the fragment stage writes (`super::aov`); none for most scenes.
+    pub(crate) aov: AovTargets,
 }
 
 impl PipelineKey {
@@ -153,6 +119,10 @@ impl PipelineKey {
             samples: scene.image.samples,
             baked: None,
             instanced: super::plan::instanced(scene),
+            aov: match fragment {
+                FragmentStage::Lit => AovTargets::for_scene(scene),
+                _ => AovTargets::NONE,
+            },
         }
     }
 
@@ -315,6 +285,8 @@ pub(crate) fn create_pipeline_with(
 ) -> Result<Owned<vk::Pipeline>> {
     let (vert, frag, vertex_interface) = stage_modules(device, key, tiled)?;
     let vert = match (key.instanced, vertex_interface) {
+        // An AOV build's vertex module is already the one for its draws (`stage_modules`).
+        _ if key.aov.any() => vert,
         (true, Some(interface)) if tiled.is_none() => interface.vertex_instanced()?,
         (true, _) => {
             return Err(crate::Error::Internal(
@@ -333,6 +305,9 @@ pub(crate) fn create_pipeline_with(
     }
     if let Some(baked) = &key.baked {
         constants.extend(baked.constants());
+    }
+    if key.aov.any() {
+        constants.extend(key.aov.constants());
     }
     if let Some(
         TiledStage::Lit {
@@ -553,6 +528,21 @@ fn stage_modules(
         ))
     };
     match key.fragment {
+        FragmentStage::Lit if key.aov.any() => {
+            if tiled.is_some() || key.baked.is_some() {
+                return Err(crate::Error::Internal(
+                    "extra outputs are drawn by the single lit pass, unbaked",
+                ));
+            }
+            let aov = key
+                .specialization
+                .interface_for(device.info.max_stage_io_components, true);
+            Ok((
+                aov.aov_vertex(key.instanced)?,
+                Some((aov.aov_fragment()?, "lit.frag (AOV)")),
+                Some(aov),
+            ))
+        }
         FragmentStage::Lit if key.baked.is_some() => interface(LitInterface::Baked { position }),
         FragmentStage::Lit => interface(scene_interface),
         FragmentStage::LitFp16 => Ok((

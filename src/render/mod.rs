@@ -18,7 +18,9 @@
 // The `testing` feature makes the std140 mirrors, the specialisation and the culling pass public
 // for the integration tests (SPIR-V reflection of the mirrors, the culling pass against its f64
 // rule). They are not part of the API: without the feature they are private.
+mod aov;
 mod baked;
+mod color_target;
 #[cfg(feature = "testing")]
 pub mod cull_pass;
 #[cfg(not(feature = "testing"))]
@@ -250,6 +252,7 @@ impl Renderer {
             FrameShape::BenchShaders(_) => {}
         }
         check_color_target(format, options.color)?;
+        aov::check_frame(scene, options)?;
         check_limits(&self.device, scene)?;
         check_image_memory(&self.device, scene, options.color)?;
         let fragment = match (options.shape, options.precision) {
@@ -279,7 +282,12 @@ impl Renderer {
             PipelineChoice::Generic => key.generic(),
         };
         let single_pass = options.shape == FrameShape::Auto && !tiled::applies(scene);
-        if options.constants == Constants::Baked && fragment == FragmentStage::Lit && single_pass {
+        // An AOV build reads its lights and material as the plain pass does (no baked build).
+        if options.constants == Constants::Baked
+            && fragment == FragmentStage::Lit
+            && single_pass
+            && !key.aov.any()
+        {
             key.baked = baked::BakedConstants::for_scene(scene, &key.specialization);
         }
         let clear = background_clear(scene);

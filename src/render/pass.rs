@@ -29,7 +29,7 @@ impl Pass {
         extent: vk::Extent2D,
         names: &[&str],
     ) -> Result<Pass> {
-        let target = RenderTarget::new(device, extent, key.samples, key.color, names)?;
+        let target = RenderTarget::new(device, extent, key.samples, key.color, (names, key.aov))?;
         let pipeline = create_pipeline_for(device, layout, &target.pass_shape(), key)?;
         Ok(Pass { pipeline, target })
     }

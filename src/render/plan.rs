@@ -16,6 +16,8 @@ pub(crate) fn culled(scene: &Scene) -> bool {
         && positional_lights(scene) >= scene.culling.min_lights.max(1)
         // The culled lit pass has no textured build yet: a textured scene shades every light.
         && !SurfaceFeatures::of_scene(scene).textured
+        // Nor an AOV build (src/render/aov.rs): a scene with extra outputs shades every light.
+        && scene.image.outputs.aovs.is_empty()
 }
 
 /// The scene's point and spot lights: the culling pass's lights (`shading::culling::CullLights`).

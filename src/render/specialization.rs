@@ -11,7 +11,9 @@
 //! generic pipelines compute the same values.
 
 use super::surface::SurfaceFeatures;
-use crate::gpu::shader::{flat_light_capacity, textured_flat_light_capacity, LitInterface};
+use crate::gpu::shader::{
+    aov_flat_light_capacity, flat_light_capacity, textured_flat_light_capacity, LitInterface,
+};
 use crate::scene::{Cull, LightKind, Scene, ShadingModel};
 use crate::shading::{eye_lights, EyeLight};
 
@@ -232,15 +234,26 @@ impl Specialization {
     /// where a local viewer or a positional light needs it, and the lights as flat inputs where the
     /// counts are exact and all of them fit ([`flat_light_capacity`]), else read from LightBuffer.
     pub fn interface(&self, max_stage_io_components: u32) -> LitInterface {
+        self.interface_for(max_stage_io_components, false)
+    }
+
+    /// [`Specialization::interface`] of a pipeline that also writes extra outputs (`aov`): its
+    /// build carries the point always, and the flat lights fit in the locations the outputs'
+    /// varyings leave ([`aov_flat_light_capacity`]).
+    pub fn interface_for(&self, max_stage_io_components: u32, aov: bool) -> LitInterface {
         if self.vertex_rate {
             return LitInterface::Gouraud;
         }
         let l = &self.lights;
+        let capacity = |textured: bool| match (aov, textured) {
+            (true, _) => aov_flat_light_capacity(max_stage_io_components, textured),
+            (false, true) => textured_flat_light_capacity(max_stage_io_components),
+            (false, false) => flat_light_capacity(max_stage_io_components),
+        };
         if self.surface.textured {
             let counts = [l.directional, l.point, l.spot];
             let total: u32 = counts.iter().sum();
-            let fits = !counts.contains(&DYNAMIC_COUNT)
-                && total <= textured_flat_light_capacity(max_stage_io_components);
+            let fits = !counts.contains(&DYNAMIC_COUNT) && total <= capacity(true);
             return LitInterface::Textured {
                 color: self.surface.vertex_color,
                 tangent: self.surface.tangent(),
@@ -248,13 +261,13 @@ impl Specialization {
             };
         }
         // DYNAMIC_COUNT is non-zero: the generic pipeline keeps the point.
-        let position = self.local_viewer || l.point != 0 || l.spot != 0;
+        let position = aov || self.local_viewer || l.point != 0 || l.spot != 0;
         let counts = [l.directional, l.point, l.spot];
         let flat_lights = if counts.contains(&DYNAMIC_COUNT) {
             0
         } else {
             let total: u32 = counts.iter().sum();
-            if total <= flat_light_capacity(max_stage_io_components) {
+            if total <= capacity(false) {
                 total
             } else {
                 0

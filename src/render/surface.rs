@@ -65,6 +65,8 @@ impl SurfaceFeatures {
                 MaterialKind::Unlit { .. } => f.unlit = true,
             }
         }
+        // The `uv` output reads the mesh's UVs, which only the textured pass has.
+        f.textured |= scene.image.outputs.aovs.contains(crate::scene::Aov::Uv);
         if f.textured {
             f
         } else {

@@ -18,6 +18,7 @@ pub mod gltf;
 mod mesh;
 pub mod model;
 mod obj;
+pub mod outputs;
 mod resolve;
 mod schema;
 mod surface;
@@ -35,6 +36,7 @@ pub use check::{MAX_IMAGE_SIZE, MAX_LIGHTS, MAX_MATERIALS};
 pub use finite::MAX_EYE_COORDINATE;
 pub use mesh::{Mesh, MeshPart, VertexAttributes};
 pub use model::{is_model_path, CameraChoice, ModelOptions};
+pub use outputs::{Aov, AovFiles, AovSet, Outputs, Space};
 
 use crate::input::ReadPolicy;
 use crate::Result;
@@ -95,6 +97,22 @@ impl Scene {
     /// extension (`.json` is JSON, anything else TOML), and is the base for relative mesh paths.
     pub fn from_str(text: &str, path: &Path) -> Result<Scene> {
         SceneLoader::new().from_str(text, path)
+    }
+
+    /// Adds `aovs` to the outputs the scene asks for (`illum render --aov`), with the checks
+    /// `image.outputs` gets.
+    pub fn request_outputs(&mut self, aovs: AovSet) -> Result<()> {
+        if aovs.contains(Aov::Uv) && self.shading.rate == ShadingRate::Vertex {
+            return Err(crate::Error::SceneValue {
+                path: self.source.clone(),
+                key: "image.outputs".to_string(),
+                message: "\"uv\" needs shading.rate = \"fragment\": per-vertex shading draws no \
+                          UVs"
+                .to_string(),
+            });
+        }
+        self.image.outputs.aovs = aovs.iter().chain(self.image.outputs.aovs.iter()).collect();
+        Ok(())
     }
 
     /// Width / height.
@@ -211,6 +229,8 @@ pub struct ImageSettings {
     pub samples: u32,
     /// Linear RGB; alpha is 1.
     pub background: DVec3,
+    /// `image.outputs` and its keys: what a frame writes beside its colour.
+    pub outputs: Outputs,
 }
 
 /// How the rendered values are stored.
@@ -435,6 +455,29 @@ pub struct Object {
     pub cull: Cull,
     /// One material index (into [`Scene::materials`]) per part of the mesh.
     pub part_materials: Vec<usize>,
+    /// Where it came from, as the `object_id` and `instance_id` outputs number it.
+    pub ids: ObjectIds,
+}
+
+/// An object's `object_id` and `instance_id` ([`Aov::ObjectId`], [`Aov::InstanceId`]): both at
+/// least 1 (0 is background).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ObjectIds {
+    /// 1 + its `objects[]` index, or 1 + the scene file's object count + its glTF node for an
+    /// object of an included glTF file or a model file.
+    pub object: u32,
+    /// 1 + its placement's index among its object's instances; 1 for an object placed once.
+    pub instance: u32,
+}
+
+impl ObjectIds {
+    /// Object `object` (0-based), placed once.
+    pub fn single(object: usize) -> ObjectIds {
+        ObjectIds {
+            object: object as u32 + 1,
+            instance: 1,
+        }
+    }
 }
 
 /// Face culling, resolved from `cull = "auto"` with the mesh's closedness.

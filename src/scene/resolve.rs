@@ -26,7 +26,7 @@ use super::obj::LoadedObj;
 use super::schema::{RawCull, RawMaterial, RawObject};
 use super::texture::load::{ImageFiles, SceneImages};
 use super::texture::{MapSlot, TextureImage};
-use super::{gltf, obj, tangents, Cull, Material, Mesh, Object, Warning};
+use super::{gltf, obj, tangents, Cull, Material, Mesh, Object, ObjectIds, Warning};
 use crate::input::ReadPolicy;
 use crate::{Error, Result};
 
@@ -132,7 +132,7 @@ impl Builder<'_> {
     fn push_object(
         &mut self,
         mesh: usize,
-        transform: DMat4,
+        (transform, ids): (DMat4, ObjectIds),
         cull: Cull,
         parts: Vec<Option<usize>>,
     ) {
@@ -141,6 +141,7 @@ impl Builder<'_> {
             transform,
             cull,
             part_materials: Vec::new(),
+            ids,
         };
         self.pending.push((object, parts));
     }
@@ -217,7 +218,8 @@ impl Builder<'_> {
         })
     }
 
-    /// One object per instance of the glTF file at `path`, under `parent`.
+    /// One object per instance of the glTF file at `path`, under `parent`. `origin` numbers them:
+    /// the scene file's object and its placement, or an included file's, numbered by node.
     fn gltf_objects(
         &mut self,
         key: &str,
@@ -225,6 +227,7 @@ impl Builder<'_> {
         parent: DMat4,
         material: Option<usize>,
         cull: RawCull,
+        origin: GltfOrigin,
     ) -> Result<()> {
         let model = self
             .files
@@ -277,10 +280,30 @@ impl Builder<'_> {
                 RawCull::Back => Cull::Back,
                 RawCull::None => Cull::None,
             };
-            self.push_object(mesh, transform, cull, parts);
+            let (j, count) = instance.placement;
+            let ids = match origin {
+                GltfOrigin::Included { object_count } => ObjectIds {
+                    object: (object_count + 1 + instance.node) as u32,
+                    instance: j as u32 + 1,
+                },
+                GltfOrigin::Object { index, placement } => ObjectIds {
+                    object: index as u32 + 1,
+                    instance: (placement * count + j) as u32 + 1,
+                },
+            };
+            self.push_object(mesh, (transform, ids), cull, parts);
         }
         Ok(())
     }
+}
+
+/// Where a glTF file's objects come from, for their [`ObjectIds`].
+#[derive(Debug, Clone, Copy)]
+enum GltfOrigin {
+    /// `include`, in a scene file with `object_count` objects.
+    Included { object_count: usize },
+    /// `objects[index].mesh`, at its placement `placement` (of `objects[index].instances`).
+    Object { index: usize, placement: usize },
 }
 
 /// Everything the objects resolve to.
@@ -315,7 +338,17 @@ pub(super) fn objects(
         warnings: Vec::new(),
     };
     if let Some(path) = include {
-        b.gltf_objects("include", path, DMat4::IDENTITY, None, RawCull::Auto)?;
+        let origin = GltfOrigin::Included {
+            object_count: raw.len(),
+        };
+        b.gltf_objects(
+            "include",
+            path,
+            DMat4::IDENTITY,
+            None,
+            RawCull::Auto,
+            origin,
+        )?;
     }
     // Scene materials come first in `materials`, in the map's order.
     let index_of: HashMap<&str, usize> = named
@@ -366,8 +399,12 @@ pub(super) fn objects(
         };
         if is_gltf_path(Path::new(&o.mesh)) {
             let path = scene_relative(check, &o.mesh);
-            for transform in placements {
-                b.gltf_objects(&key, &path, transform, material, o.cull)?;
+            for (placement, transform) in placements.into_iter().enumerate() {
+                let origin = GltfOrigin::Object {
+                    index: i,
+                    placement,
+                };
+                b.gltf_objects(&key, &path, transform, material, o.cull, origin)?;
             }
             continue;
         }
@@ -381,8 +418,12 @@ pub(super) fn objects(
             RawCull::Auto | RawCull::None => Cull::None,
             RawCull::Back => Cull::Back,
         };
-        for transform in placements {
-            b.push_object(mesh, transform, cull, parts.clone());
+        for (placement, transform) in placements.into_iter().enumerate() {
+            let ids = ObjectIds {
+                object: i as u32 + 1,
+                instance: placement as u32 + 1,
+            };
+            b.push_object(mesh, (transform, ids), cull, parts.clone());
         }
     }
 

@@ -55,6 +55,12 @@ pub(super) struct RawImage {
     pub format: Option<RawFormat>,
     pub samples: i64,
     pub background: [f64; 3],
+    /// What a frame writes: `"color"` and any AOVs (`docs/outputs.md`); omitted: colour only.
+    pub outputs: Option<Vec<String>>,
+    pub position_space: Option<RawSpace>,
+    pub normal_space: Option<RawSpace>,
+    pub aov_files: Option<RawAovFiles>,
+    pub aov_name: Option<String>,
 }
 
 impl Default for RawImage {
@@ -65,8 +71,29 @@ impl Default for RawImage {
             format: None,
             samples: 1,
             background: [0.0; 3],
+            outputs: None,
+            position_space: None,
+            normal_space: None,
+            aov_files: None,
+            aov_name: None,
         }
     }
+}
+
+/// `image.position_space`, `image.normal_space`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub(super) enum RawSpace {
+    World,
+    Eye,
+}
+
+/// `image.aov_files`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub(super) enum RawAovFiles {
+    Layers,
+    Separate,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]

@@ -55,6 +55,12 @@ pub(super) fn validate(
     };
     let image = image(&check, &raw.image)?;
     let shading = shading(&check, &raw.shading)?;
+    if image.outputs.aovs.contains(super::Aov::Uv) && shading.rate == ShadingRate::Vertex {
+        return Err(check.error(
+            "image.outputs",
+            "\"uv\" needs shading.rate = \"fragment\": per-vertex shading draws no UVs",
+        ));
+    }
     let culling = culling(&check, &raw.culling)?;
     let mut images = SceneImages::default();
     let mut warnings = Vec::new();
@@ -268,6 +274,7 @@ fn image(check: &Check, raw: &RawImage) -> Result<ImageSettings> {
         }),
         samples,
         background: check.non_negative3("image.background", raw.background)?,
+        outputs: super::outputs::validate(check, raw)?,
     })
 }
 

@@ -114,7 +114,8 @@ fn import(path: &Path, policy: &ReadPolicy, budgets: &Budgets) -> Result<GltfMod
                 Some(local) => local.iter().map(|m| p.world * *m).collect(),
                 None => vec![p.world],
             };
-            for world in placements {
+            let count = placements.len();
+            for (k, world) in placements.into_iter().enumerate() {
                 if !super::drawable(&world) {
                     singular.push(p.node);
                     continue;
@@ -123,6 +124,8 @@ fn import(path: &Path, policy: &ReadPolicy, budgets: &Budgets) -> Result<GltfMod
                     model.instances.push(Instance {
                         mesh: g,
                         transform: world,
+                        node: p.node,
+                        placement: (k, count),
                     });
                 }
             }

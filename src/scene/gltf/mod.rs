@@ -64,6 +64,11 @@ pub(crate) struct Instance {
     pub mesh: usize,
     /// The node's world transform (invertible).
     pub transform: DMat4,
+    /// The node's index in the file (the `object_id` output's provenance).
+    pub node: usize,
+    /// Its EXT_mesh_gpu_instancing placement, and the node's count of them: (0, 1) for a node
+    /// without the extension.
+    pub placement: (usize, usize),
 }
 
 /// A camera's projection.

@@ -1,0 +1,331 @@
+//! The extra outputs (AOVs) of a lit pass: which attachments a scene's outputs need
+//! ([`AovTargets`], part of the pipeline key), and the values read back from them decoded into the
+//! images a user asked for ([`decode`]).
+//!
+//! The lit fragment stage writes them beside the colour, in the same invocation of the same draw
+//! (`shaders/include/aov.glsl`, built with `ILLUM_AOV`). Each attachment has a fixed location and
+//! an integer format holding the values' bits: the render pass's MSAA resolve of an integer
+//! attachment takes one sample (sample 0, `VK_RESOLVE_MODE_SAMPLE_ZERO_BIT`, which in Vulkan's
+//! standard sample positions for 2, 4 and 8 samples is one of those nearest the pixel centre), so
+//! under MSAA an ID, a depth and a normal come from one surface and are never averaged. Absent
+//! outputs get `VK_ATTACHMENT_UNUSED` at their location.
+//!
+//! A scene with AOVs is drawn by the single lit pass (never culled, `super::plan`), instanced or
+//! not: its draws number their instances by object (`gl_InstanceIndex` is the object's index in
+//! the scene), which the IDs attachment carries. A scene with none gets none of this: its key,
+//! modules, pipeline and draws are those it had before AOVs existed.
+
+use ash::vk;
+use glam::{DMat3, DMat4, DVec3};
+
+use crate::output::aov::{AovChannel, AovImage, AovImages};
+use crate::scene::{Aov, ObjectIds, Outputs, Scene, Space};
+
+/// The first specialisation constant of aov.glsl (`AOV_DEPTH`); the others follow.
+const FIRST_CONSTANT: u32 = 48;
+
+/// One extra attachment, by its location in lit.frag (aov.glsl).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(crate) enum AovSlot {
+    /// Location 1: depth, R32_UINT.
+    Depth,
+    /// Location 2: the eye-space point, RGBA32_UINT.
+    Position,
+    /// Location 3: the eye-space normal, RGBA32_UINT.
+    Normal,
+    /// Location 4: UV set 0, RG32_UINT.
+    Uv,
+    /// Location 5: object and material, each plus 1, RG32_UINT.
+    Ids,
+}
+
+impl AovSlot {
+    const ALL: [AovSlot; 5] = [
+        AovSlot::Depth,
+        AovSlot::Position,
+        AovSlot::Normal,
+        AovSlot::Uv,
+        AovSlot::Ids,
+    ];
+
+    /// Its fragment output location.
+    pub(crate) fn location(self) -> usize {
+        self as usize + 1
+    }
+
+    /// Its attachment format.
+    pub(crate) fn format(self) -> vk::Format {
+        match self {
+            AovSlot::Depth => vk::Format::R32_UINT,
+            AovSlot::Position | AovSlot::Normal => vk::Format::R32G32B32A32_UINT,
+            AovSlot::Uv | AovSlot::Ids => vk::Format::R32G32_UINT,
+        }
+    }
+
+    /// 32-bit words per pixel.
+    pub(crate) fn words(self) -> usize {
+        match self {
+            AovSlot::Depth => 1,
+            AovSlot::Position | AovSlot::Normal => 4,
+            AovSlot::Uv | AovSlot::Ids => 2,
+        }
+    }
+
+    /// Its clear value's bits, as the f32 clear colour carries them: `inf` depth, zeros else.
+    pub(crate) fn clear(self) -> [f32; 4] {
+        match self {
+            AovSlot::Depth => [f32::INFINITY, 0.0, 0.0, 0.0],
+            _ => [0.0; 4],
+        }
+    }
+
+    /// A debug name.
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            AovSlot::Depth => "aov depth",
+            AovSlot::Position => "aov position",
+            AovSlot::Normal => "aov normal",
+            AovSlot::Uv => "aov uv",
+            AovSlot::Ids => "aov ids",
+        }
+    }
+}
+
+/// Which extra attachments a lit pipeline writes: its `AOV_*` constants and its render pass's
+/// attachments at locations 1 to 5.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub(crate) struct AovTargets {
+    present: [bool; 5],
+}
+
+impl AovTargets {
+    /// None: the colour alone.
+    pub(crate) const NONE: AovTargets = AovTargets {
+        present: [false; 5],
+    };
+
+    /// What `scene`'s outputs need: the point for position (depth then comes from it), else a
+    /// depth of its own; the normal; UV set 0; the IDs for object, material, instance and
+    /// coverage.
+    pub(crate) fn for_scene(scene: &Scene) -> AovTargets {
+        let aovs = scene.image.outputs.aovs;
+        let has = |a: Aov| aovs.contains(a);
+        let ids = has(Aov::ObjectId) || has(Aov::MaterialId) || has(Aov::InstanceId);
+        AovTargets {
+            present: [
+                has(Aov::Depth) && !has(Aov::Position),
+                has(Aov::Position),
+                has(Aov::Normal),
+                has(Aov::Uv),
+                ids || has(Aov::Coverage),
+            ],
+        }
+    }
+
+    /// Whether any extra attachment is drawn.
+    pub(crate) fn any(self) -> bool {
+        self.present.contains(&true)
+    }
+
+    /// Whether `slot` is drawn.
+    pub(crate) fn has(self, slot: AovSlot) -> bool {
+        self.present[slot as usize]
+    }
+
+    /// The drawn slots, by location.
+    pub(crate) fn slots(self) -> impl Iterator<Item = AovSlot> {
+        AovSlot::ALL.into_iter().filter(move |s| self.has(*s))
+    }
+
+    /// Colour locations the render pass has: the colour's, then up to the last drawn slot.
+    pub(crate) fn locations(self) -> usize {
+        self.slots().last().map_or(1, |s| s.location() + 1)
+    }
+
+    /// `(constant_id, value)` of aov.glsl's `AOV_*` constants.
+    pub(crate) fn constants(self) -> [(u32, u32); 5] {
+        let mut out = [(0, 0); 5];
+        for (k, slot) in out.iter_mut().enumerate() {
+            *slot = (FIRST_CONSTANT + k as u32, u32::from(self.present[k]));
+        }
+        out
+    }
+}
+
+/// Refuses what a scene with extra outputs cannot be drawn as: another fragment stage than the
+/// f32 lit pass's, another frame than the single pass, and (not yet) coverage under MSAA.
+pub(crate) fn check_frame(scene: &Scene, options: &super::FrameOptions) -> crate::Result<()> {
+    let aovs = scene.image.outputs.aovs;
+    if aovs.is_empty() {
+        return Ok(());
+    }
+    let refuse = |message: &str| {
+        Err(crate::Error::InvalidUse {
+            what: "image.outputs".to_string(),
+            message: message.to_string(),
+        })
+    };
+    if options.precision != super::Precision::F32 || options.shape != super::FrameShape::Auto {
+        return refuse("extra outputs are written by the f32 lit pass, in its own frame shape");
+    }
+    if aovs.contains(Aov::Coverage) && scene.image.samples > 1 {
+        return Err(crate::Error::SceneValue {
+            path: scene.source.clone(),
+            key: "image.outputs".to_string(),
+            message: format!(
+                "\"coverage\" with image.samples = {} is not drawn yet (its fraction of samples \
+                 needs a per-sample resolve): use one sample, or leave coverage out",
+                scene.image.samples
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// The words read back from one drawn slot, row-major, [`AovSlot::words`] per pixel.
+pub(crate) struct SlotWords<'a> {
+    pub(crate) slot: AovSlot,
+    pub(crate) words: &'a [u32],
+}
+
+/// What turns a frame's words into the images its scene asked for, kept by the prepared scene:
+/// the outputs, each object's IDs and the camera.
+#[derive(Debug, Clone)]
+pub(crate) struct AovDecoder {
+    outputs: Outputs,
+    objects: Vec<ObjectIds>,
+    /// World from eye: the inverse view, in f64.
+    eye_to_world: DMat4,
+}
+
+impl AovDecoder {
+    /// The decoder of `scene`'s frames.
+    pub(crate) fn new(scene: &Scene) -> AovDecoder {
+        AovDecoder {
+            outputs: scene.image.outputs.clone(),
+            objects: scene.objects.iter().map(|o| o.ids).collect(),
+            eye_to_world: scene.camera.view().inverse(),
+        }
+    }
+
+    /// The images asked for, from the words a frame wrote: IDs mapped through the scene's
+    /// objects, points and normals taken to the space asked for in f64, depth from the point
+    /// where the point was drawn.
+    pub(crate) fn decode(&self, extent: (u32, u32), slots: &[SlotWords<'_>]) -> AovImages {
+        decode(self, extent, slots)
+    }
+}
+
+fn decode(decoder: &AovDecoder, (width, height): (u32, u32), slots: &[SlotWords<'_>]) -> AovImages {
+    let pixels = width as usize * height as usize;
+    let words = |slot: AovSlot| slots.iter().find(|s| s.slot == slot).map(|s| s.words);
+    let floats = |w: &[u32], k: usize, n: usize| -> Vec<f32> {
+        (0..pixels).map(|p| f32::from_bits(w[p * n + k])).collect()
+    };
+    let outputs = &decoder.outputs;
+    let eye_to_world = decoder.eye_to_world;
+    // The view's rotation is orthonormal (a look-at), so normals go through the same 3x3.
+    let rotation = DMat3::from_mat4(eye_to_world);
+    let ids = words(AovSlot::Ids);
+    let covered = |p: usize| ids.is_some_and(|w| w[p * 2] != 0);
+    let mut images = Vec::new();
+    for aov in outputs.aovs.iter() {
+        let channels = match aov {
+            Aov::Depth => {
+                let depth = match (words(AovSlot::Depth), words(AovSlot::Position)) {
+                    (Some(w), _) => floats(w, 0, 1),
+                    // Depth from the point: background's point is (0, 0, 0), its depth inf.
+                    (None, Some(w)) => (0..pixels)
+                        .map(|p| {
+                            let z = f32::from_bits(w[p * 4 + 2]);
+                            if z == 0.0 {
+                                f32::INFINITY
+                            } else {
+                                -z
+                            }
+                        })
+                        .collect(),
+                    (None, None) => vec![f32::INFINITY; pixels],
+                };
+                vec![("depth", AovChannel::F32(depth))]
+            }
+            Aov::Position | Aov::Normal => {
+                let (slot, space, point) = if aov == Aov::Position {
+                    (AovSlot::Position, outputs.position_space, true)
+                } else {
+                    (AovSlot::Normal, outputs.normal_space, false)
+                };
+                let w = words(slot).unwrap_or(&[]);
+                let mut xyz = [vec![0.0; pixels], vec![0.0; pixels], vec![0.0; pixels]];
+                for p in 0..pixels.min(w.len() / 4) {
+                    let v = DVec3::new(
+                        f64::from(f32::from_bits(w[p * 4])),
+                        f64::from(f32::from_bits(w[p * 4 + 1])),
+                        f64::from(f32::from_bits(w[p * 4 + 2])),
+                    );
+                    let background = if point {
+                        !covered(p) && v == DVec3::ZERO
+                    } else {
+                        false
+                    };
+                    let v = match (space, point, background) {
+                        (_, _, true) | (Space::Eye, _, _) => v,
+                        (Space::World, true, false) => eye_to_world.transform_point3(v),
+                        (Space::World, false, false) => rotation * v,
+                    };
+                    for (c, value) in xyz.iter_mut().zip([v.x, v.y, v.z]) {
+                        c[p] = value as f32;
+                    }
+                }
+                let [x, y, z] = xyz;
+                let (nx, ny, nz) = if point {
+                    ("position.X", "position.Y", "position.Z")
+                } else {
+                    ("normal.X", "normal.Y", "normal.Z")
+                };
+                vec![
+                    (nx, AovChannel::F32(x)),
+                    (ny, AovChannel::F32(y)),
+                    (nz, AovChannel::F32(z)),
+                ]
+            }
+            Aov::Uv => {
+                let w = words(AovSlot::Uv).unwrap_or(&[]);
+                vec![
+                    ("uv.U", AovChannel::F32(floats(w, 0, 2))),
+                    ("uv.V", AovChannel::F32(floats(w, 1, 2))),
+                ]
+            }
+            Aov::ObjectId | Aov::InstanceId | Aov::MaterialId => {
+                let w = ids.unwrap_or(&[]);
+                let id = |p: usize| -> u32 {
+                    let (object, material) = (w[p * 2], w[p * 2 + 1]);
+                    let index = object.checked_sub(1).map(|o| o as usize);
+                    let Some(o) = index.and_then(|o| decoder.objects.get(o)) else {
+                        return 0;
+                    };
+                    match aov {
+                        Aov::ObjectId => o.object,
+                        Aov::InstanceId => o.instance,
+                        _ => material,
+                    }
+                };
+                vec![(aov.name(), AovChannel::U32((0..pixels).map(id).collect()))]
+            }
+            Aov::Coverage => {
+                // One sample per pixel (multisampled scenes are refused coverage while
+                // preparing): the pixel is its object's, or background's.
+                let coverage = (0..pixels)
+                    .map(|p| if covered(p) { 1.0 } else { 0.0 })
+                    .collect();
+                vec![("coverage", AovChannel::F32(coverage))]
+            }
+        };
+        images.push(AovImage { aov, channels });
+    }
+    AovImages {
+        width,
+        height,
+        images,
+    }
+}

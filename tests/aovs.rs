@@ -1,0 +1,353 @@
+//! The extra outputs (AOVs, `docs/outputs.md`) against the f64 ray cast (`reference::raycast`) at
+//! pixel centres, under the validation layer:
+//! - depth and position within a relative bound, normals within an angle, UV within a bound;
+//! - object, material and instance IDs exactly the reference's away from edges, and at edges one
+//!   of the objects that meet there (the reference's 3x3 neighbourhood), never a third value;
+//! - with MSAA 4x too, where every output of a pixel comes from one sample: a depth is the depth
+//!   of the surface whose ID the pixel has, never an average of two;
+//! - the colour of a frame with AOVs is the colour of the same frame without them, bit for bit.
+
+mod common;
+
+use common::{scene, with_validated_context};
+use glam::{DMat3, DVec3};
+use illum::output::aov::{AovChannel, AovImages};
+use illum::reference::{render_reference, render_reference_at, ReferenceImage};
+use illum::render::Renderer;
+use illum::scene::{Aov, OutputFormat, Scene};
+
+/// The bounds of one sample per pixel, where every output is its fragment's at the pixel centre
+/// (f32 interpolation; measured about 3e-7, 3e-7 and 7e-7): depth and position relative to the
+/// distance from the camera, normals as an angle in radians, UV absolute.
+const ONE_SAMPLE: Bounds = Bounds {
+    relative: 1e-5,
+    angle: 1e-5,
+    uv: 1e-5,
+};
+
+/// The bounds under MSAA, where a pixel's outputs are those of the fragment that covered its
+/// sample 0, interpolated at the pixel centre: where another triangle of the same mesh covers the
+/// centre, sample 0's triangle's attributes are continued past its edge, which on the sphere's
+/// facets differs from the centre's triangle by up to about 9e-4 (depth), 5e-3 rad (normal) and
+/// 1.5e-3 (UV), measured.
+const MSAA: Bounds = Bounds {
+    relative: 3e-3,
+    angle: 1.5e-2,
+    uv: 5e-3,
+};
+
+/// Error bounds against the reference.
+struct Bounds {
+    relative: f64,
+    angle: f64,
+    uv: f64,
+}
+
+const OUTPUTS: &str = r#"outputs = ["color", "depth", "position", "normal", "uv", "object_id",
+    "material_id", "instance_id", "coverage"]"#;
+
+/// A sphere, a rotated cube and a plane placed twice (instances), off-axis so that world space
+/// differs from eye space.
+fn objects(samples: u32) -> String {
+    let outputs = if samples == 1 {
+        OUTPUTS.to_string()
+    } else {
+        OUTPUTS.replace(", \"coverage\"", "")
+    };
+    format!(
+        r#"
+[image]
+width = 160
+height = 120
+samples = {samples}
+format = "rgba32f"
+{outputs}
+
+[camera]
+eye = [1.0, 1.4, 4.2]
+target = [0, 0, 0]
+
+[materials.red]
+diffuse = [0.8, 0.2, 0.2]
+[materials.blue]
+diffuse = [0.2, 0.3, 0.8]
+specular = [0.5, 0.5, 0.5]
+shininess = 20
+
+[[objects]]
+mesh = "sphere"
+material = "red"
+translate = [-1.1, 0.2, 0]
+
+[[objects]]
+mesh = "cube"
+material = "blue"
+translate = [1.1, 0, 0.3]
+rotate = [20, 35, 0]
+scale = 0.7
+
+[[objects]]
+mesh = "plane"
+rotate = [-90, 0, 0]
+scale = 0.8
+translate = [0, -1.2, 0]
+instances = [{{ translate = [-1, 0, 0] }}, {{ translate = [1, 0, 0.5] }}]
+
+[[lights]]
+type = "directional"
+direction = [-0.3, -0.5, -1]
+"#
+    )
+}
+
+fn render_aovs(scene: &Scene) -> (Vec<f32>, AovImages) {
+    with_validated_context(|context| {
+        let mut renderer = Renderer::new(context).expect("renderer");
+        let prepared = renderer
+            .prepare(scene, OutputFormat::Rgba32f)
+            .expect("prepare");
+        renderer.draw(&prepared, true).expect("draw");
+        let color = renderer.read(&prepared).expect("read").rgba;
+        let aovs = prepared
+            .aovs()
+            .expect("aovs")
+            .expect("the scene asks for AOVs");
+        (color, aovs)
+    })
+}
+
+fn floats<'a>(aovs: &'a AovImages, aov: Aov, channel: &str) -> &'a [f32] {
+    match aovs.get(aov).and_then(|i| i.channel(channel)) {
+        Some(AovChannel::F32(v)) => v,
+        other => panic!("{aov:?} {channel}: {other:?}"),
+    }
+}
+
+fn ids(aovs: &AovImages, aov: Aov) -> &[u32] {
+    match aovs.get(aov).and_then(|i| i.channel(aov.name())) {
+        Some(AovChannel::U32(v)) => v,
+        other => panic!("{aov:?}: {other:?}"),
+    }
+}
+
+fn vec3(aovs: &AovImages, aov: Aov, p: usize) -> DVec3 {
+    let name = aov.name();
+    let c = |axis: &str| f64::from(floats(aovs, aov, &format!("{name}.{axis}"))[p]);
+    DVec3::new(c("X"), c("Y"), c("Z"))
+}
+
+/// The reference's ID of `aov` at pixel `p` (0 for background).
+fn reference_id(scene: &Scene, reference: &ReferenceImage, aov: Aov, p: usize) -> u32 {
+    reference.pixels[p]
+        .surface
+        .as_ref()
+        .map_or(0, |s| match aov {
+            Aov::ObjectId => scene.objects[s.object].ids.object,
+            Aov::InstanceId => scene.objects[s.object].ids.instance,
+            Aov::MaterialId => s.material as u32 + 1,
+            _ => unreachable!(),
+        })
+}
+
+/// The reference's IDs of `aov` in the 3x3 neighbourhood of pixel `p`.
+fn neighbour_ids(scene: &Scene, reference: &ReferenceImage, aov: Aov, p: usize) -> Vec<u32> {
+    let (w, h) = (reference.width as usize, reference.height as usize);
+    let (x, y) = (p % w, p / w);
+    let mut out = Vec::new();
+    for ny in y.saturating_sub(1)..(y + 2).min(h) {
+        for nx in x.saturating_sub(1)..(x + 2).min(w) {
+            out.push(reference_id(scene, reference, aov, ny * w + nx));
+        }
+    }
+    out
+}
+
+/// Checks the IDs against `reference`: exactly its IDs away from its edges, one of its IDs in the
+/// 3x3 neighbourhood at them.
+fn check_ids(name: &str, scene: &Scene, aovs: &AovImages, reference: &ReferenceImage) {
+    let mask = reference.edge_mask();
+    for p in 0..reference.pixels.len() {
+        for aov in [Aov::ObjectId, Aov::MaterialId, Aov::InstanceId] {
+            let got = ids(aovs, aov)[p];
+            if mask[p] {
+                let allowed = neighbour_ids(scene, reference, aov, p);
+                assert!(
+                    allowed.contains(&got),
+                    "{name}: pixel {p} (edge): {aov:?} {got} is none of {allowed:?}"
+                );
+            } else {
+                let expected = reference_id(scene, reference, aov, p);
+                assert_eq!(got, expected, "{name}: pixel {p}: {aov:?}");
+            }
+        }
+    }
+}
+
+/// Checks the floats against the reference at pixel centres where the pixel shows the
+/// reference's object, away from its edges, and background's values where it shows background;
+/// returns the worst errors (depth, position, normal angle, UV) and the pixels compared.
+fn check_against_reference(name: &str, scene: &Scene, aovs: &AovImages) -> ([f64; 4], usize) {
+    let reference = render_reference(scene);
+    let mask = reference.edge_mask();
+    let view = scene.camera.view();
+    let to_world = view.inverse();
+    let rotation = DMat3::from_mat4(to_world);
+    let depth = floats(aovs, Aov::Depth, "depth");
+    let mut worst = [0.0f64; 4];
+    let mut compared = 0;
+    for (p, pixel) in reference.pixels.iter().enumerate() {
+        let id = ids(aovs, Aov::ObjectId)[p];
+        let Some(surface) = &pixel.surface else {
+            if !mask[p] && id == 0 {
+                assert_eq!(depth[p], f32::INFINITY, "{name}: background depth at {p}");
+                assert_eq!(vec3(aovs, Aov::Position, p), DVec3::ZERO);
+                assert_eq!(vec3(aovs, Aov::Normal, p), DVec3::ZERO);
+            }
+            continue;
+        };
+        // Compared where the pixel shows the reference's object: everywhere off the edges.
+        if id != scene.objects[surface.object].ids.object || mask[p] {
+            continue;
+        }
+        compared += 1;
+        let distance = surface.position.length();
+        let d = (f64::from(depth[p]) + surface.position.z).abs() / distance;
+        let world = to_world.transform_point3(surface.position);
+        let position = (vec3(aovs, Aov::Position, p) - world).length() / distance;
+        let normal = vec3(aovs, Aov::Normal, p);
+        let expected = rotation * surface.normal;
+        let angle = normal.normalize().dot(expected).clamp(-1.0, 1.0).acos();
+        let [u, v] = [
+            floats(aovs, Aov::Uv, "uv.U")[p],
+            floats(aovs, Aov::Uv, "uv.V")[p],
+        ];
+        let uv = (f64::from(u) - surface.uv.x)
+            .abs()
+            .max((f64::from(v) - surface.uv.y).abs());
+        assert!(
+            (normal.length() - 1.0).abs() < 1e-5,
+            "{name}: normal at {p} is not unit: {normal}"
+        );
+        for (k, error) in [d, position, angle, uv].into_iter().enumerate() {
+            worst[k] = worst[k].max(error);
+        }
+    }
+    println!(
+        "{name}: {compared} pixels: depth {:.2e}, position {:.2e} (relative), normal {:.2e} rad, \
+         uv {:.2e}",
+        worst[0], worst[1], worst[2], worst[3]
+    );
+    (worst, compared)
+}
+
+fn assert_within(name: &str, bounds: &Bounds, (worst, compared): ([f64; 4], usize), pixels: usize) {
+    assert!(
+        compared * 4 >= pixels,
+        "{name}: only {compared} of {pixels} pixels compared"
+    );
+    let [depth, position, angle, uv] = worst;
+    assert!(depth <= bounds.relative, "{name}: depth {depth:e}");
+    assert!(position <= bounds.relative, "{name}: position {position:e}");
+    assert!(angle <= bounds.angle, "{name}: normal {angle:e} rad");
+    assert!(uv <= bounds.uv, "{name}: uv {uv:e}");
+}
+
+#[test]
+fn every_output_matches_the_ray_cast_at_pixel_centres() {
+    let scene = scene("aovs", &objects(1));
+    let (_, aovs) = render_aovs(&scene);
+    let pixels = (scene.image.width * scene.image.height) as usize;
+    check_ids("one sample", &scene, &aovs, &render_reference(&scene));
+    let result = check_against_reference("one sample", &scene, &aovs);
+    assert_within("one sample", &ONE_SAMPLE, result, pixels);
+    // Both instances of the plane are seen, with their own instance IDs.
+    let instances = ids(&aovs, Aov::InstanceId);
+    let object = ids(&aovs, Aov::ObjectId);
+    for instance in [1, 2] {
+        assert!(
+            (0..pixels).any(|p| object[p] == 3 && instances[p] == instance),
+            "instance {instance} of objects[2] is seen"
+        );
+    }
+    // One sample: coverage is 1 on a surface and 0 on background.
+    let coverage = floats(&aovs, Aov::Coverage, "coverage");
+    for p in 0..pixels {
+        assert_eq!(coverage[p], if object[p] != 0 { 1.0 } else { 0.0 });
+    }
+}
+
+#[test]
+fn with_msaa_every_output_of_a_pixel_comes_from_one_sample() {
+    let scene = scene("aovs_msaa", &objects(4));
+    let (_, aovs) = render_aovs(&scene);
+    let pixels = (scene.image.width * scene.image.height) as usize;
+    // The IDs are sample 0's: the reference cast through Vulkan's standard 4x sample 0, at
+    // (0.375, 0.125) in the pixel.
+    let sample_0 = render_reference_at(&scene, OutputFormat::Rgba32f, (-0.125, -0.375));
+    check_ids("MSAA 4x, sample 0", &scene, &aovs, &sample_0);
+    let result = check_against_reference("MSAA 4x", &scene, &aovs);
+    assert_within("MSAA 4x", &MSAA, result, pixels);
+}
+
+/// Two camera-facing squares at depths 5 and 7 overlapping, under MSAA: each pixel's depth is
+/// exactly one of the two (or background's inf) and goes with its object ID, even on the edges,
+/// where an averaging resolve would give a value in between.
+#[test]
+fn with_msaa_edges_take_one_surface_never_a_blend() {
+    let toml = r#"
+[image]
+width = 96
+height = 64
+samples = 4
+outputs = ["color", "depth", "object_id"]
+[camera]
+eye = [0, 0, 0]
+target = [0, 0, -1]
+[[objects]]
+mesh = "plane"
+rotate = [90, 0, 17]
+translate = [-0.4, 0.1, -5]
+[[objects]]
+mesh = "plane"
+rotate = [90, 0, -31]
+scale = 1.5
+translate = [0.6, -0.2, -7]
+[[lights]]
+type = "directional"
+"#;
+    let scene = scene("aovs_two_planes", toml);
+    let (_, aovs) = render_aovs(&scene);
+    let depth = floats(&aovs, Aov::Depth, "depth");
+    let object = ids(&aovs, Aov::ObjectId);
+    let mut seen = [0usize; 3];
+    for (p, (&d, &id)) in depth.iter().zip(object).enumerate() {
+        let expected = match id {
+            0 => f32::INFINITY,
+            1 => 5.0,
+            2 => 7.0,
+            other => panic!("pixel {p}: object {other}"),
+        };
+        seen[id as usize] += 1;
+        let ok = if id == 0 {
+            d == expected
+        } else {
+            ((d - expected) / expected).abs() <= ONE_SAMPLE.relative as f32
+        };
+        assert!(ok, "pixel {p}: object {id} at depth {d}");
+    }
+    assert!(
+        seen.iter().all(|&n| n > 200),
+        "each surface is seen: {seen:?}"
+    );
+}
+
+#[test]
+fn the_colour_is_the_colour_without_aovs_bit_for_bit() {
+    // Without uv, which draws an untextured scene textured (the UVs are the textured pass's).
+    let with = scene("aovs_colour", &objects(1).replace("\"uv\", ", ""));
+    let mut without = with.clone();
+    without.image.outputs = Default::default();
+    let (color, _) = render_aovs(&with);
+    let plain = common::render_validated(&without, OutputFormat::Rgba32f).rgba;
+    assert!(color == plain, "the colour changed with AOVs");
+}
