@@ -18,6 +18,9 @@
 layout(location = 0) out vec4 out_color;
 
 void main() {
+#ifdef ILLUM_AOV
+    AovInputs aov = aov_inputs();
+#endif
 #ifdef ILLUM_GOURAUD
     vec3 color = v_front_color;
     if (TWO_SIDED) {
@@ -52,6 +55,6 @@ void main() {
 #endif
     out_color = vec4(color, 1.0);
 #ifdef ILLUM_AOV
-    write_aovs(v_position);
+    write_aovs(aov);
 #endif
 }

@@ -3,8 +3,9 @@
 //! - depth and position within a relative bound, normals within an angle, UV within a bound;
 //! - object, material and instance IDs exactly the reference's away from edges, and at edges one
 //!   of the objects that meet there (the reference's 3x3 neighbourhood), never a third value;
-//! - with MSAA 4x too, where every output of a pixel comes from one sample: a depth is the depth
-//!   of the surface whose ID the pixel has, never an average of two;
+//! - with MSAA 4x too, where every output of a pixel is the surface's through its sample 0 (the
+//!   ray cast there): a depth is the depth of the surface whose ID the pixel has, never an
+//!   average of two;
 //! - the colour of a frame with AOVs is the colour of the same frame without them, bit for bit.
 
 mod common;
@@ -16,24 +17,15 @@ use illum::reference::{render_reference, render_reference_at, ReferenceImage};
 use illum::render::Renderer;
 use illum::scene::{Aov, OutputFormat, Scene};
 
-/// The bounds of one sample per pixel, where every output is its fragment's at the pixel centre
-/// (f32 interpolation; measured about 3e-7, 3e-7 and 7e-7): depth and position relative to the
-/// distance from the camera, normals as an angle in radians, UV absolute.
-const ONE_SAMPLE: Bounds = Bounds {
+/// The bounds against the ray cast: depth and position relative to the distance from the camera,
+/// normals as an angle in radians, UV absolute. Measured: with one sample per pixel (every output
+/// the fragment's at the pixel centre, f32 interpolation) 2.8e-7, 5.2e-7, 7.8e-7 rad and 1.1e-6;
+/// under MSAA 4x against the ray cast through sample 0 (the fragment's values continued from the
+/// centre to sample 0's eye ray, aov.glsl) 2.0e-6, 2.0e-6, 7.8e-6 rad and 2.0e-6.
+const BOUNDS: Bounds = Bounds {
     relative: 1e-5,
-    angle: 1e-5,
+    angle: 5e-5,
     uv: 1e-5,
-};
-
-/// The bounds under MSAA, where a pixel's outputs are those of the fragment that covered its
-/// sample 0, interpolated at the pixel centre: where another triangle of the same mesh covers the
-/// centre, sample 0's triangle's attributes are continued past its edge, which on the sphere's
-/// facets differs from the centre's triangle by up to about 9e-4 (depth), 5e-3 rad (normal) and
-/// 1.5e-3 (UV), measured.
-const MSAA: Bounds = Bounds {
-    relative: 3e-3,
-    angle: 1.5e-2,
-    uv: 5e-3,
 };
 
 /// Error bounds against the reference.
@@ -186,8 +178,12 @@ fn check_ids(name: &str, scene: &Scene, aovs: &AovImages, reference: &ReferenceI
 /// Checks the floats against the reference at pixel centres where the pixel shows the
 /// reference's object, away from its edges, and background's values where it shows background;
 /// returns the worst errors (depth, position, normal angle, UV) and the pixels compared.
-fn check_against_reference(name: &str, scene: &Scene, aovs: &AovImages) -> ([f64; 4], usize) {
-    let reference = render_reference(scene);
+fn check_against_reference(
+    name: &str,
+    scene: &Scene,
+    aovs: &AovImages,
+    reference: &ReferenceImage,
+) -> ([f64; 4], usize) {
     let mask = reference.edge_mask();
     let view = scene.camera.view();
     let to_world = view.inverse();
@@ -258,8 +254,8 @@ fn every_output_matches_the_ray_cast_at_pixel_centres() {
     let (_, aovs) = render_aovs(&scene);
     let pixels = (scene.image.width * scene.image.height) as usize;
     check_ids("one sample", &scene, &aovs, &render_reference(&scene));
-    let result = check_against_reference("one sample", &scene, &aovs);
-    assert_within("one sample", &ONE_SAMPLE, result, pixels);
+    let result = check_against_reference("one sample", &scene, &aovs, &render_reference(&scene));
+    assert_within("one sample", &BOUNDS, result, pixels);
     // Both instances of the plane are seen, with their own instance IDs.
     let instances = ids(&aovs, Aov::InstanceId);
     let object = ids(&aovs, Aov::ObjectId);
@@ -285,8 +281,9 @@ fn with_msaa_every_output_of_a_pixel_comes_from_one_sample() {
     // (0.375, 0.125) in the pixel.
     let sample_0 = render_reference_at(&scene, OutputFormat::Rgba32f, (-0.125, -0.375));
     check_ids("MSAA 4x, sample 0", &scene, &aovs, &sample_0);
-    let result = check_against_reference("MSAA 4x", &scene, &aovs);
-    assert_within("MSAA 4x", &MSAA, result, pixels);
+    // So are the floats, interpolated there, within the bounds of one sample.
+    let result = check_against_reference("MSAA 4x, sample 0", &scene, &aovs, &sample_0);
+    assert_within("MSAA 4x", &BOUNDS, result, pixels);
 }
 
 /// Two camera-facing squares at depths 5 and 7 overlapping, under MSAA: each pixel's depth is
@@ -331,7 +328,7 @@ type = "directional"
         let ok = if id == 0 {
             d == expected
         } else {
-            ((d - expected) / expected).abs() <= ONE_SAMPLE.relative as f32
+            ((d - expected) / expected).abs() <= BOUNDS.relative as f32
         };
         assert!(ok, "pixel {p}: object {id} at depth {d}");
     }

@@ -92,16 +92,20 @@ impl AovSlot {
 }
 
 /// Which extra attachments a lit pipeline writes: its `AOV_*` constants and its render pass's
-/// attachments at locations 1 to 5.
+/// attachments at locations 1 to 5, and the image size they are drawn at (so a key with outputs
+/// is one size's).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub(crate) struct AovTargets {
     present: [bool; 5],
+    /// The image's size (for sample 0's eye ray under MSAA); 0 without outputs.
+    extent: (u32, u32),
 }
 
 impl AovTargets {
     /// None: the colour alone.
     pub(crate) const NONE: AovTargets = AovTargets {
         present: [false; 5],
+        extent: (0, 0),
     };
 
     /// What `scene`'s outputs need: the point for position (depth then comes from it), else a
@@ -111,14 +115,20 @@ impl AovTargets {
         let aovs = scene.image.outputs.aovs;
         let has = |a: Aov| aovs.contains(a);
         let ids = has(Aov::ObjectId) || has(Aov::MaterialId) || has(Aov::InstanceId);
+        let present = [
+            has(Aov::Depth) && !has(Aov::Position),
+            has(Aov::Position),
+            has(Aov::Normal),
+            has(Aov::Uv),
+            ids || has(Aov::Coverage),
+        ];
         AovTargets {
-            present: [
-                has(Aov::Depth) && !has(Aov::Position),
-                has(Aov::Position),
-                has(Aov::Normal),
-                has(Aov::Uv),
-                ids || has(Aov::Coverage),
-            ],
+            present,
+            extent: if present.contains(&true) {
+                (scene.image.width, scene.image.height)
+            } else {
+                (0, 0)
+            },
         }
     }
 
@@ -142,13 +152,33 @@ impl AovTargets {
         self.slots().last().map_or(1, |s| s.location() + 1)
     }
 
-    /// `(constant_id, value)` of aov.glsl's `AOV_*` constants.
-    pub(crate) fn constants(self) -> [(u32, u32); 5] {
-        let mut out = [(0, 0); 5];
-        for (k, slot) in out.iter_mut().enumerate() {
+    /// `(constant_id, value)` of aov.glsl's `AOV_*` constants for `samples` samples per pixel:
+    /// the flags, then sample 0's offset from the pixel centre (f32 bits).
+    pub(crate) fn constants(self, samples: u32) -> [(u32, u32); 9] {
+        let mut out = [(0, 0); 9];
+        for (k, slot) in out.iter_mut().take(5).enumerate() {
             *slot = (FIRST_CONSTANT + k as u32, u32::from(self.present[k]));
         }
+        let [x, y] = sample_0_offset(samples);
+        let (width, height) = self.extent;
+        let floats = [x, y, width as f32, height as f32];
+        for (k, value) in floats.into_iter().enumerate() {
+            out[5 + k] = (FIRST_CONSTANT + 5 + k as u32, value.to_bits());
+        }
         out
+    }
+}
+
+/// Sample 0 of Vulkan's standard sample locations for `samples` per pixel, as an offset from the
+/// pixel centre in pixels (x right, y down): (0.75, 0.75) for 2, (0.375, 0.125) for 4, (0.5625,
+/// 0.3125) for 8 (`standardSampleLocations`, which lavapipe has; on a device without it sample 0
+/// is elsewhere, and the outputs still come from one sample, continued to this point).
+pub(crate) fn sample_0_offset(samples: u32) -> [f32; 2] {
+    match samples {
+        2 => [0.25, 0.25],
+        4 => [-0.125, -0.375],
+        8 => [0.0625, -0.1875],
+        _ => [0.0, 0.0],
     }
 }
 

@@ -307,7 +307,7 @@ pub(crate) fn create_pipeline_with(
         constants.extend(baked.constants());
     }
     if key.aov.any() {
-        constants.extend(key.aov.constants());
+        constants.extend(key.aov.constants(key.samples));
     }
     if let Some(
         TiledStage::Lit {
