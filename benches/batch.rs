@@ -186,6 +186,7 @@ fn encode_only(dir: &Path, image: &RenderedImage, frames: usize, workers: usize)
             height: image.height,
             pixels: Pixels::Floats(image.rgba.clone()),
             format: OutputFormat::Rgba8,
+            aovs: None,
         };
         pool.send(task).expect("send");
     }

@@ -25,6 +25,7 @@ packages=(
   slurmctld slurmd slurm-client munge  # tests/slurm.rs: docs/batch/slurm-array.sh on a real Slurm
   gdb valgrind            # scripts/test-runner.sh backtraces; scripts/valgrind.sh
   python3                 # .ci/run: scripts/check-architecture.py
+  python3-venv            # tests/aov_batch.rs: OpenEXR, numpy and Pillow from PyPI (below)
   "$@"
 )
 # node runs the glTF-Validator; a node already on PATH (e.g. a newer one) is used as it is.
@@ -60,6 +61,19 @@ if ! grep -qs "\"version\": \"$validator_version\"" "$validator_dir/node_modules
   mkdir -p "$validator_dir"
   npm install --prefix "$validator_dir" --no-audit --no-fund --no-save --loglevel=error \
     "gltf-validator@$validator_version" >&2
+fi
+
+# OpenEXR, numpy and Pillow from PyPI, pinned, in a virtual environment local to this checkout
+# (never global), for tests/aov_batch.rs, which runs the Python example of docs/outputs.md.
+python_dir="$(dirname "$0")/../target/tools/python"
+python_pins="OpenEXR==3.5.3 numpy==2.4.6 Pillow==13.0.0"
+if [ "$(cat "$python_dir/pins" 2>/dev/null)" != "$python_pins" ]; then
+  echo "setup: installing $python_pins into $python_dir" >&2
+  rm -rf "$python_dir"
+  python3 -m venv "$python_dir"
+  # shellcheck disable=SC2086 # the pins are separate arguments
+  "$python_dir/bin/pip" install --quiet --disable-pip-version-check $python_pins >&2
+  echo "$python_pins" > "$python_dir/pins"
 fi
 
 if ! command -v cargo >/dev/null 2>&1; then

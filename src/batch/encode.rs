@@ -9,8 +9,9 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Instant;
 
+use crate::output::aov::{write_aovs, AovImages};
 use crate::output::{write_image, write_rgba8};
-use crate::scene::OutputFormat;
+use crate::scene::{Aov, OutputFormat};
 
 /// A frame's pixels, row 0 at the top, RGBA.
 #[derive(Debug, Clone)]
@@ -36,6 +37,9 @@ pub struct EncodeTask {
     pub pixels: Pixels,
     /// The output format.
     pub format: OutputFormat,
+    /// The frame's extra outputs and the files they go to (`image.outputs`), written before the
+    /// colour image: a frame whose colour image exists has all its files (`--resume`).
+    pub aovs: Option<(AovImages, Vec<(Option<Aov>, PathBuf)>)>,
 }
 
 /// A written (or failed) frame.
@@ -80,13 +84,18 @@ impl EncodePool {
                         let Ok(task) = task else { return };
                         let start = Instant::now();
                         let (w, h) = (task.width, task.height);
-                        let result = match &task.pixels {
-                            Pixels::Bytes(bytes) => write_rgba8(&task.output, bytes, w, h),
-                            Pixels::Floats(rgba) => {
-                                write_image(&task.output, rgba, w, h, task.format)
-                            }
-                        }
-                        .map_err(|e| e.to_string());
+                        let aovs = match &task.aovs {
+                            Some((images, files)) => write_aovs(images, files, &task.output),
+                            None => Ok(()),
+                        };
+                        let result = aovs
+                            .and_then(|()| match &task.pixels {
+                                Pixels::Bytes(bytes) => write_rgba8(&task.output, bytes, w, h),
+                                Pixels::Floats(rgba) => {
+                                    write_image(&task.output, rgba, w, h, task.format)
+                                }
+                            })
+                            .map_err(|e| e.to_string());
                         let encode_ms = start.elapsed().as_secs_f64() * 1e3;
                         if done
                             .send(EncodeResult {

@@ -14,9 +14,11 @@ use serde::Serialize;
 use super::encode::{EncodePool, EncodeResult, EncodeTask, Pixels};
 use super::job::Job;
 use crate::gpu::Context;
+use crate::output::aov::{is_complete as aov_complete, AovImages};
 use crate::output::{format_for_path, quantize_image};
 use crate::render::{FrameOptions, FramePixels, FrameQueue};
-use crate::scene::{OutputFormat, Scene};
+use crate::scene::outputs::FrameName;
+use crate::scene::{Aov, OutputFormat, Scene};
 use crate::Result;
 
 /// How to run a batch.
@@ -102,11 +104,30 @@ fn is_complete(path: &Path) -> bool {
     image::image_dimensions(path).is_ok()
 }
 
+/// The files of `job`'s extra outputs (`image.outputs`), named after its colour image.
+fn aov_files(job: &Job, scene: &Scene) -> Vec<(Option<Aov>, PathBuf)> {
+    let stem = job.input.file_stem().unwrap_or_default().to_string_lossy();
+    scene.image.outputs.files(&FrameName {
+        color: &job.output,
+        scene: &stem,
+        frame: job.frame.unwrap_or(0),
+    })
+}
+
 struct InFlight {
     pos: usize,
     format: OutputFormat,
     output: PathBuf,
+    aov_files: Vec<(Option<Aov>, PathBuf)>,
 }
+
+/// What a finished frame hands the encoders: its size, pixels and extra outputs with their files.
+type Finished = (
+    u32,
+    u32,
+    Pixels,
+    Option<(AovImages, Vec<(Option<Aov>, PathBuf)>)>,
+);
 
 /// A finished frame's pixels as the encoders take them. 8-bit formats are quantised straight from
 /// the mapped readback memory on the render thread: a quarter of the bytes to move, no f32 copy.
@@ -115,7 +136,8 @@ fn take_pixels(
     width: u32,
     height: u32,
     frame: FramePixels<'_>,
-) -> (u32, u32, Pixels) {
+    aovs: Option<AovImages>,
+) -> Finished {
     let pixels = match frame {
         // The GPU already quantised rgba8 (ColorTarget::Unorm8): the bytes are the PNG's.
         FramePixels::Rgba8(bytes) => Pixels::Bytes(bytes.to_vec()),
@@ -124,7 +146,8 @@ fn take_pixels(
         }
         FramePixels::Linear(rgba) => Pixels::Floats(rgba.to_vec()),
     };
-    (width, height, pixels)
+    let aovs = aovs.map(|images| (images, done.aov_files.clone()));
+    (width, height, pixels, aovs)
 }
 
 /// The records of the jobs not yet decided, and the outcomes so far, reported to `on_record` as
@@ -204,7 +227,7 @@ pub fn run(
     };
     let pool = EncodePool::new(options.encoders, options.encoders.max(1) * 2)?;
     let mut queue: FrameQueue<InFlight> = FrameQueue::new(context, options.frames_in_flight)?;
-    let send = |pool: &EncodePool, done: InFlight, (width, height, pixels): (u32, u32, Pixels)| {
+    let send = |pool: &EncodePool, done: InFlight, (width, height, pixels, aovs): Finished| {
         let task = EncodeTask {
             id: done.pos,
             output: done.output,
@@ -212,6 +235,7 @@ pub fn run(
             height,
             pixels,
             format: done.format,
+            aovs,
         };
         // Blocks while the encoders are behind: backpressure on the render loop.
         pool.send(task)
@@ -227,14 +251,23 @@ pub fn run(
             pos += 1;
             break;
         }
-        if options.resume && is_complete(&job.output) {
-            ledger.open(pos, &job, None);
-            ledger.decide(pos, FrameStatus::Skipped, None);
-            pos += 1;
-            continue;
-        }
-        ledger.open(pos, &job, Some(Instant::now()));
-        let prepared = scene_for(&job).and_then(|scene| {
+        let started = Instant::now();
+        let scene = if options.resume && is_complete(&job.output) {
+            // Done only when every output of the frame exists: its scene says which.
+            match scene_for(&job) {
+                Ok(scene) if aov_files(&job, &scene).iter().all(|(_, p)| aov_complete(p)) => {
+                    ledger.open(pos, &job, None);
+                    ledger.decide(pos, FrameStatus::Skipped, None);
+                    pos += 1;
+                    continue;
+                }
+                other => other,
+            }
+        } else {
+            scene_for(&job)
+        };
+        ledger.open(pos, &job, Some(started));
+        let prepared = scene.and_then(|scene| {
             let format = format_for_path(&job.output, scene.image.format)?;
             let color = crate::render::ColorTarget::for_output(format);
             Ok((
@@ -242,9 +275,10 @@ pub fn run(
                     .renderer()
                     .prepare_as(&scene, format, &FrameOptions::on(color))?,
                 format,
+                aov_files(&job, &scene),
             ))
         });
-        let (prepared, format) = match prepared {
+        let (prepared, format, aov_files) = match prepared {
             Ok(p) => p,
             Err(error) => {
                 ledger.decide(pos, FrameStatus::Failed, Some(error.to_string()));
@@ -252,7 +286,7 @@ pub fn run(
                 continue;
             }
         };
-        if let Some((done, pixels)) = queue.reclaim_with(take_pixels)? {
+        if let Some((done, pixels)) = queue.reclaim_with_outputs(take_pixels)? {
             send(&pool, done, pixels)?;
         }
         let output = job.output;
@@ -262,6 +296,7 @@ pub fn run(
                 pos,
                 format,
                 output,
+                aov_files,
             },
         )?;
         pos += 1;
@@ -269,7 +304,7 @@ pub fn run(
             ledger.encoded(result);
         }
     }
-    for (done, pixels) in queue.drain_with(take_pixels)? {
+    for (done, pixels) in queue.drain_with_outputs(take_pixels)? {
         send(&pool, done, pixels)?;
     }
     drop(queue);

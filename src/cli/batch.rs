@@ -40,6 +40,10 @@ pub(super) struct BatchArgs {
     /// Encoder threads (default: the number of cores).
     #[arg(long)]
     encoders: Option<usize>,
+    /// Also write these outputs for every frame (added to each scene's `image.outputs`):
+    /// depth, position, normal, uv, object_id (or id), material_id, instance_id, coverage.
+    #[arg(long, value_name = "LIST", value_parser = super::parse_aovs)]
+    aov: Option<illum::scene::AovSet>,
     /// The most frames this process renders (its shard's share), checked while planning.
     #[arg(long, value_name = "N", default_value_t = illum::batch::PlanOptions::DEFAULT_MAX_FRAMES)]
     max_frames: usize,
@@ -105,7 +109,10 @@ pub(super) fn run(args: &BatchArgs) -> Result<()> {
         // Each warning once per batch: scenes sharing a mesh file would repeat its warnings.
         let mut warned = std::collections::HashSet::new();
         let mut scene_for = |job: &illum::batch::Job| {
-            let scene = planned.source.scene_for(job, &mut loader)?;
+            let mut scene = planned.source.scene_for(job, &mut loader)?;
+            if let Some(aovs) = args.aov {
+                scene.request_outputs(aovs)?;
+            }
             for warning in &scene.warnings {
                 if warned.insert(warning.clone()) {
                     bar.suspend(|| eprintln!("warning: {warning}"));

@@ -248,6 +248,26 @@ fn parse_size(text: &str) -> std::result::Result<(u32, u32), String> {
         })
 }
 
+/// `--aov`: output names separated by commas (`depth,normal,id`), as `image.outputs` takes them
+/// (`id` is `object_id`; `color` is always written).
+fn parse_aovs(text: &str) -> std::result::Result<illum::scene::AovSet, String> {
+    let mut set = illum::scene::AovSet::NONE;
+    for name in text.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+        if name == "color" {
+            continue;
+        }
+        let aov = illum::scene::Aov::from_name(name).ok_or_else(|| {
+            let names: Vec<&str> = illum::scene::Aov::ALL.iter().map(|a| a.name()).collect();
+            format!(
+                "\"{name}\" is not an output: use {} (or id)",
+                names.join(", ")
+            )
+        })?;
+        set = set.with(aov);
+    }
+    Ok(set)
+}
+
 /// An MSAA sample count: 1, 2, 4 or 8.
 fn parse_samples(text: &str) -> std::result::Result<u32, String> {
     match text.trim().parse::<u32>() {

@@ -9,7 +9,7 @@ use illum::gpu::{Context, ValidationMessages};
 use illum::render::{FrameOptions, FramePixels, PreparedScene, Renderer};
 use illum::scene::OutputFormat;
 
-use super::{check_validation, load_scene, parse_size, GpuArgs, InputArgs, ModelArgs};
+use super::{check_validation, load_scene, parse_aovs, parse_size, GpuArgs, InputArgs, ModelArgs};
 
 #[derive(Args)]
 pub(super) struct RenderArgs {
@@ -31,6 +31,11 @@ pub(super) struct RenderArgs {
     /// The image size, WIDTHxHEIGHT (default: the scene's; a model file's is 640x480).
     #[arg(long, value_parser = parse_size)]
     size: Option<(u32, u32)>,
+    /// Also write these outputs from the same draw (added to the scene's `image.outputs`):
+    /// depth, position, normal, uv, object_id (or id), material_id, instance_id, coverage;
+    /// into OUT's folder, named by `image.aov_name` (docs/outputs.md).
+    #[arg(long, value_name = "LIST", value_parser = parse_aovs)]
+    aov: Option<illum::scene::AovSet>,
     #[command(flatten)]
     model: ModelArgs,
     #[command(flatten)]
@@ -40,7 +45,10 @@ pub(super) struct RenderArgs {
 }
 
 pub(super) fn run(args: &RenderArgs) -> Result<()> {
-    let scene = load_scene(&args.scene, &args.model.options(args.size), &args.input)?;
+    let mut scene = load_scene(&args.scene, &args.model.options(args.size), &args.input)?;
+    if let Some(aovs) = args.aov {
+        scene.request_outputs(aovs)?;
+    }
     let format = super::reference::render_format(&scene, args.output.as_deref())?;
     if let Some(path) = &args.error_map {
         super::reference::check_error_map_path(path)?;
@@ -63,9 +71,24 @@ pub(super) fn run(args: &RenderArgs) -> Result<()> {
         let prepared = renderer.prepare_as(&scene, format, &FrameOptions::for_one_scene(format))?;
         // The frame stays on the GPU; the host holds a band of rows at a time (docs/performance.md,
         // "Host memory").
-        // The error map needs the whole frame at once: drawn with readback.
-        renderer.draw(&prepared, args.error_map.is_some())?;
+        // The error map needs the whole frame at once, and the extra outputs are read back with
+        // the frame: drawn with readback.
+        let aovs = !scene.image.outputs.aovs.is_empty();
+        renderer.draw(&prepared, args.error_map.is_some() || aovs)?;
         check_validation(&messages, "while rendering; no image was written")?;
+        // The extra outputs first, the colour image last (as a batch writes them).
+        if let Some(images) = prepared.aovs()? {
+            let stem = output.file_stem().unwrap_or_default().to_string_lossy();
+            let files = scene
+                .image
+                .outputs
+                .files(&illum::scene::outputs::FrameName {
+                    color: output,
+                    scene: &stem,
+                    frame: 0,
+                });
+            illum::output::aov::write_aovs(&images, &files, output)?;
+        }
         let written = write_rows(output, &mut renderer, &prepared, format, &messages);
         check_validation(&messages, "while reading back; no image was written")?;
         written?;

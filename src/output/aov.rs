@@ -12,7 +12,7 @@ use exr::prelude::{
 use image::ImageEncoder;
 
 use super::atomic::write_atomically_with;
-use crate::scene::{Aov, AovFiles};
+use crate::scene::Aov;
 use crate::{Error, Result};
 
 /// One channel's values, row-major, row 0 at the top.
@@ -95,11 +95,16 @@ pub fn write_aovs(
     Ok(())
 }
 
-/// Which [`AovFiles`] `files` were named for (for messages).
-pub fn describe(files: AovFiles) -> &'static str {
-    match files {
-        AovFiles::Layers => "one OpenEXR file of named channels",
-        AovFiles::Separate => "a file per output",
+/// True when `path` holds a complete output file: a readable OpenEXR or PNG header (writes are
+/// atomic, so an existing file is never partial).
+pub fn is_complete(path: &Path) -> bool {
+    let exr = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    if exr {
+        exr::meta::MetaData::read_from_file(path, false).is_ok()
+    } else {
+        image::image_dimensions(path).is_ok()
     }
 }
 

@@ -7,6 +7,7 @@
 use super::{FramePixels, PreparedScene, RenderedImage, Renderer};
 use crate::gpu::frame_ring::FrameRing;
 use crate::gpu::Context;
+use crate::output::aov::AovImages;
 use crate::{Error, Result};
 
 /// Submits prepared scenes without waiting for them, up to `frames_in_flight` at once, and hands
@@ -61,6 +62,31 @@ impl<T> FrameQueue<T> {
         finish(frame, f).map(Some)
     }
 
+    /// [`FrameQueue::reclaim_with`], also handing `f` the frame's extra outputs (its scene's
+    /// `image.outputs`; `None` for colour only).
+    pub fn reclaim_with_outputs<R>(
+        &mut self,
+        f: impl FnOnce(&T, u32, u32, FramePixels<'_>, Option<AovImages>) -> R,
+    ) -> Result<Option<(T, R)>> {
+        let Some(frame) = self.ring.reclaim()?.and_then(|mut done| done.pop()) else {
+            return Ok(None);
+        };
+        finish_with_outputs(frame, f).map(Some)
+    }
+
+    /// [`FrameQueue::drain_with`], with each frame's extra outputs as
+    /// [`FrameQueue::reclaim_with_outputs`] gives them.
+    pub fn drain_with_outputs<R>(
+        &mut self,
+        mut f: impl FnMut(&T, u32, u32, FramePixels<'_>, Option<AovImages>) -> R,
+    ) -> Result<Vec<(T, R)>> {
+        self.ring
+            .wait_idle()?
+            .into_iter()
+            .map(|frame| finish_with_outputs(frame, &mut f))
+            .collect()
+    }
+
     /// Records and submits `prepared` (with readback) in the next slot, which must be free (call
     /// [`FrameQueue::reclaim`] first).
     pub fn submit(&mut self, prepared: PreparedScene, tag: T) -> Result<()> {
@@ -101,6 +127,17 @@ fn finish<T, R>(
 ) -> Result<(T, R)> {
     let (width, height) = prepared.extent();
     let result = prepared.with_pixels(0, |pixels| f(&tag, width, height, pixels))?;
+    Ok((tag, result))
+}
+
+/// [`finish`] with the frame's extra outputs.
+fn finish_with_outputs<T, R>(
+    (tag, prepared): (T, PreparedScene),
+    f: impl FnOnce(&T, u32, u32, FramePixels<'_>, Option<AovImages>) -> R,
+) -> Result<(T, R)> {
+    let (width, height) = prepared.extent();
+    let aovs = prepared.aovs()?;
+    let result = prepared.with_pixels(0, |pixels| f(&tag, width, height, pixels, aovs))?;
     Ok((tag, result))
 }
 
