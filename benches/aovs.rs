@@ -22,12 +22,14 @@ struct Variant {
     aovs: Option<AovSet>,
 }
 
-fn variants() -> Vec<Variant> {
+/// The variants a scene with `samples` per pixel draws (coverage needs one sample).
+fn variants(samples: u32) -> Vec<Variant> {
+    let drawn = |a: &Aov| samples == 1 || *a != Aov::Coverage;
     let mut out = vec![Variant {
         name: "colour alone".to_string(),
         aovs: Some(AovSet::NONE),
     }];
-    for aov in Aov::ALL {
+    for aov in Aov::ALL.into_iter().filter(drawn) {
         out.push(Variant {
             name: format!("+ {}", aov.name()),
             aovs: Some(AovSet::NONE.with(aov)),
@@ -35,11 +37,16 @@ fn variants() -> Vec<Variant> {
     }
     out.push(Variant {
         name: "+ all but uv".to_string(),
-        aovs: Some(Aov::ALL.into_iter().filter(|&a| a != Aov::Uv).collect()),
+        aovs: Some(
+            Aov::ALL
+                .into_iter()
+                .filter(|a| drawn(a) && *a != Aov::Uv)
+                .collect(),
+        ),
     });
     out.push(Variant {
         name: "+ all".to_string(),
-        aovs: Some(Aov::ALL.into_iter().collect()),
+        aovs: Some(Aov::ALL.into_iter().filter(drawn).collect()),
     });
     out.push(Variant {
         name: "colour, then the G-buffer pass".to_string(),
@@ -55,8 +62,8 @@ fn median(values: &mut [f64]) -> f64 {
 }
 
 /// `frames` frames of `scene` with `variant`, each drawn, read back and (with outputs) decoded;
-/// the median frame time in ms.
-fn round(renderer: &mut Renderer, scene: &Scene, variant: &Variant, frames: usize) -> f64 {
+/// the median frame time in ms, and the median of its part spent decoding on the host.
+fn round(renderer: &mut Renderer, scene: &Scene, variant: &Variant, frames: usize) -> [f64; 2] {
     let format = OutputFormat::Rgba8;
     let mut scene = scene.clone();
     scene.image.outputs.aovs = variant.aovs.unwrap_or(AovSet::NONE);
@@ -66,17 +73,20 @@ fn round(renderer: &mut Renderer, scene: &Scene, variant: &Variant, frames: usiz
         .prepare_as(&scene, format, &options)
         .expect("prepare");
     let mut times = Vec::with_capacity(frames);
+    let mut decoding = Vec::with_capacity(frames);
     for _ in 0..frames {
         let start = Instant::now();
         renderer.draw(&prepared, true).expect("draw");
+        let drawn = Instant::now();
         let decoded = prepared.aovs().expect("read back");
         std::hint::black_box(decoded);
+        decoding.push(drawn.elapsed().as_secs_f64() * 1e3);
         if variant.aovs.is_none() {
             std::hint::black_box(renderer.gbuffer(&scene).expect("G-buffer"));
         }
         times.push(start.elapsed().as_secs_f64() * 1e3);
     }
-    median(&mut times)
+    [median(&mut times), median(&mut decoding)]
 }
 
 fn main() {
@@ -109,7 +119,7 @@ fn main() {
     .expect("Vulkan");
     let messages = context.validation_messages();
     let device = context.device_info().name.clone();
-    let variants = variants();
+    let variants = variants(scene.image.samples);
     let mut medians = vec![Vec::new(); variants.len()];
     {
         let mut renderer = Renderer::new(&context).expect("renderer");
@@ -132,17 +142,30 @@ fn main() {
     drop(context);
     assert_eq!(messages.count(), 0, "{:#?}", messages.texts());
     println!(
-        "{} at {}x{}, {} rounds of {} frames, {device}; frame: draw + readback + decode",
+        "{} at {}x{}, {} sample(s), {} rounds of {} frames, {device}; frame: draw + readback + \
+         decode",
         path.display(),
         scene.image.width,
         scene.image.height,
+        scene.image.samples,
         rounds,
         frames
     );
-    println!("| variant | median ms | vs colour alone |\n|---|---:|---:|");
-    let colour = median(&mut medians[0].clone());
-    for (variant, times) in variants.iter().zip(&mut medians) {
-        let ms = median(times);
-        println!("| {} | {ms:.2} | {:.2}x |", variant.name, ms / colour);
+    println!(
+        "| variant | median ms | vs colour alone | of which decoding on the host, ms |\n\
+         |---|---:|---:|---:|"
+    );
+    let part = |rounds: &[[f64; 2]], k: usize| {
+        median(&mut rounds.iter().map(|r| r[k]).collect::<Vec<_>>())
+    };
+    let colour = part(&medians[0], 0);
+    for (variant, rounds) in variants.iter().zip(&medians) {
+        let ms = part(rounds, 0);
+        println!(
+            "| {} | {ms:.2} | {:.2}x | {:.2} |",
+            variant.name,
+            ms / colour,
+            part(rounds, 1)
+        );
     }
 }

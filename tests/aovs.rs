@@ -158,10 +158,10 @@ fn neighbour_ids(scene: &Scene, reference: &ReferenceImage, aov: Aov, p: usize) 
 /// 3x3 neighbourhood at them.
 fn check_ids(name: &str, scene: &Scene, aovs: &AovImages, reference: &ReferenceImage) {
     let mask = reference.edge_mask();
-    for p in 0..reference.pixels.len() {
+    for (p, &edge) in mask.iter().enumerate() {
         for aov in [Aov::ObjectId, Aov::MaterialId, Aov::InstanceId] {
             let got = ids(aovs, aov)[p];
-            if mask[p] {
+            if edge {
                 let allowed = neighbour_ids(scene, reference, aov, p);
                 assert!(
                     allowed.contains(&got),

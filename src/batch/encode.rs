@@ -9,9 +9,9 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Instant;
 
-use crate::output::aov::{write_aovs, AovImages};
+use crate::output::aov::{write_aovs, AovWrite};
 use crate::output::{write_image, write_rgba8};
-use crate::scene::{Aov, OutputFormat};
+use crate::scene::OutputFormat;
 
 /// A frame's pixels, row 0 at the top, RGBA.
 #[derive(Debug, Clone)]
@@ -39,7 +39,7 @@ pub struct EncodeTask {
     pub format: OutputFormat,
     /// The frame's extra outputs and the files they go to (`image.outputs`), written before the
     /// colour image: a frame whose colour image exists has all its files (`--resume`).
-    pub aovs: Option<(AovImages, Vec<(Option<Aov>, PathBuf)>)>,
+    pub aovs: Option<Box<AovWrite>>,
 }
 
 /// A written (or failed) frame.
@@ -85,7 +85,7 @@ impl EncodePool {
                         let start = Instant::now();
                         let (w, h) = (task.width, task.height);
                         let aovs = match &task.aovs {
-                            Some((images, files)) => write_aovs(images, files, &task.output),
+                            Some(aovs) => write_aovs(&aovs.images, &aovs.files, &task.output),
                             None => Ok(()),
                         };
                         let result = aovs

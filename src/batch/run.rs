@@ -14,7 +14,7 @@ use serde::Serialize;
 use super::encode::{EncodePool, EncodeResult, EncodeTask, Pixels};
 use super::job::Job;
 use crate::gpu::Context;
-use crate::output::aov::{is_complete as aov_complete, AovImages};
+use crate::output::aov::{is_complete as aov_complete, AovImages, AovWrite};
 use crate::output::{format_for_path, quantize_image};
 use crate::render::{FrameOptions, FramePixels, FrameQueue};
 use crate::scene::outputs::FrameName;
@@ -122,12 +122,7 @@ struct InFlight {
 }
 
 /// What a finished frame hands the encoders: its size, pixels and extra outputs with their files.
-type Finished = (
-    u32,
-    u32,
-    Pixels,
-    Option<(AovImages, Vec<(Option<Aov>, PathBuf)>)>,
-);
+type Finished = (u32, u32, Pixels, Option<Box<AovWrite>>);
 
 /// A finished frame's pixels as the encoders take them. 8-bit formats are quantised straight from
 /// the mapped readback memory on the render thread: a quarter of the bytes to move, no f32 copy.
@@ -146,7 +141,12 @@ fn take_pixels(
         }
         FramePixels::Linear(rgba) => Pixels::Floats(rgba.to_vec()),
     };
-    let aovs = aovs.map(|images| (images, done.aov_files.clone()));
+    let aovs = aovs.map(|images| {
+        Box::new(AovWrite {
+            images,
+            files: done.aov_files.clone(),
+        })
+    });
     (width, height, pixels, aovs)
 }
 

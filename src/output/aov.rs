@@ -62,6 +62,15 @@ impl AovImages {
     }
 }
 
+/// A frame's extra outputs and the files they go to, as a batch's encoders take them.
+#[derive(Debug)]
+pub struct AovWrite {
+    /// The images.
+    pub images: AovImages,
+    /// The files ([`crate::scene::Outputs::files`]).
+    pub files: Vec<(Option<Aov>, PathBuf)>,
+}
+
 /// Writes `images` to `files` (as [`crate::scene::Outputs::files`] names them: one file holding
 /// every output, or one per output), each atomically. `color` is the frame's colour image, which
 /// no output may overwrite.
@@ -211,7 +220,7 @@ mod tests {
                 .channel_data
                 .list
                 .iter()
-                .find(|c| c.name == name)
+                .find(|c| c.name.to_string() == name)
                 .map(|c| c.sample_data.clone())
                 .unwrap()
         };

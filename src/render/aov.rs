@@ -286,28 +286,29 @@ fn decode(decoder: &AovDecoder, (width, height): (u32, u32), slots: &[SlotWords<
                     (AovSlot::Normal, outputs.normal_space, false)
                 };
                 let w = words(slot).unwrap_or(&[]);
-                let mut xyz = [vec![0.0; pixels], vec![0.0; pixels], vec![0.0; pixels]];
-                for p in 0..pixels.min(w.len() / 4) {
+                let (mut x, mut y, mut z) = (
+                    Vec::with_capacity(pixels),
+                    Vec::with_capacity(pixels),
+                    Vec::with_capacity(pixels),
+                );
+                for c in w.chunks_exact(4).take(pixels) {
                     let v = DVec3::new(
-                        f64::from(f32::from_bits(w[p * 4])),
-                        f64::from(f32::from_bits(w[p * 4 + 1])),
-                        f64::from(f32::from_bits(w[p * 4 + 2])),
+                        f64::from(f32::from_bits(c[0])),
+                        f64::from(f32::from_bits(c[1])),
+                        f64::from(f32::from_bits(c[2])),
                     );
-                    let background = if point {
-                        !covered(p) && v == DVec3::ZERO
-                    } else {
-                        false
+                    // Background is zero in every space (no surface point is at the eye:
+                    // -z >= near > 0).
+                    let v = match (space, point) {
+                        _ if v == DVec3::ZERO => v,
+                        (Space::Eye, _) => v,
+                        (Space::World, true) => eye_to_world.transform_point3(v),
+                        (Space::World, false) => rotation * v,
                     };
-                    let v = match (space, point, background) {
-                        (_, _, true) | (Space::Eye, _, _) => v,
-                        (Space::World, true, false) => eye_to_world.transform_point3(v),
-                        (Space::World, false, false) => rotation * v,
-                    };
-                    for (c, value) in xyz.iter_mut().zip([v.x, v.y, v.z]) {
-                        c[p] = value as f32;
-                    }
+                    x.push(v.x as f32);
+                    y.push(v.y as f32);
+                    z.push(v.z as f32);
                 }
-                let [x, y, z] = xyz;
                 let (nx, ny, nz) = if point {
                     ("position.X", "position.Y", "position.Z")
                 } else {
@@ -357,5 +358,79 @@ fn decode(decoder: &AovDecoder, (width, height): (u32, u32), slots: &[SlotWords<
         width,
         height,
         images,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn scene(image: &str) -> Scene {
+        let toml = format!("[image]\n{image}\n[[objects]]\nmesh = \"sphere\"\n");
+        Scene::from_str(&toml, Path::new("aov.toml")).expect("valid scene")
+    }
+
+    #[test]
+    fn a_colour_only_scene_has_no_extra_attachment() {
+        for image in ["", "outputs = [\"color\"]"] {
+            let targets = AovTargets::for_scene(&scene(image));
+            assert_eq!(targets, AovTargets::NONE);
+            assert_eq!(targets.locations(), 1);
+        }
+    }
+
+    #[test]
+    fn outputs_share_attachments_where_they_can() {
+        // Depth comes from the point when both are asked for; every ID from one attachment.
+        let targets = AovTargets::for_scene(&scene(
+            "outputs = [\"color\", \"depth\", \"position\", \"instance_id\", \"coverage\"]",
+        ));
+        let slots: Vec<AovSlot> = targets.slots().collect();
+        assert_eq!(slots, [AovSlot::Position, AovSlot::Ids]);
+        assert_eq!(targets.locations(), 6);
+        let depth = AovTargets::for_scene(&scene("outputs = [\"color\", \"depth\"]"));
+        assert_eq!(depth.slots().collect::<Vec<_>>(), [AovSlot::Depth]);
+        assert_eq!(depth.locations(), 2);
+        let constants = depth.constants(4);
+        assert_eq!(constants[0], (48, 1));
+        assert_eq!(constants[1], (49, 0));
+        assert_eq!(constants[5], (53, (-0.125f32).to_bits()));
+        assert_eq!(constants[6], (54, (-0.375f32).to_bits()));
+    }
+
+    #[test]
+    fn ids_map_through_the_objects_and_background_is_zero() {
+        let s = scene("width = 2\nheight = 1\noutputs = [\"color\", \"object_id\", \"material_id\", \"depth\"]");
+        let decoder = AovDecoder::new(&s);
+        // Pixel 0: object 0 (drawn as 1), material 0 (1); pixel 1: background.
+        let ids = [1u32, 1, 0, 0];
+        let depth = [2.5f32.to_bits(), f32::INFINITY.to_bits()];
+        let images = decoder.decode(
+            (2, 1),
+            &[
+                SlotWords {
+                    slot: AovSlot::Ids,
+                    words: &ids,
+                },
+                SlotWords {
+                    slot: AovSlot::Depth,
+                    words: &depth,
+                },
+            ],
+        );
+        let channel = |aov: Aov, name: &str| images.get(aov).and_then(|i| i.channel(name)).cloned();
+        assert_eq!(
+            channel(Aov::ObjectId, "object_id"),
+            Some(AovChannel::U32(vec![1, 0]))
+        );
+        assert_eq!(
+            channel(Aov::MaterialId, "material_id"),
+            Some(AovChannel::U32(vec![1, 0]))
+        );
+        assert_eq!(
+            channel(Aov::Depth, "depth"),
+            Some(AovChannel::F32(vec![2.5, f32::INFINITY]))
+        );
     }
 }

@@ -49,14 +49,19 @@ pub(crate) enum Drawing {
     Tiled(Box<TiledFrame>),
 }
 
+/// The extra outputs' readback buffers (by attachment index and slot) and their decoder.
+struct AovReadback {
+    buffers: Vec<(usize, AovSlot, Buffer)>,
+    decoder: AovDecoder,
+}
+
 /// Everything needed to draw one scene again and again.
 pub struct PreparedScene {
     // First in drop order: the tiled frame's descriptors view `gpu_scene`'s light buffer.
     drawing: Drawing,
     readbacks: Vec<Buffer>,
-    /// The extra outputs' readbacks (attachment index, slot, buffer) and their decoder; `None`
-    /// for a scene with none.
-    aovs: Option<(Vec<(usize, AovSlot, Buffer)>, AovDecoder)>,
+    /// The extra outputs' readbacks and their decoder; `None` for a scene with none.
+    aovs: Option<AovReadback>,
     key: PipelineKey,
     extent: vk::Extent2D,
     gpu_scene: GpuScene,
@@ -101,7 +106,7 @@ impl PreparedScene {
             }
         }
         let color_count = clear_colors.len() - aov_slots.len();
-        if key.aov.any() != !aov_slots.is_empty()
+        if key.aov.any() == aov_slots.is_empty()
             || matches!(drawing, Drawing::Tiled(_)) && color_count != 1
         {
             return Err(crate::Error::Internal(
@@ -131,7 +136,10 @@ impl PreparedScene {
                     Ok((attachment, slot, Buffer::new(device, &desc)?))
                 })
                 .collect::<Result<Vec<_>>>()?;
-            Some((buffers, AovDecoder::new(scene)))
+            Some(AovReadback {
+                buffers,
+                decoder: AovDecoder::new(scene),
+            })
         };
         let (clear_depth, _) = depth_convention(key.depth);
         Ok(PreparedScene {
@@ -210,7 +218,7 @@ impl PreparedScene {
                 let image = pass.target.output_image(index);
                 record_copy(device, cmd, image, whole, buffer);
             }
-            for (index, _, buffer) in self.aovs.iter().flat_map(|(b, _)| b) {
+            for (index, _, buffer) in self.aovs.iter().flat_map(|a| &a.buffers) {
                 record_copy(device, cmd, pass.target.output_image(*index), whole, buffer);
             }
             record_host_barrier(device, cmd);
@@ -220,7 +228,7 @@ impl PreparedScene {
     /// The extra outputs its scene asked for (`image.outputs`), as last drawn with readback;
     /// `None` for a scene that asked for none.
     pub fn aovs(&self) -> Result<Option<crate::output::aov::AovImages>> {
-        let Some((buffers, decoder)) = &self.aovs else {
+        let Some(AovReadback { buffers, decoder }) = &self.aovs else {
             return Ok(None);
         };
         let mut words = Vec::with_capacity(buffers.len());
@@ -264,7 +272,7 @@ impl PreparedScene {
             + self
                 .aovs
                 .iter()
-                .flat_map(|(b, _)| b)
+                .flat_map(|a| &a.buffers)
                 .map(|(_, _, b)| b.size())
                 .sum::<u64>();
         let bins = match &self.drawing {

@@ -357,3 +357,62 @@ mod tests {
         assert!(template_problem("", AovFiles::Layers).is_some());
     }
 }
+
+#[cfg(test)]
+mod validation {
+    use std::path::Path;
+
+    use crate::scene::{Aov, AovFiles, Scene, Space};
+
+    fn load(image: &str) -> crate::Result<Scene> {
+        let toml = format!("[image]\n{image}\n[[objects]]\nmesh = \"sphere\"\n");
+        Scene::from_str(&toml, Path::new("outputs.toml"))
+    }
+
+    fn error(image: &str) -> String {
+        load(image).expect_err("refused").to_string()
+    }
+
+    #[test]
+    fn outputs_and_their_keys_are_read() {
+        let scene = load(
+            "outputs = [\"color\", \"normal\", \"object_id\"]\nnormal_space = \"eye\"\n\
+             aov_files = \"separate\"\naov_name = \"{scene}_{frame}_{aov}\"",
+        )
+        .expect("valid");
+        let o = &scene.image.outputs;
+        assert_eq!(
+            o.aovs.iter().collect::<Vec<_>>(),
+            [Aov::Normal, Aov::ObjectId]
+        );
+        assert_eq!(
+            (o.position_space, o.normal_space),
+            (Space::World, Space::Eye)
+        );
+        assert_eq!(o.files, AovFiles::Separate);
+        assert!(load("").expect("valid").image.outputs.aovs.is_empty());
+    }
+
+    #[test]
+    fn bad_outputs_name_the_key() {
+        let e = error("outputs = [\"color\", \"depht\"]");
+        assert!(e.contains("image.outputs[1]") && e.contains("depht"), "{e}");
+        let e = error("outputs = [\"depth\"]");
+        assert!(
+            e.contains("image.outputs") && e.contains("\"color\""),
+            "{e}"
+        );
+        let e = error("outputs = [\"color\", \"depth\", \"depth\"]");
+        assert!(e.contains("image.outputs[2]") && e.contains("twice"), "{e}");
+        let e =
+            error("outputs = [\"color\", \"depth\"]\naov_files = \"separate\"\naov_name = \"x\"");
+        assert!(e.contains("image.aov_name") && e.contains("{aov}"), "{e}");
+        let e = error("normal_space = \"object\"");
+        assert!(e.contains("normal_space"), "{e}");
+        let toml = "[image]\noutputs = [\"color\", \"uv\"]\n[shading]\nrate = \"vertex\"\n";
+        let e = Scene::from_str(toml, Path::new("outputs.toml"))
+            .expect_err("refused")
+            .to_string();
+        assert!(e.contains("image.outputs") && e.contains("fragment"), "{e}");
+    }
+}
