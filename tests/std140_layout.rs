@@ -390,3 +390,60 @@ fn untextured_builds_declare_no_sampler_and_no_surface_varying() {
         }
     }
 }
+
+/// The interfaces with AOV builds (`ILLUM_AOV`): those a scene with extra outputs is drawn with.
+fn aov_interfaces() -> Vec<LitInterface> {
+    LitInterface::all()
+        .into_iter()
+        .filter(|i| {
+            matches!(
+                i,
+                LitInterface::Gouraud
+                    | LitInterface::Fragment { position: true, .. }
+                    | LitInterface::Textured { .. }
+            )
+        })
+        .collect()
+}
+
+/// The output locations a build declares, sorted.
+fn output_locations(spirv: &[u8]) -> Vec<u32> {
+    let mut locations: Vec<u32> = reflect(spirv)
+        .vars
+        .iter()
+        .filter_map(|v| match v {
+            Variable::Output { location, .. } => Some(location.loc()),
+            _ => None,
+        })
+        .collect();
+    locations.sort();
+    locations
+}
+
+/// A scene without extra outputs pays nothing for them: no build it runs declares a fragment
+/// output beside the colour; every AOV build reflects, its blocks match Rust, and its fragment
+/// stage declares the outputs at their fixed locations (aov.glsl: 1 to 5, UV's 4 only textured).
+#[test]
+fn only_aov_builds_declare_extra_outputs() {
+    for interface in LitInterface::all() {
+        let fragment = interface.fragment().expect("built");
+        assert_eq!(output_locations(fragment), [0], "{interface:?}");
+    }
+    let interfaces = aov_interfaces();
+    assert_eq!(interfaces.len(), 1 + 5 + 20);
+    for interface in interfaces {
+        let stage = format!("{interface:?} (AOV)");
+        for instanced in [false, true] {
+            let vertex = interface.aov_vertex(instanced).expect("built");
+            check_stage_blocks(&format!("{stage} vert"), vertex, false);
+        }
+        let fragment = interface.aov_fragment().expect("built");
+        check_stage_blocks(&format!("{stage} frag"), fragment, false);
+        let expected: &[u32] = if interface.is_textured() {
+            &[0, 1, 2, 3, 4, 5]
+        } else {
+            &[0, 1, 2, 3, 5]
+        };
+        assert_eq!(output_locations(fragment), expected, "{stage}");
+    }
+}
