@@ -273,7 +273,9 @@ impl Renderer {
         let clamped = scene
             .output
             .map_or_else(|| clamps(target.color_format), OutputFormat::is_8bit);
-        let key = PipelineKey::for_scene(&scene.scene, FragmentStage::Lit, clamped);
+        let mut key = PipelineKey::for_scene(&scene.scene, FragmentStage::Lit, clamped);
+        // The caller's target holds the colour only: extra outputs are the headless frames'.
+        key.aov = super::aov::AovTargets::NONE;
         let draw_list = draws(&scene.scene, key.instanced && !tiled::applies(&scene.scene));
         drop_stale_culling(&mut scene.culling[slot], frame, n);
         let (pipeline, pipeline_layout, culling) = if tiled::applies(&scene.scene) {
