@@ -9,11 +9,18 @@
 // flat inputs (ILLUM_FLAT_LIGHTS=N) or, without, read from LightBuffer; or with ILLUM_BAKED, the
 // lights and material as the pipeline's specialisation constants. The bench builds it without
 // ILLUM_FLAT_MATERIAL too (the material read per fragment) and with ILLUM_EVERY_VARYING.
+// With ILLUM_AOV it also writes the extra outputs the pipeline asks for (aov.glsl).
 #include "lighting.glsl"
+#ifdef ILLUM_AOV
+#include "aov.glsl"
+#endif
 
 layout(location = 0) out vec4 out_color;
 
 void main() {
+#ifdef ILLUM_AOV
+    AovInputs aov = aov_inputs();
+#endif
 #ifdef ILLUM_GOURAUD
     vec3 color = v_front_color;
     if (TWO_SIDED) {
@@ -47,4 +54,7 @@ void main() {
 #endif
 #endif
     out_color = vec4(color, 1.0);
+#ifdef ILLUM_AOV
+    write_aovs(aov);
+#endif
 }

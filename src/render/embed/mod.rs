@@ -44,6 +44,18 @@ use crate::{Error, Result};
 /// Frames in flight of [`Renderer::new`].
 pub(crate) const DEFAULT_FRAMES_IN_FLIGHT: usize = 2;
 
+/// The lit pipeline's key for `scene` drawn into `target`: clamped as the caller's format (or
+/// the scene's output) says, and the colour only, since a caller's target holds no extra outputs
+/// (those are the headless frames', `super::aov`).
+pub(super) fn embedded_key(scene: &LiveScene, target: &DrawTarget) -> PipelineKey {
+    let clamped = scene
+        .output
+        .map_or_else(|| clamps(target.color_format), OutputFormat::is_8bit);
+    let mut key = PipelineKey::for_scene(&scene.scene, FragmentStage::Lit, clamped);
+    key.aov = super::aov::AovTargets::NONE;
+    key
+}
+
 /// Drops the slot's culling objects that its last frame (`frame − N`) did not use: by the frame
 /// rule, frames up to `frame − N` are complete, so nothing pending reads them. Objects used by
 /// frame `frame − N` stay: the same frame may record the scene into another target (size) too.
@@ -275,10 +287,7 @@ impl Renderer {
             target.shape.samples,
             (&target.depth_test, target.field),
         )?;
-        let clamped = scene
-            .output
-            .map_or_else(|| clamps(target.color_format), OutputFormat::is_8bit);
-        let key = PipelineKey::for_scene(&scene.scene, FragmentStage::Lit, clamped);
+        let key = embedded_key(scene, target);
         let draw_list = draws(&scene.scene, key.instanced && !tiled::applies(&scene.scene));
         drop_stale_culling(&mut scene.culling[slot], frame, n);
         let built_before = self.embedded.stats.pipelines_created;

@@ -3,7 +3,7 @@
 //!
 //! **What is built.** For the target's formats, samples and depth convention: the pipeline
 //! specialised for the scene as it is now, and beside it the same specialisation with the light
-//! counts read at run time and every light path present ([`PipelineKey::generic`]). A frame whose
+//! counts read at run time and every light path present ((`PipelineKey::generic`)). A frame whose
 //! lights no longer match the specialised pipeline (a light added or removed, a type changed)
 //! draws with that second pipeline instead of building one: the same equation, with the loops
 //! bounded by the counts in the frame block, so the image is the same (the generic pipeline is
@@ -16,12 +16,10 @@
 //! scene that becomes culled (it gains enough point or spot lights) or stops being culled.
 
 use super::DrawTarget;
-use crate::render::lit_pass::{FragmentStage, PipelineKey};
 use crate::render::live::LiveScene;
-use crate::render::target_desc::{clamps, TargetDesc};
+use crate::render::target_desc::TargetDesc;
 use crate::render::tiled::{self, TiledKey};
 use crate::render::{Renderer, RenderingDesc};
-use crate::scene::OutputFormat;
 use crate::Result;
 
 impl Renderer {
@@ -49,10 +47,7 @@ impl Renderer {
         scene.adopt_target(target.shape.samples, (&target.depth_test, target.field))?;
         let before = self.embedded.stats.pipelines_created;
         let frame = self.embedded.current_frame();
-        let clamped = scene
-            .output
-            .map_or_else(|| clamps(target.color_format), OutputFormat::is_8bit);
-        let key = PipelineKey::for_scene(&scene.scene, FragmentStage::Lit, clamped);
+        let key = super::embedded_key(scene, target);
         let (device, layout) = (std::sync::Arc::clone(&self.device), &self.layout);
         if tiled::applies(&scene.scene) {
             let tiled_key = TiledKey::embedded(&scene.scene, &key);
