@@ -3,7 +3,7 @@
 //!
 //! **What is built.** For the target's formats, samples and depth convention: the pipeline
 //! specialised for the scene as it is now, and beside it the same specialisation with the light
-//! counts read at run time and every light path present ((`PipelineKey::generic`)). A frame whose
+//! counts read at run time and every light path present (`PipelineKey::generic`). A frame whose
 //! lights no longer match the specialised pipeline (a light added or removed, a type changed)
 //! draws with that second pipeline instead of building one: the same equation, with the loops
 //! bounded by the counts in the frame block, so the image is the same (the generic pipeline is
