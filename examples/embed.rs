@@ -28,7 +28,7 @@ use illum::gpu_allocator::vulkan::{
 use illum::gpu_allocator::MemoryLocation;
 use illum::render::{
     AttachmentDesc, DepthTest, LiveScene, Renderer, RendererStats, RenderingDesc, TargetDesc,
-    TargetViews,
+    TargetViews, View,
 };
 use illum::scene::{Light, LightKind, Scene};
 
@@ -64,6 +64,11 @@ pub struct Options {
     /// Makes the `ash::Device` illum is given from the engine's (a test counts what illum
     /// creates through it).
     pub wrap_device: Option<fn(&illum::ash::Device) -> illum::ash::Device>,
+    /// Where the first view's viewport starts in its attachments (the dynamic path): they are
+    /// larger by this offset, and the image returned is the viewport's.
+    pub viewport_offset: vk::Offset2D,
+    /// Calls [`Renderer::warm`] (or [`Renderer::warm_pass`]) before the first frame.
+    pub warm: bool,
 }
 
 impl Default for Options {
@@ -76,6 +81,8 @@ impl Default for Options {
             lend_allocator: true,
             lend_queue: true,
             wrap_device: None,
+            viewport_offset: vk::Offset2D::default(),
+            warm: false,
         }
     }
 }
@@ -225,8 +232,19 @@ fn render(
         height: scene.image.height,
     };
     let samples = scene.image.samples;
+    let offset = options.viewport_offset;
+    let moved = offset != vk::Offset2D::default();
+    if moved && (options.path != DrawPath::Dynamic || offset.x < 0 || offset.y < 0) {
+        return Err(anyhow!(
+            "a viewport offset is non-negative, on the dynamic path only"
+        ));
+    }
+    let attachment_extent = vk::Extent2D {
+        width: extent.width + offset.x as u32,
+        height: extent.height + offset.y as u32,
+    };
     // The first view's targets also hold the command buffers and fences.
-    let view_targets = std::iter::once(extent)
+    let view_targets = std::iter::once(attachment_extent)
         .chain(extra.iter().copied())
         .map(|e| Targets::new(host, e, samples, FRAMES_IN_FLIGHT * per_submit))
         .collect::<anyhow::Result<Vec<_>>>()?;
@@ -287,6 +305,12 @@ fn render(
     } else {
         desc.color.final_layout = output_layout;
     }
+    if options.warm {
+        match options.path {
+            DrawPath::Dynamic => renderer.warm(&mut live, &rendering)?,
+            DrawPath::RenderPass => renderer.warm_pass(&mut live, &desc)?,
+        };
+    }
     let views: Vec<TargetViews> = view_targets
         .iter()
         .map(|t| TargetViews {
@@ -316,7 +340,7 @@ fn render(
         let cmd = targets.begin(host, slot)?;
         while frame < frames && pending[slot].len() < per_submit {
             update(&mut live, frame)?;
-            for (view, view_target) in views.iter().zip(&view_targets) {
+            for (index, (view, view_target)) in views.iter().zip(&view_targets).enumerate() {
                 match options.path {
                     // SAFETY: cmd is recording outside a render pass, from the context's queue
                     // family; frame F - N is complete (waited above); the views live until the
@@ -326,8 +350,14 @@ fn render(
                     }
                     DrawPath::Dynamic => {
                         // SAFETY: as above, and cmd is outside any rendering scope.
+                        // The first view at the offset, the others over their whole targets.
+                        let view = if index == 0 {
+                            View::at(vk::Rect2D { offset, extent })
+                        } else {
+                            View::full(view.extent)
+                        };
                         let pending = unsafe {
-                            renderer.prepare_frame(cmd, &mut live, &rendering, view.extent, frame)
+                            renderer.prepare_view(cmd, &mut live, &rendering, &view, frame)
                         }?;
                         view_target.begin_rendering(host, cmd, background, &options.depth_test);
                         // SAFETY: inside the scope just begun, with the attachments `rendering`
@@ -362,14 +392,35 @@ fn render(
     for view_target in view_targets {
         view_target.destroy(host);
     }
-    // Per view, per frame.
+    // Per view, per frame; the first view's viewport cut out of its attachment.
     let mut per_view = vec![Vec::new(); view_count];
-    for (_, frame_views) in images {
+    for (_, mut frame_views) in images {
+        if moved {
+            frame_views[0] = viewport_pixels(&frame_views[0], attachment_extent, offset, extent);
+        }
         for (view, image) in per_view.iter_mut().zip(frame_views) {
             view.push(image);
         }
     }
     Ok((per_view, stats))
+}
+
+/// The `extent` pixels at `offset` of an RGBA8 image of `whole` size.
+fn viewport_pixels(
+    image: &[u8],
+    whole: vk::Extent2D,
+    offset: vk::Offset2D,
+    extent: vk::Extent2D,
+) -> Image8 {
+    let (x0, y0) = (offset.x as usize, offset.y as usize);
+    (0..extent.height as usize)
+        .flat_map(|y| {
+            let start = ((y0 + y) * whole.width as usize + x0) * 4;
+            image[start..start + extent.width as usize * 4]
+                .iter()
+                .copied()
+        })
+        .collect()
 }
 
 /// Readback `index` of every view.

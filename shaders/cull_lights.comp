@@ -29,9 +29,6 @@ const uint THREADS = SIDE * SIDE;
 layout(constant_id = 0) const uint CAPACITY = 256;
 // Words of the block's survivor mask: ceil(light count / 32).
 layout(constant_id = 1) const uint WORDS = 1;
-// Entries of a tile's list after its count word. A tile that keeps more keeps every light: its
-// count word is then EVERY_LIGHT.
-layout(constant_id = 2) const uint LIST_CAPACITY = 1;
 
 layout(set = 0, binding = 0) uniform sampler2D depth_image;
 layout(std430, set = 0, binding = 1) readonly buffer CullLightBlock {
@@ -52,7 +49,10 @@ layout(push_constant, std430) uniform CullPush {
     float epsilon;           // the per-pixel budget, linear output units
     float clear_depth;       // background: no surface
     uint tiles_y;
-    uint _pad0;
+    // Entries of a tile's list after its count word (the list buffer's size over the tile count,
+    // so a push constant: the pipeline does not depend on the image size). A tile that keeps more
+    // keeps every light: its count word is then EVERY_LIGHT.
+    uint list_capacity;
 } push;
 
 // Relative margin on geometry (2^-12) and on bounds (2^-10); docs/culling.md says why they suffice.
@@ -89,7 +89,7 @@ shared uint s_zero;
 shared uint s_survivors;
 
 const uint KEEP = 0xffffffffu;
-const uint EVERY_LIGHT = 0xffffffffu; // a count word above any LIST_CAPACITY
+const uint EVERY_LIGHT = 0xffffffffu; // a count word above any list capacity
 const uint ZERO = 0xfffffffeu;
 
 // The bin of r = b / epsilon in (0, 1]: the float's exponent and top 3 mantissa bits.
@@ -251,7 +251,7 @@ void emit(uint c, uint j, uint cut, uint base, inout uint kept, inout uint zero)
     if (c == ZERO) {
         zero += 1u;
     } else if (c == KEEP || (c >> UNIT_BITS) >= cut) {
-        if (kept < LIST_CAPACITY) {
+        if (kept < push.list_capacity) {
             tile_lists.words[base + 1u + kept] = j;
         }
         kept += 1u;
@@ -375,7 +375,7 @@ void main() {
         return;
     }
     uint tile = tile_xy.y * push.tiles_x + tile_xy.x;
-    uint base = tile * (1u + LIST_CAPACITY);
+    uint base = tile * (1u + push.list_capacity);
     if (tile_empty) {
         tile_lists.words[base] = 0u;
         tile_stats.tiles[tile] = TileStats(0u, 0u, 0.0, -2.0);
@@ -451,7 +451,7 @@ void main() {
         emit(classify(s_work[k], own, budget), s_work[k], cut, base, kept, zero);
     }
     float dropped_bound = float(s_dropped_units + dropped) / UNITS * push.epsilon;
-    if (kept > LIST_CAPACITY) {
+    if (kept > push.list_capacity) {
         tile_lists.words[base] = EVERY_LIGHT;
         tile_stats.tiles[tile] = TileStats(push.light_count, 0u, 0.0, -1.0);
     } else {

@@ -15,13 +15,19 @@ layout(set = 1, binding = 1) uniform samplerBuffer light_texels;
 #include "lighting.glsl"
 #include "cull.glsl"
 
-// The tile grid, and the entries of each tile's list.
-layout(constant_id = 20) const uint TILES_X = 1u;
-layout(constant_id = 21) const uint LIST_CAPACITY = 1u;
+// The tile grid of this view: its viewport's offset in the attachment, its tiles across, and the
+// entries of each tile's list. A uniform block rather than specialisation constants, so that one
+// pipeline draws every image size and viewport (src/render/tiled/depth.rs writes it per frame).
+layout(std140, set = 1, binding = 2) uniform TileGridBlock {
+    ivec2 origin;
+    uint tiles_x;
+    uint list_capacity;
+} tile_grid;
 
-// Written by cull_lights.comp, per tile: the count n, then LIST_CAPACITY entries, the first n of
+// Written by cull_lights.comp, per tile: the count n, then list_capacity entries, the first n of
 // them the kept lights in increasing order; entry j is LightBuffer's light directional_count + j
-// (the point lights, then the spot lights). n > LIST_CAPACITY (0xffffffff): every point and spot light.
+// (the point lights, then the spot lights). n > list_capacity (0xffffffff): every point and
+// spot light.
 layout(set = 1, binding = 0) uniform usamplerBuffer tile_lists;
 
 layout(location = 0) out vec4 out_color;
@@ -45,11 +51,12 @@ void main() {
             color += shade_directional(s, m, i);
         }
     }
-    uvec2 tile = uvec2(gl_FragCoord.xy) / TILE_SIZE;
-    int base = int((tile.y * TILES_X + tile.x) * (1u + LIST_CAPACITY));
+    // gl_FragCoord is in the attachment; the tiles are the view's (its pixel (0, 0) at origin).
+    uvec2 tile = uvec2(gl_FragCoord.xy - vec2(tile_grid.origin)) / TILE_SIZE;
+    int base = int((tile.y * tile_grid.tiles_x + tile.x) * (1u + tile_grid.list_capacity));
     uint n = texelFetch(tile_lists, base).r;
     uint positional = points + light_count(SPOT_COUNT, frame.spot_count);
-    bool every = n > LIST_CAPACITY;
+    bool every = n > tile_grid.list_capacity;
     n = every ? positional : n;
     // One loop over both types, each light through shade_spot's code with a point light's
     // cone removed (which computes shade_point's value bit for bit), written do-while: a SIMD

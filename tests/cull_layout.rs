@@ -5,7 +5,7 @@
 use std::mem::{offset_of, size_of};
 
 use illum::gpu::shader::{CULL_LIGHTS_COMP, LIT_TILED_FRAG};
-use illum::render::cull_pass::{CullLightStd430, CullPush, TileStats};
+use illum::render::cull_pass::{CullLightStd430, CullPush, TileGridStd140, TileStats};
 use illum::render::uniforms::LightStd140;
 use spirq::prelude::*;
 use spirq::ty::{AccessType, DescriptorType, StructType, Type};
@@ -41,7 +41,12 @@ const PUSH: Members = &[
     ("epsilon", offset_of!(CullPush, epsilon)),
     ("clear_depth", offset_of!(CullPush, clear_depth)),
     ("tiles_y", offset_of!(CullPush, tiles_y)),
-    ("_pad0", offset_of!(CullPush, _pad)),
+    ("list_capacity", offset_of!(CullPush, list_capacity)),
+];
+const TILE_GRID: Members = &[
+    ("origin", offset_of!(TileGridStd140, origin)),
+    ("tiles_x", offset_of!(TileGridStd140, tiles_x)),
+    ("list_capacity", offset_of!(TileGridStd140, list_capacity)),
 ];
 
 fn reflect(spirv: &[u8]) -> EntryPoint {
@@ -171,14 +176,24 @@ fn cull_pass_blocks_match_rust() {
     check_struct("CullPush", as_struct(&push), PUSH, size_of::<CullPush>());
 }
 
-/// The tiled lit pass reads the tile lists and the lights through texel buffers: the lists as
+/// The tiled lit pass reads the tile lists and the lights through texel buffers (the lists as
 /// `R32_UINT` words, the lights as the std140 `Light` array seen as four RGBA32F texels each, whose
-/// fields `LIGHT_*` in `shaders/include/lighting.glsl` take from fixed texels and components.
+/// fields `LIGHT_*` in `shaders/include/lighting.glsl` take from fixed texels and components), and
+/// the tile grid from a std140 block that mirrors `TileGridStd140`.
 #[test]
 fn tiled_fragment_stage_reads_lists_and_light_texels() {
     let entry = reflect(LIT_TILED_FRAG);
     descriptor(&entry, 1, 0, &DescriptorType::UniformTexelBuffer());
     descriptor(&entry, 1, 1, &DescriptorType::UniformTexelBuffer());
+    // The tile grid (origin, tiles across, list capacity) is read at run time, so one pipeline
+    // serves every image size and viewport offset.
+    let grid = descriptor(&entry, 1, 2, &DescriptorType::UniformBuffer());
+    check_struct(
+        "TileGridBlock",
+        as_struct(&grid),
+        TILE_GRID,
+        size_of::<TileGridStd140>(),
+    );
     // texel 0: position, range; 1: direction, cutoff; 2: colour, exponent; 3: attenuation,
     // inner cosine.
     assert_eq!(size_of::<LightStd140>(), 4 * 16);

@@ -297,9 +297,9 @@ fn culled_live_scenes_match_headless_culled_renders() {
 }
 
 /// One live scene recorded into two targets of different sizes in each frame (one command
-/// buffer, one frame number, so one slot of the scene): each size keeps its own culling objects,
-/// none is destroyed while the other's recording still uses it, both views match their headless
-/// culled renders, and a moving light rebuilds nothing.
+/// buffer, one frame number, so one slot of the scene): each size keeps its own culling objects
+/// over the same pipelines, none is destroyed while the other's recording still uses it, both
+/// views match their headless culled renders, and a moving light rebuilds nothing.
 #[test]
 fn culled_live_scene_in_two_views_per_frame() {
     let base = culled_ground("embed_culled_views");
@@ -310,8 +310,9 @@ fn culled_live_scene_in_two_views_per_frame() {
     let run = embed::run_views(&base, 3, 1, &[thumbnail], embed::move_light).expect("run");
     assert_no_messages(&run);
     let pipelines: Vec<u64> = run.stats.iter().map(|s| s.pipelines_created).collect();
-    // Per size: the depth pre-pass and the culled lit pipeline.
-    assert_eq!(pipelines, [4, 4, 4], "pipelines created after each frame");
+    // The depth pre-pass and the culled lit pipeline, shared by both sizes (the tile grid is
+    // read at run time; before, each size built its own two).
+    assert_eq!(pipelines, [2, 2, 2], "pipelines created after each frame");
     for frame in 0..run.frames.len() {
         let mut scene = base.clone();
         let (index, light) = embed::light_at(&scene, frame as u64).expect("a point light");

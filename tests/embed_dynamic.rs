@@ -162,6 +162,83 @@ fn culled_scene_inside_a_dynamic_rendering_scope() {
     assert_matches(&run, scene_at, "culled, dynamic rendering", false);
 }
 
+/// A culled scene drawn at a non-zero viewport offset of a larger attachment (its tile grid starts
+/// at the viewport's offset, `TileGridBlock.origin`): the viewport's pixels match the headless
+/// culled render within 1 LSB at every pixel, under validation. The offset is not a multiple of
+/// the 16-pixel tile, so a grid left at (0, 0) would read neighbouring tiles' lists.
+#[test]
+fn culled_scene_in_an_offset_viewport_matches_its_headless_render() {
+    let base = culled_ground("embed_dynamic_culled_offset");
+    let scene_at = |frame: u64| moved(&base, frame);
+    let options = embed::Options {
+        viewport_offset: illum::ash::vk::Offset2D { x: 37, y: 21 },
+        ..embed::Options::dynamic()
+    };
+    let run = embed::run_with(&base, 2, 1, &[], options, |live, frame| {
+        live.set_lights(&scene_at(frame).lights)
+    })
+    .expect("dynamic-rendering run in an offset viewport");
+    assert_matches(&run, scene_at, "culled, offset viewport", false);
+}
+
+/// After `Renderer::warm`, a culled live scene drawn at other sizes (views of 160x96, 100x60 and
+/// 48x32 of the same scene every frame, as a resize draws it) builds no pipeline: the culled
+/// pipelines do not depend on the image size. Each size matches its headless render.
+#[test]
+fn a_culled_scene_at_another_size_after_warm_builds_no_pipeline() {
+    use illum::ash::vk::Extent2D;
+    let base = culled_ground("embed_dynamic_culled_resize");
+    let sizes = [
+        Extent2D {
+            width: 100,
+            height: 60,
+        },
+        Extent2D {
+            width: 48,
+            height: 32,
+        },
+    ];
+    let options = embed::Options {
+        warm: true,
+        ..embed::Options::dynamic()
+    };
+    let run = embed::run_with(&base, 3, 1, &sizes, options, |_, _| Ok(()))
+        .expect("dynamic-rendering run at three sizes");
+    let warmed: Vec<u64> = run.stats.iter().map(|s| s.pipelines_warmed).collect();
+    let in_frame: Vec<u64> = run
+        .stats
+        .iter()
+        .map(|s| s.frame_pipelines_created)
+        .collect();
+    println!("warmed {warmed:?}, built per frame {in_frame:?}");
+    assert_eq!(
+        warmed,
+        [2, 2, 2],
+        "warm builds the pre-pass and the culled lit pipeline"
+    );
+    assert_eq!(
+        in_frame,
+        [0, 0, 0],
+        "no pipeline built in a frame, at any size"
+    );
+    assert_matches(&run, |_| base.clone(), "culled, warmed", false);
+    for (size, frames) in sizes.iter().zip(&run.extra_views) {
+        let mut scene = base.clone();
+        scene.image.width = size.width;
+        scene.image.height = size.height;
+        let resized = embed::Run {
+            width: size.width,
+            height: size.height,
+            frames: frames.clone(),
+            extra_views: Vec::new(),
+            stats: Vec::new(),
+            validation_messages: run.validation_messages.clone(),
+        };
+        let what = format!("culled, warmed, {}x{}", size.width, size.height);
+        assert_matches(&resized, |_| scene.clone(), &what, false);
+    }
+}
+
 /// A standard-Z engine (depth cleared to 1, compare LESS): the projection follows the target, so
 /// the frames match the headless reversed-Z render, in both paths.
 #[test]

@@ -232,14 +232,14 @@ pub(crate) enum TiledStage {
     /// No fragment stage, depth writes on: the depth pre-pass, before `Lit` (culled) or
     /// `EqualLit`, whose vertex stage it shares so that both compute the same positions.
     DepthPrePass { culled: bool },
-    /// `lit_tiled.frag`, depth compare EQUAL and writes off, specialised on the tile grid and the
-    /// tile lists' capacity (constants 20 and 21 of `lit_tiled.frag`).
-    Lit { tiles_x: u32, list_capacity: u32 },
+    /// `lit_tiled.frag`, depth compare EQUAL and writes off. The tile grid and the lists'
+    /// capacity are its set 1's `TileGridBlock`, so it serves every image size and viewport.
+    Lit,
     /// `lit_tiled.frag` as in `Lit`, with the key's own depth test and writes: the lit pass of a
     /// caller's render pass (`Renderer::record`), whose depth attachment the pre-pass never saw.
     /// Its visible fragments are the pre-pass's (the nearest surface, at the same depth), so
     /// their tiles' lists hold; hidden ones may use another depth's list and are overwritten.
-    LitTested { tiles_x: u32, list_capacity: u32 },
+    LitTested,
     /// The scene's own fragment stage with depth compare EQUAL and writes off: after a depth
     /// pre-pass, every visible fragment shades once and every light is evaluated.
     EqualLit,
@@ -288,19 +288,6 @@ pub(crate) fn create_pipeline_with(
     if key.aov.any() {
         constants.extend(key.aov.constants(key.samples));
     }
-    if let Some(
-        TiledStage::Lit {
-            tiles_x,
-            list_capacity,
-        }
-        | TiledStage::LitTested {
-            tiles_x,
-            list_capacity,
-        },
-    ) = tiled
-    {
-        constants.extend([(20, tiles_x), (21, list_capacity)]);
-    }
     let mut stages = vec![ShaderStage {
         stage: vk::ShaderStageFlags::VERTEX,
         module: vert.raw(),
@@ -320,7 +307,7 @@ pub(crate) fn create_pipeline_with(
     // The tiled lit pass shades exactly the fragments the pre-pass kept (lit.vert's gl_Position
     // products are `precise`, so both passes compute the same depth).
     let (compare, write) = match tiled {
-        Some(TiledStage::Lit { .. } | TiledStage::EqualLit) => (vk::CompareOp::EQUAL, false),
+        Some(TiledStage::Lit | TiledStage::EqualLit) => (vk::CompareOp::EQUAL, false),
         _ => (
             target
                 .depth_compare
@@ -481,7 +468,7 @@ fn stage_modules(
         ));
     }
     match tiled {
-        Some(TiledStage::Lit { .. } | TiledStage::LitTested { .. }) => {
+        Some(TiledStage::Lit | TiledStage::LitTested) => {
             return Ok((
                 tiled_vertex,
                 Some((shader::LIT_TILED_FRAG, "lit_tiled.frag")),

@@ -185,16 +185,6 @@ impl Renderer {
         let camera = camera
             .map(|c| edit::camera(&scene.scene.source, &c))
             .transpose()?;
-        if super::tiled::applies(&scene.scene) && view.viewport.offset != vk::Offset2D::default() {
-            return Err(invalid(
-                "View.viewport",
-                format!(
-                    "{:?}: a culled scene (its tile lists are indexed by the fragment's position \
-                     in the attachment) is drawn at offset (0, 0) only",
-                    view.viewport.offset
-                ),
-            ));
-        }
         self.embedded.begin(frame)?;
         let draw_target = target.draw_target();
         // The view's camera is the scene's for this recording only: everything drawn is resolved

@@ -78,8 +78,8 @@ pub struct CullPush {
     pub clear_depth: f32,
     /// Tiles down.
     pub tiles_y: u32,
-    /// std430 padding.
-    pub _pad: u32,
+    /// Entries of a tile's list after its count word (the list buffer's size over the tiles).
+    pub list_capacity: u32,
 }
 
 const _: () = {
@@ -96,7 +96,23 @@ const _: () = {
     assert!(offset_of!(CullPush, epsilon) == 80);
     assert!(offset_of!(CullPush, clear_depth) == 84);
     assert!(offset_of!(CullPush, tiles_y) == 88);
+    assert!(offset_of!(CullPush, list_capacity) == 92);
+    assert!(size_of::<TileGridStd140>() == 16);
 };
+
+/// `TileGridBlock` (std140, set 1 binding 2 of `lit_tiled.frag`): where a view's tile grid lies in
+/// the attachment and how its lists are laid out. Read at run time, so that one tiled lit pipeline
+/// draws every image size and viewport offset.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct TileGridStd140 {
+    /// The view's viewport offset in the attachment: its tile (0, 0) starts there.
+    pub origin: [i32; 2],
+    /// Tiles across.
+    pub tiles_x: u32,
+    /// Entries of a tile's list after its count word.
+    pub list_capacity: u32,
+}
 
 /// The smallest f32 at least `x` (x >= 0 finite), so an f32 bound never falls below the f64 one.
 pub(super) fn f32_up(x: f64) -> f32 {
@@ -135,8 +151,13 @@ pub fn clear_depth(depth: DepthMode) -> f32 {
     crate::render::lit_pass::depth_convention(depth).0
 }
 
-/// The push constants for `scene` with budget `epsilon`.
-pub fn pack_cull_push(scene: &Scene, light_count: usize, epsilon: f64) -> CullPush {
+/// The push constants for `scene` with budget `epsilon` and lists of `list_capacity` entries.
+pub fn pack_cull_push(
+    scene: &Scene,
+    light_count: usize,
+    epsilon: f64,
+    list_capacity: u32,
+) -> CullPush {
     let (width, height) = (scene.image.width, scene.image.height);
     let inverse: DMat4 = scene.camera.projection(scene.aspect()).inverse();
     let (tiles_x, tiles_y) = tile_counts(width, height);
@@ -148,30 +169,23 @@ pub fn pack_cull_push(scene: &Scene, light_count: usize, epsilon: f64) -> CullPu
         epsilon: epsilon as f32,
         clear_depth: clear_depth(scene.camera.depth),
         tiles_y,
-        _pad: 0,
+        list_capacity,
     }
 }
 
-/// The pass's specialisation constants (ids 0, 1, 2 of `cull_lights.comp`).
+/// The pass's specialisation constants (ids 0 and 1 of `cull_lights.comp`): they depend on the
+/// light count only, never on the image size.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct CullShape {
     /// Lights a block holds bins for, and most survivors it lists.
     pub(crate) held: u32,
     /// Words of a block's survivor mask: one bit per light.
     pub(crate) words: u32,
-    /// Entries of each tile's list after its count word.
-    pub(crate) list_capacity: u32,
 }
 
 impl CullShape {
-    /// The shape for `light_count` lights over `tiles` tiles within the device's shared-memory and
-    /// buffer limits.
-    pub(crate) fn new(
-        light_count: usize,
-        tiles: u64,
-        max_shared_bytes: u32,
-        max_list_words: u64,
-    ) -> CullShape {
+    /// The shape for `light_count` lights within the device's shared-memory limit.
+    pub(crate) fn new(light_count: usize, max_shared_bytes: u32) -> CullShape {
         let count = light_count.max(1) as u32;
         let words = count.div_ceil(32);
         // s_work, s_mask, the bins and the scalars of cull_lights.comp, 4 bytes each (the counts
@@ -183,17 +197,15 @@ impl CullShape {
             .min(MAX_HELD_LIGHTS)
             .min(room / 256 * 256)
             .max(1);
-        let per_tile = (max_list_words.min(MAX_LIST_WORDS) / tiles.max(1)).max(2) - 1;
-        let list_capacity = u64::from(count).min(per_tile) as u32;
-        CullShape {
-            held,
-            words,
-            list_capacity,
-        }
+        CullShape { held, words }
     }
+}
 
-    /// Words of one tile's entry in the list buffer: the count, then the list.
-    pub(crate) fn tile_words(&self) -> u32 {
-        1 + self.list_capacity
-    }
+/// Entries of each tile's list after its count word, for `light_count` lights over `tiles` tiles
+/// within `max_list_words` words of lists (the device's buffer limits): a push constant of the
+/// culling pass and a field of [`TileGridStd140`], since it depends on the image size.
+pub(crate) fn list_capacity(light_count: usize, tiles: u64, max_list_words: u64) -> u32 {
+    let count = light_count.max(1) as u32;
+    let per_tile = (max_list_words.min(MAX_LIST_WORDS) / tiles.max(1)).max(2) - 1;
+    u64::from(count).min(per_tile) as u32
 }

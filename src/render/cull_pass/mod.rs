@@ -24,8 +24,8 @@ mod standalone;
 // The std430 mirrors and their packing, for the layout and culling tests.
 #[cfg(feature = "testing")]
 pub use layout::{
-    clear_depth, pack_cull_lights, pack_cull_push, CullLightStd430, CullPush, TileStats,
-    EMPTY_TILE, MAX_HELD_LIGHTS,
+    clear_depth, pack_cull_lights, pack_cull_push, CullLightStd430, CullPush, TileGridStd140,
+    TileStats, EMPTY_TILE, MAX_HELD_LIGHTS,
 };
 pub(crate) use pipeline::CullPipeline;
 pub(crate) use resources::CullResources;

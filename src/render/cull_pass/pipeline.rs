@@ -1,6 +1,7 @@
 //! One specialisation of the culling pass: its set layout, pipeline layout and compute pipeline,
-//! created through the pipeline cache. Shared by every frame whose scene has the same light count
-//! and image size; dropped after them.
+//! created through the pipeline cache. Shared by every frame whose scene has the same light count,
+//! whatever its image size (the tile grid and list capacity are push constants); dropped after
+//! them.
 
 use std::mem::size_of;
 use std::sync::Arc;
@@ -13,7 +14,6 @@ use crate::gpu::handle::{destroy_pipeline, Owned};
 use crate::gpu::pipeline_cache::PipelineCache;
 use crate::gpu::properties::physical_properties;
 use crate::gpu::shader;
-use crate::shading::culling::tile_counts;
 use crate::Result;
 
 use super::layout::{CullPush, CullShape};
@@ -24,7 +24,6 @@ pub(crate) struct CullPipeline {
     pub(crate) pipeline: Owned<vk::Pipeline>,
     pub(crate) pipeline_layout: Owned<vk::PipelineLayout>,
     pub(crate) set_layout: Owned<vk::DescriptorSetLayout>,
-    pub(crate) shape: CullShape,
 }
 
 /// The culling pass's set: the depth image, then the lights, tile lists and statistics.
@@ -36,13 +35,12 @@ pub(super) const CULL_BINDINGS: [vk::DescriptorType; 4] = [
 ];
 
 impl CullPipeline {
-    /// The pass for `light_count` lights over an image of `extent`, created through `cache` (none:
-    /// a one-off pipeline).
+    /// The pass for `light_count` lights over an image of any size, created through `cache`
+    /// (none: a one-off pipeline).
     pub(crate) fn new(
         device: &Arc<Device>,
         cache: Option<&PipelineCache>,
         light_count: usize,
-        extent: vk::Extent2D,
     ) -> Result<CullPipeline> {
         let stage = vk::ShaderStageFlags::COMPUTE;
         let set_layout = descriptors::set_layout(device, &CULL_BINDINGS, stage, "cull set layout")?;
@@ -56,20 +54,10 @@ impl CullPipeline {
 
         let module = shader::module(device, shader::CULL_LIGHTS_COMP, "cull_lights.comp")?;
         let limits = physical_properties(device).limits;
-        let (tiles_x, tiles_y) = tile_counts(extent.width, extent.height);
-        // The fragment stage reads the lists through a texel buffer, the pass writes them as a
-        // storage buffer: both limits apply.
-        let max_list_words = u64::from(limits.max_texel_buffer_elements)
-            .min(u64::from(limits.max_storage_buffer_range) / 4);
-        let shape = CullShape::new(
-            light_count,
-            u64::from(tiles_x) * u64::from(tiles_y),
-            limits.max_compute_shared_memory_size,
-            max_list_words,
-        );
+        let shape = CullShape::new(light_count, limits.max_compute_shared_memory_size);
         let (held, words) = (shape.held, shape.words);
-        let constants = [held, words, shape.list_capacity];
-        let entries = [0u32, 1, 2].map(|id| vk::SpecializationMapEntry {
+        let constants = [held, words];
+        let entries = [0u32, 1].map(|id| vk::SpecializationMapEntry {
             constant_id: id,
             offset: id * 4,
             size: 4,
@@ -105,17 +93,13 @@ impl CullPipeline {
         let pipeline = Owned::new(
             device,
             pipeline,
-            &format!(
-                "cull pipeline ({held} held, {words} words, lists of {})",
-                shape.list_capacity
-            ),
+            &format!("cull pipeline ({held} held, {words} words)"),
             destroy_pipeline,
         );
         Ok(CullPipeline {
             pipeline,
             pipeline_layout,
             set_layout,
-            shape,
         })
     }
 }

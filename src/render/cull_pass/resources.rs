@@ -14,11 +14,15 @@ use crate::gpu::command::{self};
 use crate::gpu::descriptors::{Descriptor, DescriptorSet};
 use crate::gpu::device::Device;
 use crate::gpu::handle::{destroy_sampler, Owned};
+use crate::gpu::properties::physical_properties;
 use crate::scene::Scene;
 use crate::shading::culling::{tile_counts, CullLights, BLOCK_TILES};
 use crate::Result;
 
-use super::layout::{pack_cull_lights, pack_cull_push, CullPush, CullShape, TileStats, EMPTY_TILE};
+use super::layout::{
+    list_capacity, pack_cull_lights, pack_cull_push, CullPush, TileGridStd140, TileStats,
+    EMPTY_TILE,
+};
 use super::pipeline::{CullPipeline, CULL_BINDINGS};
 
 /// One scene's culling data: the light buffer, the tile lists and statistics, the depth sampler and
@@ -75,7 +79,13 @@ impl CullResources {
                 },
             )
         };
-        let list_bytes = tile_count * u64::from(pipeline.shape.tile_words()) * 4;
+        // The fragment stage reads the lists through a texel buffer, the pass writes them as a
+        // storage buffer: both limits apply.
+        let limits = physical_properties(device).limits;
+        let max_list_words = u64::from(limits.max_texel_buffer_elements)
+            .min(u64::from(limits.max_storage_buffer_range) / 4);
+        let list_capacity = list_capacity(lights.lights.len(), tile_count, max_list_words);
+        let list_bytes = tile_count * (1 + u64::from(list_capacity)) * 4;
         let stats_bytes = tile_count * size_of::<TileStats>() as u64;
         let lists = device_local("tile light lists", list_bytes)?;
         let stats = device_local("tile stats", stats_bytes)?;
@@ -138,7 +148,7 @@ impl CullResources {
             lists,
             stats,
             readback,
-            push: pack_cull_push(scene, lights.lights.len(), epsilon),
+            push: pack_cull_push(scene, lights.lights.len(), epsilon, list_capacity),
             tiles,
             light_count: lights.lights.len(),
         })
@@ -157,8 +167,17 @@ impl CullResources {
             ));
         }
         self.lights.write(&pack_cull_lights(&lights))?;
-        self.push = pack_cull_push(scene, self.light_count, epsilon);
+        self.push = pack_cull_push(scene, self.light_count, epsilon, self.push.list_capacity);
         Ok(())
+    }
+
+    /// The lit pass's `TileGridBlock` for these lists, drawn into a viewport at `origin`.
+    pub(crate) fn tile_grid(&self, origin: vk::Offset2D) -> TileGridStd140 {
+        TileGridStd140 {
+            origin: [origin.x, origin.y],
+            tiles_x: self.tiles.0,
+            list_capacity: self.push.list_capacity,
+        }
     }
 
     /// Records the dispatch. The depth image must be in `DEPTH_STENCIL_READ_ONLY_OPTIMAL` with its
@@ -230,7 +249,7 @@ impl CullResources {
 
     /// The tile lists and statistics of the last completed dispatch (after its fence, recorded
     /// with [`CullResources::record_readback`] and a transfer → host barrier).
-    pub(crate) fn read(&self, shape: CullShape) -> Result<TileBins> {
+    pub(crate) fn read(&self) -> Result<TileBins> {
         let [lists, stats] = self
             .readback
             .as_ref()
@@ -245,7 +264,7 @@ impl CullResources {
         Ok(TileBins {
             tiles_x: self.tiles.0,
             tiles_y: self.tiles.1,
-            list_capacity: shape.list_capacity as usize,
+            list_capacity: self.push.list_capacity as usize,
             light_count: self.light_count,
             lists,
             stats,

@@ -36,7 +36,7 @@ pub fn bin_depth_image(
     let light_count = CullLights::new(scene).lights.len();
     let extent = vk::Extent2D { width, height };
     // A one-off pipeline for a test: no cache.
-    let pipeline = CullPipeline::new(device, None, light_count, extent)?;
+    let pipeline = CullPipeline::new(device, None, light_count)?;
     let image = Image::new(
         device,
         &ImageDesc {
@@ -148,5 +148,5 @@ pub fn bin_depth_image(
     }
     frame.submit()?;
     ring.wait_idle()?;
-    resources.read(pipeline.shape)
+    resources.read()
 }

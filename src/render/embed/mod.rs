@@ -292,7 +292,8 @@ impl Renderer {
         drop_stale_culling(&mut scene.culling[slot], frame, n);
         let built_before = self.embedded.stats.pipelines_created;
         let chosen = if tiled::applies(&scene.scene) {
-            self.record_culling(cmd, scene, (slot, record), &key, target, &draw_list, frame)
+            let at = (frame, area.viewport.offset);
+            self.record_culling(cmd, scene, (slot, record), &key, target, &draw_list, at)
                 .map(|(pipeline, layout, index)| (pipeline, layout, Some(index)))
         } else {
             self.lit_pipeline(key, target, frame)
@@ -339,7 +340,8 @@ impl Renderer {
     /// A culled frame's work before the caller's pass: the slot's depth pre-pass and culling
     /// objects for this key, made (or rewritten for this frame's camera and lights), recorded
     /// into `cmd`; returns the culled lit pipeline for `target`, its layout and the index of the
-    /// objects in the slot's list.
+    /// objects in the slot's list. `origin` is the viewport's offset, where the lit pass's tile
+    /// grid starts.
     #[allow(clippy::too_many_arguments)]
     fn record_culling(
         &mut self,
@@ -349,10 +351,14 @@ impl Renderer {
         key: &PipelineKey,
         target: &DrawTarget,
         draw_list: &[Draw],
-        frame: u64,
+        (frame, origin): (u64, vk::Offset2D),
     ) -> Result<(vk::Pipeline, vk::PipelineLayout, usize)> {
         let tiled_key = TiledKey::embedded(&live.scene, key);
         let pipelines = self.tiled_pipelines(&tiled_key)?;
+        let extent = vk::Extent2D {
+            width: live.scene.image.width,
+            height: live.scene.image.height,
+        };
         let output = live.output.unwrap_or_else(|| encoding(target.color_format));
         let epsilon = live.scene.culling.epsilon_for(output);
         let lights = live.slots[slot][record].light_buffer();
@@ -362,7 +368,7 @@ impl Renderer {
         let entries = &mut live.culling[slot];
         let found = entries
             .iter()
-            .position(|e| e.depth.uses(&pipelines) && e.depth.lights() == lights.id);
+            .position(|e| e.depth.uses(&pipelines, extent) && e.depth.lights() == lights.id);
         let index = match found {
             Some(index) => {
                 entries[index].depth.update(&live.scene, epsilon)?;
@@ -396,6 +402,8 @@ impl Renderer {
         )?;
         let (clear, _) = depth_convention(key.depth);
         self.embedded.stats.render_passes_recorded += 1;
+        // The lit pass draws in the view's viewport: its tile (0, 0) is at the viewport's offset.
+        live.culling[slot][index].depth.set_origin(origin)?;
         live.culling[slot][index].depth.record(
             &self.device,
             cmd,

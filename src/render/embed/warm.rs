@@ -9,7 +9,8 @@
 //! bounded by the counts in the frame block, so the image is the same (the generic pipeline is
 //! held to the reference like every other). Warming again after such a change builds the new
 //! specialised pipeline, off the frame. A culled scene's depth pre-pass, culling and culled lit
-//! pipelines are built for the scene's present light count.
+//! pipelines are built for the scene's present light count, and serve every image size and
+//! viewport (the tile grid is read at run time), so a resize builds none.
 //!
 //! What no warm-up can cover, and builds one pipeline in the frame where it first appears: a new
 //! shading model, rate or viewer, textures appearing, a two-sided object in a one-sided scene, a

@@ -8,6 +8,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::error::vk_err;
+use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::command;
 use crate::gpu::descriptors::{Descriptor, DescriptorSet};
 use crate::gpu::device::Device;
@@ -29,6 +30,8 @@ pub(super) struct Culling {
     // Field order is drop order.
     pub(super) tiles: TileSet,
     pub(super) cull: CullResources,
+    /// The viewport offset `TileSet::grid` holds.
+    origin: vk::Offset2D,
 }
 
 /// What a frame runs between its pre-pass and its lit pass: its pipelines' [`CullStage`].
@@ -75,7 +78,11 @@ impl TiledDepth {
         lights: LightBuffer,
         tile_readback: bool,
     ) -> Result<TiledDepth> {
-        let extent = pipelines.extent;
+        // The view's size: the pipelines serve every size, the depth image and lists are its own.
+        let extent = vk::Extent2D {
+            width: scene.image.width,
+            height: scene.image.height,
+        };
         let depth_format = pipelines.depth_format;
         let depth = Image::attachment(
             device,
@@ -134,9 +141,19 @@ impl TiledDepth {
         self.lights
     }
 
-    /// Whether these objects were made over `pipelines`.
-    pub(crate) fn uses(&self, pipelines: &Arc<TiledPipelines>) -> bool {
-        Arc::ptr_eq(&self.pipelines, pipelines)
+    /// Whether these objects were made over `pipelines` for an image of `extent`.
+    pub(crate) fn uses(&self, pipelines: &Arc<TiledPipelines>, extent: vk::Extent2D) -> bool {
+        Arc::ptr_eq(&self.pipelines, pipelines) && self.extent == extent
+    }
+
+    /// Places the view's tile grid at `origin` in the attachment the lit pass draws into (its
+    /// viewport's offset), for the next recording of the lit pass. Only while no pending
+    /// submission reads the tile set.
+    pub(crate) fn set_origin(&mut self, origin: vk::Offset2D) -> Result<()> {
+        match &mut self.stage {
+            DepthStage::Culled { culling, .. } => culling.set_origin(origin),
+            DepthStage::PrePassOnly => Ok(()),
+        }
     }
 
     /// Rewrites the culling pass's lights and constants from `scene` (same extent and light
@@ -213,8 +230,7 @@ impl TiledDepth {
     /// The tile lists and statistics of the last completed frame (its fence waited, and a
     /// host-read barrier recorded after it, as the readback path does); `None` without culling.
     pub(crate) fn bins(&self) -> Option<Result<TileBins>> {
-        self.culled()
-            .map(|(culling, cull)| culling.cull.read(cull.shape))
+        self.culled().map(|(culling, _)| culling.cull.read())
     }
 
     /// Bytes of host-readable tile-list and statistics copies (0 unless asked for at creation).
@@ -264,26 +280,44 @@ impl Culling {
                 ),
             });
         }
-        let tiles = tile_set(device, set_layout, cull.lists.raw(), lights)?;
-        Ok(Culling { tiles, cull })
+        let origin = vk::Offset2D::default();
+        let tiles = tile_set(device, set_layout, &cull, lights, origin)?;
+        Ok(Culling {
+            tiles,
+            cull,
+            origin,
+        })
+    }
+
+    /// Rewrites the tile grid block for a lit pass drawn at `origin` (a no-op if it is there).
+    fn set_origin(&mut self, origin: vk::Offset2D) -> Result<()> {
+        if origin != self.origin {
+            self.tiles.grid.write(&[self.cull.tile_grid(origin)])?;
+            self.origin = origin;
+        }
+        Ok(())
     }
 }
 
 /// Set 1 of the tiled lit pass and what it owns; field order is drop order (the pool and its set
-/// before the views they point at).
+/// before the views and the buffer they point at).
 pub(super) struct TileSet {
     pub(super) set: DescriptorSet,
     pub(super) _views: [Owned<vk::BufferView>; 2],
+    /// `TileGridBlock`: the grid's origin in the attachment, tiles across, list capacity.
+    grid: Buffer,
 }
 
 /// Set 1 of the tiled lit pass: the tile lists (`R32_UINT`) and the lights (`R32G32B32A32_SFLOAT`,
 /// four texels per std140 `Light`), through texel buffer views: on lavapipe a texel fetch gathers
-/// the 8 lanes at once, a storage-buffer load indexed per lane loads one lane at a time.
+/// the 8 lanes at once, a storage-buffer load indexed per lane loads one lane at a time; and the
+/// tile grid's block for a lit pass drawn at `origin`.
 pub(super) fn tile_set(
     device: &Arc<Device>,
     set_layout: vk::DescriptorSetLayout,
-    lists: vk::Buffer,
+    cull: &CullResources,
     lights: vk::Buffer,
+    origin: vk::Offset2D,
 ) -> Result<TileSet> {
     let set = DescriptorSet::new(
         device,
@@ -291,6 +325,17 @@ pub(super) fn tile_set(
         &TILE_SET_BINDINGS,
         "tile descriptor set",
     )?;
+    let grid_data = [cull.tile_grid(origin)];
+    let mut grid = Buffer::new(
+        device,
+        &BufferDesc::upload(
+            "tile grid",
+            size_of_val(&grid_data) as u64,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+        ),
+    )?;
+    grid.write(&grid_data)?;
+    let lists = cull.lists.raw();
     let view = |buffer, format, name| {
         let info = vk::BufferViewCreateInfo::default()
             .buffer(buffer)
@@ -307,12 +352,21 @@ pub(super) fn tile_set(
         view(lists, vk::Format::R32_UINT, "tile list view")?,
         view(lights, vk::Format::R32G32B32A32_SFLOAT, "light texel view")?,
     ];
-    // SAFETY: the set is new, so no command buffer uses it; both views are live texel views.
+    // SAFETY: the set is new, so no command buffer uses it; both views are live texel views and
+    // the grid a live uniform buffer.
     unsafe {
         set.write(
             device,
-            &views.each_ref().map(|v| Descriptor::TexelBuffer(v.raw())),
+            &[
+                Descriptor::TexelBuffer(views[0].raw()),
+                Descriptor::TexelBuffer(views[1].raw()),
+                Descriptor::Buffer(vk::DescriptorType::UNIFORM_BUFFER, grid.raw()),
+            ],
         );
     }
-    Ok(TileSet { set, _views: views })
+    Ok(TileSet {
+        set,
+        _views: views,
+        grid,
+    })
 }

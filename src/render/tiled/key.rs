@@ -32,8 +32,8 @@ impl TiledMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(crate) struct TiledKey {
     pub(super) key: PipelineKey,
-    pub(super) width: u32,
-    pub(super) height: u32,
+    // No image size: the tile grid is the lit pass's TileGridBlock and the culling pass's push
+    // constants, so a resize builds no pipeline.
     pub(super) culled: bool,
     /// Point and spot lights: the culling pass's specialisation depends on their number.
     pub(super) cullable: usize,
@@ -43,8 +43,6 @@ impl TiledKey {
     pub(crate) fn new(scene: &Scene, key: &PipelineKey, mode: TiledMode) -> TiledKey {
         TiledKey {
             key: *key,
-            width: scene.image.width,
-            height: scene.image.height,
             culled: matches!(mode, TiledMode::Culled { .. }),
             cullable: positional_lights(scene),
         }

@@ -85,10 +85,10 @@ impl TiledFrame {
         lights: LightBuffer,
         tile_readback: bool,
     ) -> Result<TiledFrame> {
-        let extent = lit.tiled.extent;
         let pipelines = Arc::clone(&lit.tiled);
         let epsilon = mode.epsilon();
         let depth = TiledDepth::new(device, pipelines, scene, epsilon, lights, tile_readback)?;
+        let extent = depth.extent;
         let color = Image::attachment(
             device,
             "tiled lit colour",

@@ -21,7 +21,6 @@ use crate::gpu::render_pass::{
 use crate::render::attachments::{Attachments, PassShape};
 use crate::render::cull_pass::CullPipeline;
 use crate::render::lit_pass::{create_pipeline_with, LitLayout, PipelineKey, TiledStage};
-use crate::shading::constants::TILE_SIZE;
 use crate::Result;
 
 use super::key::TiledKey;
@@ -50,7 +49,6 @@ pub(crate) struct TiledPipelines {
     pub(super) cull: CullStage,
     pub(super) depth_pass: Owned<vk::RenderPass>,
     pub(super) depth_format: DepthFormat,
-    pub(super) extent: vk::Extent2D,
 }
 
 /// A headless tiled frame's lit pass: its render pass and pipeline, over the [`TiledPipelines`]
@@ -74,10 +72,7 @@ impl HeadlessLit {
         let shared = TiledPipelines::new(device, layout, tiled, depth_format)?;
         let pass = lit_render_pass(device, tiled.key.color.format(), depth_format)?;
         let stage = match &shared.cull {
-            CullStage::Culled { pipeline, .. } => TiledStage::Lit {
-                tiles_x: shared.extent.width.div_ceil(TILE_SIZE),
-                list_capacity: pipeline.shape.list_capacity,
-            },
+            CullStage::Culled { .. } => TiledStage::Lit,
             CullStage::PrePassOnly => TiledStage::EqualLit,
         };
         let shape = PassShape {
@@ -134,14 +129,10 @@ impl TiledPipelines {
         tiled: &TiledKey,
         depth_format: DepthFormat,
     ) -> Result<TiledPipelines> {
-        let extent = vk::Extent2D {
-            width: tiled.width,
-            height: tiled.height,
-        };
         let depth_pass = depth_render_pass(device, depth_format)?;
         let cull = if tiled.culled {
             CullStage::Culled {
-                pipeline: CullPipeline::new(device, Some(&layout.cache), tiled.cullable, extent)?,
+                pipeline: CullPipeline::new(device, Some(&layout.cache), tiled.cullable)?,
                 tile_set_layout: tile_set_layout(device)?,
             }
         } else {
@@ -184,7 +175,6 @@ impl TiledPipelines {
             cull,
             depth_pass,
             depth_format,
-            extent,
         })
     }
 
@@ -200,10 +190,7 @@ impl TiledPipelines {
         depth_compare: vk::CompareOp,
     ) -> Result<Owned<vk::Pipeline>> {
         let stage = match &self.cull {
-            CullStage::Culled { pipeline: cull, .. } => Some(TiledStage::LitTested {
-                tiles_x: self.extent.width.div_ceil(TILE_SIZE),
-                list_capacity: cull.shape.list_capacity,
-            }),
+            CullStage::Culled { .. } => Some(TiledStage::LitTested),
             // An engine's tiled keys are culled; a pre-pass-only one would draw the plain frame:
             // the scene's own fragment stage against the caller's depth, which the pre-pass never
             // wrote.
@@ -426,6 +413,9 @@ pub(super) fn tile_set_layout(device: &Arc<Device>) -> Result<Owned<vk::Descript
     )
 }
 
-/// Set 1's bindings: the tile lists and the light texels.
-pub(super) const TILE_SET_BINDINGS: [vk::DescriptorType; 2] =
-    [vk::DescriptorType::UNIFORM_TEXEL_BUFFER; 2];
+/// Set 1's bindings: the tile lists, the light texels and the tile grid's block.
+pub(super) const TILE_SET_BINDINGS: [vk::DescriptorType; 3] = [
+    vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+    vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+    vk::DescriptorType::UNIFORM_BUFFER,
+];

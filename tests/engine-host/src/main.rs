@@ -587,10 +587,6 @@ fn errors(engine: &Engine) -> anyhow::Result<String> {
     let context = illum_context(engine, true)?;
     let mut renderer = Renderer::with_frames_in_flight(&context, FRAMES_IN_FLIGHT)?;
     let mut city = renderer.prepare_live(&Scene::from_str(CITY, "city.toml".as_ref())?)?;
-    let mut culled_scene = Scene::from_str(CITY, "culled.toml".as_ref())?;
-    culled_scene.culling.enabled = true;
-    culled_scene.culling.min_lights = 1;
-    let mut culled = renderer.prepare_live(&culled_scene)?;
     let desc = RenderingDesc::new(ILLUM_FORMAT, DEPTH_FORMAT, DepthTest::reversed());
     let size = vk::Extent2D {
         width: 64,
@@ -606,31 +602,22 @@ fn errors(engine: &Engine) -> anyhow::Result<String> {
         illum::glam::dcamera::rh::proj::vulkan::orthographic(-1.0, 1.0, -1.0, 1.0, 0.1, 10.0);
     let mut scissored = View::full(size);
     scissored.scissor = Some(rect(-1, 0, 8, 8));
-    let cases: Vec<(&str, bool, View, &str)> = vec![
+    let cases: Vec<(&str, View, &str)> = vec![
         (
             "an empty viewport",
-            false,
             View::at(rect(0, 0, 0, 48)),
             "View.viewport",
         ),
-        ("a negative scissor", false, scissored, "View.scissor"),
+        ("a negative scissor", scissored, "View.scissor"),
         (
             "a scaling view matrix",
-            false,
             View::full(size).with_matrices(scaled, projection),
             "camera.matrices.view",
         ),
         (
             "an orthographic projection",
-            false,
             View::full(size).with_matrices(view, orthographic),
             "camera.matrices.projection",
-        ),
-        (
-            "a culled scene at an offset",
-            true,
-            View::at(rect(16, 0, 48, 48)),
-            "View.viewport",
         ),
     ];
     let cmd = engine.command_buffers(vk::CommandBufferLevel::PRIMARY, 1)?[0];
@@ -639,10 +626,9 @@ fn errors(engine: &Engine) -> anyhow::Result<String> {
     // SAFETY: a fresh command buffer of the engine's pool.
     unsafe { engine.device.begin_command_buffer(cmd, &begin) }?;
     let mut refused = 0;
-    for (what, is_culled, view, field) in cases {
-        let scene = if is_culled { &mut culled } else { &mut city };
+    for (what, view, field) in cases {
         // SAFETY: cmd is recording outside any scope; nothing is pending.
-        match unsafe { renderer.prepare_view(cmd, scene, &desc, &view, 0) } {
+        match unsafe { renderer.prepare_view(cmd, &mut city, &desc, &view, 0) } {
             Ok(_) => bail!("{what} was accepted"),
             Err(error) if error.to_string().contains(field) => refused += 1,
             Err(error) => bail!("{what}: the error does not name {field}: {error}"),
@@ -657,7 +643,7 @@ fn errors(engine: &Engine) -> anyhow::Result<String> {
     let fence = engine.fence()?;
     engine.submit(cmd, fence)?;
     engine.wait(fence)?;
-    drop((city, culled, renderer, context));
+    drop((city, renderer, context));
     // Several attachments on a context that did not declare independentBlend.
     let context = illum_context(engine, false)?;
     let mut renderer = Renderer::new(&context)?;
