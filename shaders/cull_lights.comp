@@ -31,9 +31,10 @@ layout(constant_id = 0) const uint CAPACITY = 256;
 layout(constant_id = 1) const uint WORDS = 1;
 
 layout(set = 0, binding = 0) uniform sampler2D depth_image;
-layout(std430, set = 0, binding = 1) readonly buffer CullLightBlock {
-    CullLight lights[];
-} cull_lights;
+// The CullLight array (std430, 64 bytes a light) seen as four RGBA32F texels per light: a texel
+// fetch gathers the 8 lanes of a SIMD invocation group at once, where a storage-buffer load indexed
+// per lane costs a load per lane and component on lavapipe.
+layout(set = 0, binding = 1) uniform samplerBuffer cull_light_texels;
 layout(std430, set = 0, binding = 2) writeonly buffer TileListBlock {
     uint words[];
 } tile_lists;
@@ -162,11 +163,20 @@ Volume volume_of(uvec2 p0, uvec2 p1, uint lo_bits, uint hi_bits) {
     return v;
 }
 
+CullLight cull_light(uint i) {
+    int at = int(i) * 4;
+    vec4 t0 = texelFetch(cull_light_texels, at);
+    vec4 t1 = texelFetch(cull_light_texels, at + 1);
+    vec4 t2 = texelFetch(cull_light_texels, at + 2);
+    vec4 t3 = texelFetch(cull_light_texels, at + 3);
+    return CullLight(t0.xyz, t0.w, t1.xyz, t1.w, t2.xyz, t2.w, t3.x, t3.y, t3.z, t3.w);
+}
+
 // Light i's bound over v: INF (never culled), exactly 0 (the cone misses, or v lies beyond the
 // light's range), or an inflated bound. Cutoffs of -2 mark point lights (no cone), ranges of 0
 // unbounded lights.
 float light_bound(uint i, Volume v) {
-    CullLight light = cull_lights.lights[i];
+    CullLight light = cull_light(i);
     bool decays = !(light.attenuation.y == 0.0 && light.attenuation.z == 0.0);
     if (v.keep_all || !(decays || light.range > 0.0)) {
         return INF;

@@ -12,17 +12,16 @@ use spirq::ty::{AccessType, DescriptorType, StructType, Type};
 
 type Members = &'static [(&'static str, usize)];
 
-const CULL_LIGHT: Members = &[
-    ("position", offset_of!(CullLightStd430, position)),
-    ("intensity", offset_of!(CullLightStd430, intensity)),
-    ("direction", offset_of!(CullLightStd430, direction)),
-    ("cos_cutoff", offset_of!(CullLightStd430, cos_cutoff)),
-    ("attenuation", offset_of!(CullLightStd430, attenuation)),
-    ("exponent", offset_of!(CullLightStd430, exponent)),
-    ("range", offset_of!(CullLightStd430, range)),
-    ("_pad0", offset_of!(CullLightStd430, _pad0)),
-    ("_pad1", offset_of!(CullLightStd430, _pad0) + 4),
-    ("_pad2", offset_of!(CullLightStd430, _pad0) + 8),
+/// Where `cull_lights.comp`'s `cull_light` takes each field of its four RGBA32F texels: (texel,
+/// component) → byte offset 16 texel + 4 component of the std430 `CullLight`.
+const CULL_LIGHT_TEXELS: &[(&str, usize, usize)] = &[
+    ("position", offset_of!(CullLightStd430, position), 0),
+    ("intensity", offset_of!(CullLightStd430, intensity), 12),
+    ("direction", offset_of!(CullLightStd430, direction), 16),
+    ("cos_cutoff", offset_of!(CullLightStd430, cos_cutoff), 28),
+    ("attenuation", offset_of!(CullLightStd430, attenuation), 32),
+    ("exponent", offset_of!(CullLightStd430, exponent), 44),
+    ("range", offset_of!(CullLightStd430, range), 48),
 ];
 const TILE_STATS: Members = &[
     ("kept", offset_of!(TileStats, kept)),
@@ -127,20 +126,12 @@ fn runtime_array(ty: &Type) -> (Option<StructType>, Option<usize>) {
 #[test]
 fn cull_pass_blocks_match_rust() {
     let entry = reflect(CULL_LIGHTS_COMP);
-    let lights = descriptor(
-        &entry,
-        0,
-        1,
-        &DescriptorType::StorageBuffer(AccessType::ReadOnly),
-    );
-    let (light, stride) = runtime_array(&lights);
-    assert_eq!(stride, Some(size_of::<CullLightStd430>()));
-    check_struct(
-        "CullLight",
-        &light.expect("a struct"),
-        CULL_LIGHT,
-        size_of::<CullLightStd430>(),
-    );
+    // The lights are read as four RGBA32F texels each (a gather per texel on lavapipe).
+    descriptor(&entry, 0, 1, &DescriptorType::UniformTexelBuffer());
+    assert_eq!(size_of::<CullLightStd430>(), 4 * 16);
+    for (field, offset, texel_byte) in CULL_LIGHT_TEXELS {
+        assert_eq!(offset, texel_byte, "CullLight.{field}");
+    }
 
     let lists = descriptor(
         &entry,

@@ -29,7 +29,7 @@ pub(crate) struct CullPipeline {
 /// The culling pass's set: the depth image, then the lights, tile lists and statistics.
 pub(super) const CULL_BINDINGS: [vk::DescriptorType; 4] = [
     vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-    vk::DescriptorType::STORAGE_BUFFER,
+    vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
     vk::DescriptorType::STORAGE_BUFFER,
 ];

@@ -13,7 +13,7 @@ use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::command::{self};
 use crate::gpu::descriptors::{Descriptor, DescriptorSet};
 use crate::gpu::device::Device;
-use crate::gpu::handle::{destroy_sampler, Owned};
+use crate::gpu::handle::{destroy_buffer_view, destroy_sampler, Owned};
 use crate::gpu::properties::physical_properties;
 use crate::scene::Scene;
 use crate::shading::culling::{tile_counts, CullLights, BLOCK_TILES};
@@ -33,6 +33,7 @@ pub(crate) struct CullResources {
     // The set (with its pool) goes before what it points at.
     set: DescriptorSet,
     _sampler: Owned<vk::Sampler>,
+    _light_texels: Owned<vk::BufferView>,
     lights: Buffer,
     pub(crate) lists: Buffer,
     pub(crate) stats: Buffer,
@@ -59,11 +60,22 @@ impl CullResources {
             device,
             &BufferDesc::upload(
                 "cull lights",
-                size_of_val(data.as_slice()).max(16) as u64,
-                storage,
+                size_of_val(data.as_slice()).max(64) as u64,
+                vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
             ),
         )?;
         light_buffer.write(&data)?;
+        // The pass reads the lights as RGBA32F texels, four per light (cull_lights.comp says why);
+        // the caller has checked the count against maxTexelBufferElements.
+        let view_info = vk::BufferViewCreateInfo::default()
+            .buffer(light_buffer.raw())
+            .format(vk::Format::R32G32B32A32_SFLOAT)
+            .offset(0)
+            .range(vk::WHOLE_SIZE);
+        // SAFETY: the buffer is live, has UNIFORM_TEXEL_BUFFER usage and a whole number of texels.
+        let raw = unsafe { device.raw.create_buffer_view(&view_info, None) }
+            .map_err(vk_err("vkCreateBufferView"))?;
+        let light_texels = Owned::new(device, raw, "cull light texels", destroy_buffer_view);
         let tiles = tile_counts(scene.image.width, scene.image.height);
         let tile_count = u64::from(tiles.0) * u64::from(tiles.1);
         let device_local = |name, size| {
@@ -134,7 +146,7 @@ impl CullResources {
                 device,
                 &[
                     Descriptor::Image(depth_image),
-                    Descriptor::Buffer(storage, light_buffer.raw()),
+                    Descriptor::TexelBuffer(light_texels.raw()),
                     Descriptor::Buffer(storage, lists.raw()),
                     Descriptor::Buffer(storage, stats.raw()),
                 ],
@@ -144,6 +156,7 @@ impl CullResources {
         Ok(CullResources {
             set,
             _sampler: sampler,
+            _light_texels: light_texels,
             lights: light_buffer,
             lists,
             stats,

@@ -263,9 +263,9 @@ impl Culling {
         lights: vk::Buffer,
         host_readable: bool,
     ) -> Result<Culling> {
-        let cull = CullResources::new(device, cull_pipeline, scene, depth, epsilon, host_readable)?;
         // The lit pass reads the scene's light buffer through a texel-buffer view
-        // (lit_tiled.frag): four texels per light, and one unused light when there is none.
+        // (lit_tiled.frag), the culling pass its own (of the point and spot lights alone): four
+        // texels per light, and one unused light when there is none.
         let texels = u64::from(LIGHT_TEXELS) * scene.lights.len().max(1) as u64;
         let max_texels = physical_properties(device).limits.max_texel_buffer_elements;
         if texels > u64::from(max_texels) {
@@ -280,6 +280,7 @@ impl Culling {
                 ),
             });
         }
+        let cull = CullResources::new(device, cull_pipeline, scene, depth, epsilon, host_readable)?;
         let origin = vk::Offset2D::default();
         let tiles = tile_set(device, set_layout, &cull, lights, origin)?;
         Ok(Culling {

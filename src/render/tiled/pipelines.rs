@@ -293,13 +293,26 @@ pub(super) fn depth_render_pass(
     device: &Arc<Device>,
     depth: DepthFormat,
 ) -> Result<Owned<vk::RenderPass>> {
+    // The stencil, where there is one, is cleared here with the depth and kept for the lit pass
+    // (its first-drawn rule starts from 0): lavapipe clears both aspects of a packed
+    // depth-stencil texel at once, and one aspect alone under a mask, texel by texel.
+    let stencil = if depth.stencil {
+        (vk::AttachmentLoadOp::CLEAR, vk::AttachmentStoreOp::STORE)
+    } else {
+        (
+            vk::AttachmentLoadOp::DONT_CARE,
+            vk::AttachmentStoreOp::DONT_CARE,
+        )
+    };
     let attachments = [attachment(
         depth.format,
         vk::SampleCountFlags::TYPE_1,
         vk::AttachmentLoadOp::CLEAR,
         vk::AttachmentStoreOp::STORE,
         vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL,
-    )];
+    )
+    .stencil_load_op(stencil.0)
+    .stencil_store_op(stencil.1)];
     let depth_access = vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
         | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE;
     let depth_writes = (
@@ -351,8 +364,9 @@ pub(super) fn lit_render_pass(
     } else {
         read_only
     };
+    // The pre-pass cleared the stencil to 0 (depth_render_pass).
     let stencil_load = if depth.stencil {
-        vk::AttachmentLoadOp::CLEAR
+        vk::AttachmentLoadOp::LOAD
     } else {
         vk::AttachmentLoadOp::DONT_CARE
     };
