@@ -298,12 +298,16 @@ pub(crate) fn module_writing(
     module(device, bytemuck::cast_slice(&words), name)
 }
 
-/// Every lit fragment build (the lit pass's, the tiled pass's), for tests of what is done to them.
+/// Every lit fragment build a caller's target can draw with (the lit pass's, the tiled pass's),
+/// for tests of what is done to them. The AOV builds are left out: they write several outputs and
+/// draw only into illum's own targets.
 #[cfg(test)]
 pub(crate) fn lit_fragment_modules() -> Vec<(&'static [u8], &'static str)> {
     LIT_MODULES
         .iter()
-        .filter(|(name, _)| name.starts_with("lit_") && name.ends_with(".frag"))
+        .filter(|(name, _)| {
+            name.starts_with("lit_") && name.ends_with(".frag") && !name.contains("_aov")
+        })
         .map(|&(name, spirv)| (spirv, name))
         .chain([(LIT_TILED_FRAG, "lit_tiled.frag")])
         .collect()
