@@ -348,3 +348,57 @@ fn the_colour_is_the_colour_without_aovs_bit_for_bit() {
     let plain = common::render_validated(&without, OutputFormat::Rgba32f).rgba;
     assert!(color == plain, "the colour changed with AOVs");
 }
+
+/// A pipeline drawn with some of the outputs has only those in its fragment interface (the
+/// others are taken out of the SPIR-V, so the validation layer, which fails this test on any
+/// message, finds no output without an attachment), and each output asked for alone is the same
+/// image as among all of them, bit for bit.
+#[test]
+fn outputs_asked_for_alone_or_in_pairs_are_those_of_all_of_them() {
+    for samples in [1, 4] {
+        outputs_alone_with(samples);
+    }
+}
+
+fn outputs_alone_with(samples: u32) {
+    let all_outputs = objects(samples);
+    let (_, every) = render_aovs(&scene("aovs_all", &all_outputs));
+    let asked = all_outputs
+        .lines()
+        .position(|line| line.starts_with("outputs = "))
+        .expect("an outputs line");
+    for outputs in [
+        &["depth"][..],
+        &["normal"],
+        &["object_id"],
+        &["position", "instance_id"],
+        &["uv", "material_id"],
+    ] {
+        let list: Vec<String> = outputs.iter().map(|o| format!("\"{o}\"")).collect();
+        // The outputs key spans two lines from `asked`.
+        let mut lines: Vec<String> = all_outputs.lines().map(str::to_string).collect();
+        lines[asked] = format!("outputs = [\"color\", {}]", list.join(", "));
+        lines.remove(asked + 1);
+        let toml = lines.join("\n");
+        let (_, some) = render_aovs(&scene("aovs_some", &toml));
+        for &name in outputs {
+            let aov = Aov::ALL
+                .into_iter()
+                .find(|a| a.name() == name)
+                .expect("an output name");
+            assert!(
+                some.get(aov) == every.get(aov),
+                "{samples} samples: {name} drawn with {outputs:?} differs from {name} drawn with all"
+            );
+        }
+        for aov in Aov::ALL
+            .into_iter()
+            .filter(|a| !outputs.contains(&a.name()))
+        {
+            assert!(
+                some.get(aov).is_none(),
+                "{aov:?} not asked for, yet written"
+            );
+        }
+    }
+}

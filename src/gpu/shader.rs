@@ -298,6 +298,20 @@ pub(crate) fn module_writing(
     module(device, bytemuck::cast_slice(&words), name)
 }
 
+/// [`module`] with the outputs whose location fails `drawn` taken out of the fragment shader's
+/// interface (an AOV build drawn with some of its outputs; see [`super::output_location`]).
+pub(crate) fn module_drawing(
+    device: &Arc<Device>,
+    spirv: &[u8],
+    name: &str,
+    drawn: impl Fn(u32) -> bool,
+) -> Result<Owned<vk::ShaderModule>> {
+    let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
+        .map_err(|_| crate::Error::Internal("embedded SPIR-V is not a whole number of words"))?;
+    let words = super::output_location::without_outputs(&words, drawn)?;
+    module(device, bytemuck::cast_slice(&words), name)
+}
+
 /// Every lit fragment build a caller's target can draw with (the lit pass's, the tiled pass's),
 /// for tests of what is done to them. The AOV builds are left out: they write several outputs and
 /// draw only into illum's own targets.

@@ -276,7 +276,16 @@ pub(crate) fn create_pipeline_with(
     };
     let location = written_color.unwrap_or(0) as u32;
     let frag = frag
-        .map(|(spirv, name)| shader::module_writing(device, spirv, name, location))
+        .map(|(spirv, name)| {
+            if key.aov.any() {
+                // Only the outputs drawn stay in the interface (the others have no attachment).
+                let drawn =
+                    |at: u32| at == 0 || key.aov.slots().any(|s| s.location() == at as usize);
+                shader::module_drawing(device, spirv, name, drawn)
+            } else {
+                shader::module_writing(device, spirv, name, location)
+            }
+        })
         .transpose()?;
     let mut constants = key.specialization.constants().to_vec();
     if key.specialization.surface.textured {
