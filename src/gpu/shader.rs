@@ -298,12 +298,30 @@ pub(crate) fn module_writing(
     module(device, bytemuck::cast_slice(&words), name)
 }
 
-/// Every lit fragment build (the lit pass's, the tiled pass's), for tests of what is done to them.
+/// [`module`] with the outputs whose location fails `drawn` taken out of the fragment shader's
+/// interface (an AOV build drawn with some of its outputs; see [`super::output_location`]).
+pub(crate) fn module_drawing(
+    device: &Arc<Device>,
+    spirv: &[u8],
+    name: &str,
+    drawn: impl Fn(u32) -> bool,
+) -> Result<Owned<vk::ShaderModule>> {
+    let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
+        .map_err(|_| crate::Error::Internal("embedded SPIR-V is not a whole number of words"))?;
+    let words = super::output_location::without_outputs(&words, drawn)?;
+    module(device, bytemuck::cast_slice(&words), name)
+}
+
+/// Every lit fragment build a caller's target can draw with (the lit pass's, the tiled pass's),
+/// for tests of what is done to them. The AOV builds are left out: they write several outputs and
+/// draw only into illum's own targets.
 #[cfg(test)]
 pub(crate) fn lit_fragment_modules() -> Vec<(&'static [u8], &'static str)> {
     LIT_MODULES
         .iter()
-        .filter(|(name, _)| name.starts_with("lit_") && name.ends_with(".frag"))
+        .filter(|(name, _)| {
+            name.starts_with("lit_") && name.ends_with(".frag") && !name.contains("_aov")
+        })
         .map(|&(name, spirv)| (spirv, name))
         .chain([(LIT_TILED_FRAG, "lit_tiled.frag")])
         .collect()
