@@ -29,14 +29,12 @@ const uint THREADS = SIDE * SIDE;
 layout(constant_id = 0) const uint CAPACITY = 256;
 // Words of the block's survivor mask: ceil(light count / 32).
 layout(constant_id = 1) const uint WORDS = 1;
-// Entries of a tile's list after its count word. A tile that keeps more keeps every light: its
-// count word is then EVERY_LIGHT.
-layout(constant_id = 2) const uint LIST_CAPACITY = 1;
 
 layout(set = 0, binding = 0) uniform sampler2D depth_image;
-layout(std430, set = 0, binding = 1) readonly buffer CullLightBlock {
-    CullLight lights[];
-} cull_lights;
+// The CullLight array (std430, 64 bytes a light) seen as four RGBA32F texels per light: a texel
+// fetch gathers the 8 lanes of a SIMD invocation group at once, where a storage-buffer load indexed
+// per lane costs a load per lane and component on lavapipe.
+layout(set = 0, binding = 1) uniform samplerBuffer cull_light_texels;
 layout(std430, set = 0, binding = 2) writeonly buffer TileListBlock {
     uint words[];
 } tile_lists;
@@ -52,7 +50,10 @@ layout(push_constant, std430) uniform CullPush {
     float epsilon;           // the per-pixel budget, linear output units
     float clear_depth;       // background: no surface
     uint tiles_y;
-    uint _pad0;
+    // Entries of a tile's list after its count word (the list buffer's size over the tile count,
+    // so a push constant: the pipeline does not depend on the image size). A tile that keeps more
+    // keeps every light: its count word is then EVERY_LIGHT.
+    uint list_capacity;
 } push;
 
 // Relative margin on geometry (2^-12) and on bounds (2^-10); docs/culling.md says why they suffice.
@@ -89,7 +90,7 @@ shared uint s_zero;
 shared uint s_survivors;
 
 const uint KEEP = 0xffffffffu;
-const uint EVERY_LIGHT = 0xffffffffu; // a count word above any LIST_CAPACITY
+const uint EVERY_LIGHT = 0xffffffffu; // a count word above any list capacity
 const uint ZERO = 0xfffffffeu;
 
 // The bin of r = b / epsilon in (0, 1]: the float's exponent and top 3 mantissa bits.
@@ -162,11 +163,20 @@ Volume volume_of(uvec2 p0, uvec2 p1, uint lo_bits, uint hi_bits) {
     return v;
 }
 
+CullLight cull_light(uint i) {
+    int at = int(i) * 4;
+    vec4 t0 = texelFetch(cull_light_texels, at);
+    vec4 t1 = texelFetch(cull_light_texels, at + 1);
+    vec4 t2 = texelFetch(cull_light_texels, at + 2);
+    vec4 t3 = texelFetch(cull_light_texels, at + 3);
+    return CullLight(t0.xyz, t0.w, t1.xyz, t1.w, t2.xyz, t2.w, t3.x, t3.y, t3.z, t3.w);
+}
+
 // Light i's bound over v: INF (never culled), exactly 0 (the cone misses, or v lies beyond the
 // light's range), or an inflated bound. Cutoffs of -2 mark point lights (no cone), ranges of 0
 // unbounded lights.
 float light_bound(uint i, Volume v) {
-    CullLight light = cull_lights.lights[i];
+    CullLight light = cull_light(i);
     bool decays = !(light.attenuation.y == 0.0 && light.attenuation.z == 0.0);
     if (v.keep_all || !(decays || light.range > 0.0)) {
         return INF;
@@ -251,7 +261,7 @@ void emit(uint c, uint j, uint cut, uint base, inout uint kept, inout uint zero)
     if (c == ZERO) {
         zero += 1u;
     } else if (c == KEEP || (c >> UNIT_BITS) >= cut) {
-        if (kept < LIST_CAPACITY) {
+        if (kept < push.list_capacity) {
             tile_lists.words[base + 1u + kept] = j;
         }
         kept += 1u;
@@ -375,7 +385,7 @@ void main() {
         return;
     }
     uint tile = tile_xy.y * push.tiles_x + tile_xy.x;
-    uint base = tile * (1u + LIST_CAPACITY);
+    uint base = tile * (1u + push.list_capacity);
     if (tile_empty) {
         tile_lists.words[base] = 0u;
         tile_stats.tiles[tile] = TileStats(0u, 0u, 0.0, -2.0);
@@ -451,7 +461,7 @@ void main() {
         emit(classify(s_work[k], own, budget), s_work[k], cut, base, kept, zero);
     }
     float dropped_bound = float(s_dropped_units + dropped) / UNITS * push.epsilon;
-    if (kept > LIST_CAPACITY) {
+    if (kept > push.list_capacity) {
         tile_lists.words[base] = EVERY_LIGHT;
         tile_stats.tiles[tile] = TileStats(push.light_count, 0u, 0.0, -1.0);
     } else {

@@ -5,24 +5,23 @@
 use std::mem::{offset_of, size_of};
 
 use illum::gpu::shader::{CULL_LIGHTS_COMP, LIT_TILED_FRAG};
-use illum::render::cull_pass::{CullLightStd430, CullPush, TileStats};
+use illum::render::cull_pass::{CullLightStd430, CullPush, TileGridStd140, TileStats};
 use illum::render::uniforms::LightStd140;
 use spirq::prelude::*;
 use spirq::ty::{AccessType, DescriptorType, StructType, Type};
 
 type Members = &'static [(&'static str, usize)];
 
-const CULL_LIGHT: Members = &[
-    ("position", offset_of!(CullLightStd430, position)),
-    ("intensity", offset_of!(CullLightStd430, intensity)),
-    ("direction", offset_of!(CullLightStd430, direction)),
-    ("cos_cutoff", offset_of!(CullLightStd430, cos_cutoff)),
-    ("attenuation", offset_of!(CullLightStd430, attenuation)),
-    ("exponent", offset_of!(CullLightStd430, exponent)),
-    ("range", offset_of!(CullLightStd430, range)),
-    ("_pad0", offset_of!(CullLightStd430, _pad0)),
-    ("_pad1", offset_of!(CullLightStd430, _pad0) + 4),
-    ("_pad2", offset_of!(CullLightStd430, _pad0) + 8),
+/// Where `cull_lights.comp`'s `cull_light` takes each field of its four RGBA32F texels: (texel,
+/// component) → byte offset 16 texel + 4 component of the std430 `CullLight`.
+const CULL_LIGHT_TEXELS: &[(&str, usize, usize)] = &[
+    ("position", offset_of!(CullLightStd430, position), 0),
+    ("intensity", offset_of!(CullLightStd430, intensity), 12),
+    ("direction", offset_of!(CullLightStd430, direction), 16),
+    ("cos_cutoff", offset_of!(CullLightStd430, cos_cutoff), 28),
+    ("attenuation", offset_of!(CullLightStd430, attenuation), 32),
+    ("exponent", offset_of!(CullLightStd430, exponent), 44),
+    ("range", offset_of!(CullLightStd430, range), 48),
 ];
 const TILE_STATS: Members = &[
     ("kept", offset_of!(TileStats, kept)),
@@ -41,7 +40,12 @@ const PUSH: Members = &[
     ("epsilon", offset_of!(CullPush, epsilon)),
     ("clear_depth", offset_of!(CullPush, clear_depth)),
     ("tiles_y", offset_of!(CullPush, tiles_y)),
-    ("_pad0", offset_of!(CullPush, _pad)),
+    ("list_capacity", offset_of!(CullPush, list_capacity)),
+];
+const TILE_GRID: Members = &[
+    ("origin", offset_of!(TileGridStd140, origin)),
+    ("tiles_x", offset_of!(TileGridStd140, tiles_x)),
+    ("list_capacity", offset_of!(TileGridStd140, list_capacity)),
 ];
 
 fn reflect(spirv: &[u8]) -> EntryPoint {
@@ -122,20 +126,12 @@ fn runtime_array(ty: &Type) -> (Option<StructType>, Option<usize>) {
 #[test]
 fn cull_pass_blocks_match_rust() {
     let entry = reflect(CULL_LIGHTS_COMP);
-    let lights = descriptor(
-        &entry,
-        0,
-        1,
-        &DescriptorType::StorageBuffer(AccessType::ReadOnly),
-    );
-    let (light, stride) = runtime_array(&lights);
-    assert_eq!(stride, Some(size_of::<CullLightStd430>()));
-    check_struct(
-        "CullLight",
-        &light.expect("a struct"),
-        CULL_LIGHT,
-        size_of::<CullLightStd430>(),
-    );
+    // The lights are read as four RGBA32F texels each (a gather per texel on lavapipe).
+    descriptor(&entry, 0, 1, &DescriptorType::UniformTexelBuffer());
+    assert_eq!(size_of::<CullLightStd430>(), 4 * 16);
+    for (field, offset, texel_byte) in CULL_LIGHT_TEXELS {
+        assert_eq!(offset, texel_byte, "CullLight.{field}");
+    }
 
     let lists = descriptor(
         &entry,
@@ -171,14 +167,24 @@ fn cull_pass_blocks_match_rust() {
     check_struct("CullPush", as_struct(&push), PUSH, size_of::<CullPush>());
 }
 
-/// The tiled lit pass reads the tile lists and the lights through texel buffers: the lists as
+/// The tiled lit pass reads the tile lists and the lights through texel buffers (the lists as
 /// `R32_UINT` words, the lights as the std140 `Light` array seen as four RGBA32F texels each, whose
-/// fields `LIGHT_*` in `shaders/include/lighting.glsl` take from fixed texels and components.
+/// fields `LIGHT_*` in `shaders/include/lighting.glsl` take from fixed texels and components), and
+/// the tile grid from a std140 block that mirrors `TileGridStd140`.
 #[test]
 fn tiled_fragment_stage_reads_lists_and_light_texels() {
     let entry = reflect(LIT_TILED_FRAG);
     descriptor(&entry, 1, 0, &DescriptorType::UniformTexelBuffer());
     descriptor(&entry, 1, 1, &DescriptorType::UniformTexelBuffer());
+    // The tile grid (origin, tiles across, list capacity) is read at run time, so one pipeline
+    // serves every image size and viewport offset.
+    let grid = descriptor(&entry, 1, 2, &DescriptorType::UniformBuffer());
+    check_struct(
+        "TileGridBlock",
+        as_struct(&grid),
+        TILE_GRID,
+        size_of::<TileGridStd140>(),
+    );
     // texel 0: position, range; 1: direction, cutoff; 2: colour, exponent; 3: attenuation,
     // inner cosine.
     assert_eq!(size_of::<LightStd140>(), 4 * 16);

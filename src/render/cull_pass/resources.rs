@@ -13,12 +13,16 @@ use crate::gpu::buffer::{Buffer, BufferDesc};
 use crate::gpu::command::{self};
 use crate::gpu::descriptors::{Descriptor, DescriptorSet};
 use crate::gpu::device::Device;
-use crate::gpu::handle::{destroy_sampler, Owned};
+use crate::gpu::handle::{destroy_buffer_view, destroy_sampler, Owned};
+use crate::gpu::properties::physical_properties;
 use crate::scene::Scene;
 use crate::shading::culling::{tile_counts, CullLights, BLOCK_TILES};
 use crate::Result;
 
-use super::layout::{pack_cull_lights, pack_cull_push, CullPush, CullShape, TileStats, EMPTY_TILE};
+use super::layout::{
+    list_capacity, pack_cull_lights, pack_cull_push, CullPush, TileGridStd140, TileStats,
+    EMPTY_TILE,
+};
 use super::pipeline::{CullPipeline, CULL_BINDINGS};
 
 /// One scene's culling data: the light buffer, the tile lists and statistics, the depth sampler and
@@ -29,6 +33,7 @@ pub(crate) struct CullResources {
     // The set (with its pool) goes before what it points at.
     set: DescriptorSet,
     _sampler: Owned<vk::Sampler>,
+    _light_texels: Owned<vk::BufferView>,
     lights: Buffer,
     pub(crate) lists: Buffer,
     pub(crate) stats: Buffer,
@@ -55,11 +60,22 @@ impl CullResources {
             device,
             &BufferDesc::upload(
                 "cull lights",
-                size_of_val(data.as_slice()).max(16) as u64,
-                storage,
+                size_of_val(data.as_slice()).max(64) as u64,
+                vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
             ),
         )?;
         light_buffer.write(&data)?;
+        // The pass reads the lights as RGBA32F texels, four per light (cull_lights.comp says why);
+        // the caller has checked the count against maxTexelBufferElements.
+        let view_info = vk::BufferViewCreateInfo::default()
+            .buffer(light_buffer.raw())
+            .format(vk::Format::R32G32B32A32_SFLOAT)
+            .offset(0)
+            .range(vk::WHOLE_SIZE);
+        // SAFETY: the buffer is live, has UNIFORM_TEXEL_BUFFER usage and a whole number of texels.
+        let raw = unsafe { device.raw.create_buffer_view(&view_info, None) }
+            .map_err(vk_err("vkCreateBufferView"))?;
+        let light_texels = Owned::new(device, raw, "cull light texels", destroy_buffer_view);
         let tiles = tile_counts(scene.image.width, scene.image.height);
         let tile_count = u64::from(tiles.0) * u64::from(tiles.1);
         let device_local = |name, size| {
@@ -75,7 +91,13 @@ impl CullResources {
                 },
             )
         };
-        let list_bytes = tile_count * u64::from(pipeline.shape.tile_words()) * 4;
+        // The fragment stage reads the lists through a texel buffer, the pass writes them as a
+        // storage buffer: both limits apply.
+        let limits = physical_properties(device).limits;
+        let max_list_words = u64::from(limits.max_texel_buffer_elements)
+            .min(u64::from(limits.max_storage_buffer_range) / 4);
+        let list_capacity = list_capacity(lights.lights.len(), tile_count, max_list_words);
+        let list_bytes = tile_count * (1 + u64::from(list_capacity)) * 4;
         let stats_bytes = tile_count * size_of::<TileStats>() as u64;
         let lists = device_local("tile light lists", list_bytes)?;
         let stats = device_local("tile stats", stats_bytes)?;
@@ -124,7 +146,7 @@ impl CullResources {
                 device,
                 &[
                     Descriptor::Image(depth_image),
-                    Descriptor::Buffer(storage, light_buffer.raw()),
+                    Descriptor::TexelBuffer(light_texels.raw()),
                     Descriptor::Buffer(storage, lists.raw()),
                     Descriptor::Buffer(storage, stats.raw()),
                 ],
@@ -134,11 +156,12 @@ impl CullResources {
         Ok(CullResources {
             set,
             _sampler: sampler,
+            _light_texels: light_texels,
             lights: light_buffer,
             lists,
             stats,
             readback,
-            push: pack_cull_push(scene, lights.lights.len(), epsilon),
+            push: pack_cull_push(scene, lights.lights.len(), epsilon, list_capacity),
             tiles,
             light_count: lights.lights.len(),
         })
@@ -157,8 +180,17 @@ impl CullResources {
             ));
         }
         self.lights.write(&pack_cull_lights(&lights))?;
-        self.push = pack_cull_push(scene, self.light_count, epsilon);
+        self.push = pack_cull_push(scene, self.light_count, epsilon, self.push.list_capacity);
         Ok(())
+    }
+
+    /// The lit pass's `TileGridBlock` for these lists, drawn into a viewport at `origin`.
+    pub(crate) fn tile_grid(&self, origin: vk::Offset2D) -> TileGridStd140 {
+        TileGridStd140 {
+            origin: [origin.x, origin.y],
+            tiles_x: self.tiles.0,
+            list_capacity: self.push.list_capacity,
+        }
     }
 
     /// Records the dispatch. The depth image must be in `DEPTH_STENCIL_READ_ONLY_OPTIMAL` with its
@@ -230,7 +262,7 @@ impl CullResources {
 
     /// The tile lists and statistics of the last completed dispatch (after its fence, recorded
     /// with [`CullResources::record_readback`] and a transfer → host barrier).
-    pub(crate) fn read(&self, shape: CullShape) -> Result<TileBins> {
+    pub(crate) fn read(&self) -> Result<TileBins> {
         let [lists, stats] = self
             .readback
             .as_ref()
@@ -245,7 +277,7 @@ impl CullResources {
         Ok(TileBins {
             tiles_x: self.tiles.0,
             tiles_y: self.tiles.1,
-            list_capacity: shape.list_capacity as usize,
+            list_capacity: self.push.list_capacity as usize,
             light_count: self.light_count,
             lists,
             stats,
