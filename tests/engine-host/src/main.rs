@@ -74,6 +74,7 @@ direction = [-0.3, -1, -0.4]
 color = [0.3, 0.3, 0.35]
 "#;
 
+/// Culled: eight range-limited point lights around the cube (tiled culling from 8 on).
 const MAP: &str = r#"
 [image]
 background = [0.25, 0.2, 0.2]
@@ -88,6 +89,46 @@ rotate = [0, 30, 0]
 [[lights]]
 type = "directional"
 direction = [0.2, -1, -0.5]
+[[lights]]
+type = "point"
+position = [1.600, 0.8, 0.000]
+attenuation = [1, 0.5, 2.0]
+color = [0.40, 0.5, 0.90]
+[[lights]]
+type = "point"
+position = [1.131, 0.8, 1.131]
+attenuation = [1, 0.5, 2.0]
+color = [0.47, 0.5, 0.83]
+[[lights]]
+type = "point"
+position = [0.000, 0.8, 1.600]
+attenuation = [1, 0.5, 2.0]
+color = [0.54, 0.5, 0.76]
+[[lights]]
+type = "point"
+position = [-1.131, 0.8, 1.131]
+attenuation = [1, 0.5, 2.0]
+color = [0.61, 0.5, 0.69]
+[[lights]]
+type = "point"
+position = [-1.600, 0.8, 0.000]
+attenuation = [1, 0.5, 2.0]
+color = [0.68, 0.5, 0.62]
+[[lights]]
+type = "point"
+position = [-1.131, 0.8, -1.131]
+attenuation = [1, 0.5, 2.0]
+color = [0.75, 0.5, 0.55]
+[[lights]]
+type = "point"
+position = [-0.000, 0.8, -1.600]
+attenuation = [1, 0.5, 2.0]
+color = [0.82, 0.5, 0.48]
+[[lights]]
+type = "point"
+position = [1.131, 0.8, -1.131]
+attenuation = [1, 0.5, 2.0]
+color = [0.89, 0.5, 0.41]
 "#;
 
 /// The city's lights at `frame`: the point light moves; from [`LIGHT_ADDED_AT`] on a spot joins.
@@ -445,8 +486,10 @@ fn run(engine: &Engine, mode: Mode) -> anyhow::Result<(Vec<Shot>, bool)> {
     if stats.static_bytes_staged == 0 {
         bail!("the meshes were not staged into device-local memory: {stats:?}");
     }
-    if stats.render_passes_recorded != 0 {
-        bail!("a scope with no culled scene records no render pass of illum's: {stats:?}");
+    // The map has 8 point lights, so it is culled: each frame records its depth pre-pass, a
+    // render pass of illum's own, before the scope.
+    if stats.render_passes_recorded != FRAMES {
+        bail!("the culled map's {FRAMES} depth pre-passes are not counted: {stats:?}");
     }
     // Every fence has been waited: illum's objects go, then the engine's.
     drop((city, map, renderer, context));
