@@ -1,6 +1,14 @@
 //! Finds the static libraries that Debian (and Ubuntu) ship split out of `libshaderc_combined.a`
-//! and links them *unbundled*, so they go on the final link line after every rlib, shaderc-sys's
-//! bundled `shaderc_combined` included, and resolve what it leaves undefined.
+//! and names them for the final link of every binary that links this crate, *after every rlib*,
+//! shaderc-sys's bundled `shaderc_combined` included, so they resolve what it leaves undefined.
+//!
+//! The kind is `dylib` for that position alone: rustc puts an upstream crate's `static:-bundle`
+//! libraries right after that crate's rlib, which a single-pass linker (GNU ld) reads before
+//! shaderc-sys's rlib whenever the crate comes first on the line (it depends on the order in which
+//! the final crate names its dependencies), but an upstream crate's `dylib` libraries after all
+//! rlibs. For `-lglslang` a linker takes `libglslang.so` if there is one and `libglslang.a`
+//! otherwise (Debian 12 has only the archives), as `-Bdynamic` allows. Checked with rust-lld and
+//! GNU ld by `tests/dependent_crate.rs`.
 //!
 //! Where `libshaderc_combined.a` really is combined (the Vulkan SDK, a from-source build of
 //! shaderc-sys) the extra archives are harmless: a linker takes members from an archive only for
@@ -71,8 +79,9 @@ fn main() {
             "cargo:rerun-if-changed={}",
             dir.join(format!("lib{name}.a")).display()
         );
-        // `-bundle`: passed to the final link, after the rlibs, instead of copied into this rlib.
-        println!("cargo:rustc-link-lib=static:-bundle={name}");
+        // `dylib`: named on the final link line after every rlib (module doc); the linker takes
+        // the archive when there is no shared library.
+        println!("cargo:rustc-link-lib=dylib={name}");
     }
     println!("cargo:rustc-link-lib=dylib=stdc++");
 }
