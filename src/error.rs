@@ -134,7 +134,7 @@ pub enum Error {
         message: String,
     },
 
-    /// Two images cannot be compared (`illum compare`, [`crate::compare`]): one cannot be read or
+    /// Two images cannot be compared (`illum compare`, `illum::compare`): one cannot be read or
     /// decoded, or their sizes differ. `what` names the file or both sizes.
     #[error("{what}: {message}")]
     Compare {

@@ -1,15 +1,19 @@
 //! illum as a plain dependency: `tests/dependent/`, a crate that depends on illum by path with
-//! default features off, is copied to a folder outside this repository (so none of illum's
-//! `.cargo/config.toml` applies, as for any engine's crate), built there with its own target dir
-//! and a clean environment, and run: it renders on lavapipe under the validation layer and holds
-//! the image to illum's f64 reference. Nothing is copied into the dependent crate but its own two
+//! default features off (the lean core) and on `shaderc`, is copied to a folder outside this
+//! repository (so none of illum's `.cargo/config.toml` applies, as for any engine's crate), built
+//! there with its own target dir and a clean environment, and run: it compiles a GLSL shader with
+//! shaderc, renders a scene built in code on lavapipe under the validation layer and holds the
+//! image to illum's f64 reference (`tests/dependent/src/main.rs`). Its binary is then linked again
+//! with GNU ld in place of rust-lld (`-C linker-features=-lld`) and run again: GNU ld reads the
+//! link line once, in order, so it fails where the glslang and SPIRV-Tools archives come before
+//! shaderc-sys (crates/glslang-link). Nothing is copied into the dependent crate but its own two
 //! files and illum's `Cargo.lock` (so it resolves the versions illum was tested with).
 
 use std::path::Path;
 use std::process::Command;
 
 #[test]
-fn a_crate_that_depends_on_illum_builds_and_runs_with_no_config_of_its_own() {
+fn a_crate_that_depends_on_illum_and_shaderc_builds_and_runs_with_no_config_of_its_own() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let outside = tempfile::tempdir().expect("a temporary folder");
     assert!(
@@ -34,33 +38,66 @@ fn a_crate_that_depends_on_illum_builds_and_runs_with_no_config_of_its_own() {
     .expect("copy main.rs");
     std::fs::copy(root.join("Cargo.lock"), crate_dir.join("Cargo.lock")).expect("copy the lock");
 
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let mut command = Command::new(cargo);
-    // Only what any user's shell would have: no CARGO_* of this test run (cargo's own
-    // environment for build scripts and tests), no illum variables.
-    for (key, _) in std::env::vars_os() {
-        let key_text = key.to_string_lossy();
-        if (key_text.starts_with("CARGO") && key_text != "CARGO_HOME")
-            || key_text.starts_with("ILLUM_")
-            || key_text.starts_with("RUSTC")
-        {
-            command.env_remove(&key);
+    let target = root.join("target/dependent");
+    let run = |args: &[&str]| {
+        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+        let mut command = Command::new(cargo);
+        // Only what any user's shell would have: no CARGO_* of this test run (cargo's own
+        // environment for build scripts and tests), no illum variables.
+        for (key, _) in std::env::vars_os() {
+            let key_text = key.to_string_lossy();
+            if (key_text.starts_with("CARGO") && key_text != "CARGO_HOME")
+                || key_text.starts_with("ILLUM_")
+                || key_text.starts_with("RUSTC")
+            {
+                command.env_remove(&key);
+            }
         }
-    }
-    let output = command
-        .current_dir(&crate_dir)
-        .args(["run", "--quiet", "--target-dir"])
-        .arg(root.join("target/dependent"))
+        let output = command
+            .current_dir(&crate_dir)
+            .arg(args[0])
+            .arg("--target-dir")
+            .arg(&target)
+            .args(&args[1..])
+            .env("ILLUM_PIPELINE_CACHE", "off")
+            .output()
+            .expect("cargo runs");
+        let stdout = String::from_utf8_lossy(&output.stdout).into_owned();
+        let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+        println!("cargo {}:\n{stdout}", args.join(" "));
+        assert!(
+            output.status.success(),
+            "cargo {} failed ({}):\n{stderr}\n{stdout}",
+            args.join(" "),
+            output.status
+        );
+        stdout
+    };
+    let stdout = run(&["run", "--quiet"]);
+    assert!(stdout.contains("ok: shaderc compiled"), "{stdout}");
+
+    // The same binary linked by GNU ld, which takes from an archive only what is undefined when
+    // it reads it; then run as built.
+    run(&[
+        "rustc",
+        "--quiet",
+        "--bin",
+        "illum-dependent",
+        "--",
+        "-C",
+        "linker-features=-lld",
+    ]);
+    let binary = target.join("debug/illum-dependent");
+    let output = Command::new(&binary)
         .env("ILLUM_PIPELINE_CACHE", "off")
         .output()
-        .expect("cargo runs");
+        .expect("the GNU-ld binary runs");
     let stdout = String::from_utf8_lossy(&output.stdout);
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    println!("{stdout}");
     assert!(
-        output.status.success(),
-        "the dependent crate failed ({}):\n{stderr}\n{stdout}",
-        output.status
+        output.status.success() && stdout.contains("ok: shaderc compiled"),
+        "{} ({}): {stdout}{}",
+        binary.display(),
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
     );
-    assert!(stdout.contains("ok: "), "{stdout}");
 }

@@ -16,7 +16,8 @@ use std::path::Path;
 use common::with_validated_context;
 use illum::reference::{compare, render_reference_as, shade_textured_gbuffer, SurfaceBuffers};
 use illum::render::Renderer;
-use illum::scene::{OutputFormat, Scene};
+use illum::scene::texture::{decode, TextureImage, TexturePixels};
+use illum::scene::{OutputFormat, Scene, MAX_IMAGE_SIZE};
 
 /// The scene that frames the quad of `texture_fixtures` in `model` (a file in `dir`): the quad
 /// fills most of a 64x64 image, lit by one directional light and the global ambient.
@@ -230,6 +231,51 @@ fn scene_file_maps_are_within_one_lsb() {
              alpha_cutoff = 0.5\nsampler = {{ filter = \"nearest\" }}\n"
         ),
     );
+}
+
+/// A map given as RGBA8 texels (`TextureImage::from_rgba8`, how a programmatic scene of the lean
+/// core is textured, with no codec) draws exactly as the PNG it was decoded from: every pixel the
+/// same f32 value, and the maps still matter (over a tenth of the pixels move by more than 4 LSB
+/// without them).
+#[test]
+fn rgba8_texels_draw_exactly_as_the_encoded_image() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/textured.toml");
+    let mut scene = Scene::load(&path).expect("examples/textured.toml");
+    (scene.image.width, scene.image.height) = (160, 100);
+    let mut texels = scene.clone();
+    for image in &mut texels.images {
+        assert!(
+            matches!(image.pixels, TexturePixels::Encoded(_)),
+            "{}",
+            image.name
+        );
+        let level = decode(image, MAX_IMAGE_SIZE).expect("a PNG");
+        *image =
+            TextureImage::from_rgba8(image.name.clone(), level.width, level.height, level.rgba)
+                .expect("its own texels");
+    }
+    assert_eq!(
+        texels.images.len(),
+        4,
+        "planet, bricks, their normal map, checker"
+    );
+    let format = OutputFormat::Rgba8;
+    let (encoded, rgba8, plain) = with_validated_context(|context| {
+        let mut renderer = Renderer::new(context).expect("renderer");
+        let mut render = |s: &Scene| renderer.render(s, format).expect("render").rgba;
+        (render(&scene), render(&texels), render(&flattened(&scene)))
+    });
+    assert!(
+        encoded == rgba8,
+        "RGBA8 texels draw differently from their PNG"
+    );
+    let lsb = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round();
+    let moved = rgba8
+        .chunks_exact(4)
+        .zip(plain.chunks_exact(4))
+        .filter(|(t, p)| (0..3).any(|k| (lsb(t[k]) - lsb(p[k])).abs() > 4.0))
+        .count();
+    assert!(moved * 10 >= 160 * 100, "the maps move only {moved} pixels");
 }
 
 /// MTL's map statements: map_Kd with -o and -s, map_Ks, map_Ke, bump with -bm, and map_d on the

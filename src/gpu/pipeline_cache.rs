@@ -235,19 +235,16 @@ fn load(path: &Path, expected: &CacheHeader) -> (Vec<u8>, CacheOrigin) {
     }
 }
 
-/// Writes `data` to `path` through a temporary file in the same folder and a rename.
+/// Writes `data` to `path` through a temporary file in the same folder and a rename, making the
+/// folder first.
 fn write_atomically(path: &Path, data: &[u8]) -> Result<()> {
-    let io = |source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    };
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
     let dir = dir.unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(io)?;
-    let mut file = tempfile::NamedTempFile::new_in(dir).map_err(io)?;
-    std::io::Write::write_all(&mut file, data).map_err(io)?;
-    file.persist(path).map_err(|e| io(e.error))?;
-    Ok(())
+    std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    crate::output::write_bytes_atomically(path, data)
 }
 
 impl PipelineCache {

@@ -8,21 +8,28 @@
 //! synced, then renamed over the destination. A failed write leaves no file at the destination and
 //! no temporary file behind.
 //!
-//! A PNG can also be written from rows that arrive a band at a time ([`write_rgba8_rows`], the
-//! same bytes as [`write_rgba8`]), so a large image is encoded without a whole copy of its pixels.
+//! A PNG can also be written from rows that arrive a band at a time (`write_rgba8_rows`, the
+//! same bytes as `write_rgba8`), so a large image is encoded without a whole copy of its pixels.
+//!
+//! The conversions are in the lean core; the PNG and OpenEXR writers (`write_image`,
+//! `write_rgba8`, `write_rgba8_rows`) need the `images` cargo feature (the `image` crate's
+//! codecs). [`write_bytes_atomically`] is in the core: the pipeline cache writes through it.
 
 mod atomic;
+#[cfg(feature = "images")]
+mod encode;
+#[cfg(feature = "images")]
 mod png_rows;
 
 use std::path::Path;
-
-use image::ImageEncoder;
 
 use crate::scene::OutputFormat;
 use crate::{Error, Result};
 
 pub use atomic::{remove_stale_temp_files, write_bytes_atomically};
-use atomic::{write_atomically, write_atomically_with};
+#[cfg(feature = "images")]
+pub use encode::{write_image, write_rgba8, write_rgba8_rows};
+#[cfg(feature = "images")]
 pub use png_rows::RowSource;
 
 /// Clamps to [0, 1] and rounds to the nearest 8-bit value (UNORM conversion); the one exact tie, 0.5
@@ -92,33 +99,6 @@ pub fn format_for_path(path: &Path, requested: Option<OutputFormat>) -> Result<O
     }
 }
 
-/// Writes `rgba` (row-major, row 0 at the top, 4 values per pixel) to `path` in `format`,
-/// atomically. The format must suit the extension ([`format_for_path`]).
-pub fn write_image(
-    path: &Path,
-    rgba: &[f32],
-    width: u32,
-    height: u32,
-    format: OutputFormat,
-) -> Result<()> {
-    format_for_path(path, Some(format))?;
-    check_len(path, rgba.len(), width, height, "values")?;
-    match format {
-        OutputFormat::Rgba8 | OutputFormat::Srgb8 => {
-            write_rgba8(path, &quantize_image(rgba, format), width, height)
-        }
-        OutputFormat::Rgba32f => write_atomically(path, |file| {
-            let encoder = image::codecs::openexr::OpenExrEncoder::new(file);
-            encoder.write_image(
-                bytemuck::cast_slice(rgba),
-                width,
-                height,
-                image::ExtendedColorType::Rgba32F,
-            )
-        }),
-    }
-}
-
 /// Linear RGBA f32 pixels as `format` stores them in 8 bits ([`quantize_pixel`] for each pixel).
 pub fn quantize_image(rgba: &[f32], format: OutputFormat) -> Vec<u8> {
     match format {
@@ -131,55 +111,6 @@ pub fn quantize_image(rgba: &[f32], format: OutputFormat) -> Vec<u8> {
             .flat_map(|p| quantize_pixel([p[0], p[1], p[2], p[3]], format))
             .collect(),
     }
-}
-
-/// Writes 8-bit RGBA bytes as a PNG, atomically.
-pub fn write_rgba8(path: &Path, bytes: &[u8], width: u32, height: u32) -> Result<()> {
-    check_len(path, bytes.len(), width, height, "bytes")?;
-    write_atomically(path, |file| {
-        // Fast deflate: a batch's encoders keep up with the renderer at a modest size cost.
-        image::codecs::png::PngEncoder::new_with_quality(
-            file,
-            image::codecs::png::CompressionType::Fast,
-            image::codecs::png::FilterType::Sub,
-        )
-        .write_image(bytes, width, height, image::ExtendedColorType::Rgba8)
-    })
-}
-
-/// Writes the `width` x `height` 8-bit RGBA rows of `source` as a PNG, atomically: the same bytes
-/// as [`write_rgba8`] of the whole image, with only the compressed stream held in memory. `source`
-/// is read once, or twice when the rows compress worse than stored (noise).
-pub fn write_rgba8_rows(
-    path: &Path,
-    width: u32,
-    height: u32,
-    source: &mut dyn RowSource,
-) -> Result<()> {
-    check_len(
-        path,
-        width as usize * height as usize * 4,
-        width,
-        height,
-        "bytes",
-    )?;
-    write_atomically_with(path, |file| {
-        png_rows::encode(path, file, width, height, source)
-    })
-}
-
-fn check_len(path: &Path, len: usize, width: u32, height: u32, unit: &str) -> Result<()> {
-    let message = if width == 0 || height == 0 {
-        format!("cannot write a {width}x{height} image")
-    } else if len as u64 != u64::from(width) * u64::from(height) * 4 {
-        format!("{len} {unit} do not make a {width}x{height} RGBA image")
-    } else {
-        return Ok(());
-    };
-    Err(Error::Output {
-        path: path.to_path_buf(),
-        message,
-    })
 }
 
 fn format_name(format: OutputFormat) -> &'static str {

@@ -12,6 +12,8 @@
 //! **Lifetime.** Nothing here holds state or a device: every function reads a validated `Scene`
 //! and returns owned images and statistics.
 
+#[cfg(feature = "images")]
+mod artifacts;
 mod compare;
 pub mod culling;
 mod gbuffer;
@@ -25,7 +27,9 @@ mod triangles;
 
 use glam::DVec3;
 
-pub use compare::{compare, save_failure_artifacts, write_error_heatmap, ErrorStats, WorstPixel};
+#[cfg(feature = "images")]
+pub use artifacts::{save_failure_artifacts, write_error_heatmap};
+pub use compare::{compare, ErrorStats, WorstPixel};
 pub use gbuffer::{shade_gbuffer, shade_textured_gbuffer, SurfaceBuffers};
 pub use raycast::{render_reference, render_reference_as};
 pub use shading::{range_window, shade, smooth_cone, LightState};

@@ -4,18 +4,26 @@
 //! tend to face the viewer first from any direction, so the early depth test rejects more fragments).
 //! Both only permute whole triangles and keep each triangle's winding, so the image is unchanged
 //! except where two surfaces have exactly equal depth.
+//!
+//! The reordering is meshoptimizer's (C++, built by the `meshopt` crate), under the `meshopt`
+//! cargo feature (on by default, and with `gltf`). Without it [`TriangleOrder::Optimized`] is the
+//! file's order: the same image (up to exactly equal depths), with the vertex-shader work and
+//! overdraw of the order the engine gave.
 
 use glam::DMat4;
 
 use crate::scene::Mesh;
 
 /// How much vertex-cache efficiency the overdraw pass may give up (meshoptimizer's suggested 1.05).
+#[cfg(feature = "meshopt")]
 const OVERDRAW_THRESHOLD: f32 = 1.05;
 
 /// Which triangle order the GPU copy of a mesh gets.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 pub enum TriangleOrder {
     /// meshoptimizer's vertex-cache order, then its overdraw order, per part (the default).
+    /// Without the `meshopt` cargo feature, the file's order (the module doc says what that
+    /// changes).
     #[default]
     Optimized,
     /// The file's order, unchanged (`illum bench`'s `file triangle order` variant measures what
@@ -70,6 +78,7 @@ pub(crate) fn ordered_indices(
 /// Each part is optimised over its own vertices only: meshoptimizer's passes take time and
 /// memory in the vertex count they are given, so handing every part the whole mesh made a file
 /// of many small parts (an OBJ of 40,000 `o` groups) quadratic.
+#[cfg(feature = "meshopt")]
 pub(crate) fn gpu_indices(mesh: &Mesh) -> Vec<u32> {
     let mut indices = mesh.indices.clone();
     for part in &mesh.parts {
@@ -89,7 +98,14 @@ pub(crate) fn gpu_indices(mesh: &Mesh) -> Vec<u32> {
     indices
 }
 
+/// Without the `meshopt` feature, the GPU order is the file's.
+#[cfg(not(feature = "meshopt"))]
+pub(crate) fn gpu_indices(mesh: &Mesh) -> Vec<u32> {
+    mesh.indices.clone()
+}
+
 /// A part renumbered over the vertices it uses.
+#[cfg(feature = "meshopt")]
 struct Local {
     /// The part's indices into `used` (and `positions`).
     indices: Vec<u32>,
@@ -99,6 +115,7 @@ struct Local {
     positions: Vec<[f32; 3]>,
 }
 
+#[cfg(feature = "meshopt")]
 impl Local {
     fn of(range: &[u32], positions: &[[f32; 3]]) -> Local {
         let mut used = range.to_vec();
@@ -136,6 +153,7 @@ mod tests {
         triangles
     }
 
+    #[cfg(feature = "meshopt")]
     fn acmr(indices: &[u32], vertex_count: usize) -> f32 {
         meshopt::analyze_vertex_cache(indices, vertex_count, 16, 0, 0).acmr
     }
@@ -180,6 +198,7 @@ mod tests {
         );
     }
 
+    #[cfg(feature = "meshopt")]
     #[test]
     fn vertex_cache_order_is_no_worse_on_the_sphere() {
         let mesh = Mesh::builtin_named("sphere").expect("sphere");

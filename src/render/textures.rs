@@ -38,8 +38,8 @@ pub(crate) const MATERIAL_BINDINGS: [vk::DescriptorType; 7] = [
     vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
 ];
 
-/// A texture's identity: the image's name, its length and a hash of its bytes, and whether it is
-/// sampled as sRGB.
+/// A texture's identity: the image's name, its length and a hash of its bytes and size, and
+/// whether it is sampled as sRGB.
 type TextureKey = (String, usize, u64, bool);
 
 /// Past this many cached textures, those no scene holds are dropped.
@@ -55,10 +55,12 @@ pub(crate) struct TextureCache {
 
 fn key(image: &TextureImage, srgb: bool) -> TextureKey {
     let mut hasher = std::collections::hash_map::DefaultHasher::new();
-    image.encoded.hash(&mut hasher);
+    image.pixels.hash(&mut hasher);
+    // RGBA8 texels are sized by the image, not by a header in the bytes.
+    (image.width, image.height).hash(&mut hasher);
     (
         image.name.clone(),
-        image.encoded.len(),
+        image.pixels.bytes().len(),
         hasher.finish(),
         srgb,
     )

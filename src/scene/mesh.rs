@@ -11,6 +11,8 @@ use std::collections::HashMap;
 
 use glam::DVec3;
 
+use crate::{Error, Result};
+
 /// An indexed triangle mesh in object space. Front faces wind counter-clockwise.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mesh {
@@ -217,6 +219,45 @@ impl Mesh {
         self.indices.len() / 3
     }
 
+    /// A mesh of one part (drawn with one material) from `positions` and `indices` (three per
+    /// triangle, front faces counter-clockwise), as an engine builds one: area-weighted normals
+    /// over welded positions, and [`Mesh::closed`] from the watertightness test, as an OBJ file
+    /// without `vn` lines gets them. Set [`Mesh::attributes`] afterwards for UVs and colours.
+    /// Fails with [`Error::InvalidUse`] when there is no triangle, the index count is not a
+    /// multiple of three or exceeds `u32`, an index is out of range, or a position is not finite.
+    pub fn from_triangles(
+        name: impl Into<String>,
+        positions: Vec<[f32; 3]>,
+        indices: Vec<u32>,
+    ) -> Result<Mesh> {
+        let name = name.into();
+        let fail = |message: String| Error::InvalidUse {
+            what: format!("Mesh::from_triangles ({name})"),
+            message,
+        };
+        if indices.is_empty()
+            || !indices.len().is_multiple_of(3)
+            || u32::try_from(indices.len()).is_err()
+        {
+            return Err(fail(format!(
+                "{} indices: a mesh takes whole triangles, at least one, and at most u32::MAX indices",
+                indices.len()
+            )));
+        }
+        if let Some(i) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+            return Err(fail(format!(
+                "index {i} is out of range for {} positions",
+                positions.len()
+            )));
+        }
+        if let Some(p) = positions.iter().find(|p| !p.iter().all(|c| c.is_finite())) {
+            return Err(fail(format!("position {p:?} is not finite")));
+        }
+        let normals = area_weighted_normals(&positions, &indices);
+        let closed = is_closed(&positions, &indices);
+        Ok(Mesh::builtin(&name, positions, normals, indices, closed))
+    }
+
     pub(crate) fn builtin(
         name: &str,
         positions: Vec<[f32; 3]>,
@@ -421,6 +462,60 @@ mod tests {
         }
         for p in &c.positions {
             assert!(p.iter().all(|x| x.abs() == 1.0));
+        }
+    }
+
+    #[test]
+    fn meshes_from_triangles_get_normals_and_closedness() {
+        let cube = Mesh::cube();
+        // The cube's own positions and indices: flat faces, closed.
+        let made = Mesh::from_triangles("box", cube.positions.clone(), cube.indices.clone())
+            .expect("a valid mesh");
+        assert_eq!((made.name.as_str(), made.closed), ("box", true));
+        assert_eq!(made.parts, cube.parts);
+        // Welded corners: each normal sums the faces that meet there (not one face's), outward.
+        for (p, n) in made.positions.iter().zip(&made.normals) {
+            let n = v(*n);
+            assert!((n.length() - 1.0).abs() < 1e-6);
+            assert!((0..3).all(|k| n[k] * f64::from(p[k]) > 0.3), "{p:?}: {n}");
+        }
+        let open = Mesh::from_triangles(
+            "tri",
+            vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            vec![0, 1, 2],
+        )
+        .expect("a triangle");
+        assert!(!open.closed);
+        assert_eq!(open.normals, vec![[0.0, 0.0, 1.0]; 3]);
+        assert!(open.attributes.is_empty());
+    }
+
+    #[test]
+    fn inconsistent_triangles_are_refused_by_name() {
+        let three = vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        type Case = (Vec<[f32; 3]>, Vec<u32>, &'static str);
+        let cases: [Case; 4] = [
+            (three.clone(), vec![], "0 indices"),
+            (three.clone(), vec![0, 1], "2 indices"),
+            (
+                three.clone(),
+                vec![0, 1, 3],
+                "index 3 is out of range for 3 positions",
+            ),
+            (
+                vec![[0.0; 3], [f32::NAN, 0.0, 0.0], [0.0, 1.0, 0.0]],
+                vec![0, 1, 2],
+                "is not finite",
+            ),
+        ];
+        for (positions, indices, expected) in cases {
+            let error = Mesh::from_triangles("bad", positions, indices).unwrap_err();
+            let text = error.to_string();
+            assert!(matches!(error, Error::InvalidUse { .. }), "{text}");
+            assert!(
+                text.contains("Mesh::from_triangles (bad)") && text.contains(expected),
+                "{text}"
+            );
         }
     }
 

@@ -18,8 +18,9 @@ use std::sync::Arc;
 use glam::DMat4;
 
 use super::budget::{mesh_bytes, Budgets};
-use super::check::{placed, transform, Check, MAX_MATERIALS};
+use super::check::{placed, transform, Check};
 use super::gltf::GltfModel;
+use super::limits::MAX_MATERIALS;
 use super::mesh::BUILTINS;
 use super::model::is_gltf_path;
 use super::obj::LoadedObj;

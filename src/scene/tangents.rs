@@ -6,12 +6,17 @@
 //! sample viewer's screen-space frame gives). MikkTSpace works per triangle corner; a vertex whose corners get
 //! different tangents (a UV seam, a mirrored island) is split into one vertex per tangent, so the
 //! indexed mesh carries exactly the per-corner result.
+//!
+//! In the lean core: a loaded scene gets tangents where a normal map needs them, and a
+//! programmatic mesh through [`Mesh::generate_tangents`] (bevy_mikktspace is pure Rust and
+//! small, and the tangents a glTF normal map was authored against are MikkTSpace's).
 
 use std::collections::HashMap;
 
 use bevy_mikktspace::{generate_tangents, Geometry, TangentSpace};
 
 use super::Mesh;
+use crate::{Error, Result};
 
 /// The mesh as MikkTSpace reads it: its triangles, and a tangent per corner out.
 struct Corners<'a> {
@@ -52,6 +57,50 @@ impl Geometry for Corners<'_> {
         // No tangent (a degenerate triangle with no neighbour to borrow from): the zero tangent,
         // which leaves the normal map's x and y out (the shader's frame then has no T and B).
         self.tangents[face * 3 + vert] = tangent.map_or([0.0; 4], |t| t.tangent_encoded());
+    }
+}
+
+impl Mesh {
+    /// Gives the mesh MikkTSpace tangents computed from UV set `uv_set` (0 or 1), what a normal
+    /// map drawn on it needs: vertices whose triangle corners get different tangents (a UV seam, a
+    /// mirrored island) are split, copying their other attributes. Does nothing when the mesh has
+    /// tangents already or lacks that UV set. A loaded scene does this itself; a programmatic
+    /// mesh calls it (or brings its own tangents). Fails with [`Error::InvalidUse`], changing
+    /// nothing, when the mesh is not consistent: an index out of range, an attribute that is not
+    /// one per position, or an index count that is not a multiple of three.
+    pub fn generate_tangents(&mut self, uv_set: usize) -> Result<()> {
+        let vertices = self.positions.len();
+        let fail = |message: String| Error::InvalidUse {
+            what: format!("Mesh::generate_tangents ({})", self.name),
+            message,
+        };
+        if !self.indices.len().is_multiple_of(3) {
+            return Err(fail(format!(
+                "{} indices are not whole triangles",
+                self.indices.len()
+            )));
+        }
+        if let Some(i) = self.indices.iter().find(|&&i| i as usize >= vertices) {
+            return Err(fail(format!(
+                "index {i} is out of range for {vertices} positions"
+            )));
+        }
+        let [uv0, uv1] = &self.attributes.uv;
+        let lengths = [
+            ("normals", Some(self.normals.len())),
+            ("UV set 0 coordinates", uv0.as_ref().map(Vec::len)),
+            ("UV set 1 coordinates", uv1.as_ref().map(Vec::len)),
+            ("colours", self.attributes.colors.as_ref().map(Vec::len)),
+        ];
+        for (what, len) in lengths {
+            if let Some(len) = len.filter(|&len| len != vertices) {
+                return Err(fail(format!(
+                    "{len} {what} for {vertices} positions: one per position is needed"
+                )));
+            }
+        }
+        add_tangents(self, uv_set);
+        Ok(())
     }
 }
 
@@ -154,5 +203,42 @@ mod tests {
         let mut plane = Mesh::plane();
         add_tangents(&mut plane, 1);
         assert!(plane.attributes.tangents.is_none());
+        plane
+            .generate_tangents(7)
+            .expect("no such set: nothing to do");
+        assert!(plane.attributes.tangents.is_none());
+    }
+
+    #[test]
+    fn the_public_entry_gives_what_loaded_scenes_get_and_refuses_inconsistent_meshes() {
+        let mut loaded = Mesh::sphere();
+        add_tangents(&mut loaded, 0);
+        let mut made = Mesh::sphere();
+        made.generate_tangents(0).expect("a consistent mesh");
+        assert_eq!(made, loaded);
+        assert!(made.attributes.tangents.is_some());
+
+        let mut broken = Mesh::cube();
+        broken.normals.pop();
+        let before = broken.clone();
+        let error = broken.generate_tangents(0).unwrap_err().to_string();
+        assert!(error.contains("23 normals for 24 positions"), "{error}");
+        assert_eq!(broken, before, "nothing changed");
+        let mut out_of_range = Mesh::cube();
+        out_of_range.indices[5] = 99;
+        let error = out_of_range.generate_tangents(0).unwrap_err().to_string();
+        assert!(
+            error.contains("index 99 is out of range for 24 positions"),
+            "{error}"
+        );
+        let mut short_uv = Mesh::cube();
+        if let Some(uv) = short_uv.attributes.uv[0].as_mut() {
+            uv.truncate(3);
+        }
+        let error = short_uv.generate_tangents(0).unwrap_err().to_string();
+        assert!(
+            error.contains("3 UV set 0 coordinates for 24 positions"),
+            "{error}"
+        );
     }
 }

@@ -14,7 +14,8 @@ use std::path::Path;
 
 use glam::DVec3;
 
-use super::check::{num, unit, vec3, Check, MAX_LIGHTS};
+use super::check::{num, unit, vec3, Check};
+use super::limits::MAX_LIGHTS;
 use super::model::{self, CameraChoice, ModelOptions};
 use super::resolve::{self, MeshFiles};
 use super::schema::{

@@ -2,7 +2,8 @@
 //! files beside it, `data:` URIs or buffer views), the samplers (wrap modes and filters), texture
 //! coordinates and KHR_texture_transform. An image file that is not there, or an image in a format
 //! illum does not decode (KTX2, WebP), leaves the maps that read it out, with a warning naming it;
-//! an image that is there but damaged is an error naming it.
+//! an image that is there but damaged is an error naming it. (The `gltf` feature brings
+//! `images`: a glTF file's maps always decode.)
 
 use std::path::Path;
 use std::sync::Arc;

@@ -5,9 +5,7 @@
 //! texels `(2i + a, 2j + b)`, `a, b` in {0, 1}, of level `k`, clamped to its size. There are
 //! `floor(log2(max(w, h))) + 1` levels, down to 1x1, as Vulkan counts them.
 
-use std::io::Cursor;
-
-use super::TextureImage;
+use super::{codec, TextureImage, TexturePixels};
 
 /// One mip level: RGBA8 texels, row 0 at the top (UV (0, 0) is the top-left texel).
 #[derive(Debug, Clone, PartialEq)]
@@ -20,43 +18,33 @@ pub struct Level {
     pub rgba: Vec<u8>,
 }
 
-/// Decoded bytes a single image may take: its texels as RGBA8 and the decoder's own buffers.
-const MAX_DECODE_BYTES: u64 = 1 << 30;
-
-/// Decodes `image` (PNG or JPEG) to RGBA8, each channel as stored (8-bit and 16-bit channels
-/// rounded to 8 bits). Fails with a message that says why (not PNG or JPEG, damaged, larger
-/// than `max_size` in either dimension).
+/// `image`'s texels as RGBA8: decoded (PNG or JPEG, feature `images`), or as given. Each channel
+/// as stored (8-bit and 16-bit channels rounded to 8 bits). Fails with a message that says why
+/// (not PNG or JPEG, damaged, larger than `max_size` in either dimension, RGBA8 bytes that do not
+/// make `width` x `height` texels, a build without the `images` feature for an encoded image).
 pub fn decode(image: &TextureImage, max_size: u32) -> Result<Level, String> {
-    let mut reader = image::ImageReader::new(Cursor::new(&image.encoded[..]))
-        .with_guessed_format()
-        .map_err(|e| format!("cannot read the image: {e}"))?;
-    match reader.format() {
-        Some(image::ImageFormat::Png | image::ImageFormat::Jpeg) => {}
-        Some(other) => {
-            return Err(format!(
-                "{other:?} images are not supported: maps are PNG or JPEG"
-            ))
+    match &image.pixels {
+        TexturePixels::Encoded(encoded) => codec::decode(encoded, max_size),
+        TexturePixels::Rgba8(rgba) => {
+            let (width, height) = (image.width, image.height);
+            if width == 0 || height == 0 || width > max_size || height > max_size {
+                return Err(format!(
+                    "the image is {width} x {height} texels: each side must be in 1..={max_size}"
+                ));
+            }
+            if rgba.len() as u64 != u64::from(width) * u64::from(height) * 4 {
+                return Err(format!(
+                    "{} bytes of RGBA8 texels do not make {width} x {height} texels",
+                    rgba.len()
+                ));
+            }
+            Ok(Level {
+                width,
+                height,
+                rgba: rgba.to_vec(),
+            })
         }
-        None => return Err("not a PNG or JPEG image".to_string()),
     }
-    let mut limits = image::Limits::default();
-    limits.max_image_width = Some(max_size);
-    limits.max_image_height = Some(max_size);
-    limits.max_alloc = Some(MAX_DECODE_BYTES);
-    reader.limits(limits);
-    let decoded = reader.decode().map_err(|e| match e {
-        image::ImageError::Limits(_) => format!(
-            "the image is larger than {max_size} x {max_size} texels or than {} MiB decoded",
-            MAX_DECODE_BYTES >> 20
-        ),
-        e => format!("cannot decode the image: {e}"),
-    })?;
-    let rgba = decoded.to_rgba8();
-    Ok(Level {
-        width: rgba.width(),
-        height: rgba.height(),
-        rgba: rgba.into_raw(),
-    })
 }
 
 /// The sRGB transfer function's inverse, exactly (IEC 61966-2-1), for an 8-bit code.
@@ -138,6 +126,46 @@ fn downsample(above: &Level, srgb: bool) -> Level {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rgba8_images_decode_to_their_own_texels_and_are_checked() {
+        let texels: Vec<u8> = (0..2 * 3 * 4).map(|i| i as u8 * 10).collect();
+        let image = TextureImage::from_rgba8("checker", 2, 3, texels.clone()).expect("2 x 3");
+        let level = decode(&image, 16).expect("decoded");
+        assert_eq!(
+            (level.width, level.height, level.rgba),
+            (2, 3, texels.clone())
+        );
+        // Over the device's size, or bytes that do not match (a field edited after making it).
+        assert!(decode(&image, 2)
+            .unwrap_err()
+            .contains("each side must be in 1..=2"));
+        let mut edited = image.clone();
+        edited.width = 3;
+        assert!(decode(&edited, 16)
+            .unwrap_err()
+            .contains("24 bytes of RGBA8 texels"));
+        // The constructor refuses what decode would.
+        for (w, h, len, expected) in [
+            (0, 3, 0, "0 x 3 texels"),
+            (
+                2,
+                3,
+                23,
+                "23 bytes of RGBA8 texels, where 2 x 3 texels take 24",
+            ),
+            (
+                crate::scene::MAX_IMAGE_SIZE + 1,
+                1,
+                0,
+                "each side must be in 1..=16384",
+            ),
+        ] {
+            let error = TextureImage::from_rgba8("bad", w, h, vec![0u8; len]).unwrap_err();
+            assert!(matches!(error, crate::Error::InvalidUse { .. }));
+            assert!(error.to_string().contains(expected), "{error}");
+        }
+    }
 
     #[test]
     fn srgb_codes_round_trip() {

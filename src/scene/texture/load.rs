@@ -9,7 +9,6 @@ use std::sync::Arc;
 
 use super::TextureImage;
 use crate::input::{read_referenced, ReadError, ReadPolicy};
-use crate::scene::MAX_IMAGE_SIZE;
 
 /// Most bytes one image file may hold; larger ones are refused before they are read.
 pub(crate) const MAX_IMAGE_FILE_BYTES: u64 = 256 << 20;
@@ -23,34 +22,10 @@ pub(crate) enum ImageFail {
     Bad(String),
 }
 
-/// An image from its encoded bytes: the header must be a PNG or JPEG within `MAX_IMAGE_SIZE`.
+/// An image from its encoded bytes: the header must be a PNG or JPEG within `MAX_IMAGE_SIZE`
+/// (without the `images` feature, every one is refused, saying so).
 pub(crate) fn from_encoded(name: String, encoded: Arc<[u8]>) -> Result<TextureImage, String> {
-    let reader = image::ImageReader::new(std::io::Cursor::new(&encoded[..]))
-        .with_guessed_format()
-        .map_err(|e| format!("cannot read the image: {e}"))?;
-    match reader.format() {
-        Some(image::ImageFormat::Png | image::ImageFormat::Jpeg) => {}
-        Some(other) => {
-            return Err(format!(
-                "{other:?} images are not supported: maps are PNG or JPEG"
-            ))
-        }
-        None => return Err("not a PNG or JPEG image".to_string()),
-    }
-    let (width, height) = reader
-        .into_dimensions()
-        .map_err(|e| format!("cannot read the image header: {e}"))?;
-    if width == 0 || height == 0 || width > MAX_IMAGE_SIZE || height > MAX_IMAGE_SIZE {
-        return Err(format!(
-            "the image is {width} x {height} texels: each side must be in 1..={MAX_IMAGE_SIZE}"
-        ));
-    }
-    Ok(TextureImage {
-        name,
-        encoded,
-        width,
-        height,
-    })
+    super::codec::image(name, encoded)
 }
 
 /// Reads the image file at `path` under `policy` ([`crate::input`]: a regular file, inside

@@ -1,16 +1,23 @@
 //! Texture maps as a scene describes them: the images (kept encoded, PNG or JPEG, until a device
-//! uploads them or the f64 reference samples them), and per material which image each map reads,
-//! with which sampler, UV set and UV transform (`docs/scene-format.md`, "Textures").
+//! uploads them or the f64 reference samples them, or given already decoded as RGBA8 texels), and
+//! per material which image each map reads, with which sampler, UV set and UV transform
+//! (`docs/scene-format.md`, "Textures").
 //!
 //! Everything here is plain data and pure functions: decoding and the mip chain (`levels`) are
 //! the same for the GPU upload and the reference, so both sample the same texels. What the
 //! shaders compute from the texels (the per-fragment material) is in the contract; the f64 mirror
 //! of the sampling is `reference::texture`.
 //!
-//! **Lifetime.** An image's encoded bytes are shared (`Arc`) by every scene that loaded the same
-//! file through one [`super::SceneLoader`]; decoded texels live only while a device uploads them.
+//! Decoding PNG and JPEG (`codec`) needs the `images` cargo feature; RGBA8 texels
+//! ([`TexturePixels::Rgba8`], [`TextureImage::from_rgba8`]) need nothing, so a programmatic scene
+//! is textured in the lean core too.
+//!
+//! **Lifetime.** An image's bytes are shared (`Arc`) by every scene that loaded the same file
+//! through one `SceneLoader`; decoded texels live only while a device uploads them.
 
+pub(crate) mod codec;
 mod levels;
+#[cfg(feature = "scene-files")]
 pub(crate) mod load;
 
 use std::sync::Arc;
@@ -19,17 +26,93 @@ use glam::DVec2;
 
 pub use levels::{decode, mip_chain, srgb_to_linear, Level};
 
-/// An image that maps read: its encoded bytes (PNG or JPEG) and its size from the header.
+use super::MAX_IMAGE_SIZE;
+use crate::{Error, Result};
+
+/// An image that maps read: its texels, encoded or not, and its size.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TextureImage {
     /// Names it in messages: the file, or `model.glb: images[3]`.
     pub name: String,
-    /// The encoded file.
-    pub encoded: Arc<[u8]>,
-    /// Width in texels.
+    /// The texels.
+    pub pixels: TexturePixels,
+    /// Width in texels, in `1..=MAX_IMAGE_SIZE`.
     pub width: u32,
-    /// Height in texels.
+    /// Height in texels, in `1..=MAX_IMAGE_SIZE`.
     pub height: u32,
+}
+
+/// The texels of a [`TextureImage`].
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum TexturePixels {
+    /// A PNG or JPEG file's bytes (what scene files, MTL and glTF name), decoded when a device
+    /// uploads them or the reference samples them; decoding needs the `images` cargo feature.
+    Encoded(Arc<[u8]>),
+    /// Decoded texels: 8-bit RGBA, row 0 at the top (UV (0, 0) is the top-left texel),
+    /// `width * height * 4` bytes, each channel as stored (the map's slot decides whether its
+    /// colour is sRGB). What an engine hands over, with or without the `images` feature.
+    Rgba8(Arc<[u8]>),
+}
+
+impl TexturePixels {
+    /// The bytes, encoded or not.
+    pub fn bytes(&self) -> &[u8] {
+        match self {
+            TexturePixels::Encoded(bytes) | TexturePixels::Rgba8(bytes) => bytes,
+        }
+    }
+}
+
+impl TextureImage {
+    /// An image of decoded RGBA8 texels ([`TexturePixels::Rgba8`]), named `name` in messages.
+    /// Fails with [`Error::InvalidUse`] when a side is outside `1..=MAX_IMAGE_SIZE` or `rgba` is
+    /// not `width * height * 4` bytes.
+    pub fn from_rgba8(
+        name: impl Into<String>,
+        width: u32,
+        height: u32,
+        rgba: impl Into<Arc<[u8]>>,
+    ) -> Result<TextureImage> {
+        let name = name.into();
+        let rgba = rgba.into();
+        let fail = |message: String| Error::InvalidUse {
+            what: format!("texture image {name:?}"),
+            message,
+        };
+        if width == 0 || height == 0 || width > MAX_IMAGE_SIZE || height > MAX_IMAGE_SIZE {
+            return Err(fail(format!(
+                "{width} x {height} texels: each side must be in 1..={MAX_IMAGE_SIZE}"
+            )));
+        }
+        let expected = u64::from(width) * u64::from(height) * 4;
+        if rgba.len() as u64 != expected {
+            return Err(fail(format!(
+                "{} bytes of RGBA8 texels, where {width} x {height} texels take {expected}",
+                rgba.len()
+            )));
+        }
+        Ok(TextureImage {
+            name,
+            pixels: TexturePixels::Rgba8(rgba),
+            width,
+            height,
+        })
+    }
+
+    /// An image of a PNG or JPEG file's bytes ([`TexturePixels::Encoded`]), its size read from
+    /// the header, named `name` in messages. Fails with [`Error::InvalidUse`] when the bytes are
+    /// not a PNG or JPEG, or a side is outside `1..=MAX_IMAGE_SIZE`.
+    #[cfg(feature = "images")]
+    pub fn from_encoded(
+        name: impl Into<String>,
+        encoded: impl Into<Arc<[u8]>>,
+    ) -> Result<TextureImage> {
+        let name = name.into();
+        codec::image(name.clone(), encoded.into()).map_err(|message| Error::InvalidUse {
+            what: format!("texture image {name:?}"),
+            message,
+        })
+    }
 }
 
 /// How a coordinate outside [0, 1) wraps (glTF's and Vulkan's address modes).
