@@ -21,7 +21,7 @@ use std::sync::{Arc, Mutex};
 
 use anyhow::{anyhow, Context as _};
 use illum::ash::vk;
-use illum::gpu::{Context, EnabledFeatures, ExternalContext};
+use illum::gpu::{Context, DeviceAllocator, EnabledFeatures, ExternalContext, GpuAllocator};
 use illum::gpu_allocator::vulkan::{
     Allocation, AllocationCreateDesc, AllocationScheme, Allocator, AllocatorCreateDesc,
 };
@@ -44,7 +44,7 @@ pub enum DrawPath {
     /// illum's own render pass instance ([`Renderer::record`]).
     RenderPass,
     /// The engine's `vkCmdBeginRendering` scope ([`Renderer::prepare_frame`], then
-    /// [`illum::render::PendingDraw::draw`]).
+    /// [`illum::render::PreparedView::draw`]).
     Dynamic,
 }
 
@@ -243,11 +243,15 @@ fn render(
     let context = unsafe {
         Context::from_external(ExternalContext {
             queue: options.lend_queue.then(|| Arc::clone(&host.queue)),
-            allocator: options.lend_allocator.then(|| Arc::clone(&*host.allocator)),
+            allocator: options.lend_allocator.then(|| {
+                Arc::new(GpuAllocator::new(Arc::clone(&*host.allocator)))
+                    as Arc<dyn DeviceAllocator>
+            }),
             debug_utils: true,
             features: EnabledFeatures {
                 dynamic_rendering: options.dynamic_rendering,
                 shader_float16: false,
+                independent_blend: false,
             },
             ..ExternalContext::new(
                 host.entry.clone(),

@@ -130,6 +130,23 @@ impl LitInterface {
         }
     }
 
+    /// SPIR-V of lit.vert for this interface with the extra outputs' varyings (`ILLUM_AOV`,
+    /// `shaders/include/aov.glsl`), read per vertex or, `instanced`, per instance. Built for
+    /// Gouraud's, the per-fragment interfaces with the point and the textured ones: those the lit
+    /// pass's specialisation picks for a scene with AOVs.
+    pub fn aov_vertex(self, instanced: bool) -> Result<&'static [u8]> {
+        self.module(if instanced {
+            "_aov_inst.vert"
+        } else {
+            "_aov.vert"
+        })
+    }
+
+    /// SPIR-V of lit.frag for this interface that also writes the extra outputs (`ILLUM_AOV`).
+    pub fn aov_fragment(self) -> Result<&'static [u8]> {
+        self.module("_aov.frag")
+    }
+
     /// Every interface build.rs builds.
     pub fn all() -> Vec<LitInterface> {
         let mut all = vec![LitInterface::Gouraud, LitInterface::EveryVarying];
@@ -184,6 +201,16 @@ pub fn flat_light_capacity(max_components: u32) -> u32 {
 /// varyings.
 pub fn textured_flat_light_capacity(max_components: u32) -> u32 {
     flat_lights_from(max_components, FIRST_TEXTURED_LIGHT_LOCATION)
+}
+
+/// [`flat_light_capacity`] for an interface with the extra outputs' varyings (`ILLUM_AOV`): one
+/// location more after the lights (`v_ids`), two for a textured one (and `v_aov_uv`).
+pub fn aov_flat_light_capacity(max_components: u32, textured: bool) -> u32 {
+    if textured {
+        flat_lights_from(max_components, FIRST_TEXTURED_LIGHT_LOCATION + 2)
+    } else {
+        flat_lights_from(max_components, FIRST_LIGHT_LOCATION + 1)
+    }
 }
 
 /// varyings.glsl's first flat light location (`FIRST_LIGHT_LOCATION`), untextured and textured.
@@ -251,4 +278,33 @@ pub(crate) fn module(
     let raw = unsafe { device.raw.create_shader_module(&info, None) }
         .map_err(vk_err("vkCreateShaderModule"))?;
     Ok(Owned::new(device, raw, name, destroy_shader_module))
+}
+
+/// [`module`] with the fragment shader's one colour output moved to `location` (the attachment
+/// illum writes in a scope with several; see [`super::output_location`]). Location 0 is the
+/// SPIR-V as built.
+pub(crate) fn module_writing(
+    device: &Arc<Device>,
+    spirv: &[u8],
+    name: &str,
+    location: u32,
+) -> Result<Owned<vk::ShaderModule>> {
+    if location == 0 {
+        return module(device, spirv, name);
+    }
+    let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
+        .map_err(|_| crate::Error::Internal("embedded SPIR-V is not a whole number of words"))?;
+    let words = super::output_location::with_output_location(&words, location)?;
+    module(device, bytemuck::cast_slice(&words), name)
+}
+
+/// Every lit fragment build (the lit pass's, the tiled pass's), for tests of what is done to them.
+#[cfg(test)]
+pub(crate) fn lit_fragment_modules() -> Vec<(&'static [u8], &'static str)> {
+    LIT_MODULES
+        .iter()
+        .filter(|(name, _)| name.starts_with("lit_") && name.ends_with(".frag"))
+        .map(|&(name, spirv)| (spirv, name))
+        .chain([(LIT_TILED_FRAG, "lit_tiled.frag")])
+        .collect()
 }

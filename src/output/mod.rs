@@ -15,6 +15,7 @@
 //! `write_rgba8`, `write_rgba8_rows`) need the `images` cargo feature (the `image` crate's
 //! codecs). [`write_bytes_atomically`] is in the core: the pipeline cache writes through it.
 
+pub mod aov;
 mod atomic;
 #[cfg(feature = "images")]
 mod encode;

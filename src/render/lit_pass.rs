@@ -9,7 +9,10 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use super::aov::AovTargets;
+use super::attachments::{Attachments, PassShape};
 use super::baked::BakedConstants;
+pub use super::color_target::ColorTarget;
 use super::specialization::{LightFeatures, Specialization};
 use super::uniforms::DrawPush;
 use crate::gpu::descriptors;
@@ -77,44 +80,6 @@ pub enum BenchShaders {
     EveryVarying,
 }
 
-/// The lit colour attachment's format.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum ColorTarget {
-    /// RGBA32F: the unquantised frame is read back and the host quantises it in f64 (the default;
-    /// what the accuracy figures and the f32 readback rely on).
-    #[default]
-    Float32,
-    /// R8G8B8A8_UNORM, for `rgba8` output: the GPU clamps and rounds each channel, a quarter of the
-    /// bytes per pixel to clear, write and read back (on lavapipe, whose clear copies wide pixels
-    /// one at a time, the cheaper target). The read-back image holds k / 255.
-    Unorm8,
-}
-
-impl ColorTarget {
-    /// The cheapest target that renders `format` within the contract's 1 LSB: `Unorm8` for
-    /// `rgba8`, else `Float32` (sRGB encoding and rgba32f stay on the host, in f64).
-    pub fn for_output(format: crate::scene::OutputFormat) -> ColorTarget {
-        match format {
-            crate::scene::OutputFormat::Rgba8 => ColorTarget::Unorm8,
-            _ => ColorTarget::Float32,
-        }
-    }
-
-    pub(crate) fn format(self) -> vk::Format {
-        match self {
-            ColorTarget::Float32 => vk::Format::R32G32B32A32_SFLOAT,
-            ColorTarget::Unorm8 => vk::Format::R8G8B8A8_UNORM,
-        }
-    }
-
-    pub(crate) fn bytes_per_pixel(self) -> u64 {
-        match self {
-            ColorTarget::Float32 => 16,
-            ColorTarget::Unorm8 => 4,
-        }
-    }
-}
-
 /// What the pipeline is specialised on; equal keys can share a pipeline.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub(crate) struct PipelineKey {
@@ -128,6 +93,8 @@ pub(crate) struct PipelineKey {
     pub(crate) baked: Option<BakedConstants>,
     /// The vertex stage reads each instance's transforms from binding 2 (`super::instances`).
     pub(crate) instanced: bool,
+    /// The extra outputs the fragment stage writes (`super::aov`); none for most scenes.
+    pub(crate) aov: AovTargets,
 }
 
 impl PipelineKey {
@@ -153,6 +120,10 @@ impl PipelineKey {
             samples: scene.image.samples,
             baked: None,
             instanced: super::plan::instanced(scene),
+            aov: match fragment {
+                FragmentStage::Lit => AovTargets::for_scene(scene),
+                _ => AovTargets::NONE,
+            },
         }
     }
 
@@ -245,34 +216,6 @@ impl LitLayout {
     }
 }
 
-/// How a pipeline's attachments are given.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Attachments {
-    /// A render pass, or one compatible with it (subpass 0).
-    RenderPass(vk::RenderPass),
-    /// A caller's dynamic-rendering scope (`VkPipelineRenderingCreateInfo`): one colour
-    /// attachment, and the depth and stencil formats (`UNDEFINED` when absent).
-    Dynamic {
-        color: vk::Format,
-        depth: vk::Format,
-        stencil: vk::Format,
-    },
-}
-
-/// What a pipeline is built against: its attachments, its sample count and number of colour
-/// attachments, and the depth test where the caller's target states it.
-pub(crate) struct PassShape {
-    pub(crate) attachments: Attachments,
-    pub(crate) samples: vk::SampleCountFlags,
-    pub(crate) color_count: usize,
-    /// The depth attachment has a stencil aspect that the pass uses to keep only the first
-    /// fragment per pixel (the EQUAL passes of `super::tiled`).
-    pub(crate) first_drawn_stencil: bool,
-    /// The caller's compare op (its target's [`DepthTest`](super::DepthTest)); `None`: the
-    /// key's depth convention's.
-    pub(crate) depth_compare: Option<vk::CompareOp>,
-}
-
 /// Builds the lit pipeline for `key` against the render pass `pass` describes.
 pub(crate) fn create_pipeline_for(
     device: &Arc<Device>,
@@ -315,6 +258,8 @@ pub(crate) fn create_pipeline_with(
 ) -> Result<Owned<vk::Pipeline>> {
     let (vert, frag, vertex_interface) = stage_modules(device, key, tiled)?;
     let vert = match (key.instanced, vertex_interface) {
+        // An AOV build's vertex module is already the one for its draws (`stage_modules`).
+        _ if key.aov.any() => vert,
         (true, Some(interface)) if tiled.is_none() => interface.vertex_instanced()?,
         (true, _) => {
             return Err(crate::Error::Internal(
@@ -324,8 +269,14 @@ pub(crate) fn create_pipeline_with(
         (false, _) => vert,
     };
     let vert = shader::module(device, vert, "lit.vert")?;
+    // In a scope with several colour attachments the fragment output moves to illum's.
+    let (color_count, written_color) = match target.attachments {
+        Attachments::Dynamic { colors, .. } => (colors.formats().len(), Some(colors.illum())),
+        Attachments::RenderPass(_) => (target.color_count, None),
+    };
+    let location = written_color.unwrap_or(0) as u32;
     let frag = frag
-        .map(|(spirv, name)| shader::module(device, spirv, name))
+        .map(|(spirv, name)| shader::module_writing(device, spirv, name, location))
         .transpose()?;
     let mut constants = key.specialization.constants().to_vec();
     if key.specialization.surface.textured {
@@ -333,6 +284,9 @@ pub(crate) fn create_pipeline_with(
     }
     if let Some(baked) = &key.baked {
         constants.extend(baked.constants());
+    }
+    if key.aov.any() {
+        constants.extend(key.aov.constants(key.samples));
     }
     if let Some(
         TiledStage::Lit {
@@ -385,17 +339,17 @@ pub(crate) fn create_pipeline_with(
         .compare_mask(0xff)
         .write_mask(0xff)
         .reference(0);
-    let dynamic_color;
+    let dynamic_colors;
     let attachments = match target.attachments {
         Attachments::RenderPass(pass) => PipelineAttachments::RenderPass { pass, subpass: 0 },
         Attachments::Dynamic {
-            color,
+            colors,
             depth,
             stencil,
         } => {
-            dynamic_color = [color];
+            dynamic_colors = colors;
             PipelineAttachments::Dynamic {
-                colors: &dynamic_color,
+                colors: dynamic_colors.formats(),
                 depth,
                 stencil,
             }
@@ -417,7 +371,8 @@ pub(crate) fn create_pipeline_with(
             test: target.first_drawn_stencil,
             ops: first_only,
         },
-        color_count: target.color_count,
+        color_count: if frag.is_some() { color_count } else { 0 },
+        written_color,
         dynamic_states: &[
             vk::DynamicState::VIEWPORT,
             vk::DynamicState::SCISSOR,
@@ -553,6 +508,21 @@ fn stage_modules(
         ))
     };
     match key.fragment {
+        FragmentStage::Lit if key.aov.any() => {
+            if tiled.is_some() || key.baked.is_some() {
+                return Err(crate::Error::Internal(
+                    "extra outputs are drawn by the single lit pass, unbaked",
+                ));
+            }
+            let aov = key
+                .specialization
+                .interface_for(device.info.max_stage_io_components, true);
+            Ok((
+                aov.aov_vertex(key.instanced)?,
+                Some((aov.aov_fragment()?, "lit.frag (AOV)")),
+                Some(aov),
+            ))
+        }
         FragmentStage::Lit if key.baked.is_some() => interface(LitInterface::Baked { position }),
         FragmentStage::Lit => interface(scene_interface),
         FragmentStage::LitFp16 => Ok((

@@ -18,7 +18,10 @@
 // The `testing` feature makes the std140 mirrors, the specialisation and the culling pass public
 // for the integration tests (SPIR-V reflection of the mirrors, the culling pass against its f64
 // rule). They are not part of the API: without the feature they are private.
+mod aov;
+mod attachments;
 mod baked;
+mod color_target;
 #[cfg(feature = "testing")]
 pub mod cull_pass;
 #[cfg(not(feature = "testing"))]
@@ -51,12 +54,15 @@ mod tiled;
 pub mod uniforms;
 #[cfg(not(feature = "testing"))]
 mod uniforms;
+mod views;
 
 use std::collections::HashMap;
 use std::sync::Arc;
 
 use ash::vk;
 
+pub use crate::gpu::staged::StaticMemory;
+pub use attachments::{ColorAttachments, MAX_COLOR_ATTACHMENTS};
 pub use embed::RendererStats;
 pub use frame::{FramePixels, PreparedScene};
 pub use lit_pass::{BenchShaders, ColorTarget};
@@ -64,9 +70,10 @@ pub use live::LiveScene;
 pub use mesh_order::TriangleOrder;
 pub use options::{Constants, FrameOptions, FrameShape, Precision};
 pub use queue::FrameQueue;
-pub use rendering::{PendingDraw, RenderingDesc};
+pub use rendering::{RenderingDesc, SecondaryInheritance};
 pub use specialization::PipelineChoice;
 pub use target_desc::{AttachmentDesc, DepthTest, TargetDesc, TargetViews};
+pub use views::{PreparedView, View, ViewCamera};
 
 use crate::gpu::device::Device;
 use crate::gpu::frame_ring::FrameRing;
@@ -135,6 +142,13 @@ impl Renderer {
     /// are uploaded again). [`TriangleOrder::Optimized`] by default.
     pub fn set_triangle_order(&mut self, order: TriangleOrder) {
         self.meshes.order = order;
+    }
+
+    /// Where the meshes uploaded from now on live ([`StaticMemory::Auto`] by default: device-local
+    /// through a staging copy on a discrete GPU, host-visible on unified memory). Meshes already
+    /// cached elsewhere are uploaded again when a scene uses them.
+    pub fn set_static_memory(&mut self, placement: StaticMemory) {
+        self.meshes.placement = placement;
     }
 
     /// Whether culled scenes prepared from now on also copy their tile lists and statistics to
@@ -250,6 +264,7 @@ impl Renderer {
             FrameShape::BenchShaders(_) => {}
         }
         check_color_target(format, options.color)?;
+        aov::check_frame(scene, options)?;
         check_limits(&self.device, scene)?;
         check_image_memory(&self.device, scene, options.color)?;
         let fragment = match (options.shape, options.precision) {
@@ -279,7 +294,12 @@ impl Renderer {
             PipelineChoice::Generic => key.generic(),
         };
         let single_pass = options.shape == FrameShape::Auto && !tiled::applies(scene);
-        if options.constants == Constants::Baked && fragment == FragmentStage::Lit && single_pass {
+        // An AOV build reads its lights and material as the plain pass does (no baked build).
+        if options.constants == Constants::Baked
+            && fragment == FragmentStage::Lit
+            && single_pass
+            && !key.aov.any()
+        {
             key.baked = baked::BakedConstants::for_scene(scene, &key.specialization);
         }
         let clear = background_clear(scene);

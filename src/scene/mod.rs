@@ -19,6 +19,7 @@
 #[cfg(feature = "scene-files")]
 mod budget;
 pub mod camera;
+pub use camera::CameraMatrices;
 #[cfg(feature = "scene-files")]
 mod check;
 pub(crate) mod edit;
@@ -33,6 +34,7 @@ mod mesh;
 pub mod model;
 #[cfg(feature = "scene-files")]
 mod obj;
+pub mod outputs;
 #[cfg(feature = "scene-files")]
 mod resolve;
 #[cfg(feature = "scene-files")]
@@ -60,6 +62,7 @@ pub use loader::SceneLoader;
 pub use mesh::{Mesh, MeshPart, VertexAttributes};
 #[cfg(feature = "scene-files")]
 pub use model::{is_model_path, CameraChoice, ModelOptions};
+pub use outputs::{Aov, AovFiles, AovSet, Outputs, Space};
 
 /// A validated scene, ready to render.
 #[derive(Debug, Clone)]
@@ -107,6 +110,22 @@ impl std::fmt::Display for Warning {
 }
 
 impl Scene {
+    /// Adds `aovs` to the outputs the scene asks for (`illum render --aov`), with the checks
+    /// `image.outputs` gets.
+    pub fn request_outputs(&mut self, aovs: AovSet) -> crate::Result<()> {
+        if aovs.contains(Aov::Uv) && self.shading.rate == ShadingRate::Vertex {
+            return Err(crate::Error::SceneValue {
+                path: self.source.clone(),
+                key: "image.outputs".to_string(),
+                message: "\"uv\" needs shading.rate = \"fragment\": per-vertex shading draws no \
+                          UVs"
+                .to_string(),
+            });
+        }
+        self.image.outputs.aovs = aovs.iter().chain(self.image.outputs.aovs.iter()).collect();
+        Ok(())
+    }
+
     /// Width / height.
     pub fn aspect(&self) -> f64 {
         f64::from(self.image.width) / f64::from(self.image.height)
@@ -127,6 +146,8 @@ pub struct ImageSettings {
     pub samples: u32,
     /// Linear RGB; alpha is 1.
     pub background: DVec3,
+    /// `image.outputs` and its keys: what a frame writes beside its colour.
+    pub outputs: Outputs,
 }
 
 /// How the rendered values are stored.
@@ -180,6 +201,11 @@ pub struct Camera {
     /// caller's target, the target's convention decides, and one that contradicts an explicit
     /// `depth` is an error.
     pub depth_explicit: bool,
+    /// The host's own view and projection matrices (jittered TAA, oblique clip planes, VR eyes).
+    /// When set they replace what `eye`, `target`, `up`, `fov_y_deg`, `near` and `far` would
+    /// make; [`Camera::from_matrices`] fills those from the matrices for what reads them. Scene
+    /// files never set it.
+    pub matrices: Option<CameraMatrices>,
 }
 
 /// Depth convention of the raster pass.
@@ -351,6 +377,29 @@ pub struct Object {
     pub cull: Cull,
     /// One material index (into [`Scene::materials`]) per part of the mesh.
     pub part_materials: Vec<usize>,
+    /// Where it came from, as the `object_id` and `instance_id` outputs number it.
+    pub ids: ObjectIds,
+}
+
+/// An object's `object_id` and `instance_id` ([`Aov::ObjectId`], [`Aov::InstanceId`]): both at
+/// least 1 (0 is background).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ObjectIds {
+    /// 1 + its `objects[]` index, or 1 + the scene file's object count + its glTF node for an
+    /// object of an included glTF file or a model file.
+    pub object: u32,
+    /// 1 + its placement's index among its object's instances; 1 for an object placed once.
+    pub instance: u32,
+}
+
+impl ObjectIds {
+    /// Object `object` (0-based), placed once.
+    pub fn single(object: usize) -> ObjectIds {
+        ObjectIds {
+            object: object as u32 + 1,
+            instance: 1,
+        }
+    }
 }
 
 /// Face culling, resolved from `cull = "auto"` with the mesh's closedness.
