@@ -75,6 +75,14 @@ fn a_crate_that_depends_on_illum_and_shaderc_builds_and_runs_with_no_config_of_i
     };
     let stdout = run(&["run", "--quiet"]);
     assert!(stdout.contains("ok: shaderc compiled"), "{stdout}");
+    let binary = target.join("debug/illum-dependent");
+    // rust-lld, the toolchain's default linker here, names itself in the binary's .comment
+    // section; GNU ld writes nothing there. Which linked it tells the two runs apart.
+    let linked_by_lld = || {
+        let bytes = std::fs::read(&binary).expect("the binary");
+        bytes.windows(11).any(|w| w == b"Linker: LLD")
+    };
+    let default_lld = linked_by_lld();
 
     // The same binary linked by GNU ld, which takes from an archive only what is undefined when
     // it reads it; then run as built.
@@ -87,7 +95,11 @@ fn a_crate_that_depends_on_illum_and_shaderc_builds_and_runs_with_no_config_of_i
         "-C",
         "linker-features=-lld",
     ]);
-    let binary = target.join("debug/illum-dependent");
+    assert!(
+        !linked_by_lld(),
+        "{} was still linked by rust-lld (default linker was lld: {default_lld})",
+        binary.display()
+    );
     let output = Command::new(&binary)
         .env("ILLUM_PIPELINE_CACHE", "off")
         .output()

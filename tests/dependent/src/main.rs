@@ -33,7 +33,7 @@ use illum::scene::texture::{
 };
 use illum::scene::{
     Camera, Cull, Culling, DepthMode, ImageSettings, Light, LightKind, Material, Mesh, Object,
-    OutputFormat, Scene, Shading, ShadingModel, ShadingRate, SurfaceMaterial,
+    ObjectIds, OutputFormat, Outputs, Scene, Shading, ShadingModel, ShadingRate, SurfaceMaterial,
 };
 
 const WIDTH: u32 = 128;
@@ -257,6 +257,8 @@ fn object(mesh: usize, material: usize, transform: DMat4, cull: Cull) -> Object 
         transform,
         cull,
         part_materials: vec![material],
+        // One object per mesh here, each placed once.
+        ids: ObjectIds::single(mesh),
     }
 }
 
@@ -299,6 +301,7 @@ fn scene() -> Result<Scene, String> {
             format: Some(OutputFormat::Rgba8),
             samples: 1,
             background: DVec3::new(0.05, 0.05, 0.08),
+            outputs: Outputs::default(),
         },
         camera: Camera {
             eye: DVec3::new(0.0, 1.6, 4.5),
@@ -309,6 +312,7 @@ fn scene() -> Result<Scene, String> {
             far: None,
             depth: DepthMode::Reversed,
             depth_explicit: false,
+            matrices: None,
         },
         shading: Shading {
             model: ShadingModel::BlinnPhong,
