@@ -9,7 +9,9 @@
 #   - `head lean`: `--no-default-features` at HEAD, the lean core;
 #   - `head default`: the default features at HEAD (the whole of illum, today's default).
 # Then, once, for each FEATURE: HEAD's lean target dir copied and built again with that feature
-# alone, the time a clean build of the lean core plus the feature takes over the lean core's.
+# alone, the time a clean build of the lean core plus the feature takes over the lean core's
+# dependencies; beside them the control, illum alone built again, which every such figure includes.
+# ROUNDS 0 runs only this part.
 #
 # Also prints, once, the crates each build pulls in (`cargo tree -e normal`, unique names and
 # versions, illum and its link crate left out) and what each feature adds to the lean core's.
@@ -76,6 +78,11 @@ rm -rf "$work/target"
 round=features
 if [ "${features[0]}" != none ]; then
   timed "head lean" "$work/head" "$work/target-lean" --no-default-features
+  # The control: illum alone built again (build script and shaders too) over the same copy, the
+  # part of each figure below that is not the feature's own crates.
+  cp -a "$work/target-lean" "$work/target-f"
+  (cd "$work/head" && cargo clean -q --release -p illum --target-dir "$work/target-f")
+  timed "head lean, illum again" "$work/head" "$work/target-f" --no-default-features
   for f in "${features[@]}"; do
     rm -rf "$work/target-f"
     cp -a "$work/target-lean" "$work/target-f"
