@@ -333,6 +333,7 @@ fn run(engine: &Engine, mode: Mode) -> anyhow::Result<(Vec<Shot>, bool)> {
     // Off the frame: every pipeline both scenes need in this scope.
     renderer.warm(&mut city, &desc)?;
     renderer.warm(&mut map, &desc)?;
+    let staged_once = renderer.stats().static_bytes_staged;
 
     let mut shots = Vec::new();
     let mut others_ok = true;
@@ -422,6 +423,10 @@ fn run(engine: &Engine, mode: Mode) -> anyhow::Result<(Vec<Shot>, bool)> {
         let stats = renderer.stats();
         if stats.frame_pipelines_created != 0 {
             bail!("frame {frame} built pipelines after the warm-up: {stats:?}");
+        }
+        // Both views of the city, the resize and the added light upload no mesh again.
+        if stats.static_bytes_staged != staged_once {
+            bail!("frame {frame} uploaded meshes again ({staged_once} bytes before): {stats:?}");
         }
         // The spot added on frame 4 is drawn by the warmed pipeline that reads light counts.
         if (frame >= LIGHT_ADDED_AT) != (stats.frame_fallback_draws == 2) {
