@@ -6,6 +6,10 @@
 //! - with MSAA 4x too, where every output of a pixel is the surface's through its sample 0 (the
 //!   ray cast there): a depth is the depth of the surface whose ID the pixel has, never an
 //!   average of two;
+//! - `coverage` under MSAA against the ray cast through every sample: k / N, 1 where every
+//!   sample meets the pixel's object, 0 on background, and at edges the reference's count, a
+//!   sample allowed to differ only within [`EDGE_DISTANCE`] of where the reference's object
+//!   changes;
 //! - the colour of a frame with AOVs is the colour of the same frame without them, bit for bit.
 
 mod common;
@@ -41,11 +45,7 @@ const OUTPUTS: &str = r#"outputs = ["color", "depth", "position", "normal", "uv"
 /// A sphere, a rotated cube and a plane placed twice (instances), off-axis so that world space
 /// differs from eye space.
 fn objects(samples: u32) -> String {
-    let outputs = if samples == 1 {
-        OUTPUTS.to_string()
-    } else {
-        OUTPUTS.replace(", \"coverage\"", "")
-    };
+    let outputs = OUTPUTS;
     format!(
         r#"
 [image]
@@ -93,7 +93,11 @@ direction = [-0.3, -0.5, -1]
 }
 
 fn render_aovs(scene: &Scene) -> (Vec<f32>, AovImages) {
-    with_validated_context(|context| {
+    with_validated_context(|context| render_aovs_on(context, scene))
+}
+
+fn render_aovs_on(context: &illum::gpu::Context, scene: &Scene) -> (Vec<f32>, AovImages) {
+    {
         let mut renderer = Renderer::new(context).expect("renderer");
         let prepared = renderer
             .prepare(scene, OutputFormat::Rgba32f)
@@ -105,7 +109,7 @@ fn render_aovs(scene: &Scene) -> (Vec<f32>, AovImages) {
             .expect("aovs")
             .expect("the scene asks for AOVs");
         (color, aovs)
-    })
+    }
 }
 
 fn floats<'a>(aovs: &'a AovImages, aov: Aov, channel: &str) -> &'a [f32] {
@@ -347,4 +351,162 @@ fn the_colour_is_the_colour_without_aovs_bit_for_bit() {
     let (color, _) = render_aovs(&with);
     let plain = common::render_validated(&without, OutputFormat::Rgba32f).rgba;
     assert!(color == plain, "the colour changed with AOVs");
+}
+
+/// Vulkan's standard sample locations (`standardSampleLocations`), from the pixel's top-left
+/// corner, for 2, 4 and 8 samples per pixel.
+fn standard_samples(samples: u32) -> &'static [(f64, f64)] {
+    match samples {
+        2 => &[(0.75, 0.75), (0.25, 0.25)],
+        4 => &[
+            (0.375, 0.125),
+            (0.875, 0.375),
+            (0.125, 0.625),
+            (0.625, 0.875),
+        ],
+        8 => &[
+            (0.5625, 0.3125),
+            (0.4375, 0.6875),
+            (0.8125, 0.5625),
+            (0.3125, 0.1875),
+            (0.1875, 0.8125),
+            (0.0625, 0.4375),
+            (0.6875, 0.9375),
+            (0.9375, 0.0625),
+        ],
+        other => panic!("no standard locations for {other} samples"),
+    }
+}
+
+/// A sample's object may differ from the f64 ray cast's only where the ray cast's object changes
+/// within this many pixels of it: where the four corners of the square of half-side
+/// `EDGE_DISTANCE` around the sample and the sample itself do not all see one object (any edge
+/// or visibility boundary passing closer than this crosses the square). 1/128 pixel: twice the
+/// 1/256-pixel grid lavapipe's rasteriser snaps vertices to (8 sub-pixel bits).
+const EDGE_DISTANCE: f64 = 1.0 / 128.0;
+
+/// Per pixel, per sample, the object IDs the reference sees at the sample and at the corners of
+/// its square (the first entry is the sample's own).
+fn reference_samples(scene: &Scene, samples: u32) -> Vec<Vec<Vec<u32>>> {
+    let pixels = (scene.image.width * scene.image.height) as usize;
+    let mut out = vec![Vec::new(); pixels];
+    let d = EDGE_DISTANCE;
+    for &(x, y) in standard_samples(samples) {
+        let probes = [(0.0, 0.0), (-d, -d), (d, -d), (-d, d), (d, d)];
+        let casts: Vec<ReferenceImage> = probes
+            .iter()
+            .map(|&(px, py)| {
+                let offset = (x - 0.5 + px, y - 0.5 + py);
+                render_reference_at(scene, OutputFormat::Rgba32f, offset)
+            })
+            .collect();
+        for (p, seen) in out.iter_mut().enumerate() {
+            let ids = casts
+                .iter()
+                .map(|c| reference_id(scene, c, Aov::ObjectId, p))
+                .collect();
+            seen.push(ids);
+        }
+    }
+    out
+}
+
+/// What a coverage image held to the reference showed.
+#[derive(Debug, Default)]
+struct CoverageCounts {
+    /// Pixels with 0 < coverage < 1.
+    fractional: usize,
+    /// Pixels with coverage 1.
+    full: usize,
+    /// Samples whose square the reference does not see as one object.
+    ambiguous: usize,
+    /// Pixels whose count differs from the reference's count at the sample positions.
+    differ: usize,
+}
+
+/// Checks `scene`'s coverage (drawn at `scene.image.samples`) against the ray cast through every
+/// sample.
+fn check_coverage(name: &str, scene: &Scene, aovs: &AovImages) -> CoverageCounts {
+    let samples = scene.image.samples;
+    let n = samples as f32;
+    let reference = reference_samples(scene, samples);
+    let coverage = floats(aovs, Aov::Coverage, "coverage");
+    let object = ids(aovs, Aov::ObjectId);
+    let mut counts = CoverageCounts::default();
+    for (p, seen) in reference.iter().enumerate() {
+        let (c, g) = (coverage[p], object[p]);
+        let k = c * n;
+        assert!(
+            k == k.round() && (0.0..=n).contains(&k),
+            "{name}: pixel {p}: coverage {c} is not k / {samples}"
+        );
+        let k = k as usize;
+        let unambiguous = |s: &Vec<u32>| s.iter().all(|&id| id == s[0]);
+        counts.ambiguous += seen.iter().filter(|s| !unambiguous(s)).count();
+        if unambiguous(&seen[0]) {
+            assert_eq!(g, seen[0][0], "{name}: pixel {p}: object of sample 0");
+        }
+        if g == 0 {
+            assert_eq!(c, 0.0, "{name}: pixel {p}: coverage on background");
+            continue;
+        }
+        // The samples that must count, and those that may.
+        let must = seen.iter().filter(|s| unambiguous(s) && s[0] == g).count();
+        let may = seen
+            .iter()
+            .filter(|s| !unambiguous(s) && s.contains(&g))
+            .count();
+        assert!(
+            (must..=must + may).contains(&k),
+            "{name}: pixel {p} (object {g}): {k} of {samples} samples, the reference's \
+             unambiguous samples give {must} and {may} more may count: {seen:?}"
+        );
+        if must == samples as usize {
+            assert_eq!(c, 1.0, "{name}: pixel {p}: every sample is the object's");
+        }
+        let exact = seen.iter().filter(|s| s[0] == g).count();
+        counts.differ += usize::from(k != exact);
+        counts.fractional += usize::from(k > 0 && k < samples as usize);
+        counts.full += usize::from(k == samples as usize);
+    }
+    println!("{name}: {counts:?}");
+    counts
+}
+
+#[test]
+fn with_msaa_coverage_matches_the_ray_cast_through_every_sample() {
+    with_validated_context(|context| {
+        let offered = &context.device_info().sample_counts;
+        assert!(offered.contains(&4), "every Vulkan device offers 4x");
+        // 2x and 8x where the device offers them (lavapipe offers 4x only).
+        for samples in [2, 4, 8].into_iter().filter(|s| offered.contains(s)) {
+            let name = format!("coverage, MSAA {samples}x");
+            let scene = scene("aovs_coverage", &objects(samples));
+            let (_, aovs) = render_aovs_on(context, &scene);
+            let counts = check_coverage(&name, &scene, &aovs);
+            // Not vacuous: the silhouettes give fractions, the interiors full coverage.
+            assert!(counts.fractional > 200, "{name}: {counts:?}");
+            assert!(counts.full > 2000, "{name}: {counts:?}");
+        }
+    });
+}
+
+/// Coverage without object_id asked for draws the IDs internally, writes no object_id output,
+/// and gives the same coverage as with it.
+#[test]
+fn with_msaa_coverage_alone_needs_no_object_id_output() {
+    let toml = objects(4).replace(OUTPUTS, r#"outputs = ["color", "coverage"]"#);
+    let alone = scene("aovs_coverage_alone", &toml);
+    let with_ids = scene("aovs_coverage_ids", &objects(4));
+    let ((_, alone), (_, with_ids)) = with_validated_context(|context| {
+        (
+            render_aovs_on(context, &alone),
+            render_aovs_on(context, &with_ids),
+        )
+    });
+    assert!(alone.get(Aov::ObjectId).is_none(), "no object_id output");
+    assert_eq!(alone.images.len(), 1, "coverage alone");
+    let coverage = floats(&alone, Aov::Coverage, "coverage");
+    assert_eq!(coverage, floats(&with_ids, Aov::Coverage, "coverage"));
+    assert!(coverage.iter().any(|&c| c > 0.0 && c < 1.0));
 }

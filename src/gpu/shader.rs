@@ -263,6 +263,8 @@ pub const LIT_TILED_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/lit_
 /// SPIR-V of the light-culling compute pass (`shaders/cull_lights.comp`).
 pub const CULL_LIGHTS_COMP: &[u8] =
     include_bytes!(concat!(env!("OUT_DIR"), "/cull_lights.comp.spv"));
+/// SPIR-V of the `coverage` output's pass under MSAA (`shaders/coverage.comp`).
+pub const COVERAGE_COMP: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/coverage.comp.spv"));
 
 /// A shader module from SPIR-V bytes. Only needed until the pipelines using it are created.
 pub(crate) fn module(

@@ -14,6 +14,10 @@
 //! not: its draws number their instances by object (`gl_InstanceIndex` is the object's index in
 //! the scene), which the IDs attachment carries. A scene with none gets none of this: its key,
 //! modules, pipeline and draws are those it had before AOVs existed.
+//!
+//! `coverage` under MSAA is the one output a resolve cannot give: the render pass then stores the
+//! multisampled IDs attachment, and a compute pass (`super::coverage`) counts per pixel the
+//! samples whose object is sample 0's.
 
 use ash::vk;
 use glam::{DMat3, DMat4, DVec3};
@@ -99,6 +103,8 @@ pub(crate) struct AovTargets {
     present: [bool; 5],
     /// The image's size (for sample 0's eye ray under MSAA); 0 without outputs.
     extent: (u32, u32),
+    /// Coverage under MSAA: the IDs attachment's samples are stored for the coverage pass.
+    coverage_samples: bool,
 }
 
 impl AovTargets {
@@ -106,11 +112,12 @@ impl AovTargets {
     pub(crate) const NONE: AovTargets = AovTargets {
         present: [false; 5],
         extent: (0, 0),
+        coverage_samples: false,
     };
 
     /// What `scene`'s outputs need: the point for position (depth then comes from it), else a
     /// depth of its own; the normal; UV set 0; the IDs for object, material, instance and
-    /// coverage.
+    /// coverage; under MSAA, coverage also keeps the IDs' samples for its own pass.
     pub(crate) fn for_scene(scene: &Scene) -> AovTargets {
         let aovs = scene.image.outputs.aovs;
         let has = |a: Aov| aovs.contains(a);
@@ -129,7 +136,14 @@ impl AovTargets {
             } else {
                 (0, 0)
             },
+            coverage_samples: has(Aov::Coverage) && scene.image.samples > 1,
         }
+    }
+
+    /// Whether the IDs attachment's samples are stored for the coverage pass (`super::coverage`):
+    /// coverage asked for under MSAA.
+    pub(crate) fn coverage_samples(self) -> bool {
+        self.coverage_samples
     }
 
     /// Whether any extra attachment is drawn.
@@ -183,7 +197,7 @@ pub(crate) fn sample_0_offset(samples: u32) -> [f32; 2] {
 }
 
 /// Refuses what a scene with extra outputs cannot be drawn as: another fragment stage than the
-/// f32 lit pass's, another frame than the single pass, and (not yet) coverage under MSAA.
+/// f32 lit pass's, another frame than the single pass.
 pub(crate) fn check_frame(scene: &Scene, options: &super::FrameOptions) -> crate::Result<()> {
     let aovs = scene.image.outputs.aovs;
     if aovs.is_empty() {
@@ -197,17 +211,6 @@ pub(crate) fn check_frame(scene: &Scene, options: &super::FrameOptions) -> crate
     };
     if options.precision != super::Precision::F32 || options.shape != super::FrameShape::Auto {
         return refuse("extra outputs are written by the f32 lit pass, in its own frame shape");
-    }
-    if aovs.contains(Aov::Coverage) && scene.image.samples > 1 {
-        return Err(crate::Error::SceneValue {
-            path: scene.source.clone(),
-            key: "image.outputs".to_string(),
-            message: format!(
-                "\"coverage\" with image.samples = {} is not drawn yet (its fraction of samples \
-                 needs a per-sample resolve): use one sample, or leave coverage out",
-                scene.image.samples
-            ),
-        });
     }
     Ok(())
 }
@@ -240,13 +243,23 @@ impl AovDecoder {
 
     /// The images asked for, from the words a frame wrote: IDs mapped through the scene's
     /// objects, points and normals taken to the space asked for in f64, depth from the point
-    /// where the point was drawn.
-    pub(crate) fn decode(&self, extent: (u32, u32), slots: &[SlotWords<'_>]) -> AovImages {
-        decode(self, extent, slots)
+    /// where the point was drawn; `coverage`, under MSAA, the coverage pass's fractions.
+    pub(crate) fn decode(
+        &self,
+        extent: (u32, u32),
+        slots: &[SlotWords<'_>],
+        coverage: Option<&[f32]>,
+    ) -> AovImages {
+        decode(self, extent, slots, coverage)
     }
 }
 
-fn decode(decoder: &AovDecoder, (width, height): (u32, u32), slots: &[SlotWords<'_>]) -> AovImages {
+fn decode(
+    decoder: &AovDecoder,
+    (width, height): (u32, u32),
+    slots: &[SlotWords<'_>],
+    counted: Option<&[f32]>,
+) -> AovImages {
     let pixels = width as usize * height as usize;
     let words = |slot: AovSlot| slots.iter().find(|s| s.slot == slot).map(|s| s.words);
     let floats = |w: &[u32], k: usize, n: usize| -> Vec<f32> {
@@ -344,11 +357,14 @@ fn decode(decoder: &AovDecoder, (width, height): (u32, u32), slots: &[SlotWords<
                 vec![(aov.name(), AovChannel::U32((0..pixels).map(id).collect()))]
             }
             Aov::Coverage => {
-                // One sample per pixel (multisampled scenes are refused coverage while
-                // preparing): the pixel is its object's, or background's.
-                let coverage = (0..pixels)
-                    .map(|p| if covered(p) { 1.0 } else { 0.0 })
-                    .collect();
+                // Under MSAA the coverage pass's fractions; with one sample the pixel is its
+                // object's, or background's.
+                let coverage = match counted {
+                    Some(fractions) => fractions.iter().copied().take(pixels).collect(),
+                    None => (0..pixels)
+                        .map(|p| if covered(p) { 1.0 } else { 0.0 })
+                        .collect(),
+                };
                 vec![("coverage", AovChannel::F32(coverage))]
             }
         };
@@ -399,6 +415,23 @@ mod tests {
         assert_eq!(constants[6], (54, (-0.375f32).to_bits()));
     }
 
+    /// Only coverage under MSAA keeps the IDs' samples (and changes the pass): the same outputs
+    /// without coverage, or coverage with one sample, key the pass they keyed before.
+    #[test]
+    fn only_coverage_under_msaa_keeps_the_samples() {
+        let keeps = |image: &str| AovTargets::for_scene(&scene(image)).coverage_samples();
+        assert!(keeps("samples = 4\noutputs = [\"color\", \"coverage\"]"));
+        assert!(!keeps(
+            "samples = 4\noutputs = [\"color\", \"object_id\", \"depth\"]"
+        ));
+        assert!(!keeps("outputs = [\"color\", \"coverage\"]"));
+        assert!(!keeps("samples = 4"));
+        // Coverage alone draws the IDs attachment (without writing object_id).
+        let alone =
+            AovTargets::for_scene(&scene("samples = 4\noutputs = [\"color\", \"coverage\"]"));
+        assert_eq!(alone.slots().collect::<Vec<_>>(), [AovSlot::Ids]);
+    }
+
     #[test]
     fn ids_map_through_the_objects_and_background_is_zero() {
         let s = scene("width = 2\nheight = 1\noutputs = [\"color\", \"object_id\", \"material_id\", \"depth\"]");
@@ -418,6 +451,7 @@ mod tests {
                     words: &depth,
                 },
             ],
+            None,
         );
         let channel = |aov: Aov, name: &str| images.get(aov).and_then(|i| i.channel(name)).cloned();
         assert_eq!(

@@ -10,6 +10,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::aov::{AovDecoder, AovSlot, SlotWords};
+use super::coverage::CoverageFrame;
 use super::draws::{draws_numbered, Draw, LitDraws, ViewArea};
 use super::gpu_scene::GpuScene;
 use super::lit_pass::{depth_convention, ColorTarget, LitLayout, PipelineKey};
@@ -49,9 +50,11 @@ pub(crate) enum Drawing {
     Tiled(Box<TiledFrame>),
 }
 
-/// The extra outputs' readback buffers (by attachment index and slot) and their decoder.
+/// The extra outputs' readback buffers (by attachment index and slot), the coverage pass's
+/// (coverage under MSAA) and their decoder.
 struct AovReadback {
     buffers: Vec<(usize, AovSlot, Buffer)>,
+    coverage: Option<CoverageFrame>,
     decoder: AovDecoder,
 }
 
@@ -127,6 +130,22 @@ impl PreparedScene {
         let aovs = if aov_slots.is_empty() {
             None
         } else {
+            let coverage = match &drawing {
+                Drawing::Pass(pass) => {
+                    match (&pass.coverage, pass.target.coverage_samples_view()) {
+                        (Some(pipeline), Some(view)) => {
+                            Some(CoverageFrame::new(device, pipeline, view, scene)?)
+                        }
+                        (None, None) => None,
+                        _ => {
+                            return Err(crate::Error::Internal(
+                                "a coverage pipeline goes with kept samples",
+                            ))
+                        }
+                    }
+                }
+                Drawing::Tiled(_) => None,
+            };
             let buffers = aov_slots
                 .into_iter()
                 .map(|(attachment, slot)| {
@@ -138,6 +157,7 @@ impl PreparedScene {
                 .collect::<Result<Vec<_>>>()?;
             Some(AovReadback {
                 buffers,
+                coverage,
                 decoder: AovDecoder::new(scene),
             })
         };
@@ -213,6 +233,10 @@ impl PreparedScene {
         };
         self.record_pass(device, layout, cmd, pass);
         if readback {
+            let coverage = self.aovs.as_ref().and_then(|a| a.coverage.as_ref());
+            if let (Some(frame), Some(pipeline)) = (coverage, &pass.coverage) {
+                frame.record(device, pipeline, cmd);
+            }
             let whole = (extent.width, 0, extent.height);
             for (index, buffer) in self.readbacks.iter().enumerate() {
                 let image = pass.target.output_image(index);
@@ -228,7 +252,12 @@ impl PreparedScene {
     /// The extra outputs its scene asked for (`image.outputs`), as last drawn with readback;
     /// `None` for a scene that asked for none.
     pub fn aovs(&self) -> Result<Option<crate::output::aov::AovImages>> {
-        let Some(AovReadback { buffers, decoder }) = &self.aovs else {
+        let Some(AovReadback {
+            buffers,
+            coverage,
+            decoder,
+        }) = &self.aovs
+        else {
             return Ok(None);
         };
         let mut words = Vec::with_capacity(buffers.len());
@@ -252,7 +281,15 @@ impl PreparedScene {
                 words: values,
             })
             .collect();
-        Ok(Some(decoder.decode(self.extent(), &slots)))
+        let fractions = coverage
+            .as_ref()
+            .map(CoverageFrame::fractions)
+            .transpose()?;
+        Ok(Some(decoder.decode(
+            self.extent(),
+            &slots,
+            fractions.as_deref(),
+        )))
     }
 
     /// What the culling pass kept per tile in the last frame drawn with readback; `None` when the
@@ -274,6 +311,12 @@ impl PreparedScene {
                 .iter()
                 .flat_map(|a| &a.buffers)
                 .map(|(_, _, b)| b.size())
+                .sum::<u64>()
+            + self
+                .aovs
+                .iter()
+                .flat_map(|a| &a.coverage)
+                .map(CoverageFrame::readback_bytes)
                 .sum::<u64>();
         let bins = match &self.drawing {
             Drawing::Tiled(tiled) => tiled.bins_readback_bytes(),

@@ -23,6 +23,10 @@ mod attachments;
 mod baked;
 mod color_target;
 #[cfg(feature = "testing")]
+pub mod coverage;
+#[cfg(not(feature = "testing"))]
+mod coverage;
+#[cfg(feature = "testing")]
 pub mod cull_pass;
 #[cfg(not(feature = "testing"))]
 mod cull_pass;
@@ -265,6 +269,7 @@ impl Renderer {
         }
         check_color_target(format, options.color)?;
         aov::check_frame(scene, options)?;
+        coverage::check_device(&self.device, scene)?;
         check_limits(&self.device, scene)?;
         check_image_memory(&self.device, scene, options.color)?;
         let fragment = match (options.shape, options.precision) {

@@ -2,12 +2,14 @@
 //! pass, framebuffer) and the specialised pipeline. Shared (`Arc`) by every frame drawn with the same
 //! key and size; frames in flight on one queue reuse its attachments in submission order, which the
 //! render pass's external dependencies make safe (each frame's clears wait for the previous frame's
-//! copies and attachment writes).
+//! copies and attachment writes). A key with `coverage` under MSAA also has the coverage pass's
+//! pipeline (`super::coverage`).
 
 use std::sync::Arc;
 
 use ash::vk;
 
+use super::coverage::CoveragePipeline;
 use super::lit_pass::{create_pipeline_for, LitLayout, PipelineKey};
 use super::target::RenderTarget;
 use crate::gpu::device::Device;
@@ -18,6 +20,8 @@ pub(crate) struct Pass {
     // Drop order: the pipeline, then the target whose render pass it was built against.
     pub(crate) pipeline: Owned<vk::Pipeline>,
     pub(crate) target: RenderTarget,
+    /// The coverage pass's pipeline: only for coverage under MSAA.
+    pub(crate) coverage: Option<CoveragePipeline>,
 }
 
 impl Pass {
@@ -31,6 +35,15 @@ impl Pass {
     ) -> Result<Pass> {
         let target = RenderTarget::new(device, extent, key.samples, key.color, (names, key.aov))?;
         let pipeline = create_pipeline_for(device, layout, &target.pass_shape(), key)?;
-        Ok(Pass { pipeline, target })
+        let coverage = if key.aov.coverage_samples() {
+            Some(CoveragePipeline::new(device, &layout.cache)?)
+        } else {
+            None
+        };
+        Ok(Pass {
+            pipeline,
+            target,
+            coverage,
+        })
     }
 }

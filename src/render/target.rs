@@ -10,6 +10,11 @@
 //! in `TRANSFER_SRC_OPTIMAL`; its external dependencies order (a) the previous use's transfer reads and
 //! attachment writes before this use's clears, and (b) this pass's colour/resolve writes before the
 //! transfer reads that follow.
+//!
+//! For `coverage` under MSAA (`super::coverage`) the multisampled IDs attachment is sampled, stored
+//! and left in `SHADER_READ_ONLY_OPTIMAL`, with (c) a dependency of the compute pass that reads it
+//! on its writes, and the previous use's compute reads in (a). Without coverage under MSAA the
+//! pass is exactly as it was.
 
 use std::sync::Arc;
 
@@ -22,7 +27,7 @@ use crate::gpu::device::{Device, DEPTH_FORMAT};
 use crate::gpu::handle::Owned;
 use crate::gpu::image::Image;
 use crate::gpu::render_pass::{
-    self as gpu_render_pass, attachment, color_to_transfer, create_framebuffer, incoming,
+    self as gpu_render_pass, attachment, color_to_transfer, create_framebuffer, incoming, outgoing,
     RenderPassDesc, ATTACHMENT_ACCESS, ATTACHMENT_WRITES, FRAGMENT_TESTS,
 };
 use crate::Result;
@@ -34,6 +39,8 @@ pub(crate) struct RenderTarget {
     pub(crate) color_count: usize,
     /// The extra outputs' slots, in attachment order after the named colour attachments.
     aov_slots: Vec<AovSlot>,
+    /// The colour attachment whose samples the coverage pass reads (the IDs), if any.
+    kept_samples: Option<usize>,
     // Field order is drop order: framebuffer and pass before the images they reference.
     pub(crate) framebuffer: Owned<vk::Framebuffer>,
     pub(crate) render_pass: Owned<vk::RenderPass>,
@@ -84,16 +91,28 @@ impl RenderTarget {
         let image = |name: &str, samples, usage, format, aspect| {
             Image::attachment(device, name, extent, format, samples, (usage, aspect))
         };
+        // Coverage under MSAA reads the IDs' samples after the pass (a sampled image, stored).
+        let kept_samples = aov
+            .coverage_samples()
+            .then(|| aov_slots.iter().position(|&s| s == AovSlot::Ids))
+            .flatten()
+            .map(|k| names.len() + k);
+        if aov.coverage_samples() && (kept_samples.is_none() || !msaa) {
+            return Err(crate::Error::Internal(
+                "coverage samples are kept from a multisampled IDs attachment",
+            ));
+        }
+        let kept_usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED;
         let colors = drawn
             .iter()
-            .map(|&(name, format)| {
-                image(
-                    name,
-                    samples,
-                    color_usage,
-                    format,
-                    vk::ImageAspectFlags::COLOR,
-                )
+            .enumerate()
+            .map(|(k, &(name, format))| {
+                let usage = if kept_samples == Some(k) {
+                    kept_usage
+                } else {
+                    color_usage
+                };
+                image(name, samples, usage, format, vk::ImageAspectFlags::COLOR)
             })
             .collect::<Result<Vec<_>>>()?;
         let depth = image(
@@ -123,7 +142,8 @@ impl RenderTarget {
             Vec::new()
         };
         let formats: Vec<vk::Format> = drawn.iter().map(|&(_, format)| format).collect();
-        let render_pass = create_render_pass(device, samples, &formats, &locations, msaa)?;
+        let render_pass =
+            create_render_pass(device, samples, &formats, &locations, (msaa, kept_samples))?;
         // Attachment order: colours, depth, resolves (matching create_render_pass).
         let views: Vec<vk::ImageView> = colors
             .iter()
@@ -138,6 +158,7 @@ impl RenderTarget {
             samples,
             color_count: locations.len(),
             aov_slots,
+            kept_samples,
             framebuffer,
             render_pass,
             resolves,
@@ -166,6 +187,12 @@ impl RenderTarget {
             .raw()
     }
 
+    /// The multisampled IDs attachment's view, in `SHADER_READ_ONLY_OPTIMAL` after the pass with
+    /// its writes visible to compute shaders: only for coverage under MSAA.
+    pub(crate) fn coverage_samples_view(&self) -> Option<vk::ImageView> {
+        self.kept_samples.map(|k| self.colors[k].view())
+    }
+
     /// The extra outputs drawn, each with its attachment's index for [`Self::output_image`].
     pub(crate) fn aov_attachments(&self) -> impl Iterator<Item = (usize, AovSlot)> + '_ {
         let named = self.colors.len() - self.aov_slots.len();
@@ -177,14 +204,44 @@ impl RenderTarget {
 }
 
 /// `formats`: the colour attachments'; `locations`: per fragment output location, the colour
-/// attachment there, or `None` (unused).
+/// attachment there, or `None` (unused); `kept`: the multisampled colour attachment stored for the
+/// coverage pass's reads, if any.
 fn create_render_pass(
     device: &Arc<Device>,
     samples: vk::SampleCountFlags,
     formats: &[vk::Format],
     locations: &[Option<u32>],
-    msaa: bool,
+    shape: (bool, Option<usize>),
 ) -> Result<Owned<vk::RenderPass>> {
+    let parts = pass_parts(samples, formats, locations, shape);
+    let desc = RenderPassDesc {
+        attachments: &parts.attachments,
+        colors: &parts.colors,
+        depth: Some((
+            formats.len() as u32,
+            vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+        )),
+        resolves: &parts.resolves,
+        dependencies: &parts.dependencies,
+    };
+    gpu_render_pass::create_render_pass(device, &desc, "render pass")
+}
+
+/// What [`create_render_pass`] assembles: the attachments (colours, depth, resolves), the colour
+/// and resolve references per location, the dependencies.
+struct PassParts {
+    attachments: Vec<vk::AttachmentDescription>,
+    colors: Vec<u32>,
+    resolves: Vec<u32>,
+    dependencies: Vec<vk::SubpassDependency>,
+}
+
+fn pass_parts(
+    samples: vk::SampleCountFlags,
+    formats: &[vk::Format],
+    locations: &[Option<u32>],
+    (msaa, kept): (bool, Option<usize>),
+) -> PassParts {
     let (color_store, color_final) = if msaa {
         (
             vk::AttachmentStoreOp::DONT_CARE,
@@ -215,6 +272,15 @@ fn create_render_pass(
         )
     };
     let mut attachments: Vec<_> = formats.iter().map(|&f| color(f)).collect();
+    if let Some(k) = kept {
+        attachments[k] = attachment(
+            formats[k],
+            samples,
+            clear,
+            vk::AttachmentStoreOp::STORE,
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        );
+    }
     attachments.push(depth);
     if msaa {
         attachments.extend(formats.iter().map(|&f| resolve(f)));
@@ -232,23 +298,121 @@ fn create_render_pass(
         Vec::new()
     };
     let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | FRAGMENT_TESTS;
-    let dependencies = [
+    // The coverage pass's reads of the kept samples follow this pass, and precede the next use's.
+    let coverage_reads = if kept.is_some() {
+        vk::PipelineStageFlags::COMPUTE_SHADER
+    } else {
+        vk::PipelineStageFlags::empty()
+    };
+    let mut dependencies = vec![
         // The previous frame's copy and attachment writes come first.
         incoming(
             (
-                vk::PipelineStageFlags::TRANSFER | attachment_stages,
+                vk::PipelineStageFlags::TRANSFER | attachment_stages | coverage_reads,
                 ATTACHMENT_WRITES,
             ),
             (attachment_stages, ATTACHMENT_ACCESS),
         ),
         color_to_transfer(),
     ];
-    let desc = RenderPassDesc {
-        attachments: &attachments,
-        colors: &colors,
-        depth: Some((count, vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)),
-        resolves: &resolves,
-        dependencies: &dependencies,
-    };
-    gpu_render_pass::create_render_pass(device, &desc, "render pass")
+    if kept.is_some() {
+        dependencies.push(outgoing(
+            (
+                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+                vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+            ),
+            (
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::AccessFlags::SHADER_READ,
+            ),
+        ));
+    }
+    PassParts {
+        attachments,
+        colors,
+        resolves,
+        dependencies,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FORMATS: [vk::Format; 3] = [
+        vk::Format::R32G32B32A32_SFLOAT,
+        vk::Format::R32_UINT,
+        vk::Format::R32G32_UINT,
+    ];
+    const LOCATIONS: [Option<u32>; 6] = [Some(0), Some(1), None, None, None, Some(2)];
+
+    /// Without coverage under MSAA the pass is the one it was before coverage was drawn: every
+    /// multisampled colour left unstored in COLOR_ATTACHMENT_OPTIMAL, the incoming dependency on
+    /// transfers and attachment stages only, and no dependency of a compute stage.
+    #[test]
+    fn without_coverage_the_pass_is_unchanged() {
+        let samples = vk::SampleCountFlags::TYPE_4;
+        let parts = pass_parts(samples, &FORMATS, &LOCATIONS, (true, None));
+        for color in &parts.attachments[..3] {
+            assert_eq!(color.store_op, vk::AttachmentStoreOp::DONT_CARE);
+            assert_eq!(
+                color.final_layout,
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL
+            );
+        }
+        assert_eq!(parts.attachments.len(), 3 + 1 + 3);
+        assert_eq!(parts.dependencies.len(), 2);
+        let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | FRAGMENT_TESTS;
+        assert_eq!(
+            parts.dependencies[0].src_stage_mask,
+            vk::PipelineStageFlags::TRANSFER | attachment_stages
+        );
+        assert_eq!(
+            parts.dependencies[1].dst_stage_mask,
+            vk::PipelineStageFlags::TRANSFER
+        );
+        assert_eq!(parts.colors, [0, 1, u32::MAX, u32::MAX, u32::MAX, 2]);
+        assert_eq!(parts.resolves, [4, 5, u32::MAX, u32::MAX, u32::MAX, 6]);
+        // One sample: every colour stored for the copy, no resolve.
+        let single = pass_parts(
+            vk::SampleCountFlags::TYPE_1,
+            &FORMATS,
+            &LOCATIONS,
+            (false, None),
+        );
+        for color in &single.attachments[..3] {
+            assert_eq!(color.store_op, vk::AttachmentStoreOp::STORE);
+            assert_eq!(color.final_layout, vk::ImageLayout::TRANSFER_SRC_OPTIMAL);
+        }
+        assert!(single.resolves.is_empty());
+        assert_eq!(single.dependencies.len(), 2);
+    }
+
+    /// With coverage under MSAA only the IDs attachment differs (stored, left for the compute
+    /// pass's reads), and the compute reads are ordered after its writes and before the next use.
+    #[test]
+    fn with_coverage_the_ids_samples_are_kept_for_the_compute_pass() {
+        let samples = vk::SampleCountFlags::TYPE_4;
+        let plain = pass_parts(samples, &FORMATS, &LOCATIONS, (true, None));
+        let kept = pass_parts(samples, &FORMATS, &LOCATIONS, (true, Some(2)));
+        assert_eq!(kept.attachments[2].store_op, vk::AttachmentStoreOp::STORE);
+        assert_eq!(
+            kept.attachments[2].final_layout,
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL
+        );
+        for k in [0, 1, 3, 4, 5, 6] {
+            let (a, b) = (&plain.attachments[k], &kept.attachments[k]);
+            assert_eq!(
+                (a.format, a.store_op, a.final_layout),
+                (b.format, b.store_op, b.final_layout)
+            );
+        }
+        assert!(kept.dependencies[0]
+            .src_stage_mask
+            .contains(vk::PipelineStageFlags::COMPUTE_SHADER));
+        let out = &kept.dependencies[2];
+        assert_eq!(out.dst_subpass, vk::SUBPASS_EXTERNAL);
+        assert_eq!(out.dst_stage_mask, vk::PipelineStageFlags::COMPUTE_SHADER);
+        assert_eq!(out.dst_access_mask, vk::AccessFlags::SHADER_READ);
+    }
 }
