@@ -510,3 +510,59 @@ fn with_msaa_coverage_alone_needs_no_object_id_output() {
     assert_eq!(coverage, floats(&with_ids, Aov::Coverage, "coverage"));
     assert!(coverage.iter().any(|&c| c > 0.0 && c < 1.0));
 }
+
+/// Coverage counts objects, not placements: two instances of one plane overlapping (and a sphere
+/// in front of both), under MSAA 4x. Where the ray cast through a pixel's samples meets both
+/// instances and nothing else, the pixel's coverage is 1; everywhere it is the ray cast's count.
+#[test]
+fn with_msaa_coverage_counts_placements_of_one_object_as_one() {
+    let toml = r#"
+[image]
+width = 96
+height = 64
+samples = 4
+outputs = ["color", "object_id", "instance_id", "coverage"]
+[camera]
+eye = [0, 0, 0]
+target = [0, 0, -1]
+[[objects]]
+mesh = "plane"
+instances = [
+    { rotate = [90, 0, 17], translate = [-0.4, 0.1, -5] },
+    { rotate = [90, 0, -31], scale = 1.5, translate = [0.6, -0.2, -7] },
+]
+[[objects]]
+mesh = "sphere"
+scale = 0.5
+translate = [0.2, 0.6, -4]
+[[lights]]
+type = "directional"
+"#;
+    let scene = scene("aovs_coverage_instances", toml);
+    let (_, aovs) = render_aovs(&scene);
+    check_coverage("coverage, two placements", &scene, &aovs);
+    // Pixels whose samples the ray cast sees on both placements of the plane and nowhere else.
+    let coverage = floats(&aovs, Aov::Coverage, "coverage");
+    let mut placements = Vec::new();
+    for &(x, y) in standard_samples(4) {
+        let cast = render_reference_at(&scene, OutputFormat::Rgba32f, (x - 0.5, y - 0.5));
+        placements.push(
+            (0..coverage.len())
+                .map(|p| {
+                    let object = reference_id(&scene, &cast, Aov::ObjectId, p);
+                    (object, reference_id(&scene, &cast, Aov::InstanceId, p))
+                })
+                .collect::<Vec<_>>(),
+        );
+    }
+    let mut both = 0;
+    for (p, &c) in coverage.iter().enumerate() {
+        let seen: Vec<(u32, u32)> = placements.iter().map(|s| s[p]).collect();
+        if seen.iter().all(|&(o, _)| o == 1) && seen.iter().any(|&(_, i)| i != seen[0].1) {
+            both += 1;
+            assert_eq!(c, 1.0, "pixel {p}: both placements of objects[0]: {seen:?}");
+        }
+    }
+    println!("{both} pixels see both placements");
+    assert!(both > 15, "only {both} pixels see both placements");
+}

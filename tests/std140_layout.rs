@@ -447,3 +447,47 @@ fn only_aov_builds_declare_extra_outputs() {
         assert_eq!(output_locations(fragment), expected, "{stage}");
     }
 }
+
+/// `shaders/coverage.comp` (coverage under MSAA): its push block matches `CoveragePush`, its set
+/// binds the multisampled IDs as a combined image sampler, the object map read-only and the
+/// fractions write-only, each a runtime array of 4-byte words.
+#[test]
+fn coverage_pass_blocks_match_rust() {
+    use illum::gpu::shader::COVERAGE_COMP;
+    use illum::render::coverage::CoveragePush;
+    const PUSH: Members = &[
+        ("extent", offset_of!(CoveragePush, extent)),
+        ("samples", offset_of!(CoveragePush, samples)),
+        ("object_count", offset_of!(CoveragePush, object_count)),
+    ];
+    let entry = reflect(COVERAGE_COMP);
+    descriptor_in(&entry, 0, 0, &DescriptorType::CombinedImageSampler())
+        .expect("the IDs' samples at binding 0");
+    for (binding, access) in [(1, AccessType::ReadOnly), (2, AccessType::WriteOnly)] {
+        let block = descriptor_in(&entry, 0, binding, &DescriptorType::StorageBuffer(access))
+            .unwrap_or_else(|| panic!("a storage buffer at binding {binding}"));
+        let block = as_struct(&block);
+        assert_eq!(block.members.len(), 1, "binding {binding}");
+        match &block.members[0].ty {
+            Type::Array(a) => {
+                assert_eq!(a.nelement, None, "binding {binding}: runtime-sized");
+                assert_eq!(a.stride, Some(4), "binding {binding}: 4-byte words");
+            }
+            other => panic!("binding {binding}: expected an array, got {other:?}"),
+        }
+    }
+    let push = entry
+        .vars
+        .iter()
+        .find_map(|var| match var {
+            Variable::PushConstant { ty, .. } => Some(ty.clone()),
+            _ => None,
+        })
+        .expect("CoveragePush push constants");
+    check_struct(
+        "CoveragePush",
+        as_struct(&push),
+        PUSH,
+        size_of::<CoveragePush>(),
+    );
+}
