@@ -22,14 +22,14 @@ struct Variant {
     aovs: Option<AovSet>,
 }
 
-/// The variants a scene with `samples` per pixel draws (coverage needs one sample).
-fn variants(samples: u32) -> Vec<Variant> {
-    let drawn = |a: &Aov| samples == 1 || *a != Aov::Coverage;
+/// The variants a scene draws: colour alone, each output alone, all but uv, all, and colour then
+/// the G-buffer pass.
+fn variants() -> Vec<Variant> {
     let mut out = vec![Variant {
         name: "colour alone".to_string(),
         aovs: Some(AovSet::NONE),
     }];
-    for aov in Aov::ALL.into_iter().filter(drawn) {
+    for aov in Aov::ALL {
         out.push(Variant {
             name: format!("+ {}", aov.name()),
             aovs: Some(AovSet::NONE.with(aov)),
@@ -37,16 +37,11 @@ fn variants(samples: u32) -> Vec<Variant> {
     }
     out.push(Variant {
         name: "+ all but uv".to_string(),
-        aovs: Some(
-            Aov::ALL
-                .into_iter()
-                .filter(|a| drawn(a) && *a != Aov::Uv)
-                .collect(),
-        ),
+        aovs: Some(Aov::ALL.into_iter().filter(|a| *a != Aov::Uv).collect()),
     });
     out.push(Variant {
         name: "+ all".to_string(),
-        aovs: Some(Aov::ALL.into_iter().filter(drawn).collect()),
+        aovs: Some(Aov::ALL.into_iter().collect()),
     });
     out.push(Variant {
         name: "colour, then the G-buffer pass".to_string(),
@@ -119,7 +114,7 @@ fn main() {
     .expect("Vulkan");
     let messages = context.validation_messages();
     let device = context.device_info().name.clone();
-    let variants = variants(scene.image.samples);
+    let variants = variants();
     let mut medians = vec![Vec::new(); variants.len()];
     {
         let mut renderer = Renderer::new(&context).expect("renderer");

@@ -35,9 +35,10 @@ void main() {
     }
     ivec2 at = ivec2(p);
     uint own = object_of(texelFetch(ids, at, 0).x);
-    uint count = 0u;
+    // Sample 0 counts on a surface; each other sample is fetched once.
+    uint count = own != 0u ? 1u : 0u;
     if (own != 0u) {
-        for (uint s = 0u; s < push.samples; ++s) {
+        for (uint s = 1u; s < push.samples; ++s) {
             count += object_of(texelFetch(ids, at, int(s)).x) == own ? 1u : 0u;
         }
     }

@@ -7,8 +7,8 @@
 //! those equal to sample 0's and writes count / samples, an exact f32 for 2, 4 and 8 samples,
 //! into a host-visible buffer.
 //!
-//! Only such a scene has any of this: [`CoveragePipeline`] belongs to its pass (one per pipeline
-//! key and size), [`CoverageFrame`] (the object map, the fractions' buffer and the descriptor set)
+//! Only such a scene has any of this: `CoveragePipeline` belongs to its pass (one per pipeline
+//! key and size), `CoverageFrame` (the object map, the fractions' buffer and the descriptor set)
 //! to its prepared scene. Every other scene's pass, pipelines and commands are those it had
 //! before.
 
