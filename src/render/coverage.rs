@@ -61,14 +61,15 @@ pub(crate) fn applies(scene: &Scene) -> bool {
 /// Refuses coverage under MSAA on a device that cannot sample a multisampled integer image at the
 /// scene's sample count (`sampledImageIntegerSampleCounts`).
 pub(crate) fn check_device(device: &Device, scene: &Scene) -> Result<()> {
-    if !applies(scene) {
-        return Ok(());
-    }
     let counts = physical_properties(device)
         .limits
         .sampled_image_integer_sample_counts;
+    check_counts(scene, counts, &device.info.name)
+}
+
+fn check_counts(scene: &Scene, counts: vk::SampleCountFlags, device: &str) -> Result<()> {
     let samples = vk::SampleCountFlags::from_raw(scene.image.samples);
-    if counts.contains(samples) {
+    if !applies(scene) || counts.contains(samples) {
         return Ok(());
     }
     Err(crate::Error::DeviceLimit {
@@ -78,7 +79,7 @@ pub(crate) fn check_device(device: &Device, scene: &Scene) -> Result<()> {
             "\"coverage\" with image.samples = {} reads the object IDs of every sample, which {} \
              cannot sample at that count (sampledImageIntegerSampleCounts {:?}): use fewer \
              samples, or leave coverage out",
-            scene.image.samples, device.info.name, counts
+            scene.image.samples, device, counts
         ),
     })
 }
@@ -251,5 +252,40 @@ impl CoverageFrame {
     /// Bytes of host-visible memory it holds for readback.
     pub(crate) fn readback_bytes(&self) -> u64 {
         self.fractions.size()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn scene(image: &str) -> Scene {
+        let toml = format!("[image]\n{image}\n[[objects]]\nmesh = \"sphere\"\n");
+        Scene::from_str(&toml, Path::new("cov.toml")).expect("valid scene")
+    }
+
+    /// A device that cannot sample multisampled integer images at the scene's count refuses
+    /// coverage under MSAA, naming the scene, the key and the limit; one sample never needs it.
+    #[test]
+    fn coverage_needs_the_sample_count_sampled() {
+        let four = vk::SampleCountFlags::TYPE_1 | vk::SampleCountFlags::TYPE_4;
+        let msaa = scene("samples = 4\noutputs = [\"color\", \"coverage\"]");
+        assert!(check_counts(&msaa, four, "gpu").is_ok());
+        let error = check_counts(&msaa, vk::SampleCountFlags::TYPE_1, "gpu")
+            .expect_err("refused")
+            .to_string();
+        for part in [
+            "cov.toml",
+            "image.outputs",
+            "sampledImageIntegerSampleCounts",
+            "gpu",
+        ] {
+            assert!(error.contains(part), "{error}");
+        }
+        let single = scene("outputs = [\"color\", \"coverage\"]");
+        assert!(check_counts(&single, vk::SampleCountFlags::empty(), "gpu").is_ok());
+        let without = scene("samples = 4\noutputs = [\"color\", \"object_id\"]");
+        assert!(check_counts(&without, vk::SampleCountFlags::TYPE_1, "gpu").is_ok());
     }
 }

@@ -269,8 +269,8 @@ impl Renderer {
         }
         check_color_target(format, options.color)?;
         aov::check_frame(scene, options)?;
-        coverage::check_device(&self.device, scene)?;
         check_limits(&self.device, scene)?;
+        coverage::check_device(&self.device, scene)?;
         check_image_memory(&self.device, scene, options.color)?;
         let fragment = match (options.shape, options.precision) {
             (FrameShape::BenchShaders(shaders), _) => FragmentStage::Bench(shaders),
