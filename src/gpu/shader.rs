@@ -300,16 +300,12 @@ pub(crate) fn module_writing(
     module(device, bytemuck::cast_slice(&words), name)
 }
 
-/// Every lit fragment build an engine's target may draw with (the lit pass's, the tiled pass's),
-/// for tests of what is done to them: not the AOV builds, which only headless frames draw
-/// (`render::aov`) and which write more than the colour.
+/// Every lit fragment build (the lit pass's, the tiled pass's), for tests of what is done to them.
 #[cfg(test)]
 pub(crate) fn lit_fragment_modules() -> Vec<(&'static [u8], &'static str)> {
     LIT_MODULES
         .iter()
-        .filter(|(name, _)| {
-            name.starts_with("lit_") && name.ends_with(".frag") && !name.ends_with("_aov.frag")
-        })
+        .filter(|(name, _)| name.starts_with("lit_") && name.ends_with(".frag"))
         .map(|&(name, spirv)| (spirv, name))
         .chain([(LIT_TILED_FRAG, "lit_tiled.frag")])
         .collect()
