@@ -161,15 +161,9 @@ impl AovTargets {
         AovSlot::ALL.into_iter().filter(move |s| self.has(*s))
     }
 
-    /// Colour locations the render pass has: the colour's alone without outputs, else every
-    /// output location (those not drawn unused), since the AOV build writes every location it
-    /// declares and a location past the subpass's attachments is a validation warning.
+    /// Colour locations the render pass has: the colour's, then up to the last drawn slot.
     pub(crate) fn locations(self) -> usize {
-        if self.any() {
-            AovSlot::ALL.len() + 1
-        } else {
-            1
-        }
+        self.slots().last().map_or(1, |s| s.location() + 1)
     }
 
     /// `(constant_id, value)` of aov.glsl's `AOV_*` constants for `samples` samples per pixel:
@@ -413,7 +407,7 @@ mod tests {
         assert_eq!(targets.locations(), 6);
         let depth = AovTargets::for_scene(&scene("outputs = [\"color\", \"depth\"]"));
         assert_eq!(depth.slots().collect::<Vec<_>>(), [AovSlot::Depth]);
-        assert_eq!(depth.locations(), 6);
+        assert_eq!(depth.locations(), 2);
         let constants = depth.constants(4);
         assert_eq!(constants[0], (48, 1));
         assert_eq!(constants[1], (49, 0));
