@@ -23,6 +23,10 @@ mod attachments;
 mod baked;
 mod color_target;
 #[cfg(feature = "testing")]
+pub mod coverage;
+#[cfg(not(feature = "testing"))]
+mod coverage;
+#[cfg(feature = "testing")]
 pub mod cull_pass;
 #[cfg(not(feature = "testing"))]
 mod cull_pass;
@@ -266,6 +270,7 @@ impl Renderer {
         check_color_target(format, options.color)?;
         aov::check_frame(scene, options)?;
         check_limits(&self.device, scene)?;
+        coverage::check_device(&self.device, scene)?;
         check_image_memory(&self.device, scene, options.color)?;
         let fragment = match (options.shape, options.precision) {
             (FrameShape::BenchShaders(shaders), _) => FragmentStage::Bench(shaders),
