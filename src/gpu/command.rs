@@ -149,6 +149,48 @@ pub(crate) fn end(device: &Device, cmd: vk::CommandBuffer) -> Result<()> {
     unsafe { device.raw.end_command_buffer(cmd) }.map_err(vk_err("vkEndCommandBuffer"))
 }
 
+/// What one compute dispatch binds: its pipeline and layout, descriptor set 0 and the push
+/// constants (at offset 0, compute stage).
+pub(crate) struct ComputeBindings<'a> {
+    pub(crate) pipeline: vk::Pipeline,
+    pub(crate) layout: vk::PipelineLayout,
+    pub(crate) set: vk::DescriptorSet,
+    pub(crate) push: &'a [u8],
+}
+
+/// Records the binding of `bindings` and a dispatch of `groups` workgroups.
+///
+/// # Safety
+/// `cmd` is recording, outside a render pass, and every handle outlives its submission.
+pub(crate) unsafe fn dispatch(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    bindings: &ComputeBindings,
+    groups: [u32; 3],
+) {
+    let raw = &device.raw;
+    // SAFETY: the caller's contract.
+    unsafe {
+        raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, bindings.pipeline);
+        raw.cmd_bind_descriptor_sets(
+            cmd,
+            vk::PipelineBindPoint::COMPUTE,
+            bindings.layout,
+            0,
+            &[bindings.set],
+            &[],
+        );
+        raw.cmd_push_constants(
+            cmd,
+            bindings.layout,
+            vk::ShaderStageFlags::COMPUTE,
+            0,
+            bindings.push,
+        );
+        raw.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
+    }
+}
+
 /// Compute shader writes: the first scope of a barrier after a dispatch.
 pub(crate) const COMPUTE_WRITES: (vk::PipelineStageFlags, vk::AccessFlags) = (
     vk::PipelineStageFlags::COMPUTE_SHADER,

@@ -217,28 +217,18 @@ impl CoverageFrame {
         pipeline: &CoveragePipeline,
         cmd: vk::CommandBuffer,
     ) {
-        let raw = &device.raw;
         let [width, height] = self.push.extent;
+        let bindings = command::ComputeBindings {
+            pipeline: pipeline.pipeline.raw(),
+            layout: pipeline.pipeline_layout.raw(),
+            set: self.set.raw(),
+            push: bytemuck::bytes_of(&self.push),
+        };
+        let groups = [width.div_ceil(GROUP), height.div_ceil(GROUP), 1];
         // SAFETY: cmd is recording outside a render pass; every handle outlives the submission
         // (the prepared scene holds its pass and itself until the fence).
         unsafe {
-            raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.pipeline.raw());
-            raw.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                pipeline.pipeline_layout.raw(),
-                0,
-                &[self.set.raw()],
-                &[],
-            );
-            raw.cmd_push_constants(
-                cmd,
-                pipeline.pipeline_layout.raw(),
-                vk::ShaderStageFlags::COMPUTE,
-                0,
-                bytemuck::bytes_of(&self.push),
-            );
-            raw.cmd_dispatch(cmd, width.div_ceil(GROUP), height.div_ceil(GROUP), 1);
+            command::dispatch(device, cmd, &bindings, groups);
             let host = (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ);
             command::memory_barrier(device, cmd, command::COMPUTE_WRITES, host);
         }

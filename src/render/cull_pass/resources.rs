@@ -10,7 +10,7 @@ use ash::vk;
 
 use crate::error::vk_err;
 use crate::gpu::buffer::{Buffer, BufferDesc};
-use crate::gpu::command::{self};
+use crate::gpu::command;
 use crate::gpu::descriptors::{Descriptor, DescriptorSet};
 use crate::gpu::device::Device;
 use crate::gpu::handle::{destroy_buffer_view, destroy_sampler, Owned};
@@ -197,32 +197,19 @@ impl CullResources {
     /// writes made visible to the compute stage; the caller orders the buffer writes before their
     /// readers.
     pub(crate) fn record(&self, device: &Device, pipeline: &CullPipeline, cmd: vk::CommandBuffer) {
-        let raw = &device.raw;
+        let bindings = command::ComputeBindings {
+            pipeline: pipeline.pipeline.raw(),
+            layout: pipeline.pipeline_layout.raw(),
+            set: self.set.raw(),
+            push: bytemuck::bytes_of(&self.push),
+        };
+        let groups = [
+            self.tiles.0.div_ceil(BLOCK_TILES),
+            self.tiles.1.div_ceil(BLOCK_TILES),
+            1,
+        ];
         // SAFETY: cmd is recording outside a render pass; every handle outlives the submission.
-        unsafe {
-            raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline.pipeline.raw());
-            raw.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                pipeline.pipeline_layout.raw(),
-                0,
-                &[self.set.raw()],
-                &[],
-            );
-            raw.cmd_push_constants(
-                cmd,
-                pipeline.pipeline_layout.raw(),
-                vk::ShaderStageFlags::COMPUTE,
-                0,
-                bytemuck::bytes_of(&self.push),
-            );
-            raw.cmd_dispatch(
-                cmd,
-                self.tiles.0.div_ceil(BLOCK_TILES),
-                self.tiles.1.div_ceil(BLOCK_TILES),
-                1,
-            );
-        }
+        unsafe { command::dispatch(device, cmd, &bindings, groups) };
     }
 
     /// Records, where there are host-readable copies, a compute → transfer barrier and the copies
